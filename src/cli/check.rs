@@ -1,0 +1,42 @@
+//! `traco check`: validate a scene and summarise it.
+
+use super::Failure;
+use crate::scene::{self, ShapeKind};
+use std::path::Path;
+
+pub fn run(path: &Path) -> Result<(), Failure> {
+    let scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
+    for w in &scene.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    println!("{}", summary(&scene));
+    Ok(())
+}
+
+pub fn summary(scene: &scene::Scene) -> String {
+    let count = |k: ShapeKind| scene.instances.iter().filter(|i| i.shape.kind() == k).count();
+    let kinds: Vec<String> = ShapeKind::ALL.iter().map(|&k| format!("{} {}", count(k), k.name())).collect();
+    let r = &scene.render;
+    [
+        format!("{}: ok", scene.source.display()),
+        format!("  image      {}x{}, {} samples ({}), max depth {}, seed {}", r.width, r.height, r.samples, r.sampler.name(), r.max_depth, r.seed),
+        format!("  objects    {} instances: {}", scene.instances.len(), kinds.join(", ")),
+        format!(
+            "  meshes     {} ({} triangles stored, {} instanced)",
+            scene.meshes.len(),
+            scene.triangle_count(),
+            scene
+                .instances
+                .iter()
+                .map(|i| match i.shape {
+                    scene::Shape::Mesh { mesh } => scene.meshes[mesh as usize].triangles.len(),
+                    _ => 0,
+                })
+                .sum::<usize>()
+        ),
+        format!("  lights     {}", scene.lights.len()),
+        format!("  materials  {}", scene.materials.len()),
+        format!("  features   {}", scene.features()),
+    ]
+    .join("\n")
+}

@@ -1,0 +1,6 @@
+//! `traco info`: the adapters wgpu can see.
+use super::Failure;
+
+pub fn run() -> Result<(), Failure> {
+    Err(Failure::Other(anyhow::anyhow!("not built yet")))
+}

@@ -1,0 +1,107 @@
+//! The `traco` command line: `render`, `check`, `info`.
+
+mod check;
+mod info;
+mod render;
+
+use crate::render::Backend;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "traco", version, about = "A Whitted-style ray tracer: WGSL on wgpu, checked by an f64 CPU reference")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene to PNG (8-bit sRGB) or EXR (linear f32).
+    Render(RenderArgs),
+    /// Validate a scene and summarise what it contains.
+    Check { scene: PathBuf },
+    /// List the GPU adapters wgpu can see.
+    Info,
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// The scene file (TOML); see docs/scene-format.md.
+    pub scene: PathBuf,
+    /// Output image, .png or .exr (default: next to the scene, with its name and .png).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    #[arg(long)]
+    pub width: Option<u32>,
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel.
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// uniform, stratified or grid.
+    #[arg(long)]
+    pub sampler: Option<String>,
+    #[arg(long)]
+    pub max_depth: Option<u32>,
+    #[arg(long)]
+    pub seed: Option<u32>,
+    /// CPU worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Use the GPU adapter whose name contains this text (case-insensitive).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Never show the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Exit status 2: the input was wrong (usage or scene); 1: anything else failed.
+pub enum Failure {
+    Input(String),
+    Other(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Other(e)
+    }
+}
+
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            let text = e.render().to_string();
+            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
+            return ExitCode::from(2);
+        }
+    };
+    let result = match cli.command {
+        Command::Render(args) => render::run(args),
+        Command::Check { scene } => check::run(&scene),
+        Command::Info => info::run(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            // One line: the causes joined.
+            let chain: Vec<String> = e.chain().map(|c| c.to_string().replace('\n', " ")).collect();
+            eprintln!("error: {}", chain.join(": "));
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! `traco render`: load, override, render, write, summarise.
+
+use super::{Failure, RenderArgs};
+use crate::film::OutputFormat;
+use crate::render::{Backend, RenderOptions, RenderOutput};
+use crate::scene::{self, SamplerKind, Scene};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+pub fn run(args: RenderArgs) -> Result<(), Failure> {
+    let output = args.output.clone().unwrap_or_else(|| args.scene.with_extension("png"));
+    // Before any work: an output we cannot write is a usage error.
+    OutputFormat::of(&output).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
+    apply_overrides(&mut scene, &args)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {}: {w}", args.scene.display());
+    }
+    let options = RenderOptions {
+        threads: args.threads,
+        adapter: args.adapter.clone(),
+        ..Default::default()
+    };
+    let out = render_with_progress(&scene, args.backend, &options, !args.quiet)?;
+    let bad = out.film.non_finite_count();
+    if bad > 0 {
+        eprintln!("warning: {bad} pixel(s) are not finite");
+    }
+    out.film.write(&output)?;
+    eprintln!("{}", summary_line(&scene, &out, &output));
+    Ok(())
+}
+
+fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
+    let r = &mut scene.render;
+    r.width = args.width.unwrap_or(r.width);
+    r.height = args.height.unwrap_or(r.height);
+    r.samples = args.samples.unwrap_or(r.samples);
+    r.max_depth = args.max_depth.unwrap_or(r.max_depth);
+    r.seed = args.seed.unwrap_or(r.seed);
+    if let Some(name) = &args.sampler {
+        r.sampler = SamplerKind::parse(name).ok_or_else(|| {
+            Failure::Input(format!("unknown sampler \"{name}\" (expected one of {})", SamplerKind::NAMES.join(", ")))
+        })?;
+    }
+    if args.threads == Some(0) {
+        return Err(Failure::Input("--threads must be at least 1".into()));
+    }
+    scene::check_settings(r).map_err(|e| Failure::Input(format!("{}: {e}", args.scene.display())))
+}
+
+fn render_with_progress(
+    scene: &Scene,
+    backend: Backend,
+    options: &RenderOptions,
+    show: bool,
+) -> Result<RenderOutput, Failure> {
+    let r = &scene.render;
+    let work = r.width as u64 * r.height as u64 * r.samples as u64;
+    let bar = if show && std::io::stderr().is_terminal() && work > 1 << 20 {
+        ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% eta {eta}").expect("template"));
+    let out = crate::render::render(scene, backend, options, &bar).map_err(Failure::Other);
+    bar.finish_and_clear();
+    out
+}
+
+fn summary_line(scene: &Scene, out: &RenderOutput, path: &std::path::Path) -> String {
+    let r = &scene.render;
+    let c = &out.counts;
+    let secs = out.elapsed.as_secs_f64();
+    format!(
+        "{}: {}x{}, {} spp ({}), {}, {:.3} s, rays {} camera + {} shadow + {} secondary = {:.2} M/s",
+        PathBuf::from(path).display(),
+        r.width,
+        r.height,
+        r.samples,
+        r.sampler.name(),
+        out.device,
+        secs,
+        c.camera,
+        c.shadow,
+        c.secondary,
+        c.total() as f64 / secs.max(1e-9) / 1e6
+    )
+}

@@ -1,0 +1,206 @@
+//! Image comparison for tests and tools: how many pixels agree after sRGB encoding, the largest
+//! difference, the mean FLIP error, and where the differences are.
+
+use crate::film::{srgb8, Film};
+use std::fmt;
+
+/// A pixel whose 8-bit sRGB codes differ by more than one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Difference {
+    pub x: u32,
+    pub y: u32,
+    /// The largest channel difference in 8-bit steps.
+    pub steps: u8,
+}
+
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    pub width: u32,
+    pub height: u32,
+    /// Pixels whose every channel is within 1/255 after sRGB encoding.
+    pub within: usize,
+    /// The largest channel difference, in 8-bit sRGB steps.
+    pub max_steps: u8,
+    /// The largest channel difference of the linear values.
+    pub max_linear: f32,
+    /// Mean FLIP error (Andersson et al. 2020), 0 for identical images.
+    pub flip_mean: f32,
+    pub non_finite_reference: usize,
+    pub non_finite_test: usize,
+    pub differences: Vec<Difference>,
+}
+
+/// What a comparison must meet to pass.
+#[derive(Debug, Clone, Copy)]
+pub struct Tolerance {
+    pub min_share_within: f64,
+    pub max_flip_mean: f32,
+}
+
+impl Tolerance {
+    /// f32 against f64 differs only at silhouettes and shadow edges.
+    pub const CROSS_PRECISION: Tolerance = Tolerance {
+        min_share_within: 0.999,
+        max_flip_mean: 0.005,
+    };
+}
+
+pub fn compare(reference: &Film, test: &Film) -> Comparison {
+    assert_eq!((reference.width, reference.height), (test.width, test.height), "image sizes differ");
+    let mut c = Comparison {
+        width: reference.width,
+        height: reference.height,
+        within: 0,
+        max_steps: 0,
+        max_linear: 0.0,
+        flip_mean: 0.0,
+        non_finite_reference: reference.non_finite_count(),
+        non_finite_test: test.non_finite_count(),
+        differences: Vec::new(),
+    };
+    for (i, (a, b)) in reference.pixels.iter().zip(&test.pixels).enumerate() {
+        let mut steps = 0u8;
+        for ch in 0..3 {
+            steps = steps.max(srgb8(a[ch]).abs_diff(srgb8(b[ch])));
+            let linear = (a[ch] - b[ch]).abs();
+            c.max_linear = c.max_linear.max(if linear.is_nan() { f32::INFINITY } else { linear });
+        }
+        c.max_steps = c.max_steps.max(steps);
+        if steps <= 1 {
+            c.within += 1;
+        } else {
+            let w = reference.width as usize;
+            c.differences.push(Difference {
+                x: (i % w) as u32,
+                y: (i / w) as u32,
+                steps,
+            });
+        }
+    }
+    c.flip_mean = flip_mean(reference, test);
+    c
+}
+
+fn flip_mean(reference: &Film, test: &Film) -> f32 {
+    let img = |f: &Film| nv_flip::FlipImageRgb8::with_data(f.width, f.height, &f.to_srgb8());
+    let map = nv_flip::flip(img(reference), img(test), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let values = map.to_vec();
+    (values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64) as f32
+}
+
+impl Comparison {
+    pub fn share_within(&self) -> f64 {
+        self.within as f64 / (self.width as f64 * self.height as f64)
+    }
+
+    pub fn check(&self, tol: Tolerance) -> Result<(), String> {
+        let fail = self.non_finite_reference > 0
+            || self.non_finite_test > 0
+            || self.share_within() < tol.min_share_within
+            || self.flip_mean > tol.max_flip_mean;
+        if fail {
+            Err(format!("images differ beyond tolerance {tol:?}: {self}"))
+        } else {
+            Ok(())
+        }
+    }
+}
+
+impl fmt::Display for Comparison {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{:.3}% within 1/255 ({} of {} differ), max {} steps ({:.2e} linear), mean FLIP {:.5}, non-finite {}+{}",
+            100.0 * self.share_within(),
+            self.differences.len(),
+            self.width * self.height,
+            self.max_steps,
+            self.max_linear,
+            self.flip_mean,
+            self.non_finite_reference,
+            self.non_finite_test
+        )?;
+        if !self.differences.is_empty() {
+            let shown: Vec<String> = self
+                .differences
+                .iter()
+                .take(8)
+                .map(|d| format!("({},{}):{}", d.x, d.y, d.steps))
+                .collect();
+            write!(f, "; at {}", shown.join(" "))?;
+            if self.differences.len() > 8 {
+                write!(f, " …")?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gradient(w: u32, h: u32) -> Film {
+        let mut f = Film::new(w, h);
+        for (i, p) in f.pixels.iter_mut().enumerate() {
+            let (x, y) = ((i as u32 % w) as f32 / w as f32, (i as u32 / w) as f32 / h as f32);
+            *p = [x, y, 0.5 * (x + y)];
+        }
+        f
+    }
+
+    #[test]
+    fn identical_images_pass() {
+        let a = gradient(32, 32);
+        let c = compare(&a, &a);
+        assert_eq!(c.within, 32 * 32);
+        assert_eq!(c.flip_mean, 0.0);
+        c.check(Tolerance::CROSS_PRECISION).unwrap();
+    }
+
+    #[test]
+    fn sub_step_noise_passes() {
+        let a = gradient(32, 32);
+        let mut b = a.clone();
+        for p in &mut b.pixels {
+            p[0] *= 1.0 + 1e-5;
+        }
+        compare(&a, &b).check(Tolerance::CROSS_PRECISION).unwrap();
+    }
+
+    // Negative controls: visibly wrong images are rejected.
+    #[test]
+    fn a_brighter_image_is_rejected() {
+        let a = gradient(32, 32);
+        let mut b = a.clone();
+        for p in &mut b.pixels {
+            p[1] *= 1.1;
+        }
+        assert!(compare(&a, &b).check(Tolerance::CROSS_PRECISION).is_err());
+    }
+
+    #[test]
+    fn a_small_wrong_patch_is_rejected_and_located() {
+        let a = gradient(64, 64);
+        let mut b = a.clone();
+        for y in 10..13 {
+            for x in 20..23 {
+                b.pixels[y * 64 + x] = [1.0, 0.0, 1.0];
+            }
+        }
+        let c = compare(&a, &b);
+        assert!(c.check(Tolerance::CROSS_PRECISION).is_err());
+        assert_eq!(c.differences.len(), 9);
+        assert_eq!(c.differences[0], Difference { x: 20, y: 10, steps: c.differences[0].steps });
+    }
+
+    #[test]
+    fn a_non_finite_pixel_is_rejected() {
+        let a = gradient(16, 16);
+        let mut b = a.clone();
+        b.pixels[5] = [f32::NAN, 0.0, 0.0];
+        let c = compare(&a, &b);
+        assert_eq!(c.non_finite_test, 1);
+        assert!(c.check(Tolerance::CROSS_PRECISION).is_err());
+    }
+}

@@ -1,0 +1,346 @@
+//! Ray/shape intersection in object space: the CPU port of `shaders/intersect.wgsl`.
+//!
+//! Rays are carried into each instance's object space unnormalised, so a distance t means the same
+//! point in both spaces and non-uniform scale stays exact.
+
+use super::Ray;
+use crate::scene::{Instance, Mesh, Scene, Shape};
+use glam::DVec3;
+
+/// γ(3) of Pharr et al. for f64: bounds far distances so that round-off never loses a hit (Ize 2013).
+const FAR_FACTOR: f64 = 1.0 + 2.0 * (3.0 * f64::EPSILON * 0.5) / (1.0 - 3.0 * f64::EPSILON * 0.5);
+
+/// Both distances where the line meets the sphere, nearest first (Ray Tracing Gems, ch. 7).
+pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f64, f64)> {
+    let f = o - center;
+    let a = d.dot(d);
+    let b = f.dot(d);
+    let c = f.dot(f) - radius * radius;
+    // |f - (b/a) d| is the distance of the centre from the line, free of the cancellation in b² - ac.
+    let l = f - (b / a) * d;
+    let disc = a * (radius * radius - l.dot(l));
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -(b + disc.sqrt().copysign(b));
+    if q == 0.0 {
+        return None;
+    }
+    let (t0, t1) = (c / q, q / a);
+    Some((t0.min(t1), t0.max(t1)))
+}
+
+/// Entry and exit distances of the line through the box; zero direction components need no division.
+/// `far_factor` > 1 makes the test conservative for culling.
+pub fn box_slab(o: DVec3, d: DVec3, min: DVec3, max: DVec3, far_factor: f64) -> Option<(f64, f64)> {
+    let mut near = f64::NEG_INFINITY;
+    let mut far = f64::INFINITY;
+    for axis in 0..3 {
+        if d[axis] == 0.0 {
+            if o[axis] < min[axis] || o[axis] > max[axis] {
+                return None;
+            }
+            continue;
+        }
+        // Division, not a reciprocal: (min - o) / d is never 0 × ∞.
+        let t0 = (min[axis] - o[axis]) / d[axis];
+        let t1 = (max[axis] - o[axis]) / d[axis];
+        near = near.max(t0.min(t1));
+        far = far.min(t0.max(t1) * far_factor);
+    }
+    (near <= far).then_some((near, far))
+}
+
+pub fn plane_t(o: DVec3, d: DVec3, point: DVec3, normal: DVec3) -> Option<f64> {
+    let denom = d.dot(normal);
+    (denom != 0.0).then(|| (point - o).dot(normal) / denom)
+}
+
+/// The per-ray shear of the watertight ray/triangle test (Woop, Benthin & Wald, JCGT 2013).
+#[derive(Debug, Clone, Copy)]
+pub struct Shear {
+    k: [usize; 3],
+    s: DVec3,
+}
+
+pub fn ray_shear(d: DVec3) -> Shear {
+    let kz = max_axis(d.abs());
+    let mut kx = (kz + 1) % 3;
+    let mut ky = (kx + 1) % 3;
+    // Keep the winding, and so the sign of the determinant, independent of the direction's sign.
+    if d[kz] < 0.0 {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    Shear {
+        k: [kx, ky, kz],
+        s: DVec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]),
+    }
+}
+
+/// Distance and the barycentrics of v1 and v2; two-sided. Edges shared by two triangles are hit by
+/// exactly one of them or both, never neither.
+pub fn triangle_watertight(o: DVec3, sh: &Shear, v0: DVec3, v1: DVec3, v2: DVec3) -> Option<(f64, f64, f64)> {
+    let [kx, ky, kz] = sh.k;
+    let (a, b, c) = (v0 - o, v1 - o, v2 - o);
+    let (ax, ay) = (a[kx] - sh.s.x * a[kz], a[ky] - sh.s.y * a[kz]);
+    let (bx, by) = (b[kx] - sh.s.x * b[kz], b[ky] - sh.s.y * b[kz]);
+    let (cx, cy) = (c[kx] - sh.s.x * c[kz], c[ky] - sh.s.y * c[kz]);
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t = (u * sh.s.z * a[kz] + v * sh.s.z * b[kz] + w * sh.s.z * c[kz]) / det;
+    Some((t, v / det, w / det))
+}
+
+/// The closest hit so far; surface normals are computed only for the final one.
+#[derive(Debug, Clone, Copy)]
+pub struct HitRecord {
+    pub t: f64,
+    pub instance: u32,
+    pub primitive: u32,
+    pub b1: f64,
+    pub b2: f64,
+}
+
+/// The ray in an instance's object space.
+pub fn object_ray(inst: &Instance, ray: &Ray) -> (DVec3, DVec3) {
+    let w2o = &inst.transform.world_to_object;
+    (w2o.transform_point3(ray.origin), w2o.transform_vector3(ray.dir))
+}
+
+/// Closest hit with t in (0, t_max) over every instance.
+pub fn closest_hit(scene: &Scene, ray: &Ray, t_max: f64) -> Option<HitRecord> {
+    let mut best: Option<HitRecord> = None;
+    let mut t_best = t_max;
+    for (index, inst) in scene.instances.iter().enumerate() {
+        if let Some(mut hit) = intersect_instance(scene, inst, ray, t_best) {
+            hit.instance = index as u32;
+            t_best = hit.t;
+            best = Some(hit);
+        }
+    }
+    best
+}
+
+/// The nearest hit on one instance with t in (0, t_max); `instance` is left for the caller.
+pub fn intersect_instance(scene: &Scene, inst: &Instance, ray: &Ray, t_max: f64) -> Option<HitRecord> {
+    let (o, d) = object_ray(inst, ray);
+    let in_range = |t: f64| t > 0.0 && t < t_max;
+    let record = |t: f64, primitive: u32, b1: f64, b2: f64| HitRecord {
+        t,
+        instance: 0,
+        primitive,
+        b1,
+        b2,
+    };
+    match inst.shape {
+        Shape::Sphere { center, radius } => {
+            let (near, far) = sphere_roots(o, d, center, radius)?;
+            let t = if near > 0.0 { near } else { far };
+            in_range(t).then(|| record(t, 0, 0.0, 0.0))
+        }
+        Shape::Box { min, max } => {
+            let (near, far) = box_slab(o, d, min, max, 1.0)?;
+            let t = if near > 0.0 { near } else { far };
+            in_range(t).then(|| record(t, 0, 0.0, 0.0))
+        }
+        Shape::Plane { point, normal } => {
+            let t = plane_t(o, d, point, normal)?;
+            in_range(t).then(|| record(t, 0, 0.0, 0.0))
+        }
+        Shape::Mesh { mesh } => {
+            let mesh = &scene.meshes[mesh as usize];
+            if !bounds_hit(o, d, mesh, t_max) {
+                return None;
+            }
+            let sh = ray_shear(d);
+            let mut best: Option<HitRecord> = None;
+            let mut t_best = t_max;
+            for (i, tri) in mesh.triangles.iter().enumerate() {
+                let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+                if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
+                    if t > 0.0 && t < t_best {
+                        t_best = t;
+                        best = Some(record(t, i as u32, b1, b2));
+                    }
+                }
+            }
+            best
+        }
+    }
+}
+
+fn bounds_hit(o: DVec3, d: DVec3, mesh: &Mesh, t_max: f64) -> bool {
+    box_slab(o, d, mesh.bounds.min, mesh.bounds.max, FAR_FACTOR).is_some_and(|(near, far)| far > 0.0 && near < t_max)
+}
+
+/// Fraction of light passing the segment from `origin` to `target`: the product of the
+/// transmission of every surface crossed strictly between them (shadow rays do not bend).
+pub fn shadow_transmittance(scene: &Scene, origin: DVec3, target: DVec3) -> f64 {
+    let ray = Ray {
+        origin,
+        dir: target - origin,
+    };
+    let inside = |t: f64| t > 0.0 && t < 1.0;
+    let mut s = 1.0;
+    for inst in &scene.instances {
+        let (o, d) = object_ray(inst, &ray);
+        let crossings = match inst.shape {
+            Shape::Sphere { center, radius } => {
+                sphere_roots(o, d, center, radius).map_or(0, |(t0, t1)| inside(t0) as i32 + inside(t1) as i32)
+            }
+            Shape::Box { min, max } => {
+                box_slab(o, d, min, max, 1.0).map_or(0, |(near, far)| inside(near) as i32 + inside(far) as i32)
+            }
+            Shape::Plane { point, normal } => plane_t(o, d, point, normal).is_some_and(inside) as i32,
+            Shape::Mesh { mesh } => {
+                let mesh = &scene.meshes[mesh as usize];
+                if !bounds_hit(o, d, mesh, 1.0) {
+                    continue;
+                }
+                let sh = ray_shear(d);
+                let kt = scene.materials[inst.material as usize].transmission;
+                let mut n = 0;
+                for tri in &mesh.triangles {
+                    let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+                    if triangle_watertight(o, &sh, v0, v1, v2).is_some_and(|(t, _, _)| inside(t)) {
+                        n += 1;
+                        // Any-hit: an opaque crossing ends the search.
+                        if kt == 0.0 {
+                            return 0.0;
+                        }
+                    }
+                }
+                n
+            }
+        };
+        if crossings > 0 {
+            s *= scene.materials[inst.material as usize].transmission.powi(crossings);
+            if s == 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    s
+}
+
+/// The surface at a hit: world point, outward geometric normal and shading normal, both unit.
+#[derive(Debug, Clone, Copy)]
+pub struct Surface {
+    pub point: DVec3,
+    pub geometric_normal: DVec3,
+    pub shading_normal: DVec3,
+}
+
+pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
+    let inst = &scene.instances[hit.instance as usize];
+    let (o, d) = object_ray(inst, ray);
+    let p = o + hit.t * d;
+    // The point is rebuilt from the surface itself (Wächter & Binder): o + t·d carries an error
+    // relative to the ray origin, which the ULP offset, relative to the point, cannot cover.
+    let (p, ng, ns) = match inst.shape {
+        Shape::Sphere { center, radius } => {
+            let r = p - center;
+            let on = center + r * (radius / r.length());
+            (if on.is_finite() { on } else { p }, r, r)
+        }
+        Shape::Box { min, max } => {
+            let n = box_normal(p, min, max);
+            let axis = max_axis(n.abs());
+            let mut on = p;
+            on[axis] = if n[axis] > 0.0 { max[axis] } else { min[axis] };
+            (on, n, n)
+        }
+        Shape::Plane { point, normal } => (p - (p - point).dot(normal) * normal, normal, normal),
+        Shape::Mesh { mesh } => {
+            let mesh = &scene.meshes[mesh as usize];
+            let tri = mesh.triangles[hit.primitive as usize];
+            let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+            let b0 = 1.0 - hit.b1 - hit.b2;
+            let ng = (v1 - v0).cross(v2 - v0);
+            let ns = match &mesh.normals {
+                Some(n) => {
+                    let [n0, n1, n2] = tri.map(|v| n[v as usize]);
+                    b0 * n0 + hit.b1 * n1 + hit.b2 * n2
+                }
+                None => ng,
+            };
+            (b0 * v0 + hit.b1 * v1 + hit.b2 * v2, ng, ns)
+        }
+    };
+    let geometric_normal = inst.transform.normal_to_world(ng).normalize();
+    let ns = inst.transform.normal_to_world(ns).normalize_or_zero();
+    Surface {
+        point: inst.transform.object_to_world.transform_point3(p),
+        geometric_normal,
+        shading_normal: if ns == DVec3::ZERO { geometric_normal } else { ns },
+    }
+}
+
+/// Index of the largest component; ties go to the lower index (the kernel breaks them the same way).
+pub fn max_axis(v: DVec3) -> usize {
+    if v.x >= v.y && v.x >= v.z {
+        0
+    } else if v.y >= v.z {
+        1
+    } else {
+        2
+    }
+}
+
+/// The face normal of the box face nearest to `p` (object space).
+pub fn box_normal(p: DVec3, min: DVec3, max: DVec3) -> DVec3 {
+    let q = (p - 0.5 * (min + max)) / (0.5 * (max - min));
+    let axis = max_axis(q.abs());
+    let mut n = DVec3::ZERO;
+    n[axis] = q[axis].signum();
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sphere_roots_are_exact_far_from_the_sphere() {
+        let (t0, t1) = sphere_roots(DVec3::new(0.0, 0.0, -1e9), DVec3::Z, DVec3::ZERO, 1.0).unwrap();
+        assert_eq!((t0, t1), (1e9 - 1.0, 1e9 + 1.0));
+        assert!(sphere_roots(DVec3::new(0.0, 2.0, -5.0), DVec3::Z, DVec3::ZERO, 1.0).is_none());
+    }
+
+    #[test]
+    fn box_slab_handles_zero_direction_components_on_the_slab_plane() {
+        // The origin lies exactly on the min.x plane with d.x = 0: a naive slab test makes 0 × ∞ = NaN.
+        let hit = box_slab(DVec3::new(0.0, 0.5, -2.0), DVec3::Z, DVec3::ZERO, DVec3::ONE, 1.0);
+        assert_eq!(hit, Some((2.0, 3.0)));
+        assert!(box_slab(DVec3::new(-1e-300, 0.5, -2.0), DVec3::Z, DVec3::ZERO, DVec3::ONE, 1.0).is_none());
+    }
+
+    #[test]
+    fn shared_edge_is_never_missed() {
+        // Two triangles sharing the diagonal of a unit square; rays aimed exactly at the diagonal.
+        let (a, b, c, d) = (DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y);
+        for i in 1..100 {
+            let s = i as f64 / 100.0;
+            let o = DVec3::new(s, s, 1.0);
+            let dir = DVec3::new(0.0, 0.0, -1.0);
+            let sh = ray_shear(dir);
+            let hits = triangle_watertight(o, &sh, a, b, c).is_some() as u32 + triangle_watertight(o, &sh, a, c, d).is_some() as u32;
+            assert!(hits >= 1, "ray {i} slipped through");
+        }
+    }
+
+    #[test]
+    fn triangle_barycentrics_and_distance() {
+        let sh = ray_shear(DVec3::NEG_Z);
+        let (t, b1, b2) = triangle_watertight(DVec3::new(0.25, 0.5, 2.0), &sh, DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
+        assert_eq!((t, b1, b2), (2.0, 0.25, 0.5));
+    }
+}

@@ -1,0 +1,71 @@
+//! Secondary-ray origins that cannot re-hit their own surface, at any scene scale: the CPU port of
+//! `shaders/offset.wgsl`.
+//!
+//! Wächter & Binder, "A Fast and Robust Method for Avoiding Self-Intersection" (Ray Tracing Gems,
+//! ch. 6): move the point a fixed number of ULPs along the geometric normal, except near the origin
+//! where ULPs get too small and a tiny absolute step is used instead.
+
+use glam::DVec3;
+
+/// The published f32 constants.
+pub const ORIGIN: f32 = 1.0 / 32.0;
+pub const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+pub const INT_SCALE: f32 = 256.0;
+
+/// f64 has 29 more mantissa bits than f32, so its absolute step near the origin shrinks by 2^29;
+/// the ULP step (256) carries over unchanged because an f64 ULP is already 2^29 times finer.
+pub const ORIGIN_F64: f64 = 1.0 / 32.0;
+pub const FLOAT_SCALE_F64: f64 = 1.0 / 65536.0 / 536_870_912.0;
+pub const INT_SCALE_F64: f64 = 256.0;
+
+/// `p` moved off its surface to the side `n` (unit geometric normal) points to.
+pub fn offset_ray_origin(p: DVec3, n: DVec3) -> DVec3 {
+    DVec3::new(offset_f64(p.x, n.x), offset_f64(p.y, n.y), offset_f64(p.z, n.z))
+}
+
+fn offset_f64(p: f64, n: f64) -> f64 {
+    if p.abs() < ORIGIN_F64 {
+        return p + FLOAT_SCALE_F64 * n;
+    }
+    let of_i = (INT_SCALE_F64 * n) as i64;
+    f64::from_bits((p.to_bits() as i64 + if p < 0.0 { -of_i } else { of_i }) as u64)
+}
+
+/// The f32 version the WGSL kernel runs, bit for bit (checked on the GPU by a test).
+pub fn offset_ray_origin_f32(p: [f32; 3], n: [f32; 3]) -> [f32; 3] {
+    [offset_f32(p[0], n[0]), offset_f32(p[1], n[1]), offset_f32(p[2], n[2])]
+}
+
+fn offset_f32(p: f32, n: f32) -> f32 {
+    if p.abs() < ORIGIN {
+        return p + FLOAT_SCALE * n;
+    }
+    let of_i = (INT_SCALE * n) as i32;
+    f32::from_bits((p.to_bits() as i32).wrapping_add(if p < 0.0 { -of_i } else { of_i }) as u32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moves_to_the_side_of_the_normal_at_every_scale() {
+        for scale in [1e-6, 1e-2, 1.0, 1e3, 1e8] {
+            for sign in [-1.0, 1.0] {
+                let p = DVec3::new(sign * scale, 0.5 * scale, -scale);
+                let q = offset_ray_origin(p, DVec3::X);
+                assert!(q.x > p.x, "scale {scale}");
+                assert_eq!((q.y, q.z), (p.y, p.z));
+                let r = offset_ray_origin_f32([p.x as f32, 0.0, 0.0], [-1.0, 0.0, 0.0]);
+                assert!(r[0] < p.x as f32, "scale {scale}");
+            }
+        }
+    }
+
+    #[test]
+    fn step_is_a_fixed_number_of_ulps_away_from_the_origin() {
+        let p = 1000.0f32;
+        let q = offset_f32(p, 1.0);
+        assert_eq!(q.to_bits() - p.to_bits(), 256);
+    }
+}

@@ -1,0 +1,60 @@
+//! The whole image: rows in parallel with rayon, samples averaged with a box filter.
+
+use super::camera::{camera_ray, CameraFrame};
+use super::sampler::{sample_offset, SamplerSettings};
+use super::trace::{stack_size, trace_ray, RayTask};
+use super::RayCounts;
+use crate::film::Film;
+use crate::scene::Scene;
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::Mutex;
+
+/// The average of every sample of pixel (x, y), in f64.
+pub fn render_pixel(scene: &Scene, x: u32, y: u32) -> DVec3 {
+    let frame = CameraFrame::new(&scene.camera, scene.render.width, scene.render.height);
+    let mut stack = Vec::with_capacity(stack_size(scene.render.max_depth));
+    pixel(scene, &frame, &SamplerSettings::of(&scene.render), x, y, &mut stack, &mut RayCounts::default())
+}
+
+fn pixel(
+    scene: &Scene,
+    frame: &CameraFrame,
+    sampler: &SamplerSettings,
+    x: u32,
+    y: u32,
+    stack: &mut Vec<RayTask>,
+    counts: &mut RayCounts,
+) -> DVec3 {
+    let index = y * scene.render.width + x;
+    let samples = scene.render.samples;
+    let mut sum = DVec3::ZERO;
+    for s in 0..samples {
+        let ray = camera_ray(frame, x, y, sample_offset(index, s, sampler));
+        sum += trace_ray(scene, ray, stack, counts);
+    }
+    counts.camera += samples as u64;
+    sum / samples as f64
+}
+
+/// Renders every pixel on the current rayon pool; `progress` is told how many rows finished.
+pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
+    let (w, h) = (scene.render.width, scene.render.height);
+    let frame = CameraFrame::new(&scene.camera, w, h);
+    let sampler = SamplerSettings::of(&scene.render);
+    let mut film = Film::new(w, h);
+    let total = Mutex::new(RayCounts::default());
+    film.pixels.par_chunks_mut(w as usize).enumerate().for_each_init(
+        || Vec::with_capacity(stack_size(scene.render.max_depth)),
+        |stack, (y, row)| {
+            let mut counts = RayCounts::default();
+            for (x, out) in row.iter_mut().enumerate() {
+                let c = pixel(scene, &frame, &sampler, x as u32, y as u32, stack, &mut counts);
+                *out = c.as_vec3().to_array();
+            }
+            total.lock().unwrap().add(&counts);
+            progress(1);
+        },
+    );
+    (film, total.into_inner().unwrap())
+}

@@ -1,0 +1,101 @@
+//! The Phong model with shadow rays, and the directions of secondary rays: the CPU port of
+//! `shaders/shade.wgsl`. The formula is the contract in `docs/scene-format.md`.
+
+use super::intersect::{shadow_transmittance, Surface};
+use super::offset::offset_ray_origin;
+use super::RayCounts;
+use crate::scene::{Falloff, Material, Scene};
+use glam::DVec3;
+
+/// `n` turned to face against the ray direction `d`.
+pub fn face_forward(n: DVec3, d: DVec3) -> DVec3 {
+    if n.dot(d) > 0.0 {
+        -n
+    } else {
+        n
+    }
+}
+
+/// `n` turned to the side that direction `dir` leaves the surface to: where a new ray starts.
+pub fn side_of(n: DVec3, dir: DVec3) -> DVec3 {
+    if n.dot(dir) >= 0.0 {
+        n
+    } else {
+        -n
+    }
+}
+
+/// Ambient plus every light's diffuse and highlight, each scaled by its shadow transmittance.
+pub fn shade_direct(scene: &Scene, surface: &Surface, m: &Material, d: DVec3, counts: &mut RayCounts) -> DVec3 {
+    let n = face_forward(surface.shading_normal, d);
+    let v = -d;
+    let mut color = m.ambient * m.color * scene.render.ambient_light;
+    if m.diffuse == 0.0 && m.specular == 0.0 {
+        return color;
+    }
+    let p = surface.point;
+    for light in &scene.lights {
+        let to_light = light.position - p;
+        let dist2 = to_light.length_squared();
+        if dist2 == 0.0 {
+            continue;
+        }
+        let l = to_light / dist2.sqrt();
+        let n_dot_l = n.dot(l);
+        // Lights behind the surface get no shadow ray.
+        if n_dot_l <= 0.0 {
+            continue;
+        }
+        let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
+        counts.shadow += 1;
+        let s = shadow_transmittance(scene, origin, light.position);
+        if s == 0.0 {
+            continue;
+        }
+        let e = match light.falloff {
+            Falloff::None => light.emission,
+            Falloff::InverseSquare => light.emission / dist2,
+        };
+        let r = 2.0 * n_dot_l * n - l;
+        let r_dot_v = r.dot(v);
+        let highlight = if r_dot_v > 0.0 { r_dot_v.min(1.0).powf(m.shininess) } else { 0.0 };
+        color += s * e * (m.diffuse * m.color * n_dot_l + m.specular * m.specular_color * highlight);
+    }
+    color
+}
+
+pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
+    (d - 2.0 * d.dot(n) * n).normalize()
+}
+
+/// Snell's law for unit `d` and a unit `n` facing against it; None on total internal reflection.
+pub fn refract(d: DVec3, n: DVec3, eta: f64) -> Option<DVec3> {
+    let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        return None;
+    }
+    Some((eta * d + (eta * cos_i - k.sqrt()) * n).normalize())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refraction_bends_towards_the_normal_and_total_internal_reflection_happens() {
+        let n = DVec3::Y;
+        let d = DVec3::new(1.0, -1.0, 0.0).normalize();
+        let t = refract(d, n, 1.0 / 1.5).unwrap();
+        // Snell: sin θt = sin θi / 1.5.
+        assert!((t.x - (0.5f64.sqrt() / 1.5)).abs() < 1e-15);
+        assert!(refract(d, n, 1.5).is_none());
+        assert!((refract(d, n, 1.0).unwrap() - d).length() < 1e-15);
+    }
+
+    #[test]
+    fn reflection_mirrors_about_the_normal() {
+        let r = reflect(DVec3::new(1.0, -1.0, 0.0).normalize(), DVec3::Y);
+        assert!((r - DVec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-15);
+    }
+}

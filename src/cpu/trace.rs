@@ -1,0 +1,75 @@
+//! Whitted tracing with an explicit stack of pending rays: the CPU port of `shaders/trace.wgsl`.
+//! The GPU has no recursion, so the CPU walks the ray tree the same way, in the same order.
+
+use super::intersect::{closest_hit, surface_at};
+use super::offset::offset_ray_origin;
+use super::shade::{face_forward, reflect, refract, shade_direct, side_of};
+use super::{Ray, RayCounts};
+use crate::scene::Scene;
+use glam::DVec3;
+
+/// A ray waiting to be traced, with the weight its colour is added with.
+#[derive(Debug, Clone, Copy)]
+pub struct RayTask {
+    pub ray: Ray,
+    pub weight: f64,
+    pub depth: u32,
+}
+
+/// The most tasks pending at once: each level of the tree leaves at most one sibling waiting.
+pub fn stack_size(max_depth: u32) -> usize {
+    max_depth as usize + 1
+}
+
+/// Colour seen along `primary`; `stack` is reused storage so that no ray allocates.
+pub fn trace_ray(scene: &Scene, primary: Ray, stack: &mut Vec<RayTask>, counts: &mut RayCounts) -> DVec3 {
+    stack.clear();
+    stack.push(RayTask {
+        ray: primary,
+        weight: 1.0,
+        depth: 0,
+    });
+    let mut color = DVec3::ZERO;
+    while let Some(task) = stack.pop() {
+        let Some(hit) = closest_hit(scene, &task.ray, f64::INFINITY) else {
+            color += task.weight * scene.render.background;
+            continue;
+        };
+        let surface = surface_at(scene, &task.ray, &hit);
+        let m = &scene.materials[scene.instances[hit.instance as usize].material as usize];
+        color += task.weight * shade_direct(scene, &surface, m, task.ray.dir, counts);
+        if task.depth >= scene.render.max_depth {
+            continue;
+        }
+        let d = task.ray.dir;
+        let n = face_forward(surface.shading_normal, d);
+        let mut reflected = m.reflection;
+        if m.transmission > 0.0 {
+            // Entering when the ray meets the outside of the surface; the geometric normal decides.
+            let entering = surface.geometric_normal.dot(d) < 0.0;
+            let eta = if entering { 1.0 / m.ior } else { m.ior };
+            match refract(d, n, eta) {
+                Some(t) => push(stack, &surface.point, surface.geometric_normal, t, task.weight * m.transmission, task.depth, counts),
+                // Total internal reflection: the transmitted share follows the mirror direction.
+                None => reflected += m.transmission,
+            }
+        }
+        if reflected > 0.0 {
+            let r = reflect(d, n);
+            push(stack, &surface.point, surface.geometric_normal, r, task.weight * reflected, task.depth, counts);
+        }
+    }
+    color
+}
+
+fn push(stack: &mut Vec<RayTask>, p: &DVec3, ng: DVec3, dir: DVec3, weight: f64, depth: u32, counts: &mut RayCounts) {
+    counts.secondary += 1;
+    stack.push(RayTask {
+        ray: Ray {
+            origin: offset_ray_origin(*p, side_of(ng, dir)),
+            dir,
+        },
+        weight,
+        depth: depth + 1,
+    });
+}

@@ -1,0 +1,176 @@
+//! The rendered image in linear f32 RGB, and its output files (the same code for every backend).
+
+use anyhow::{bail, Context, Result};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Film {
+    pub width: u32,
+    pub height: u32,
+    /// Row-major, top row first, linear RGB.
+    pub pixels: Vec<[f32; 3]>,
+}
+
+impl Film {
+    pub fn new(width: u32, height: u32) -> Film {
+        Film {
+            width,
+            height,
+            pixels: vec![[0.0; 3]; width as usize * height as usize],
+        }
+    }
+
+    pub fn get(&self, x: u32, y: u32) -> [f32; 3] {
+        self.pixels[(y * self.width + x) as usize]
+    }
+
+    /// Pixels with a NaN or infinite channel: the kernel must never make any.
+    pub fn non_finite_count(&self) -> usize {
+        self.pixels.iter().filter(|p| !p.iter().all(|c| c.is_finite())).count()
+    }
+
+    pub fn to_srgb8(&self) -> Vec<u8> {
+        self.pixels.iter().flatten().map(|&c| srgb8(c)).collect()
+    }
+
+    /// Writes by extension, through a temporary file renamed into place, so that a failure never
+    /// leaves a partial image behind.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let format = OutputFormat::of(path)?;
+        let tmp = temporary_path(path);
+        let result = (|| -> Result<()> {
+            let file = std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+            let mut out = BufWriter::new(file);
+            match format {
+                OutputFormat::Png => {
+                    let img = image::RgbImage::from_raw(self.width, self.height, self.to_srgb8()).expect("buffer size");
+                    img.write_to(&mut out, image::ImageFormat::Png)?;
+                }
+                OutputFormat::Exr => {
+                    let data = self.pixels.iter().flatten().copied().collect();
+                    let img = image::Rgb32FImage::from_raw(self.width, self.height, data).expect("buffer size");
+                    // EXR needs a seekable writer: the BufWriter over a file is one.
+                    img.write_to(&mut out, image::ImageFormat::OpenExr)?;
+                }
+            }
+            out.flush()?;
+            Ok(())
+        })();
+        match result {
+            Ok(()) => std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display())),
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                Err(e.context(format!("cannot write {}", path.display())))
+            }
+        }
+    }
+
+    /// Reads a PNG (sRGB, decoded to linear) or EXR (linear) image.
+    pub fn read(path: &Path) -> Result<Film> {
+        let img = image::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let linear = matches!(OutputFormat::of(path)?, OutputFormat::Exr);
+        let rgb = img.to_rgb32f();
+        let (width, height) = rgb.dimensions();
+        let pixels = rgb
+            .pixels()
+            .map(|p| if linear { p.0 } else { p.0.map(srgb_to_linear) })
+            .collect();
+        Ok(Film { width, height, pixels })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    Png,
+    Exr,
+}
+
+impl OutputFormat {
+    /// Chosen by extension; an unknown one is an error before anything renders.
+    pub fn of(path: &Path) -> Result<OutputFormat> {
+        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+            Some("png") => Ok(OutputFormat::Png),
+            Some("exr") => Ok(OutputFormat::Exr),
+            _ => bail!("{}: unknown output format (use .png or .exr)", path.display()),
+        }
+    }
+}
+
+fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(format!(".{}.tmp", std::process::id()));
+    path.with_file_name(name)
+}
+
+/// The exact piecewise sRGB curve, on [0, 1]-clamped linear values.
+pub fn linear_to_srgb(c: f32) -> f32 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+pub fn srgb_to_linear(s: f32) -> f32 {
+    if s <= 0.040_45 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// 8-bit sRGB, rounded to nearest.
+pub fn srgb8(c: f32) -> u8 {
+    (linear_to_srgb(c) * 255.0 + 0.5) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_end_points_and_knee() {
+        assert_eq!(srgb8(0.0), 0);
+        assert_eq!(srgb8(1.0), 255);
+        assert_eq!(srgb8(2.0), 255);
+        assert_eq!(srgb8(-1.0), 0);
+        assert_eq!(srgb8(f32::NAN), 0);
+        // 18 % grey is sRGB 118 (0.4613 × 255 = 117.6).
+        assert_eq!(srgb8(0.18), 118);
+        assert!((linear_to_srgb(0.003_130_8) - 0.040_45).abs() < 1e-6);
+        for s in [0.01f32, 0.2, 0.5, 0.9] {
+            assert!((linear_to_srgb(srgb_to_linear(s)) - s).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn unknown_extension_is_an_error() {
+        assert!(OutputFormat::of(Path::new("a.jpg")).is_err());
+        assert!(OutputFormat::of(Path::new("a")).is_err());
+        assert_eq!(OutputFormat::of(Path::new("a.EXR")).unwrap(), OutputFormat::Exr);
+    }
+
+    #[test]
+    fn png_and_exr_round_trip() {
+        let dir = std::env::temp_dir().join(format!("traco-film-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut film = Film::new(3, 2);
+        film.pixels[4] = [0.25, 0.5, 2.0];
+        for ext in ["png", "exr"] {
+            let path = dir.join(format!("t.{ext}"));
+            film.write(&path).unwrap();
+            let back = Film::read(&path).unwrap();
+            assert_eq!((back.width, back.height), (3, 2));
+            let p = back.get(1, 1);
+            if ext == "exr" {
+                assert_eq!(p, [0.25, 0.5, 2.0]);
+            } else {
+                assert_eq!(srgb8(p[0]), srgb8(0.25));
+                assert_eq!(p[2], 1.0);
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

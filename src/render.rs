@@ -1,0 +1,70 @@
+//! One entry point for every backend: choose, render, count rays, time.
+
+use crate::cpu::RayCounts;
+use crate::film::Film;
+use crate::scene::Scene;
+use anyhow::Result;
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    Cpu,
+    Gpu,
+    /// A GPU when one exists, else the CPU path.
+    Auto,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct RenderOptions {
+    /// Worker threads of the CPU path (default: one per core).
+    pub threads: Option<usize>,
+    /// Substring of the adapter name to use on the GPU path.
+    pub adapter: Option<String>,
+    pub gpu: crate::gpu::KernelOptions,
+}
+
+pub struct RenderOutput {
+    pub film: Film,
+    pub counts: RayCounts,
+    /// Which backend and device rendered, for the summary line.
+    pub device: String,
+    pub elapsed: Duration,
+}
+
+/// Renders on the CPU path; `progress` is told each finished row.
+pub fn render_cpu(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
+    let start = Instant::now();
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = options.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build()?;
+    let threads = pool.current_num_threads();
+    let (film, counts) = pool.install(|| crate::cpu::render(scene, progress));
+    Ok(RenderOutput {
+        film,
+        counts,
+        device: format!("cpu ({threads} threads)"),
+        elapsed: start.elapsed(),
+    })
+}
+
+/// Renders with the chosen backend; `auto` says on stderr which one it used.
+pub fn render(scene: &Scene, backend: Backend, options: &RenderOptions, progress: &indicatif::ProgressBar) -> Result<RenderOutput> {
+    let rows = scene.render.height as u64;
+    match backend {
+        Backend::Cpu => {
+            progress.set_length(rows);
+            render_cpu(scene, options, &|n| progress.inc(n))
+        }
+        Backend::Gpu => crate::gpu::render(scene, options, progress),
+        Backend::Auto => match crate::gpu::render(scene, options, progress) {
+            Ok(out) => Ok(out),
+            Err(e) => {
+                eprintln!("notice: no usable GPU ({e}); rendering on the CPU path");
+                progress.set_length(rows);
+                render_cpu(scene, options, &|n| progress.inc(n))
+            }
+        },
+    }
+}

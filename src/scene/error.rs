@@ -1,0 +1,81 @@
+//! Scene errors that point at the offending file, line and column.
+
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// A bad scene: always reported as one line, `file:line:column: message`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub file: PathBuf,
+    /// 1-based line and column, when the error has a place in the file.
+    pub location: Option<(usize, usize)>,
+    pub message: String,
+}
+
+impl SceneError {
+    pub fn new(file: &Path, message: impl Into<String>) -> Self {
+        SceneError {
+            file: file.to_path_buf(),
+            location: None,
+            message: message.into(),
+        }
+    }
+
+    /// An error at byte offset `span.start` of `text`.
+    pub fn at(file: &Path, text: &str, span: Range<usize>, message: impl Into<String>) -> Self {
+        SceneError {
+            file: file.to_path_buf(),
+            location: Some(line_column(text, span.start)),
+            message: message.into(),
+        }
+    }
+
+    pub fn line(&self) -> Option<usize> {
+        self.location.map(|(line, _)| line)
+    }
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let message = self.message.replace('\n', " ");
+        match self.location {
+            Some((line, column)) => write!(f, "{}:{line}:{column}: {message}", self.file.display()),
+            None => write!(f, "{}: {message}", self.file.display()),
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// 1-based line and column (in characters) of a byte offset.
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column_are_one_based() {
+        let text = "a = 1\nbb = 2\n";
+        assert_eq!(line_column(text, 0), (1, 1));
+        assert_eq!(line_column(text, 6), (2, 1));
+        assert_eq!(line_column(text, 8), (2, 3));
+        assert_eq!(line_column(text, 999), (3, 1));
+    }
+
+    #[test]
+    fn display_is_one_line() {
+        let e = SceneError::at(Path::new("s.toml"), "x\ny", 2..3, "bad\nthing");
+        assert_eq!(e.to_string(), "s.toml:2:1: bad thing");
+    }
+}

@@ -1,0 +1,506 @@
+//! Reads a scene file, validates every rule of the format, and builds the scene model.
+
+use super::raw::*;
+use super::transform::{self, Transform};
+use super::{
+    check_settings, mesh, Camera, FovAxis, Falloff, Instance, Light, Material, Mesh, RenderSettings, SamplerKind, Scene,
+    SceneError, Shape, MAX_DEPTH, MAX_IMAGE_SIDE, MAX_SAMPLES,
+};
+use glam::DVec3;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
+    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    load_str(&text, path, &base)
+}
+
+/// `file` names the scene in messages; OBJ paths are resolved against `base_dir`.
+pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, SceneError> {
+    let raw: RawScene = toml::from_str(text).map_err(|e| match e.span() {
+        Some(span) => SceneError::at(file, text, span, e.message()),
+        None => SceneError::new(file, e.message()),
+    })?;
+    Loader {
+        file,
+        text,
+        base_dir,
+        warnings: Vec::new(),
+    }
+    .scene(raw)
+}
+
+struct Loader<'a> {
+    file: &'a Path,
+    text: &'a str,
+    base_dir: &'a Path,
+    warnings: Vec<String>,
+}
+
+type R<T> = Result<T, SceneError>;
+
+impl Loader<'_> {
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> R<T> {
+        Err(SceneError::at(self.file, self.text, span, message))
+    }
+
+    fn finite(&self, v: &S<f64>, what: &str) -> R<f64> {
+        if v.get_ref().is_finite() {
+            Ok(*v.get_ref())
+        } else {
+            self.err(v.span(), format!("{what} must be a finite number"))
+        }
+    }
+
+    fn vec3(&self, v: &S<Vec3>, what: &str) -> R<DVec3> {
+        let a = v.get_ref();
+        if a.iter().all(|x| x.is_finite()) {
+            Ok(DVec3::from_array(*a))
+        } else {
+            self.err(v.span(), format!("{what} must be three finite numbers"))
+        }
+    }
+
+    fn opt_vec3(&self, v: &Option<S<Vec3>>, what: &str, default: DVec3) -> R<DVec3> {
+        v.as_ref().map_or(Ok(default), |v| self.vec3(v, what))
+    }
+
+    fn non_negative(&self, v: &Option<S<f64>>, what: &str, default: f64) -> R<f64> {
+        let Some(v) = v else { return Ok(default) };
+        let x = self.finite(v, what)?;
+        if x < 0.0 {
+            return self.err(v.span(), format!("{what} must not be negative"));
+        }
+        Ok(x)
+    }
+
+    fn color(&self, v: &Option<S<Vec3>>, what: &str, default: DVec3) -> R<DVec3> {
+        let c = self.opt_vec3(v, what, default)?;
+        if c.min_element() < 0.0 {
+            return self.err(v.as_ref().unwrap().span(), format!("{what} must not be negative"));
+        }
+        Ok(c)
+    }
+
+    fn int_in(&self, v: &Option<S<i64>>, what: &str, lo: i64, hi: i64, default: u32) -> R<u32> {
+        let Some(v) = v else { return Ok(default) };
+        let x = *v.get_ref();
+        if x < lo || x > hi {
+            return self.err(v.span(), format!("{what} must be in {lo}..={hi}, not {x}"));
+        }
+        Ok(x as u32)
+    }
+
+    fn scene(mut self, raw: RawScene) -> R<Scene> {
+        let render = self.render(raw.render)?;
+        let Some(camera) = raw.camera else {
+            return Err(SceneError::new(self.file, "missing [camera] table"));
+        };
+        let camera = self.camera(&camera)?;
+
+        let mut materials = Vec::new();
+        let mut material_names = Vec::new();
+        let mut material_index = HashMap::new();
+        for (name, m) in &raw.materials {
+            material_index.insert(name.get_ref().clone(), materials.len() as u32);
+            materials.push(self.material(name, m)?);
+            material_names.push(name.get_ref().clone());
+        }
+
+        let lights = raw.lights.iter().map(|l| self.light(l)).collect::<R<Vec<_>>>()?;
+
+        let mut meshes = Vec::new();
+        let mut mesh_index = HashMap::new();
+        for (name, m) in &raw.meshes {
+            mesh_index.insert(name.get_ref().clone(), meshes.len() as u32);
+            meshes.push(self.mesh(name, m)?);
+        }
+
+        let mut instances = Vec::new();
+        let mut default_material = None;
+        for object in &raw.objects {
+            let material = match &object.get_ref().material {
+                Some(name) => match material_index.get(name.get_ref()) {
+                    Some(&i) => i,
+                    None => return self.err(name.span(), format!("unknown material \"{}\"", name.get_ref())),
+                },
+                // Objects without a material get the format's default one, added once.
+                None => *default_material.get_or_insert_with(|| {
+                    materials.push(Material::default());
+                    material_names.push("(default)".to_string());
+                    materials.len() as u32 - 1
+                }),
+            };
+            instances.push(self.object(object, material, &mesh_index, &meshes)?);
+        }
+        Ok(Scene {
+            source: self.file.to_path_buf(),
+            render,
+            camera,
+            materials,
+            material_names,
+            lights,
+            meshes,
+            instances,
+            warnings: self.warnings,
+        })
+    }
+
+    fn render(&self, raw: Option<RawRender>) -> R<RenderSettings> {
+        let d = RenderSettings::default();
+        let Some(r) = raw else { return Ok(d) };
+        let side = MAX_IMAGE_SIDE as i64;
+        let sampler = match &r.sampler {
+            None => d.sampler,
+            Some(s) => match SamplerKind::parse(s.get_ref()) {
+                Some(k) => k,
+                None => {
+                    return self.err(
+                        s.span(),
+                        format!("unknown sampler \"{}\" (expected one of {})", s.get_ref(), SamplerKind::NAMES.join(", ")),
+                    )
+                }
+            },
+        };
+        let settings = RenderSettings {
+            width: self.int_in(&r.width, "width", 1, side, d.width)?,
+            height: self.int_in(&r.height, "height", 1, side, d.height)?,
+            samples: self.int_in(&r.samples, "samples", 1, MAX_SAMPLES as i64, d.samples)?,
+            sampler,
+            max_depth: self.int_in(&r.max_depth, "max_depth", 0, MAX_DEPTH as i64, d.max_depth)?,
+            seed: self.int_in(&r.seed, "seed", 0, u32::MAX as i64, d.seed)?,
+            background: self.color(&r.background, "background", d.background)?,
+            ambient_light: self.color(&r.ambient_light, "ambient_light", d.ambient_light)?,
+        };
+        if let Err(message) = check_settings(&settings) {
+            // Ranges were checked above: what is left is a sample count that is not a square.
+            let span = r.samples.as_ref().map(|s| s.span()).or_else(|| r.sampler.as_ref().map(|s| s.span()));
+            return self.err(span.unwrap_or(0..0), message);
+        }
+        Ok(settings)
+    }
+
+    fn camera(&self, c: &S<RawCamera>) -> R<Camera> {
+        let raw = c.get_ref();
+        let position = self.vec3(&raw.position, "camera position")?;
+        let look_at = self.vec3(&raw.look_at, "camera look_at")?;
+        let up = self.opt_vec3(&raw.up, "camera up", DVec3::Y)?;
+        let forward = look_at - position;
+        if forward.length_squared() == 0.0 || !forward.is_finite() {
+            return self.err(raw.look_at.span(), "camera look_at must differ from position");
+        }
+        let up_span = raw.up.as_ref().map_or(c.span(), |u| u.span());
+        let right = forward.normalize().cross(up.normalize_or_zero());
+        if up.length_squared() == 0.0 || right.length() < 1e-9 || !right.is_finite() {
+            return self.err(up_span, "camera up must not be parallel to the view direction");
+        }
+        let fov = match &raw.fov {
+            None => 60.0,
+            Some(f) => {
+                let v = self.finite(f, "fov")?;
+                if v <= 0.0 || v >= 180.0 {
+                    return self.err(f.span(), "fov must be between 0 and 180 degrees (exclusive)");
+                }
+                v
+            }
+        };
+        let fov_axis = match raw.fov_axis.as_ref() {
+            None => FovAxis::Vertical,
+            Some(a) => match a.get_ref().as_str() {
+                "vertical" => FovAxis::Vertical,
+                "horizontal" => FovAxis::Horizontal,
+                other => {
+                    return self.err(a.span(), format!("unknown fov_axis \"{other}\" (expected vertical or horizontal)"))
+                }
+            },
+        };
+        Ok(Camera {
+            position,
+            look_at,
+            up,
+            fov,
+            fov_axis,
+        })
+    }
+
+    fn material(&mut self, name: &S<String>, m: &S<RawMaterial>) -> R<Material> {
+        let d = Material::default();
+        let raw = m.get_ref();
+        let ior = match &raw.ior {
+            None => d.ior,
+            Some(v) => {
+                let x = self.finite(v, "ior")?;
+                if x <= 0.0 {
+                    return self.err(v.span(), "ior must be positive");
+                }
+                x
+            }
+        };
+        let material = Material {
+            color: self.color(&raw.color, "color", d.color)?,
+            ambient: self.non_negative(&raw.ambient, "ambient", d.ambient)?,
+            diffuse: self.non_negative(&raw.diffuse, "diffuse", d.diffuse)?,
+            specular: self.non_negative(&raw.specular, "specular", d.specular)?,
+            specular_color: self.color(&raw.specular_color, "specular_color", d.specular_color)?,
+            shininess: self.non_negative(&raw.shininess, "shininess", d.shininess)?,
+            reflection: self.non_negative(&raw.reflection, "reflection", d.reflection)?,
+            transmission: self.non_negative(&raw.transmission, "transmission", d.transmission)?,
+            ior,
+        };
+        if material.reflection + material.transmission > 1.0 {
+            self.warnings.push(format!(
+                "material \"{}\": reflection + transmission = {} > 1 adds energy",
+                name.get_ref(),
+                material.reflection + material.transmission
+            ));
+        }
+        Ok(material)
+    }
+
+    fn light(&self, l: &S<RawLight>) -> R<Light> {
+        let raw = l.get_ref();
+        let position = self.vec3(&raw.position, "light position")?;
+        let color = self.color(&raw.color, "light color", DVec3::ONE)?;
+        let intensity = self.non_negative(&raw.intensity, "light intensity", 1.0)?;
+        let falloff = match raw.falloff.as_ref() {
+            None => Falloff::None,
+            Some(f) => match f.get_ref().as_str() {
+                "none" => Falloff::None,
+                "inverse_square" => Falloff::InverseSquare,
+                other => {
+                    return self.err(f.span(), format!("unknown falloff \"{other}\" (expected none or inverse_square)"))
+                }
+            },
+        };
+        Ok(Light {
+            position,
+            emission: color * intensity,
+            falloff,
+        })
+    }
+
+    fn mesh(&mut self, name: &S<String>, m: &S<RawMesh>) -> R<Mesh> {
+        let raw = m.get_ref();
+        let (positions, normals, triangles) = match (&raw.file, &raw.positions, &raw.triangles) {
+            (Some(file), None, None) => {
+                if let Some(n) = &raw.normals {
+                    return self.err(n.span(), "normals come from the OBJ file when `file` is given");
+                }
+                let path: PathBuf = self.base_dir.join(file.get_ref());
+                let data = mesh::read_obj(&path).or_else(|e| self.err(file.span(), e))?;
+                (data.positions, data.normals, data.triangles)
+            }
+            (None, Some(positions), Some(triangles)) => {
+                let p = positions
+                    .get_ref()
+                    .iter()
+                    .map(|p| self.vec3(p, "mesh position"))
+                    .collect::<R<Vec<_>>>()?;
+                let mut t = Vec::with_capacity(triangles.get_ref().len());
+                for tri in triangles.get_ref() {
+                    let idx = tri.get_ref();
+                    if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= p.len()) {
+                        return self.err(
+                            tri.span(),
+                            format!("triangle index {bad} out of range (the mesh has {} positions)", p.len()),
+                        );
+                    }
+                    t.push(idx.map(|i| i as u32));
+                }
+                let n = match &raw.normals {
+                    None => None,
+                    Some(normals) => {
+                        if normals.get_ref().len() != p.len() {
+                            return self.err(
+                                normals.span(),
+                                format!("mesh has {} positions but {} normals", p.len(), normals.get_ref().len()),
+                            );
+                        }
+                        let mut n = Vec::with_capacity(p.len());
+                        for v in normals.get_ref() {
+                            let x = self.vec3(v, "mesh normal")?;
+                            if x.length_squared() == 0.0 {
+                                return self.err(v.span(), "mesh normal must be non-zero");
+                            }
+                            n.push(x);
+                        }
+                        Some(n)
+                    }
+                };
+                (p, n, t)
+            }
+            _ => {
+                return self.err(
+                    m.span(),
+                    format!("mesh \"{}\" needs either `file` or both `positions` and `triangles`", name.get_ref()),
+                )
+            }
+        };
+        let (mesh, dropped) = mesh::build(name.get_ref(), positions, normals, triangles);
+        if dropped > 0 {
+            self.warnings
+                .push(format!("mesh \"{}\": dropped {dropped} zero-area triangle(s)", name.get_ref()));
+        }
+        if mesh.triangles.is_empty() {
+            return self.err(name.span(), format!("mesh \"{}\" has no triangle of non-zero area", name.get_ref()));
+        }
+        Ok(mesh)
+    }
+
+    fn object(&self, o: &S<RawObject>, material: u32, mesh_index: &HashMap<String, u32>, meshes: &[Mesh]) -> R<Instance> {
+        let raw = o.get_ref();
+        let kind = raw.kind.get_ref().as_str();
+        let allowed: &[&str] = match kind {
+            "sphere" => &["center", "radius"],
+            "box" => &["min", "max"],
+            "plane" => &["point", "normal"],
+            "mesh" => &["mesh"],
+            other => {
+                return self.err(
+                    raw.kind.span(),
+                    format!("unknown object type \"{other}\" (expected sphere, box, plane or mesh)"),
+                )
+            }
+        };
+        let present = [
+            ("center", raw.center.as_ref().map(|v| v.span())),
+            ("radius", raw.radius.as_ref().map(|v| v.span())),
+            ("min", raw.min.as_ref().map(|v| v.span())),
+            ("max", raw.max.as_ref().map(|v| v.span())),
+            ("point", raw.point.as_ref().map(|v| v.span())),
+            ("normal", raw.normal.as_ref().map(|v| v.span())),
+            ("mesh", raw.mesh.as_ref().map(|v| v.span())),
+        ];
+        for (key, span) in &present {
+            if let Some(span) = span {
+                if !allowed.contains(key) {
+                    return self.err(span.clone(), format!("key `{key}` does not belong to a {kind}"));
+                }
+            }
+        }
+        let missing = |key: &str| self.err(o.span(), format!("{kind} needs `{key}`"));
+        let shape = match kind {
+            "sphere" => {
+                let center = match &raw.center {
+                    Some(c) => self.vec3(c, "center")?,
+                    None => return missing("center"),
+                };
+                let Some(r) = &raw.radius else { return missing("radius") };
+                let radius = self.finite(r, "radius")?;
+                if radius <= 0.0 {
+                    return self.err(r.span(), "radius must be positive");
+                }
+                Shape::Sphere { center, radius }
+            }
+            "box" => {
+                let (Some(lo), Some(hi)) = (&raw.min, &raw.max) else {
+                    return missing(if raw.min.is_none() { "min" } else { "max" });
+                };
+                let (min, max) = (self.vec3(lo, "min")?, self.vec3(hi, "max")?);
+                if !min.cmplt(max).all() {
+                    return self.err(lo.span(), "box min must be less than max on every axis");
+                }
+                Shape::Box { min, max }
+            }
+            "plane" => {
+                let (Some(p), Some(n)) = (&raw.point, &raw.normal) else {
+                    return missing(if raw.point.is_none() { "point" } else { "normal" });
+                };
+                let point = self.vec3(p, "point")?;
+                let normal = self.vec3(n, "normal")?;
+                if normal.length_squared() == 0.0 || !normal.length_squared().is_finite() {
+                    return self.err(n.span(), "plane normal must be non-zero");
+                }
+                Shape::Plane {
+                    point,
+                    normal: normal.normalize(),
+                }
+            }
+            _ => {
+                let Some(name) = &raw.mesh else { return missing("mesh") };
+                match mesh_index.get(name.get_ref()) {
+                    Some(&i) => {
+                        debug_assert!((i as usize) < meshes.len());
+                        Shape::Mesh { mesh: i }
+                    }
+                    None => return self.err(name.span(), format!("unknown mesh \"{}\"", name.get_ref())),
+                }
+            }
+        };
+        let transform = self.transform(&raw.transform)?;
+        Ok(Instance {
+            shape,
+            material,
+            transform,
+        })
+    }
+
+    fn transform(&self, steps: &[S<RawTransformStep>]) -> R<Transform> {
+        let mut t = Transform::IDENTITY;
+        for step in steps {
+            let s = step.get_ref();
+            let count = [
+                s.translate.is_some(),
+                s.scale.is_some(),
+                s.rotate_x.is_some(),
+                s.rotate_y.is_some(),
+                s.rotate_z.is_some(),
+                s.rotate.is_some(),
+                s.matrix.is_some(),
+            ]
+            .iter()
+            .filter(|&&b| b)
+            .count();
+            if count != 1 {
+                return self.err(step.span(), "each transform step must have exactly one key");
+            }
+            let affine = if let Some(v) = &s.translate {
+                transform::translate(self.vec3(v, "translate")?)
+            } else if let Some(v) = &s.scale {
+                let k = match v.get_ref() {
+                    RawScale::Uniform(k) => DVec3::splat(*k),
+                    RawScale::PerAxis(k) => DVec3::from_array(*k),
+                };
+                if !k.is_finite() {
+                    return self.err(v.span(), "scale must be finite");
+                }
+                transform::scale(k)
+            } else if let Some(r) = s.rotate_x.as_ref().or(s.rotate_y.as_ref()).or(s.rotate_z.as_ref()) {
+                let axis = if s.rotate_x.is_some() {
+                    DVec3::X
+                } else if s.rotate_y.is_some() {
+                    DVec3::Y
+                } else {
+                    DVec3::Z
+                };
+                transform::rotate(axis, self.finite(r, "rotation angle")?)
+            } else if let Some(r) = &s.rotate {
+                let RawRotate { axis, degrees } = r.get_ref();
+                let axis = DVec3::from_array(*axis);
+                if !axis.is_finite() || !degrees.is_finite() {
+                    return self.err(r.span(), "rotate axis and degrees must be finite");
+                }
+                if axis.length_squared() == 0.0 || !axis.length_squared().is_finite() {
+                    return self.err(r.span(), "rotate axis must be non-zero");
+                }
+                transform::rotate(axis, *degrees)
+            } else {
+                let m = s.matrix.as_ref().expect("exactly one key is present");
+                let rows = m.get_ref();
+                if !rows.iter().flatten().all(|x| x.is_finite()) {
+                    return self.err(m.span(), "matrix must hold finite numbers");
+                }
+                if rows[3] != [0.0, 0.0, 0.0, 1.0] {
+                    return self.err(m.span(), "matrix must be affine: its last row must be [0, 0, 0, 1]");
+                }
+                transform::matrix(*rows)
+            };
+            t = match t.then(affine) {
+                Some(t) => t,
+                None => return self.err(step.span(), "transform is not invertible"),
+            };
+        }
+        Ok(t)
+    }
+}

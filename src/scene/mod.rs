@@ -1,0 +1,265 @@
+//! The validated scene model: the one description that both the CPU tracer and the GPU packer read.
+//!
+//! Everything here has passed validation (see `load`), so the renderers never check input.
+
+mod error;
+mod features;
+mod load;
+mod mesh;
+mod raw;
+mod transform;
+
+pub use error::{line_column, SceneError};
+pub use features::Features;
+pub use load::{load_file, load_str};
+pub use transform::Transform;
+
+use glam::DVec3;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file the scene came from, for messages.
+    pub source: PathBuf,
+    pub render: RenderSettings,
+    pub camera: Camera,
+    pub materials: Vec<Material>,
+    pub material_names: Vec<String>,
+    pub lights: Vec<Light>,
+    pub meshes: Vec<Mesh>,
+    pub instances: Vec<Instance>,
+    /// Non-fatal findings of validation (dropped triangles, energy-adding materials).
+    pub warnings: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub sampler: SamplerKind,
+    pub max_depth: u32,
+    pub seed: u32,
+    pub background: DVec3,
+    pub ambient_light: DVec3,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 640,
+            height: 480,
+            samples: 1,
+            sampler: SamplerKind::Uniform,
+            max_depth: 5,
+            seed: 0,
+            background: DVec3::ZERO,
+            ambient_light: DVec3::ZERO,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SamplerKind {
+    Uniform,
+    Stratified,
+    Grid,
+}
+
+impl SamplerKind {
+    pub const NAMES: [&'static str; 3] = ["uniform", "stratified", "grid"];
+
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "uniform" => Some(SamplerKind::Uniform),
+            "stratified" => Some(SamplerKind::Stratified),
+            "grid" => Some(SamplerKind::Grid),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// Stratified and grid sampling lay samples on a k×k grid.
+    pub fn needs_square(self) -> bool {
+        !matches!(self, SamplerKind::Uniform)
+    }
+}
+
+/// Checks settings that overrides can change after loading: the same rules as the file's.
+pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
+    if !(1..=MAX_IMAGE_SIDE).contains(&render.width) || !(1..=MAX_IMAGE_SIDE).contains(&render.height) {
+        return Err(format!("width and height must be in 1..={MAX_IMAGE_SIDE}"));
+    }
+    if render.samples == 0 || render.samples > MAX_SAMPLES {
+        return Err(format!("samples must be in 1..={MAX_SAMPLES}"));
+    }
+    if render.sampler.needs_square() && grid_side(render.samples).is_none() {
+        return Err(format!(
+            "sampler \"{}\" needs a perfect square number of samples, not {}",
+            render.sampler.name(),
+            render.samples
+        ));
+    }
+    if render.max_depth > MAX_DEPTH {
+        return Err(format!("max_depth must be at most {MAX_DEPTH}"));
+    }
+    Ok(())
+}
+
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+/// 256×256: enough for any reference image, and it keeps sample indices far from overflow.
+pub const MAX_SAMPLES: u32 = 65536;
+pub const MAX_DEPTH: u32 = 64;
+
+/// k when `samples` = k², else None.
+pub fn grid_side(samples: u32) -> Option<u32> {
+    let k = (samples as f64).sqrt().round() as u32;
+    (k * k == samples).then_some(k)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FovAxis {
+    Vertical,
+    Horizontal,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    pub position: DVec3,
+    pub look_at: DVec3,
+    pub up: DVec3,
+    /// Full field of view in degrees, along `fov_axis`.
+    pub fov: f64,
+    pub fov_axis: FovAxis,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    pub color: DVec3,
+    pub ambient: f64,
+    pub diffuse: f64,
+    pub specular: f64,
+    pub specular_color: DVec3,
+    pub shininess: f64,
+    pub reflection: f64,
+    pub transmission: f64,
+    pub ior: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            color: DVec3::ONE,
+            ambient: 0.0,
+            diffuse: 1.0,
+            specular: 0.0,
+            specular_color: DVec3::ONE,
+            shininess: 32.0,
+            reflection: 0.0,
+            transmission: 0.0,
+            ior: 1.5,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Falloff {
+    None,
+    InverseSquare,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    pub position: DVec3,
+    /// `color × intensity`: the E of the shading contract before falloff.
+    pub emission: DVec3,
+    pub falloff: Falloff,
+}
+
+/// A triangle mesh in its own object space, stored once however often it is instanced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mesh {
+    pub name: String,
+    pub positions: Vec<DVec3>,
+    /// Per-vertex normals for smooth shading, parallel to `positions`.
+    pub normals: Option<Vec<DVec3>>,
+    pub triangles: Vec<[u32; 3]>,
+    pub bounds: Aabb,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aabb {
+    pub min: DVec3,
+    pub max: DVec3,
+}
+
+impl Aabb {
+    pub fn of_points(points: impl IntoIterator<Item = DVec3>) -> Aabb {
+        points.into_iter().fold(
+            Aabb {
+                min: DVec3::INFINITY,
+                max: DVec3::NEG_INFINITY,
+            },
+            |b, p| Aabb {
+                min: b.min.min(p),
+                max: b.max.max(p),
+            },
+        )
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    Sphere { center: DVec3, radius: f64 },
+    Box { min: DVec3, max: DVec3 },
+    Plane { point: DVec3, normal: DVec3 },
+    Mesh { mesh: u32 },
+}
+
+impl Shape {
+    pub fn kind(&self) -> ShapeKind {
+        match self {
+            Shape::Sphere { .. } => ShapeKind::Sphere,
+            Shape::Box { .. } => ShapeKind::Box,
+            Shape::Plane { .. } => ShapeKind::Plane,
+            Shape::Mesh { .. } => ShapeKind::Mesh,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ShapeKind {
+    Sphere = 0,
+    Box = 1,
+    Plane = 2,
+    Mesh = 3,
+}
+
+impl ShapeKind {
+    pub const ALL: [ShapeKind; 4] = [ShapeKind::Sphere, ShapeKind::Box, ShapeKind::Plane, ShapeKind::Mesh];
+
+    pub fn name(self) -> &'static str {
+        ["sphere", "box", "plane", "mesh"][self as usize]
+    }
+}
+
+/// One object of the scene: a shape placed by its modeling transform, with a material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Instance {
+    pub shape: Shape,
+    pub material: u32,
+    pub transform: Transform,
+}
+
+impl Scene {
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.triangles.len()).sum()
+    }
+
+    pub fn features(&self) -> Features {
+        Features::of(self)
+    }
+}

@@ -1,0 +1,114 @@
+//! Modeling transforms: object space to world space and back.
+
+use glam::{DAffine3, DMat3, DVec3};
+
+/// An invertible affine placement of an object, with both directions precomputed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    pub object_to_world: DAffine3,
+    pub world_to_object: DAffine3,
+}
+
+impl Transform {
+    pub const IDENTITY: Transform = Transform {
+        object_to_world: DAffine3::IDENTITY,
+        world_to_object: DAffine3::IDENTITY,
+    };
+
+    /// None when the matrix is singular, near-singular or not finite.
+    pub fn new(object_to_world: DAffine3) -> Option<Transform> {
+        let m = object_to_world.matrix3;
+        let det = m.determinant();
+        // Relative to the size of the rows, so that uniform scale alone never trips it.
+        let scale = m.row(0).length() * m.row(1).length() * m.row(2).length();
+        if !det.is_finite() || !scale.is_finite() || det.abs() <= 1e-12 * scale {
+            return None;
+        }
+        let world_to_object = object_to_world.inverse();
+        world_to_object
+            .is_finite()
+            .then_some(Transform {
+                object_to_world,
+                world_to_object,
+            })
+    }
+
+    /// Applies `step` after the transforms already in `self`.
+    pub fn then(self, step: DAffine3) -> Option<Transform> {
+        Transform::new(step * self.object_to_world)
+    }
+
+    /// Normals go through the inverse transpose; the result is not normalised.
+    pub fn normal_to_world(&self, n: DVec3) -> DVec3 {
+        self.world_to_object.matrix3.transpose() * n
+    }
+
+    pub fn normal_matrix(&self) -> DMat3 {
+        self.world_to_object.matrix3.transpose()
+    }
+}
+
+/// The elementary steps of a `transform = [...]` list.
+pub fn translate(v: DVec3) -> DAffine3 {
+    DAffine3::from_translation(v)
+}
+
+pub fn scale(v: DVec3) -> DAffine3 {
+    DAffine3::from_scale(v)
+}
+
+/// Right-handed: counter-clockwise looking down the axis towards the origin.
+pub fn rotate(axis: DVec3, degrees: f64) -> DAffine3 {
+    DAffine3::from_axis_angle(axis.normalize(), degrees.to_radians())
+}
+
+/// `rows` is row-major; the last row must already have been checked to be 0 0 0 1.
+pub fn matrix(rows: [[f64; 4]; 4]) -> DAffine3 {
+    DAffine3::from_cols_array(&[
+        rows[0][0], rows[1][0], rows[2][0], //
+        rows[0][1], rows[1][1], rows[2][1], //
+        rows[0][2], rows[1][2], rows[2][2], //
+        rows[0][3], rows[1][3], rows[2][3],
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_is_right_handed() {
+        // A quarter turn about +z takes +x to +y.
+        let r = rotate(DVec3::Z, 90.0);
+        assert!((r.transform_vector3(DVec3::X) - DVec3::Y).length() < 1e-15);
+    }
+
+    #[test]
+    fn steps_apply_first_to_last() {
+        let t = Transform::IDENTITY
+            .then(scale(DVec3::splat(2.0)))
+            .and_then(|t| t.then(translate(DVec3::X)))
+            .unwrap();
+        assert_eq!(t.object_to_world.transform_point3(DVec3::ONE), DVec3::new(3.0, 2.0, 2.0));
+    }
+
+    #[test]
+    fn row_major_matrix_translation_is_last_column() {
+        let m = matrix([[1.0, 0.0, 0.0, 5.0], [0.0, 1.0, 0.0, 6.0], [0.0, 0.0, 1.0, 7.0], [0.0, 0.0, 0.0, 1.0]]);
+        assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(5.0, 6.0, 7.0));
+    }
+
+    #[test]
+    fn singular_is_rejected() {
+        assert!(Transform::new(scale(DVec3::new(1.0, 0.0, 1.0))).is_none());
+        assert!(Transform::new(scale(DVec3::splat(1e-30))).is_some());
+    }
+
+    #[test]
+    fn normals_stay_perpendicular_under_nonuniform_scale() {
+        let t = Transform::new(scale(DVec3::new(4.0, 1.0, 1.0))).unwrap();
+        let tangent = t.object_to_world.transform_vector3(DVec3::new(1.0, -1.0, 0.0));
+        let normal = t.normal_to_world(DVec3::new(1.0, 1.0, 0.0));
+        assert!(tangent.dot(normal).abs() < 1e-15);
+    }
+}
