@@ -20,7 +20,6 @@ pub struct RenderOptions {
     pub threads: Option<usize>,
     /// Substring of the adapter name to use on the GPU path.
     pub adapter: Option<String>,
-    pub gpu: crate::gpu::KernelOptions,
 }
 
 pub struct RenderOutput {
@@ -29,6 +28,9 @@ pub struct RenderOutput {
     /// Which backend and device rendered, for the summary line.
     pub device: String,
     pub elapsed: Duration,
+    /// Until the first rows (CPU) or the first tile (GPU) were done: on the GPU this includes
+    /// opening the device and the driver's shader compile.
+    pub first_pixel: Duration,
 }
 
 /// Renders on the CPU path; `progress` is told each finished row.
@@ -40,21 +42,28 @@ pub fn render_cpu(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(u64
     }
     let pool = builder.build()?;
     let threads = pool.current_num_threads();
-    let (film, counts) = pool.install(|| crate::cpu::render(scene, progress));
+    let first = std::sync::OnceLock::new();
+    let report = |n: u64| {
+        first.get_or_init(|| start.elapsed());
+        progress(n)
+    };
+    let (film, counts) = pool.install(|| crate::cpu::render(scene, &report));
     Ok(RenderOutput {
         film,
         counts,
         device: format!("cpu ({threads} threads)"),
         elapsed: start.elapsed(),
+        first_pixel: first.get().copied().unwrap_or_default(),
     })
 }
 
 /// Renders with the chosen backend; `auto` says on stderr which one it used.
 pub fn render(scene: &Scene, backend: Backend, options: &RenderOptions, progress: &indicatif::ProgressBar) -> Result<RenderOutput> {
-    let rows = scene.render.height as u64;
+    let r = &scene.render;
+    let work = r.width as u64 * r.height as u64 * r.samples as u64;
     match backend {
         Backend::Cpu => {
-            progress.set_length(rows);
+            progress.set_length(work);
             render_cpu(scene, options, &|n| progress.inc(n))
         }
         Backend::Gpu => crate::gpu::render(scene, options, progress),
@@ -62,7 +71,7 @@ pub fn render(scene: &Scene, backend: Backend, options: &RenderOptions, progress
             Ok(out) => Ok(out),
             Err(e) => {
                 eprintln!("notice: no usable GPU ({e}); rendering on the CPU path");
-                progress.set_length(rows);
+                progress.set_length(work);
                 render_cpu(scene, options, &|n| progress.inc(n))
             }
         },

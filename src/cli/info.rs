@@ -1,6 +1,18 @@
-//! `traco info`: the adapters wgpu can see.
+//! `traco info`: every adapter wgpu can see, and which one `--backend gpu` would pick.
+
 use super::Failure;
+use crate::gpu::device;
 
 pub fn run() -> Result<(), Failure> {
-    Err(Failure::Other(anyhow::anyhow!("not built yet")))
+    let adapters = device::adapters();
+    if adapters.is_empty() {
+        println!("{}", device::NO_ADAPTER_HINT);
+        return Ok(());
+    }
+    for a in &adapters {
+        println!("{}", device::describe(a));
+    }
+    let best = device::select_adapter(None)?;
+    println!("--backend gpu uses: {}", best.get_info().name);
+    Ok(())
 }

@@ -73,6 +73,10 @@ impl From<anyhow::Error> for Failure {
 }
 
 pub fn main() -> ExitCode {
+    // Mesa's Wayland probe prints an error per adapter when this is unset; any directory quiets it.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {

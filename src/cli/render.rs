@@ -74,7 +74,7 @@ fn summary_line(scene: &Scene, out: &RenderOutput, path: &std::path::Path) -> St
     let c = &out.counts;
     let secs = out.elapsed.as_secs_f64();
     format!(
-        "{}: {}x{}, {} spp ({}), {}, {:.3} s, rays {} camera + {} shadow + {} secondary = {:.2} M/s",
+        "{}: {}x{}, {} spp ({}), {}, {:.3} s (first pixel {:.3} s), rays {} camera + {} shadow + {} secondary = {:.2} M/s",
         PathBuf::from(path).display(),
         r.width,
         r.height,
@@ -82,6 +82,7 @@ fn summary_line(scene: &Scene, out: &RenderOutput, path: &std::path::Path) -> St
         r.sampler.name(),
         out.device,
         secs,
+        out.first_pixel.as_secs_f64(),
         c.camera,
         c.shadow,
         c.secondary,

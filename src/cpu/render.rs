@@ -37,7 +37,7 @@ fn pixel(
     sum / samples as f64
 }
 
-/// Renders every pixel on the current rayon pool; `progress` is told how many rows finished.
+/// Renders every pixel on the current rayon pool; `progress` is told each finished row's pixel samples.
 pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
     let (w, h) = (scene.render.width, scene.render.height);
     let frame = CameraFrame::new(&scene.camera, w, h);
@@ -53,7 +53,7 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
                 *out = c.as_vec3().to_array();
             }
             total.lock().unwrap().add(&counts);
-            progress(1);
+            progress(w as u64 * scene.render.samples as u64);
         },
     );
     (film, total.into_inner().unwrap())

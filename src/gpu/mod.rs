@@ -1,11 +1,11 @@
-//! The GPU path (being assembled).
-use crate::render::RenderOutput;
-use crate::scene::Scene;
-use anyhow::{bail, Result};
+//! The GPU path: the scene packed into storage buffers and traced by the WGSL kernel in `shaders/`.
 
-#[derive(Debug, Clone, Default)]
-pub struct KernelOptions {}
+pub mod device;
+pub mod kernel;
+pub mod layout;
+pub mod pack;
+pub mod probe;
+pub mod render;
 
-pub fn render(_scene: &Scene, _options: &crate::render::RenderOptions, _progress: &indicatif::ProgressBar) -> Result<RenderOutput> {
-    bail!("the GPU backend is not built yet")
-}
+pub use device::Gpu;
+pub use render::render;

@@ -1,0 +1,356 @@
+// Ray/shape intersection in object space: ported to the CPU as src/cpu/intersect.rs.
+// Rays enter object space unnormalised, so t means the same point in both spaces.
+
+// 1 + 2γ(3) for f32 (Ize 2013): far slab distances grow by this so round-off never loses a hit.
+const FAR_FACTOR: f32 = 1.0000003576;
+// WGSL has no infinity literal.
+const T_MAX: f32 = 3.0e38;
+
+struct Roots {
+    near: f32,
+    far: f32,
+    hit: bool,
+}
+
+fn sphere_roots(o: vec3<f32>, d: vec3<f32>, center: vec3<f32>, radius: f32) -> Roots {
+    let f = o - center;
+    let a = dot(d, d);
+    let b = dot(f, d);
+    let c = dot(f, f) - radius * radius;
+    let l = f - (b / a) * d;
+    let disc = a * (radius * radius - dot(l, l));
+    if disc < 0.0 {
+        return Roots(0.0, 0.0, false);
+    }
+    let s = sqrt(disc);
+    let q = -(b + select(-s, s, b >= 0.0));
+    if q == 0.0 {
+        return Roots(0.0, 0.0, false);
+    }
+    let t0 = c / q;
+    let t1 = q / a;
+    return Roots(min(t0, t1), max(t0, t1), true);
+}
+
+fn box_slab(o: vec3<f32>, d: vec3<f32>, bmin: vec3<f32>, bmax: vec3<f32>, far_factor: f32) -> Roots {
+    var near = -T_MAX;
+    var far = T_MAX;
+    for (var axis = 0u; axis < 3u; axis++) {
+        if d[axis] == 0.0 {
+            if o[axis] < bmin[axis] || o[axis] > bmax[axis] {
+                return Roots(0.0, 0.0, false);
+            }
+            continue;
+        }
+        let t0 = (bmin[axis] - o[axis]) / d[axis];
+        let t1 = (bmax[axis] - o[axis]) / d[axis];
+        near = max(near, min(t0, t1));
+        far = min(far, max(t0, t1) * far_factor);
+    }
+    return Roots(near, far, near <= far);
+}
+
+fn plane_t(o: vec3<f32>, d: vec3<f32>, point: vec3<f32>, normal: vec3<f32>) -> Roots {
+    let denom = dot(d, normal);
+    if denom == 0.0 {
+        return Roots(0.0, 0.0, false);
+    }
+    let t = dot(point - o, normal) / denom;
+    return Roots(t, t, true);
+}
+
+struct Shear {
+    kx: u32,
+    ky: u32,
+    kz: u32,
+    s: vec3<f32>,
+}
+
+fn ray_shear(d: vec3<f32>) -> Shear {
+    let kz = max_axis(abs(d));
+    var kx = (kz + 1u) % 3u;
+    var ky = (kx + 1u) % 3u;
+    if d[kz] < 0.0 {
+        let swap = kx;
+        kx = ky;
+        ky = swap;
+    }
+    return Shear(kx, ky, kz, vec3<f32>(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]));
+}
+
+struct TriangleHit {
+    t: f32,
+    b1: f32,
+    b2: f32,
+    hit: bool,
+}
+
+fn triangle_watertight(o: vec3<f32>, sh: Shear, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>) -> TriangleHit {
+    let a = v0 - o;
+    let b = v1 - o;
+    let c = v2 - o;
+    let ax = a[sh.kx] - sh.s.x * a[sh.kz];
+    let ay = a[sh.ky] - sh.s.y * a[sh.kz];
+    let bx = b[sh.kx] - sh.s.x * b[sh.kz];
+    let by = b[sh.ky] - sh.s.y * b[sh.kz];
+    let cx = c[sh.kx] - sh.s.x * c[sh.kz];
+    let cy = c[sh.ky] - sh.s.y * c[sh.kz];
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    let miss = TriangleHit(0.0, 0.0, 0.0, false);
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return miss;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return miss;
+    }
+    let t = (u * sh.s.z * a[sh.kz] + v * sh.s.z * b[sh.kz] + w * sh.s.z * c[sh.kz]) / det;
+    return TriangleHit(t, v / det, w / det, true);
+}
+
+struct HitRecord {
+    t: f32,
+    instance: u32,
+    primitive: u32,
+    b1: f32,
+    b2: f32,
+    hit: bool,
+}
+
+fn transform_point(m: array<vec4<f32>, 3>, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(m[0].xyz, p) + m[0].w, dot(m[1].xyz, p) + m[1].w, dot(m[2].xyz, p) + m[2].w);
+}
+
+fn transform_vector(m: array<vec4<f32>, 3>, v: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(m[0].xyz, v), dot(m[1].xyz, v), dot(m[2].xyz, v));
+}
+
+fn object_ray(i: u32, ray: Ray) -> Ray {
+    let m = instances[i].world_to_object;
+    return Ray(transform_point(m, ray.origin), transform_vector(m, ray.dir));
+}
+
+// One loop per shape kind (the host sorts instances by kind), so no lane ever branches on it.
+fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
+    var best = HitRecord(t_max, 0u, 0u, 0.0, 0.0, false);
+    let k = params.kind_start;
+    for (var i = k.x; i < k.y; i++) {
+        let local = object_ray(i, ray);
+        let g = geometry[instances[i].shape];
+        take_nearest(&best, sphere_roots(local.origin, local.dir, g.xyz, g.w), i);
+    }
+    for (var i = k.y; i < k.z; i++) {
+        let local = object_ray(i, ray);
+        let shape = instances[i].shape;
+        take_nearest(&best, box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0), i);
+    }
+    for (var i = k.z; i < k.w; i++) {
+        let local = object_ray(i, ray);
+        let shape = instances[i].shape;
+        take_nearest(&best, plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz), i);
+    }
+    for (var i = k.w; i < params.instance_count; i++) {
+        let hit = intersect_mesh(i, ray, best.t);
+        if hit.hit {
+            best = hit;
+        }
+    }
+    return best;
+}
+
+fn take_nearest(best: ptr<function, HitRecord>, r: Roots, i: u32) {
+    let t = select(r.far, r.near, r.near > 0.0);
+    if r.hit && t > 0.0 && t < (*best).t {
+        *best = HitRecord(t, i, 0u, 0.0, 0.0, true);
+    }
+}
+
+fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
+    let local = object_ray(i, ray);
+    let o = local.origin;
+    let d = local.dir;
+    var best = HitRecord(t_max, i, 0u, 0.0, 0.0, false);
+    let mesh = meshes[instances[i].shape];
+    if !bounds_hit(o, d, mesh, t_max) {
+        return best;
+    }
+    let sh = ray_shear(d);
+    for (var k = 0u; k < mesh.triangle_count; k++) {
+        let tri = triangles[mesh.first_triangle + k];
+        let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+        if h.hit && h.t > 0.0 && h.t < best.t {
+            best = HitRecord(h.t, i, k, h.b1, h.b2, true);
+        }
+    }
+    return best;
+}
+
+fn bounds_hit(o: vec3<f32>, d: vec3<f32>, mesh: Mesh, t_max: f32) -> bool {
+    let r = box_slab(o, d, mesh.bounds_min, mesh.bounds_max, FAR_FACTOR);
+    return r.hit && r.far > 0.0 && r.near < t_max;
+}
+
+fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
+    let ray = Ray(origin, target_point - origin);
+    var s = 1.0;
+    let k = params.kind_start;
+    for (var i = k.x; i < k.y; i++) {
+        let local = object_ray(i, ray);
+        let g = geometry[instances[i].shape];
+        let r = sphere_roots(local.origin, local.dir, g.xyz, g.w);
+        s *= crossing_factor(r, i);
+        if s == 0.0 {
+            return 0.0;
+        }
+    }
+    for (var i = k.y; i < k.z; i++) {
+        let local = object_ray(i, ray);
+        let shape = instances[i].shape;
+        let r = box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0);
+        s *= crossing_factor(r, i);
+        if s == 0.0 {
+            return 0.0;
+        }
+    }
+    for (var i = k.z; i < k.w; i++) {
+        let local = object_ray(i, ray);
+        let shape = instances[i].shape;
+        var r = plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz);
+        r.far = -1.0;
+        s *= crossing_factor(r, i);
+        if s == 0.0 {
+            return 0.0;
+        }
+    }
+    for (var i = k.w; i < params.instance_count; i++) {
+        let local = object_ray(i, ray);
+        let o = local.origin;
+        let d = local.dir;
+        let mesh = meshes[instances[i].shape];
+        if !bounds_hit(o, d, mesh, 1.0) {
+            continue;
+        }
+        let kt = materials[instances[i].material].transmission;
+        let sh = ray_shear(d);
+        for (var t = 0u; t < mesh.triangle_count; t++) {
+            let tri = triangles[mesh.first_triangle + t];
+            let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+            if h.hit && inside_segment(h.t) {
+                // Any-hit: an opaque crossing ends the search.
+                s *= kt;
+                if s == 0.0 {
+                    return 0.0;
+                }
+            }
+        }
+    }
+    return s;
+}
+
+// The transmission of instance i raised to the number of its crossings inside the segment.
+fn crossing_factor(r: Roots, i: u32) -> f32 {
+    if !r.hit {
+        return 1.0;
+    }
+    let kt = materials[instances[i].material].transmission;
+    return select(1.0, kt, inside_segment(r.near)) * select(1.0, kt, inside_segment(r.far));
+}
+
+fn inside_segment(t: f32) -> bool {
+    return t > 0.0 && t < 1.0;
+}
+
+struct Surface {
+    point: vec3<f32>,
+    geometric_normal: vec3<f32>,
+    shading_normal: vec3<f32>,
+}
+
+fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
+    let i = hit.instance;
+    let local = object_ray(i, ray);
+    var p = local.origin + hit.t * local.dir;
+    let kind = instances[i].kind;
+    let shape = instances[i].shape;
+    var ng: vec3<f32>;
+    var ns: vec3<f32>;
+    // The point is rebuilt from the surface itself: o + t·d errs relative to the ray origin.
+    if kind == KIND_MESH {
+        let mesh = meshes[shape];
+        let tri = triangles[mesh.first_triangle + hit.primitive];
+        let v0 = geometry[tri.x].xyz;
+        let v1 = geometry[tri.y].xyz;
+        let v2 = geometry[tri.z].xyz;
+        let b0 = 1.0 - hit.b1 - hit.b2;
+        ng = cross(v1 - v0, v2 - v0);
+        ns = ng;
+        if mesh.smooth_normals != 0u {
+            let off = mesh.normal_offset;
+            ns = b0 * geometry[tri.x + off].xyz + hit.b1 * geometry[tri.y + off].xyz + hit.b2 * geometry[tri.z + off].xyz;
+        }
+        p = b0 * v0 + hit.b1 * v1 + hit.b2 * v2;
+    } else {
+        let g0 = geometry[shape];
+        let g1 = geometry[shape + 1u];
+        if kind == KIND_SPHERE {
+            let r = p - g0.xyz;
+            ng = r;
+            ns = r;
+            let len = length(r);
+            if len > 0.0 {
+                p = g0.xyz + r * (g0.w / len);
+            }
+        } else if kind == KIND_BOX {
+            let n = box_normal(p, g0.xyz, g1.xyz);
+            let axis = max_axis(abs(n));
+            p[axis] = select(g0[axis], g1[axis], n[axis] > 0.0);
+            ng = n;
+            ns = n;
+        } else {
+            p = p - dot(p - g0.xyz, g1.xyz) * g1.xyz;
+            ng = g1.xyz;
+            ns = g1.xyz;
+        }
+    }
+    let geometric_normal = safe_normalize(normal_to_world(i, ng));
+    var shading_normal = safe_normalize(normal_to_world(i, ns));
+    if all(shading_normal == vec3<f32>(0.0)) {
+        shading_normal = geometric_normal;
+    }
+    return Surface(transform_point(instances[i].object_to_world, p), geometric_normal, shading_normal);
+}
+
+// Through the inverse transpose: the transpose of world_to_object's linear part.
+fn normal_to_world(i: u32, n: vec3<f32>) -> vec3<f32> {
+    let m = instances[i].world_to_object;
+    return n.x * m[0].xyz + n.y * m[1].xyz + n.z * m[2].xyz;
+}
+
+// Zero stays zero (normalize would make NaN); tiny vectors are rescaled first so dot() cannot underflow.
+fn safe_normalize(v: vec3<f32>) -> vec3<f32> {
+    let m = max(abs(v.x), max(abs(v.y), abs(v.z)));
+    if m == 0.0 {
+        return vec3<f32>(0.0);
+    }
+    return normalize(v / m);
+}
+
+fn max_axis(v: vec3<f32>) -> u32 {
+    if v.x >= v.y && v.x >= v.z {
+        return 0u;
+    }
+    if v.y >= v.z {
+        return 1u;
+    }
+    return 2u;
+}
+
+fn box_normal(p: vec3<f32>, bmin: vec3<f32>, bmax: vec3<f32>) -> vec3<f32> {
+    let q = (p - 0.5 * (bmin + bmax)) / (0.5 * (bmax - bmin));
+    let axis = max_axis(abs(q));
+    var n = vec3<f32>(0.0);
+    n[axis] = sign(q[axis]);
+    return n;
+}

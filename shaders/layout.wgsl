@@ -1,0 +1,89 @@
+// The data the host packs (declared once in Rust: src/gpu/layout.rs; a test checks the two agree).
+
+struct Params {
+    origin: vec3<f32>,
+    width: u32,
+    forward: vec3<f32>,
+    height: u32,
+    right: vec3<f32>,
+    samples: u32,
+    up: vec3<f32>,
+    max_depth: u32,
+    background: vec3<f32>,
+    sampler_kind: u32,
+    ambient_light: vec3<f32>,
+    seed: u32,
+    grid_side: u32,
+    instance_count: u32,
+    light_count: u32,
+    block_count: u32,
+    tile_origin: vec2<u32>,
+    tile_size: vec2<u32>,
+    sample_begin: u32,
+    sample_end: u32,
+    counter_slot: u32,
+    blocks_x: u32,
+    // First instance of each kind (sphere, box, plane, mesh); instances are sorted by kind.
+    kind_start: vec4<u32>,
+}
+
+// Affine maps as three rows of (linear part | translation).
+struct Instance {
+    object_to_world: array<vec4<f32>, 3>,
+    world_to_object: array<vec4<f32>, 3>,
+    kind: u32,
+    // Sphere, box, plane: first of two vec4 in `geometry`; mesh: index into `meshes`.
+    shape: u32,
+    material: u32,
+    pad: u32,
+}
+
+struct Mesh {
+    bounds_min: vec3<f32>,
+    first_triangle: u32,
+    bounds_max: vec3<f32>,
+    triangle_count: u32,
+    // Vertex i's normal is geometry[i + normal_offset] when smooth != 0.
+    normal_offset: u32,
+    smooth_normals: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+struct Material {
+    color: vec3<f32>,
+    ambient: f32,
+    specular_color: vec3<f32>,
+    specular: f32,
+    diffuse: f32,
+    shininess: f32,
+    reflection: f32,
+    transmission: f32,
+    ior: f32,
+    pad0: f32,
+    pad1: f32,
+    pad2: f32,
+}
+
+struct Light {
+    position: vec3<f32>,
+    falloff: u32,
+    emission: vec3<f32>,
+    pad: u32,
+}
+
+const KIND_SPHERE: u32 = 0u;
+const KIND_BOX: u32 = 1u;
+const KIND_PLANE: u32 = 2u;
+const KIND_MESH: u32 = 3u;
+
+const FALLOFF_INVERSE_SQUARE: u32 = 1u;
+
+@group(0) @binding(0) var<uniform> params: Params;
+// Bindings 1-6 (instances, geometry, meshes, triangles, materials, lights) are declared by the
+// host (src/gpu/kernel.rs): as uniform arrays when they fit, which lavapipe loads far faster,
+// else as storage arrays.
+// Sum of the samples traced so far, per pixel.
+@group(0) @binding(7) var<storage, read_write> accum: array<vec4<f32>>;
+// Camera, shadow and secondary rays of each dispatch.
+@group(0) @binding(8) var<storage, read_write> counters: array<atomic<u32>>;

@@ -1,0 +1,12 @@
+// Secondary-ray origins that cannot re-hit their own surface (Wächter & Binder, Ray Tracing Gems
+// ch. 6): ported to the CPU as src/cpu/offset.rs, whose f32 version gives the same bits.
+
+const ORIGIN: f32 = 1.0 / 32.0;
+const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+const INT_SCALE: f32 = 256.0;
+
+fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let of_i = vec3<i32>(INT_SCALE * n);
+    let p_i = bitcast<vec3<f32>>(bitcast<vec3<i32>>(p) + select(of_i, -of_i, p < vec3<f32>(0.0)));
+    return select(p_i, p + FLOAT_SCALE * n, abs(p) < vec3<f32>(ORIGIN));
+}

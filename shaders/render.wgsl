@@ -1,0 +1,28 @@
+// One invocation per pixel of the tile, over the dispatch's range of samples: ported to the CPU as
+// src/cpu/render.rs. The CPU renders rows; here 8×8 blocks are scattered over the dispatch so
+// that each lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
+
+// A prime above the most blocks a tile has (BLOCK_SCATTER_LIMIT), so the scatter is a permutation.
+const BLOCK_SCATTER: u32 = 1031u;
+
+@compute @workgroup_size(8, 8, 1)
+fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let block = (wg.x * BLOCK_SCATTER) % params.block_count;
+    let x = params.tile_origin.x + (block % params.blocks_x) * 8u + lid.x;
+    let y = params.tile_origin.y + (block / params.blocks_x) * 8u + lid.y;
+    if x >= params.tile_origin.x + params.tile_size.x || y >= params.tile_origin.y + params.tile_size.y {
+        return;
+    }
+    let index = y * params.width + x;
+    var sum = vec3<f32>(0.0);
+    shadow_rays = 0u;
+    secondary_rays = 0u;
+    for (var s = params.sample_begin; s < params.sample_end; s++) {
+        sum += trace_ray(camera_ray(x, y, sample_offset(index, s)));
+    }
+    accum[index] += vec4<f32>(sum, 0.0);
+    let slot = params.counter_slot * 3u;
+    atomicAdd(&counters[slot], params.sample_end - params.sample_begin);
+    atomicAdd(&counters[slot + 1u], shadow_rays);
+    atomicAdd(&counters[slot + 2u], secondary_rays);
+}

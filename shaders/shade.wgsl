@@ -1,0 +1,69 @@
+// The Phong model with shadow rays, and secondary-ray directions: ported to the CPU as
+// src/cpu/shade.rs. The formula is the contract in docs/scene-format.md.
+
+fn face_forward(n: vec3<f32>, d: vec3<f32>) -> vec3<f32> {
+    return select(n, -n, dot(n, d) > 0.0);
+}
+
+fn side_of(n: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
+    return select(-n, n, dot(n, dir) >= 0.0);
+}
+
+fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
+    let n = face_forward(surface.shading_normal, d);
+    let v = -d;
+    var color = m.ambient * m.color * params.ambient_light;
+    if m.diffuse == 0.0 && m.specular == 0.0 {
+        return color;
+    }
+    let p = surface.point;
+    for (var i = 0u; i < params.light_count; i++) {
+        let light = lights[i];
+        let to_light = light.position - p;
+        let dist2 = dot(to_light, to_light);
+        if dist2 == 0.0 {
+            continue;
+        }
+        let l = to_light / sqrt(dist2);
+        let n_dot_l = dot(n, l);
+        if n_dot_l <= 0.0 {
+            continue;
+        }
+        let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
+        shadow_rays += 1u;
+        let s = shadow_transmittance(origin, light.position);
+        if s == 0.0 {
+            continue;
+        }
+        var e = light.emission;
+        if light.falloff == FALLOFF_INVERSE_SQUARE {
+            e = e / dist2;
+        }
+        let r = 2.0 * n_dot_l * n - l;
+        let r_dot_v = dot(r, v);
+        var highlight = 0.0;
+        if r_dot_v > 0.0 {
+            highlight = pow(min(r_dot_v, 1.0), m.shininess);
+        }
+        color += s * e * (m.diffuse * m.color * n_dot_l + m.specular * m.specular_color * highlight);
+    }
+    return color;
+}
+
+fn reflect_dir(d: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return safe_normalize(d - 2.0 * dot(d, n) * n);
+}
+
+struct Refracted {
+    dir: vec3<f32>,
+    ok: bool,
+}
+
+fn refract_dir(d: vec3<f32>, n: vec3<f32>, eta: f32) -> Refracted {
+    let cos_i = clamp(-dot(d, n), 0.0, 1.0);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if k < 0.0 {
+        return Refracted(vec3<f32>(0.0), false);
+    }
+    return Refracted(safe_normalize(eta * d + (eta * cos_i - sqrt(k)) * n), true);
+}

@@ -1,0 +1,62 @@
+// Whitted tracing with an explicit stack of pending rays (WGSL has no recursion): ported to the
+// CPU as src/cpu/trace.rs. STACK_SIZE (max_depth + 1) is prepended by the host.
+
+struct RayTask {
+    ray: Ray,
+    weight: f32,
+    depth: u32,
+}
+
+var<private> stack: array<RayTask, STACK_SIZE>;
+var<private> stack_len: u32;
+var<private> shadow_rays: u32;
+var<private> secondary_rays: u32;
+
+fn trace_ray(primary: Ray) -> vec3<f32> {
+    stack[0] = RayTask(primary, 1.0, 0u);
+    stack_len = 1u;
+    var color = vec3<f32>(0.0);
+    while stack_len > 0u {
+        stack_len -= 1u;
+        let task = stack[stack_len];
+        let hit = closest_hit(task.ray, T_MAX);
+        if !hit.hit {
+            color += task.weight * params.background;
+            continue;
+        }
+        let surface = surface_at(task.ray, hit);
+        let m = materials[instances[hit.instance].material];
+        color += task.weight * shade_direct(surface, m, task.ray.dir);
+        if task.depth >= params.max_depth {
+            continue;
+        }
+        let d = task.ray.dir;
+        let n = face_forward(surface.shading_normal, d);
+        var reflected = m.reflection;
+        if m.transmission > 0.0 {
+            let entering = dot(surface.geometric_normal, d) < 0.0;
+            let eta = select(m.ior, 1.0 / m.ior, entering);
+            let t = refract_dir(d, n, eta);
+            if t.ok {
+                push_secondary(surface.point, surface.geometric_normal, t.dir, task.weight * m.transmission, task.depth);
+            } else {
+                reflected += m.transmission;
+            }
+        }
+        if reflected > 0.0 {
+            let r = reflect_dir(d, n);
+            push_secondary(surface.point, surface.geometric_normal, r, task.weight * reflected, task.depth);
+        }
+    }
+    return color;
+}
+
+fn push_secondary(p: vec3<f32>, ng: vec3<f32>, dir: vec3<f32>, weight: f32, depth: u32) {
+    // Never taken: the host sizes the stack from max_depth. It keeps an index bug from writing out of bounds.
+    if stack_len >= STACK_SIZE {
+        return;
+    }
+    secondary_rays += 1u;
+    stack[stack_len] = RayTask(Ray(offset_ray_origin(p, side_of(ng, dir)), dir), weight, depth + 1u);
+    stack_len += 1u;
+}

@@ -1,0 +1,156 @@
+//! Adapters and the device: choose the best (or a named) adapter, open it once per process, and
+//! turn wgpu's asynchronous errors into ordinary ones.
+
+use anyhow::{anyhow, bail, Context, Result};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+pub const NO_ADAPTER_HINT: &str =
+    "no GPU adapter found (for a CPU-based Vulkan device install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)";
+
+fn instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    if desc.backends.is_empty() || desc.backends == wgpu::Backends::all() {
+        desc.backends = wgpu::Backends::PRIMARY;
+    }
+    wgpu::Instance::new(desc)
+}
+
+pub fn adapters() -> Vec<wgpu::Adapter> {
+    pollster::block_on(instance().enumerate_adapters(wgpu::Backends::PRIMARY))
+}
+
+/// Discrete first, then integrated, virtual, and CPU-based devices such as lavapipe.
+fn rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+/// The best adapter, or the first whose name contains `name` (case-insensitive).
+pub fn select_adapter(name: Option<&str>) -> Result<wgpu::Adapter> {
+    let mut all = adapters();
+    if all.is_empty() {
+        bail!(NO_ADAPTER_HINT);
+    }
+    all.sort_by_key(|a| rank(a.get_info().device_type));
+    match name {
+        None => Ok(all.remove(0)),
+        Some(want) => {
+            let lower = want.to_lowercase();
+            let names: Vec<String> = all.iter().map(|a| a.get_info().name).collect();
+            all.into_iter()
+                .find(|a| a.get_info().name.to_lowercase().contains(&lower))
+                .ok_or_else(|| anyhow!("no adapter matches \"{want}\" (have: {})", names.join(", ")))
+        }
+    }
+}
+
+/// An open device, shared by every render of the process, with its compiled pipelines.
+pub struct Gpu {
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// The first error wgpu reported outside an error scope, or a lost device.
+    failure: Arc<Mutex<Option<String>>>,
+    pub(super) pipelines: Mutex<HashMap<(super::kernel::KernelConfig, &'static str), Arc<wgpu::ComputePipeline>>>,
+}
+
+impl Gpu {
+    /// Opens the adapter with its real limits (not wgpu's defaults), so that large scenes fit.
+    fn open(name: Option<&str>) -> Result<Gpu> {
+        let adapter = select_adapter(name)?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("traco"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .with_context(|| format!("cannot open {}", info.name))?;
+        let failure = Arc::new(Mutex::new(None));
+        let f = failure.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            f.lock().unwrap().get_or_insert(e.to_string().replace('\n', " "));
+        }));
+        let f = failure.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            f.lock().unwrap().get_or_insert(format!("GPU device lost ({reason:?}): {message}"));
+        });
+        Ok(Gpu {
+            info,
+            limits,
+            device,
+            queue,
+            failure,
+            pipelines: Mutex::new(HashMap::new()),
+        })
+    }
+
+    /// The shared device for `name` (None: the best adapter), opened on first use.
+    pub fn get(name: Option<&str>) -> Result<Arc<Gpu>> {
+        static OPEN: OnceLock<Mutex<HashMap<Option<String>, Arc<Gpu>>>> = OnceLock::new();
+        let mut open = OPEN.get_or_init(Default::default).lock().unwrap();
+        let key = name.map(str::to_lowercase);
+        if let Some(gpu) = open.get(&key) {
+            return Ok(gpu.clone());
+        }
+        let gpu = Arc::new(Gpu::open(name)?);
+        open.insert(key, gpu.clone());
+        Ok(gpu)
+    }
+
+    pub fn check(&self) -> Result<()> {
+        match self.failure.lock().unwrap().clone() {
+            Some(e) => bail!("GPU error: {e}"),
+            None => Ok(()),
+        }
+    }
+
+    /// Waits for all submitted work; a lost device or a timeout is an error, not a hang.
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(std::time::Duration::from_secs(600)),
+            })
+            .map_err(|e| anyhow!("GPU wait failed: {e}"))?;
+        self.check()
+    }
+
+    /// Runs `f` inside validation and out-of-memory error scopes and returns their first error.
+    pub fn scoped<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        let errors = [pollster::block_on(validation.pop()), pollster::block_on(oom.pop())];
+        if let Some(e) = errors.into_iter().flatten().next() {
+            bail!("{what}: {}", e.to_string().replace('\n', " "));
+        }
+        self.check()?;
+        Ok(value)
+    }
+}
+
+/// One line per adapter for `traco info`.
+pub fn describe(adapter: &wgpu::Adapter) -> String {
+    let i = adapter.get_info();
+    let l = adapter.limits();
+    format!(
+        "{} | {:?} | {:?} | driver {} {} | max storage binding {} MiB, max buffer {} MiB, storage buffers/stage {}, workgroup invocations {}",
+        i.name,
+        i.backend,
+        i.device_type,
+        i.driver,
+        i.driver_info,
+        l.max_storage_buffer_binding_size >> 20,
+        l.max_buffer_size >> 20,
+        l.max_storage_buffers_per_shader_stage,
+        l.max_compute_invocations_per_workgroup
+    )
+}

@@ -1,0 +1,145 @@
+//! The WGSL kernel, composed from `shaders/` (WGSL has no includes) and checked with naga.
+
+/// In dependency order; the kernel reads top to bottom like the CPU path.
+const PARTS: [(&str, &str); 8] = [
+    ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
+    ("sampler.wgsl", include_str!("../../shaders/sampler.wgsl")),
+    ("camera.wgsl", include_str!("../../shaders/camera.wgsl")),
+    ("offset.wgsl", include_str!("../../shaders/offset.wgsl")),
+    ("intersect.wgsl", include_str!("../../shaders/intersect.wgsl")),
+    ("shade.wgsl", include_str!("../../shaders/shade.wgsl")),
+    ("trace.wgsl", include_str!("../../shaders/trace.wgsl")),
+    ("render.wgsl", include_str!("../../shaders/render.wgsl")),
+];
+
+/// Entry points that expose single kernel functions to the tests.
+const PROBE: &str = include_str!("../../shaders/probe.wgsl");
+
+pub const ENTRY_POINT: &str = "render";
+
+/// The scene arrays bound at 1..=6: name, element type, and a note for the reader.
+pub const SCENE_ARRAYS: [(&str, &str); 6] = [
+    ("instances", "Instance"),
+    // Shape parameters, mesh vertices and vertex normals, one vec4 each.
+    ("geometry", "vec4<f32>"),
+    ("meshes", "Mesh"),
+    // Vertex indices into `geometry` (xyz).
+    ("triangles", "vec4<u32>"),
+    ("materials", "Material"),
+    ("lights", "Light"),
+];
+
+/// What varies between compiled kernels; each distinct value is one pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct KernelConfig {
+    /// Entries of the ray stack: max_depth + 1.
+    pub stack_size: u32,
+    /// For each of `SCENE_ARRAYS`: Some(n) binds it as a uniform array of n elements, None as storage.
+    pub uniform_lengths: [Option<u32>; 6],
+}
+
+impl KernelConfig {
+    pub fn storage_only(stack_size: u32) -> Self {
+        KernelConfig {
+            stack_size,
+            uniform_lengths: [None; 6],
+        }
+    }
+}
+
+pub fn source(config: &KernelConfig) -> String {
+    let mut s = format!(
+        "// traco kernel, composed by src/gpu/kernel.rs\nconst STACK_SIZE: u32 = {}u;\n",
+        config.stack_size
+    );
+    for (name, text) in PARTS {
+        s.push_str(&format!("\n// ---- {name} ----\n"));
+        s.push_str(text);
+        if name == "layout.wgsl" {
+            for (i, ((array, ty), len)) in SCENE_ARRAYS.iter().zip(config.uniform_lengths).enumerate() {
+                let binding = i + 1;
+                s.push_str(&match len {
+                    Some(n) => format!("@group(0) @binding({binding}) var<uniform> {array}: array<{ty}, {n}>;\n"),
+                    None => format!("@group(0) @binding({binding}) var<storage, read> {array}: array<{ty}>;\n"),
+                });
+            }
+        }
+    }
+    s
+}
+
+pub fn probe_source() -> String {
+    source(&KernelConfig::storage_only(1)) + "\n// ---- probe.wgsl ----\n" + PROBE
+}
+
+pub fn parse_module(source: &str) -> Result<naga::Module, String> {
+    naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))
+}
+
+/// Parses and validates, as wgpu would, but without a device: a broken kernel is caught early and
+/// reported with its WGSL line.
+pub fn validate(source: &str) -> Result<(), String> {
+    let module = parse_module(source)?;
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+        .validate(&module)
+        .map(|_| ())
+        .map_err(|e| e.emit_to_string(source))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_stack_size_and_the_probe_validate() {
+        for stack in [1, 2, 3, 6, 17, 65] {
+            let config = KernelConfig::storage_only(stack);
+            validate(&source(&config)).unwrap_or_else(|e| panic!("stack {stack}: {e}"));
+            for i in 0..6 {
+                let mut uniform = config;
+                uniform.uniform_lengths[i] = Some(4);
+                validate(&source(&uniform)).unwrap_or_else(|e| panic!("stack {stack}, uniform {i}: {e}"));
+            }
+            let all = KernelConfig {
+                uniform_lengths: [Some(8); 6],
+                ..config
+            };
+            validate(&source(&all)).unwrap_or_else(|e| panic!("stack {stack}, all uniform: {e}"));
+        }
+        validate(&probe_source()).unwrap();
+    }
+
+    #[test]
+    fn a_broken_kernel_is_rejected() {
+        let broken = source(&KernelConfig::storage_only(2)).replace("fn trace_ray(", "fn trace_ray_renamed(");
+        assert!(validate(&broken).is_err());
+    }
+
+    #[test]
+    fn kernel_functions_appear_in_the_cpu_order() {
+        // The WGSL and the CPU port declare the same steps in the same order (see each file's header).
+        let pairs = [
+            ("sampler.wgsl", include_str!("../cpu/sampler.rs")),
+            ("camera.wgsl", include_str!("../cpu/camera.rs")),
+            ("offset.wgsl", include_str!("../cpu/offset.rs")),
+            ("intersect.wgsl", include_str!("../cpu/intersect.rs")),
+            ("shade.wgsl", include_str!("../cpu/shade.rs")),
+            ("trace.wgsl", include_str!("../cpu/trace.rs")),
+        ];
+        for (wgsl_name, rust) in pairs {
+            let wgsl = PARTS.iter().find(|(n, _)| *n == wgsl_name).unwrap().1;
+            let names = |text: &str, prefix: &str| -> Vec<String> {
+                text.lines()
+                    .filter_map(|l| l.trim_start().strip_prefix(prefix))
+                    .filter_map(|l| l.split(['(', '<']).next())
+                    .map(str::to_string)
+                    .collect()
+            };
+            let rust_fns = names(rust, "pub fn ");
+            let wgsl_fns: Vec<String> = names(wgsl, "fn ").into_iter().filter(|f| rust_fns.contains(f)).collect();
+            let rust_shared: Vec<String> = rust_fns.iter().filter(|f| wgsl_fns.contains(f)).cloned().collect();
+            assert!(!wgsl_fns.is_empty(), "{wgsl_name} shares no function with its CPU port");
+            assert_eq!(wgsl_fns, rust_shared, "order of the functions in {wgsl_name} and its CPU port");
+        }
+    }
+}

@@ -1,0 +1,192 @@
+//! Packs the validated scene into the flat arrays of `layout`, in f32.
+
+use super::layout;
+use crate::cpu::camera::CameraFrame;
+use crate::scene::{Falloff, SamplerKind, Scene, Shape, Transform};
+use glam::{DAffine3, DVec3};
+
+/// Everything the kernel reads, ready for upload. Every array has at least one element because
+/// wgpu cannot bind an empty storage buffer.
+pub struct PackedScene {
+    pub params: layout::Params,
+    pub instances: Vec<layout::Instance>,
+    pub geometry: Vec<[f32; 4]>,
+    pub meshes: Vec<layout::Mesh>,
+    pub triangles: Vec<[u32; 4]>,
+    pub materials: Vec<layout::Material>,
+    pub lights: Vec<layout::Light>,
+}
+
+fn v3(v: DVec3) -> [f32; 3] {
+    v.as_vec3().to_array()
+}
+
+fn v4(v: DVec3, w: f64) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w as f32]
+}
+
+/// Three rows of (linear part | translation).
+fn rows(m: &DAffine3) -> [[f32; 4]; 3] {
+    let r = |i: usize| v4(m.matrix3.row(i), m.translation[i]);
+    [r(0), r(1), r(2)]
+}
+
+pub fn pack(scene: &Scene) -> PackedScene {
+    let mut geometry: Vec<[f32; 4]> = Vec::new();
+    let mut meshes = Vec::new();
+    let mut triangles = Vec::new();
+    for mesh in &scene.meshes {
+        let first_vertex = geometry.len() as u32;
+        geometry.extend(mesh.positions.iter().map(|&p| v4(p, 1.0)));
+        let normal_offset = geometry.len() as u32 - first_vertex;
+        if let Some(normals) = &mesh.normals {
+            geometry.extend(normals.iter().map(|&n| v4(n, 0.0)));
+        }
+        meshes.push(layout::Mesh {
+            bounds_min: v3(mesh.bounds.min),
+            first_triangle: triangles.len() as u32,
+            bounds_max: v3(mesh.bounds.max),
+            triangle_count: mesh.triangles.len() as u32,
+            normal_offset,
+            smooth_normals: mesh.normals.is_some() as u32,
+            pad0: 0,
+            pad1: 0,
+        });
+        triangles.extend(mesh.triangles.iter().map(|t| [first_vertex + t[0], first_vertex + t[1], first_vertex + t[2], 0]));
+    }
+    // Sorted by kind: the kernel runs one loop per kind instead of branching per instance.
+    let mut order: Vec<&crate::scene::Instance> = scene.instances.iter().collect();
+    order.sort_by_key(|inst| inst.shape.kind());
+    let mut kind_start = [0u32; 4];
+    for (k, start) in kind_start.iter_mut().enumerate() {
+        *start = order.iter().filter(|i| (i.shape.kind() as usize) < k).count() as u32;
+    }
+    let instances = order
+        .into_iter()
+        .map(|inst| {
+            let shape = match inst.shape {
+                Shape::Mesh { mesh } => mesh,
+                Shape::Sphere { center, radius } => push_shape(&mut geometry, v4(center, radius), [0.0; 4]),
+                Shape::Box { min, max } => push_shape(&mut geometry, v4(min, 0.0), v4(max, 0.0)),
+                Shape::Plane { point, normal } => push_shape(&mut geometry, v4(point, 0.0), v4(normal, 0.0)),
+            };
+            instance(&inst.transform, inst.shape.kind() as u32, shape, inst.material)
+        })
+        .collect();
+    let materials = scene
+        .materials
+        .iter()
+        .map(|m| layout::Material {
+            color: v3(m.color),
+            ambient: m.ambient as f32,
+            specular_color: v3(m.specular_color),
+            specular: m.specular as f32,
+            diffuse: m.diffuse as f32,
+            shininess: m.shininess as f32,
+            reflection: m.reflection as f32,
+            transmission: m.transmission as f32,
+            ior: m.ior as f32,
+            pad0: 0.0,
+            pad1: 0.0,
+            pad2: 0.0,
+        })
+        .collect();
+    let lights = scene
+        .lights
+        .iter()
+        .map(|l| layout::Light {
+            position: v3(l.position),
+            falloff: matches!(l.falloff, Falloff::InverseSquare) as u32,
+            emission: v3(l.emission),
+            pad: 0,
+        })
+        .collect();
+    let mut packed = PackedScene {
+        params: layout::Params {
+            kind_start,
+            ..params(scene)
+        },
+        instances,
+        geometry,
+        meshes,
+        triangles,
+        materials,
+        lights,
+    };
+    pad_empty(&mut packed);
+    packed
+}
+
+fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {
+    geometry.push(a);
+    geometry.push(b);
+    geometry.len() as u32 - 2
+}
+
+fn instance(t: &Transform, kind: u32, shape: u32, material: u32) -> layout::Instance {
+    layout::Instance {
+        object_to_world: rows(&t.object_to_world),
+        world_to_object: rows(&t.world_to_object),
+        kind,
+        shape,
+        material,
+        pad: 0,
+    }
+}
+
+fn pad_empty(p: &mut PackedScene) {
+    use bytemuck::Zeroable;
+    if p.instances.is_empty() {
+        p.instances.push(layout::Instance::zeroed());
+    }
+    if p.geometry.is_empty() {
+        p.geometry.push([0.0; 4]);
+    }
+    if p.meshes.is_empty() {
+        p.meshes.push(layout::Mesh::zeroed());
+    }
+    if p.triangles.is_empty() {
+        p.triangles.push([0; 4]);
+    }
+    if p.materials.is_empty() {
+        p.materials.push(layout::Material::zeroed());
+    }
+    if p.lights.is_empty() {
+        p.lights.push(layout::Light::zeroed());
+    }
+}
+
+/// The per-image part of the uniform block; the dispatch fills in its tile and samples.
+fn params(scene: &Scene) -> layout::Params {
+    let r = &scene.render;
+    let frame = CameraFrame::new(&scene.camera, r.width, r.height);
+    layout::Params {
+        origin: v3(frame.origin),
+        width: r.width,
+        forward: v3(frame.forward),
+        height: r.height,
+        right: v3(frame.right),
+        samples: r.samples,
+        up: v3(frame.up),
+        max_depth: r.max_depth,
+        background: v3(r.background),
+        sampler_kind: match r.sampler {
+            SamplerKind::Uniform => 0,
+            SamplerKind::Stratified => 1,
+            SamplerKind::Grid => 2,
+        },
+        ambient_light: v3(r.ambient_light),
+        seed: r.seed,
+        grid_side: crate::scene::grid_side(r.samples).unwrap_or(1),
+        instance_count: scene.instances.len() as u32,
+        light_count: scene.lights.len() as u32,
+        block_count: 0,
+        tile_origin: [0; 2],
+        tile_size: [0; 2],
+        sample_begin: 0,
+        sample_end: 0,
+        counter_slot: 0,
+        blocks_x: 0,
+        kind_start: [0; 4],
+    }
+}
