@@ -5,6 +5,9 @@
 const FAR_FACTOR: f32 = 1.0000003576;
 // WGSL has no infinity literal.
 const T_MAX: f32 = 3.0e38;
+// lavapipe ends any loop after 65535 iterations (its guard against endless shaders), so long
+// loops over instances and triangles run as nested loops of at most this many.
+const LOOP_CHUNK: u32 = 32768u;
 
 struct Roots {
     near: f32,
@@ -177,11 +180,13 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
         return best;
     }
     let sh = ray_shear(d);
-    for (var k = 0u; k < mesh.triangle_count; k++) {
-        let tri = triangles[mesh.first_triangle + k];
-        let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
-        if h.hit && h.t > 0.0 && h.t < best.t {
-            best = HitRecord(h.t, i, k, h.b1, h.b2, true);
+    for (var chunk = 0u; chunk < mesh.triangle_count; chunk += LOOP_CHUNK) {
+        for (var k = chunk; k < min(chunk + LOOP_CHUNK, mesh.triangle_count); k++) {
+            let tri = triangles[mesh.first_triangle + k];
+            let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+            if h.hit && h.t > 0.0 && h.t < best.t {
+                best = HitRecord(h.t, i, k, h.b1, h.b2, true);
+            }
         }
     }
     return best;
@@ -234,14 +239,16 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         }
         let kt = materials[instances[i].material].transmission;
         let sh = ray_shear(d);
-        for (var t = 0u; t < mesh.triangle_count; t++) {
-            let tri = triangles[mesh.first_triangle + t];
-            let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
-            if h.hit && inside_segment(h.t) {
-                // Any-hit: an opaque crossing ends the search.
-                s *= kt;
-                if s == 0.0 {
-                    return 0.0;
+        for (var chunk = 0u; chunk < mesh.triangle_count; chunk += LOOP_CHUNK) {
+            for (var t = chunk; t < min(chunk + LOOP_CHUNK, mesh.triangle_count); t++) {
+                let tri = triangles[mesh.first_triangle + t];
+                let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+                if h.hit && inside_segment(h.t) {
+                    // Any-hit: an opaque crossing ends the search.
+                    s *= kt;
+                    if s == 0.0 {
+                        return 0.0;
+                    }
                 }
             }
         }

@@ -1,0 +1,113 @@
+//! The `traco` command line: exit codes, one-line errors, and no partial output files.
+
+mod common;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn traco(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_traco")).args(args).output().expect("run traco")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("traco-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const SMALL: &str = "[render]\nwidth = 16\nheight = 12\n[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+[[lights]]\nposition = [1.0, 2.0, 3.0]\n[[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n";
+
+#[test]
+fn renders_png_and_exr_and_prints_a_summary() {
+    let dir = temp_dir("ok");
+    let scene = write(&dir, "s.toml", SMALL);
+    for ext in ["png", "exr"] {
+        let out = dir.join(format!("s.{ext}"));
+        let o = traco(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "cpu"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(out.exists());
+        let err = stderr(&o);
+        assert!(err.contains("16x12, 1 spp (uniform), cpu") && err.contains("camera"), "{err}");
+    }
+    // Without -o the image goes next to the scene.
+    let o = traco(&["render", scene.to_str().unwrap(), "--backend", "cpu", "--samples", "4", "--sampler", "grid"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = traco::film::Film::read(&dir.join("s.png")).unwrap();
+    assert_eq!((img.width, img.height), (16, 12));
+}
+
+#[test]
+fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
+    let dir = temp_dir("bad");
+    let scene = write(&dir, "bad.toml", &SMALL.replace("radius = 1.0", "radius = -1.0"));
+    let out = dir.join("bad.png");
+    let o = traco(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("bad.toml:12:10: radius must be positive"), "{err}");
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no stray files");
+}
+
+#[test]
+fn an_unknown_output_extension_is_refused_before_rendering() {
+    let dir = temp_dir("ext");
+    let scene = write(&dir, "s.toml", &SMALL.replace("width = 16", "width = 16000").replace("height = 12", "height = 16000"));
+    let start = std::time::Instant::now();
+    let o = traco(&["render", scene.to_str().unwrap(), "-o", dir.join("s.jpg").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown output format"), "{}", stderr(&o));
+    assert!(start.elapsed().as_secs() < 5, "it rendered first");
+}
+
+#[test]
+fn bad_overrides_and_usage_exit_2() {
+    let dir = temp_dir("usage");
+    let scene = write(&dir, "s.toml", SMALL);
+    let s = scene.to_str().unwrap();
+    for args in [
+        vec!["render", s, "--sampler", "grid", "--samples", "5"],
+        vec!["render", s, "--width", "0"],
+        vec!["render", s, "--threads", "0"],
+        vec!["render", s, "--sampler", "sobol"],
+        vec!["render", s, "--frobnicate"],
+        vec!["render", "/nonexistent/scene.toml"],
+    ] {
+        let o = traco(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn an_unwritable_output_exits_1_and_leaves_no_file() {
+    let dir = temp_dir("unwritable");
+    let scene = write(&dir, "s.toml", SMALL);
+    let out = dir.join("missing-dir").join("s.png");
+    let o = traco(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "cpu"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn check_summarises_the_showcase() {
+    let path = common::repo().join("scenes/showcase.toml");
+    let o = traco(&["check", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    for want in ["1 plane", "3 mesh", "lights     2", "reflection", "refraction", "smooth normals"] {
+        assert!(text.contains(want), "{want:?} not in\n{text}");
+    }
+}

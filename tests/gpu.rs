@@ -1,0 +1,139 @@
+//! The GPU path against the CPU reference, on whatever adapter is present (lavapipe in CI).
+//! These tests fail, never skip, without an adapter: `./test.sh` installs lavapipe.
+
+mod common;
+use common::{cpu, gpu, load_small, scene, shipped_scenes};
+use traco::compare::{compare, Tolerance};
+use traco::gpu::{probe, Gpu};
+
+fn device() -> std::sync::Arc<Gpu> {
+    Gpu::get(None).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn an_adapter_is_found() {
+    let gpu = device();
+    eprintln!("GPU tests run on: {} ({:?})", gpu.info.name, gpu.info.backend);
+    assert!(!traco::gpu::device::adapters().is_empty());
+}
+
+#[test]
+fn every_shipped_scene_matches_the_cpu_reference() {
+    for path in shipped_scenes() {
+        let scene = load_small(&path, 160);
+        let (reference, test) = (cpu(&scene), gpu(&scene));
+        let c = compare(&reference, &test);
+        eprintln!("{}: {c}", path.file_name().unwrap().to_string_lossy());
+        assert_eq!(c.non_finite_test, 0, "{}", path.display());
+        c.check(Tolerance::CROSS_PRECISION).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    }
+}
+
+#[test]
+fn negative_control_a_moved_light_or_a_changed_material_is_rejected() {
+    let path = common::repo().join("scenes/showcase.toml");
+    let original = load_small(&path, 160);
+    let reference = cpu(&original);
+    let mut moved = original.clone();
+    moved.lights[0].position.x += 0.5;
+    let c = compare(&reference, &gpu(&moved));
+    assert!(c.check(Tolerance::CROSS_PRECISION).is_err(), "moved light accepted: {c}");
+    let mut recoloured = original.clone();
+    recoloured.materials[5].color.y *= 0.8; // gold
+    let c = compare(&reference, &gpu(&recoloured));
+    assert!(c.check(Tolerance::CROSS_PRECISION).is_err(), "changed material accepted: {c}");
+}
+
+#[test]
+fn sample_positions_match_the_cpu_bit_for_bit() {
+    let gpu = device();
+    for (sampler, samples, seed) in [("uniform", 7, 3), ("stratified", 16, 11), ("grid", 9, 0), ("grid", 1, 0)] {
+        let mut s = scene(&format!(
+            "[render]\nsamples = {samples}\nsampler = \"{sampler}\"\nseed = {seed}\n[camera]\nposition = [0.0, 0.0, 1.0]\nlook_at = [0.0, 0.0, 0.0]\n"
+        ));
+        s.render.width = 4096;
+        let pixels = 3000;
+        let got = probe::sample_offsets(&gpu, &s.render, pixels).unwrap();
+        let settings = traco::cpu::sampler::SamplerSettings::of(&s.render);
+        for (i, g) in got.iter().enumerate() {
+            let (p, k) = (i as u32 / samples, i as u32 % samples);
+            let want = traco::cpu::sampler::sample_offset(p, k, &settings);
+            assert_eq!(g.map(f32::to_bits), want.map(f32::to_bits), "{sampler}: pixel {p} sample {k}");
+        }
+    }
+}
+
+#[test]
+fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
+    let gpu = device();
+    let mut cases = Vec::new();
+    let mut h = 12345u32;
+    let mut next = || {
+        h = traco::cpu::sampler::hash_u32(h);
+        h
+    };
+    for _ in 0..4096 {
+        // Magnitudes from 1e-6 to 1e6 on both sides of the origin threshold, random normals.
+        let p: [f32; 3] = std::array::from_fn(|_| {
+            let e = (next() % 13) as i32 - 6;
+            let m = traco::cpu::sampler::unit_f32(next()) * 2.0 - 1.0;
+            m * 10f32.powi(e)
+        });
+        let n = glam::Vec3::from_array(std::array::from_fn(|_| traco::cpu::sampler::unit_f32(next()) - 0.5)).normalize_or(glam::Vec3::Y);
+        cases.push((p, n.to_array()));
+    }
+    let got = probe::offsets(&gpu, &cases).unwrap();
+    for ((p, n), g) in cases.iter().zip(&got) {
+        let want = traco::cpu::offset::offset_ray_origin_f32(*p, *n);
+        assert_eq!(g.map(f32::to_bits), want.map(f32::to_bits), "p {p:?} n {n:?}");
+    }
+}
+
+/// ≥ 10,000 instances, and a ≥ 100,000-triangle mesh instanced several times, on both paths.
+#[test]
+fn large_buffers_render_the_same_on_both_paths() {
+    let mut text = String::from(
+        "[render]\nwidth = 40\nheight = 30\nsamples = 1\nbackground = [0.1, 0.1, 0.1]\nambient_light = [0.2, 0.2, 0.2]\n\
+         [camera]\nposition = [0.0, 30.0, 60.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 60.0\n\
+         [[lights]]\nposition = [10.0, 40.0, 30.0]\n[materials.a]\ncolor = [0.9, 0.4, 0.3]\nambient = 0.3\n\
+         [materials.b]\ncolor = [0.3, 0.5, 0.9]\nambient = 0.3\nspecular = 0.5\n",
+    );
+    // A 100 × 100 grid of small spheres.
+    for i in 0..10_000 {
+        let (x, z) = ((i % 100) as f64 * 0.8 - 40.0, (i / 100) as f64 * 0.8 - 40.0);
+        text += &format!(
+            "[[objects]]\ntype = \"sphere\"\ncenter = [{x}, 0.0, {z}]\nradius = 0.3\nmaterial = \"{}\"\n",
+            if i % 3 == 0 { "a" } else { "b" }
+        );
+    }
+    // A 224 × 224-cell height field: 100,352 triangles, instanced three times.
+    let n = 224;
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+            positions.push(format!("[{:.5}, {:.5}, {:.5}]", u * 8.0 - 4.0, 0.5 * ((u * 19.0).sin() * (v * 13.0).cos()), v * 8.0 - 4.0));
+        }
+    }
+    let mut tris = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            tris.push(format!("[{a}, {}, {}]", a + n + 1, a + 1));
+            tris.push(format!("[{}, {}, {}]", a + 1, a + n + 1, a + n + 2));
+        }
+    }
+    text += &format!("[meshes.field]\npositions = [{}]\ntriangles = [{}]\n", positions.join(","), tris.join(","));
+    for (k, x) in [-14.0, 0.0, 14.0].iter().enumerate() {
+        text += &format!(
+            "[[objects]]\ntype = \"mesh\"\nmesh = \"field\"\nmaterial = \"b\"\ntransform = [{{ rotate_y = {} }}, {{ translate = [{x}, 3.0, 10.0] }}]\n",
+            k * 40
+        );
+    }
+    let s = scene(&text);
+    assert_eq!(s.instances.len(), 10_003);
+    assert!(s.meshes[0].triangles.len() >= 100_000);
+    let c = compare(&cpu(&s), &gpu(&s));
+    eprintln!("stress: {c}");
+    c.check(Tolerance::CROSS_PRECISION).unwrap();
+}

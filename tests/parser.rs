@@ -1,0 +1,235 @@
+//! Every rule of the scene format: the message and the line of each error.
+
+mod common;
+use common::try_scene;
+use proptest::prelude::*;
+
+const VALID: &str = r#"[render]
+width = 32
+height = 24
+samples = 4
+sampler = "grid"
+
+[camera]
+position = [0.0, 1.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 50.0
+
+[materials.m]
+color = [0.5, 0.5, 0.5]
+
+[[lights]]
+position = [1.0, 4.0, 2.0]
+
+[meshes.tri]
+positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+triangles = [[0, 1, 2]]
+
+[[objects]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+transform = [ { translate = [0.0, 0.5, 0.0] } ]
+
+[[objects]]
+type = "mesh"
+mesh = "tri"
+material = "m"
+"#;
+
+/// Replaces the first `from` of the valid scene and asserts the error's line and message.
+fn rejects(from: &str, to: &str, line: usize, message: &str) {
+    assert!(VALID.contains(from), "{from:?} is not in the valid scene");
+    let text = VALID.replacen(from, to, 1);
+    let e = try_scene(&text).expect_err("the scene should be rejected");
+    assert!(e.to_string().contains(message), "message {:?} lacks {message:?}", e.to_string());
+    assert_eq!(e.line(), Some(line), "line of {e}");
+    assert!(e.to_string().starts_with("test.toml:"), "{e}");
+    assert_eq!(e.to_string().lines().count(), 1, "{e}");
+}
+
+#[test]
+fn the_valid_scene_loads() {
+    let s = try_scene(VALID).unwrap();
+    assert_eq!(s.instances.len(), 2);
+    assert!(s.warnings.is_empty());
+}
+
+#[test]
+fn unknown_keys_are_errors() {
+    rejects("fov = 50.0", "fov = 50.0\nzoom = 2.0", 11, "unknown field `zoom`");
+    rejects("radius = 1.0", "radius = 1.0\nradios = 2.0", 26, "unknown field `radios`");
+}
+
+#[test]
+fn toml_syntax_errors_have_a_line_and_column() {
+    let e = try_scene(&VALID.replacen("height = 24", "height = = 24", 1)).unwrap_err();
+    assert_eq!(e.location.map(|l| l.0), Some(3), "{e}");
+}
+
+#[test]
+fn numbers_must_be_finite() {
+    rejects("fov = 50.0", "fov = nan", 10, "fov must be a finite number");
+    rejects("radius = 1.0", "radius = inf", 25, "radius must be a finite number");
+    rejects("position = [1.0, 4.0, 2.0]", "position = [1.0, -inf, 2.0]", 16, "three finite numbers");
+}
+
+#[test]
+fn radius_must_be_positive() {
+    rejects("radius = 1.0", "radius = 0.0", 25, "radius must be positive");
+}
+
+#[test]
+fn box_min_must_be_below_max_on_every_axis() {
+    rejects(
+        "type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0",
+        "type = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 0.0, 1.0]",
+        24,
+        "box min must be less than max",
+    );
+}
+
+#[test]
+fn plane_normal_must_be_non_zero() {
+    rejects(
+        "type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0",
+        "type = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 0.0]",
+        25,
+        "plane normal must be non-zero",
+    );
+}
+
+#[test]
+fn keys_of_another_shape_are_errors() {
+    rejects("radius = 1.0", "radius = 1.0\nnormal = [0.0, 1.0, 0.0]", 26, "key `normal` does not belong to a sphere");
+}
+
+#[test]
+fn camera_position_must_differ_from_look_at() {
+    rejects("look_at = [0.0, 0.0, 0.0]", "look_at = [0.0, 1.0, 5.0]", 9, "look_at must differ from position");
+}
+
+#[test]
+fn camera_up_must_not_be_parallel_to_the_view() {
+    rejects("fov = 50.0", "fov = 50.0\nup = [0.0, 1.0, 5.0]", 11, "up must not be parallel");
+}
+
+#[test]
+fn fov_must_be_between_0_and_180() {
+    rejects("fov = 50.0", "fov = 180.0", 10, "fov must be between 0 and 180");
+    rejects("fov = 50.0", "fov = 0.0", 10, "fov must be between 0 and 180");
+}
+
+#[test]
+fn image_size_must_be_in_range() {
+    rejects("width = 32", "width = 0", 2, "width must be in 1..=16384");
+    rejects("height = 24", "height = 16385", 3, "height must be in 1..=16384");
+}
+
+#[test]
+fn samples_must_be_positive() {
+    rejects("samples = 4", "samples = 0", 4, "samples must be in 1..=");
+}
+
+#[test]
+fn stratified_and_grid_need_a_perfect_square() {
+    rejects("samples = 4", "samples = 5", 4, "needs a perfect square number of samples, not 5");
+    rejects("sampler = \"grid\"", "sampler = \"halton\"", 5, "unknown sampler \"halton\"");
+}
+
+#[test]
+fn used_materials_must_exist() {
+    rejects("material = \"m\"\ntransform", "material = \"steel\"\ntransform", 26, "unknown material \"steel\"");
+}
+
+#[test]
+fn used_meshes_must_exist() {
+    rejects("mesh = \"tri\"", "mesh = \"quad\"", 31, "unknown mesh \"quad\"");
+}
+
+#[test]
+fn mesh_indices_must_be_in_range() {
+    rejects("triangles = [[0, 1, 2]]", "triangles = [[0, 1, 3]]", 20, "triangle index 3 out of range");
+    rejects("triangles = [[0, 1, 2]]", "triangles = [[0, -1, 2]]", 20, "triangle index -1 out of range");
+}
+
+#[test]
+fn matrices_must_be_affine_and_invertible() {
+    let m = "transform = [ { matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.5, 1.0]] } ]";
+    rejects("transform = [ { translate = [0.0, 0.5, 0.0] } ]", m, 27, "matrix must be affine");
+    let singular = "transform = [ { matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]] } ]";
+    rejects("transform = [ { translate = [0.0, 0.5, 0.0] } ]", singular, 27, "transform is not invertible");
+    rejects("transform = [ { translate = [0.0, 0.5, 0.0] } ]", "transform = [ { scale = 0.0 } ]", 27, "not invertible");
+}
+
+#[test]
+fn each_transform_step_has_one_key() {
+    rejects(
+        "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+        "transform = [ { translate = [0.0, 0.5, 0.0], rotate_x = 3.0 } ]",
+        27,
+        "exactly one key",
+    );
+}
+
+#[test]
+fn zero_area_triangles_are_dropped_with_a_counting_warning() {
+    let text = VALID.replacen("triangles = [[0, 1, 2]]", "triangles = [[0, 1, 2], [0, 0, 1], [1, 1, 1]]", 1);
+    let s = try_scene(&text).unwrap();
+    assert_eq!(s.meshes[0].triangles.len(), 1);
+    assert_eq!(s.warnings, vec!["mesh \"tri\": dropped 2 zero-area triangle(s)".to_string()]);
+}
+
+#[test]
+fn energy_adding_materials_are_warned_about() {
+    let s = try_scene(&VALID.replacen("color = [0.5, 0.5, 0.5]", "reflection = 0.7\ntransmission = 0.6", 1)).unwrap();
+    assert!(s.warnings[0].contains("adds energy"), "{:?}", s.warnings);
+}
+
+#[test]
+fn a_missing_obj_file_names_the_file() {
+    let text = VALID.replacen(
+        "positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]",
+        "file = \"meshes/nowhere.obj\"",
+        1,
+    );
+    let e = try_scene(&text).unwrap_err();
+    assert!(e.to_string().contains("nowhere.obj"), "{e}");
+    assert_eq!(e.line(), Some(19));
+}
+
+#[test]
+fn a_missing_camera_is_an_error() {
+    let text = VALID.replacen("[camera]", "[notcamera]", 1);
+    assert!(try_scene(&text).is_err());
+    let no_camera: String = VALID.lines().filter(|l| !l.starts_with("position = [0.0, 1.0") && !l.starts_with("look_at") && !l.starts_with("fov") && *l != "[camera]").collect::<Vec<_>>().join("\n");
+    assert!(try_scene(&no_camera).unwrap_err().to_string().contains("missing [camera]"));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    /// Mutated scenes load or are rejected with a located one-line error; they never panic.
+    #[test]
+    fn mutated_scenes_never_panic(pos in 0usize..VALID.len(), len in 0usize..12, insert in "[ -~]{0,8}") {
+        let mut start = pos;
+        while !VALID.is_char_boundary(start) { start -= 1; }
+        let mut end = (start + len).min(VALID.len());
+        while !VALID.is_char_boundary(end) { end -= 1; }
+        let text = format!("{}{}{}", &VALID[..start], insert, &VALID[end..]);
+        if let Err(e) = try_scene(&text) {
+            prop_assert!(e.to_string().starts_with("test.toml"));
+            prop_assert_eq!(e.to_string().lines().count(), 1);
+        }
+    }
+
+    #[test]
+    fn extreme_numbers_never_panic(v in prop::num::f64::ANY, which in 0usize..6) {
+        let keys = ["fov = 50.0", "radius = 1.0", "width = 32", "position = [1.0, 4.0, 2.0]", "center = [0.0, 0.0, 0.0]", "translate = [0.0, 0.5, 0.0]"];
+        let value = if which == 3 || which == 4 || which == 5 { format!("[{v:e}, 1.0, {v:e}]") } else { format!("{v:e}") };
+        let key = keys[which].split(" = ").next().unwrap();
+        let text = VALID.replacen(keys[which], &format!("{key} = {value}"), 1);
+        let _ = try_scene(&text);
+    }
+}
