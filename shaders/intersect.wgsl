@@ -5,9 +5,15 @@
 const FAR_FACTOR: f32 = 1.0000003576;
 // WGSL has no infinity literal.
 const T_MAX: f32 = 3.0e38;
-// lavapipe ends any loop after 65535 iterations (its guard against endless shaders), so long
-// loops over instances and triangles run as nested loops of at most this many.
-const LOOP_CHUNK: u32 = 32768u;
+// lavapipe stops every loop of an invocation once they have run 65535 iterations together (its
+// guard against endless shaders). The kernel counts its own iterations so that the host can tell
+// when a pixel came near that and may be cut short.
+var<private> loop_iterations: u32;
+// BVH traversal stack: src/bvh.rs STACK_SIZE (a test checks the two agree).
+const BVH_STACK_SIZE: u32 = 50u;
+var<private> bvh_stack: array<u32, BVH_STACK_SIZE>;
+var<private> bvh_entry: array<f32, BVH_STACK_SIZE>;
+var<private> bvh_sp: u32;
 
 struct Roots {
     near: f32,
@@ -140,21 +146,25 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     var best = HitRecord(t_max, 0u, 0u, 0.0, 0.0, false);
     let k = params.kind_start;
     for (var i = k.x; i < k.y; i++) {
+        loop_iterations += 1u;
         let local = object_ray(i, ray);
         let g = geometry[instances[i].shape];
         take_nearest(&best, sphere_roots(local.origin, local.dir, g.xyz, g.w), i);
     }
     for (var i = k.y; i < k.z; i++) {
+        loop_iterations += 1u;
         let local = object_ray(i, ray);
         let shape = instances[i].shape;
         take_nearest(&best, box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0), i);
     }
     for (var i = k.z; i < k.w; i++) {
+        loop_iterations += 1u;
         let local = object_ray(i, ray);
         let shape = instances[i].shape;
         take_nearest(&best, plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz), i);
     }
     for (var i = k.w; i < params.instance_count; i++) {
+        loop_iterations += 1u;
         let hit = intersect_mesh(i, ray, best.t);
         if hit.hit {
             best = hit;
@@ -174,27 +184,115 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
     let local = object_ray(i, ray);
     let o = local.origin;
     let d = local.dir;
-    var best = HitRecord(t_max, i, 0u, 0.0, 0.0, false);
     let mesh = meshes[instances[i].shape];
-    if !bounds_hit(o, d, mesh, t_max) {
+    var best = HitRecord(t_max, i, 0u, 0.0, 0.0, false);
+    let entry = node_entry(load_node(mesh, 0u), o, d, t_max);
+    if entry < 0.0 {
         return best;
     }
+    bvh_stack[0] = 0u;
+    bvh_entry[0] = entry;
+    bvh_sp = 1u;
     let sh = ray_shear(d);
-    for (var chunk = 0u; chunk < mesh.triangle_count; chunk += LOOP_CHUNK) {
-        for (var k = chunk; k < min(chunk + LOOP_CHUNK, mesh.triangle_count); k++) {
-            let tri = triangles[mesh.first_triangle + k];
-            let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
-            if h.hit && h.t > 0.0 && h.t < best.t {
-                best = HitRecord(h.t, i, k, h.b1, h.b2, true);
+    while bvh_sp > 0u {
+        loop_iterations += 1u;
+        bvh_sp -= 1u;
+        if bvh_entry[bvh_sp] >= best.t {
+            continue;
+        }
+        let node = load_node(mesh, bvh_stack[bvh_sp]);
+        if node.count > 0u {
+            for (var k = node.start; k < node.start + node.count; k++) {
+                loop_iterations += 1u;
+                let tri = triangles[mesh.first_triangle + k];
+                let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+                if h.hit && h.t > 0.0 && h.t < best.t {
+                    best = HitRecord(h.t, i, k, h.b1, h.b2, true);
+                }
             }
+            continue;
+        }
+        // Nearer child on top of the stack, so that it is searched first.
+        let l = node.start;
+        let r = node.start + 1u;
+        let el = node_entry(load_node(mesh, l), o, d, best.t);
+        let er = node_entry(load_node(mesh, r), o, d, best.t);
+        if select(T_MAX, el, el >= 0.0) <= select(T_MAX, er, er >= 0.0) {
+            bvh_push(r, er);
+            bvh_push(l, el);
+        } else {
+            bvh_push(l, el);
+            bvh_push(r, er);
         }
     }
     return best;
 }
 
-fn bounds_hit(o: vec3<f32>, d: vec3<f32>, mesh: Mesh, t_max: f32) -> bool {
-    let r = box_slab(o, d, mesh.bounds_min, mesh.bounds_max, FAR_FACTOR);
-    return r.hit && r.far > 0.0 && r.near < t_max;
+struct BvhNode {
+    min: vec3<f32>,
+    max: vec3<f32>,
+    start: u32,
+    count: u32,
+}
+
+fn load_node(mesh: Mesh, index: u32) -> BvhNode {
+    let a = geometry[mesh.first_node + 2u * index];
+    let b = geometry[mesh.first_node + 2u * index + 1u];
+    return BvhNode(a.xyz, b.xyz, bitcast<u32>(a.w), bitcast<u32>(b.w));
+}
+
+// Where the ray enters the node's box (0 if it starts inside) when that is before t_max; else -1.
+fn node_entry(node: BvhNode, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
+    let r = box_slab(o, d, node.min, node.max, FAR_FACTOR);
+    if r.hit && r.far > 0.0 && r.near < t_max {
+        return max(r.near, 0.0);
+    }
+    return -1.0;
+}
+
+fn bvh_push(node: u32, entry: f32) {
+    if entry >= 0.0 && bvh_sp < BVH_STACK_SIZE {
+        bvh_stack[bvh_sp] = node;
+        bvh_entry[bvh_sp] = entry;
+        bvh_sp += 1u;
+    }
+}
+
+// Triangle crossings with t in (0, 1), counted; stops at the first when `opaque`.
+fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
+    let mesh = meshes[instances[i].shape];
+    if node_entry(load_node(mesh, 0u), o, d, 1.0) < 0.0 {
+        return 0u;
+    }
+    bvh_stack[0] = 0u;
+    bvh_sp = 1u;
+    let sh = ray_shear(d);
+    var n = 0u;
+    while bvh_sp > 0u {
+        loop_iterations += 1u;
+        bvh_sp -= 1u;
+        let node = load_node(mesh, bvh_stack[bvh_sp]);
+        if node.count > 0u {
+            for (var k = node.start; k < node.start + node.count; k++) {
+                loop_iterations += 1u;
+                let tri = triangles[mesh.first_triangle + k];
+                let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+                if h.hit && inside_segment(h.t) {
+                    n += 1u;
+                    if opaque {
+                        return n;
+                    }
+                }
+            }
+            continue;
+        }
+        for (var c = node.start; c < node.start + 2u; c++) {
+            if node_entry(load_node(mesh, c), o, d, 1.0) >= 0.0 {
+                bvh_push(c, 0.0);
+            }
+        }
+    }
+    return n;
 }
 
 fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
@@ -202,6 +300,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     var s = 1.0;
     let k = params.kind_start;
     for (var i = k.x; i < k.y; i++) {
+        loop_iterations += 1u;
         let local = object_ray(i, ray);
         let g = geometry[instances[i].shape];
         let r = sphere_roots(local.origin, local.dir, g.xyz, g.w);
@@ -211,6 +310,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         }
     }
     for (var i = k.y; i < k.z; i++) {
+        loop_iterations += 1u;
         let local = object_ray(i, ray);
         let shape = instances[i].shape;
         let r = box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0);
@@ -220,6 +320,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         }
     }
     for (var i = k.z; i < k.w; i++) {
+        loop_iterations += 1u;
         let local = object_ray(i, ray);
         let shape = instances[i].shape;
         var r = plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz);
@@ -230,26 +331,15 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         }
     }
     for (var i = k.w; i < params.instance_count; i++) {
+        loop_iterations += 1u;
         let local = object_ray(i, ray);
-        let o = local.origin;
-        let d = local.dir;
-        let mesh = meshes[instances[i].shape];
-        if !bounds_hit(o, d, mesh, 1.0) {
-            continue;
-        }
         let kt = materials[instances[i].material].transmission;
-        let sh = ray_shear(d);
-        for (var chunk = 0u; chunk < mesh.triangle_count; chunk += LOOP_CHUNK) {
-            for (var t = chunk; t < min(chunk + LOOP_CHUNK, mesh.triangle_count); t++) {
-                let tri = triangles[mesh.first_triangle + t];
-                let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
-                if h.hit && inside_segment(h.t) {
-                    // Any-hit: an opaque crossing ends the search.
-                    s *= kt;
-                    if s == 0.0 {
-                        return 0.0;
-                    }
-                }
+        // Any-hit: an opaque mesh needs only one crossing.
+        let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
+        if n > 0u {
+            s *= select(pow(kt, f32(n)), 0.0, kt == 0.0);
+            if s == 0.0 {
+                return 0.0;
             }
         }
     }

@@ -38,16 +38,15 @@ struct Instance {
     pad: u32,
 }
 
+// Triangles and BVH nodes of one mesh, shared by all its instances.
 struct Mesh {
-    bounds_min: vec3<f32>,
     first_triangle: u32,
-    bounds_max: vec3<f32>,
-    triangle_count: u32,
-    // Vertex i's normal is geometry[i + normal_offset] when smooth != 0.
+    // Node k is geometry[first_node + 2k] (min, start) and geometry[first_node + 2k + 1] (max, count),
+    // start and count bit-cast into w.
+    first_node: u32,
+    // Vertex i's normal is geometry[i + normal_offset] when smooth_normals != 0.
     normal_offset: u32,
     smooth_normals: u32,
-    pad0: u32,
-    pad1: u32,
 }
 
 struct Material {
@@ -85,5 +84,5 @@ const FALLOFF_INVERSE_SQUARE: u32 = 1u;
 // else as storage arrays.
 // Sum of the samples traced so far, per pixel.
 @group(0) @binding(7) var<storage, read_write> accum: array<vec4<f32>>;
-// Camera, shadow and secondary rays of each dispatch.
+// Camera, shadow and secondary rays, and pixels that hit lavapipe's loop limit, per dispatch.
 @group(0) @binding(8) var<storage, read_write> counters: array<atomic<u32>>;

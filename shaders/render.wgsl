@@ -2,6 +2,10 @@
 // src/cpu/render.rs. The CPU renders rows; here 8×8 blocks are scattered over the dispatch so
 // that each lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
 
+// Iterations past which a pixel may have been cut short by lavapipe's limit of 65535, with a
+// margin for loops that the kernel does not count (those the compiler unrolls).
+const LOOP_GUARD: u32 = 60000u;
+
 // A prime above the most blocks a tile has (BLOCK_SCATTER_LIMIT), so the scatter is a permutation.
 const BLOCK_SCATTER: u32 = 1031u;
 
@@ -17,12 +21,19 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     var sum = vec3<f32>(0.0);
     shadow_rays = 0u;
     secondary_rays = 0u;
+    loop_iterations = 0u;
+    var traced = 0u;
     for (var s = params.sample_begin; s < params.sample_end; s++) {
+        loop_iterations += 1u;
         sum += trace_ray(camera_ray(x, y, sample_offset(index, s)));
+        traced += 1u;
     }
     accum[index] += vec4<f32>(sum, 0.0);
-    let slot = params.counter_slot * 3u;
-    atomicAdd(&counters[slot], params.sample_end - params.sample_begin);
+    let slot = params.counter_slot * 4u;
+    atomicAdd(&counters[slot], traced);
     atomicAdd(&counters[slot + 1u], shadow_rays);
     atomicAdd(&counters[slot + 2u], secondary_rays);
+    if loop_iterations >= LOOP_GUARD {
+        atomicAdd(&counters[slot + 3u], 1u);
+    }
 }

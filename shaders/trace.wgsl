@@ -17,6 +17,7 @@ fn trace_ray(primary: Ray) -> vec3<f32> {
     stack_len = 1u;
     var color = vec3<f32>(0.0);
     while stack_len > 0u {
+        loop_iterations += 1u;
         stack_len -= 1u;
         let task = stack[stack_len];
         let hit = closest_hit(task.ray, T_MAX);

@@ -3,6 +3,7 @@
 //! Pipeline: scene file → [`scene::Scene`] (validated) → [`cpu`] tracer or [`gpu`] packer + kernel →
 //! [`film::Film`] → PNG/EXR.
 
+pub mod bvh;
 pub mod cli;
 pub mod compare;
 pub mod cpu;

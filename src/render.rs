@@ -31,6 +31,9 @@ pub struct RenderOutput {
     /// Until the first rows (CPU) or the first tile (GPU) were done: on the GPU this includes
     /// opening the device and the driver's shader compile.
     pub first_pixel: Duration,
+    /// GPU dispatches of pixels that ran close to lavapipe's per-invocation loop limit, where its
+    /// driver may have cut them short (always 0 elsewhere).
+    pub near_loop_limit: u64,
 }
 
 /// Renders on the CPU path; `progress` is told each finished row.
@@ -54,6 +57,7 @@ pub fn render_cpu(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(u64
         device: format!("cpu ({threads} threads)"),
         elapsed: start.elapsed(),
         first_pixel: first.get().copied().unwrap_or_default(),
+        near_loop_limit: 0,
     })
 }
 

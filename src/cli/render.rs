@@ -23,6 +23,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         ..Default::default()
     };
     let out = render_with_progress(&scene, args.backend, &options, !args.quiet)?;
+    if out.near_loop_limit > 0 {
+        eprintln!(
+            "warning: {} pixel dispatch(es) came near lavapipe's limit of 65535 loop iterations and may be incomplete",
+            out.near_loop_limit
+        );
+    }
     let bad = out.film.non_finite_count();
     if bad > 0 {
         eprintln!("warning: {bad} pixel(s) are not finite");

@@ -4,6 +4,7 @@
 //! point in both spaces and non-uniform scale stays exact.
 
 use super::Ray;
+use crate::bvh::{BvhNode, STACK_SIZE};
 use crate::scene::{Instance, Mesh, Scene, Shape};
 use glam::DVec3;
 
@@ -155,30 +156,126 @@ pub fn intersect_instance(scene: &Scene, inst: &Instance, ray: &Ray, t_max: f64)
             let t = plane_t(o, d, point, normal)?;
             in_range(t).then(|| record(t, 0, 0.0, 0.0))
         }
-        Shape::Mesh { mesh } => {
-            let mesh = &scene.meshes[mesh as usize];
-            if !bounds_hit(o, d, mesh, t_max) {
-                return None;
-            }
-            let sh = ray_shear(d);
-            let mut best: Option<HitRecord> = None;
-            let mut t_best = t_max;
-            for (i, tri) in mesh.triangles.iter().enumerate() {
-                let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
-                if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
-                    if t > 0.0 && t < t_best {
-                        t_best = t;
-                        best = Some(record(t, i as u32, b1, b2));
-                    }
-                }
-            }
-            best
-        }
+        Shape::Mesh { mesh } => intersect_mesh(&scene.meshes[mesh as usize], o, d, t_max),
     }
 }
 
-fn bounds_hit(o: DVec3, d: DVec3, mesh: &Mesh, t_max: f64) -> bool {
-    box_slab(o, d, mesh.bounds.min, mesh.bounds.max, FAR_FACTOR).is_some_and(|(near, far)| far > 0.0 && near < t_max)
+/// Nearest triangle hit with t in (0, t_max): ordered BVH traversal with a fixed stack.
+pub fn intersect_mesh(mesh: &Mesh, o: DVec3, d: DVec3, t_max: f64) -> Option<HitRecord> {
+    let mut stack = [(0u32, 0.0f64); STACK_SIZE];
+    let entry = node_entry(&mesh.bvh[0], o, d, t_max)?;
+    stack[0] = (0, entry);
+    let mut sp = 1;
+    let sh = ray_shear(d);
+    let mut best: Option<HitRecord> = None;
+    let mut t_best = t_max;
+    while sp > 0 {
+        sp -= 1;
+        let (index, entry) = stack[sp];
+        if entry >= t_best {
+            continue;
+        }
+        let node = &mesh.bvh[index as usize];
+        if node.count > 0 {
+            for k in node.start..node.start + node.count {
+                let [v0, v1, v2] = mesh.triangles[k as usize].map(|v| mesh.positions[v as usize]);
+                if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
+                    if t > 0.0 && t < t_best {
+                        t_best = t;
+                        best = Some(HitRecord {
+                            t,
+                            instance: 0,
+                            primitive: k,
+                            b1,
+                            b2,
+                        });
+                    }
+                }
+            }
+            continue;
+        }
+        // Nearer child on top of the stack, so that it is searched first.
+        let (l, r) = (node.start, node.start + 1);
+        let el = node_entry(&mesh.bvh[l as usize], o, d, t_best);
+        let er = node_entry(&mesh.bvh[r as usize], o, d, t_best);
+        let mut push = |i: u32, e: Option<f64>| {
+            if let Some(e) = e {
+                stack[sp] = (i, e);
+                sp += 1;
+            }
+        };
+        if el.unwrap_or(f64::INFINITY) <= er.unwrap_or(f64::INFINITY) {
+            push(r, er);
+            push(l, el);
+        } else {
+            push(l, el);
+            push(r, er);
+        }
+    }
+    best
+}
+
+/// Where the ray enters the node's box (0 if it starts inside), when that is before `t_max`.
+pub fn node_entry(node: &BvhNode, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
+    let (near, far) = box_slab(o, d, node.min, node.max, FAR_FACTOR)?;
+    (far > 0.0 && near < t_max).then_some(near.max(0.0))
+}
+
+/// Every triangle crossing with t in (0, 1), as a count; stops at the first when `opaque`.
+pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool) -> u32 {
+    let mut stack = [0u32; STACK_SIZE];
+    if node_entry(&mesh.bvh[0], o, d, 1.0).is_none() {
+        return 0;
+    }
+    let mut sp = 1;
+    let sh = ray_shear(d);
+    let mut n = 0;
+    while sp > 0 {
+        sp -= 1;
+        let node = &mesh.bvh[stack[sp] as usize];
+        if node.count > 0 {
+            for tri in &mesh.triangles[node.start as usize..(node.start + node.count) as usize] {
+                let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+                if triangle_watertight(o, &sh, v0, v1, v2).is_some_and(|(t, _, _)| t > 0.0 && t < 1.0) {
+                    n += 1;
+                    if opaque {
+                        return n;
+                    }
+                }
+            }
+            continue;
+        }
+        for child in [node.start, node.start + 1] {
+            if node_entry(&mesh.bvh[child as usize], o, d, 1.0).is_some() {
+                stack[sp] = child;
+                sp += 1;
+            }
+        }
+    }
+    n
+}
+
+/// Every triangle tested: the reference that BVH traversal must reproduce.
+pub fn intersect_mesh_brute_force(mesh: &Mesh, o: DVec3, d: DVec3, t_max: f64) -> Option<HitRecord> {
+    let sh = ray_shear(d);
+    let mut best: Option<HitRecord> = None;
+    let mut t_best = t_max;
+    for (k, tri) in mesh.triangles.iter().enumerate() {
+        let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+        if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
+            if t > 0.0 && t < t_best {
+                t_best = t;
+                best = Some(HitRecord {
+                    t,
+                    instance: 0,
+                    primitive: k as u32,
+                    b1,
+                    b2,
+                });
+            }
+        }
+    }
+    best
 }
 
 /// Fraction of light passing the segment from `origin` to `target`: the product of the
@@ -201,24 +298,9 @@ pub fn shadow_transmittance(scene: &Scene, origin: DVec3, target: DVec3) -> f64 
             }
             Shape::Plane { point, normal } => plane_t(o, d, point, normal).is_some_and(inside) as i32,
             Shape::Mesh { mesh } => {
-                let mesh = &scene.meshes[mesh as usize];
-                if !bounds_hit(o, d, mesh, 1.0) {
-                    continue;
-                }
-                let sh = ray_shear(d);
                 let kt = scene.materials[inst.material as usize].transmission;
-                let mut n = 0;
-                for tri in &mesh.triangles {
-                    let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
-                    if triangle_watertight(o, &sh, v0, v1, v2).is_some_and(|(t, _, _)| inside(t)) {
-                        n += 1;
-                        // Any-hit: an opaque crossing ends the search.
-                        if kt == 0.0 {
-                            return 0.0;
-                        }
-                    }
-                }
-                n
+                // Any-hit: an opaque mesh needs only one crossing.
+                mesh_crossings(&scene.meshes[mesh as usize], o, d, kt == 0.0) as i32
             }
         };
         if crossings > 0 {

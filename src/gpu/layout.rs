@@ -45,14 +45,10 @@ pub struct Instance {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct Mesh {
-    pub bounds_min: [f32; 3],
     pub first_triangle: u32,
-    pub bounds_max: [f32; 3],
-    pub triangle_count: u32,
+    pub first_node: u32,
     pub normal_offset: u32,
     pub smooth_normals: u32,
-    pub pad0: u32,
-    pub pad1: u32,
 }
 
 #[repr(C)]
@@ -95,7 +91,7 @@ pub fn declared_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
             sample_end, counter_slot, blocks_x, kind_start
         }),
         layout!(Instance { object_to_world, world_to_object, kind, shape, material, pad }),
-        layout!(Mesh { bounds_min, first_triangle, bounds_max, triangle_count, normal_offset, smooth_normals, pad0, pad1 }),
+        layout!(Mesh { first_triangle, first_node, normal_offset, smooth_normals }),
         layout!(Material {
             color, ambient, specular_color, specular, diffuse, shininess, reflection, transmission, ior, pad0, pad1, pad2
         }),

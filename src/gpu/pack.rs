@@ -42,15 +42,16 @@ pub fn pack(scene: &Scene) -> PackedScene {
         if let Some(normals) = &mesh.normals {
             geometry.extend(normals.iter().map(|&n| v4(n, 0.0)));
         }
+        let first_node = geometry.len() as u32;
+        for node in &mesh.bvh {
+            geometry.push(node_half(node.min, f32_below, node.start));
+            geometry.push(node_half(node.max, f32_above, node.count));
+        }
         meshes.push(layout::Mesh {
-            bounds_min: v3(mesh.bounds.min),
             first_triangle: triangles.len() as u32,
-            bounds_max: v3(mesh.bounds.max),
-            triangle_count: mesh.triangles.len() as u32,
+            first_node,
             normal_offset,
             smooth_normals: mesh.normals.is_some() as u32,
-            pad0: 0,
-            pad1: 0,
         });
         triangles.extend(mesh.triangles.iter().map(|t| [first_vertex + t[0], first_vertex + t[1], first_vertex + t[2], 0]));
     }
@@ -115,6 +116,30 @@ pub fn pack(scene: &Scene) -> PackedScene {
     };
     pad_empty(&mut packed);
     packed
+}
+
+/// One half of a BVH node: a corner rounded outwards to f32 (so that the f32 box still holds
+/// every f32-rounded vertex) and an integer bit-cast into w.
+fn node_half(corner: DVec3, round: fn(f64) -> f32, word: u32) -> [f32; 4] {
+    [round(corner.x), round(corner.y), round(corner.z), f32::from_bits(word)]
+}
+
+fn f32_below(x: f64) -> f32 {
+    let f = x as f32;
+    if f as f64 > x {
+        f.next_down()
+    } else {
+        f
+    }
+}
+
+fn f32_above(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) < x {
+        f.next_up()
+    } else {
+        f
+    }
 }
 
 fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {

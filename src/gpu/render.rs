@@ -28,12 +28,13 @@ pub struct Dispatch {
     pub samples: (u32, u32),
 }
 
-pub fn plan(width: u32, height: u32, samples: u32) -> Vec<Dispatch> {
+/// `rays_per_dispatch` bounds the camera rays of one dispatch (at least one sample of a tile).
+pub fn plan(width: u32, height: u32, samples: u32, rays_per_dispatch: u64) -> Vec<Dispatch> {
     let mut out = Vec::new();
     for y in (0..height).step_by(TILE as usize) {
         for x in (0..width).step_by(TILE as usize) {
             let size = [TILE.min(width - x), TILE.min(height - y)];
-            let batch = (RAYS_PER_DISPATCH / (size[0] as u64 * size[1] as u64)).clamp(1, samples as u64) as u32;
+            let batch = (rays_per_dispatch / (size[0] as u64 * size[1] as u64)).clamp(1, samples as u64) as u32;
             for s in (0..samples).step_by(batch as usize) {
                 out.push(Dispatch {
                     origin: [x, y],
@@ -123,7 +124,7 @@ fn check_limits(gpu: &Gpu, packed: &PackedScene, pixels: u64, dispatches: usize)
         ("materials", std::mem::size_of_val(packed.materials.as_slice()) as u64),
         ("lights", std::mem::size_of_val(packed.lights.as_slice()) as u64),
         ("image accumulator", pixels * 16),
-        ("ray counters", dispatches as u64 * 12),
+        ("ray counters", dispatches as u64 * 16),
     ];
     let binding = gpu.limits.max_storage_buffer_binding_size as u64;
     let buffer = gpu.limits.max_buffer_size;
@@ -146,7 +147,10 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::Prog
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let r = &scene.render;
     let packed = pack(scene);
-    let dispatches = plan(r.width, r.height, r.samples);
+    // lavapipe's loop limit counts every iteration of an invocation: one sample each keeps a
+    // pixel's work far below it. Real GPUs take batches of samples.
+    let rays_per_dispatch = if gpu.info.device_type == wgpu::DeviceType::Cpu { 1 } else { RAYS_PER_DISPATCH };
+    let dispatches = plan(r.width, r.height, r.samples, rays_per_dispatch);
     let pixels = r.width as u64 * r.height as u64;
     check_limits(&gpu, &packed, pixels, dispatches.len())?;
     // 64 KiB is the uniform binding size every Vulkan device offers.
@@ -173,7 +177,7 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::Prog
         });
         let counters = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("counters"),
-            size: dispatches.len() as u64 * 12,
+            size: dispatches.len() as u64 * 16,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
@@ -252,12 +256,18 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::Prog
         pixels: sums.iter().map(|s| [s[0] * inv, s[1] * inv, s[2] * inv]).collect(),
     };
     let mut counts = RayCounts::default();
-    for c in slots.chunks_exact(3) {
+    let mut near_loop_limit = 0u64;
+    for c in slots.chunks_exact(4) {
         counts.add(&RayCounts {
             camera: c[0] as u64,
             shadow: c[1] as u64,
             secondary: c[2] as u64,
         });
+        near_loop_limit += c[3] as u64;
+    }
+    // Only lavapipe cuts loops short; elsewhere the count means nothing.
+    if gpu.info.device_type != wgpu::DeviceType::Cpu {
+        near_loop_limit = 0;
     }
     Ok(RenderOutput {
         film,
@@ -265,6 +275,7 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::Prog
         device: format!("gpu ({})", gpu.info.name),
         elapsed: start.elapsed(),
         first_pixel: first_pixel.unwrap_or_default(),
+        near_loop_limit,
     })
 }
 
@@ -300,7 +311,7 @@ mod tests {
     fn plan_covers_every_pixel_sample_once() {
         let (w, h, s) = (600, 300, 37);
         let mut seen = vec![0u32; (w * h) as usize];
-        for d in plan(w, h, s) {
+        for d in plan(w, h, s, RAYS_PER_DISPATCH) {
             assert!(d.size[0].div_ceil(8) * d.size[1].div_ceil(8) < 1031);
             assert!(d.size[0] as u64 * d.size[1] as u64 * (d.samples.1 - d.samples.0) as u64 <= RAYS_PER_DISPATCH.max(TILE as u64 * TILE as u64));
             for y in d.origin[1]..d.origin[1] + d.size[1] {

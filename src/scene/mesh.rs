@@ -17,6 +17,13 @@ pub fn build(name: &str, positions: Vec<DVec3>, normals: Option<Vec<DVec3>>, tri
         })
         .collect();
     let dropped = before - triangles.len();
+    let tri_bounds: Vec<Aabb> = triangles
+        .iter()
+        .map(|t| Aabb::of_points(t.iter().map(|&i| positions[i as usize])))
+        .collect();
+    let (bvh, order) = crate::bvh::build(&tri_bounds);
+    // Stored in BVH order, so that each leaf is a contiguous run of triangles.
+    let triangles: Vec<[u32; 3]> = order.iter().map(|&i| triangles[i as usize]).collect();
     let bounds = Aabb::of_points(triangles.iter().flatten().map(|&i| positions[i as usize]));
     let mesh = Mesh {
         name: name.to_string(),
@@ -24,6 +31,7 @@ pub fn build(name: &str, positions: Vec<DVec3>, normals: Option<Vec<DVec3>>, tri
         normals,
         triangles,
         bounds,
+        bvh,
     };
     (mesh, dropped)
 }
@@ -90,6 +98,7 @@ mod tests {
         let (mesh, dropped) = build("m", p, None, vec![[0, 1, 2], [0, 1, 3], [2, 2, 1]]);
         assert_eq!(dropped, 2);
         assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
+        assert_eq!(mesh.bvh.len(), 1);
         assert_eq!(mesh.bounds.max, DVec3::new(1.0, 1.0, 0.0));
     }
 }

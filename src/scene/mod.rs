@@ -186,8 +186,10 @@ pub struct Mesh {
     pub positions: Vec<DVec3>,
     /// Per-vertex normals for smooth shading, parallel to `positions`.
     pub normals: Option<Vec<DVec3>>,
+    /// In the order of `bvh`'s leaves.
     pub triangles: Vec<[u32; 3]>,
     pub bounds: Aabb,
+    pub bvh: Vec<crate::bvh::BvhNode>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,0 +1,202 @@
+//! Bounding volume hierarchies: binned-SAH build and the flattened node layout that the CPU path
+//! and the WGSL kernel traverse alike. One BVH per mesh (built once, shared by its instances).
+
+use crate::scene::Aabb;
+use glam::DVec3;
+
+/// A node: a leaf when `count > 0` (primitives `start..start + count`), else an interior node
+/// whose children are `start` and `start + 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BvhNode {
+    pub min: DVec3,
+    pub max: DVec3,
+    pub start: u32,
+    pub count: u32,
+}
+
+/// Deep enough for any SAH tree of a mesh that fits a GPU buffer; traversal stacks are this big.
+pub const MAX_DEPTH: usize = 48;
+pub const STACK_SIZE: usize = MAX_DEPTH + 2;
+const LEAF_SIZE: usize = 4;
+const BINS: usize = 16;
+
+/// Builds over primitives given by their bounds; returns the nodes and the order in which the
+/// primitives must be stored so that every leaf covers a contiguous range.
+pub fn build(bounds: &[Aabb]) -> (Vec<BvhNode>, Vec<u32>) {
+    let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
+    let centroids: Vec<DVec3> = bounds.iter().map(|b| 0.5 * (b.min + b.max)).collect();
+    let mut nodes = vec![BvhNode {
+        min: DVec3::ZERO,
+        max: DVec3::ZERO,
+        start: 0,
+        count: bounds.len() as u32,
+    }];
+    // (node, start, end, depth) still to split.
+    let mut todo = vec![(0usize, 0usize, bounds.len(), 0usize)];
+    while let Some((node, start, end, depth)) = todo.pop() {
+        let b = union(order[start..end].iter().map(|&i| bounds[i as usize]));
+        nodes[node].min = b.min;
+        nodes[node].max = b.max;
+        let split = if end - start <= LEAF_SIZE || depth >= MAX_DEPTH {
+            None
+        } else {
+            sah_split(&mut order[start..end], bounds, &centroids)
+        };
+        match split {
+            None => {
+                nodes[node].start = start as u32;
+                nodes[node].count = (end - start) as u32;
+            }
+            Some(mid) => {
+                let left = nodes.len();
+                nodes[node].start = left as u32;
+                nodes[node].count = 0;
+                for _ in 0..2 {
+                    nodes.push(BvhNode {
+                        min: DVec3::ZERO,
+                        max: DVec3::ZERO,
+                        start: 0,
+                        count: 0,
+                    });
+                }
+                todo.push((left, start, start + mid, depth + 1));
+                todo.push((left + 1, start + mid, end, depth + 1));
+            }
+        }
+    }
+    (nodes, order)
+}
+
+fn union(boxes: impl Iterator<Item = Aabb>) -> Aabb {
+    boxes.fold(
+        Aabb {
+            min: DVec3::INFINITY,
+            max: DVec3::NEG_INFINITY,
+        },
+        |a, b| Aabb {
+            min: a.min.min(b.min),
+            max: a.max.max(b.max),
+        },
+    )
+}
+
+fn half_area(b: &Aabb) -> f64 {
+    let e = (b.max - b.min).max(DVec3::ZERO);
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+/// Partitions `items` at the cheapest of the bin boundaries along the widest centroid axis;
+/// None when no split beats a leaf.
+fn sah_split(items: &mut [u32], bounds: &[Aabb], centroids: &[DVec3]) -> Option<usize> {
+    let c = union(items.iter().map(|&i| Aabb {
+        min: centroids[i as usize],
+        max: centroids[i as usize],
+    }));
+    let extent = c.max - c.min;
+    let axis = crate::cpu::intersect::max_axis(extent);
+    if extent[axis] <= 0.0 {
+        // Every centroid coincides: split in the middle of the list.
+        return (items.len() > LEAF_SIZE * 4).then_some(items.len() / 2);
+    }
+    let bin_of = |i: u32| (((centroids[i as usize][axis] - c.min[axis]) / extent[axis] * BINS as f64) as usize).min(BINS - 1);
+    let mut count = [0usize; BINS];
+    let mut bin_bounds = [Aabb {
+        min: DVec3::INFINITY,
+        max: DVec3::NEG_INFINITY,
+    }; BINS];
+    for &i in items.iter() {
+        let b = bin_of(i);
+        count[b] += 1;
+        bin_bounds[b] = union([bin_bounds[b], bounds[i as usize]].into_iter());
+    }
+    // Sweep from the right to get the cost of every right side, then from the left.
+    let mut right_cost = [0.0; BINS];
+    let (mut acc, mut n) = (bin_bounds[BINS - 1], 0);
+    for k in (1..BINS).rev() {
+        acc = union([acc, bin_bounds[k]].into_iter());
+        n += count[k];
+        right_cost[k] = half_area(&acc) * n as f64;
+    }
+    let (mut acc, mut n) = (bin_bounds[0], 0);
+    let mut best = (f64::INFINITY, 0);
+    for k in 0..BINS - 1 {
+        acc = union([acc, bin_bounds[k]].into_iter());
+        n += count[k];
+        let cost = half_area(&acc) * n as f64 + right_cost[k + 1];
+        if n > 0 && n < items.len() && cost < best.0 {
+            best = (cost, k);
+        }
+    }
+    let whole = union(items.iter().map(|&i| bounds[i as usize]));
+    // A leaf costs one test per primitive; a split one traversal step plus the children's tests.
+    let leaf_cost = items.len() as f64 * half_area(&whole);
+    if best.0 >= leaf_cost && items.len() <= 16 {
+        return None;
+    }
+    if best.0 == f64::INFINITY {
+        return Some(items.len() / 2);
+    }
+    let mut mid = 0;
+    for k in 0..items.len() {
+        if bin_of(items[k]) <= best.1 {
+            items.swap(k, mid);
+            mid += 1;
+        }
+    }
+    Some(mid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn boxes(n: usize) -> Vec<Aabb> {
+        let mut h = 7u32;
+        (0..n)
+            .map(|_| {
+                let mut r = || {
+                    h = crate::cpu::sampler::hash_u32(h);
+                    crate::cpu::sampler::unit_f32(h) as f64
+                };
+                let p = DVec3::new(r(), r(), r()) * 10.0;
+                Aabb {
+                    min: p,
+                    max: p + DVec3::new(r(), r(), r()) * 0.3,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_primitive_is_in_exactly_one_leaf_inside_its_node() {
+        let b = boxes(5000);
+        let (nodes, order) = build(&b);
+        let mut seen = vec![0; b.len()];
+        let mut stack = vec![(0usize, 0usize)];
+        while let Some((i, depth)) = stack.pop() {
+            assert!(depth <= MAX_DEPTH);
+            let n = nodes[i];
+            if n.count > 0 {
+                for &p in &order[n.start as usize..(n.start + n.count) as usize] {
+                    seen[p as usize] += 1;
+                    assert!(b[p as usize].min.cmpge(n.min).all() && b[p as usize].max.cmple(n.max).all());
+                }
+            } else {
+                for c in [n.start as usize, n.start as usize + 1] {
+                    assert!(nodes[c].min.cmpge(n.min).all() && nodes[c].max.cmple(n.max).all());
+                    stack.push((c, depth + 1));
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1));
+        assert!(nodes.len() < b.len(), "{} nodes for {} primitives", nodes.len(), b.len());
+    }
+
+    #[test]
+    fn identical_primitives_still_build() {
+        let b = vec![boxes(1)[0]; 1000];
+        let (nodes, order) = build(&b);
+        assert_eq!(order.len(), 1000);
+        assert!(nodes.iter().all(|n| n.count as usize <= 1000));
+    }
+}
