@@ -3,7 +3,10 @@
 //! image marks every pixel that differs by more than 1/255 in red over a dimmed reference.
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    anyhow::ensure!(args.len() == 2 || args.len() == 3, "usage: compare REFERENCE TEST [DIFF.png]");
+    anyhow::ensure!(
+        args.len() == 2 || args.len() == 3,
+        "usage: compare REFERENCE TEST [DIFF.png]"
+    );
     let a = traco::film::Film::read(args[0].as_ref())?;
     let b = traco::film::Film::read(args[1].as_ref())?;
     let c = traco::compare::compare(&a, &b);

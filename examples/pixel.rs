@@ -12,11 +12,17 @@ fn main() -> anyhow::Result<()> {
         let hit = traco::cpu::intersect::closest_hit(&s, &ray, f64::INFINITY);
         if let Some(h) = hit {
             let surf = traco::cpu::intersect::surface_at(&s, &ray, &h);
-            println!("sample {k} {off:?}: instance {} t {} p {:?} ng {:?}", h.instance, h.t, surf.point, surf.geometric_normal);
+            println!(
+                "sample {k} {off:?}: instance {} t {} p {:?} ng {:?}",
+                h.instance, h.t, surf.point, surf.geometric_normal
+            );
             for l in &s.lights {
                 let n = traco::cpu::shade::side_of(surf.geometric_normal, l.position - surf.point);
                 let o = traco::cpu::offset::offset_ray_origin(surf.point, n);
-                println!("   shadow {}", traco::cpu::intersect::shadow_transmittance(&s, o, l.position));
+                println!(
+                    "   shadow {}",
+                    traco::cpu::intersect::shadow_transmittance(&s, o, l.position)
+                );
             }
         }
     }

@@ -41,21 +41,20 @@ fn sphere_roots(o: vec3<f32>, d: vec3<f32>, center: vec3<f32>, radius: f32) -> R
     return Roots(min(t0, t1), max(t0, t1), true);
 }
 
+// Branch-free over the three axes (a loop here costs lavapipe a masked pass per axis); the
+// semantics are the CPU loop's: zero direction components need no division.
 fn box_slab(o: vec3<f32>, d: vec3<f32>, bmin: vec3<f32>, bmax: vec3<f32>, far_factor: f32) -> Roots {
-    var near = -T_MAX;
-    var far = T_MAX;
-    for (var axis = 0u; axis < 3u; axis++) {
-        if d[axis] == 0.0 {
-            if o[axis] < bmin[axis] || o[axis] > bmax[axis] {
-                return Roots(0.0, 0.0, false);
-            }
-            continue;
-        }
-        let t0 = (bmin[axis] - o[axis]) / d[axis];
-        let t1 = (bmax[axis] - o[axis]) / d[axis];
-        near = max(near, min(t0, t1));
-        far = min(far, max(t0, t1) * far_factor);
+    let zero = d == vec3<f32>(0.0);
+    if any(zero & ((o < bmin) | (o > bmax))) {
+        return Roots(0.0, 0.0, false);
     }
+    let safe_d = select(d, vec3<f32>(1.0), zero);
+    let t0 = (bmin - o) / safe_d;
+    let t1 = (bmax - o) / safe_d;
+    let lo = select(min(t0, t1), vec3<f32>(-T_MAX), zero);
+    let hi = select(max(t0, t1) * far_factor, vec3<f32>(T_MAX), zero);
+    let near = max(lo.x, max(lo.y, lo.z));
+    let far = min(hi.x, min(hi.y, hi.z));
     return Roots(near, far, near <= far);
 }
 
@@ -68,23 +67,33 @@ fn plane_t(o: vec3<f32>, d: vec3<f32>, point: vec3<f32>, normal: vec3<f32>) -> R
     return Roots(t, t, true);
 }
 
+// The axes as one-hot vectors: dot(v, e) picks a component without dynamic indexing, which
+// lavapipe turns into a memory round trip per lane.
 struct Shear {
-    kx: u32,
-    ky: u32,
-    kz: u32,
+    ex: vec3<f32>,
+    ey: vec3<f32>,
+    ez: vec3<f32>,
     s: vec3<f32>,
+}
+
+fn axis_vector(k: u32) -> vec3<f32> {
+    return vec3<f32>(f32(k == 0u), f32(k == 1u), f32(k == 2u));
 }
 
 fn ray_shear(d: vec3<f32>) -> Shear {
     let kz = max_axis(abs(d));
     var kx = (kz + 1u) % 3u;
     var ky = (kx + 1u) % 3u;
-    if d[kz] < 0.0 {
+    if dot(d, axis_vector(kz)) < 0.0 {
         let swap = kx;
         kx = ky;
         ky = swap;
     }
-    return Shear(kx, ky, kz, vec3<f32>(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]));
+    let ex = axis_vector(kx);
+    let ey = axis_vector(ky);
+    let ez = axis_vector(kz);
+    let dz = dot(d, ez);
+    return Shear(ex, ey, ez, vec3<f32>(dot(d, ex) / dz, dot(d, ey) / dz, 1.0 / dz));
 }
 
 struct TriangleHit {
@@ -98,12 +107,15 @@ fn triangle_watertight(o: vec3<f32>, sh: Shear, v0: vec3<f32>, v1: vec3<f32>, v2
     let a = v0 - o;
     let b = v1 - o;
     let c = v2 - o;
-    let ax = a[sh.kx] - sh.s.x * a[sh.kz];
-    let ay = a[sh.ky] - sh.s.y * a[sh.kz];
-    let bx = b[sh.kx] - sh.s.x * b[sh.kz];
-    let by = b[sh.ky] - sh.s.y * b[sh.kz];
-    let cx = c[sh.kx] - sh.s.x * c[sh.kz];
-    let cy = c[sh.ky] - sh.s.y * c[sh.kz];
+    let az = dot(a, sh.ez);
+    let bz = dot(b, sh.ez);
+    let cz = dot(c, sh.ez);
+    let ax = dot(a, sh.ex) - sh.s.x * az;
+    let ay = dot(a, sh.ey) - sh.s.y * az;
+    let bx = dot(b, sh.ex) - sh.s.x * bz;
+    let by = dot(b, sh.ey) - sh.s.y * bz;
+    let cx = dot(c, sh.ex) - sh.s.x * cz;
+    let cy = dot(c, sh.ey) - sh.s.y * cz;
     let u = cx * by - cy * bx;
     let v = ax * cy - ay * cx;
     let w = bx * ay - by * ax;
@@ -115,7 +127,7 @@ fn triangle_watertight(o: vec3<f32>, sh: Shear, v0: vec3<f32>, v1: vec3<f32>, v2
     if det == 0.0 {
         return miss;
     }
-    let t = (u * sh.s.z * a[sh.kz] + v * sh.s.z * b[sh.kz] + w * sh.s.z * c[sh.kz]) / det;
+    let t = (u * sh.s.z * az + v * sh.s.z * bz + w * sh.s.z * cz) / det;
     return TriangleHit(t, v / det, w / det, true);
 }
 
@@ -145,29 +157,37 @@ fn object_ray(i: u32, ray: Ray) -> Ray {
 fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     var best = HitRecord(t_max, 0u, 0u, 0.0, 0.0, false);
     let k = params.kind_start;
-    for (var i = k.x; i < k.y; i++) {
-        loop_iterations += 1u;
-        let local = object_ray(i, ray);
-        let g = geometry[instances[i].shape];
-        take_nearest(&best, sphere_roots(local.origin, local.dir, g.xyz, g.w), i);
+    if HAS_SPHERES {
+        for (var i = k.x; i < k.y; i++) {
+            loop_iterations += 1u;
+            let local = object_ray(i, ray);
+            let g = geometry[instances[i].shape];
+            take_nearest(&best, sphere_roots(local.origin, local.dir, g.xyz, g.w), i);
+        }
     }
-    for (var i = k.y; i < k.z; i++) {
-        loop_iterations += 1u;
-        let local = object_ray(i, ray);
-        let shape = instances[i].shape;
-        take_nearest(&best, box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0), i);
+    if HAS_BOXES {
+        for (var i = k.y; i < k.z; i++) {
+            loop_iterations += 1u;
+            let local = object_ray(i, ray);
+            let shape = instances[i].shape;
+            take_nearest(&best, box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0), i);
+        }
     }
-    for (var i = k.z; i < k.w; i++) {
-        loop_iterations += 1u;
-        let local = object_ray(i, ray);
-        let shape = instances[i].shape;
-        take_nearest(&best, plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz), i);
+    if HAS_PLANES {
+        for (var i = k.z; i < k.w; i++) {
+            loop_iterations += 1u;
+            let local = object_ray(i, ray);
+            let shape = instances[i].shape;
+            take_nearest(&best, plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz), i);
+        }
     }
-    for (var i = k.w; i < params.instance_count; i++) {
-        loop_iterations += 1u;
-        let hit = intersect_mesh(i, ray, best.t);
-        if hit.hit {
-            best = hit;
+    if HAS_MESHES {
+        for (var i = k.w; i < params.instance_count; i++) {
+            loop_iterations += 1u;
+            let hit = intersect_mesh(i, ray, best.t);
+            if hit.hit {
+                best = hit;
+            }
         }
     }
     return best;
@@ -299,47 +319,55 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     let ray = Ray(origin, target_point - origin);
     var s = 1.0;
     let k = params.kind_start;
-    for (var i = k.x; i < k.y; i++) {
-        loop_iterations += 1u;
-        let local = object_ray(i, ray);
-        let g = geometry[instances[i].shape];
-        let r = sphere_roots(local.origin, local.dir, g.xyz, g.w);
-        s *= crossing_factor(r, i);
-        if s == 0.0 {
-            return 0.0;
-        }
-    }
-    for (var i = k.y; i < k.z; i++) {
-        loop_iterations += 1u;
-        let local = object_ray(i, ray);
-        let shape = instances[i].shape;
-        let r = box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0);
-        s *= crossing_factor(r, i);
-        if s == 0.0 {
-            return 0.0;
-        }
-    }
-    for (var i = k.z; i < k.w; i++) {
-        loop_iterations += 1u;
-        let local = object_ray(i, ray);
-        let shape = instances[i].shape;
-        var r = plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz);
-        r.far = -1.0;
-        s *= crossing_factor(r, i);
-        if s == 0.0 {
-            return 0.0;
-        }
-    }
-    for (var i = k.w; i < params.instance_count; i++) {
-        loop_iterations += 1u;
-        let local = object_ray(i, ray);
-        let kt = materials[instances[i].material].transmission;
-        // Any-hit: an opaque mesh needs only one crossing.
-        let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
-        if n > 0u {
-            s *= select(pow(kt, f32(n)), 0.0, kt == 0.0);
+    if HAS_SPHERES {
+        for (var i = k.x; i < k.y; i++) {
+            loop_iterations += 1u;
+            let local = object_ray(i, ray);
+            let g = geometry[instances[i].shape];
+            let r = sphere_roots(local.origin, local.dir, g.xyz, g.w);
+            s *= crossing_factor(r, i);
             if s == 0.0 {
                 return 0.0;
+            }
+        }
+    }
+    if HAS_BOXES {
+        for (var i = k.y; i < k.z; i++) {
+            loop_iterations += 1u;
+            let local = object_ray(i, ray);
+            let shape = instances[i].shape;
+            let r = box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0);
+            s *= crossing_factor(r, i);
+            if s == 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    if HAS_PLANES {
+        for (var i = k.z; i < k.w; i++) {
+            loop_iterations += 1u;
+            let local = object_ray(i, ray);
+            let shape = instances[i].shape;
+            var r = plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz);
+            r.far = -1.0;
+            s *= crossing_factor(r, i);
+            if s == 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    if HAS_MESHES {
+        for (var i = k.w; i < params.instance_count; i++) {
+            loop_iterations += 1u;
+            let local = object_ray(i, ray);
+            let kt = materials[instances[i].material].transmission;
+            // Any-hit: an opaque mesh needs only one crossing.
+            let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
+            if n > 0u {
+                s *= select(pow(kt, f32(n)), 0.0, kt == 0.0);
+                if s == 0.0 {
+                    return 0.0;
+                }
             }
         }
     }
@@ -374,7 +402,7 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     var ng: vec3<f32>;
     var ns: vec3<f32>;
     // The point is rebuilt from the surface itself: o + t·d errs relative to the ray origin.
-    if kind == KIND_MESH {
+    if HAS_MESHES && kind == KIND_MESH {
         let mesh = meshes[shape];
         let tri = triangles[mesh.first_triangle + hit.primitive];
         let v0 = geometry[tri.x].xyz;
@@ -383,7 +411,7 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
         let b0 = 1.0 - hit.b1 - hit.b2;
         ng = cross(v1 - v0, v2 - v0);
         ns = ng;
-        if mesh.smooth_normals != 0u {
+        if SMOOTH_NORMALS && mesh.smooth_normals != 0u {
             let off = mesh.normal_offset;
             ns = b0 * geometry[tri.x + off].xyz + hit.b1 * geometry[tri.y + off].xyz + hit.b2 * geometry[tri.z + off].xyz;
         }
@@ -391,7 +419,7 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     } else {
         let g0 = geometry[shape];
         let g1 = geometry[shape + 1u];
-        if kind == KIND_SPHERE {
+        if HAS_SPHERES && kind == KIND_SPHERE {
             let r = p - g0.xyz;
             ng = r;
             ns = r;
@@ -399,13 +427,13 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
             if len > 0.0 {
                 p = g0.xyz + r * (g0.w / len);
             }
-        } else if kind == KIND_BOX {
+        } else if HAS_BOXES && kind == KIND_BOX {
             let n = box_normal(p, g0.xyz, g1.xyz);
-            let axis = max_axis(abs(n));
-            p[axis] = select(g0[axis], g1[axis], n[axis] > 0.0);
+            let on_face = abs(n) > vec3<f32>(0.0);
+            p = select(p, select(g0.xyz, g1.xyz, n > vec3<f32>(0.0)), on_face);
             ng = n;
             ns = n;
-        } else {
+        } else if HAS_PLANES {
             p = p - dot(p - g0.xyz, g1.xyz) * g1.xyz;
             ng = g1.xyz;
             ns = g1.xyz;
@@ -446,8 +474,5 @@ fn max_axis(v: vec3<f32>) -> u32 {
 
 fn box_normal(p: vec3<f32>, bmin: vec3<f32>, bmax: vec3<f32>) -> vec3<f32> {
     let q = (p - 0.5 * (bmin + bmax)) / (0.5 * (bmax - bmin));
-    let axis = max_axis(abs(q));
-    var n = vec3<f32>(0.0);
-    n[axis] = sign(q[axis]);
-    return n;
+    return axis_vector(max_axis(abs(q))) * sign(q);
 }

@@ -13,7 +13,7 @@ fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
     let n = face_forward(surface.shading_normal, d);
     let v = -d;
     var color = m.ambient * m.color * params.ambient_light;
-    if m.diffuse == 0.0 && m.specular == 0.0 {
+    if !HAS_LIGHTS || (m.diffuse == 0.0 && m.specular == 0.0) {
         return color;
     }
     let p = surface.point;
@@ -43,7 +43,7 @@ fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
         let r = 2.0 * n_dot_l * n - l;
         let r_dot_v = dot(r, v);
         var highlight = 0.0;
-        if r_dot_v > 0.0 {
+        if HAS_HIGHLIGHTS && r_dot_v > 0.0 {
             highlight = pow(min(r_dot_v, 1.0), m.shininess);
         }
         color += s * e * (m.diffuse * m.color * n_dot_l + m.specular * m.specular_color * highlight);

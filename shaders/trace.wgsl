@@ -1,5 +1,6 @@
 // Whitted tracing with an explicit stack of pending rays (WGSL has no recursion): ported to the
-// CPU as src/cpu/trace.rs. STACK_SIZE (max_depth + 1) is prepended by the host.
+// CPU as src/cpu/trace.rs. STACK_SIZE and the HAS_* feature constants are prepended by the host
+// (src/gpu/kernel.rs): code for what a scene lacks is compiled out.
 
 struct RayTask {
     ray: Ray,
@@ -28,13 +29,13 @@ fn trace_ray(primary: Ray) -> vec3<f32> {
         let surface = surface_at(task.ray, hit);
         let m = materials[instances[hit.instance].material];
         color += task.weight * shade_direct(surface, m, task.ray.dir);
-        if task.depth >= params.max_depth {
+        if !HAS_SECONDARY || task.depth >= params.max_depth {
             continue;
         }
         let d = task.ray.dir;
         let n = face_forward(surface.shading_normal, d);
         var reflected = m.reflection;
-        if m.transmission > 0.0 {
+        if HAS_TRANSMISSION && m.transmission > 0.0 {
             let entering = dot(surface.geometric_normal, d) < 0.0;
             let eta = select(m.ior, 1.0 / m.ior, entering);
             let t = refract_dir(d, n, eta);

@@ -98,7 +98,10 @@ fn sah_split(items: &mut [u32], bounds: &[Aabb], centroids: &[DVec3]) -> Option<
         // Every centroid coincides: split in the middle of the list.
         return (items.len() > LEAF_SIZE * 4).then_some(items.len() / 2);
     }
-    let bin_of = |i: u32| (((centroids[i as usize][axis] - c.min[axis]) / extent[axis] * BINS as f64) as usize).min(BINS - 1);
+    let bin_of = |i: u32| {
+        (((centroids[i as usize][axis] - c.min[axis]) / extent[axis] * BINS as f64) as usize)
+            .min(BINS - 1)
+    };
     let mut count = [0usize; BINS];
     let mut bin_bounds = [Aabb {
         min: DVec3::INFINITY,
@@ -179,7 +182,10 @@ mod tests {
             if n.count > 0 {
                 for &p in &order[n.start as usize..(n.start + n.count) as usize] {
                     seen[p as usize] += 1;
-                    assert!(b[p as usize].min.cmpge(n.min).all() && b[p as usize].max.cmple(n.max).all());
+                    assert!(
+                        b[p as usize].min.cmpge(n.min).all()
+                            && b[p as usize].max.cmple(n.max).all()
+                    );
                 }
             } else {
                 for c in [n.start as usize, n.start as usize + 1] {
@@ -189,7 +195,12 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&s| s == 1));
-        assert!(nodes.len() < b.len(), "{} nodes for {} primitives", nodes.len(), b.len());
+        assert!(
+            nodes.len() < b.len(),
+            "{} nodes for {} primitives",
+            nodes.len(),
+            b.len()
+        );
     }
 
     #[test]

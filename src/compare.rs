@@ -46,7 +46,11 @@ impl Tolerance {
 }
 
 pub fn compare(reference: &Film, test: &Film) -> Comparison {
-    assert_eq!((reference.width, reference.height), (test.width, test.height), "image sizes differ");
+    assert_eq!(
+        (reference.width, reference.height),
+        (test.width, test.height),
+        "image sizes differ"
+    );
     let mut c = Comparison {
         width: reference.width,
         height: reference.height,
@@ -63,7 +67,11 @@ pub fn compare(reference: &Film, test: &Film) -> Comparison {
         for ch in 0..3 {
             steps = steps.max(srgb8(a[ch]).abs_diff(srgb8(b[ch])));
             let linear = (a[ch] - b[ch]).abs();
-            c.max_linear = c.max_linear.max(if linear.is_nan() { f32::INFINITY } else { linear });
+            c.max_linear = c.max_linear.max(if linear.is_nan() {
+                f32::INFINITY
+            } else {
+                linear
+            });
         }
         c.max_steps = c.max_steps.max(steps);
         if steps <= 1 {
@@ -83,7 +91,11 @@ pub fn compare(reference: &Film, test: &Film) -> Comparison {
 
 fn flip_mean(reference: &Film, test: &Film) -> f32 {
     let img = |f: &Film| nv_flip::FlipImageRgb8::with_data(f.width, f.height, &f.to_srgb8());
-    let map = nv_flip::flip(img(reference), img(test), nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let map = nv_flip::flip(
+        img(reference),
+        img(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
     let values = map.to_vec();
     (values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64) as f32
 }
@@ -143,7 +155,10 @@ mod tests {
     fn gradient(w: u32, h: u32) -> Film {
         let mut f = Film::new(w, h);
         for (i, p) in f.pixels.iter_mut().enumerate() {
-            let (x, y) = ((i as u32 % w) as f32 / w as f32, (i as u32 / w) as f32 / h as f32);
+            let (x, y) = (
+                (i as u32 % w) as f32 / w as f32,
+                (i as u32 / w) as f32 / h as f32,
+            );
             *p = [x, y, 0.5 * (x + y)];
         }
         f
@@ -191,7 +206,14 @@ mod tests {
         let c = compare(&a, &b);
         assert!(c.check(Tolerance::CROSS_PRECISION).is_err());
         assert_eq!(c.differences.len(), 9);
-        assert_eq!(c.differences[0], Difference { x: 20, y: 10, steps: c.differences[0].steps });
+        assert_eq!(
+            c.differences[0],
+            Difference {
+                x: 20,
+                y: 10,
+                steps: c.differences[0].steps
+            }
+        );
     }
 
     #[test]

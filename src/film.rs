@@ -27,7 +27,10 @@ impl Film {
 
     /// Pixels with a NaN or infinite channel: the kernel must never make any.
     pub fn non_finite_count(&self) -> usize {
-        self.pixels.iter().filter(|p| !p.iter().all(|c| c.is_finite())).count()
+        self.pixels
+            .iter()
+            .filter(|p| !p.iter().all(|c| c.is_finite()))
+            .count()
     }
 
     pub fn to_srgb8(&self) -> Vec<u8> {
@@ -40,16 +43,19 @@ impl Film {
         let format = OutputFormat::of(path)?;
         let tmp = temporary_path(path);
         let result = (|| -> Result<()> {
-            let file = std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+            let file = std::fs::File::create(&tmp)
+                .with_context(|| format!("cannot create {}", tmp.display()))?;
             let mut out = BufWriter::new(file);
             match format {
                 OutputFormat::Png => {
-                    let img = image::RgbImage::from_raw(self.width, self.height, self.to_srgb8()).expect("buffer size");
+                    let img = image::RgbImage::from_raw(self.width, self.height, self.to_srgb8())
+                        .expect("buffer size");
                     img.write_to(&mut out, image::ImageFormat::Png)?;
                 }
                 OutputFormat::Exr => {
                     let data = self.pixels.iter().flatten().copied().collect();
-                    let img = image::Rgb32FImage::from_raw(self.width, self.height, data).expect("buffer size");
+                    let img = image::Rgb32FImage::from_raw(self.width, self.height, data)
+                        .expect("buffer size");
                     // EXR needs a seekable writer: the BufWriter over a file is one.
                     img.write_to(&mut out, image::ImageFormat::OpenExr)?;
                 }
@@ -58,7 +64,8 @@ impl Film {
             Ok(())
         })();
         match result {
-            Ok(()) => std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display())),
+            Ok(()) => std::fs::rename(&tmp, path)
+                .with_context(|| format!("cannot write {}", path.display())),
             Err(e) => {
                 let _ = std::fs::remove_file(&tmp);
                 Err(e.context(format!("cannot write {}", path.display())))
@@ -76,7 +83,11 @@ impl Film {
             .pixels()
             .map(|p| if linear { p.0 } else { p.0.map(srgb_to_linear) })
             .collect();
-        Ok(Film { width, height, pixels })
+        Ok(Film {
+            width,
+            height,
+            pixels,
+        })
     }
 }
 
@@ -89,16 +100,27 @@ pub enum OutputFormat {
 impl OutputFormat {
     /// Chosen by extension; an unknown one is an error before anything renders.
     pub fn of(path: &Path) -> Result<OutputFormat> {
-        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
             Some("png") => Ok(OutputFormat::Png),
             Some("exr") => Ok(OutputFormat::Exr),
-            _ => bail!("{}: unknown output format (use .png or .exr)", path.display()),
+            _ => bail!(
+                "{}: unknown output format (use .png or .exr)",
+                path.display()
+            ),
         }
     }
 }
 
 fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(format!(".{}.tmp", std::process::id()));
     path.with_file_name(name)
 }
@@ -149,7 +171,10 @@ mod tests {
     fn unknown_extension_is_an_error() {
         assert!(OutputFormat::of(Path::new("a.jpg")).is_err());
         assert!(OutputFormat::of(Path::new("a")).is_err());
-        assert_eq!(OutputFormat::of(Path::new("a.EXR")).unwrap(), OutputFormat::Exr);
+        assert_eq!(
+            OutputFormat::of(Path::new("a.EXR")).unwrap(),
+            OutputFormat::Exr
+        );
     }
 
     #[test]

@@ -14,12 +14,24 @@ pub enum Backend {
     Auto,
 }
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RenderOptions {
     /// Worker threads of the CPU path (default: one per core).
     pub threads: Option<usize>,
     /// Substring of the adapter name to use on the GPU path.
     pub adapter: Option<String>,
+    /// Compile a GPU kernel holding only the code paths the scene uses (else the generic one).
+    pub specialize: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            threads: None,
+            adapter: None,
+            specialize: true,
+        }
+    }
 }
 
 pub struct RenderOutput {
@@ -37,7 +49,11 @@ pub struct RenderOutput {
 }
 
 /// Renders on the CPU path; `progress` is told each finished row.
-pub fn render_cpu(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Result<RenderOutput> {
+pub fn render_cpu(
+    scene: &Scene,
+    options: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<RenderOutput> {
     let start = Instant::now();
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
@@ -61,23 +77,47 @@ pub fn render_cpu(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(u64
     })
 }
 
-/// Renders with the chosen backend; `auto` says on stderr which one it used.
-pub fn render(scene: &Scene, backend: Backend, options: &RenderOptions, progress: &indicatif::ProgressBar) -> Result<RenderOutput> {
+/// Renders with the chosen backend. `auto` takes a hardware GPU when there is one and otherwise
+/// the CPU path, which beats a CPU-based Vulkan device such as lavapipe on the same cores; it
+/// says on stderr which one it used.
+pub fn render(
+    scene: &Scene,
+    backend: Backend,
+    options: &RenderOptions,
+    progress: &indicatif::ProgressBar,
+) -> Result<RenderOutput> {
     let r = &scene.render;
     let work = r.width as u64 * r.height as u64 * r.samples as u64;
+    let cpu = || {
+        progress.set_length(work);
+        render_cpu(scene, options, &|n| progress.inc(n))
+    };
     match backend {
-        Backend::Cpu => {
-            progress.set_length(work);
-            render_cpu(scene, options, &|n| progress.inc(n))
-        }
+        Backend::Cpu => cpu(),
         Backend::Gpu => crate::gpu::render(scene, options, progress),
-        Backend::Auto => match crate::gpu::render(scene, options, progress) {
-            Ok(out) => Ok(out),
-            Err(e) => {
-                eprintln!("notice: no usable GPU ({e}); rendering on the CPU path");
-                progress.set_length(work);
-                render_cpu(scene, options, &|n| progress.inc(n))
+        Backend::Auto => {
+            let choice = crate::gpu::device::select_adapter(options.adapter.as_deref());
+            match choice {
+                Ok(a)
+                    if a.get_info().device_type != wgpu::DeviceType::Cpu
+                        || options.adapter.is_some() =>
+                {
+                    eprintln!("notice: rendering on the GPU ({})", a.get_info().name);
+                    drop(a);
+                    crate::gpu::render(scene, options, progress)
+                }
+                Ok(a) => {
+                    eprintln!(
+                        "notice: no hardware GPU (only {}, which runs on the CPU); rendering on the CPU path",
+                        a.get_info().name
+                    );
+                    cpu()
+                }
+                Err(e) => {
+                    eprintln!("notice: no GPU ({e}); rendering on the CPU path");
+                    cpu()
+                }
             }
-        },
+        }
     }
 }

@@ -44,7 +44,11 @@ const AMBIENT: f64 = 0.3 * 0.5;
 
 fn diffuse_expected(light: DVec3, e: DVec3, inverse_square: bool) -> DVec3 {
     let n_dot_l = light.normalize().y;
-    let e = if inverse_square { e / light.length_squared() } else { e };
+    let e = if inverse_square {
+        e / light.length_squared()
+    } else {
+        e
+    };
     AMBIENT * CD + 0.8 * CD * e * n_dot_l
 }
 
@@ -91,7 +95,12 @@ fn a_pixel_in_shadow_equals_the_ambient_term() {
 fn a_shadow_through_a_half_transmissive_sphere_is_halved_twice() {
     let lit = diffuse_expected(DVec3::new(0.0, 6.0, 6.0), DVec3::ONE, false) - AMBIENT * CD;
     let s = scene(&top_down(&BLOCKER.replace("KT", "0.5")));
-    assert_close(render_pixel(&s, 1, 1), AMBIENT * CD + 0.25 * lit, 1e-9, "kt = 0.5");
+    assert_close(
+        render_pixel(&s, 1, 1),
+        AMBIENT * CD + 0.25 * lit,
+        1e-9,
+        "kt = 0.5",
+    );
 }
 
 #[test]
@@ -133,7 +142,12 @@ material = "sky"
 "#,
     );
     for (x, y) in [(1, 1), (0, 0), (2, 1)] {
-        assert_close(render_pixel(&s, x, y), DVec3::new(0.2, 0.4, 0.6), 1e-9, "mirror");
+        assert_close(
+            render_pixel(&s, x, y),
+            DVec3::new(0.2, 0.4, 0.6),
+            1e-9,
+            "mirror",
+        );
     }
 }
 
@@ -207,6 +221,9 @@ material = "shiny"
     // R = L = V at the centre: ks·Cs·E exactly.
     assert_close(peak, 0.7 * DVec3::new(1.0, 0.8, 0.6) * 0.9, 1e-9, "peak");
     for (x, y) in [(3, 4), (4, 3), (0, 0), (8, 5)] {
-        assert!(render_pixel(&s, x, y).x < peak.x, "pixel ({x},{y}) is not below the peak");
+        assert!(
+            render_pixel(&s, x, y).x < peak.x,
+            "pixel ({x},{y}) is not below the peak"
+        );
     }
 }

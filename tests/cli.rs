@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn traco(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_traco")).args(args).output().expect("run traco")
+    Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args(args)
+        .output()
+        .expect("run traco")
 }
 
 fn stderr(o: &Output) -> String {
@@ -34,14 +37,33 @@ fn renders_png_and_exr_and_prints_a_summary() {
     let scene = write(&dir, "s.toml", SMALL);
     for ext in ["png", "exr"] {
         let out = dir.join(format!("s.{ext}"));
-        let o = traco(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "cpu"]);
+        let o = traco(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
         assert!(out.exists());
         let err = stderr(&o);
-        assert!(err.contains("16x12, 1 spp (uniform), cpu") && err.contains("camera"), "{err}");
+        assert!(
+            err.contains("16x12, 1 spp (uniform), cpu") && err.contains("camera"),
+            "{err}"
+        );
     }
     // Without -o the image goes next to the scene.
-    let o = traco(&["render", scene.to_str().unwrap(), "--backend", "cpu", "--samples", "4", "--sampler", "grid"]);
+    let o = traco(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--samples",
+        "4",
+        "--sampler",
+        "grid",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let img = traco::film::Film::read(&dir.join("s.png")).unwrap();
     assert_eq!((img.width, img.height), (16, 12));
@@ -50,25 +72,56 @@ fn renders_png_and_exr_and_prints_a_summary() {
 #[test]
 fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
     let dir = temp_dir("bad");
-    let scene = write(&dir, "bad.toml", &SMALL.replace("radius = 1.0", "radius = -1.0"));
+    let scene = write(
+        &dir,
+        "bad.toml",
+        &SMALL.replace("radius = 1.0", "radius = -1.0"),
+    );
     let out = dir.join("bad.png");
-    let o = traco(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let o = traco(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("bad.toml:12:10: radius must be positive"), "{err}");
+    assert!(
+        err.contains("bad.toml:12:10: radius must be positive"),
+        "{err}"
+    );
     assert!(!out.exists());
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no stray files");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "no stray files"
+    );
 }
 
 #[test]
 fn an_unknown_output_extension_is_refused_before_rendering() {
     let dir = temp_dir("ext");
-    let scene = write(&dir, "s.toml", &SMALL.replace("width = 16", "width = 16000").replace("height = 12", "height = 16000"));
+    let scene = write(
+        &dir,
+        "s.toml",
+        &SMALL
+            .replace("width = 16", "width = 16000")
+            .replace("height = 12", "height = 16000"),
+    );
     let start = std::time::Instant::now();
-    let o = traco(&["render", scene.to_str().unwrap(), "-o", dir.join("s.jpg").to_str().unwrap()]);
+    let o = traco(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        dir.join("s.jpg").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("unknown output format"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unknown output format"),
+        "{}",
+        stderr(&o)
+    );
     assert!(start.elapsed().as_secs() < 5, "it rendered first");
 }
 
@@ -96,7 +149,14 @@ fn an_unwritable_output_exits_1_and_leaves_no_file() {
     let dir = temp_dir("unwritable");
     let scene = write(&dir, "s.toml", SMALL);
     let out = dir.join("missing-dir").join("s.png");
-    let o = traco(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "cpu"]);
+    let o = traco(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(!out.exists());
 }
@@ -107,7 +167,14 @@ fn check_summarises_the_showcase() {
     let o = traco(&["check", path.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    for want in ["1 plane", "3 mesh", "lights     2", "reflection", "refraction", "smooth normals"] {
+    for want in [
+        "1 plane",
+        "3 mesh",
+        "lights     2",
+        "reflection",
+        "refraction",
+        "smooth normals",
+    ] {
         assert!(text.contains(want), "{want:?} not in\n{text}");
     }
 }

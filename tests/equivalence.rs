@@ -80,7 +80,10 @@ fn box_mesh(min: DVec3, max: DVec3) -> String {
     }
     // Two triangles per face, wound counter-clockwise from outside.
     let tris = "[0,2,3],[0,3,1],[4,5,7],[4,7,6],[0,1,5],[0,5,4],[2,6,7],[2,7,3],[0,4,6],[0,6,2],[1,3,7],[1,7,5]";
-    format!("[meshes.cube]\npositions = [{}]\ntriangles = [{tris}]\n", positions.join(", "))
+    format!(
+        "[meshes.cube]\npositions = [{}]\ntriangles = [{tris}]\n",
+        positions.join(", ")
+    )
 }
 
 #[test]
@@ -186,12 +189,17 @@ transform = [{{ scale = [{}, {}, {}] }}]
         }
     }
     // Only rays that graze the silhouette may fall on different sides of it.
-    assert!(disagree <= checked / 200, "{disagree} of {checked} pixels differ from the analytic ellipsoid");
+    assert!(
+        disagree <= checked / 200,
+        "{disagree} of {checked} pixels differ from the analytic ellipsoid"
+    );
 }
 
 #[test]
 fn negative_control_a_moved_sphere_is_told_apart() {
     let a = scene(&format!("{HEADER}[[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"paint\"\n"));
     let b = scene(&format!("{HEADER}[[objects]]\ntype = \"sphere\"\ncenter = [0.05, 0.0, 0.0]\nradius = 1.0\nmaterial = \"paint\"\n"));
-    assert!(compare(&cpu(&a), &cpu(&b)).check(Tolerance::CROSS_PRECISION).is_err());
+    assert!(compare(&cpu(&a), &cpu(&b))
+        .check(Tolerance::CROSS_PRECISION)
+        .is_err());
 }

@@ -13,7 +13,10 @@ fn device() -> std::sync::Arc<Gpu> {
 #[test]
 fn an_adapter_is_found() {
     let gpu = device();
-    eprintln!("GPU tests run on: {} ({:?})", gpu.info.name, gpu.info.backend);
+    eprintln!(
+        "GPU tests run on: {} ({:?})",
+        gpu.info.name, gpu.info.backend
+    );
     assert!(!traco::gpu::device::adapters().is_empty());
 }
 
@@ -25,7 +28,8 @@ fn every_shipped_scene_matches_the_cpu_reference() {
         let c = compare(&reference, &test);
         eprintln!("{}: {c}", path.file_name().unwrap().to_string_lossy());
         assert_eq!(c.non_finite_test, 0, "{}", path.display());
-        c.check(Tolerance::CROSS_PRECISION).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        c.check(Tolerance::CROSS_PRECISION)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     }
 }
 
@@ -37,17 +41,28 @@ fn negative_control_a_moved_light_or_a_changed_material_is_rejected() {
     let mut moved = original.clone();
     moved.lights[0].position.x += 0.5;
     let c = compare(&reference, &gpu(&moved));
-    assert!(c.check(Tolerance::CROSS_PRECISION).is_err(), "moved light accepted: {c}");
+    assert!(
+        c.check(Tolerance::CROSS_PRECISION).is_err(),
+        "moved light accepted: {c}"
+    );
     let mut recoloured = original.clone();
     recoloured.materials[5].color.y *= 0.8; // gold
     let c = compare(&reference, &gpu(&recoloured));
-    assert!(c.check(Tolerance::CROSS_PRECISION).is_err(), "changed material accepted: {c}");
+    assert!(
+        c.check(Tolerance::CROSS_PRECISION).is_err(),
+        "changed material accepted: {c}"
+    );
 }
 
 #[test]
 fn sample_positions_match_the_cpu_bit_for_bit() {
     let gpu = device();
-    for (sampler, samples, seed) in [("uniform", 7, 3), ("stratified", 16, 11), ("grid", 9, 0), ("grid", 1, 0)] {
+    for (sampler, samples, seed) in [
+        ("uniform", 7, 3),
+        ("stratified", 16, 11),
+        ("grid", 9, 0),
+        ("grid", 1, 0),
+    ] {
         let mut s = scene(&format!(
             "[render]\nsamples = {samples}\nsampler = \"{sampler}\"\nseed = {seed}\n[camera]\nposition = [0.0, 0.0, 1.0]\nlook_at = [0.0, 0.0, 0.0]\n"
         ));
@@ -58,7 +73,11 @@ fn sample_positions_match_the_cpu_bit_for_bit() {
         for (i, g) in got.iter().enumerate() {
             let (p, k) = (i as u32 / samples, i as u32 % samples);
             let want = traco::cpu::sampler::sample_offset(p, k, &settings);
-            assert_eq!(g.map(f32::to_bits), want.map(f32::to_bits), "{sampler}: pixel {p} sample {k}");
+            assert_eq!(
+                g.map(f32::to_bits),
+                want.map(f32::to_bits),
+                "{sampler}: pixel {p} sample {k}"
+            );
         }
     }
 }
@@ -79,13 +98,20 @@ fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
             let m = traco::cpu::sampler::unit_f32(next()) * 2.0 - 1.0;
             m * 10f32.powi(e)
         });
-        let n = glam::Vec3::from_array(std::array::from_fn(|_| traco::cpu::sampler::unit_f32(next()) - 0.5)).normalize_or(glam::Vec3::Y);
+        let n = glam::Vec3::from_array(std::array::from_fn(|_| {
+            traco::cpu::sampler::unit_f32(next()) - 0.5
+        }))
+        .normalize_or(glam::Vec3::Y);
         cases.push((p, n.to_array()));
     }
     let got = probe::offsets(&gpu, &cases).unwrap();
     for ((p, n), g) in cases.iter().zip(&got) {
         let want = traco::cpu::offset::offset_ray_origin_f32(*p, *n);
-        assert_eq!(g.map(f32::to_bits), want.map(f32::to_bits), "p {p:?} n {n:?}");
+        assert_eq!(
+            g.map(f32::to_bits),
+            want.map(f32::to_bits),
+            "p {p:?} n {n:?}"
+        );
     }
 }
 
@@ -112,7 +138,12 @@ fn large_buffers_render_the_same_on_both_paths() {
     for j in 0..=n {
         for i in 0..=n {
             let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
-            positions.push(format!("[{:.5}, {:.5}, {:.5}]", u * 8.0 - 4.0, 0.5 * ((u * 19.0).sin() * (v * 13.0).cos()), v * 8.0 - 4.0));
+            positions.push(format!(
+                "[{:.5}, {:.5}, {:.5}]",
+                u * 8.0 - 4.0,
+                0.5 * ((u * 19.0).sin() * (v * 13.0).cos()),
+                v * 8.0 - 4.0
+            ));
         }
     }
     let mut tris = Vec::new();
@@ -123,7 +154,11 @@ fn large_buffers_render_the_same_on_both_paths() {
             tris.push(format!("[{}, {}, {}]", a + 1, a + n + 1, a + n + 2));
         }
     }
-    text += &format!("[meshes.field]\npositions = [{}]\ntriangles = [{}]\n", positions.join(","), tris.join(","));
+    text += &format!(
+        "[meshes.field]\npositions = [{}]\ntriangles = [{}]\n",
+        positions.join(","),
+        tris.join(",")
+    );
     for (k, x) in [-14.0, 0.0, 14.0].iter().enumerate() {
         text += &format!(
             "[[objects]]\ntype = \"mesh\"\nmesh = \"field\"\nmaterial = \"b\"\ntransform = [{{ rotate_y = {} }}, {{ translate = [{x}, 3.0, 10.0] }}]\n",
@@ -136,4 +171,22 @@ fn large_buffers_render_the_same_on_both_paths() {
     let c = compare(&cpu(&s), &gpu(&s));
     eprintln!("stress: {c}");
     c.check(Tolerance::CROSS_PRECISION).unwrap();
+}
+
+#[test]
+fn every_specialised_kernel_renders_what_the_generic_kernel_renders() {
+    let generic = traco::render::RenderOptions {
+        specialize: false,
+        ..Default::default()
+    };
+    let bar = indicatif::ProgressBar::hidden();
+    for path in shipped_scenes() {
+        let scene = load_small(&path, 96);
+        let a = gpu(&scene);
+        let b = traco::gpu::render(&scene, &generic, &bar).unwrap().film;
+        let c = compare(&a, &b);
+        // The same f32 arithmetic in both: any difference is a specialisation bug.
+        assert_eq!(c.within, a.pixels.len(), "{}: {c}", path.display());
+        assert!(c.max_linear < 1e-5, "{}: {c}", path.display());
+    }
 }

@@ -43,7 +43,11 @@ fn rejects(from: &str, to: &str, line: usize, message: &str) {
     assert!(VALID.contains(from), "{from:?} is not in the valid scene");
     let text = VALID.replacen(from, to, 1);
     let e = try_scene(&text).expect_err("the scene should be rejected");
-    assert!(e.to_string().contains(message), "message {:?} lacks {message:?}", e.to_string());
+    assert!(
+        e.to_string().contains(message),
+        "message {:?} lacks {message:?}",
+        e.to_string()
+    );
     assert_eq!(e.line(), Some(line), "line of {e}");
     assert!(e.to_string().starts_with("test.toml:"), "{e}");
     assert_eq!(e.to_string().lines().count(), 1, "{e}");
@@ -58,8 +62,18 @@ fn the_valid_scene_loads() {
 
 #[test]
 fn unknown_keys_are_errors() {
-    rejects("fov = 50.0", "fov = 50.0\nzoom = 2.0", 11, "unknown field `zoom`");
-    rejects("radius = 1.0", "radius = 1.0\nradios = 2.0", 26, "unknown field `radios`");
+    rejects(
+        "fov = 50.0",
+        "fov = 50.0\nzoom = 2.0",
+        11,
+        "unknown field `zoom`",
+    );
+    rejects(
+        "radius = 1.0",
+        "radius = 1.0\nradios = 2.0",
+        26,
+        "unknown field `radios`",
+    );
 }
 
 #[test]
@@ -71,13 +85,28 @@ fn toml_syntax_errors_have_a_line_and_column() {
 #[test]
 fn numbers_must_be_finite() {
     rejects("fov = 50.0", "fov = nan", 10, "fov must be a finite number");
-    rejects("radius = 1.0", "radius = inf", 25, "radius must be a finite number");
-    rejects("position = [1.0, 4.0, 2.0]", "position = [1.0, -inf, 2.0]", 16, "three finite numbers");
+    rejects(
+        "radius = 1.0",
+        "radius = inf",
+        25,
+        "radius must be a finite number",
+    );
+    rejects(
+        "position = [1.0, 4.0, 2.0]",
+        "position = [1.0, -inf, 2.0]",
+        16,
+        "three finite numbers",
+    );
 }
 
 #[test]
 fn radius_must_be_positive() {
-    rejects("radius = 1.0", "radius = 0.0", 25, "radius must be positive");
+    rejects(
+        "radius = 1.0",
+        "radius = 0.0",
+        25,
+        "radius must be positive",
+    );
 }
 
 #[test]
@@ -102,29 +131,59 @@ fn plane_normal_must_be_non_zero() {
 
 #[test]
 fn keys_of_another_shape_are_errors() {
-    rejects("radius = 1.0", "radius = 1.0\nnormal = [0.0, 1.0, 0.0]", 26, "key `normal` does not belong to a sphere");
+    rejects(
+        "radius = 1.0",
+        "radius = 1.0\nnormal = [0.0, 1.0, 0.0]",
+        26,
+        "key `normal` does not belong to a sphere",
+    );
 }
 
 #[test]
 fn camera_position_must_differ_from_look_at() {
-    rejects("look_at = [0.0, 0.0, 0.0]", "look_at = [0.0, 1.0, 5.0]", 9, "look_at must differ from position");
+    rejects(
+        "look_at = [0.0, 0.0, 0.0]",
+        "look_at = [0.0, 1.0, 5.0]",
+        9,
+        "look_at must differ from position",
+    );
 }
 
 #[test]
 fn camera_up_must_not_be_parallel_to_the_view() {
-    rejects("fov = 50.0", "fov = 50.0\nup = [0.0, 1.0, 5.0]", 11, "up must not be parallel");
+    rejects(
+        "fov = 50.0",
+        "fov = 50.0\nup = [0.0, 1.0, 5.0]",
+        11,
+        "up must not be parallel",
+    );
 }
 
 #[test]
 fn fov_must_be_between_0_and_180() {
-    rejects("fov = 50.0", "fov = 180.0", 10, "fov must be between 0 and 180");
-    rejects("fov = 50.0", "fov = 0.0", 10, "fov must be between 0 and 180");
+    rejects(
+        "fov = 50.0",
+        "fov = 180.0",
+        10,
+        "fov must be between 0 and 180",
+    );
+    rejects(
+        "fov = 50.0",
+        "fov = 0.0",
+        10,
+        "fov must be between 0 and 180",
+    );
 }
 
 #[test]
 fn image_size_must_be_in_range() {
     rejects("width = 32", "width = 0", 2, "width must be in 1..=16384");
-    rejects("height = 24", "height = 16385", 3, "height must be in 1..=16384");
+    rejects(
+        "height = 24",
+        "height = 16385",
+        3,
+        "height must be in 1..=16384",
+    );
 }
 
 #[test]
@@ -134,33 +193,78 @@ fn samples_must_be_positive() {
 
 #[test]
 fn stratified_and_grid_need_a_perfect_square() {
-    rejects("samples = 4", "samples = 5", 4, "needs a perfect square number of samples, not 5");
-    rejects("sampler = \"grid\"", "sampler = \"halton\"", 5, "unknown sampler \"halton\"");
+    rejects(
+        "samples = 4",
+        "samples = 5",
+        4,
+        "needs a perfect square number of samples, not 5",
+    );
+    rejects(
+        "sampler = \"grid\"",
+        "sampler = \"halton\"",
+        5,
+        "unknown sampler \"halton\"",
+    );
 }
 
 #[test]
 fn used_materials_must_exist() {
-    rejects("material = \"m\"\ntransform", "material = \"steel\"\ntransform", 26, "unknown material \"steel\"");
+    rejects(
+        "material = \"m\"\ntransform",
+        "material = \"steel\"\ntransform",
+        26,
+        "unknown material \"steel\"",
+    );
 }
 
 #[test]
 fn used_meshes_must_exist() {
-    rejects("mesh = \"tri\"", "mesh = \"quad\"", 31, "unknown mesh \"quad\"");
+    rejects(
+        "mesh = \"tri\"",
+        "mesh = \"quad\"",
+        31,
+        "unknown mesh \"quad\"",
+    );
 }
 
 #[test]
 fn mesh_indices_must_be_in_range() {
-    rejects("triangles = [[0, 1, 2]]", "triangles = [[0, 1, 3]]", 20, "triangle index 3 out of range");
-    rejects("triangles = [[0, 1, 2]]", "triangles = [[0, -1, 2]]", 20, "triangle index -1 out of range");
+    rejects(
+        "triangles = [[0, 1, 2]]",
+        "triangles = [[0, 1, 3]]",
+        20,
+        "triangle index 3 out of range",
+    );
+    rejects(
+        "triangles = [[0, 1, 2]]",
+        "triangles = [[0, -1, 2]]",
+        20,
+        "triangle index -1 out of range",
+    );
 }
 
 #[test]
 fn matrices_must_be_affine_and_invertible() {
     let m = "transform = [ { matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.5, 1.0]] } ]";
-    rejects("transform = [ { translate = [0.0, 0.5, 0.0] } ]", m, 27, "matrix must be affine");
+    rejects(
+        "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+        m,
+        27,
+        "matrix must be affine",
+    );
     let singular = "transform = [ { matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]] } ]";
-    rejects("transform = [ { translate = [0.0, 0.5, 0.0] } ]", singular, 27, "transform is not invertible");
-    rejects("transform = [ { translate = [0.0, 0.5, 0.0] } ]", "transform = [ { scale = 0.0 } ]", 27, "not invertible");
+    rejects(
+        "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+        singular,
+        27,
+        "transform is not invertible",
+    );
+    rejects(
+        "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+        "transform = [ { scale = 0.0 } ]",
+        27,
+        "not invertible",
+    );
 }
 
 #[test]
@@ -175,15 +279,27 @@ fn each_transform_step_has_one_key() {
 
 #[test]
 fn zero_area_triangles_are_dropped_with_a_counting_warning() {
-    let text = VALID.replacen("triangles = [[0, 1, 2]]", "triangles = [[0, 1, 2], [0, 0, 1], [1, 1, 1]]", 1);
+    let text = VALID.replacen(
+        "triangles = [[0, 1, 2]]",
+        "triangles = [[0, 1, 2], [0, 0, 1], [1, 1, 1]]",
+        1,
+    );
     let s = try_scene(&text).unwrap();
     assert_eq!(s.meshes[0].triangles.len(), 1);
-    assert_eq!(s.warnings, vec!["mesh \"tri\": dropped 2 zero-area triangle(s)".to_string()]);
+    assert_eq!(
+        s.warnings,
+        vec!["mesh \"tri\": dropped 2 zero-area triangle(s)".to_string()]
+    );
 }
 
 #[test]
 fn energy_adding_materials_are_warned_about() {
-    let s = try_scene(&VALID.replacen("color = [0.5, 0.5, 0.5]", "reflection = 0.7\ntransmission = 0.6", 1)).unwrap();
+    let s = try_scene(&VALID.replacen(
+        "color = [0.5, 0.5, 0.5]",
+        "reflection = 0.7\ntransmission = 0.6",
+        1,
+    ))
+    .unwrap();
     assert!(s.warnings[0].contains("adds energy"), "{:?}", s.warnings);
 }
 
@@ -203,8 +319,20 @@ fn a_missing_obj_file_names_the_file() {
 fn a_missing_camera_is_an_error() {
     let text = VALID.replacen("[camera]", "[notcamera]", 1);
     assert!(try_scene(&text).is_err());
-    let no_camera: String = VALID.lines().filter(|l| !l.starts_with("position = [0.0, 1.0") && !l.starts_with("look_at") && !l.starts_with("fov") && *l != "[camera]").collect::<Vec<_>>().join("\n");
-    assert!(try_scene(&no_camera).unwrap_err().to_string().contains("missing [camera]"));
+    let no_camera: String = VALID
+        .lines()
+        .filter(|l| {
+            !l.starts_with("position = [0.0, 1.0")
+                && !l.starts_with("look_at")
+                && !l.starts_with("fov")
+                && *l != "[camera]"
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(try_scene(&no_camera)
+        .unwrap_err()
+        .to_string()
+        .contains("missing [camera]"));
 }
 
 proptest! {

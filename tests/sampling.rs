@@ -56,8 +56,14 @@ fn rmse(a: &Film, b: &Film) -> f64 {
 #[test]
 fn grid_sampler_error_falls_as_samples_grow() {
     let reference = cpu(&edges(64, "grid", 0));
-    let errors: Vec<f64> = [1, 4, 16].iter().map(|&n| rmse(&cpu(&edges(n, "grid", 0)), &reference)).collect();
-    assert!(errors[0] > errors[1] && errors[1] > errors[2], "errors {errors:?}");
+    let errors: Vec<f64> = [1, 4, 16]
+        .iter()
+        .map(|&n| rmse(&cpu(&edges(n, "grid", 0)), &reference))
+        .collect();
+    assert!(
+        errors[0] > errors[1] && errors[1] > errors[2],
+        "errors {errors:?}"
+    );
     assert!(errors[2] < 0.5 * errors[0], "errors {errors:?}");
 }
 
@@ -66,7 +72,11 @@ fn the_image_does_not_depend_on_the_thread_count() {
     let s = edges(4, "uniform", 9);
     let one = cpu_threads(&s, Some(1));
     for threads in [2, 3, 7] {
-        assert_eq!(cpu_threads(&s, Some(threads)).pixels, one.pixels, "{threads} threads");
+        assert_eq!(
+            cpu_threads(&s, Some(threads)).pixels,
+            one.pixels,
+            "{threads} threads"
+        );
     }
 }
 
@@ -74,7 +84,15 @@ fn the_image_does_not_depend_on_the_thread_count() {
 fn same_seed_same_image_other_seed_other_image() {
     for sampler in ["uniform", "stratified"] {
         let a = cpu(&edges(4, sampler, 1));
-        assert_eq!(a.pixels, cpu(&edges(4, sampler, 1)).pixels, "{sampler}: not reproducible");
-        assert_ne!(a.pixels, cpu(&edges(4, sampler, 2)).pixels, "{sampler}: seed is ignored");
+        assert_eq!(
+            a.pixels,
+            cpu(&edges(4, sampler, 1)).pixels,
+            "{sampler}: not reproducible"
+        );
+        assert_ne!(
+            a.pixels,
+            cpu(&edges(4, sampler, 2)).pixels,
+            "{sampler}: seed is ignored"
+        );
     }
 }

@@ -8,8 +8,16 @@ fn every_shipped_scene_renders_small_with_finite_pixels() {
         let scene = common::load_small(&path, 48);
         let film = common::cpu(&scene);
         assert_eq!(film.non_finite_count(), 0, "{}", path.display());
-        let lit = film.pixels.iter().filter(|p| p.iter().any(|&c| c > 0.01)).count();
-        assert!(lit > film.pixels.len() / 4, "{} is mostly black", path.display());
+        let lit = film
+            .pixels
+            .iter()
+            .filter(|p| p.iter().any(|&c| c > 0.01))
+            .count();
+        assert!(
+            lit > film.pixels.len() / 4,
+            "{} is mostly black",
+            path.display()
+        );
     }
 }
 
@@ -19,8 +27,22 @@ fn the_seed_room_is_the_course_scene() {
     assert_eq!(s.render.width, s.render.height, "square image");
     assert_eq!(s.camera.fov, 55.0);
     assert_eq!(s.lights.len(), 2);
-    let mirror = s.instances.iter().find(|i| matches!(i.shape, traco::scene::Shape::Sphere { .. })).unwrap();
-    assert_eq!(mirror.shape, traco::scene::Shape::Sphere { center: glam::DVec3::new(400.0, 130.0, 320.0), radius: 120.0 });
+    let mirror = s
+        .instances
+        .iter()
+        .find(|i| matches!(i.shape, traco::scene::Shape::Sphere { .. }))
+        .unwrap();
+    assert_eq!(
+        mirror.shape,
+        traco::scene::Shape::Sphere {
+            center: glam::DVec3::new(400.0, 130.0, 320.0),
+            radius: 120.0
+        }
+    );
     assert_eq!(s.materials[mirror.material as usize].reflection, 1.0);
-    assert!(s.materials.iter().filter(|m| m.diffuse > 0.0).all(|m| m.ambient == 0.25));
+    assert!(s
+        .materials
+        .iter()
+        .filter(|m| m.diffuse > 0.0)
+        .all(|m| m.ambient == 0.25));
 }

@@ -14,13 +14,34 @@ pub fn run(path: &Path) -> Result<(), Failure> {
 }
 
 pub fn summary(scene: &scene::Scene) -> String {
-    let count = |k: ShapeKind| scene.instances.iter().filter(|i| i.shape.kind() == k).count();
-    let kinds: Vec<String> = ShapeKind::ALL.iter().map(|&k| format!("{} {}", count(k), k.name())).collect();
+    let count = |k: ShapeKind| {
+        scene
+            .instances
+            .iter()
+            .filter(|i| i.shape.kind() == k)
+            .count()
+    };
+    let kinds: Vec<String> = ShapeKind::ALL
+        .iter()
+        .map(|&k| format!("{} {}", count(k), k.name()))
+        .collect();
     let r = &scene.render;
     [
         format!("{}: ok", scene.source.display()),
-        format!("  image      {}x{}, {} samples ({}), max depth {}, seed {}", r.width, r.height, r.samples, r.sampler.name(), r.max_depth, r.seed),
-        format!("  objects    {} instances: {}", scene.instances.len(), kinds.join(", ")),
+        format!(
+            "  image      {}x{}, {} samples ({}), max depth {}, seed {}",
+            r.width,
+            r.height,
+            r.samples,
+            r.sampler.name(),
+            r.max_depth,
+            r.seed
+        ),
+        format!(
+            "  objects    {} instances: {}",
+            scene.instances.len(),
+            kinds.join(", ")
+        ),
         format!(
             "  meshes     {} ({} triangles stored, {} instanced)",
             scene.meshes.len(),

@@ -10,7 +10,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "traco", version, about = "A Whitted-style ray tracer: WGSL on wgpu, checked by an f64 CPU reference")]
+#[command(
+    name = "traco",
+    version,
+    about = "A Whitted-style ray tracer: WGSL on wgpu, checked by an f64 CPU reference"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -55,6 +59,9 @@ pub struct RenderArgs {
     /// Use the GPU adapter whose name contains this text (case-insensitive).
     #[arg(long)]
     pub adapter: Option<String>,
+    /// Use the generic GPU kernel instead of one specialised to the scene's features.
+    #[arg(long)]
+    pub no_specialize: bool,
     /// Never show the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -103,7 +110,10 @@ pub fn main() -> ExitCode {
         }
         Err(Failure::Other(e)) => {
             // One line: the causes joined.
-            let chain: Vec<String> = e.chain().map(|c| c.to_string().replace('\n', " ")).collect();
+            let chain: Vec<String> = e
+                .chain()
+                .map(|c| c.to_string().replace('\n', " "))
+                .collect();
             eprintln!("error: {}", chain.join(": "));
             ExitCode::from(1)
         }

@@ -9,7 +9,10 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
-    let output = args.output.clone().unwrap_or_else(|| args.scene.with_extension("png"));
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| args.scene.with_extension("png"));
     // Before any work: an output we cannot write is a usage error.
     OutputFormat::of(&output).map_err(|e| Failure::Input(e.to_string()))?;
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
@@ -20,7 +23,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let options = RenderOptions {
         threads: args.threads,
         adapter: args.adapter.clone(),
-        ..Default::default()
+        specialize: !args.no_specialize,
     };
     let out = render_with_progress(&scene, args.backend, &options, !args.quiet)?;
     if out.near_loop_limit > 0 {
@@ -47,7 +50,10 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.seed = args.seed.unwrap_or(r.seed);
     if let Some(name) = &args.sampler {
         r.sampler = SamplerKind::parse(name).ok_or_else(|| {
-            Failure::Input(format!("unknown sampler \"{name}\" (expected one of {})", SamplerKind::NAMES.join(", ")))
+            Failure::Input(format!(
+                "unknown sampler \"{name}\" (expected one of {})",
+                SamplerKind::NAMES.join(", ")
+            ))
         })?;
     }
     if args.threads == Some(0) {
@@ -69,7 +75,10 @@ fn render_with_progress(
     } else {
         ProgressBar::hidden()
     };
-    bar.set_style(ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% eta {eta}").expect("template"));
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% eta {eta}")
+            .expect("template"),
+    );
     let out = crate::render::render(scene, backend, options, &bar).map_err(Failure::Other);
     bar.finish_and_clear();
     out

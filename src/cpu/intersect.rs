@@ -80,7 +80,13 @@ pub fn ray_shear(d: DVec3) -> Shear {
 
 /// Distance and the barycentrics of v1 and v2; two-sided. Edges shared by two triangles are hit by
 /// exactly one of them or both, never neither.
-pub fn triangle_watertight(o: DVec3, sh: &Shear, v0: DVec3, v1: DVec3, v2: DVec3) -> Option<(f64, f64, f64)> {
+pub fn triangle_watertight(
+    o: DVec3,
+    sh: &Shear,
+    v0: DVec3,
+    v1: DVec3,
+    v2: DVec3,
+) -> Option<(f64, f64, f64)> {
     let [kx, ky, kz] = sh.k;
     let (a, b, c) = (v0 - o, v1 - o, v2 - o);
     let (ax, ay) = (a[kx] - sh.s.x * a[kz], a[ky] - sh.s.y * a[kz]);
@@ -113,7 +119,10 @@ pub struct HitRecord {
 /// The ray in an instance's object space.
 pub fn object_ray(inst: &Instance, ray: &Ray) -> (DVec3, DVec3) {
     let w2o = &inst.transform.world_to_object;
-    (w2o.transform_point3(ray.origin), w2o.transform_vector3(ray.dir))
+    (
+        w2o.transform_point3(ray.origin),
+        w2o.transform_vector3(ray.dir),
+    )
 }
 
 /// Closest hit with t in (0, t_max) over every instance.
@@ -131,7 +140,12 @@ pub fn closest_hit(scene: &Scene, ray: &Ray, t_max: f64) -> Option<HitRecord> {
 }
 
 /// The nearest hit on one instance with t in (0, t_max); `instance` is left for the caller.
-pub fn intersect_instance(scene: &Scene, inst: &Instance, ray: &Ray, t_max: f64) -> Option<HitRecord> {
+pub fn intersect_instance(
+    scene: &Scene,
+    inst: &Instance,
+    ray: &Ray,
+    t_max: f64,
+) -> Option<HitRecord> {
     let (o, d) = object_ray(inst, ray);
     let in_range = |t: f64| t > 0.0 && t < t_max;
     let record = |t: f64, primitive: u32, b1: f64, b2: f64| HitRecord {
@@ -236,7 +250,9 @@ pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool) -> u32 {
         if node.count > 0 {
             for tri in &mesh.triangles[node.start as usize..(node.start + node.count) as usize] {
                 let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
-                if triangle_watertight(o, &sh, v0, v1, v2).is_some_and(|(t, _, _)| t > 0.0 && t < 1.0) {
+                if triangle_watertight(o, &sh, v0, v1, v2)
+                    .is_some_and(|(t, _, _)| t > 0.0 && t < 1.0)
+                {
                     n += 1;
                     if opaque {
                         return n;
@@ -256,7 +272,12 @@ pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool) -> u32 {
 }
 
 /// Every triangle tested: the reference that BVH traversal must reproduce.
-pub fn intersect_mesh_brute_force(mesh: &Mesh, o: DVec3, d: DVec3, t_max: f64) -> Option<HitRecord> {
+pub fn intersect_mesh_brute_force(
+    mesh: &Mesh,
+    o: DVec3,
+    d: DVec3,
+    t_max: f64,
+) -> Option<HitRecord> {
     let sh = ray_shear(d);
     let mut best: Option<HitRecord> = None;
     let mut t_best = t_max;
@@ -290,13 +311,13 @@ pub fn shadow_transmittance(scene: &Scene, origin: DVec3, target: DVec3) -> f64 
     for inst in &scene.instances {
         let (o, d) = object_ray(inst, &ray);
         let crossings = match inst.shape {
-            Shape::Sphere { center, radius } => {
-                sphere_roots(o, d, center, radius).map_or(0, |(t0, t1)| inside(t0) as i32 + inside(t1) as i32)
+            Shape::Sphere { center, radius } => sphere_roots(o, d, center, radius)
+                .map_or(0, |(t0, t1)| inside(t0) as i32 + inside(t1) as i32),
+            Shape::Box { min, max } => box_slab(o, d, min, max, 1.0)
+                .map_or(0, |(near, far)| inside(near) as i32 + inside(far) as i32),
+            Shape::Plane { point, normal } => {
+                plane_t(o, d, point, normal).is_some_and(inside) as i32
             }
-            Shape::Box { min, max } => {
-                box_slab(o, d, min, max, 1.0).map_or(0, |(near, far)| inside(near) as i32 + inside(far) as i32)
-            }
-            Shape::Plane { point, normal } => plane_t(o, d, point, normal).is_some_and(inside) as i32,
             Shape::Mesh { mesh } => {
                 let kt = scene.materials[inst.material as usize].transmission;
                 // Any-hit: an opaque mesh needs only one crossing.
@@ -304,7 +325,9 @@ pub fn shadow_transmittance(scene: &Scene, origin: DVec3, target: DVec3) -> f64 
             }
         };
         if crossings > 0 {
-            s *= scene.materials[inst.material as usize].transmission.powi(crossings);
+            s *= scene.materials[inst.material as usize]
+                .transmission
+                .powi(crossings);
             if s == 0.0 {
                 return 0.0;
             }
@@ -362,7 +385,11 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
     Surface {
         point: inst.transform.object_to_world.transform_point3(p),
         geometric_normal,
-        shading_normal: if ns == DVec3::ZERO { geometric_normal } else { ns },
+        shading_normal: if ns == DVec3::ZERO {
+            geometric_normal
+        } else {
+            ns
+        },
     }
 }
 
@@ -392,7 +419,8 @@ mod tests {
 
     #[test]
     fn sphere_roots_are_exact_far_from_the_sphere() {
-        let (t0, t1) = sphere_roots(DVec3::new(0.0, 0.0, -1e9), DVec3::Z, DVec3::ZERO, 1.0).unwrap();
+        let (t0, t1) =
+            sphere_roots(DVec3::new(0.0, 0.0, -1e9), DVec3::Z, DVec3::ZERO, 1.0).unwrap();
         assert_eq!((t0, t1), (1e9 - 1.0, 1e9 + 1.0));
         assert!(sphere_roots(DVec3::new(0.0, 2.0, -5.0), DVec3::Z, DVec3::ZERO, 1.0).is_none());
     }
@@ -400,9 +428,22 @@ mod tests {
     #[test]
     fn box_slab_handles_zero_direction_components_on_the_slab_plane() {
         // The origin lies exactly on the min.x plane with d.x = 0: a naive slab test makes 0 × ∞ = NaN.
-        let hit = box_slab(DVec3::new(0.0, 0.5, -2.0), DVec3::Z, DVec3::ZERO, DVec3::ONE, 1.0);
+        let hit = box_slab(
+            DVec3::new(0.0, 0.5, -2.0),
+            DVec3::Z,
+            DVec3::ZERO,
+            DVec3::ONE,
+            1.0,
+        );
         assert_eq!(hit, Some((2.0, 3.0)));
-        assert!(box_slab(DVec3::new(-1e-300, 0.5, -2.0), DVec3::Z, DVec3::ZERO, DVec3::ONE, 1.0).is_none());
+        assert!(box_slab(
+            DVec3::new(-1e-300, 0.5, -2.0),
+            DVec3::Z,
+            DVec3::ZERO,
+            DVec3::ONE,
+            1.0
+        )
+        .is_none());
     }
 
     #[test]
@@ -414,7 +455,8 @@ mod tests {
             let o = DVec3::new(s, s, 1.0);
             let dir = DVec3::new(0.0, 0.0, -1.0);
             let sh = ray_shear(dir);
-            let hits = triangle_watertight(o, &sh, a, b, c).is_some() as u32 + triangle_watertight(o, &sh, a, c, d).is_some() as u32;
+            let hits = triangle_watertight(o, &sh, a, b, c).is_some() as u32
+                + triangle_watertight(o, &sh, a, c, d).is_some() as u32;
             assert!(hits >= 1, "ray {i} slipped through");
         }
     }
@@ -422,7 +464,14 @@ mod tests {
     #[test]
     fn triangle_barycentrics_and_distance() {
         let sh = ray_shear(DVec3::NEG_Z);
-        let (t, b1, b2) = triangle_watertight(DVec3::new(0.25, 0.5, 2.0), &sh, DVec3::ZERO, DVec3::X, DVec3::Y).unwrap();
+        let (t, b1, b2) = triangle_watertight(
+            DVec3::new(0.25, 0.5, 2.0),
+            &sh,
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::Y,
+        )
+        .unwrap();
         assert_eq!((t, b1, b2), (2.0, 0.25, 0.5));
     }
 }

@@ -20,7 +20,11 @@ pub const INT_SCALE_F64: f64 = 256.0;
 
 /// `p` moved off its surface to the side `n` (unit geometric normal) points to.
 pub fn offset_ray_origin(p: DVec3, n: DVec3) -> DVec3 {
-    DVec3::new(offset_f64(p.x, n.x), offset_f64(p.y, n.y), offset_f64(p.z, n.z))
+    DVec3::new(
+        offset_f64(p.x, n.x),
+        offset_f64(p.y, n.y),
+        offset_f64(p.z, n.z),
+    )
 }
 
 fn offset_f64(p: f64, n: f64) -> f64 {
@@ -33,7 +37,11 @@ fn offset_f64(p: f64, n: f64) -> f64 {
 
 /// The f32 version the WGSL kernel runs, bit for bit (checked on the GPU by a test).
 pub fn offset_ray_origin_f32(p: [f32; 3], n: [f32; 3]) -> [f32; 3] {
-    [offset_f32(p[0], n[0]), offset_f32(p[1], n[1]), offset_f32(p[2], n[2])]
+    [
+        offset_f32(p[0], n[0]),
+        offset_f32(p[1], n[1]),
+        offset_f32(p[2], n[2]),
+    ]
 }
 
 fn offset_f32(p: f32, n: f32) -> f32 {

@@ -14,7 +14,15 @@ use std::sync::Mutex;
 pub fn render_pixel(scene: &Scene, x: u32, y: u32) -> DVec3 {
     let frame = CameraFrame::new(&scene.camera, scene.render.width, scene.render.height);
     let mut stack = Vec::with_capacity(stack_size(scene.render.max_depth));
-    pixel(scene, &frame, &SamplerSettings::of(&scene.render), x, y, &mut stack, &mut RayCounts::default())
+    pixel(
+        scene,
+        &frame,
+        &SamplerSettings::of(&scene.render),
+        x,
+        y,
+        &mut stack,
+        &mut RayCounts::default(),
+    )
 }
 
 fn pixel(
@@ -44,17 +52,28 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
     let sampler = SamplerSettings::of(&scene.render);
     let mut film = Film::new(w, h);
     let total = Mutex::new(RayCounts::default());
-    film.pixels.par_chunks_mut(w as usize).enumerate().for_each_init(
-        || Vec::with_capacity(stack_size(scene.render.max_depth)),
-        |stack, (y, row)| {
-            let mut counts = RayCounts::default();
-            for (x, out) in row.iter_mut().enumerate() {
-                let c = pixel(scene, &frame, &sampler, x as u32, y as u32, stack, &mut counts);
-                *out = c.as_vec3().to_array();
-            }
-            total.lock().unwrap().add(&counts);
-            progress(w as u64 * scene.render.samples as u64);
-        },
-    );
+    film.pixels
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .for_each_init(
+            || Vec::with_capacity(stack_size(scene.render.max_depth)),
+            |stack, (y, row)| {
+                let mut counts = RayCounts::default();
+                for (x, out) in row.iter_mut().enumerate() {
+                    let c = pixel(
+                        scene,
+                        &frame,
+                        &sampler,
+                        x as u32,
+                        y as u32,
+                        stack,
+                        &mut counts,
+                    );
+                    *out = c.as_vec3().to_array();
+                }
+                total.lock().unwrap().add(&counts);
+                progress(w as u64 * scene.render.samples as u64);
+            },
+        );
     (film, total.into_inner().unwrap())
 }

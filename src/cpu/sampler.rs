@@ -39,7 +39,10 @@ pub fn sample_offset(pixel: u32, sample: u32, settings: &SamplerSettings) -> [f3
                 unit_f32(random_u32(pixel, sample, settings.seed, 0)),
                 unit_f32(random_u32(pixel, sample, settings.seed, 1)),
             ];
-            [(i as f32 + jitter[0]) / k as f32, (j as f32 + jitter[1]) / k as f32]
+            [
+                (i as f32 + jitter[0]) / k as f32,
+                (j as f32 + jitter[1]) / k as f32,
+            ]
         }
         SamplerKind::Grid => {
             let (i, j) = (sample % k, sample / k);

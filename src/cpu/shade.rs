@@ -26,7 +26,13 @@ pub fn side_of(n: DVec3, dir: DVec3) -> DVec3 {
 }
 
 /// Ambient plus every light's diffuse and highlight, each scaled by its shadow transmittance.
-pub fn shade_direct(scene: &Scene, surface: &Surface, m: &Material, d: DVec3, counts: &mut RayCounts) -> DVec3 {
+pub fn shade_direct(
+    scene: &Scene,
+    surface: &Surface,
+    m: &Material,
+    d: DVec3,
+    counts: &mut RayCounts,
+) -> DVec3 {
     let n = face_forward(surface.shading_normal, d);
     let v = -d;
     let mut color = m.ambient * m.color * scene.render.ambient_light;
@@ -58,8 +64,13 @@ pub fn shade_direct(scene: &Scene, surface: &Surface, m: &Material, d: DVec3, co
         };
         let r = 2.0 * n_dot_l * n - l;
         let r_dot_v = r.dot(v);
-        let highlight = if r_dot_v > 0.0 { r_dot_v.min(1.0).powf(m.shininess) } else { 0.0 };
-        color += s * e * (m.diffuse * m.color * n_dot_l + m.specular * m.specular_color * highlight);
+        let highlight = if r_dot_v > 0.0 {
+            r_dot_v.min(1.0).powf(m.shininess)
+        } else {
+            0.0
+        };
+        color +=
+            s * e * (m.diffuse * m.color * n_dot_l + m.specular * m.specular_color * highlight);
     }
     color
 }

@@ -22,7 +22,12 @@ pub fn stack_size(max_depth: u32) -> usize {
 }
 
 /// Colour seen along `primary`; `stack` is reused storage so that no ray allocates.
-pub fn trace_ray(scene: &Scene, primary: Ray, stack: &mut Vec<RayTask>, counts: &mut RayCounts) -> DVec3 {
+pub fn trace_ray(
+    scene: &Scene,
+    primary: Ray,
+    stack: &mut Vec<RayTask>,
+    counts: &mut RayCounts,
+) -> DVec3 {
     stack.clear();
     stack.push(RayTask {
         ray: primary,
@@ -49,20 +54,44 @@ pub fn trace_ray(scene: &Scene, primary: Ray, stack: &mut Vec<RayTask>, counts: 
             let entering = surface.geometric_normal.dot(d) < 0.0;
             let eta = if entering { 1.0 / m.ior } else { m.ior };
             match refract(d, n, eta) {
-                Some(t) => push(stack, &surface.point, surface.geometric_normal, t, task.weight * m.transmission, task.depth, counts),
+                Some(t) => push(
+                    stack,
+                    &surface.point,
+                    surface.geometric_normal,
+                    t,
+                    task.weight * m.transmission,
+                    task.depth,
+                    counts,
+                ),
                 // Total internal reflection: the transmitted share follows the mirror direction.
                 None => reflected += m.transmission,
             }
         }
         if reflected > 0.0 {
             let r = reflect(d, n);
-            push(stack, &surface.point, surface.geometric_normal, r, task.weight * reflected, task.depth, counts);
+            push(
+                stack,
+                &surface.point,
+                surface.geometric_normal,
+                r,
+                task.weight * reflected,
+                task.depth,
+                counts,
+            );
         }
     }
     color
 }
 
-fn push(stack: &mut Vec<RayTask>, p: &DVec3, ng: DVec3, dir: DVec3, weight: f64, depth: u32, counts: &mut RayCounts) {
+fn push(
+    stack: &mut Vec<RayTask>,
+    p: &DVec3,
+    ng: DVec3,
+    dir: DVec3,
+    weight: f64,
+    depth: u32,
+    counts: &mut RayCounts,
+) {
     counts.secondary += 1;
     stack.push(RayTask {
         ray: Ray {

@@ -45,7 +45,9 @@ pub fn select_adapter(name: Option<&str>) -> Result<wgpu::Adapter> {
             let names: Vec<String> = all.iter().map(|a| a.get_info().name).collect();
             all.into_iter()
                 .find(|a| a.get_info().name.to_lowercase().contains(&lower))
-                .ok_or_else(|| anyhow!("no adapter matches \"{want}\" (have: {})", names.join(", ")))
+                .ok_or_else(|| {
+                    anyhow!("no adapter matches \"{want}\" (have: {})", names.join(", "))
+                })
         }
     }
 }
@@ -58,7 +60,8 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     /// The first error wgpu reported outside an error scope, or a lost device.
     failure: Arc<Mutex<Option<String>>>,
-    pub(super) pipelines: Mutex<HashMap<(super::kernel::KernelConfig, &'static str), Arc<wgpu::ComputePipeline>>>,
+    pub(super) pipelines:
+        Mutex<HashMap<(super::kernel::KernelConfig, &'static str), Arc<wgpu::ComputePipeline>>>,
 }
 
 impl Gpu {
@@ -76,11 +79,15 @@ impl Gpu {
         let failure = Arc::new(Mutex::new(None));
         let f = failure.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-            f.lock().unwrap().get_or_insert(e.to_string().replace('\n', " "));
+            f.lock()
+                .unwrap()
+                .get_or_insert(e.to_string().replace('\n', " "));
         }));
         let f = failure.clone();
         device.set_device_lost_callback(move |reason, message| {
-            f.lock().unwrap().get_or_insert(format!("GPU device lost ({reason:?}): {message}"));
+            f.lock()
+                .unwrap()
+                .get_or_insert(format!("GPU device lost ({reason:?}): {message}"));
         });
         Ok(Gpu {
             info,
@@ -128,7 +135,10 @@ impl Gpu {
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let value = f();
-        let errors = [pollster::block_on(validation.pop()), pollster::block_on(oom.pop())];
+        let errors = [
+            pollster::block_on(validation.pop()),
+            pollster::block_on(oom.pop()),
+        ];
         if let Some(e) = errors.into_iter().flatten().next() {
             bail!("{what}: {}", e.to_string().replace('\n', " "));
         }

@@ -6,7 +6,10 @@ const PARTS: [(&str, &str); 8] = [
     ("sampler.wgsl", include_str!("../../shaders/sampler.wgsl")),
     ("camera.wgsl", include_str!("../../shaders/camera.wgsl")),
     ("offset.wgsl", include_str!("../../shaders/offset.wgsl")),
-    ("intersect.wgsl", include_str!("../../shaders/intersect.wgsl")),
+    (
+        "intersect.wgsl",
+        include_str!("../../shaders/intersect.wgsl"),
+    ),
     ("shade.wgsl", include_str!("../../shaders/shade.wgsl")),
     ("trace.wgsl", include_str!("../../shaders/trace.wgsl")),
     ("render.wgsl", include_str!("../../shaders/render.wgsl")),
@@ -29,38 +32,111 @@ pub const SCENE_ARRAYS: [(&str, &str); 6] = [
     ("lights", "Light"),
 ];
 
+/// The code paths a kernel contains: `HAS_*` constants that the driver folds away when false.
+/// lavapipe runs both sides of every branch under a mask, so absent code must not be compiled in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct KernelFeatures {
+    pub spheres: bool,
+    pub boxes: bool,
+    pub planes: bool,
+    pub meshes: bool,
+    pub smooth_normals: bool,
+    pub highlights: bool,
+    pub lights: bool,
+    pub reflection: bool,
+    pub transmission: bool,
+}
+
+impl KernelFeatures {
+    /// The generic kernel: every path compiled in (`--no-specialize`).
+    pub const ALL: KernelFeatures = KernelFeatures {
+        spheres: true,
+        boxes: true,
+        planes: true,
+        meshes: true,
+        smooth_normals: true,
+        highlights: true,
+        lights: true,
+        reflection: true,
+        transmission: true,
+    };
+
+    pub fn of(f: &crate::scene::Features) -> KernelFeatures {
+        use crate::scene::ShapeKind;
+        KernelFeatures {
+            spheres: f.shapes.contains(&ShapeKind::Sphere),
+            boxes: f.shapes.contains(&ShapeKind::Box),
+            planes: f.shapes.contains(&ShapeKind::Plane),
+            meshes: f.shapes.contains(&ShapeKind::Mesh),
+            smooth_normals: f.smooth_normals,
+            highlights: f.highlight,
+            lights: f.lights > 0,
+            reflection: f.reflection,
+            transmission: f.transmission,
+        }
+    }
+
+    fn constants(&self) -> String {
+        [
+            ("HAS_SPHERES", self.spheres),
+            ("HAS_BOXES", self.boxes),
+            ("HAS_PLANES", self.planes),
+            ("HAS_MESHES", self.meshes),
+            ("SMOOTH_NORMALS", self.smooth_normals),
+            ("HAS_HIGHLIGHTS", self.highlights),
+            ("HAS_LIGHTS", self.lights),
+            ("HAS_REFLECTION", self.reflection),
+            ("HAS_TRANSMISSION", self.transmission),
+            ("HAS_SECONDARY", self.reflection || self.transmission),
+        ]
+        .iter()
+        .map(|(name, on)| format!("const {name}: bool = {on};\n"))
+        .collect()
+    }
+}
+
 /// What varies between compiled kernels; each distinct value is one pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct KernelConfig {
-    /// Entries of the ray stack: max_depth + 1.
+    /// Entries of the ray stack: one more than the deepest secondary ray that can matter.
     pub stack_size: u32,
     /// For each of `SCENE_ARRAYS`: Some(n) binds it as a uniform array of n elements, None as storage.
     pub uniform_lengths: [Option<u32>; 6],
+    pub features: KernelFeatures,
 }
 
 impl KernelConfig {
+    /// The generic kernel with every array in storage.
     pub fn storage_only(stack_size: u32) -> Self {
         KernelConfig {
             stack_size,
             uniform_lengths: [None; 6],
+            features: KernelFeatures::ALL,
         }
     }
 }
 
 pub fn source(config: &KernelConfig) -> String {
     let mut s = format!(
-        "// traco kernel, composed by src/gpu/kernel.rs\nconst STACK_SIZE: u32 = {}u;\n",
-        config.stack_size
+        "// traco kernel, composed by src/gpu/kernel.rs\nconst STACK_SIZE: u32 = {}u;\n{}",
+        config.stack_size,
+        config.features.constants()
     );
     for (name, text) in PARTS {
         s.push_str(&format!("\n// ---- {name} ----\n"));
         s.push_str(text);
         if name == "layout.wgsl" {
-            for (i, ((array, ty), len)) in SCENE_ARRAYS.iter().zip(config.uniform_lengths).enumerate() {
+            for (i, ((array, ty), len)) in
+                SCENE_ARRAYS.iter().zip(config.uniform_lengths).enumerate()
+            {
                 let binding = i + 1;
                 s.push_str(&match len {
-                    Some(n) => format!("@group(0) @binding({binding}) var<uniform> {array}: array<{ty}, {n}>;\n"),
-                    None => format!("@group(0) @binding({binding}) var<storage, read> {array}: array<{ty}>;\n"),
+                    Some(n) => format!(
+                        "@group(0) @binding({binding}) var<uniform> {array}: array<{ty}, {n}>;\n"
+                    ),
+                    None => format!(
+                        "@group(0) @binding({binding}) var<storage, read> {array}: array<{ty}>;\n"
+                    ),
                 });
             }
         }
@@ -80,10 +156,13 @@ pub fn parse_module(source: &str) -> Result<naga::Module, String> {
 /// reported with its WGSL line.
 pub fn validate(source: &str) -> Result<(), String> {
     let module = parse_module(source)?;
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-        .validate(&module)
-        .map(|_| ())
-        .map_err(|e| e.emit_to_string(source))
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .map(|_| ())
+    .map_err(|e| e.emit_to_string(source))
 }
 
 #[cfg(test)]
@@ -98,7 +177,8 @@ mod tests {
             for i in 0..6 {
                 let mut uniform = config;
                 uniform.uniform_lengths[i] = Some(4);
-                validate(&source(&uniform)).unwrap_or_else(|e| panic!("stack {stack}, uniform {i}: {e}"));
+                validate(&source(&uniform))
+                    .unwrap_or_else(|e| panic!("stack {stack}, uniform {i}: {e}"));
             }
             let all = KernelConfig {
                 uniform_lengths: [Some(8); 6],
@@ -106,12 +186,49 @@ mod tests {
             };
             validate(&source(&all)).unwrap_or_else(|e| panic!("stack {stack}, all uniform: {e}"));
         }
+        // Every feature switched off on its own, and all of them at once.
+        for k in 0..=9 {
+            let mut f = KernelFeatures::ALL;
+            let flags = [
+                &mut f.spheres,
+                &mut f.boxes,
+                &mut f.planes,
+                &mut f.meshes,
+                &mut f.smooth_normals,
+                &mut f.highlights,
+                &mut f.lights,
+                &mut f.reflection,
+                &mut f.transmission,
+            ];
+            for (i, flag) in flags.into_iter().enumerate() {
+                if i == k || k == 9 {
+                    *flag = false;
+                }
+            }
+            let config = KernelConfig {
+                features: f,
+                ..KernelConfig::storage_only(3)
+            };
+            validate(&source(&config)).unwrap_or_else(|e| panic!("features {f:?}: {e}"));
+        }
         validate(&probe_source()).unwrap();
     }
 
     #[test]
+    fn the_bvh_stack_matches_the_cpu_one() {
+        let wgsl = PARTS
+            .iter()
+            .find(|(n, _)| *n == "intersect.wgsl")
+            .unwrap()
+            .1;
+        let want = format!("const BVH_STACK_SIZE: u32 = {}u;", crate::bvh::STACK_SIZE);
+        assert!(wgsl.contains(&want), "intersect.wgsl must declare {want}");
+    }
+
+    #[test]
     fn a_broken_kernel_is_rejected() {
-        let broken = source(&KernelConfig::storage_only(2)).replace("fn trace_ray(", "fn trace_ray_renamed(");
+        let broken = source(&KernelConfig::storage_only(2))
+            .replace("fn trace_ray(", "fn trace_ray_renamed(");
         assert!(validate(&broken).is_err());
     }
 
@@ -136,10 +253,23 @@ mod tests {
                     .collect()
             };
             let rust_fns = names(rust, "pub fn ");
-            let wgsl_fns: Vec<String> = names(wgsl, "fn ").into_iter().filter(|f| rust_fns.contains(f)).collect();
-            let rust_shared: Vec<String> = rust_fns.iter().filter(|f| wgsl_fns.contains(f)).cloned().collect();
-            assert!(!wgsl_fns.is_empty(), "{wgsl_name} shares no function with its CPU port");
-            assert_eq!(wgsl_fns, rust_shared, "order of the functions in {wgsl_name} and its CPU port");
+            let wgsl_fns: Vec<String> = names(wgsl, "fn ")
+                .into_iter()
+                .filter(|f| rust_fns.contains(f))
+                .collect();
+            let rust_shared: Vec<String> = rust_fns
+                .iter()
+                .filter(|f| wgsl_fns.contains(f))
+                .cloned()
+                .collect();
+            assert!(
+                !wgsl_fns.is_empty(),
+                "{wgsl_name} shares no function with its CPU port"
+            );
+            assert_eq!(
+                wgsl_fns, rust_shared,
+                "order of the functions in {wgsl_name} and its CPU port"
+            );
         }
     }
 }

@@ -77,8 +77,11 @@ pub struct Light {
     pub pad: u32,
 }
 
-/// Each shared struct with its members' names and byte offsets, for the layout test.
-pub fn declared_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+/// A shared struct as Rust lays it out: name, size, and each member's name and byte offset.
+pub type DeclaredLayout = (&'static str, usize, Vec<(&'static str, usize)>);
+
+/// Every shared struct, for the layout test.
+pub fn declared_layouts() -> Vec<DeclaredLayout> {
     macro_rules! layout {
         ($t:ident { $($f:ident),* $(,)? }) => {
             (stringify!($t), std::mem::size_of::<$t>(), vec![$((stringify!($f), std::mem::offset_of!($t, $f))),*])
@@ -86,16 +89,64 @@ pub fn declared_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
     }
     vec![
         layout!(Params {
-            origin, width, forward, height, right, samples, up, max_depth, background, sampler_kind, ambient_light,
-            seed, grid_side, instance_count, light_count, block_count, tile_origin, tile_size, sample_begin,
-            sample_end, counter_slot, blocks_x, kind_start
+            origin,
+            width,
+            forward,
+            height,
+            right,
+            samples,
+            up,
+            max_depth,
+            background,
+            sampler_kind,
+            ambient_light,
+            seed,
+            grid_side,
+            instance_count,
+            light_count,
+            block_count,
+            tile_origin,
+            tile_size,
+            sample_begin,
+            sample_end,
+            counter_slot,
+            blocks_x,
+            kind_start
         }),
-        layout!(Instance { object_to_world, world_to_object, kind, shape, material, pad }),
-        layout!(Mesh { first_triangle, first_node, normal_offset, smooth_normals }),
+        layout!(Instance {
+            object_to_world,
+            world_to_object,
+            kind,
+            shape,
+            material,
+            pad
+        }),
+        layout!(Mesh {
+            first_triangle,
+            first_node,
+            normal_offset,
+            smooth_normals
+        }),
         layout!(Material {
-            color, ambient, specular_color, specular, diffuse, shininess, reflection, transmission, ior, pad0, pad1, pad2
+            color,
+            ambient,
+            specular_color,
+            specular,
+            diffuse,
+            shininess,
+            reflection,
+            transmission,
+            ior,
+            pad0,
+            pad1,
+            pad2
         }),
-        layout!(Light { position, falloff, emission, pad }),
+        layout!(Light {
+            position,
+            falloff,
+            emission,
+            pad
+        }),
     ]
 }
 
@@ -105,7 +156,10 @@ mod tests {
 
     #[test]
     fn rust_structs_match_the_wgsl_structs() {
-        let module = super::super::kernel::parse_module(&super::super::kernel::source(&super::super::kernel::KernelConfig::storage_only(1))).unwrap();
+        let module = super::super::kernel::parse_module(&super::super::kernel::source(
+            &super::super::kernel::KernelConfig::storage_only(1),
+        ))
+        .unwrap();
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
         for (name, size, fields) in declared_layouts() {
@@ -119,10 +173,16 @@ mod tests {
             };
             assert_eq!(*span as usize, size, "size of {name}");
             assert_eq!(layouter[handle].size as usize, size, "size of {name}");
-            let wgsl: Vec<(&str, usize)> =
-                members.iter().map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize)).collect();
+            let wgsl: Vec<(&str, usize)> = members
+                .iter()
+                .map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize))
+                .collect();
             assert_eq!(wgsl, fields, "members and offsets of {name}");
-            assert_eq!(size % layouter[handle].alignment.round_up(1) as usize, 0, "alignment of {name}");
+            assert_eq!(
+                size % layouter[handle].alignment.round_up(1) as usize,
+                0,
+                "alignment of {name}"
+            );
         }
     }
 }

@@ -53,25 +53,44 @@ pub fn pack(scene: &Scene) -> PackedScene {
             normal_offset,
             smooth_normals: mesh.normals.is_some() as u32,
         });
-        triangles.extend(mesh.triangles.iter().map(|t| [first_vertex + t[0], first_vertex + t[1], first_vertex + t[2], 0]));
+        triangles.extend(mesh.triangles.iter().map(|t| {
+            [
+                first_vertex + t[0],
+                first_vertex + t[1],
+                first_vertex + t[2],
+                0,
+            ]
+        }));
     }
     // Sorted by kind: the kernel runs one loop per kind instead of branching per instance.
     let mut order: Vec<&crate::scene::Instance> = scene.instances.iter().collect();
     order.sort_by_key(|inst| inst.shape.kind());
     let mut kind_start = [0u32; 4];
     for (k, start) in kind_start.iter_mut().enumerate() {
-        *start = order.iter().filter(|i| (i.shape.kind() as usize) < k).count() as u32;
+        *start = order
+            .iter()
+            .filter(|i| (i.shape.kind() as usize) < k)
+            .count() as u32;
     }
     let instances = order
         .into_iter()
         .map(|inst| {
             let shape = match inst.shape {
                 Shape::Mesh { mesh } => mesh,
-                Shape::Sphere { center, radius } => push_shape(&mut geometry, v4(center, radius), [0.0; 4]),
+                Shape::Sphere { center, radius } => {
+                    push_shape(&mut geometry, v4(center, radius), [0.0; 4])
+                }
                 Shape::Box { min, max } => push_shape(&mut geometry, v4(min, 0.0), v4(max, 0.0)),
-                Shape::Plane { point, normal } => push_shape(&mut geometry, v4(point, 0.0), v4(normal, 0.0)),
+                Shape::Plane { point, normal } => {
+                    push_shape(&mut geometry, v4(point, 0.0), v4(normal, 0.0))
+                }
             };
-            instance(&inst.transform, inst.shape.kind() as u32, shape, inst.material)
+            instance(
+                &inst.transform,
+                inst.shape.kind() as u32,
+                shape,
+                inst.material,
+            )
         })
         .collect();
     let materials = scene
@@ -121,7 +140,12 @@ pub fn pack(scene: &Scene) -> PackedScene {
 /// One half of a BVH node: a corner rounded outwards to f32 (so that the f32 box still holds
 /// every f32-rounded vertex) and an integer bit-cast into w.
 fn node_half(corner: DVec3, round: fn(f64) -> f32, word: u32) -> [f32; 4] {
-    [round(corner.x), round(corner.y), round(corner.z), f32::from_bits(word)]
+    [
+        round(corner.x),
+        round(corner.y),
+        round(corner.z),
+        f32::from_bits(word),
+    ]
 }
 
 fn f32_below(x: f64) -> f32 {

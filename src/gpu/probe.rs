@@ -9,22 +9,44 @@ use anyhow::Result;
 use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
-fn run(gpu: &Gpu, entry: &'static str, params: Params, geometry: Option<&[[f32; 4]]>, outputs: u32) -> Result<Vec<[f32; 4]>> {
-    let pipeline = pipeline(gpu, kernel::KernelConfig::storage_only(0), entry, kernel::probe_source)?;
+fn run(
+    gpu: &Gpu,
+    entry: &'static str,
+    params: Params,
+    geometry: Option<&[[f32; 4]]>,
+    outputs: u32,
+) -> Result<Vec<[f32; 4]>> {
+    let pipeline = pipeline(
+        gpu,
+        kernel::KernelConfig::storage_only(0),
+        entry,
+        kernel::probe_source,
+    )?;
     let init = |label, bytes: &[u8], usage| {
-        gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: bytes,
-            usage,
-        })
+        gpu.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage,
+            })
     };
-    let params_buf = init("probe params", bytemuck::bytes_of(&params), wgpu::BufferUsages::UNIFORM);
+    let params_buf = init(
+        "probe params",
+        bytemuck::bytes_of(&params),
+        wgpu::BufferUsages::UNIFORM,
+    );
     let out = init(
         "probe out",
         &vec![0u8; outputs as usize * 16],
         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
     );
-    let geo = geometry.map(|g| init("probe geometry", bytemuck::cast_slice(g), wgpu::BufferUsages::STORAGE));
+    let geo = geometry.map(|g| {
+        init(
+            "probe geometry",
+            bytemuck::cast_slice(g),
+            wgpu::BufferUsages::STORAGE,
+        )
+    });
     let mut entries = vec![
         wgpu::BindGroupEntry {
             binding: 0,
@@ -75,7 +97,10 @@ pub fn sample_offsets(gpu: &Gpu, render: &RenderSettings, pixels: u32) -> Result
         sample_end: n,
         ..Params::zeroed()
     };
-    Ok(run(gpu, "probe_samples", params, None, n)?.iter().map(|v| [v[0], v[1]]).collect())
+    Ok(run(gpu, "probe_samples", params, None, n)?
+        .iter()
+        .map(|v| [v[0], v[1]])
+        .collect())
 }
 
 /// The kernel's `offset_ray_origin` for each (point, normal).
@@ -88,8 +113,14 @@ pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]
         sample_end: cases.len() as u32,
         ..Params::zeroed()
     };
-    Ok(run(gpu, "probe_offsets", params, Some(&geometry), cases.len() as u32)?
-        .iter()
-        .map(|v| [v[0], v[1], v[2]])
-        .collect())
+    Ok(run(
+        gpu,
+        "probe_offsets",
+        params,
+        Some(&geometry),
+        cases.len() as u32,
+    )?
+    .iter()
+    .map(|v| [v[0], v[1], v[2]])
+    .collect())
 }

@@ -2,7 +2,7 @@
 //! the GPU, and reads the image back once.
 
 use super::device::Gpu;
-use super::kernel::{self, KernelConfig};
+use super::kernel::{self, KernelConfig, KernelFeatures};
 use super::layout::Params;
 use super::pack::{pack, PackedScene};
 use crate::cpu::trace::stack_size;
@@ -34,7 +34,8 @@ pub fn plan(width: u32, height: u32, samples: u32, rays_per_dispatch: u64) -> Ve
     for y in (0..height).step_by(TILE as usize) {
         for x in (0..width).step_by(TILE as usize) {
             let size = [TILE.min(width - x), TILE.min(height - y)];
-            let batch = (rays_per_dispatch / (size[0] as u64 * size[1] as u64)).clamp(1, samples as u64) as u32;
+            let batch = (rays_per_dispatch / (size[0] as u64 * size[1] as u64))
+                .clamp(1, samples as u64) as u32;
             for s in (0..samples).step_by(batch as usize) {
                 out.push(Dispatch {
                     origin: [x, y],
@@ -58,23 +59,30 @@ pub fn pipeline(
         return Ok(p.clone());
     }
     let source = source();
-    kernel::validate(&source).map_err(|e| anyhow::anyhow!("the WGSL kernel does not validate: {e}"))?;
+    kernel::validate(&source)
+        .map_err(|e| anyhow::anyhow!("the WGSL kernel does not validate: {e}"))?;
     let pipeline = gpu.scoped("compiling the kernel", || {
-        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("traco kernel"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        gpu.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: None,
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        })
+        let module = gpu
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("traco kernel"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        gpu.device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
     })?;
     let pipeline = Arc::new(pipeline);
-    gpu.pipelines.lock().unwrap().insert((config, entry), pipeline.clone());
+    gpu.pipelines
+        .lock()
+        .unwrap()
+        .insert((config, entry), pipeline.clone());
     Ok(pipeline)
 }
 
@@ -117,16 +125,34 @@ fn scene_arrays(packed: &PackedScene, uniform_limit: u64) -> [SceneArray; 6] {
 /// A clear error, before any allocation, for a scene that does not fit the adapter's limits.
 fn check_limits(gpu: &Gpu, packed: &PackedScene, pixels: u64, dispatches: usize) -> Result<()> {
     let sizes = [
-        ("instances", std::mem::size_of_val(packed.instances.as_slice()) as u64),
-        ("geometry (shapes, vertices, normals)", std::mem::size_of_val(packed.geometry.as_slice()) as u64),
-        ("meshes", std::mem::size_of_val(packed.meshes.as_slice()) as u64),
-        ("triangles", std::mem::size_of_val(packed.triangles.as_slice()) as u64),
-        ("materials", std::mem::size_of_val(packed.materials.as_slice()) as u64),
-        ("lights", std::mem::size_of_val(packed.lights.as_slice()) as u64),
+        (
+            "instances",
+            std::mem::size_of_val(packed.instances.as_slice()) as u64,
+        ),
+        (
+            "geometry (shapes, vertices, normals)",
+            std::mem::size_of_val(packed.geometry.as_slice()) as u64,
+        ),
+        (
+            "meshes",
+            std::mem::size_of_val(packed.meshes.as_slice()) as u64,
+        ),
+        (
+            "triangles",
+            std::mem::size_of_val(packed.triangles.as_slice()) as u64,
+        ),
+        (
+            "materials",
+            std::mem::size_of_val(packed.materials.as_slice()) as u64,
+        ),
+        (
+            "lights",
+            std::mem::size_of_val(packed.lights.as_slice()) as u64,
+        ),
         ("image accumulator", pixels * 16),
         ("ray counters", dispatches as u64 * 16),
     ];
-    let binding = gpu.limits.max_storage_buffer_binding_size as u64;
+    let binding = gpu.limits.max_storage_buffer_binding_size;
     let buffer = gpu.limits.max_buffer_size;
     for (what, size) in sizes {
         let limit = binding.min(buffer);
@@ -142,25 +168,46 @@ fn check_limits(gpu: &Gpu, packed: &PackedScene, pixels: u64, dispatches: usize)
     Ok(())
 }
 
-pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::ProgressBar) -> Result<RenderOutput> {
+pub fn render(
+    scene: &Scene,
+    options: &RenderOptions,
+    progress: &indicatif::ProgressBar,
+) -> Result<RenderOutput> {
     let start = Instant::now();
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let r = &scene.render;
     let packed = pack(scene);
     // lavapipe's loop limit counts every iteration of an invocation: one sample each keeps a
     // pixel's work far below it. Real GPUs take batches of samples.
-    let rays_per_dispatch = if gpu.info.device_type == wgpu::DeviceType::Cpu { 1 } else { RAYS_PER_DISPATCH };
+    let rays_per_dispatch = if gpu.info.device_type == wgpu::DeviceType::Cpu {
+        1
+    } else {
+        RAYS_PER_DISPATCH
+    };
     let dispatches = plan(r.width, r.height, r.samples, rays_per_dispatch);
     let pixels = r.width as u64 * r.height as u64;
     check_limits(&gpu, &packed, pixels, dispatches.len())?;
     // 64 KiB is the uniform binding size every Vulkan device offers.
-    let uniform_limit = (gpu.limits.max_uniform_buffer_binding_size as u64).min(64 << 10);
+    let uniform_limit = gpu.limits.max_uniform_buffer_binding_size.min(64 << 10);
     let arrays = scene_arrays(&packed, uniform_limit);
-    let config = KernelConfig {
-        stack_size: stack_size(r.max_depth) as u32,
-        uniform_lengths: arrays.each_ref().map(|a| a.uniform_length),
+    let features = if options.specialize {
+        KernelFeatures::of(&scene.features())
+    } else {
+        KernelFeatures::ALL
     };
-    let pipeline = pipeline(&gpu, config, kernel::ENTRY_POINT, || kernel::source(&config))?;
+    let depth = if options.specialize {
+        scene.features().depth
+    } else {
+        r.max_depth
+    };
+    let config = KernelConfig {
+        stack_size: stack_size(depth) as u32,
+        uniform_lengths: arrays.each_ref().map(|a| a.uniform_length),
+        features,
+    };
+    let pipeline = pipeline(&gpu, config, kernel::ENTRY_POINT, || {
+        kernel::source(&config)
+    })?;
 
     let (bind_group, params, accum, counters) = gpu.scoped("uploading the scene", || {
         let params = gpu.device.create_buffer(&wgpu::BufferDescriptor {
@@ -182,14 +229,15 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::Prog
             mapped_at_creation: false,
         });
         let scene_buffers = arrays.each_ref().map(|a| {
-            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("scene array"),
-                contents: &a.bytes,
-                usage: match a.uniform_length {
-                    Some(_) => wgpu::BufferUsages::UNIFORM,
-                    None => wgpu::BufferUsages::STORAGE,
-                },
-            })
+            gpu.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("scene array"),
+                    contents: &a.bytes,
+                    usage: match a.uniform_length {
+                        Some(_) => wgpu::BufferUsages::UNIFORM,
+                        None => wgpu::BufferUsages::STORAGE,
+                    },
+                })
         });
         let mut entries = vec![wgpu::BindGroupEntry {
             binding: 0,
@@ -242,7 +290,8 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::Prog
         }
         gpu.queue.submit([encoder.finish()]);
         // One dispatch in flight: the progress bar advances per tile and a fault surfaces at once.
-        gpu.wait().with_context(|| format!("dispatch {slot} of {}", dispatches.len()))?;
+        gpu.wait()
+            .with_context(|| format!("dispatch {slot} of {}", dispatches.len()))?;
         first_pixel.get_or_insert_with(|| start.elapsed());
         progress.inc(d.size[0] as u64 * d.size[1] as u64 * (d.samples.1 - d.samples.0) as u64);
     }
@@ -253,7 +302,10 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &indicatif::Prog
     let film = Film {
         width: r.width,
         height: r.height,
-        pixels: sums.iter().map(|s| [s[0] * inv, s[1] * inv, s[2] * inv]).collect(),
+        pixels: sums
+            .iter()
+            .map(|s| [s[0] * inv, s[1] * inv, s[2] * inv])
+            .collect(),
     };
     let mut counts = RayCounts::default();
     let mut near_loop_limit = 0u64;
@@ -295,8 +347,12 @@ pub fn read_back<T: bytemuck::Pod>(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<V
         let _ = tx.send(r);
     });
     gpu.wait()?;
-    rx.recv().context("readback was never mapped")?.context("cannot map the readback buffer")?;
-    let view = staging.get_mapped_range(..).map_err(|e| anyhow::anyhow!("cannot read the readback buffer: {e:?}"))?;
+    rx.recv()
+        .context("readback was never mapped")?
+        .context("cannot map the readback buffer")?;
+    let view = staging
+        .get_mapped_range(..)
+        .map_err(|e| anyhow::anyhow!("cannot read the readback buffer: {e:?}"))?;
     let data = bytemuck::cast_slice(&view).to_vec();
     drop(view);
     staging.unmap();
@@ -313,7 +369,10 @@ mod tests {
         let mut seen = vec![0u32; (w * h) as usize];
         for d in plan(w, h, s, RAYS_PER_DISPATCH) {
             assert!(d.size[0].div_ceil(8) * d.size[1].div_ceil(8) < 1031);
-            assert!(d.size[0] as u64 * d.size[1] as u64 * (d.samples.1 - d.samples.0) as u64 <= RAYS_PER_DISPATCH.max(TILE as u64 * TILE as u64));
+            assert!(
+                d.size[0] as u64 * d.size[1] as u64 * (d.samples.1 - d.samples.0) as u64
+                    <= RAYS_PER_DISPATCH.max(TILE as u64 * TILE as u64)
+            );
             for y in d.origin[1]..d.origin[1] + d.size[1] {
                 for x in d.origin[0]..d.origin[0] + d.size[0] {
                     seen[(y * w + x) as usize] += d.samples.1 - d.samples.0;

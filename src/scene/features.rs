@@ -52,7 +52,14 @@ impl Features {
 impl fmt::Display for Features {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let shapes: Vec<_> = self.shapes.iter().map(|k| k.name()).collect();
-        let mut used = vec![format!("shapes: {}", if shapes.is_empty() { "none".into() } else { shapes.join(" ") })];
+        let mut used = vec![format!(
+            "shapes: {}",
+            if shapes.is_empty() {
+                "none".into()
+            } else {
+                shapes.join(" ")
+            }
+        )];
         for (on, name) in [
             (self.smooth_normals, "smooth normals"),
             (self.highlight, "highlights"),

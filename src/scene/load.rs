@@ -3,15 +3,16 @@
 use super::raw::*;
 use super::transform::{self, Transform};
 use super::{
-    check_settings, mesh, Camera, FovAxis, Falloff, Instance, Light, Material, Mesh, RenderSettings, SamplerKind, Scene,
-    SceneError, Shape, MAX_DEPTH, MAX_IMAGE_SIDE, MAX_SAMPLES,
+    check_settings, mesh, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh,
+    RenderSettings, SamplerKind, Scene, SceneError, Shape, MAX_DEPTH, MAX_IMAGE_SIDE, MAX_SAMPLES,
 };
 use glam::DVec3;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     load_str(&text, path, &base)
 }
@@ -78,7 +79,10 @@ impl Loader<'_> {
     fn color(&self, v: &Option<S<Vec3>>, what: &str, default: DVec3) -> R<DVec3> {
         let c = self.opt_vec3(v, what, default)?;
         if c.min_element() < 0.0 {
-            return self.err(v.as_ref().unwrap().span(), format!("{what} must not be negative"));
+            return self.err(
+                v.as_ref().unwrap().span(),
+                format!("{what} must not be negative"),
+            );
         }
         Ok(c)
     }
@@ -108,7 +112,11 @@ impl Loader<'_> {
             material_names.push(name.get_ref().clone());
         }
 
-        let lights = raw.lights.iter().map(|l| self.light(l)).collect::<R<Vec<_>>>()?;
+        let lights = raw
+            .lights
+            .iter()
+            .map(|l| self.light(l))
+            .collect::<R<Vec<_>>>()?;
 
         let mut meshes = Vec::new();
         let mut mesh_index = HashMap::new();
@@ -123,7 +131,12 @@ impl Loader<'_> {
             let material = match &object.get_ref().material {
                 Some(name) => match material_index.get(name.get_ref()) {
                     Some(&i) => i,
-                    None => return self.err(name.span(), format!("unknown material \"{}\"", name.get_ref())),
+                    None => {
+                        return self.err(
+                            name.span(),
+                            format!("unknown material \"{}\"", name.get_ref()),
+                        )
+                    }
                 },
                 // Objects without a material get the format's default one, added once.
                 None => *default_material.get_or_insert_with(|| {
@@ -158,7 +171,11 @@ impl Loader<'_> {
                 None => {
                     return self.err(
                         s.span(),
-                        format!("unknown sampler \"{}\" (expected one of {})", s.get_ref(), SamplerKind::NAMES.join(", ")),
+                        format!(
+                            "unknown sampler \"{}\" (expected one of {})",
+                            s.get_ref(),
+                            SamplerKind::NAMES.join(", ")
+                        ),
                     )
                 }
             },
@@ -175,7 +192,11 @@ impl Loader<'_> {
         };
         if let Err(message) = check_settings(&settings) {
             // Ranges were checked above: what is left is a sample count that is not a square.
-            let span = r.samples.as_ref().map(|s| s.span()).or_else(|| r.sampler.as_ref().map(|s| s.span()));
+            let span = r
+                .samples
+                .as_ref()
+                .map(|s| s.span())
+                .or_else(|| r.sampler.as_ref().map(|s| s.span()));
             return self.err(span.unwrap_or(0..0), message);
         }
         Ok(settings)
@@ -188,19 +209,28 @@ impl Loader<'_> {
         let up = self.opt_vec3(&raw.up, "camera up", DVec3::Y)?;
         let forward = look_at - position;
         if forward.length_squared() == 0.0 || !forward.is_finite() {
-            return self.err(raw.look_at.span(), "camera look_at must differ from position");
+            return self.err(
+                raw.look_at.span(),
+                "camera look_at must differ from position",
+            );
         }
         let up_span = raw.up.as_ref().map_or(c.span(), |u| u.span());
         let right = forward.normalize().cross(up.normalize_or_zero());
         if up.length_squared() == 0.0 || right.length() < 1e-9 || !right.is_finite() {
-            return self.err(up_span, "camera up must not be parallel to the view direction");
+            return self.err(
+                up_span,
+                "camera up must not be parallel to the view direction",
+            );
         }
         let fov = match &raw.fov {
             None => 60.0,
             Some(f) => {
                 let v = self.finite(f, "fov")?;
                 if v <= 0.0 || v >= 180.0 {
-                    return self.err(f.span(), "fov must be between 0 and 180 degrees (exclusive)");
+                    return self.err(
+                        f.span(),
+                        "fov must be between 0 and 180 degrees (exclusive)",
+                    );
                 }
                 v
             }
@@ -211,7 +241,10 @@ impl Loader<'_> {
                 "vertical" => FovAxis::Vertical,
                 "horizontal" => FovAxis::Horizontal,
                 other => {
-                    return self.err(a.span(), format!("unknown fov_axis \"{other}\" (expected vertical or horizontal)"))
+                    return self.err(
+                        a.span(),
+                        format!("unknown fov_axis \"{other}\" (expected vertical or horizontal)"),
+                    )
                 }
             },
         };
@@ -269,7 +302,10 @@ impl Loader<'_> {
                 "none" => Falloff::None,
                 "inverse_square" => Falloff::InverseSquare,
                 other => {
-                    return self.err(f.span(), format!("unknown falloff \"{other}\" (expected none or inverse_square)"))
+                    return self.err(
+                        f.span(),
+                        format!("unknown falloff \"{other}\" (expected none or inverse_square)"),
+                    )
                 }
             },
         };
@@ -285,7 +321,10 @@ impl Loader<'_> {
         let (positions, normals, triangles) = match (&raw.file, &raw.positions, &raw.triangles) {
             (Some(file), None, None) => {
                 if let Some(n) = &raw.normals {
-                    return self.err(n.span(), "normals come from the OBJ file when `file` is given");
+                    return self.err(
+                        n.span(),
+                        "normals come from the OBJ file when `file` is given",
+                    );
                 }
                 let path: PathBuf = self.base_dir.join(file.get_ref());
                 let data = mesh::read_obj(&path).or_else(|e| self.err(file.span(), e))?;
@@ -303,7 +342,10 @@ impl Loader<'_> {
                     if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= p.len()) {
                         return self.err(
                             tri.span(),
-                            format!("triangle index {bad} out of range (the mesh has {} positions)", p.len()),
+                            format!(
+                                "triangle index {bad} out of range (the mesh has {} positions)",
+                                p.len()
+                            ),
                         );
                     }
                     t.push(idx.map(|i| i as u32));
@@ -314,7 +356,11 @@ impl Loader<'_> {
                         if normals.get_ref().len() != p.len() {
                             return self.err(
                                 normals.span(),
-                                format!("mesh has {} positions but {} normals", p.len(), normals.get_ref().len()),
+                                format!(
+                                    "mesh has {} positions but {} normals",
+                                    p.len(),
+                                    normals.get_ref().len()
+                                ),
                             );
                         }
                         let mut n = Vec::with_capacity(p.len());
@@ -333,22 +379,39 @@ impl Loader<'_> {
             _ => {
                 return self.err(
                     m.span(),
-                    format!("mesh \"{}\" needs either `file` or both `positions` and `triangles`", name.get_ref()),
+                    format!(
+                        "mesh \"{}\" needs either `file` or both `positions` and `triangles`",
+                        name.get_ref()
+                    ),
                 )
             }
         };
         let (mesh, dropped) = mesh::build(name.get_ref(), positions, normals, triangles);
         if dropped > 0 {
-            self.warnings
-                .push(format!("mesh \"{}\": dropped {dropped} zero-area triangle(s)", name.get_ref()));
+            self.warnings.push(format!(
+                "mesh \"{}\": dropped {dropped} zero-area triangle(s)",
+                name.get_ref()
+            ));
         }
         if mesh.triangles.is_empty() {
-            return self.err(name.span(), format!("mesh \"{}\" has no triangle of non-zero area", name.get_ref()));
+            return self.err(
+                name.span(),
+                format!(
+                    "mesh \"{}\" has no triangle of non-zero area",
+                    name.get_ref()
+                ),
+            );
         }
         Ok(mesh)
     }
 
-    fn object(&self, o: &S<RawObject>, material: u32, mesh_index: &HashMap<String, u32>, meshes: &[Mesh]) -> R<Instance> {
+    fn object(
+        &self,
+        o: &S<RawObject>,
+        material: u32,
+        mesh_index: &HashMap<String, u32>,
+        meshes: &[Mesh],
+    ) -> R<Instance> {
         let raw = o.get_ref();
         let kind = raw.kind.get_ref().as_str();
         let allowed: &[&str] = match kind {
@@ -359,7 +422,9 @@ impl Loader<'_> {
             other => {
                 return self.err(
                     raw.kind.span(),
-                    format!("unknown object type \"{other}\" (expected sphere, box, plane or mesh)"),
+                    format!(
+                        "unknown object type \"{other}\" (expected sphere, box, plane or mesh)"
+                    ),
                 )
             }
         };
@@ -375,7 +440,10 @@ impl Loader<'_> {
         for (key, span) in &present {
             if let Some(span) = span {
                 if !allowed.contains(key) {
-                    return self.err(span.clone(), format!("key `{key}` does not belong to a {kind}"));
+                    return self.err(
+                        span.clone(),
+                        format!("key `{key}` does not belong to a {kind}"),
+                    );
                 }
             }
         }
@@ -386,7 +454,9 @@ impl Loader<'_> {
                     Some(c) => self.vec3(c, "center")?,
                     None => return missing("center"),
                 };
-                let Some(r) = &raw.radius else { return missing("radius") };
+                let Some(r) = &raw.radius else {
+                    return missing("radius");
+                };
                 let radius = self.finite(r, "radius")?;
                 if radius <= 0.0 {
                     return self.err(r.span(), "radius must be positive");
@@ -405,7 +475,11 @@ impl Loader<'_> {
             }
             "plane" => {
                 let (Some(p), Some(n)) = (&raw.point, &raw.normal) else {
-                    return missing(if raw.point.is_none() { "point" } else { "normal" });
+                    return missing(if raw.point.is_none() {
+                        "point"
+                    } else {
+                        "normal"
+                    });
                 };
                 let point = self.vec3(p, "point")?;
                 let normal = self.vec3(n, "normal")?;
@@ -418,13 +492,18 @@ impl Loader<'_> {
                 }
             }
             _ => {
-                let Some(name) = &raw.mesh else { return missing("mesh") };
+                let Some(name) = &raw.mesh else {
+                    return missing("mesh");
+                };
                 match mesh_index.get(name.get_ref()) {
                     Some(&i) => {
                         debug_assert!((i as usize) < meshes.len());
                         Shape::Mesh { mesh: i }
                     }
-                    None => return self.err(name.span(), format!("unknown mesh \"{}\"", name.get_ref())),
+                    None => {
+                        return self
+                            .err(name.span(), format!("unknown mesh \"{}\"", name.get_ref()))
+                    }
                 }
             }
         };
@@ -466,7 +545,12 @@ impl Loader<'_> {
                     return self.err(v.span(), "scale must be finite");
                 }
                 transform::scale(k)
-            } else if let Some(r) = s.rotate_x.as_ref().or(s.rotate_y.as_ref()).or(s.rotate_z.as_ref()) {
+            } else if let Some(r) = s
+                .rotate_x
+                .as_ref()
+                .or(s.rotate_y.as_ref())
+                .or(s.rotate_z.as_ref())
+            {
                 let axis = if s.rotate_x.is_some() {
                     DVec3::X
                 } else if s.rotate_y.is_some() {
@@ -492,7 +576,10 @@ impl Loader<'_> {
                     return self.err(m.span(), "matrix must hold finite numbers");
                 }
                 if rows[3] != [0.0, 0.0, 0.0, 1.0] {
-                    return self.err(m.span(), "matrix must be affine: its last row must be [0, 0, 0, 1]");
+                    return self.err(
+                        m.span(),
+                        "matrix must be affine: its last row must be [0, 0, 0, 1]",
+                    );
                 }
                 transform::matrix(*rows)
             };

@@ -6,7 +6,12 @@ use std::path::Path;
 
 /// Builds a mesh from validated arrays; returns it with the number of zero-area triangles dropped.
 /// `triangles` must index `positions` (checked by the caller, which knows the spans).
-pub fn build(name: &str, positions: Vec<DVec3>, normals: Option<Vec<DVec3>>, triangles: Vec<[u32; 3]>) -> (Mesh, usize) {
+pub fn build(
+    name: &str,
+    positions: Vec<DVec3>,
+    normals: Option<Vec<DVec3>>,
+    triangles: Vec<[u32; 3]>,
+) -> (Mesh, usize) {
     let before = triangles.len();
     let triangles: Vec<[u32; 3]> = triangles
         .into_iter()
@@ -49,7 +54,8 @@ pub fn read_obj(path: &Path) -> Result<ObjData, String> {
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| format!("cannot read OBJ file {}: {e}", path.display()))?;
+    let (models, _materials) = tobj::load_obj(path, &options)
+        .map_err(|e| format!("cannot read OBJ file {}: {e}", path.display()))?;
     let mut data = ObjData {
         positions: Vec::new(),
         normals: Some(Vec::new()),
@@ -58,30 +64,52 @@ pub fn read_obj(path: &Path) -> Result<ObjData, String> {
     for model in &models {
         let m = &model.mesh;
         let base = data.positions.len() as u32;
-        data.positions
-            .extend(m.positions.chunks_exact(3).map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)));
+        data.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)),
+        );
         // Smooth shading only when every model carries a normal per vertex.
         match (&mut data.normals, m.normals.len() == m.positions.len()) {
-            (Some(normals), true) => {
-                normals.extend(m.normals.chunks_exact(3).map(|n| DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64)))
-            }
+            (Some(normals), true) => normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|n| DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64)),
+            ),
             _ => data.normals = None,
         }
-        data.triangles
-            .extend(m.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+        data.triangles.extend(
+            m.indices
+                .chunks_exact(3)
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
     }
     if data.triangles.is_empty() {
         return Err(format!("OBJ file {} has no faces", path.display()));
     }
     let count = data.positions.len();
-    if data.triangles.iter().flatten().any(|&i| i as usize >= count) {
-        return Err(format!("OBJ file {} has a face index out of range", path.display()));
+    if data
+        .triangles
+        .iter()
+        .flatten()
+        .any(|&i| i as usize >= count)
+    {
+        return Err(format!(
+            "OBJ file {} has a face index out of range",
+            path.display()
+        ));
     }
     if !data.positions.iter().all(|p| p.is_finite()) {
-        return Err(format!("OBJ file {} has a non-finite vertex position", path.display()));
+        return Err(format!(
+            "OBJ file {} has a non-finite vertex position",
+            path.display()
+        ));
     }
     if let Some(normals) = &data.normals {
-        if !normals.iter().all(|n| n.is_finite() && n.length_squared() > 0.0) {
+        if !normals
+            .iter()
+            .all(|n| n.is_finite() && n.length_squared() > 0.0)
+        {
             data.normals = None;
         }
     }

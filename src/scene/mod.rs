@@ -90,7 +90,9 @@ impl SamplerKind {
 
 /// Checks settings that overrides can change after loading: the same rules as the file's.
 pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
-    if !(1..=MAX_IMAGE_SIDE).contains(&render.width) || !(1..=MAX_IMAGE_SIDE).contains(&render.height) {
+    if !(1..=MAX_IMAGE_SIDE).contains(&render.width)
+        || !(1..=MAX_IMAGE_SIDE).contains(&render.height)
+    {
         return Err(format!("width and height must be in 1..={MAX_IMAGE_SIDE}"));
     }
     if render.samples == 0 || render.samples > MAX_SAMPLES {
@@ -241,7 +243,12 @@ pub enum ShapeKind {
 }
 
 impl ShapeKind {
-    pub const ALL: [ShapeKind; 4] = [ShapeKind::Sphere, ShapeKind::Box, ShapeKind::Plane, ShapeKind::Mesh];
+    pub const ALL: [ShapeKind; 4] = [
+        ShapeKind::Sphere,
+        ShapeKind::Box,
+        ShapeKind::Plane,
+        ShapeKind::Mesh,
+    ];
 
     pub fn name(self) -> &'static str {
         ["sphere", "box", "plane", "mesh"][self as usize]

@@ -25,12 +25,10 @@ impl Transform {
             return None;
         }
         let world_to_object = object_to_world.inverse();
-        world_to_object
-            .is_finite()
-            .then_some(Transform {
-                object_to_world,
-                world_to_object,
-            })
+        world_to_object.is_finite().then_some(Transform {
+            object_to_world,
+            world_to_object,
+        })
     }
 
     /// Applies `step` after the transforms already in `self`.
@@ -89,12 +87,20 @@ mod tests {
             .then(scale(DVec3::splat(2.0)))
             .and_then(|t| t.then(translate(DVec3::X)))
             .unwrap();
-        assert_eq!(t.object_to_world.transform_point3(DVec3::ONE), DVec3::new(3.0, 2.0, 2.0));
+        assert_eq!(
+            t.object_to_world.transform_point3(DVec3::ONE),
+            DVec3::new(3.0, 2.0, 2.0)
+        );
     }
 
     #[test]
     fn row_major_matrix_translation_is_last_column() {
-        let m = matrix([[1.0, 0.0, 0.0, 5.0], [0.0, 1.0, 0.0, 6.0], [0.0, 0.0, 1.0, 7.0], [0.0, 0.0, 0.0, 1.0]]);
+        let m = matrix([
+            [1.0, 0.0, 0.0, 5.0],
+            [0.0, 1.0, 0.0, 6.0],
+            [0.0, 0.0, 1.0, 7.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ]);
         assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(5.0, 6.0, 7.0));
     }
 
@@ -107,7 +113,9 @@ mod tests {
     #[test]
     fn normals_stay_perpendicular_under_nonuniform_scale() {
         let t = Transform::new(scale(DVec3::new(4.0, 1.0, 1.0))).unwrap();
-        let tangent = t.object_to_world.transform_vector3(DVec3::new(1.0, -1.0, 0.0));
+        let tangent = t
+            .object_to_world
+            .transform_vector3(DVec3::new(1.0, -1.0, 0.0));
         let normal = t.normal_to_world(DVec3::new(1.0, 1.0, 0.0));
         assert!(tangent.dot(normal).abs() < 1e-15);
     }

@@ -28,7 +28,9 @@ pub fn cpu_threads(scene: &Scene, threads: Option<usize>) -> Film {
         threads,
         ..Default::default()
     };
-    render_cpu(scene, &options, &|_| {}).expect("cpu render").film
+    render_cpu(scene, &options, &|_| {})
+        .expect("cpu render")
+        .film
 }
 
 /// Renders on the GPU path; fails (never skips) when there is no adapter.
@@ -43,7 +45,9 @@ pub fn gpu(scene: &Scene) -> Film {
 pub fn shipped_scenes() -> Vec<PathBuf> {
     let mut out = Vec::new();
     for dir in ["scenes", "scenes/stress"] {
-        let Ok(entries) = std::fs::read_dir(repo().join(dir)) else { continue };
+        let Ok(entries) = std::fs::read_dir(repo().join(dir)) else {
+            continue;
+        };
         for e in entries.flatten() {
             if e.path().extension().is_some_and(|x| x == "toml") {
                 out.push(e.path());
@@ -75,6 +79,11 @@ pub fn relative_error(a: f64, b: f64) -> f64 {
 pub fn assert_close(got: glam::DVec3, want: glam::DVec3, tol: f64, what: &str) {
     for i in 0..3 {
         let e = relative_error(got[i], want[i]);
-        assert!(e <= tol, "{what}: channel {i}: got {} want {} (relative error {e:e})", got[i], want[i]);
+        assert!(
+            e <= tol,
+            "{what}: channel {i}: got {} want {} (relative error {e:e})",
+            got[i],
+            want[i]
+        );
     }
 }
