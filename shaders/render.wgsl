@@ -1,6 +1,10 @@
 // One invocation per pixel of the tile, over the dispatch's range of samples: ported to the CPU as
-// src/cpu/render.rs. The CPU renders rows; here 8×8 blocks are scattered over the dispatch so
-// that each lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
+// src/cpu/render.rs. The CPU renders rows; here BLOCK×BLOCK blocks (one workgroup each: large,
+// since lavapipe pays a fixed cost per workgroup) are scattered over the dispatch so that each
+// lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
+
+// The host's BLOCK (src/gpu/render.rs).
+const BLOCK: u32 = 16u;
 
 // Iterations past which a pixel may have been cut short by lavapipe's limit of 65535, with a
 // margin for loops that the kernel does not count (those the compiler unrolls).
@@ -9,11 +13,11 @@ const LOOP_GUARD: u32 = 60000u;
 // A prime above the most blocks a tile has (BLOCK_SCATTER_LIMIT), so the scatter is a permutation.
 const BLOCK_SCATTER: u32 = 1031u;
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(BLOCK, BLOCK, 1)
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let block = (wg.x * BLOCK_SCATTER) % params.block_count;
-    let x = params.tile_origin.x + (block % params.blocks_x) * 8u + lid.x;
-    let y = params.tile_origin.y + (block / params.blocks_x) * 8u + lid.y;
+    let x = params.tile_origin.x + (block % params.blocks_x) * BLOCK + lid.x;
+    let y = params.tile_origin.y + (block / params.blocks_x) * BLOCK + lid.y;
     if x >= params.tile_origin.x + params.tile_size.x || y >= params.tile_origin.y + params.tile_size.y {
         return;
     }

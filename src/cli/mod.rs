@@ -1,5 +1,6 @@
 //! The `traco` command line: `render`, `check`, `info`.
 
+mod bench;
 mod check;
 mod info;
 mod render;
@@ -28,6 +29,8 @@ enum Command {
     Check { scene: PathBuf },
     /// List the GPU adapters wgpu can see.
     Info,
+    /// Time renders on each backend: medians of warm runs, as a Markdown table.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -101,6 +104,7 @@ pub fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::Check { scene } => check::run(&scene),
         Command::Info => info::run(),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -15,8 +15,10 @@ use std::sync::Arc;
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
-/// Tiles of at most 256×256 pixels: 32×32 blocks of 8×8, under the kernel's scatter prime (1031).
+/// Tiles of at most 256×256 pixels: 16×16 blocks, under the kernel's scatter prime (1031).
 const TILE: u32 = 256;
+/// Pixels per side of a workgroup: `BLOCK` in shaders/render.wgsl.
+pub const BLOCK: u32 = 16;
 /// Camera rays per dispatch: small enough that no dispatch nears an OS watchdog (about 2 s).
 const RAYS_PER_DISPATCH: u64 = 1 << 20;
 
@@ -268,8 +270,8 @@ pub fn render(
     progress.set_length(pixels * r.samples as u64);
     let mut first_pixel = None;
     for (slot, d) in dispatches.iter().enumerate() {
-        let blocks_x = d.size[0].div_ceil(8);
-        let blocks = blocks_x * d.size[1].div_ceil(8);
+        let blocks_x = d.size[0].div_ceil(BLOCK);
+        let blocks = blocks_x * d.size[1].div_ceil(BLOCK);
         let p = Params {
             block_count: blocks,
             tile_origin: d.origin,
@@ -368,7 +370,7 @@ mod tests {
         let (w, h, s) = (600, 300, 37);
         let mut seen = vec![0u32; (w * h) as usize];
         for d in plan(w, h, s, RAYS_PER_DISPATCH) {
-            assert!(d.size[0].div_ceil(8) * d.size[1].div_ceil(8) < 1031);
+            assert!(d.size[0].div_ceil(BLOCK) * d.size[1].div_ceil(BLOCK) < 1031);
             assert!(
                 d.size[0] as u64 * d.size[1] as u64 * (d.samples.1 - d.samples.0) as u64
                     <= RAYS_PER_DISPATCH.max(TILE as u64 * TILE as u64)

@@ -1,0 +1,109 @@
+//! `traco bench`: medians of warm runs for each backend and sample count, as a Markdown table.
+
+use super::Failure;
+use crate::render::{render, Backend, RenderOptions};
+use crate::scene;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// The scene to time.
+    #[arg(default_value = "scenes/showcase.toml")]
+    pub scene: PathBuf,
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+    /// Sample counts to time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,9,16")]
+    pub samples: Vec<u32>,
+    /// Backends to time, comma-separated (cpu, gpu).
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+    pub backends: Vec<Backend>,
+    /// Timed runs after one warm-up run (at least 5 for a meaningful median).
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Also write the table to this Markdown file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+pub fn run(args: BenchArgs) -> Result<(), Failure> {
+    if args.runs == 0 {
+        return Err(Failure::Input("--runs must be at least 1".into()));
+    }
+    let mut base = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
+    base.render.width = args.width;
+    base.render.height = args.height;
+    let mut table = format!(
+        "Scene `{}` at {}x{}, {} ({}); median of {} warm runs after one cold run.\n\n\
+         | backend | device | spp | median wall (s) | min / max (s) | Mrays/s | first pixel, cold (s) | first pixel, warm (s) |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|\n",
+        args.scene.display(),
+        args.width,
+        args.height,
+        base.render.sampler.name(),
+        machine(),
+        args.runs
+    );
+    let hidden = indicatif::ProgressBar::hidden();
+    for &backend in &args.backends {
+        for &samples in &args.samples {
+            let mut s = base.clone();
+            s.render.samples = samples;
+            if scene::check_settings(&s.render).is_err() {
+                s.render.sampler = scene::SamplerKind::Uniform;
+            }
+            let options = RenderOptions::default();
+            let cold = render(&s, backend, &options, &hidden)?;
+            let (mut wall, mut first, mut rays) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..args.runs {
+                let out = render(&s, backend, &options, &hidden)?;
+                wall.push(out.elapsed.as_secs_f64());
+                first.push(out.first_pixel.as_secs_f64());
+                rays.push(out.counts.total() as f64 / out.elapsed.as_secs_f64() / 1e6);
+            }
+            let (lo, hi) = (wall.iter().cloned().fold(f64::INFINITY, f64::min), wall.iter().cloned().fold(0.0, f64::max));
+            let row = format!(
+                "| {:?} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
+                backend,
+                cold.device,
+                samples,
+                median(&mut wall),
+                lo,
+                hi,
+                median(&mut rays),
+                cold.first_pixel.as_secs_f64(),
+                median(&mut first)
+            )
+            .to_lowercase();
+            eprintln!("{row}");
+            let _ = writeln!(table, "{row}");
+        }
+    }
+    println!("{table}");
+    if let Some(path) = &args.out {
+        std::fs::write(path, &table).map_err(|e| Failure::Other(anyhow::anyhow!("cannot write {}: {e}", path.display())))?;
+    }
+    Ok(())
+}
+
+/// The CPU model and core count, for the table's caption.
+fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!("{model}, {} cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
