@@ -156,7 +156,7 @@ fn object_ray(i: u32, ray: Ray) -> Ray {
 // One loop per shape kind (the host sorts instances by kind), so no lane ever branches on it.
 fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     var best = HitRecord(t_max, 0u, 0u, 0.0, 0.0, false);
-    let k = params.kind_start;
+    let k = kind_start();
     if HAS_SPHERES {
         for (var i = k.x; i < k.y; i++) {
             loop_iterations += 1u;
@@ -182,7 +182,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
         }
     }
     if HAS_MESHES {
-        for (var i = k.w; i < params.instance_count; i++) {
+        for (var i = k.w; i < instance_count(); i++) {
             loop_iterations += 1u;
             let hit = intersect_mesh(i, ray, best.t);
             if hit.hit {
@@ -318,7 +318,7 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
 fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     let ray = Ray(origin, target_point - origin);
     var s = 1.0;
-    let k = params.kind_start;
+    let k = kind_start();
     if HAS_SPHERES {
         for (var i = k.x; i < k.y; i++) {
             loop_iterations += 1u;
@@ -357,7 +357,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         }
     }
     if HAS_MESHES {
-        for (var i = k.w; i < params.instance_count; i++) {
+        for (var i = k.w; i < instance_count(); i++) {
             loop_iterations += 1u;
             let local = object_ray(i, ray);
             let kt = materials[instances[i].material].transmission;

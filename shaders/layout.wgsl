@@ -10,7 +10,7 @@ struct Params {
     up: vec3<f32>,
     max_depth: u32,
     background: vec3<f32>,
-    sampler_kind: u32,
+    pad0: u32,
     ambient_light: vec3<f32>,
     seed: u32,
     grid_side: u32,
@@ -71,6 +71,30 @@ struct Light {
     pad: u32,
 }
 
+// Instance and light counts: compile-time constants for small scenes (FIXED_COUNTS, prepended by
+// the host), so that lavapipe unrolls the loops and loads with constant indices instead of
+// gathering lane by lane; otherwise read from `params`.
+fn kind_start() -> vec4<u32> {
+    if FIXED_COUNTS {
+        return FIXED_KIND_START;
+    }
+    return params.kind_start;
+}
+
+fn instance_count() -> u32 {
+    if FIXED_COUNTS {
+        return FIXED_INSTANCE_COUNT;
+    }
+    return params.instance_count;
+}
+
+fn light_count() -> u32 {
+    if FIXED_COUNTS {
+        return FIXED_LIGHT_COUNT;
+    }
+    return params.light_count;
+}
+
 const KIND_SPHERE: u32 = 0u;
 const KIND_BOX: u32 = 1u;
 const KIND_PLANE: u32 = 2u;
@@ -84,5 +108,6 @@ const FALLOFF_INVERSE_SQUARE: u32 = 1u;
 // else as storage arrays.
 // Sum of the samples traced so far, per pixel.
 @group(0) @binding(7) var<storage, read_write> accum: array<vec4<f32>>;
-// Camera, shadow and secondary rays, and pixels that hit lavapipe's loop limit, per dispatch.
+// Per tile: camera, shadow and secondary rays, pixels near lavapipe's loop limit, and the most
+// loop iterations one sample took.
 @group(0) @binding(8) var<storage, read_write> counters: array<atomic<u32>>;

@@ -33,11 +33,12 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         traced += 1u;
     }
     accum[index] += vec4<f32>(sum, 0.0);
-    let slot = params.counter_slot * 4u;
+    let slot = params.counter_slot * 5u;
     atomicAdd(&counters[slot], traced);
     atomicAdd(&counters[slot + 1u], shadow_rays);
     atomicAdd(&counters[slot + 2u], secondary_rays);
     if loop_iterations >= LOOP_GUARD {
         atomicAdd(&counters[slot + 3u], 1u);
     }
+    atomicMax(&counters[slot + 4u], loop_iterations / max(traced, 1u));
 }

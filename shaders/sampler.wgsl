@@ -1,5 +1,6 @@
 // Pixel sample positions from a counter-based hash: ported to the CPU as src/cpu/sampler.rs.
 
+// SAMPLER (prepended by the host) picks one of these at compile time.
 const SAMPLER_UNIFORM: u32 = 0u;
 const SAMPLER_STRATIFIED: u32 = 1u;
 
@@ -25,12 +26,12 @@ fn unit_f32(h: u32) -> f32 {
 fn sample_offset(pixel: u32, sample: u32) -> vec2<f32> {
     let k = params.grid_side;
     let seed = params.seed;
-    if params.sampler_kind == SAMPLER_UNIFORM {
+    if SAMPLER == SAMPLER_UNIFORM {
         return vec2<f32>(unit_f32(random_u32(pixel, sample, seed, 0u)), unit_f32(random_u32(pixel, sample, seed, 1u)));
     }
     let i = sample % k;
     let j = sample / k;
-    if params.sampler_kind == SAMPLER_STRATIFIED {
+    if SAMPLER == SAMPLER_STRATIFIED {
         let jitter = vec2<f32>(unit_f32(random_u32(pixel, sample, seed, 0u)), unit_f32(random_u32(pixel, sample, seed, 1u)));
         return vec2<f32>((f32(i) + jitter.x) / f32(k), (f32(j) + jitter.y) / f32(k));
     }

@@ -17,7 +17,7 @@ fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
         return color;
     }
     let p = surface.point;
-    for (var i = 0u; i < params.light_count; i++) {
+    for (var i = 0u; i < light_count(); i++) {
         loop_iterations += 1u;
         let light = lights[i];
         let to_light = light.position - p;

@@ -178,3 +178,38 @@ fn check_summarises_the_showcase() {
         assert!(text.contains(want), "{want:?} not in\n{text}");
     }
 }
+
+#[test]
+fn compare_accepts_the_same_image_and_rejects_a_different_one() {
+    let dir = temp_dir("compare");
+    let scene = write(&dir, "s.toml", SMALL);
+    let moved = write(
+        &dir,
+        "m.toml",
+        &SMALL.replace("position = [1.0, 2.0, 3.0]", "position = [-2.0, 2.0, 3.0]"),
+    );
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    for (s, out) in [(&scene, &a), (&moved, &b)] {
+        let o = traco(&[
+            "render",
+            s.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let same = traco(&["compare", a.to_str().unwrap(), a.to_str().unwrap()]);
+    assert!(same.status.success(), "{}", stderr(&same));
+    let diff = dir.join("diff.png");
+    let other = traco(&[
+        "compare",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--diff",
+        diff.to_str().unwrap(),
+    ]);
+    assert_eq!(other.status.code(), Some(1));
+    assert!(diff.exists());
+}

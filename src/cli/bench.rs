@@ -74,7 +74,10 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 first.push(out.first_pixel.as_secs_f64());
                 rays.push(out.counts.total() as f64 / out.elapsed.as_secs_f64() / 1e6);
             }
-            let (lo, hi) = (wall.iter().cloned().fold(f64::INFINITY, f64::min), wall.iter().cloned().fold(0.0, f64::max));
+            let (lo, hi) = (
+                wall.iter().cloned().fold(f64::INFINITY, f64::min),
+                wall.iter().cloned().fold(0.0, f64::max),
+            );
             let row = format!(
                 "| {:?} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
                 backend,
@@ -94,7 +97,8 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     }
     println!("{table}");
     if let Some(path) = &args.out {
-        std::fs::write(path, &table).map_err(|e| Failure::Other(anyhow::anyhow!("cannot write {}: {e}", path.display())))?;
+        std::fs::write(path, &table)
+            .map_err(|e| Failure::Other(anyhow::anyhow!("cannot write {}: {e}", path.display())))?;
     }
     Ok(())
 }
@@ -103,7 +107,14 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
 fn machine() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown CPU".into());
-    format!("{model}, {} cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+    format!(
+        "{model}, {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    )
 }

@@ -2,6 +2,7 @@
 
 mod bench;
 mod check;
+mod compare;
 mod info;
 mod render;
 
@@ -31,6 +32,8 @@ enum Command {
     Info,
     /// Time renders on each backend: medians of warm runs, as a Markdown table.
     Bench(bench::BenchArgs),
+    /// Compare two images (PNG or EXR) as the CPU-versus-GPU tests do.
+    Compare(compare::CompareArgs),
 }
 
 #[derive(clap::Args)]
@@ -105,6 +108,7 @@ pub fn main() -> ExitCode {
         Command::Check { scene } => check::run(&scene),
         Command::Info => info::run(),
         Command::Bench(args) => bench::run(args),
+        Command::Compare(args) => compare::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

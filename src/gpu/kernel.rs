@@ -1,5 +1,7 @@
 //! The WGSL kernel, composed from `shaders/` (WGSL has no includes) and checked with naga.
 
+use crate::scene::SamplerKind;
+
 /// In dependency order; the kernel reads top to bottom like the CPU path.
 const PARTS: [(&str, &str); 8] = [
     ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
@@ -103,24 +105,56 @@ pub struct KernelConfig {
     /// For each of `SCENE_ARRAYS`: Some(n) binds it as a uniform array of n elements, None as storage.
     pub uniform_lengths: [Option<u32>; 6],
     pub features: KernelFeatures,
+    /// The sample pattern, fixed at compile time so that only its code is in the kernel.
+    pub sampler: SamplerKind,
+    /// For small scenes: the first instance of each kind, the instance count and the light
+    /// count as constants (lavapipe then unrolls the loops over them).
+    pub fixed_counts: Option<FixedCounts>,
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FixedCounts {
+    pub kind_start: [u32; 4],
+    pub instances: u32,
+    pub lights: u32,
+}
+
+/// Scenes with at most this many instances and lights get `FixedCounts`.
+pub const FIXED_COUNTS_LIMIT: u32 = 32;
+
 impl KernelConfig {
-    /// The generic kernel with every array in storage.
-    pub fn storage_only(stack_size: u32) -> Self {
+    /// The generic kernel for `sampler`, with every array in storage.
+    pub fn generic(stack_size: u32, sampler: SamplerKind) -> Self {
         KernelConfig {
             stack_size,
             uniform_lengths: [None; 6],
             features: KernelFeatures::ALL,
+            sampler,
+            fixed_counts: None,
         }
     }
 }
 
 pub fn source(config: &KernelConfig) -> String {
+    let f = config.fixed_counts.unwrap_or(FixedCounts {
+        kind_start: [0; 4],
+        instances: 0,
+        lights: 0,
+    });
     let mut s = format!(
-        "// traco kernel, composed by src/gpu/kernel.rs\nconst STACK_SIZE: u32 = {}u;\n{}",
+        "// traco kernel, composed by src/gpu/kernel.rs\nconst STACK_SIZE: u32 = {}u;\nconst SAMPLER: u32 = {}u;\n{}\
+         const FIXED_COUNTS: bool = {};\nconst FIXED_KIND_START: vec4<u32> = vec4<u32>({}u, {}u, {}u, {}u);\n\
+         const FIXED_INSTANCE_COUNT: u32 = {}u;\nconst FIXED_LIGHT_COUNT: u32 = {}u;\n",
         config.stack_size,
-        config.features.constants()
+        config.sampler as u32,
+        config.features.constants(),
+        config.fixed_counts.is_some(),
+        f.kind_start[0],
+        f.kind_start[1],
+        f.kind_start[2],
+        f.kind_start[3],
+        f.instances,
+        f.lights
     );
     for (name, text) in PARTS {
         s.push_str(&format!("\n// ---- {name} ----\n"));
@@ -144,8 +178,8 @@ pub fn source(config: &KernelConfig) -> String {
     s
 }
 
-pub fn probe_source() -> String {
-    source(&KernelConfig::storage_only(1)) + "\n// ---- probe.wgsl ----\n" + PROBE
+pub fn probe_source(config: &KernelConfig) -> String {
+    source(config) + "\n// ---- probe.wgsl ----\n" + PROBE
 }
 
 pub fn parse_module(source: &str) -> Result<naga::Module, String> {
@@ -169,10 +203,16 @@ pub fn validate(source: &str) -> Result<(), String> {
 mod tests {
     use super::*;
 
+    impl KernelConfig {
+        fn generic_test(stack: u32) -> Self {
+            KernelConfig::generic(stack, SamplerKind::Stratified)
+        }
+    }
+
     #[test]
     fn every_stack_size_and_the_probe_validate() {
         for stack in [1, 2, 3, 6, 17, 65] {
-            let config = KernelConfig::storage_only(stack);
+            let config = KernelConfig::generic_test(stack);
             validate(&source(&config)).unwrap_or_else(|e| panic!("stack {stack}: {e}"));
             for i in 0..6 {
                 let mut uniform = config;
@@ -185,6 +225,16 @@ mod tests {
                 ..config
             };
             validate(&source(&all)).unwrap_or_else(|e| panic!("stack {stack}, all uniform: {e}"));
+            let fixed = KernelConfig {
+                fixed_counts: Some(FixedCounts {
+                    kind_start: [0, 2, 3, 3],
+                    instances: 5,
+                    lights: 2,
+                }),
+                ..all
+            };
+            validate(&source(&fixed))
+                .unwrap_or_else(|e| panic!("stack {stack}, fixed counts: {e}"));
         }
         // Every feature switched off on its own, and all of them at once.
         for k in 0..=9 {
@@ -207,11 +257,17 @@ mod tests {
             }
             let config = KernelConfig {
                 features: f,
-                ..KernelConfig::storage_only(3)
+                ..KernelConfig::generic_test(3)
             };
             validate(&source(&config)).unwrap_or_else(|e| panic!("features {f:?}: {e}"));
         }
-        validate(&probe_source()).unwrap();
+        for sampler in [
+            SamplerKind::Uniform,
+            SamplerKind::Stratified,
+            SamplerKind::Grid,
+        ] {
+            validate(&probe_source(&KernelConfig::generic(1, sampler))).unwrap();
+        }
     }
 
     #[test]
@@ -227,7 +283,7 @@ mod tests {
 
     #[test]
     fn a_broken_kernel_is_rejected() {
-        let broken = source(&KernelConfig::storage_only(2))
+        let broken = source(&KernelConfig::generic_test(2))
             .replace("fn trace_ray(", "fn trace_ray_renamed(");
         assert!(validate(&broken).is_err());
     }

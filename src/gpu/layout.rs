@@ -15,7 +15,7 @@ pub struct Params {
     pub up: [f32; 3],
     pub max_depth: u32,
     pub background: [f32; 3],
-    pub sampler_kind: u32,
+    pub pad0: u32,
     pub ambient_light: [f32; 3],
     pub seed: u32,
     pub grid_side: u32,
@@ -98,7 +98,7 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
             up,
             max_depth,
             background,
-            sampler_kind,
+            pad0,
             ambient_light,
             seed,
             grid_side,
@@ -157,7 +157,7 @@ mod tests {
     #[test]
     fn rust_structs_match_the_wgsl_structs() {
         let module = super::super::kernel::parse_module(&super::super::kernel::source(
-            &super::super::kernel::KernelConfig::storage_only(1),
+            &super::super::kernel::KernelConfig::generic(1, crate::scene::SamplerKind::Grid),
         ))
         .unwrap();
         let mut layouter = naga::proc::Layouter::default();

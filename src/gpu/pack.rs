@@ -2,7 +2,7 @@
 
 use super::layout;
 use crate::cpu::camera::CameraFrame;
-use crate::scene::{Falloff, SamplerKind, Scene, Shape, Transform};
+use crate::scene::{Falloff, Scene, Shape, Transform};
 use glam::{DAffine3, DVec3};
 
 /// Everything the kernel reads, ready for upload. Every array has at least one element because
@@ -219,11 +219,7 @@ fn params(scene: &Scene) -> layout::Params {
         up: v3(frame.up),
         max_depth: r.max_depth,
         background: v3(r.background),
-        sampler_kind: match r.sampler {
-            SamplerKind::Uniform => 0,
-            SamplerKind::Stratified => 1,
-            SamplerKind::Grid => 2,
-        },
+        pad0: 0,
         ambient_light: v3(r.ambient_light),
         seed: r.seed,
         grid_side: crate::scene::grid_side(r.samples).unwrap_or(1),

@@ -12,16 +12,13 @@ use wgpu::util::DeviceExt;
 fn run(
     gpu: &Gpu,
     entry: &'static str,
+    sampler: SamplerKind,
     params: Params,
     geometry: Option<&[[f32; 4]]>,
     outputs: u32,
 ) -> Result<Vec<[f32; 4]>> {
-    let pipeline = pipeline(
-        gpu,
-        kernel::KernelConfig::storage_only(0),
-        entry,
-        kernel::probe_source,
-    )?;
+    let config = kernel::KernelConfig::generic(1, sampler);
+    let pipeline = pipeline(gpu, config, entry, || kernel::probe_source(&config))?;
     let init = |label, bytes: &[u8], usage| {
         gpu.device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -87,17 +84,12 @@ pub fn sample_offsets(gpu: &Gpu, render: &RenderSettings, pixels: u32) -> Result
     let n = pixels * render.samples;
     let params = Params {
         samples: render.samples,
-        sampler_kind: match render.sampler {
-            SamplerKind::Uniform => 0,
-            SamplerKind::Stratified => 1,
-            SamplerKind::Grid => 2,
-        },
         seed: render.seed,
         grid_side: crate::scene::grid_side(render.samples).unwrap_or(1),
         sample_end: n,
         ..Params::zeroed()
     };
-    Ok(run(gpu, "probe_samples", params, None, n)?
+    Ok(run(gpu, "probe_samples", render.sampler, params, None, n)?
         .iter()
         .map(|v| [v[0], v[1]])
         .collect())
@@ -116,6 +108,7 @@ pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]
     Ok(run(
         gpu,
         "probe_offsets",
+        SamplerKind::Uniform,
         params,
         Some(&geometry),
         cases.len() as u32,

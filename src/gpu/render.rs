@@ -2,7 +2,7 @@
 //! the GPU, and reads the image back once.
 
 use super::device::Gpu;
-use super::kernel::{self, KernelConfig, KernelFeatures};
+use super::kernel::{self, FixedCounts, KernelConfig, KernelFeatures, FIXED_COUNTS_LIMIT};
 use super::layout::Params;
 use super::pack::{pack, PackedScene};
 use crate::cpu::trace::stack_size;
@@ -21,34 +21,28 @@ const TILE: u32 = 256;
 pub const BLOCK: u32 = 16;
 /// Camera rays per dispatch: small enough that no dispatch nears an OS watchdog (about 2 s).
 const RAYS_PER_DISPATCH: u64 = 1 << 20;
+/// Counters per tile: camera, shadow and secondary rays, pixels near lavapipe's loop limit,
+/// and the most loop iterations one sample of the tile took.
+const SLOT_WORDS: usize = 5;
 
-/// One dispatch: a tile and a range of sample indices.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Dispatch {
-    pub origin: [u32; 2],
-    pub size: [u32; 2],
-    pub samples: (u32, u32),
-}
-
-/// `rays_per_dispatch` bounds the camera rays of one dispatch (at least one sample of a tile).
-pub fn plan(width: u32, height: u32, samples: u32, rays_per_dispatch: u64) -> Vec<Dispatch> {
+/// The tiles of at most TILE×TILE pixels covering the image: (origin, size).
+pub fn tiles(width: u32, height: u32) -> Vec<([u32; 2], [u32; 2])> {
     let mut out = Vec::new();
     for y in (0..height).step_by(TILE as usize) {
         for x in (0..width).step_by(TILE as usize) {
-            let size = [TILE.min(width - x), TILE.min(height - y)];
-            let batch = (rays_per_dispatch / (size[0] as u64 * size[1] as u64))
-                .clamp(1, samples as u64) as u32;
-            for s in (0..samples).step_by(batch as usize) {
-                out.push(Dispatch {
-                    origin: [x, y],
-                    size,
-                    samples: (s, (s + batch).min(samples)),
-                });
-            }
+            out.push(([x, y], [TILE.min(width - x), TILE.min(height - y)]));
         }
     }
     out
 }
+
+/// lavapipe ends every loop of an invocation after 65535 iterations in all. Knowing what one
+/// sample of a tile took, batch as many samples as fit half of that budget.
+pub fn lavapipe_batch(iterations_per_sample: u32, samples: u32) -> u32 {
+    (LOOP_BUDGET / iterations_per_sample.max(1)).clamp(1, samples.max(1))
+}
+
+const LOOP_BUDGET: u32 = 30_000;
 
 /// The compiled kernel for a stack size and entry point, cached for the life of the process.
 pub fn pipeline(
@@ -125,7 +119,13 @@ fn scene_arrays(packed: &PackedScene, uniform_limit: u64) -> [SceneArray; 6] {
 }
 
 /// A clear error, before any allocation, for a scene that does not fit the adapter's limits.
-fn check_limits(gpu: &Gpu, packed: &PackedScene, pixels: u64, dispatches: usize) -> Result<()> {
+fn check_limits(
+    limits: &wgpu::Limits,
+    device: &str,
+    packed: &PackedScene,
+    pixels: u64,
+    tiles: usize,
+) -> Result<()> {
     let sizes = [
         (
             "instances",
@@ -152,17 +152,17 @@ fn check_limits(gpu: &Gpu, packed: &PackedScene, pixels: u64, dispatches: usize)
             std::mem::size_of_val(packed.lights.as_slice()) as u64,
         ),
         ("image accumulator", pixels * 16),
-        ("ray counters", dispatches as u64 * 16),
+        ("ray counters", (tiles * SLOT_WORDS * 4) as u64),
     ];
-    let binding = gpu.limits.max_storage_buffer_binding_size;
-    let buffer = gpu.limits.max_buffer_size;
+    let binding = limits.max_storage_buffer_binding_size;
+    let buffer = limits.max_buffer_size;
     for (what, size) in sizes {
         let limit = binding.min(buffer);
         if size > limit {
             bail!(
-                "the scene's {what} need {} MiB but {} allows {} MiB per storage buffer",
+                "the {what} would take {} MiB, but {} allows {} MiB per storage buffer",
                 size >> 20,
-                gpu.info.name,
+                device,
                 limit >> 20
             );
         }
@@ -179,16 +179,12 @@ pub fn render(
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let r = &scene.render;
     let packed = pack(scene);
-    // lavapipe's loop limit counts every iteration of an invocation: one sample each keeps a
-    // pixel's work far below it. Real GPUs take batches of samples.
-    let rays_per_dispatch = if gpu.info.device_type == wgpu::DeviceType::Cpu {
-        1
-    } else {
-        RAYS_PER_DISPATCH
-    };
-    let dispatches = plan(r.width, r.height, r.samples, rays_per_dispatch);
+    // lavapipe's loop limit counts every iteration of an invocation: each tile starts with one
+    // sample per invocation and batches the rest by what that one took. Real GPUs batch at once.
+    let lavapipe = gpu.info.device_type == wgpu::DeviceType::Cpu;
+    let tiles = tiles(r.width, r.height);
     let pixels = r.width as u64 * r.height as u64;
-    check_limits(&gpu, &packed, pixels, dispatches.len())?;
+    check_limits(&gpu.limits, &gpu.info.name, &packed, pixels, tiles.len())?;
     // 64 KiB is the uniform binding size every Vulkan device offers.
     let uniform_limit = gpu.limits.max_uniform_buffer_binding_size.min(64 << 10);
     let arrays = scene_arrays(&packed, uniform_limit);
@@ -206,6 +202,15 @@ pub fn render(
         stack_size: stack_size(depth) as u32,
         uniform_lengths: arrays.each_ref().map(|a| a.uniform_length),
         features,
+        sampler: r.sampler,
+        fixed_counts: (options.specialize
+            && scene.instances.len() as u32 <= FIXED_COUNTS_LIMIT
+            && scene.lights.len() as u32 <= FIXED_COUNTS_LIMIT)
+            .then_some(FixedCounts {
+                kind_start: packed.params.kind_start,
+                instances: scene.instances.len() as u32,
+                lights: scene.lights.len() as u32,
+            }),
     };
     let pipeline = pipeline(&gpu, config, kernel::ENTRY_POINT, || {
         kernel::source(&config)
@@ -226,7 +231,7 @@ pub fn render(
         });
         let counters = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("counters"),
-            size: dispatches.len() as u64 * 16,
+            size: (tiles.len() * SLOT_WORDS * 4) as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
@@ -269,33 +274,53 @@ pub fn render(
 
     progress.set_length(pixels * r.samples as u64);
     let mut first_pixel = None;
-    for (slot, d) in dispatches.iter().enumerate() {
-        let blocks_x = d.size[0].div_ceil(BLOCK);
-        let blocks = blocks_x * d.size[1].div_ceil(BLOCK);
-        let p = Params {
-            block_count: blocks,
-            tile_origin: d.origin,
-            tile_size: d.size,
-            sample_begin: d.samples.0,
-            sample_end: d.samples.1,
-            counter_slot: slot as u32,
-            blocks_x,
-            ..packed.params
+    let mut dispatched = 0;
+    for (slot, &(origin, size)) in tiles.iter().enumerate() {
+        let blocks_x = size[0].div_ceil(BLOCK);
+        let blocks = blocks_x * size[1].div_ceil(BLOCK);
+        let tile_pixels = size[0] as u64 * size[1] as u64;
+        let mut batch = if lavapipe {
+            1
+        } else {
+            (RAYS_PER_DISPATCH / tile_pixels).clamp(1, r.samples as u64) as u32
         };
-        gpu.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups(blocks, 1, 1);
+        let mut begin = 0;
+        while begin < r.samples {
+            let end = (begin + batch).min(r.samples);
+            let p = Params {
+                block_count: blocks,
+                tile_origin: origin,
+                tile_size: size,
+                sample_begin: begin,
+                sample_end: end,
+                counter_slot: slot as u32,
+                blocks_x,
+                ..packed.params
+            };
+            gpu.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(blocks, 1, 1);
+            }
+            gpu.queue.submit([encoder.finish()]);
+            // One dispatch in flight: the progress bar advances per dispatch and a fault surfaces at once.
+            gpu.wait().with_context(|| {
+                format!("dispatch {dispatched} (tile {slot}, samples {begin}..{end})")
+            })?;
+            dispatched += 1;
+            first_pixel.get_or_insert_with(|| start.elapsed());
+            progress.inc(tile_pixels * (end - begin) as u64);
+            if lavapipe && begin == 0 {
+                let offset = (slot * SLOT_WORDS * 4) as u64;
+                let words: Vec<u32> =
+                    read_back_range(&gpu, &counters, offset, (SLOT_WORDS * 4) as u64)?;
+                batch = lavapipe_batch(words[4], r.samples);
+            }
+            begin = end;
         }
-        gpu.queue.submit([encoder.finish()]);
-        // One dispatch in flight: the progress bar advances per tile and a fault surfaces at once.
-        gpu.wait()
-            .with_context(|| format!("dispatch {slot} of {}", dispatches.len()))?;
-        first_pixel.get_or_insert_with(|| start.elapsed());
-        progress.inc(d.size[0] as u64 * d.size[1] as u64 * (d.samples.1 - d.samples.0) as u64);
     }
 
     let sums: Vec<[f32; 4]> = read_back(&gpu, &accum)?;
@@ -311,7 +336,7 @@ pub fn render(
     };
     let mut counts = RayCounts::default();
     let mut near_loop_limit = 0u64;
-    for c in slots.chunks_exact(4) {
+    for c in slots.chunks_exact(SLOT_WORDS) {
         counts.add(&RayCounts {
             camera: c[0] as u64,
             shadow: c[1] as u64,
@@ -335,14 +360,24 @@ pub fn render(
 
 /// Copies a storage buffer to the host.
 pub fn read_back<T: bytemuck::Pod>(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<T>> {
+    read_back_range(gpu, buffer, 0, buffer.size())
+}
+
+/// Copies `size` bytes from `offset` (both multiples of 4) of a buffer to the host.
+pub fn read_back_range<T: bytemuck::Pod>(
+    gpu: &Gpu,
+    buffer: &wgpu::Buffer,
+    offset: u64,
+    size: u64,
+) -> Result<Vec<T>> {
     let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
-        size: buffer.size(),
+        size,
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, buffer.size());
+    encoder.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
     gpu.queue.submit([encoder.finish()]);
     let (tx, rx) = std::sync::mpsc::channel();
     staging.map_async(wgpu::MapMode::Read, .., move |r| {
@@ -366,21 +401,49 @@ mod tests {
     use super::*;
 
     #[test]
-    fn plan_covers_every_pixel_sample_once() {
-        let (w, h, s) = (600, 300, 37);
+    fn a_scene_beyond_the_adapter_limits_is_a_clear_error() {
+        let text = "[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\n[meshes.m]\n\
+                    positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]\n\
+                    [[objects]]\ntype = \"mesh\"\nmesh = \"m\"\n";
+        let scene = crate::scene::load_str(
+            text,
+            std::path::Path::new("t.toml"),
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let packed = pack(&scene);
+        let limits = wgpu::Limits::default();
+        check_limits(&limits, "big", &packed, 640 * 480, 4).unwrap();
+        let e = check_limits(&limits, "tiny", &packed, 16384 * 16384, 4)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "the image accumulator would take 4096 MiB, but tiny allows 128 MiB per storage buffer"
+        );
+    }
+
+    #[test]
+    fn tiles_cover_every_pixel_once_in_few_enough_blocks() {
+        let (w, h) = (600, 300);
         let mut seen = vec![0u32; (w * h) as usize];
-        for d in plan(w, h, s, RAYS_PER_DISPATCH) {
-            assert!(d.size[0].div_ceil(BLOCK) * d.size[1].div_ceil(BLOCK) < 1031);
-            assert!(
-                d.size[0] as u64 * d.size[1] as u64 * (d.samples.1 - d.samples.0) as u64
-                    <= RAYS_PER_DISPATCH.max(TILE as u64 * TILE as u64)
-            );
-            for y in d.origin[1]..d.origin[1] + d.size[1] {
-                for x in d.origin[0]..d.origin[0] + d.size[0] {
-                    seen[(y * w + x) as usize] += d.samples.1 - d.samples.0;
+        for (origin, size) in tiles(w, h) {
+            assert!(size[0].div_ceil(BLOCK) * size[1].div_ceil(BLOCK) < 1031);
+            for y in origin[1]..origin[1] + size[1] {
+                for x in origin[0]..origin[0] + size[0] {
+                    seen[(y * w + x) as usize] += 1;
                 }
             }
         }
-        assert!(seen.iter().all(|&n| n == s));
+        assert!(seen.iter().all(|&n| n == 1));
+    }
+
+    #[test]
+    fn lavapipe_batches_stay_within_the_loop_budget() {
+        assert_eq!(lavapipe_batch(100_000, 16), 1);
+        assert_eq!(lavapipe_batch(1000, 16), 16);
+        assert_eq!(lavapipe_batch(4000, 16), 7);
+        assert_eq!(lavapipe_batch(0, 9), 9);
+        assert!(lavapipe_batch(4000, 16) * 4000 * 2 < 65_535);
     }
 }

@@ -1,0 +1,41 @@
+//! `traco compare`: the image comparator of the tests, for any two renders.
+
+use super::Failure;
+use crate::compare::{compare, Tolerance};
+use crate::film::Film;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    pub reference: PathBuf,
+    pub test: PathBuf,
+    /// Write the reference, dimmed, with every pixel that differs by more than 1/255 in red.
+    #[arg(long)]
+    pub diff: Option<PathBuf>,
+}
+
+/// Exit status 0 when the images agree within the CPU-versus-GPU tolerance, 1 when not.
+pub fn run(args: CompareArgs) -> Result<(), Failure> {
+    let a = Film::read(&args.reference).map_err(|e| Failure::Input(format!("{e:#}")))?;
+    let b = Film::read(&args.test).map_err(|e| Failure::Input(format!("{e:#}")))?;
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Failure::Input(format!(
+            "the images differ in size: {}x{} and {}x{}",
+            a.width, a.height, b.width, b.height
+        )));
+    }
+    let c = compare(&a, &b);
+    println!("{c}");
+    if let Some(path) = &args.diff {
+        let mut diff = a.clone();
+        for p in &mut diff.pixels {
+            *p = p.map(|v| 0.25 * v);
+        }
+        for d in &c.differences {
+            diff.pixels[(d.y * a.width + d.x) as usize] = [1.0, 0.0, 0.0];
+        }
+        diff.write(path)?;
+    }
+    c.check(Tolerance::CROSS_PRECISION)
+        .map_err(|e| Failure::Other(anyhow::anyhow!(e)))
+}
