@@ -3,7 +3,7 @@
 mod common;
 use glam::DVec3;
 use proptest::prelude::*;
-use traco::cpu::intersect::{intersect_mesh, intersect_mesh_brute_force};
+use traco::cpu::intersect::{intersect_mesh, intersect_mesh_brute_force, new_bvh_stack};
 
 fn icosphere() -> traco::scene::Mesh {
     let s = common::scene(
@@ -25,7 +25,7 @@ proptest! {
         let mesh = icosphere();
         let (o, d) = (DVec3::from_array(o), DVec3::from_array(d));
         prop_assume!(d.length() > 1e-3);
-        let a = intersect_mesh(&mesh, o, d, t_max);
+        let a = intersect_mesh(&mesh, o, d, t_max, &mut new_bvh_stack());
         let b = intersect_mesh_brute_force(&mesh, o, d, t_max);
         prop_assert_eq!(a.map(|h| (h.t, h.primitive)), b.map(|h| (h.t, h.primitive)));
     }
@@ -44,7 +44,7 @@ fn rays_from_inside_always_hit() {
             continue;
         }
         assert!(
-            intersect_mesh(&mesh, o, d, f64::INFINITY).is_some(),
+            intersect_mesh(&mesh, o, d, f64::INFINITY, &mut new_bvh_stack()).is_some(),
             "ray {i} escaped"
         );
     }

@@ -106,6 +106,14 @@ pub fn triangle_watertight(
     Some((t, v / det, w / det))
 }
 
+/// BVH traversal stack: node and entry distance. Callers keep one per thread (the kernel's is a
+/// private array), so that no traversal pays for initialising one.
+pub type BvhStack = [(u32, f64); STACK_SIZE];
+
+pub fn new_bvh_stack() -> BvhStack {
+    [(0, 0.0); STACK_SIZE]
+}
+
 /// The closest hit so far; surface normals are computed only for the final one.
 #[derive(Debug, Clone, Copy)]
 pub struct HitRecord {
@@ -126,11 +134,16 @@ pub fn object_ray(inst: &Instance, ray: &Ray) -> (DVec3, DVec3) {
 }
 
 /// Closest hit with t in (0, t_max) over every instance.
-pub fn closest_hit(scene: &Scene, ray: &Ray, t_max: f64) -> Option<HitRecord> {
+pub fn closest_hit(
+    scene: &Scene,
+    ray: &Ray,
+    t_max: f64,
+    stack: &mut BvhStack,
+) -> Option<HitRecord> {
     let mut best: Option<HitRecord> = None;
     let mut t_best = t_max;
     for (index, inst) in scene.instances.iter().enumerate() {
-        if let Some(mut hit) = intersect_instance(scene, inst, ray, t_best) {
+        if let Some(mut hit) = intersect_instance(scene, inst, ray, t_best, stack) {
             hit.instance = index as u32;
             t_best = hit.t;
             best = Some(hit);
@@ -145,6 +158,7 @@ pub fn intersect_instance(
     inst: &Instance,
     ray: &Ray,
     t_max: f64,
+    stack: &mut BvhStack,
 ) -> Option<HitRecord> {
     let (o, d) = object_ray(inst, ray);
     let in_range = |t: f64| t > 0.0 && t < t_max;
@@ -170,13 +184,18 @@ pub fn intersect_instance(
             let t = plane_t(o, d, point, normal)?;
             in_range(t).then(|| record(t, 0, 0.0, 0.0))
         }
-        Shape::Mesh { mesh } => intersect_mesh(&scene.meshes[mesh as usize], o, d, t_max),
+        Shape::Mesh { mesh } => intersect_mesh(&scene.meshes[mesh as usize], o, d, t_max, stack),
     }
 }
 
 /// Nearest triangle hit with t in (0, t_max): ordered BVH traversal with a fixed stack.
-pub fn intersect_mesh(mesh: &Mesh, o: DVec3, d: DVec3, t_max: f64) -> Option<HitRecord> {
-    let mut stack = [(0u32, 0.0f64); STACK_SIZE];
+pub fn intersect_mesh(
+    mesh: &Mesh,
+    o: DVec3,
+    d: DVec3,
+    t_max: f64,
+    stack: &mut BvhStack,
+) -> Option<HitRecord> {
     let entry = node_entry(&mesh.bvh[0], o, d, t_max)?;
     stack[0] = (0, entry);
     let mut sp = 1;
@@ -236,17 +255,17 @@ pub fn node_entry(node: &BvhNode, o: DVec3, d: DVec3, t_max: f64) -> Option<f64>
 }
 
 /// Every triangle crossing with t in (0, 1), as a count; stops at the first when `opaque`.
-pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool) -> u32 {
-    let mut stack = [0u32; STACK_SIZE];
+pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool, stack: &mut BvhStack) -> u32 {
     if node_entry(&mesh.bvh[0], o, d, 1.0).is_none() {
         return 0;
     }
+    stack[0] = (0, 0.0);
     let mut sp = 1;
     let sh = ray_shear(d);
     let mut n = 0;
     while sp > 0 {
         sp -= 1;
-        let node = &mesh.bvh[stack[sp] as usize];
+        let node = &mesh.bvh[stack[sp].0 as usize];
         if node.count > 0 {
             for tri in &mesh.triangles[node.start as usize..(node.start + node.count) as usize] {
                 let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
@@ -263,7 +282,7 @@ pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool) -> u32 {
         }
         for child in [node.start, node.start + 1] {
             if node_entry(&mesh.bvh[child as usize], o, d, 1.0).is_some() {
-                stack[sp] = child;
+                stack[sp] = (child, 0.0);
                 sp += 1;
             }
         }
@@ -301,7 +320,12 @@ pub fn intersect_mesh_brute_force(
 
 /// Fraction of light passing the segment from `origin` to `target`: the product of the
 /// transmission of every surface crossed strictly between them (shadow rays do not bend).
-pub fn shadow_transmittance(scene: &Scene, origin: DVec3, target: DVec3) -> f64 {
+pub fn shadow_transmittance(
+    scene: &Scene,
+    origin: DVec3,
+    target: DVec3,
+    stack: &mut BvhStack,
+) -> f64 {
     let ray = Ray {
         origin,
         dir: target - origin,
@@ -321,7 +345,7 @@ pub fn shadow_transmittance(scene: &Scene, origin: DVec3, target: DVec3) -> f64 
             Shape::Mesh { mesh } => {
                 let kt = scene.materials[inst.material as usize].transmission;
                 // Any-hit: an opaque mesh needs only one crossing.
-                mesh_crossings(&scene.meshes[mesh as usize], o, d, kt == 0.0) as i32
+                mesh_crossings(&scene.meshes[mesh as usize], o, d, kt == 0.0, stack) as i32
             }
         };
         if crossings > 0 {

@@ -2,7 +2,7 @@
 
 use super::camera::{camera_ray, CameraFrame};
 use super::sampler::{sample_offset, SamplerSettings};
-use super::trace::{stack_size, trace_ray, RayTask};
+use super::trace::{trace_ray, Workspace};
 use super::RayCounts;
 use crate::film::Film;
 use crate::scene::Scene;
@@ -13,14 +13,14 @@ use std::sync::Mutex;
 /// The average of every sample of pixel (x, y), in f64.
 pub fn render_pixel(scene: &Scene, x: u32, y: u32) -> DVec3 {
     let frame = CameraFrame::new(&scene.camera, scene.render.width, scene.render.height);
-    let mut stack = Vec::with_capacity(stack_size(scene.render.max_depth));
+    let mut ws = Workspace::new(scene.render.max_depth);
     pixel(
         scene,
         &frame,
         &SamplerSettings::of(&scene.render),
         x,
         y,
-        &mut stack,
+        &mut ws,
         &mut RayCounts::default(),
     )
 }
@@ -31,7 +31,7 @@ fn pixel(
     sampler: &SamplerSettings,
     x: u32,
     y: u32,
-    stack: &mut Vec<RayTask>,
+    ws: &mut Workspace,
     counts: &mut RayCounts,
 ) -> DVec3 {
     let index = y * scene.render.width + x;
@@ -39,7 +39,7 @@ fn pixel(
     let mut sum = DVec3::ZERO;
     for s in 0..samples {
         let ray = camera_ray(frame, x, y, sample_offset(index, s, sampler));
-        sum += trace_ray(scene, ray, stack, counts);
+        sum += trace_ray(scene, ray, ws, counts);
     }
     counts.camera += samples as u64;
     sum / samples as f64
@@ -56,19 +56,11 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
         .par_chunks_mut(w as usize)
         .enumerate()
         .for_each_init(
-            || Vec::with_capacity(stack_size(scene.render.max_depth)),
-            |stack, (y, row)| {
+            || Workspace::new(scene.render.max_depth),
+            |ws, (y, row)| {
                 let mut counts = RayCounts::default();
                 for (x, out) in row.iter_mut().enumerate() {
-                    let c = pixel(
-                        scene,
-                        &frame,
-                        &sampler,
-                        x as u32,
-                        y as u32,
-                        stack,
-                        &mut counts,
-                    );
+                    let c = pixel(scene, &frame, &sampler, x as u32, y as u32, ws, &mut counts);
                     *out = c.as_vec3().to_array();
                 }
                 total.lock().unwrap().add(&counts);

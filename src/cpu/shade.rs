@@ -1,7 +1,7 @@
 //! The Phong model with shadow rays, and the directions of secondary rays: the CPU port of
 //! `shaders/shade.wgsl`. The formula is the contract in `docs/scene-format.md`.
 
-use super::intersect::{shadow_transmittance, Surface};
+use super::intersect::{shadow_transmittance, BvhStack, Surface};
 use super::offset::offset_ray_origin;
 use super::RayCounts;
 use crate::scene::{Falloff, Material, Scene};
@@ -32,6 +32,7 @@ pub fn shade_direct(
     m: &Material,
     d: DVec3,
     counts: &mut RayCounts,
+    stack: &mut BvhStack,
 ) -> DVec3 {
     let n = face_forward(surface.shading_normal, d);
     let v = -d;
@@ -54,7 +55,7 @@ pub fn shade_direct(
         }
         let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
         counts.shadow += 1;
-        let s = shadow_transmittance(scene, origin, light.position);
+        let s = shadow_transmittance(scene, origin, light.position, stack);
         if s == 0.0 {
             continue;
         }

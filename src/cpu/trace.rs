@@ -1,7 +1,7 @@
 //! Whitted tracing with an explicit stack of pending rays: the CPU port of `shaders/trace.wgsl`.
 //! The GPU has no recursion, so the CPU walks the ray tree the same way, in the same order.
 
-use super::intersect::{closest_hit, surface_at};
+use super::intersect::{closest_hit, new_bvh_stack, surface_at, BvhStack};
 use super::offset::offset_ray_origin;
 use super::shade::{face_forward, reflect, refract, shade_direct, side_of};
 use super::{Ray, RayCounts};
@@ -16,18 +16,29 @@ pub struct RayTask {
     pub depth: u32,
 }
 
+/// Reused storage of one thread: pending rays and the BVH traversal stack, so no ray allocates.
+pub struct Workspace {
+    pub tasks: Vec<RayTask>,
+    pub bvh: BvhStack,
+}
+
+impl Workspace {
+    pub fn new(max_depth: u32) -> Workspace {
+        Workspace {
+            tasks: Vec::with_capacity(stack_size(max_depth)),
+            bvh: new_bvh_stack(),
+        }
+    }
+}
+
 /// The most tasks pending at once: each level of the tree leaves at most one sibling waiting.
 pub fn stack_size(max_depth: u32) -> usize {
     max_depth as usize + 1
 }
 
 /// Colour seen along `primary`; `stack` is reused storage so that no ray allocates.
-pub fn trace_ray(
-    scene: &Scene,
-    primary: Ray,
-    stack: &mut Vec<RayTask>,
-    counts: &mut RayCounts,
-) -> DVec3 {
+pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut RayCounts) -> DVec3 {
+    let stack = &mut ws.tasks;
     stack.clear();
     stack.push(RayTask {
         ray: primary,
@@ -36,13 +47,13 @@ pub fn trace_ray(
     });
     let mut color = DVec3::ZERO;
     while let Some(task) = stack.pop() {
-        let Some(hit) = closest_hit(scene, &task.ray, f64::INFINITY) else {
+        let Some(hit) = closest_hit(scene, &task.ray, f64::INFINITY, &mut ws.bvh) else {
             color += task.weight * scene.render.background;
             continue;
         };
         let surface = surface_at(scene, &task.ray, &hit);
         let m = &scene.materials[scene.instances[hit.instance as usize].material as usize];
-        color += task.weight * shade_direct(scene, &surface, m, task.ray.dir, counts);
+        color += task.weight * shade_direct(scene, &surface, m, task.ray.dir, counts, &mut ws.bvh);
         if task.depth >= scene.render.max_depth {
             continue;
         }
