@@ -31,7 +31,10 @@ fn rows(m: &DAffine3) -> [[f32; 4]; 3] {
     [r(0), r(1), r(2)]
 }
 
+/// The GPU works in f32 relative to the camera: the host moves the world by −camera in f64
+/// first, so that a scene far from the origin keeps its precision where it is seen.
 pub fn pack(scene: &Scene) -> PackedScene {
+    let eye = scene.camera.position;
     let mut geometry: Vec<[f32; 4]> = Vec::new();
     let mut meshes = Vec::new();
     let mut triangles = Vec::new();
@@ -87,6 +90,7 @@ pub fn pack(scene: &Scene) -> PackedScene {
             };
             instance(
                 &inst.transform,
+                eye,
                 inst.shape.kind() as u32,
                 shape,
                 inst.material,
@@ -115,7 +119,7 @@ pub fn pack(scene: &Scene) -> PackedScene {
         .lights
         .iter()
         .map(|l| layout::Light {
-            position: v3(l.position),
+            position: v3(l.position - eye),
             falloff: matches!(l.falloff, Falloff::InverseSquare) as u32,
             emission: v3(l.emission),
             pad: 0,
@@ -172,10 +176,12 @@ fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {
     geometry.len() as u32 - 2
 }
 
-fn instance(t: &Transform, kind: u32, shape: u32, material: u32) -> layout::Instance {
+fn instance(t: &Transform, eye: DVec3, kind: u32, shape: u32, material: u32) -> layout::Instance {
+    let to_eye = DAffine3::from_translation(-eye);
+    let from_eye = DAffine3::from_translation(eye);
     layout::Instance {
-        object_to_world: rows(&t.object_to_world),
-        world_to_object: rows(&t.world_to_object),
+        object_to_world: rows(&(to_eye * t.object_to_world)),
+        world_to_object: rows(&(t.world_to_object * from_eye)),
         kind,
         shape,
         material,
@@ -210,7 +216,7 @@ fn params(scene: &Scene) -> layout::Params {
     let r = &scene.render;
     let frame = CameraFrame::new(&scene.camera, r.width, r.height);
     layout::Params {
-        origin: v3(frame.origin),
+        origin: v3(frame.origin - scene.camera.position),
         width: r.width,
         forward: v3(frame.forward),
         height: r.height,

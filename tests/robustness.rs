@@ -1,0 +1,70 @@
+//! Numerical stability: the showcase moved to other scales and far from the origin must render
+//! as the original.
+
+mod common;
+use glam::{DAffine3, DVec3};
+use traco::compare::compare;
+use traco::scene::{Falloff, Scene, Transform};
+
+/// The scene with every position mapped by x ↦ s·x + t; inverse-square lights are brightened by s²
+/// so that the image stays the same.
+fn moved(scene: &Scene, s: f64, t: DVec3) -> Scene {
+    let w = DAffine3::from_translation(t) * DAffine3::from_scale(DVec3::splat(s));
+    let mut out = scene.clone();
+    for inst in &mut out.instances {
+        inst.transform = Transform::new(w * inst.transform.object_to_world).expect("invertible");
+    }
+    out.camera.position = w.transform_point3(out.camera.position);
+    out.camera.look_at = w.transform_point3(out.camera.look_at);
+    for l in &mut out.lights {
+        l.position = w.transform_point3(l.position);
+        if l.falloff == Falloff::InverseSquare {
+            l.emission *= s * s;
+        }
+    }
+    out
+}
+
+#[test]
+fn the_cpu_path_is_invariant_under_scale_and_translation() {
+    let original = common::load_small(&common::repo().join("scenes/showcase.toml"), 120);
+    let reference = common::cpu(&original);
+    let cases = [
+        (1e-4, DVec3::ZERO),
+        (1e-2, DVec3::ZERO),
+        (1e2, DVec3::ZERO),
+        (1e4, DVec3::ZERO),
+        (1.0, DVec3::splat(1e3)),
+        (1.0, DVec3::splat(1e5)),
+    ];
+    for (s, t) in cases {
+        let c = compare(&reference, &common::cpu(&moved(&original, s, t)));
+        eprintln!("cpu scale {s:e} translate {:e}: {c}", t.x);
+        assert!(c.share_within() >= 0.995, "scale {s:e}, translate {t}: {c}");
+        assert_eq!(c.non_finite_test, 0);
+    }
+}
+
+/// The GPU works camera-relative in f32, so translation costs nothing; small scales do not hold,
+/// because near the origin the ray offset is an absolute 1/65536 (Wächter & Binder's f32
+/// constant), large against a scene 1e-2 across. Reported for every case, checked where it holds.
+#[test]
+fn the_gpu_path_holds_at_moderate_scales_and_reports_the_rest() {
+    let original = common::load_small(&common::repo().join("scenes/showcase.toml"), 120);
+    let reference = common::cpu(&original);
+    for (s, t, must_hold) in [
+        (1e-4, DVec3::ZERO, false),
+        (1e-2, DVec3::ZERO, false),
+        (1e2, DVec3::ZERO, true),
+        (1e4, DVec3::ZERO, true),
+        (1.0, DVec3::splat(1e3), true),
+        (1.0, DVec3::splat(1e5), true),
+    ] {
+        let c = compare(&reference, &common::gpu(&moved(&original, s, t)));
+        eprintln!("gpu scale {s:e} translate {:e}: {c}", t.x);
+        assert_eq!(c.non_finite_test, 0, "scale {s:e}, translate {t}");
+        if must_hold {
+            assert!(c.share_within() >= 0.995, "scale {s:e}, translate {t}: {c}");
+        }
+    }
+}
