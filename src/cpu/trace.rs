@@ -65,7 +65,7 @@ pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut R
             let entering = surface.geometric_normal.dot(d) < 0.0;
             let eta = if entering { 1.0 / m.ior } else { m.ior };
             match refract(d, n, eta) {
-                Some(t) => push(
+                Some(t) => push_secondary(
                     stack,
                     &surface.point,
                     surface.geometric_normal,
@@ -80,7 +80,7 @@ pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut R
         }
         if reflected > 0.0 {
             let r = reflect(d, n);
-            push(
+            push_secondary(
                 stack,
                 &surface.point,
                 surface.geometric_normal,
@@ -94,7 +94,7 @@ pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut R
     color
 }
 
-fn push(
+fn push_secondary(
     stack: &mut Vec<RayTask>,
     p: &DVec3,
     ng: DVec3,

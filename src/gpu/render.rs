@@ -93,17 +93,13 @@ fn scene_array<T: bytemuck::Pod>(items: &[T], uniform_limit: u64) -> SceneArray 
     let mut bytes = bytemuck::cast_slice(items).to_vec();
     let length = items.len().next_power_of_two();
     let padded = length * std::mem::size_of::<T>();
-    if padded as u64 <= uniform_limit {
+    let uniform = padded as u64 <= uniform_limit;
+    if uniform {
         bytes.resize(padded, 0);
-        SceneArray {
-            bytes,
-            uniform_length: Some(length as u32),
-        }
-    } else {
-        SceneArray {
-            bytes,
-            uniform_length: None,
-        }
+    }
+    SceneArray {
+        bytes,
+        uniform_length: uniform.then_some(length as u32),
     }
 }
 
@@ -188,15 +184,11 @@ pub fn render(
     // 64 KiB is the uniform binding size every Vulkan device offers.
     let uniform_limit = gpu.limits.max_uniform_buffer_binding_size.min(64 << 10);
     let arrays = scene_arrays(&packed, uniform_limit);
-    let features = if options.specialize {
-        KernelFeatures::of(&scene.features())
+    let (features, depth) = if options.specialize {
+        let f = scene.features();
+        (KernelFeatures::of(&f), f.depth)
     } else {
-        KernelFeatures::ALL
-    };
-    let depth = if options.specialize {
-        scene.features().depth
-    } else {
-        r.max_depth
+        (KernelFeatures::ALL, r.max_depth)
     };
     let config = KernelConfig {
         stack_size: stack_size(depth) as u32,

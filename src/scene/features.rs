@@ -11,8 +11,6 @@ pub struct Features {
     pub reflection: bool,
     pub transmission: bool,
     pub highlight: bool,
-    /// Some surface that can be between a point and a light lets light through.
-    pub transmissive_shadows: bool,
     pub lights: usize,
     /// The deepest secondary ray that can contribute: 0 when nothing reflects or transmits.
     pub depth: u32,
@@ -27,7 +25,6 @@ impl Features {
             reflection: false,
             transmission: false,
             highlight: false,
-            transmissive_shadows: false,
             lights: scene.lights.len(),
             depth: 0,
         };
@@ -40,7 +37,6 @@ impl Features {
             f.reflection |= m.reflection > 0.0;
             f.transmission |= m.transmission > 0.0;
             f.highlight |= m.specular > 0.0;
-            f.transmissive_shadows |= m.transmission > 0.0;
         }
         if f.reflection || f.transmission {
             f.depth = scene.render.max_depth;
@@ -65,7 +61,8 @@ impl fmt::Display for Features {
             (self.highlight, "highlights"),
             (self.reflection, "reflection"),
             (self.transmission, "refraction"),
-            (self.transmissive_shadows, "transmissive shadows"),
+            // A transmissive surface between a point and a light lets light through.
+            (self.transmission, "transmissive shadows"),
         ] {
             if on {
                 used.push(name.to_string());

@@ -29,13 +29,11 @@ pub fn build(
     let (bvh, order) = crate::bvh::build(&tri_bounds);
     // Stored in BVH order, so that each leaf is a contiguous run of triangles.
     let triangles: Vec<[u32; 3]> = order.iter().map(|&i| triangles[i as usize]).collect();
-    let bounds = Aabb::of_points(triangles.iter().flatten().map(|&i| positions[i as usize]));
     let mesh = Mesh {
         name: name.to_string(),
         positions,
         normals,
         triangles,
-        bounds,
         bvh,
     };
     (mesh, dropped)
@@ -127,6 +125,6 @@ mod tests {
         assert_eq!(dropped, 2);
         assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
         assert_eq!(mesh.bvh.len(), 1);
-        assert_eq!(mesh.bounds.max, DVec3::new(1.0, 1.0, 0.0));
+        assert_eq!(mesh.bvh[0].max, DVec3::new(1.0, 1.0, 0.0));
     }
 }

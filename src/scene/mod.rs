@@ -190,7 +190,7 @@ pub struct Mesh {
     pub normals: Option<Vec<DVec3>>,
     /// In the order of `bvh`'s leaves.
     pub triangles: Vec<[u32; 3]>,
-    pub bounds: Aabb,
+    /// Node 0 bounds the whole mesh.
     pub bvh: Vec<crate::bvh::BvhNode>,
 }
 
