@@ -10,7 +10,7 @@ struct Params {
     up: vec3<f32>,
     max_depth: u32,
     background: vec3<f32>,
-    pad0: u32,
+    shadows: u32,
     ambient_light: vec3<f32>,
     seed: u32,
     grid_side: u32,

@@ -18,3 +18,14 @@ fn probe_offsets(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     accum[id.x] = vec4<f32>(offset_ray_origin(geometry[2u * id.x].xyz, geometry[2u * id.x + 1u].xyz), 0.0);
 }
+
+// closest_hit of the ray from accum[2i] along accum[2i + 1], written to accum[2i]: (t, 1) on a
+// hit, (t_max, 0) on a miss.
+@compute @workgroup_size(64, 1, 1)
+fn probe_hits(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= params.sample_end {
+        return;
+    }
+    let hit = closest_hit(Ray(accum[2u * id.x].xyz, accum[2u * id.x + 1u].xyz), T_MAX);
+    accum[2u * id.x] = vec4<f32>(hit.t, select(0.0, 1.0, hit.hit), 0.0, 0.0);
+}

@@ -30,9 +30,12 @@ fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
         if n_dot_l <= 0.0 {
             continue;
         }
-        let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
-        shadow_rays += 1u;
-        let s = shadow_transmittance(origin, light.position);
+        var s = 1.0;
+        if HAS_SHADOWS && params.shadows != 0u {
+            let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
+            shadow_rays += 1u;
+            s = shadow_transmittance(origin, light.position);
+        }
         if s == 0.0 {
             continue;
         }

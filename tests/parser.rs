@@ -244,6 +244,44 @@ fn mesh_indices_must_be_in_range() {
 }
 
 #[test]
+fn an_icosphere_mesh_has_its_subdivisions_in_range_and_nothing_else() {
+    let ico =
+        "positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]";
+    let s = try_scene(&VALID.replacen(ico, "icosphere = 2\nsmooth = true", 1)).unwrap();
+    assert_eq!(s.meshes[0].triangles.len(), 320);
+    assert!(s.meshes[0].normals.is_some());
+    let flat = try_scene(&VALID.replacen(ico, "icosphere = 1", 1)).unwrap();
+    assert!(flat.meshes[0].normals.is_none());
+    rejects(ico, "icosphere = 9", 19, "icosphere subdivisions must be");
+    rejects(ico, "icosphere = -1", 19, "icosphere subdivisions must be");
+    rejects(
+        ico,
+        "icosphere = 1\ntriangles = [[0, 1, 2]]",
+        20,
+        "a mesh is either `icosphere`, `file` or",
+    );
+    rejects(
+        "triangles = [[0, 1, 2]]",
+        "triangles = [[0, 1, 2]]\nsmooth = true",
+        21,
+        "`smooth` belongs to `icosphere`",
+    );
+}
+
+#[test]
+fn shadows_is_a_boolean_that_defaults_to_on() {
+    assert!(try_scene(VALID).unwrap().render.shadows);
+    let off = try_scene(&VALID.replacen("width = 32", "width = 32\nshadows = false", 1)).unwrap();
+    assert!(!off.render.shadows);
+    rejects(
+        "width = 32",
+        "width = 32\nshadows = 1",
+        3,
+        "expected a boolean",
+    );
+}
+
+#[test]
 fn matrices_must_be_affine_and_invertible() {
     let m = "transform = [ { matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.5, 1.0]] } ]";
     rejects(

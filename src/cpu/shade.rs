@@ -53,9 +53,13 @@ pub fn shade_direct(
         if n_dot_l <= 0.0 {
             continue;
         }
-        let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
-        counts.shadow += 1;
-        let s = shadow_transmittance(scene, origin, light.position, stack);
+        let s = if scene.render.shadows {
+            let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
+            counts.shadow += 1;
+            shadow_transmittance(scene, origin, light.position, stack)
+        } else {
+            1.0
+        };
         if s == 0.0 {
             continue;
         }

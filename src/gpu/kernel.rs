@@ -45,6 +45,7 @@ pub struct KernelFeatures {
     pub smooth_normals: bool,
     pub highlights: bool,
     pub lights: bool,
+    pub shadows: bool,
     pub reflection: bool,
     pub transmission: bool,
 }
@@ -59,6 +60,7 @@ impl KernelFeatures {
         smooth_normals: true,
         highlights: true,
         lights: true,
+        shadows: true,
         reflection: true,
         transmission: true,
     };
@@ -73,6 +75,7 @@ impl KernelFeatures {
             smooth_normals: f.smooth_normals,
             highlights: f.highlight,
             lights: f.lights > 0,
+            shadows: f.shadows,
             reflection: f.reflection,
             transmission: f.transmission,
         }
@@ -87,6 +90,7 @@ impl KernelFeatures {
             ("SMOOTH_NORMALS", self.smooth_normals),
             ("HAS_HIGHLIGHTS", self.highlights),
             ("HAS_LIGHTS", self.lights),
+            ("HAS_SHADOWS", self.shadows),
             ("HAS_REFLECTION", self.reflection),
             ("HAS_TRANSMISSION", self.transmission),
             ("HAS_SECONDARY", self.reflection || self.transmission),
@@ -237,7 +241,7 @@ mod tests {
                 .unwrap_or_else(|e| panic!("stack {stack}, fixed counts: {e}"));
         }
         // Every feature switched off on its own, and all of them at once.
-        for k in 0..=9 {
+        for k in 0..=10 {
             let mut f = KernelFeatures::ALL;
             let flags = [
                 &mut f.spheres,
@@ -247,11 +251,12 @@ mod tests {
                 &mut f.smooth_normals,
                 &mut f.highlights,
                 &mut f.lights,
+                &mut f.shadows,
                 &mut f.reflection,
                 &mut f.transmission,
             ];
             for (i, flag) in flags.into_iter().enumerate() {
-                if i == k || k == 9 {
+                if i == k || k == 10 {
                     *flag = false;
                 }
             }

@@ -225,7 +225,7 @@ fn params(scene: &Scene) -> layout::Params {
         up: v3(frame.up),
         max_depth: r.max_depth,
         background: v3(r.background),
-        pad0: 0,
+        shadows: r.shadows as u32,
         ambient_light: v3(r.ambient_light),
         seed: r.seed,
         grid_side: crate::scene::grid_side(r.samples).unwrap_or(1),

@@ -3,22 +3,27 @@
 use super::device::Gpu;
 use super::kernel;
 use super::layout::Params;
+use super::pack::pack;
 use super::render::{pipeline, read_back};
-use crate::scene::{RenderSettings, SamplerKind};
+use crate::scene::{RenderSettings, SamplerKind, Scene};
 use anyhow::Result;
 use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
-fn run(
-    gpu: &Gpu,
+/// One probe dispatch: `invocations` runs of `entry`, reading and writing `io` (binding 7) and
+/// reading the extra bindings given.
+struct Probe<'a> {
     entry: &'static str,
     sampler: SamplerKind,
     params: Params,
-    geometry: Option<&[[f32; 4]]>,
-    outputs: u32,
-) -> Result<Vec<[f32; 4]>> {
-    let config = kernel::KernelConfig::generic(1, sampler);
-    let pipeline = pipeline(gpu, config, entry, || kernel::probe_source(&config))?;
+    bindings: Vec<(u32, &'a [u8])>,
+    io: Vec<[f32; 4]>,
+    invocations: u32,
+}
+
+fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
+    let config = kernel::KernelConfig::generic(1, probe.sampler);
+    let pipeline = pipeline(gpu, config, probe.entry, || kernel::probe_source(&config))?;
     let init = |label, bytes: &[u8], usage| {
         gpu.device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -27,42 +32,40 @@ fn run(
                 usage,
             })
     };
-    let params_buf = init(
+    let params = init(
         "probe params",
-        bytemuck::bytes_of(&params),
+        bytemuck::bytes_of(&probe.params),
         wgpu::BufferUsages::UNIFORM,
     );
-    let out = init(
-        "probe out",
-        &vec![0u8; outputs as usize * 16],
+    let io = init(
+        "probe io",
+        bytemuck::cast_slice(&probe.io),
         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
     );
-    let geo = geometry.map(|g| {
-        init(
-            "probe geometry",
-            bytemuck::cast_slice(g),
-            wgpu::BufferUsages::STORAGE,
-        )
-    });
+    let inputs: Vec<(u32, wgpu::Buffer)> = probe
+        .bindings
+        .iter()
+        .map(|&(b, bytes)| (b, init("probe input", bytes, wgpu::BufferUsages::STORAGE)))
+        .collect();
     let mut entries = vec![
         wgpu::BindGroupEntry {
             binding: 0,
-            resource: params_buf.as_entire_binding(),
+            resource: params.as_entire_binding(),
         },
         wgpu::BindGroupEntry {
             binding: 7,
-            resource: out.as_entire_binding(),
+            resource: io.as_entire_binding(),
         },
     ];
-    if let Some(g) = &geo {
+    for (binding, buffer) in &inputs {
         entries.push(wgpu::BindGroupEntry {
-            binding: 2,
-            resource: g.as_entire_binding(),
+            binding: *binding,
+            resource: buffer.as_entire_binding(),
         });
     }
     let bind_group = gpu.scoped("binding the probe", || {
         gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(entry),
+            label: Some(probe.entry),
             layout: &pipeline.get_bind_group_layout(0),
             entries: &entries,
         })
@@ -72,11 +75,11 @@ fn run(
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups(outputs.div_ceil(64), 1, 1);
+        pass.dispatch_workgroups(probe.invocations.div_ceil(64), 1, 1);
     }
     gpu.queue.submit([encoder.finish()]);
     gpu.wait()?;
-    read_back(gpu, &out)
+    read_back(gpu, &io)
 }
 
 /// The kernel's `sample_offset` for every (pixel, sample) with pixel < pixels.
@@ -89,10 +92,15 @@ pub fn sample_offsets(gpu: &Gpu, render: &RenderSettings, pixels: u32) -> Result
         sample_end: n,
         ..Params::zeroed()
     };
-    Ok(run(gpu, "probe_samples", render.sampler, params, None, n)?
-        .iter()
-        .map(|v| [v[0], v[1]])
-        .collect())
+    let probe = Probe {
+        entry: "probe_samples",
+        sampler: render.sampler,
+        params,
+        bindings: Vec::new(),
+        io: vec![[0.0; 4]; n as usize],
+        invocations: n,
+    };
+    Ok(run(gpu, probe)?.iter().map(|v| [v[0], v[1]]).collect())
 }
 
 /// The kernel's `offset_ray_origin` for each (point, normal).
@@ -105,15 +113,52 @@ pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]
         sample_end: cases.len() as u32,
         ..Params::zeroed()
     };
-    Ok(run(
-        gpu,
-        "probe_offsets",
-        SamplerKind::Uniform,
+    let probe = Probe {
+        entry: "probe_offsets",
+        sampler: SamplerKind::Uniform,
         params,
-        Some(&geometry),
-        cases.len() as u32,
-    )?
-    .iter()
-    .map(|v| [v[0], v[1], v[2]])
-    .collect())
+        bindings: vec![(2, bytemuck::cast_slice(&geometry))],
+        io: vec![[0.0; 4]; cases.len()],
+        invocations: cases.len() as u32,
+    };
+    Ok(run(gpu, probe)?
+        .iter()
+        .map(|v| [v[0], v[1], v[2]])
+        .collect())
+}
+
+/// The kernel's `closest_hit` for each ray (origin, direction) of the scene packed as for a
+/// render, whose world is moved by −camera position: origins are given in that frame. The hit's
+/// t, or None for a ray that escapes.
+pub fn closest_hits(
+    gpu: &Gpu,
+    scene: &Scene,
+    rays: &[([f32; 3], [f32; 3])],
+) -> Result<Vec<Option<f32>>> {
+    let packed = pack(scene);
+    let params = Params {
+        sample_end: rays.len() as u32,
+        ..packed.params
+    };
+    let io = rays
+        .iter()
+        .flat_map(|(o, d)| [[o[0], o[1], o[2], 0.0], [d[0], d[1], d[2], 0.0]])
+        .collect();
+    let probe = Probe {
+        entry: "probe_hits",
+        sampler: SamplerKind::Uniform,
+        params,
+        bindings: vec![
+            (1, bytemuck::cast_slice(&packed.instances)),
+            (2, bytemuck::cast_slice(&packed.geometry)),
+            (3, bytemuck::cast_slice(&packed.meshes)),
+            (4, bytemuck::cast_slice(&packed.triangles)),
+        ],
+        io,
+        invocations: rays.len() as u32,
+    };
+    Ok(run(gpu, probe)?
+        .chunks_exact(2)
+        .map(|v| (v[0][1] != 0.0).then_some(v[0][0]))
+        .collect())
 }

@@ -12,6 +12,8 @@ pub struct Features {
     pub transmission: bool,
     pub highlight: bool,
     pub lights: usize,
+    /// Lights are tested for occlusion (`[render] shadows`).
+    pub shadows: bool,
     /// The deepest secondary ray that can contribute: 0 when nothing reflects or transmits.
     pub depth: u32,
 }
@@ -26,6 +28,7 @@ impl Features {
             transmission: false,
             highlight: false,
             lights: scene.lights.len(),
+            shadows: scene.render.shadows && !scene.lights.is_empty(),
             depth: 0,
         };
         for inst in &scene.instances {
@@ -59,6 +62,7 @@ impl fmt::Display for Features {
         for (on, name) in [
             (self.smooth_normals, "smooth normals"),
             (self.highlight, "highlights"),
+            (self.shadows, "shadows"),
             (self.reflection, "reflection"),
             (self.transmission, "refraction"),
             // A transmissive surface between a point and a light lets light through.

@@ -3,7 +3,7 @@
 use super::raw::*;
 use super::transform::{self, Transform};
 use super::{
-    check_settings, mesh, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh,
+    check_settings, mesh, procedural, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh,
     RenderSettings, SamplerKind, Scene, SceneError, Shape, MAX_DEPTH, MAX_IMAGE_SIDE, MAX_SAMPLES,
 };
 use glam::DVec3;
@@ -189,6 +189,7 @@ impl Loader<'_> {
             seed: self.int_in(&r.seed, "seed", 0, u32::MAX as i64, d.seed)?,
             background: self.color(&r.background, "background", d.background)?,
             ambient_light: self.color(&r.ambient_light, "ambient_light", d.ambient_light)?,
+            shadows: r.shadows.as_ref().map_or(d.shadows, |s| *s.get_ref()),
         };
         if let Err(message) = check_settings(&settings) {
             // Ranges were checked above: what is left is a sample count that is not a square.
@@ -318,6 +319,30 @@ impl Loader<'_> {
 
     fn mesh(&mut self, name: &S<String>, m: &S<RawMesh>) -> R<Mesh> {
         let raw = m.get_ref();
+        if let Some(smooth) = &raw.smooth {
+            if raw.icosphere.is_none() {
+                return self.err(smooth.span(), "`smooth` belongs to `icosphere`");
+            }
+        }
+        if raw.icosphere.is_some() {
+            let others = [
+                raw.file.as_ref().map(|v| v.span()),
+                raw.positions.as_ref().map(|v| v.span()),
+                raw.triangles.as_ref().map(|v| v.span()),
+                raw.normals.as_ref().map(|v| v.span()),
+            ];
+            if let Some(span) = others.into_iter().flatten().next() {
+                return self.err(
+                    span,
+                    "a mesh is either `icosphere`, `file` or `positions` and `triangles`",
+                );
+            }
+            let max = procedural::MAX_ICOSPHERE_SUBDIVISIONS as i64;
+            let n = self.int_in(&raw.icosphere, "icosphere subdivisions", 0, max, 0)?;
+            let smooth = raw.smooth.as_ref().is_some_and(|v| *v.get_ref());
+            let data = procedural::icosphere(n, smooth);
+            return self.finish_mesh(name, data.positions, data.normals, data.triangles);
+        }
         let (positions, normals, triangles) = match (&raw.file, &raw.positions, &raw.triangles) {
             (Some(file), None, None) => {
                 if let Some(n) = &raw.normals {
@@ -386,6 +411,16 @@ impl Loader<'_> {
                 )
             }
         };
+        self.finish_mesh(name, positions, normals, triangles)
+    }
+
+    fn finish_mesh(
+        &mut self,
+        name: &S<String>,
+        positions: Vec<DVec3>,
+        normals: Option<Vec<DVec3>>,
+        triangles: Vec<[u32; 3]>,
+    ) -> R<Mesh> {
         let (mesh, dropped) = mesh::build(name.get_ref(), positions, normals, triangles);
         if dropped > 0 {
             self.warnings.push(format!(

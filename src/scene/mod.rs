@@ -6,6 +6,7 @@ mod error;
 mod features;
 mod load;
 mod mesh;
+pub mod procedural;
 mod raw;
 mod transform;
 
@@ -42,6 +43,8 @@ pub struct RenderSettings {
     pub seed: u32,
     pub background: DVec3,
     pub ambient_light: DVec3,
+    /// Whether lights are tested for occlusion; off, every light reaches every surface facing it.
+    pub shadows: bool,
 }
 
 impl Default for RenderSettings {
@@ -55,6 +58,7 @@ impl Default for RenderSettings {
             seed: 0,
             background: DVec3::ZERO,
             ambient_light: DVec3::ZERO,
+            shadows: true,
         }
     }
 }

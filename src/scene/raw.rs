@@ -35,6 +35,7 @@ pub struct RawRender {
     pub seed: Option<S<i64>>,
     pub background: Option<S<Vec3>>,
     pub ambient_light: Option<S<Vec3>>,
+    pub shadows: Option<S<bool>>,
 }
 
 #[derive(Deserialize)]
@@ -77,6 +78,8 @@ pub struct RawMesh {
     pub positions: Option<S<Vec<S<Vec3>>>>,
     pub triangles: Option<S<Vec<S<[i64; 3]>>>>,
     pub normals: Option<S<Vec<S<Vec3>>>>,
+    pub icosphere: Option<S<i64>>,
+    pub smooth: Option<S<bool>>,
 }
 
 /// One flat table for every object type: `load` rejects the keys that do not belong to its type.

@@ -1,0 +1,107 @@
+//! Meshes made from a formula instead of a file: a subdivided icosphere, for scenes that need
+//! many triangles at a fixed screen coverage (the scaling and robustness suites).
+
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// The deepest subdivision accepted: 20·4⁸ = 1,310,720 triangles.
+pub const MAX_ICOSPHERE_SUBDIVISIONS: u32 = 8;
+
+/// A unit sphere about the origin: an icosahedron whose faces are split in four `subdivisions`
+/// times, new vertices pushed onto the sphere. 20·4^subdivisions triangles, wound outwards;
+/// with `smooth`, each vertex's normal is its position.
+pub fn icosphere(subdivisions: u32, smooth: bool) -> super::mesh::ObjData {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut positions: Vec<DVec3> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|&p| DVec3::from_array(p).normalize())
+    .collect();
+    let mut triangles: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdivisions {
+        // Each edge's midpoint is made once, so that neighbouring faces share it exactly.
+        let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<DVec3>| {
+            *midpoints.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let m = ((positions[a as usize] + positions[b as usize]) * 0.5).normalize();
+                positions.push(m);
+                positions.len() as u32 - 1
+            })
+        };
+        let mut next = Vec::with_capacity(triangles.len() * 4);
+        for [a, b, c] in triangles {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        triangles = next;
+    }
+    super::mesh::ObjData {
+        normals: smooth.then(|| positions.clone()),
+        positions,
+        triangles,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_icosphere_is_closed_outward_and_on_the_unit_sphere() {
+        for s in 0..4 {
+            let m = icosphere(s, false);
+            assert_eq!(m.triangles.len(), 20 * 4usize.pow(s));
+            // Euler: V − E + F = 2 for a closed genus-0 surface, E = 3F/2.
+            let f = m.triangles.len() as i64;
+            assert_eq!(m.positions.len() as i64 - 3 * f / 2 + f, 2);
+            // Every edge is used once in each direction: closed and consistently wound.
+            let mut edges = std::collections::HashSet::new();
+            for t in &m.triangles {
+                for k in 0..3 {
+                    assert!(edges.insert((t[k], t[(k + 1) % 3])), "edge used twice");
+                }
+            }
+            assert!(edges.iter().all(|&(a, b)| edges.contains(&(b, a))));
+            for t in &m.triangles {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                assert!((b - a).cross(c - a).dot(a + b + c) > 0.0, "wound inwards");
+            }
+            assert!(m.positions.iter().all(|p| (p.length() - 1.0).abs() < 1e-15));
+        }
+    }
+}
