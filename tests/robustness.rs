@@ -26,19 +26,21 @@ fn moved(scene: &Scene, s: f64, t: DVec3) -> Scene {
     out
 }
 
+/// Scale s and translation t of the showcase.
+const CASES: [(f64, DVec3); 6] = [
+    (1e-4, DVec3::ZERO),
+    (1e-2, DVec3::ZERO),
+    (1e2, DVec3::ZERO),
+    (1e4, DVec3::ZERO),
+    (1.0, DVec3::splat(1e3)),
+    (1.0, DVec3::splat(1e5)),
+];
+
 #[test]
 fn the_cpu_path_is_invariant_under_scale_and_translation() {
     let original = common::load_small(&common::repo().join("scenes/showcase.toml"), 120);
     let reference = common::cpu(&original);
-    let cases = [
-        (1e-4, DVec3::ZERO),
-        (1e-2, DVec3::ZERO),
-        (1e2, DVec3::ZERO),
-        (1e4, DVec3::ZERO),
-        (1.0, DVec3::splat(1e3)),
-        (1.0, DVec3::splat(1e5)),
-    ];
-    for (s, t) in cases {
+    for (s, t) in CASES {
         let c = compare(&reference, &common::cpu(&moved(&original, s, t)));
         eprintln!("cpu scale {s:e} translate {:e}: {c}", t.x);
         assert!(c.share_within() >= 0.995, "scale {s:e}, translate {t}: {c}");
@@ -46,27 +48,17 @@ fn the_cpu_path_is_invariant_under_scale_and_translation() {
     }
 }
 
-/// The GPU works camera-relative in f32, so translation costs nothing; small scales do not hold,
-/// because near the origin the ray offset is an absolute 1/65536 (Wächter & Binder's f32
-/// constant), large against a scene 1e-2 across. Reported for every case, checked where it holds.
+/// The same cases on the GPU. It works in f32 in a view frame (camera at the origin, the scene
+/// scaled by a power of two to a size near 1), so neither translation nor scale costs precision.
 #[test]
-fn the_gpu_path_holds_at_moderate_scales_and_reports_the_rest() {
+fn the_gpu_path_is_invariant_under_scale_and_translation() {
     let original = common::load_small(&common::repo().join("scenes/showcase.toml"), 120);
     let reference = common::cpu(&original);
-    for (s, t, must_hold) in [
-        (1e-4, DVec3::ZERO, false),
-        (1e-2, DVec3::ZERO, false),
-        (1e2, DVec3::ZERO, true),
-        (1e4, DVec3::ZERO, true),
-        (1.0, DVec3::splat(1e3), true),
-        (1.0, DVec3::splat(1e5), true),
-    ] {
+    for (s, t) in CASES {
         let c = compare(&reference, &common::gpu(&moved(&original, s, t)));
         eprintln!("gpu scale {s:e} translate {:e}: {c}", t.x);
         assert_eq!(c.non_finite_test, 0, "scale {s:e}, translate {t}");
-        if must_hold {
-            assert!(c.share_within() >= 0.995, "scale {s:e}, translate {t}: {c}");
-        }
+        assert!(c.share_within() >= 0.995, "scale {s:e}, translate {t}: {c}");
     }
 }
 

@@ -13,8 +13,9 @@ fn every_shipped_scene_renders_small_with_finite_pixels() {
             .iter()
             .filter(|p| p.iter().any(|&c| c > 0.01))
             .count();
+        // The stress scenes show one object on black: a twentieth lit still proves it is in view.
         assert!(
-            lit > film.pixels.len() / 4,
+            lit > film.pixels.len() / 20,
             "{} is mostly black",
             path.display()
         );

@@ -31,10 +31,14 @@ fn rows(m: &DAffine3) -> [[f32; 4]; 3] {
     [r(0), r(1), r(2)]
 }
 
-/// The GPU works in f32 relative to the camera: the host moves the world by −camera in f64
-/// first, so that a scene far from the origin keeps its precision where it is seen.
+/// The GPU works in f32 in a view frame: the host moves the world by −camera and scales it by a
+/// power of two to a size near 1, in f64. A scene far from the origin then keeps its precision
+/// where it is seen, and a tiny or huge one meets the ray offset's f32 constants at the scale
+/// they were made for. The image does not change: a power-of-two scale is exact, directions and
+/// ratios are unchanged, and inverse-square emission is scaled with the squared distances.
 pub fn pack(scene: &Scene) -> PackedScene {
-    let eye = scene.camera.position;
+    let view = view_transform(scene);
+    let scale = view.matrix3.x_axis.x;
     let mut geometry: Vec<[f32; 4]> = Vec::new();
     let mut meshes = Vec::new();
     let mut triangles = Vec::new();
@@ -90,7 +94,7 @@ pub fn pack(scene: &Scene) -> PackedScene {
             };
             instance(
                 &inst.transform,
-                eye,
+                &view,
                 inst.shape.kind() as u32,
                 shape,
                 inst.material,
@@ -119,9 +123,12 @@ pub fn pack(scene: &Scene) -> PackedScene {
         .lights
         .iter()
         .map(|l| layout::Light {
-            position: v3(l.position - eye),
+            position: v3(view.transform_point3(l.position)),
             falloff: matches!(l.falloff, Falloff::InverseSquare) as u32,
-            emission: v3(l.emission),
+            emission: v3(match l.falloff {
+                Falloff::None => l.emission,
+                Falloff::InverseSquare => l.emission * scale * scale,
+            }),
             pad: 0,
         })
         .collect();
@@ -176,12 +183,33 @@ fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {
     geometry.len() as u32 - 2
 }
 
-fn instance(t: &Transform, eye: DVec3, kind: u32, shape: u32, material: u32) -> layout::Instance {
-    let to_eye = DAffine3::from_translation(-eye);
-    let from_eye = DAffine3::from_translation(eye);
+/// World to view: translate by −camera, then scale by the power of two that brings the bounded
+/// objects' extent (or, with none, the distance to `look_at`) nearest to 1.
+pub fn view_transform(scene: &Scene) -> DAffine3 {
+    let eye = scene.camera.position;
+    let extent = match scene.finite_bounds() {
+        Some(b) => (b.max - b.min).max_element(),
+        None => 0.0,
+    };
+    let extent = if extent > 0.0 && extent.is_finite() {
+        extent
+    } else {
+        (scene.camera.look_at - eye).length()
+    };
+    let scale = (-extent.log2().round()).exp2();
+    DAffine3::from_scale(DVec3::splat(scale)) * DAffine3::from_translation(-eye)
+}
+
+fn instance(
+    t: &Transform,
+    view: &DAffine3,
+    kind: u32,
+    shape: u32,
+    material: u32,
+) -> layout::Instance {
     layout::Instance {
-        object_to_world: rows(&(to_eye * t.object_to_world)),
-        world_to_object: rows(&(t.world_to_object * from_eye)),
+        object_to_world: rows(&(*view * t.object_to_world)),
+        world_to_object: rows(&(t.world_to_object * view.inverse())),
         kind,
         shape,
         material,
@@ -239,5 +267,23 @@ fn params(scene: &Scene) -> layout::Params {
         counter_slot: 0,
         blocks_x: 0,
         kind_start: [0; 4],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_view_frame_centres_the_camera_and_scales_by_a_power_of_two() {
+        let text = "[camera]\nposition = [1.0e5, 0.0, 3.0e-3]\nlook_at = [1.0e5, 0.0, 0.0]\n\
+                    [[objects]]\ntype = \"sphere\"\ncenter = [1.0e5, 0.0, 0.0]\nradius = 1.0e-3\n";
+        let scene =
+            crate::scene::load_str(text, std::path::Path::new("t.toml"), std::path::Path::new("."))
+                .unwrap();
+        let view = view_transform(&scene);
+        assert_eq!(view.transform_point3(scene.camera.position), DVec3::ZERO);
+        // Extent 2e-3: scaled by 2^9 to 1.024.
+        assert_eq!(view.matrix3.x_axis.x, 512.0);
     }
 }

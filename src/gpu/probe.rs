@@ -3,7 +3,7 @@
 use super::device::Gpu;
 use super::kernel;
 use super::layout::Params;
-use super::pack::pack;
+use super::pack::{pack, view_transform};
 use super::render::{pipeline, read_back};
 use crate::scene::{RenderSettings, SamplerKind, Scene};
 use anyhow::Result;
@@ -127,22 +127,31 @@ pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]
         .collect())
 }
 
-/// The kernel's `closest_hit` for each ray (origin, direction) of the scene packed as for a
-/// render, whose world is moved by −camera position: origins are given in that frame. The hit's
-/// t, or None for a ray that escapes.
+/// The kernel's `closest_hit` for each world-space ray (origin, direction) of the scene packed
+/// as for a render. Rays are moved to the view frame in f32 (exactly, when the camera is at the
+/// origin: the view scale is a power of two). The hit's t along the given direction, or None.
 pub fn closest_hits(
     gpu: &Gpu,
     scene: &Scene,
     rays: &[([f32; 3], [f32; 3])],
 ) -> Result<Vec<Option<f32>>> {
     let packed = pack(scene);
+    let view = view_transform(scene);
+    let (eye, scale) = (
+        scene.camera.position.as_vec3(),
+        view.matrix3.x_axis.x as f32,
+    );
     let params = Params {
         sample_end: rays.len() as u32,
         ..packed.params
     };
     let io = rays
         .iter()
-        .flat_map(|(o, d)| [[o[0], o[1], o[2], 0.0], [d[0], d[1], d[2], 0.0]])
+        .flat_map(|(o, d)| {
+            let o = (glam::Vec3::from_array(*o) - eye) * scale;
+            let d = glam::Vec3::from_array(*d) * scale;
+            [o.extend(0.0).to_array(), d.extend(0.0).to_array()]
+        })
         .collect();
     let probe = Probe {
         entry: "probe_hits",

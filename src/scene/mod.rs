@@ -2,6 +2,7 @@
 //!
 //! Everything here has passed validation (see `load`), so the renderers never check input.
 
+mod bounds;
 mod error;
 mod features;
 mod load;

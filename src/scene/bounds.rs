@@ -1,0 +1,83 @@
+//! Axis-aligned bounds of shapes and instances (planes are unbounded).
+
+use super::{Aabb, Instance, Scene, Shape};
+use glam::DVec3;
+
+impl Aabb {
+    pub fn union(&self, other: &Aabb) -> Aabb {
+        Aabb {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+        }
+    }
+
+    pub fn corners(&self) -> [DVec3; 8] {
+        std::array::from_fn(|i| {
+            DVec3::new(
+                if i & 1 == 0 { self.min.x } else { self.max.x },
+                if i & 2 == 0 { self.min.y } else { self.max.y },
+                if i & 4 == 0 { self.min.z } else { self.max.z },
+            )
+        })
+    }
+}
+
+impl Scene {
+    /// The bounds of a shape in its object space; None for a plane.
+    pub fn object_bounds(&self, shape: &Shape) -> Option<Aabb> {
+        match *shape {
+            Shape::Sphere { center, radius } => Some(Aabb {
+                min: center - radius,
+                max: center + radius,
+            }),
+            Shape::Box { min, max } => Some(Aabb { min, max }),
+            Shape::Plane { .. } => None,
+            Shape::Mesh { mesh } => {
+                let root = &self.meshes[mesh as usize].bvh[0];
+                Some(Aabb {
+                    min: root.min,
+                    max: root.max,
+                })
+            }
+        }
+    }
+
+    /// An instance's world bounds: its object bounds' corners, transformed.
+    pub fn world_bounds(&self, inst: &Instance) -> Option<Aabb> {
+        let b = self.object_bounds(&inst.shape)?;
+        let m = &inst.transform.object_to_world;
+        Some(Aabb::of_points(b.corners().map(|c| m.transform_point3(c))))
+    }
+
+    /// The bounds of every bounded instance; None when there is none.
+    pub fn finite_bounds(&self) -> Option<Aabb> {
+        self.instances
+            .iter()
+            .filter_map(|i| self.world_bounds(i))
+            .reduce(|a, b| a.union(&b))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::load_str;
+    use glam::DVec3;
+    use std::path::Path;
+
+    #[test]
+    fn world_bounds_hold_the_transformed_shape() {
+        let s = load_str(
+            "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [1.0, 0.0, 0.0]\nradius = 0.5\n\
+             transform = [ { scale = 2.0 }, { translate = [0.0, 3.0, 0.0] } ]\n\
+             [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\n",
+            Path::new("t.toml"),
+            Path::new("."),
+        )
+        .unwrap();
+        let b = s.finite_bounds().unwrap();
+        assert_eq!(b.min, DVec3::new(1.0, 2.0, -1.0));
+        assert_eq!(b.max, DVec3::new(3.0, 4.0, 1.0));
+        assert!(s.world_bounds(&s.instances[1]).is_none());
+    }
+}
