@@ -391,6 +391,9 @@ struct Surface {
     point: vec3<f32>,
     geometric_normal: vec3<f32>,
     shading_normal: vec3<f32>,
+    // Moved off the surface to the side the geometric normal points to, and to the other side.
+    above: vec3<f32>,
+    below: vec3<f32>,
 }
 
 fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
@@ -401,6 +404,9 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     let shape = instances[i].shape;
     var ng: vec3<f32>;
     var ns: vec3<f32>;
+    // The frame the point's error follows: (anchor, power-of-two size).
+    var anchor = vec3<f32>(0.0);
+    var size = 1.0;
     // The point is rebuilt from the surface itself: o + t·d errs relative to the ray origin.
     if HAS_MESHES && kind == KIND_MESH {
         let mesh = meshes[shape];
@@ -416,6 +422,9 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
             ns = b0 * geometry[tri.x + off].xyz + hit.b1 * geometry[tri.y + off].xyz + hit.b2 * geometry[tri.z + off].xyz;
         }
         p = b0 * v0 + hit.b1 * v1 + hit.b2 * v2;
+        let root = load_node(mesh, 0u);
+        let extent = root.max - root.min;
+        size = power_of_two_near(max(extent.x, max(extent.y, extent.z)));
     } else {
         let g0 = geometry[shape];
         let g1 = geometry[shape + 1u];
@@ -427,16 +436,22 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
             if len > 0.0 {
                 p = g0.xyz + r * (g0.w / len);
             }
+            anchor = g0.xyz;
+            size = power_of_two_near(g0.w);
         } else if HAS_BOXES && kind == KIND_BOX {
             let n = box_normal(p, g0.xyz, g1.xyz);
             let on_face = abs(n) > vec3<f32>(0.0);
             p = select(p, select(g0.xyz, g1.xyz, n > vec3<f32>(0.0)), on_face);
             ng = n;
             ns = n;
+            let extent = g1.xyz - g0.xyz;
+            size = power_of_two_near(max(extent.x, max(extent.y, extent.z)));
         } else if HAS_PLANES {
             p = p - dot(p - g0.xyz, g1.xyz) * g1.xyz;
             ng = g1.xyz;
             ns = g1.xyz;
+            anchor = g0.xyz;
+            size = power_of_two_near(length(p - g0.xyz));
         }
     }
     let geometric_normal = safe_normalize(normal_to_world(i, ng));
@@ -444,7 +459,25 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     if all(shading_normal == vec3<f32>(0.0)) {
         shading_normal = geometric_normal;
     }
-    return Surface(transform_point(instances[i].object_to_world, p), geometric_normal, shading_normal);
+    // The world step, preceded by the shape frame's where that one is larger (as on the CPU).
+    let to_world = instances[i].object_to_world;
+    let point = transform_point(to_world, p);
+    let n = safe_normalize(ng);
+    let above = spawn_point(point, geometric_normal, transform_point(to_world, offset_in_frame(p, n, anchor, size)));
+    let below = spawn_point(point, -geometric_normal, transform_point(to_world, offset_in_frame(p, -n, anchor, size)));
+    return Surface(point, geometric_normal, shading_normal, above, below);
+}
+
+// `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)
+// when that moved it farther.
+fn spawn_point(point: vec3<f32>, n: vec3<f32>, shape: vec3<f32>) -> vec3<f32> {
+    let world = offset_ray_origin(point, n);
+    let ds = shape - point;
+    let dw = world - point;
+    if dot(ds, ds) > dot(dw, dw) {
+        return offset_ray_origin(shape, n);
+    }
+    return world;
 }
 
 // Through the inverse transpose: the transpose of world_to_object's linear part.

@@ -25,6 +25,10 @@ struct Params {
     blocks_x: u32,
     // First instance of each kind (sphere, box, plane, mesh); instances are sorted by kind.
     kind_start: vec4<u32>,
+    min_weight: f32,
+    pad1: u32,
+    pad2: u32,
+    pad3: u32,
 }
 
 // Affine maps as three rows of (linear part | translation).

@@ -10,3 +10,12 @@ fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let p_i = bitcast<vec3<f32>>(bitcast<vec3<i32>>(p) + select(of_i, -of_i, p < vec3<f32>(0.0)));
     return select(p_i, p + FLOAT_SCALE * n, abs(p) < vec3<f32>(ORIGIN));
 }
+
+fn offset_in_frame(p: vec3<f32>, n: vec3<f32>, anchor: vec3<f32>, scale: f32) -> vec3<f32> {
+    return anchor + scale * offset_ray_origin((p - anchor) / scale, n);
+}
+
+fn power_of_two_near(x: f32) -> f32 {
+    // max() keeps log2 finite: WGSL assumes finite math.
+    return select(1.0, exp2(round(log2(max(x, 1e-30)))), x > 0.0);
+}

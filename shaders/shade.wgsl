@@ -5,8 +5,8 @@ fn face_forward(n: vec3<f32>, d: vec3<f32>) -> vec3<f32> {
     return select(n, -n, dot(n, d) > 0.0);
 }
 
-fn side_of(n: vec3<f32>, dir: vec3<f32>) -> vec3<f32> {
-    return select(-n, n, dot(n, dir) >= 0.0);
+fn spawn_origin(surface: Surface, dir: vec3<f32>) -> vec3<f32> {
+    return select(surface.below, surface.above, dot(surface.geometric_normal, dir) >= 0.0);
 }
 
 fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
@@ -32,7 +32,7 @@ fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
         }
         var s = 1.0;
         if HAS_SHADOWS && params.shadows != 0u {
-            let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
+            let origin = spawn_origin(surface, l);
             shadow_rays += 1u;
             s = shadow_transmittance(origin, light.position);
         }

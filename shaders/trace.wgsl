@@ -40,25 +40,29 @@ fn trace_ray(primary: Ray) -> vec3<f32> {
             let eta = select(m.ior, 1.0 / m.ior, entering);
             let t = refract_dir(d, n, eta);
             if t.ok {
-                push_secondary(surface.point, surface.geometric_normal, t.dir, task.weight * m.transmission, task.depth);
+                push_secondary(surface, t.dir, task.weight * m.transmission, task.depth);
             } else {
                 reflected += m.transmission;
             }
         }
         if reflected > 0.0 {
             let r = reflect_dir(d, n);
-            push_secondary(surface.point, surface.geometric_normal, r, task.weight * reflected, task.depth);
+            push_secondary(surface, r, task.weight * reflected, task.depth);
         }
     }
     return color;
 }
 
-fn push_secondary(p: vec3<f32>, ng: vec3<f32>, dir: vec3<f32>, weight: f32, depth: u32) {
+// Queues a secondary ray, unless its weight is below min_weight (ray-tree pruning).
+fn push_secondary(surface: Surface, dir: vec3<f32>, weight: f32, depth: u32) {
+    if weight < params.min_weight {
+        return;
+    }
     // Never taken: the host sizes the stack from max_depth. It keeps an index bug from writing out of bounds.
     if stack_len >= STACK_SIZE {
         return;
     }
     secondary_rays += 1u;
-    stack[stack_len] = RayTask(Ray(offset_ray_origin(p, side_of(ng, dir)), dir), weight, depth + 1u);
+    stack[stack_len] = RayTask(Ray(spawn_origin(surface, dir), dir), weight, depth + 1u);
     stack_len += 1u;
 }

@@ -1,7 +1,7 @@
 //! Image comparison for tests and tools: how many pixels agree after sRGB encoding, the largest
 //! difference, the mean FLIP error, and where the differences are.
 
-use crate::film::{srgb8, Film};
+use crate::film::{linear_to_srgb, srgb8, Film};
 use std::fmt;
 
 /// A pixel whose 8-bit sRGB codes differ by more than one step.
@@ -148,6 +148,37 @@ impl fmt::Display for Comparison {
     }
 }
 
+/// Isolated outliers ("speckles"), as self-intersection or a leaking ray makes them: pixels whose
+/// eight neighbours agree with each other (sRGB values within 0.05) while the pixel is more than
+/// 0.2 away from their mean in some channel. Edges and textures are not smooth patches, so they
+/// do not count. Their (x, y) positions.
+pub fn speckles(film: &Film) -> Vec<(u32, u32)> {
+    let (w, h) = (film.width as i64, film.height as i64);
+    let srgb = |x: i64, y: i64| film.get(x as u32, y as u32).map(linear_to_srgb);
+    let mut found = Vec::new();
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let p = srgb(x, y);
+            let isolated = (0..3).any(|c| {
+                let around: Vec<f32> = (-1..=1)
+                    .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
+                    .filter(|&d| d != (0, 0))
+                    .map(|(dx, dy)| srgb(x + dx, y + dy)[c])
+                    .collect();
+                let (lo, hi) = around
+                    .iter()
+                    .fold((f32::MAX, f32::MIN), |(l, u), &v| (l.min(v), u.max(v)));
+                let mean = around.iter().sum::<f32>() / 8.0;
+                hi - lo <= 0.05 && (p[c] - mean).abs() > 0.2
+            });
+            if isolated {
+                found.push((x as u32, y as u32));
+            }
+        }
+    }
+    found
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,5 +255,21 @@ mod tests {
         let c = compare(&a, &b);
         assert_eq!(c.non_finite_test, 1);
         assert!(c.check(Tolerance::CROSS_PRECISION).is_err());
+    }
+
+    #[test]
+    fn a_lone_outlier_is_a_speckle_and_an_edge_is_not() {
+        let mut f = gradient(32, 32);
+        assert!(speckles(&f).is_empty());
+        // A hard vertical edge.
+        for (i, p) in f.pixels.iter_mut().enumerate() {
+            if i % 32 >= 16 {
+                *p = [1.0; 3];
+            }
+        }
+        assert!(speckles(&f).is_empty());
+        f.pixels[10 * 32 + 20] = [0.0; 3];
+        f.pixels[20 * 32 + 25] = [0.0, 1.0, 0.0];
+        assert_eq!(speckles(&f), vec![(20, 10), (25, 20)]);
     }
 }

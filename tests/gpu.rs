@@ -23,6 +23,10 @@ fn an_adapter_is_found() {
 #[test]
 fn every_shipped_scene_matches_the_cpu_reference() {
     for path in shipped_scenes() {
+        let stem = path.file_stem().unwrap().to_string_lossy();
+        if common::HARD.iter().any(|(name, _)| *name == stem) {
+            continue; // checked with 4 samples and its own tolerance in tests/robustness.rs
+        }
         let scene = load_small(&path, 160);
         let (reference, test) = (cpu(&scene), gpu(&scene));
         let c = compare(&reference, &test);

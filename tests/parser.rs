@@ -338,7 +338,10 @@ fn energy_adding_materials_are_warned_about() {
         1,
     ))
     .unwrap();
-    assert!(s.warnings[0].contains("adds energy"), "{:?}", s.warnings);
+    assert_eq!(
+        s.warnings,
+        vec!["material \"m\": reflection + transmission = 1.3 > 1 adds energy".to_string()]
+    );
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 mod common;
 use glam::{DAffine3, DVec3};
-use traco::compare::compare;
+use traco::compare::{compare, speckles, Tolerance};
 use traco::film::Film;
 use traco::scene::{Falloff, Scene, Transform};
 
@@ -119,4 +119,81 @@ fn the_acne_count_sees_a_real_shadow() {
     scene.instances.push(blocker);
     let reference = common::cpu(&unshadowed(&scene));
     assert!(darker_pixels(&reference, &common::cpu(&scene)) > 100);
+}
+
+fn bits(film: &Film) -> Vec<[u32; 3]> {
+    film.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
+}
+
+/// Every hard configuration renders with no non-finite pixel and no speckle, to the same bits on
+/// every run (and whatever the CPU thread count), and the two paths agree. 4 stratified samples
+/// per pixel, so that a lone sample on a silhouette's corner does not look like a speckle.
+#[test]
+fn hard_configurations_are_finite_speckle_free_repeatable_and_agree() {
+    let mut failures = Vec::new();
+    for (name, tolerance) in common::HARD {
+        let path = common::repo().join(format!("scenes/stress/{name}.toml"));
+        let mut scene = common::load_small(&path, 160);
+        scene.render.samples = 4;
+        scene.render.sampler = traco::scene::SamplerKind::Stratified;
+        let cpu = common::cpu_threads(&scene, Some(2));
+        assert_eq!(
+            bits(&cpu),
+            bits(&common::cpu_threads(&scene, Some(1))),
+            "{name}: cpu runs differ"
+        );
+        let gpu = common::gpu(&scene);
+        assert_eq!(
+            bits(&gpu),
+            bits(&common::gpu(&scene)),
+            "{name}: gpu runs differ"
+        );
+        let c = compare(&cpu, &gpu);
+        let (sc, sg) = (speckles(&cpu), speckles(&gpu));
+        eprintln!("hard {name}: speckles cpu {sc:?} gpu {sg:?}; {c}");
+        assert_eq!(cpu.non_finite_count() + gpu.non_finite_count(), 0, "{name}");
+        if !(sc.is_empty() && sg.is_empty()) {
+            failures.push(format!("{name}: speckles cpu {sc:?} gpu {sg:?}"));
+        }
+        if let Err(e) = c.check(tolerance) {
+            failures.push(format!("{name}: {e}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// max_depth over its whole range, with pruning (the default) and without it where the ray tree
+/// stays small: finite, the same on both paths, and converged (depth 63 looks like depth 64).
+#[test]
+fn every_max_depth_from_0_to_64_renders_alike_on_both_paths() {
+    let path = common::repo().join("scenes/stress/mirrors.toml");
+    let base = common::load_small(&path, 160);
+    let mut previous: Option<Film> = None;
+    for depth in [0, 1, 2, 3, 5, 8, 12, 16, 24, 32, 48, 63, 64] {
+        for min_weight in [base.render.min_weight, 0.0] {
+            if min_weight == 0.0 && depth > 8 {
+                continue; // unpruned, the tree doubles with every level
+            }
+            let mut scene = base.clone();
+            scene.render.max_depth = depth;
+            scene.render.min_weight = min_weight;
+            let cpu = common::cpu(&scene);
+            let c = compare(&cpu, &common::gpu(&scene));
+            eprintln!("depth {depth}, min_weight {min_weight}: {c}");
+            assert_eq!(
+                cpu.non_finite_count() + c.non_finite_test,
+                0,
+                "depth {depth}"
+            );
+            c.check(Tolerance::CROSS_PRECISION)
+                .unwrap_or_else(|e| panic!("depth {depth}, min_weight {min_weight}: {e}"));
+            if min_weight > 0.0 {
+                if depth == 64 {
+                    let tail = compare(previous.as_ref().unwrap(), &cpu);
+                    assert_eq!(tail.share_within(), 1.0, "depth 63 to 64: {tail}");
+                }
+                previous = Some(cpu);
+            }
+        }
+    }
 }

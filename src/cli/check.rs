@@ -29,13 +29,15 @@ pub fn summary(scene: &scene::Scene) -> String {
     [
         format!("{}: ok", scene.source.display()),
         format!(
-            "  image      {}x{}, {} samples ({}), max depth {}, seed {}",
+            "  image      {}x{}, {} samples ({}), max depth {}, min weight {}, seed {}{}",
             r.width,
             r.height,
             r.samples,
             r.sampler.name(),
             r.max_depth,
-            r.seed
+            r.min_weight,
+            r.seed,
+            if r.shadows { "" } else { ", no shadows" }
         ),
         format!(
             "  objects    {} instances: {}",

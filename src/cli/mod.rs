@@ -57,6 +57,9 @@ pub struct RenderArgs {
     pub max_depth: Option<u32>,
     #[arg(long)]
     pub seed: Option<u32>,
+    /// Secondary rays lighter than this are not traced (0: trace every ray to max depth).
+    #[arg(long)]
+    pub min_weight: Option<f64>,
     /// CPU worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,

@@ -2,7 +2,6 @@
 //! `shaders/shade.wgsl`. The formula is the contract in `docs/scene-format.md`.
 
 use super::intersect::{shadow_transmittance, BvhStack, Surface};
-use super::offset::offset_ray_origin;
 use super::RayCounts;
 use crate::scene::{Falloff, Material, Scene};
 use glam::DVec3;
@@ -16,12 +15,12 @@ pub fn face_forward(n: DVec3, d: DVec3) -> DVec3 {
     }
 }
 
-/// `n` turned to the side that direction `dir` leaves the surface to: where a new ray starts.
-pub fn side_of(n: DVec3, dir: DVec3) -> DVec3 {
-    if n.dot(dir) >= 0.0 {
-        n
+/// Where a new ray along `dir` starts: off the surface, on the side `dir` leaves it to.
+pub fn spawn_origin(surface: &Surface, dir: DVec3) -> DVec3 {
+    if surface.geometric_normal.dot(dir) >= 0.0 {
+        surface.above
     } else {
-        -n
+        surface.below
     }
 }
 
@@ -54,7 +53,7 @@ pub fn shade_direct(
             continue;
         }
         let s = if scene.render.shadows {
-            let origin = offset_ray_origin(p, side_of(surface.geometric_normal, l));
+            let origin = spawn_origin(surface, l);
             counts.shadow += 1;
             shadow_transmittance(scene, origin, light.position, stack)
         } else {

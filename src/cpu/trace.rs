@@ -1,9 +1,8 @@
 //! Whitted tracing with an explicit stack of pending rays: the CPU port of `shaders/trace.wgsl`.
 //! The GPU has no recursion, so the CPU walks the ray tree the same way, in the same order.
 
-use super::intersect::{closest_hit, new_bvh_stack, surface_at, BvhStack};
-use super::offset::offset_ray_origin;
-use super::shade::{face_forward, reflect, refract, shade_direct, side_of};
+use super::intersect::{closest_hit, new_bvh_stack, surface_at, BvhStack, Surface};
+use super::shade::{face_forward, reflect, refract, shade_direct, spawn_origin};
 use super::{Ray, RayCounts};
 use crate::scene::Scene;
 use glam::DVec3;
@@ -66,9 +65,9 @@ pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut R
             let eta = if entering { 1.0 / m.ior } else { m.ior };
             match refract(d, n, eta) {
                 Some(t) => push_secondary(
+                    scene,
                     stack,
-                    &surface.point,
-                    surface.geometric_normal,
+                    &surface,
                     t,
                     task.weight * m.transmission,
                     task.depth,
@@ -81,9 +80,9 @@ pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut R
         if reflected > 0.0 {
             let r = reflect(d, n);
             push_secondary(
+                scene,
                 stack,
-                &surface.point,
-                surface.geometric_normal,
+                &surface,
                 r,
                 task.weight * reflected,
                 task.depth,
@@ -94,19 +93,23 @@ pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut R
     color
 }
 
+/// Queues a secondary ray, unless its weight is below `min_weight` (ray-tree pruning).
 fn push_secondary(
+    scene: &Scene,
     stack: &mut Vec<RayTask>,
-    p: &DVec3,
-    ng: DVec3,
+    surface: &Surface,
     dir: DVec3,
     weight: f64,
     depth: u32,
     counts: &mut RayCounts,
 ) {
+    if weight < scene.render.min_weight {
+        return;
+    }
     counts.secondary += 1;
     stack.push(RayTask {
         ray: Ray {
-            origin: offset_ray_origin(*p, side_of(ng, dir)),
+            origin: spawn_origin(surface, dir),
             dir,
         },
         weight,

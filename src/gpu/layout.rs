@@ -29,6 +29,10 @@ pub struct Params {
     pub counter_slot: u32,
     pub blocks_x: u32,
     pub kind_start: [u32; 4],
+    pub min_weight: f32,
+    pub pad1: u32,
+    pub pad2: u32,
+    pub pad3: u32,
 }
 
 #[repr(C)]
@@ -111,7 +115,11 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
             sample_end,
             counter_slot,
             blocks_x,
-            kind_start
+            kind_start,
+            min_weight,
+            pad1,
+            pad2,
+            pad3
         }),
         layout!(Instance {
             object_to_world,

@@ -2,6 +2,7 @@
 
 use super::layout;
 use crate::cpu::camera::CameraFrame;
+use crate::cpu::offset::power_of_two_near;
 use crate::scene::{Falloff, Scene, Shape, Transform};
 use glam::{DAffine3, DVec3};
 
@@ -183,20 +184,17 @@ fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {
     geometry.len() as u32 - 2
 }
 
-/// World to view: translate by −camera, then scale by the power of two that brings the bounded
-/// objects' extent (or, with none, the distance to `look_at`) nearest to 1.
+/// World to view: translate by −camera, then scale by the power of two that brings the scene's
+/// size nearest to 1. The size is the smaller of the bounded objects' extent and the distance to
+/// `look_at`: a ground sphere 1e6 across must not set the scale of the unit objects in view.
 pub fn view_transform(scene: &Scene) -> DAffine3 {
     let eye = scene.camera.position;
-    let extent = match scene.finite_bounds() {
-        Some(b) => (b.max - b.min).max_element(),
-        None => 0.0,
+    let look = (scene.camera.look_at - eye).length();
+    let size = match scene.finite_bounds() {
+        Some(b) => (b.max - b.min).max_element().min(look),
+        None => look,
     };
-    let extent = if extent > 0.0 && extent.is_finite() {
-        extent
-    } else {
-        (scene.camera.look_at - eye).length()
-    };
-    let scale = (-extent.log2().round()).exp2();
+    let scale = 1.0 / power_of_two_near(size);
     DAffine3::from_scale(DVec3::splat(scale)) * DAffine3::from_translation(-eye)
 }
 
@@ -267,6 +265,10 @@ fn params(scene: &Scene) -> layout::Params {
         counter_slot: 0,
         blocks_x: 0,
         kind_start: [0; 4],
+        min_weight: r.min_weight as f32,
+        pad1: 0,
+        pad2: 0,
+        pad3: 0,
     }
 }
 
@@ -278,9 +280,12 @@ mod tests {
     fn the_view_frame_centres_the_camera_and_scales_by_a_power_of_two() {
         let text = "[camera]\nposition = [1.0e5, 0.0, 3.0e-3]\nlook_at = [1.0e5, 0.0, 0.0]\n\
                     [[objects]]\ntype = \"sphere\"\ncenter = [1.0e5, 0.0, 0.0]\nradius = 1.0e-3\n";
-        let scene =
-            crate::scene::load_str(text, std::path::Path::new("t.toml"), std::path::Path::new("."))
-                .unwrap();
+        let scene = crate::scene::load_str(
+            text,
+            std::path::Path::new("t.toml"),
+            std::path::Path::new("."),
+        )
+        .unwrap();
         let view = view_transform(&scene);
         assert_eq!(view.transform_point3(scene.camera.position), DVec3::ZERO);
         // Extent 2e-3: scaled by 2^9 to 1.024.

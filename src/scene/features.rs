@@ -42,10 +42,31 @@ impl Features {
             f.highlight |= m.specular > 0.0;
         }
         if f.reflection || f.transmission {
-            f.depth = scene.render.max_depth;
+            f.depth = scene.render.max_depth.min(pruned_depth(scene));
         }
         f
     }
+}
+
+/// With pruning, a ray at depth k weighs at most r^k, r the largest kr + kt of any surface: past
+/// log(min_weight) / log(r) every ray is pruned (plus one level for rounding).
+fn pruned_depth(scene: &Scene) -> u32 {
+    let r = scene
+        .instances
+        .iter()
+        .map(|i| {
+            let m = &scene.materials[i.material as usize];
+            m.reflection + m.transmission
+        })
+        .fold(0.0, f64::max);
+    let w = scene.render.min_weight;
+    if w <= 0.0 || r >= 1.0 {
+        return u32::MAX;
+    }
+    if r == 0.0 {
+        return 0;
+    }
+    (w.ln() / r.ln()).floor().min(u32::MAX as f64 - 1.0) as u32 + 1
 }
 
 impl fmt::Display for Features {
@@ -74,5 +95,34 @@ impl fmt::Display for Features {
         }
         used.push(format!("secondary depth {}", self.depth));
         write!(f, "{}", used.join(", "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::load_str;
+    use std::path::Path;
+
+    fn depth(max_depth: u32, min_weight: f64, reflection: f64) -> u32 {
+        let text = format!(
+            "[render]\nmax_depth = {max_depth}\nmin_weight = {min_weight:?}\n\
+             [camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+             [materials.m]\nreflection = {reflection:?}\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n"
+        );
+        load_str(&text, Path::new("t.toml"), Path::new("."))
+            .unwrap()
+            .features()
+            .depth
+    }
+
+    #[test]
+    fn pruning_bounds_the_depth_that_matters() {
+        // 0.5^10 = 1/1024 is still traced, 0.5^11 is not: the bound is one past it.
+        assert_eq!(depth(20, 1.0 / 1024.0, 0.5), 11);
+        assert_eq!(depth(8, 1.0 / 1024.0, 0.5), 8);
+        assert_eq!(depth(20, 0.0, 0.5), 20);
+        assert_eq!(depth(20, 1.0 / 1024.0, 1.0), 20);
+        assert_eq!(depth(20, 1.0 / 1024.0, 0.0), 0);
     }
 }

@@ -190,14 +190,19 @@ impl Loader<'_> {
             background: self.color(&r.background, "background", d.background)?,
             ambient_light: self.color(&r.ambient_light, "ambient_light", d.ambient_light)?,
             shadows: r.shadows.as_ref().map_or(d.shadows, |s| *s.get_ref()),
+            min_weight: self.non_negative(&r.min_weight, "min_weight", d.min_weight)?,
         };
         if let Err(message) = check_settings(&settings) {
-            // Ranges were checked above: what is left is a sample count that is not a square.
-            let span = r
-                .samples
-                .as_ref()
-                .map(|s| s.span())
-                .or_else(|| r.sampler.as_ref().map(|s| s.span()));
+            // Ranges were checked above but min_weight's top: what is left is that or a sample
+            // count that is not a square.
+            let span = if settings.min_weight > 1.0 {
+                r.min_weight.as_ref().map(|s| s.span())
+            } else {
+                r.samples
+                    .as_ref()
+                    .map(|s| s.span())
+                    .or_else(|| r.sampler.as_ref().map(|s| s.span()))
+            };
             return self.err(span.unwrap_or(0..0), message);
         }
         Ok(settings)
@@ -286,7 +291,10 @@ impl Loader<'_> {
             self.warnings.push(format!(
                 "material \"{}\": reflection + transmission = {} > 1 adds energy",
                 name.get_ref(),
-                material.reflection + material.transmission
+                // Six significant digits: 0.8 + 0.4 reads 1.2, not 1.2000000000000002.
+                format!("{:.6}", material.reflection + material.transmission)
+                    .trim_end_matches('0')
+                    .trim_end_matches('.')
             ));
         }
         Ok(material)

@@ -46,6 +46,9 @@ pub struct RenderSettings {
     pub ambient_light: DVec3,
     /// Whether lights are tested for occlusion; off, every light reaches every surface facing it.
     pub shadows: bool,
+    /// Secondary rays whose weight (the product of kr and kt along their path) is below this
+    /// are not traced; 0 traces every ray up to `max_depth`.
+    pub min_weight: f64,
 }
 
 impl Default for RenderSettings {
@@ -60,6 +63,7 @@ impl Default for RenderSettings {
             background: DVec3::ZERO,
             ambient_light: DVec3::ZERO,
             shadows: true,
+            min_weight: DEFAULT_MIN_WEIGHT,
         }
     }
 }
@@ -113,6 +117,12 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
     if render.max_depth > MAX_DEPTH {
         return Err(format!("max_depth must be at most {MAX_DEPTH}"));
     }
+    if !(0.0..=1.0).contains(&render.min_weight) {
+        return Err(format!(
+            "min_weight must be in 0..=1, not {}",
+            render.min_weight
+        ));
+    }
     Ok(())
 }
 
@@ -120,6 +130,9 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// 256×256: enough for any reference image, and it keeps sample indices far from overflow.
 pub const MAX_SAMPLES: u32 = 65536;
 pub const MAX_DEPTH: u32 = 64;
+/// A ray of weight w adds at most w × its radiance: below 1/1024 that is under a quarter of an
+/// 8-bit step for radiance up to 1 (docs/BENCHMARKS.md measures time and error against it).
+pub const DEFAULT_MIN_WEIGHT: f64 = 1.0 / 1024.0;
 
 /// k when `samples` = k², else None.
 pub fn grid_side(samples: u32) -> Option<u32> {

@@ -36,6 +36,7 @@ pub struct RawRender {
     pub background: Option<S<Vec3>>,
     pub ambient_light: Option<S<Vec3>>,
     pub shadows: Option<S<bool>>,
+    pub min_weight: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]

@@ -2,6 +2,7 @@
 #![allow(dead_code)] // each test binary uses a different subset
 
 use std::path::{Path, PathBuf};
+use traco::compare::Tolerance;
 use traco::film::Film;
 use traco::render::{render_cpu, RenderOptions};
 use traco::scene::{self, Scene};
@@ -40,6 +41,44 @@ pub fn gpu(scene: &Scene) -> Film {
         .unwrap_or_else(|e| panic!("GPU render failed: {e:#}"))
         .film
 }
+
+/// The hard configurations of scenes/stress/, with the agreement the GPU (f32) must reach with
+/// the CPU (f64) on each. Three cannot reach the cross-precision bar, for reasons of f32 itself:
+/// - coplanar: faces of different objects in one plane; which one is seen depends on the last
+///   bit of t, so the two precisions pick differently (as any renderer would "z-fight");
+/// - planet: f32 resolves a sphere of radius 1e6 only to 0.06 units where the camera is, so the
+///   offset that keeps its shadow rays off it lifts them above the unit objects' contact shadows;
+/// - nested-glass: chains of refraction amplify f32's direction error, and total internal
+///   reflection switches on a different pixel.
+pub const HARD: [(&str, Tolerance); 9] = [
+    (
+        "nested-glass",
+        Tolerance {
+            min_share_within: 0.995,
+            max_flip_mean: 0.005,
+        },
+    ),
+    (
+        "coplanar",
+        Tolerance {
+            min_share_within: 0.97,
+            max_flip_mean: 0.03,
+        },
+    ),
+    ("inside-glass", Tolerance::CROSS_PRECISION),
+    ("lights-inside", Tolerance::CROSS_PRECISION),
+    (
+        "planet",
+        Tolerance {
+            min_share_within: 0.9,
+            max_flip_mean: 0.05,
+        },
+    ),
+    ("microscopic", Tolerance::CROSS_PRECISION),
+    ("dense-mesh", Tolerance::CROSS_PRECISION),
+    ("degenerate", Tolerance::CROSS_PRECISION),
+    ("mirrors", Tolerance::CROSS_PRECISION),
+];
 
 /// Every scene shipped in `scenes/` and `scenes/stress/`.
 pub fn shipped_scenes() -> Vec<PathBuf> {
