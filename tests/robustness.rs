@@ -197,3 +197,97 @@ fn every_max_depth_from_0_to_64_renders_alike_on_both_paths() {
         }
     }
 }
+
+/// Extreme inputs either fail to load with a one-line error that names the file, or render on
+/// both paths with finite pixels; the GPU path may refuse with a one-line error. Never a panic.
+#[test]
+fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
+    let sphere =
+        |c: &str, r: &str| format!("[[objects]]\ntype = \"sphere\"\ncenter = {c}\nradius = {r}\n");
+    let cases: Vec<(&str, String, String)> = vec![
+        ("radius 1e300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e300")),
+        ("radius 1e-300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-300")),
+        ("radius 1e-30", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-30")),
+        ("centre 1e307", String::new(), sphere("[1e307, 0.0, 0.0]", "1.0")),
+        ("centre 1e30", String::new(), sphere("[0.0, 0.0, -1e30]", "5e29")),
+        (
+            "box 1e-300 wide",
+            String::new(),
+            "[[objects]]\ntype = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [1e-300, 1e-300, 1e-300]\n".into(),
+        ),
+        (
+            "near-singular shear",
+            String::new(),
+            format!(
+                "{}transform = [ {{ matrix = [[1.0, 1.0, 0.0, 0.0], [1.0, 1.0000000001, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]] }} ]\n",
+                sphere("[0.0, 0.0, 0.0]", "1.0")
+            ),
+        ),
+        (
+            "scale 1e-150 then 1e150",
+            String::new(),
+            format!(
+                "{}transform = [ {{ scale = 1e-150 }}, {{ scale = 1e150 }} ]\n",
+                sphere("[0.0, 0.0, 0.0]", "1.0")
+            ),
+        ),
+        (
+            "scale 1e-200",
+            String::new(),
+            format!("{}transform = [ {{ scale = 1e-200 }} ]\n", sphere("[0.0, 0.0, 0.0]", "1.0")),
+        ),
+        (
+            "light 1e300 away, 1e300 bright",
+            String::new(),
+            format!(
+                "{}[[lights]]\nposition = [1e300, 1e300, 0.0]\nintensity = 1e300\nfalloff = \"inverse_square\"\n",
+                sphere("[0.0, 0.0, 0.0]", "1.0")
+            ),
+        ),
+        (
+            "intensity 1e300",
+            String::new(),
+            format!("{}[[lights]]\nposition = [0.0, 3.0, 3.0]\nintensity = 1e300\n", sphere("[0.0, 0.0, 0.0]", "1.0")),
+        ),
+        (
+            "ior 1e300",
+            String::new(),
+            format!("{}[materials.m]\ntransmission = 1.0\nior = 1e300\n", sphere("[0.0, 0.0, 0.0]", "1.0").replace("radius = 1.0\n", "radius = 1.0\nmaterial = \"m\"\n")),
+        ),
+        ("65536 samples", "samples = 65536\nsampler = \"grid\"".into(), sphere("[0.0, 0.0, 0.0]", "1.0")),
+        ("65537 samples", "samples = 65537".into(), sphere("[0.0, 0.0, 0.0]", "1.0")),
+    ];
+    for (what, render, objects) in cases {
+        let text = format!(
+            "[render]\nwidth = 8\nheight = 6\n{render}\n[camera]\nposition = [0.0, 1.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+             [[lights]]\nposition = [2.0, 5.0, 3.0]\n{objects}"
+        );
+        let scene = match common::try_scene(&text) {
+            Err(e) => {
+                let e = e.to_string();
+                eprintln!("extreme {what}: refused: {e}");
+                assert!(
+                    e.starts_with("test.toml:") && e.lines().count() == 1,
+                    "{what}: {e}"
+                );
+                continue;
+            }
+            Ok(s) => s,
+        };
+        let cpu = common::cpu(&scene);
+        assert_eq!(cpu.non_finite_count(), 0, "{what}: cpu");
+        let bar = indicatif::ProgressBar::hidden();
+        match traco::gpu::render(&scene, &traco::render::RenderOptions::default(), &bar) {
+            Ok(out) => {
+                let c = compare(&cpu, &out.film);
+                eprintln!("extreme {what}: rendered; {c}");
+                assert_eq!(out.film.non_finite_count(), 0, "{what}: gpu");
+            }
+            Err(e) => {
+                let e = format!("{e:#}");
+                eprintln!("extreme {what}: cpu rendered, gpu refused: {e}");
+                assert_eq!(e.lines().count(), 1, "{what}: {e}");
+            }
+        }
+    }
+}

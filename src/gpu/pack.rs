@@ -149,6 +149,50 @@ pub fn pack(scene: &Scene) -> PackedScene {
     packed
 }
 
+/// The largest magnitude the kernel is given: its square stays inside f32's range (3.4e38).
+const F32_SAFE: f32 = 1e18;
+
+impl PackedScene {
+    /// A clear error for a scene with a value the f32 kernel cannot work with: beyond 1e18 in
+    /// the view frame, where squares (as in the sphere test) would overflow f32. Integer words
+    /// are not looked at.
+    pub fn check_f32_range(&self) -> Result<(), String> {
+        let finite = |v: &[f32]| v.iter().all(|x| x.abs() <= F32_SAFE);
+        let bad = if !self.instances.iter().all(|i| {
+            i.object_to_world
+                .iter()
+                .chain(&i.world_to_object)
+                .all(|r| finite(r))
+        }) {
+            Some("an object's transform")
+        } else if !self.geometry.iter().all(|g| finite(&g[..3])) {
+            // Shapes, vertices, normals and BVH corners: xyz are floats, w may be an integer.
+            Some("a shape or mesh")
+        } else if !self
+            .lights
+            .iter()
+            .all(|l| finite(&l.position) && finite(&l.emission))
+        {
+            Some("a light")
+        } else if !self
+            .materials
+            .iter()
+            .all(|m| finite(bytemuck::cast_slice(&[*m])))
+        {
+            Some("a material")
+        } else {
+            None
+        };
+        match bad {
+            Some(what) => Err(format!(
+                "{what} has a value beyond what the GPU path's f32 holds (1e18 in magnitude \
+                 after moving to the camera, so that squares stay finite); use --backend cpu"
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
 /// One half of a BVH node: a corner rounded outwards to f32 (so that the f32 box still holds
 /// every f32-rounded vertex) and an integer bit-cast into w.
 fn node_half(corner: DVec3, round: fn(f64) -> f32, word: u32) -> [f32; 4] {
@@ -190,8 +234,9 @@ fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {
 pub fn view_transform(scene: &Scene) -> DAffine3 {
     let eye = scene.camera.position;
     let look = (scene.camera.look_at - eye).length();
+    // Objects far smaller than the view distance (a speck 1e-300 across) do not set the scale.
     let size = match scene.finite_bounds() {
-        Some(b) => (b.max - b.min).max_element().min(look),
+        Some(b) => (b.max - b.min).max_element().clamp(look * 1e-6, look),
         None => look,
     };
     let scale = 1.0 / power_of_two_near(size);

@@ -175,6 +175,7 @@ pub fn render(
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let r = &scene.render;
     let packed = pack(scene);
+    packed.check_f32_range().map_err(anyhow::Error::msg)?;
     // lavapipe's loop limit counts every iteration of an invocation: each tile starts with one
     // sample per invocation and batches the rest by what that one took. Real GPUs batch at once.
     let lavapipe = gpu.info.device_type == wgpu::DeviceType::Cpu;

@@ -4,7 +4,8 @@ use super::raw::*;
 use super::transform::{self, Transform};
 use super::{
     check_settings, mesh, procedural, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh,
-    RenderSettings, SamplerKind, Scene, SceneError, Shape, MAX_DEPTH, MAX_IMAGE_SIDE, MAX_SAMPLES,
+    RenderSettings, SamplerKind, Scene, SceneError, Shape, MAX_DEPTH, MAX_IMAGE_SIDE, MAX_RADIANCE,
+    MAX_SAMPLES,
 };
 use glam::DVec3;
 use std::collections::HashMap;
@@ -82,6 +83,12 @@ impl Loader<'_> {
             return self.err(
                 v.as_ref().unwrap().span(),
                 format!("{what} must not be negative"),
+            );
+        }
+        if c.max_element() > MAX_RADIANCE {
+            return self.err(
+                v.as_ref().unwrap().span(),
+                format!("{what} must be at most {MAX_RADIANCE:e}"),
             );
         }
         Ok(c)
@@ -318,9 +325,16 @@ impl Loader<'_> {
                 }
             },
         };
+        let emission = color * intensity;
+        if emission.max_element() > MAX_RADIANCE {
+            return self.err(
+                raw.intensity.as_ref().map_or(l.span(), |i| i.span()),
+                format!("light color × intensity must be at most {MAX_RADIANCE:e}"),
+            );
+        }
         Ok(Light {
             position,
-            emission: color * intensity,
+            emission,
             falloff,
         })
     }

@@ -130,6 +130,9 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// 256×256: enough for any reference image, and it keeps sample indices far from overflow.
 pub const MAX_SAMPLES: u32 = 65536;
 pub const MAX_DEPTH: u32 = 64;
+/// The largest colour, emission, background or ambient light: any sum of such terms over lights
+/// and ray depths stays far inside the f32 range of images and of the GPU path.
+pub const MAX_RADIANCE: f64 = 1e18;
 /// A ray of weight w adds at most w × its radiance: below 1/1024 that is under a quarter of an
 /// 8-bit step for radiance up to 1 (docs/BENCHMARKS.md measures time and error against it).
 pub const DEFAULT_MIN_WEIGHT: f64 = 1.0 / 1024.0;

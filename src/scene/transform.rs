@@ -18,13 +18,34 @@ impl Transform {
     /// None when the matrix is singular, near-singular or not finite.
     pub fn new(object_to_world: DAffine3) -> Option<Transform> {
         let m = object_to_world.matrix3;
-        let det = m.determinant();
-        // Relative to the size of the rows, so that uniform scale alone never trips it.
-        let scale = m.row(0).length() * m.row(1).length() * m.row(2).length();
-        if !det.is_finite() || !scale.is_finite() || det.abs() <= 1e-12 * scale {
+        // The determinant of the rows made unit: relative, so that scale alone (1e-200 even,
+        // whose plain determinant underflows) never trips it.
+        // Scaled by the largest entry first: the length of (1e-200, 0, 0) must not underflow.
+        let length = |r: DVec3| {
+            let big = r.abs().max_element();
+            if big > 0.0 {
+                big * (r / big).length()
+            } else {
+                0.0
+            }
+        };
+        let lengths = DVec3::new(length(m.row(0)), length(m.row(1)), length(m.row(2)));
+        let unit_rows = DMat3::from_cols(
+            m.row(0) / lengths.x,
+            m.row(1) / lengths.y,
+            m.row(2) / lengths.z,
+        )
+        .transpose();
+        let det = unit_rows.determinant();
+        if !det.is_finite() || det.abs() <= 1e-12 {
             return None;
         }
-        let world_to_object = object_to_world.inverse();
+        // m = diag(lengths) · unit_rows, inverted factor by factor for the same reason.
+        let inverse = unit_rows.inverse() * DMat3::from_diagonal(lengths.recip());
+        let world_to_object = DAffine3 {
+            matrix3: inverse,
+            translation: -(inverse * object_to_world.translation),
+        };
         world_to_object.is_finite().then_some(Transform {
             object_to_world,
             world_to_object,
