@@ -213,3 +213,20 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
     assert_eq!(other.status.code(), Some(1));
     assert!(diff.exists());
 }
+
+/// `traco check scene | head -0`: a reader that closed the pipe is no reason to panic.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let dir = temp_dir("pipe");
+    let scene = write(&dir, "s.toml", SMALL);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args(["check", scene.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run traco");
+    drop(child.stdout.take()); // the reader goes away before traco writes
+    let o = child.wait_with_output().unwrap();
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(0));
+}

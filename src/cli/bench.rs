@@ -95,7 +95,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             let _ = writeln!(table, "{row}");
         }
     }
-    println!("{table}");
+    super::print_out(&table);
     if let Some(path) = &args.out {
         std::fs::write(path, &table)
             .map_err(|e| Failure::Other(anyhow::anyhow!("cannot write {}: {e}", path.display())))?;

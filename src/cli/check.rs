@@ -9,7 +9,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
-    println!("{}", summary(&scene));
+    super::print_out(&summary(&scene));
     Ok(())
 }
 

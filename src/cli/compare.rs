@@ -25,7 +25,7 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
         )));
     }
     let c = compare(&a, &b);
-    println!("{c}");
+    super::print_out(&c.to_string());
     if let Some(path) = &args.diff {
         let mut diff = a.clone();
         for p in &mut diff.pixels {

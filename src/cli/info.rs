@@ -6,13 +6,13 @@ use crate::gpu::device;
 pub fn run() -> Result<(), Failure> {
     let adapters = device::adapters();
     if adapters.is_empty() {
-        println!("{}", device::NO_ADAPTER_HINT);
+        super::print_out(device::NO_ADAPTER_HINT);
         return Ok(());
     }
     for a in &adapters {
-        println!("{}", device::describe(a));
+        super::print_out(&device::describe(a));
     }
     let best = device::select_adapter(None)?;
-    println!("--backend gpu uses: {}", best.get_info().name);
+    super::print_out(&format!("--backend gpu uses: {}", best.get_info().name));
     Ok(())
 }

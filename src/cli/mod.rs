@@ -130,3 +130,10 @@ pub fn main() -> ExitCode {
         }
     }
 }
+
+/// One line of output on stdout. A reader that went away (`traco check … | head`) is not an
+/// error of traco's: the write is dropped instead of panicking like `println!`.
+pub fn print_out(text: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout().lock(), "{text}");
+}

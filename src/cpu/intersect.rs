@@ -29,6 +29,11 @@ pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f
         return None;
     }
     let (t0, t1) = (c / q, q / a);
+    // Inputs near the f64 limits overflow into ∞ − ∞ (found by fuzzing); the kernel's inputs are
+    // bounded (1e18), so only the CPU needs the guard.
+    if t0.is_nan() || t1.is_nan() {
+        return None;
+    }
     Some((t0.min(t1), t0.max(t1)))
 }
 
@@ -55,7 +60,8 @@ pub fn box_slab(o: DVec3, d: DVec3, min: DVec3, max: DVec3, far_factor: f64) -> 
 
 pub fn plane_t(o: DVec3, d: DVec3, point: DVec3, normal: DVec3) -> Option<f64> {
     let denom = d.dot(normal);
-    (denom != 0.0).then(|| (point - o).dot(normal) / denom)
+    let t = (point - o).dot(normal) / denom;
+    (denom != 0.0 && !t.is_nan()).then_some(t)
 }
 
 /// The per-ray shear of the watertight ray/triangle test (Woop, Benthin & Wald, JCGT 2013).
@@ -104,7 +110,8 @@ pub fn triangle_watertight(
         return None;
     }
     let t = (u * sh.s.z * a[kz] + v * sh.s.z * b[kz] + w * sh.s.z * c[kz]) / det;
-    Some((t, v / det, w / det))
+    let (b1, b2) = (v / det, w / det);
+    (!(t.is_nan() || b1.is_nan() || b2.is_nan())).then_some((t, b1, b2))
 }
 
 /// BVH traversal stack: node and entry distance. Callers keep one per thread (the kernel's is a
@@ -484,6 +491,37 @@ pub fn box_normal(p: DVec3, min: DVec3, max: DVec3) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn overflowing_inputs_give_no_nan_distance() {
+        // ∞ − ∞ inside each routine (the first found by scripts/fuzz.sh).
+        let o = DVec3::new(-1e-204, -9.1e303, 4.8e-317);
+        let d = DVec3::new(-1e-200, 1e-300, -1e-299);
+        let no_nan = |r: Option<(f64, f64)>| r.is_none_or(|(a, b)| !a.is_nan() && !b.is_nan());
+        assert!(no_nan(sphere_roots(
+            o,
+            d,
+            DVec3::new(1e300, 0.0, 0.0),
+            1e300
+        )));
+        let big = DVec3::new(1e308, 0.0, 0.0);
+        assert!(no_nan(sphere_roots(big, -DVec3::X, DVec3::ZERO, 1e308)));
+        assert!(plane_t(
+            big,
+            DVec3::new(1e308, 1e308, 0.0),
+            -big,
+            DVec3::new(1e308, 1.0, 0.0)
+        )
+        .is_none_or(|t| !t.is_nan()));
+        let h = triangle_watertight(
+            big,
+            &ray_shear(DVec3::X),
+            -big,
+            DVec3::Y * 1e308,
+            DVec3::Z * 1e308,
+        );
+        assert!(h.is_none_or(|(t, b1, b2)| !(t.is_nan() || b1.is_nan() || b2.is_nan())));
+    }
 
     #[test]
     fn sphere_roots_are_exact_far_from_the_sphere() {

@@ -1,0 +1,43 @@
+//! Every intersection routine on arbitrary finite inputs of any magnitude: no panic, and no
+//! non-finite distance escapes as a hit.
+#![no_main]
+
+use glam::DVec3;
+use libfuzzer_sys::fuzz_target;
+use traco::cpu::intersect::{box_slab, plane_t, ray_shear, sphere_roots, triangle_watertight};
+
+fn floats(data: &[u8]) -> Vec<f64> {
+    data.chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .filter(|x| x.is_finite())
+        .collect()
+}
+
+fuzz_target!(|data: &[u8]| {
+    let f = floats(data);
+    if f.len() < 16 {
+        return;
+    }
+    let v = |i: usize| DVec3::new(f[i], f[i + 1], f[i + 2]);
+    let (o, d) = (v(0), v(3));
+    let finite = |what: &str, t: f64| assert!(!t.is_nan(), "{what}: NaN for o {o:?} d {d:?}");
+    if let Some((t0, t1)) = sphere_roots(o, d, v(6), f[9].abs()) {
+        finite("sphere_roots", t0);
+        finite("sphere_roots", t1);
+    }
+    let (lo, hi) = (v(6).min(v(10)), v(6).max(v(10)));
+    if let Some((near, far)) = box_slab(o, d, lo, hi, 1.0) {
+        finite("box_slab", near);
+        finite("box_slab", far);
+    }
+    if let Some(t) = plane_t(o, d, v(6), v(10)) {
+        finite("plane_t", t);
+    }
+    if d != DVec3::ZERO {
+        if let Some((t, b1, b2)) = triangle_watertight(o, &ray_shear(d), v(6), v(10), v(13)) {
+            finite("triangle_watertight", t);
+            finite("triangle_watertight", b1);
+            finite("triangle_watertight", b2);
+        }
+    }
+});
