@@ -1,10 +1,27 @@
 //! Every intersection routine on arbitrary finite inputs of any magnitude: no panic, and no
-//! non-finite distance escapes as a hit.
+//! non-finite distance escapes as a hit. The mesh routines run on a 1,280-triangle icosphere
+//! placed and sized by the input.
 #![no_main]
 
 use glam::DVec3;
 use libfuzzer_sys::fuzz_target;
-use traco::cpu::intersect::{box_slab, plane_t, ray_shear, sphere_roots, triangle_watertight};
+use std::sync::OnceLock;
+use traco::cpu::intersect::{
+    box_slab, intersect_mesh, mesh_crossings, new_bvh_stack, plane_t, ray_shear, sphere_roots,
+    triangle_watertight,
+};
+use traco::scene::Mesh;
+
+fn icosphere() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| {
+        let text = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+                    [meshes.m]\nicosphere = 3\n[[objects]]\ntype = \"mesh\"\nmesh = \"m\"\n";
+        let dir = std::path::Path::new(".");
+        let scene = traco::scene::load_str(text, std::path::Path::new("m.toml"), dir).unwrap();
+        scene.meshes[0].clone()
+    })
+}
 
 fn floats(data: &[u8]) -> Vec<f64> {
     data.chunks_exact(8)
@@ -39,5 +56,13 @@ fuzz_target!(|data: &[u8]| {
             finite("triangle_watertight", b1);
             finite("triangle_watertight", b2);
         }
+        // The mesh in its object space: the ray moved into it by the input's centre and size.
+        let size = f[9].abs().max(f64::MIN_POSITIVE);
+        let (mo, md) = ((o - v(6)) / size, d / size);
+        let mut stack = new_bvh_stack();
+        if let Some(h) = intersect_mesh(icosphere(), mo, md, f64::INFINITY, &mut stack) {
+            finite("intersect_mesh", h.t);
+        }
+        mesh_crossings(icosphere(), mo, md, f[12] > 0.0, &mut stack);
     }
 });
