@@ -110,7 +110,7 @@ const FALLOFF_INVERSE_SQUARE: u32 = 1u;
 // Bindings 1-6 (instances, geometry, meshes, triangles, materials, lights) are declared by the
 // host (src/gpu/kernel.rs): as uniform arrays when they fit, which lavapipe loads far faster,
 // else as storage arrays.
-// Sum of the samples traced so far, per pixel.
+// Sum of the samples traced so far, per pixel of the tile being rendered.
 @group(0) @binding(7) var<storage, read_write> accum: array<vec4<f32>>;
 // Per tile: camera, shadow and secondary rays, pixels near lavapipe's loop limit, and the most
 // loop iterations one sample took.

@@ -32,7 +32,8 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         sum += trace_ray(camera_ray(x, y, sample_offset(index, s)));
         traced += 1u;
     }
-    accum[index] += vec4<f32>(sum, 0.0);
+    // The accumulator holds one tile, so that no image is too large for a storage buffer.
+    accum[(y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x)] += vec4<f32>(sum, 0.0);
     let slot = params.counter_slot * 5u;
     atomicAdd(&counters[slot], traced);
     atomicAdd(&counters[slot + 1u], shadow_rays);

@@ -194,3 +194,20 @@ fn every_specialised_kernel_renders_what_the_generic_kernel_renders() {
         assert!(c.max_linear < 1e-5, "{}: {c}", path.display());
     }
 }
+
+/// The accumulator holds one tile, so an image whose whole accumulator would exceed the largest
+/// storage buffer (128 MiB on lavapipe: 8,388,608 pixels) still renders, and matches the CPU.
+#[test]
+fn an_image_beyond_one_storage_buffer_renders() {
+    let limit = device().limits.max_storage_buffer_binding_size / 16;
+    let mut s = scene(
+        "[render]\nsampler = \"grid\"\n[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+         [[lights]]\nposition = [2.0, 3.0, 4.0]\n[[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n",
+    );
+    s.render.width = 4200;
+    s.render.height = (limit / 4200 + 1).min(16384) as u32;
+    assert!(s.render.width as u64 * s.render.height as u64 > limit);
+    let c = compare(&cpu(&s), &gpu(&s));
+    eprintln!("{}x{}: {c}", s.render.width, s.render.height);
+    c.check(Tolerance::CROSS_PRECISION).unwrap();
+}

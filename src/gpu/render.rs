@@ -1,5 +1,5 @@
-//! Runs the kernel: uploads the packed scene, dispatches tiles and sample batches, accumulates on
-//! the GPU, and reads the image back once.
+//! Runs the kernel: uploads the packed scene, dispatches tiles and sample batches, accumulates
+//! each tile on the GPU and reads it back when its samples are done.
 
 use super::device::Gpu;
 use super::kernel::{self, FixedCounts, KernelConfig, KernelFeatures, FIXED_COUNTS_LIMIT};
@@ -119,7 +119,6 @@ fn check_limits(
     limits: &wgpu::Limits,
     device: &str,
     packed: &PackedScene,
-    pixels: u64,
     tiles: usize,
 ) -> Result<()> {
     let sizes = [
@@ -147,7 +146,6 @@ fn check_limits(
             "lights",
             std::mem::size_of_val(packed.lights.as_slice()) as u64,
         ),
-        ("image accumulator", pixels * 16),
         ("ray counters", (tiles * SLOT_WORDS * 4) as u64),
     ];
     let binding = limits.max_storage_buffer_binding_size;
@@ -156,14 +154,21 @@ fn check_limits(
         let limit = binding.min(buffer);
         if size > limit {
             bail!(
-                "the {what} would take {} MiB, but {} allows {} MiB per storage buffer",
-                size >> 20,
-                device,
-                limit >> 20
+                "the {what} would take {}, but {device} allows {} per storage buffer",
+                byte_size(size),
+                byte_size(limit)
             );
         }
     }
     Ok(())
+}
+
+fn byte_size(bytes: u64) -> String {
+    match bytes {
+        b if b >= 1 << 20 => format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64),
+        b if b >= 1 << 10 => format!("{:.1} KiB", b as f64 / 1024.0),
+        b => format!("{b} bytes"),
+    }
 }
 
 pub fn render(
@@ -181,7 +186,7 @@ pub fn render(
     let lavapipe = gpu.info.device_type == wgpu::DeviceType::Cpu;
     let tiles = tiles(r.width, r.height);
     let pixels = r.width as u64 * r.height as u64;
-    check_limits(&gpu.limits, &gpu.info.name, &packed, pixels, tiles.len())?;
+    check_limits(&gpu.limits, &gpu.info.name, &packed, tiles.len())?;
     // 64 KiB is the uniform binding size every Vulkan device offers.
     let uniform_limit = gpu.limits.max_uniform_buffer_binding_size.min(64 << 10);
     let arrays = scene_arrays(&packed, uniform_limit);
@@ -218,8 +223,10 @@ pub fn render(
         });
         let accum = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("accum"),
-            size: pixels * 16,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            size: TILE as u64 * TILE as u64 * 16,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let counters = gpu.device.create_buffer(&wgpu::BufferDescriptor {
@@ -266,6 +273,8 @@ pub fn render(
     })?;
 
     progress.set_length(pixels * r.samples as u64);
+    let mut film = Film::new(r.width, r.height);
+    let inv = 1.0 / r.samples as f32;
     let mut first_pixel = None;
     let mut dispatched = 0;
     for (slot, &(origin, size)) in tiles.iter().enumerate() {
@@ -277,6 +286,9 @@ pub fn render(
         } else {
             (RAYS_PER_DISPATCH / tile_pixels).clamp(1, r.samples as u64) as u32
         };
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        encoder.clear_buffer(&accum, 0, None);
+        gpu.queue.submit([encoder.finish()]);
         let mut begin = 0;
         while begin < r.samples {
             let end = (begin + batch).min(r.samples);
@@ -314,19 +326,16 @@ pub fn render(
             }
             begin = end;
         }
+        let sums: Vec<[f32; 4]> = read_back_range(&gpu, &accum, 0, tile_pixels * 16)?;
+        for (row, line) in sums.chunks_exact(size[0] as usize).enumerate() {
+            let start = ((origin[1] as usize + row) * r.width as usize) + origin[0] as usize;
+            for (p, s) in film.pixels[start..start + line.len()].iter_mut().zip(line) {
+                *p = [s[0] * inv, s[1] * inv, s[2] * inv];
+            }
+        }
     }
 
-    let sums: Vec<[f32; 4]> = read_back(&gpu, &accum)?;
     let slots: Vec<u32> = read_back(&gpu, &counters)?;
-    let inv = 1.0 / r.samples as f32;
-    let film = Film {
-        width: r.width,
-        height: r.height,
-        pixels: sums
-            .iter()
-            .map(|s| [s[0] * inv, s[1] * inv, s[2] * inv])
-            .collect(),
-    };
     let mut counts = RayCounts::default();
     let mut near_loop_limit = 0u64;
     for c in slots.chunks_exact(SLOT_WORDS) {
@@ -405,14 +414,17 @@ mod tests {
         )
         .unwrap();
         let packed = pack(&scene);
-        let limits = wgpu::Limits::default();
-        check_limits(&limits, "big", &packed, 640 * 480, 4).unwrap();
-        let e = check_limits(&limits, "tiny", &packed, 16384 * 16384, 4)
+        check_limits(&wgpu::Limits::default(), "big", &packed, 4).unwrap();
+        let tiny = wgpu::Limits {
+            max_storage_buffer_binding_size: 32,
+            ..wgpu::Limits::default()
+        };
+        let e = check_limits(&tiny, "tiny", &packed, 4)
             .unwrap_err()
             .to_string();
         assert_eq!(
             e,
-            "the image accumulator would take 4096 MiB, but tiny allows 128 MiB per storage buffer"
+            "the instances would take 112 bytes, but tiny allows 32 bytes per storage buffer"
         );
     }
 
