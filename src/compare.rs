@@ -89,7 +89,23 @@ pub fn compare(reference: &Film, test: &Film) -> Comparison {
     c
 }
 
-fn flip_mean(reference: &Film, test: &Film) -> f32 {
+/// Root-mean-square difference of the linear values over every channel.
+pub fn rmse(reference: &Film, test: &Film) -> f64 {
+    let sum: f64 = reference
+        .pixels
+        .iter()
+        .zip(&test.pixels)
+        .flat_map(|(a, b)| (0..3).map(move |c| (a[c] as f64 - b[c] as f64).powi(2)))
+        .sum();
+    (sum / (3 * reference.pixels.len().max(1)) as f64).sqrt()
+}
+
+/// Peak signal-to-noise ratio in dB for a peak of 1 (linear); infinite for identical images.
+pub fn psnr(rmse: f64) -> f64 {
+    -20.0 * rmse.log10()
+}
+
+pub fn flip_mean(reference: &Film, test: &Film) -> f32 {
     let img = |f: &Film| nv_flip::FlipImageRgb8::with_data(f.width, f.height, &f.to_srgb8());
     let map = nv_flip::flip(
         img(reference),
@@ -271,5 +287,19 @@ mod tests {
         f.pixels[10 * 32 + 20] = [0.0; 3];
         f.pixels[20 * 32 + 25] = [0.0, 1.0, 0.0];
         assert_eq!(speckles(&f), vec![(20, 10), (25, 20)]);
+    }
+
+    #[test]
+    fn rmse_and_psnr_measure_a_known_difference() {
+        let a = gradient(8, 8);
+        assert_eq!(rmse(&a, &a), 0.0);
+        assert_eq!(psnr(0.0), f64::INFINITY);
+        let mut b = a.clone();
+        for p in &mut b.pixels {
+            p[0] += 0.1;
+        }
+        // One channel of three off by 0.1: sqrt(0.01 / 3).
+        assert!((rmse(&a, &b) - (0.01f64 / 3.0).sqrt()).abs() < 1e-6);
+        assert!((psnr(0.1) - 20.0).abs() < 1e-12);
     }
 }

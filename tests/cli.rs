@@ -230,3 +230,49 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
     assert_eq!(o.status.code(), Some(0));
 }
+
+/// `traco tradeoff` writes its table, CSV and plot, and caches the reference.
+#[test]
+fn tradeoff_writes_a_table_a_csv_and_a_plot() {
+    let dir = temp_dir("tradeoff");
+    let scene = common::repo().join("scenes/showcase.toml");
+    let cache = dir.join("cache");
+    let args = [
+        "tradeoff",
+        "--scenes",
+        scene.to_str().unwrap(),
+        "--width",
+        "16",
+        "--samples",
+        "1,4",
+        "--runs",
+        "1",
+        "--reference-samples",
+        "16",
+        "--out",
+        dir.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+    ];
+    let o = traco(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
+    // A header and two sample counts for each of the seven configurations.
+    assert_eq!(csv.lines().count(), 1 + 7 * 2, "{csv}");
+    assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
+        .unwrap()
+        .contains("| showcase | cpu stratified | 4 |"));
+    assert!(std::fs::read_to_string(dir.join("tradeoff.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+    assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1);
+    // More samples, less error.
+    let rmse = |config: &str, spp: &str| -> f64 {
+        let row = csv
+            .lines()
+            .find(|l| l.contains(&format!(",{config},{spp},")))
+            .unwrap();
+        row.split(',').nth(4).unwrap().parse().unwrap()
+    };
+    assert!(rmse("cpu stratified", "4") < rmse("cpu stratified", "1"));
+}

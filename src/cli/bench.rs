@@ -104,7 +104,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
 }
 
 /// The CPU model and core count, for the table's caption.
-fn machine() -> String {
+pub fn machine() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| {

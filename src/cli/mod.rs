@@ -5,6 +5,7 @@ mod check;
 mod compare;
 mod info;
 mod render;
+mod tradeoff;
 
 use crate::render::Backend;
 use clap::{Parser, Subcommand};
@@ -32,6 +33,8 @@ enum Command {
     Info,
     /// Time renders on each backend: medians of warm runs, as a Markdown table.
     Bench(bench::BenchArgs),
+    /// Run time against error: every configuration against a high-quality reference.
+    Tradeoff(tradeoff::TradeoffArgs),
     /// Compare two images (PNG or EXR) as the CPU-versus-GPU tests do.
     Compare(compare::CompareArgs),
 }
@@ -111,6 +114,7 @@ pub fn main() -> ExitCode {
         Command::Check { scene } => check::run(&scene),
         Command::Info => info::run(),
         Command::Bench(args) => bench::run(args),
+        Command::Tradeoff(args) => tradeoff::run(args),
         Command::Compare(args) => compare::run(args),
     };
     match result {

@@ -1,0 +1,408 @@
+//! `traco tradeoff`: run time against error. For each scene and configuration (backend,
+//! sampler, samples per pixel, kernel specialisation, pruning), the median wall time of warm runs
+//! and the error against a high-quality reference: RMSE and PSNR of the linear values and mean
+//! FLIP of the sRGB images. Writes a Markdown table, a CSV file and an SVG plot of error against
+//! time (log-log).
+
+use super::Failure;
+use crate::compare::{flip_mean, psnr, rmse};
+use crate::film::Film;
+use crate::render::{render, Backend, RenderOptions};
+use crate::scene::{self, SamplerKind, Scene};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+pub struct TradeoffArgs {
+    /// Scenes to measure.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "scenes/showcase.toml,scenes/seed-room.toml,scenes/refraction.toml,scenes/instancing.toml"
+    )]
+    pub scenes: Vec<PathBuf>,
+    /// Image width; the height keeps each scene's aspect ratio.
+    #[arg(long, default_value_t = 160)]
+    pub width: u32,
+    /// Samples per pixel along each line, comma-separated (perfect squares).
+    #[arg(long, value_delimiter = ',', default_value = "1,4,16,64")]
+    pub samples: Vec<u32>,
+    /// Timed runs after one warm-up run.
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Samples of the reference (grid sampler, CPU path, f64).
+    #[arg(long, default_value_t = 256)]
+    pub reference_samples: u32,
+    /// Where the references are cached, under a hash of the scene and settings.
+    #[arg(long, default_value = "target/traco-references")]
+    pub cache: PathBuf,
+    /// Directory for tradeoff.md, tradeoff.csv and tradeoff.svg.
+    #[arg(long, default_value = "docs/tradeoff")]
+    pub out: PathBuf,
+}
+
+/// One line of the plot: a way of rendering, measured at every sample count.
+#[derive(Clone, Copy)]
+struct Config {
+    name: &'static str,
+    backend: Backend,
+    sampler: SamplerKind,
+    specialize: bool,
+    min_weight: f64,
+}
+
+const CONFIGS: [Config; 7] = [
+    Config {
+        name: "cpu stratified",
+        backend: Backend::Cpu,
+        sampler: SamplerKind::Stratified,
+        specialize: true,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+    },
+    Config {
+        name: "cpu uniform",
+        backend: Backend::Cpu,
+        sampler: SamplerKind::Uniform,
+        specialize: true,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+    },
+    Config {
+        name: "cpu stratified, no pruning",
+        backend: Backend::Cpu,
+        sampler: SamplerKind::Stratified,
+        specialize: true,
+        min_weight: 0.0,
+    },
+    Config {
+        name: "cpu stratified, pruning 0.01",
+        backend: Backend::Cpu,
+        sampler: SamplerKind::Stratified,
+        specialize: true,
+        min_weight: 0.01,
+    },
+    Config {
+        name: "gpu stratified",
+        backend: Backend::Gpu,
+        sampler: SamplerKind::Stratified,
+        specialize: true,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+    },
+    Config {
+        name: "gpu uniform",
+        backend: Backend::Gpu,
+        sampler: SamplerKind::Uniform,
+        specialize: true,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+    },
+    Config {
+        name: "gpu stratified, generic kernel",
+        backend: Backend::Gpu,
+        sampler: SamplerKind::Stratified,
+        specialize: false,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+    },
+];
+
+struct Point {
+    scene: String,
+    config: Config,
+    samples: u32,
+    seconds: f64,
+    rmse: f64,
+    psnr: f64,
+    flip: f32,
+}
+
+fn other(e: impl std::fmt::Display) -> Failure {
+    Failure::Other(anyhow::anyhow!("{e}"))
+}
+
+/// FNV-1a: a hash that stays the same across builds, for cache file names.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The reference image: cached under a hash of the scene file, the settings and traco's version.
+fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> Result<Film, Failure> {
+    let text = std::fs::read(path).map_err(|e| other(format!("{}: {e}", path.display())))?;
+    let mut key = text;
+    key.extend(
+        format!(
+            "|{}x{}|{} grid|{}",
+            base.render.width,
+            base.render.height,
+            args.reference_samples,
+            env!("CARGO_PKG_VERSION")
+        )
+        .bytes(),
+    );
+    let file = args.cache.join(format!("{:016x}.exr", fnv1a(&key)));
+    if let Ok(film) = Film::read(&file) {
+        return Ok(film);
+    }
+    let mut s = base.clone();
+    s.render.samples = args.reference_samples;
+    s.render.sampler = SamplerKind::Grid;
+    s.render.min_weight = 0.0;
+    scene::check_settings(&s.render)
+        .map_err(|e| Failure::Input(format!("--reference-samples: {e}")))?;
+    eprintln!(
+        "tradeoff: rendering the reference of {} ({} spp)",
+        path.display(),
+        args.reference_samples
+    );
+    let film = render(
+        &s,
+        Backend::Cpu,
+        &RenderOptions::default(),
+        &indicatif::ProgressBar::hidden(),
+    )?
+    .film;
+    std::fs::create_dir_all(&args.cache).map_err(other)?;
+    film.write(&file).map_err(other)?;
+    Ok(film)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
+    if args.runs == 0 {
+        return Err(Failure::Input("--runs must be at least 1".into()));
+    }
+    let hidden = indicatif::ProgressBar::hidden();
+    let mut points = Vec::new();
+    let mut device = String::new();
+    for path in &args.scenes {
+        let mut base = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
+        let aspect = base.render.height as f64 / base.render.width as f64;
+        base.render.width = args.width;
+        base.render.height = ((args.width as f64 * aspect).round() as u32).max(1);
+        let reference = reference(path, &base, &args)?;
+        let name = path
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        for config in CONFIGS {
+            for &samples in &args.samples {
+                let mut s = base.clone();
+                s.render.samples = samples;
+                s.render.sampler = config.sampler;
+                s.render.min_weight = config.min_weight;
+                scene::check_settings(&s.render)
+                    .map_err(|e| Failure::Input(format!("--samples: {e}")))?;
+                let options = RenderOptions {
+                    specialize: config.specialize,
+                    ..RenderOptions::default()
+                };
+                let cold = render(&s, config.backend, &options, &hidden)?;
+                if config.backend == Backend::Gpu {
+                    device = cold.device.clone();
+                }
+                let mut wall: Vec<f64> = (0..args.runs)
+                    .map(|_| {
+                        render(&s, config.backend, &options, &hidden)
+                            .map(|o| o.elapsed.as_secs_f64())
+                    })
+                    .collect::<Result<_, _>>()?;
+                let e = rmse(&reference, &cold.film);
+                let p = Point {
+                    scene: name.clone(),
+                    config,
+                    samples,
+                    seconds: median(&mut wall),
+                    rmse: e,
+                    psnr: psnr(e),
+                    flip: flip_mean(&reference, &cold.film),
+                };
+                eprintln!(
+                    "tradeoff {} | {} | {} spp: {:.4} s, RMSE {:.5}, PSNR {:.2} dB, FLIP {:.4}",
+                    p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
+                );
+                points.push(p);
+            }
+        }
+    }
+    std::fs::create_dir_all(&args.out).map_err(other)?;
+    let caption = format!(
+        "{} px wide; median of {} warm runs; error against the CPU path's {} spp grid render; \
+         CPU: {}; GPU: {}",
+        args.width,
+        args.runs,
+        args.reference_samples,
+        super::bench::machine(),
+        if device.is_empty() {
+            "not measured".into()
+        } else {
+            device
+        }
+    );
+    let write = |name: &str, text: String| {
+        let file = args.out.join(name);
+        std::fs::write(&file, text)
+            .map_err(|e| other(format!("cannot write {}: {e}", file.display())))
+    };
+    write("tradeoff.md", markdown(&points, &caption))?;
+    write("tradeoff.csv", csv(&points))?;
+    write("tradeoff.svg", svg(&points, &caption))?;
+    super::print_out(&format!(
+        "tradeoff: wrote {}/tradeoff.{{md,csv,svg}}",
+        args.out.display()
+    ));
+    Ok(())
+}
+
+fn markdown(points: &[Point], caption: &str) -> String {
+    let mut t = format!(
+        "{caption}.\n\n| scene | configuration | spp | median wall (s) | RMSE | PSNR (dB) | mean FLIP |\n|---|---|---:|---:|---:|---:|---:|\n"
+    );
+    for p in points {
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {:.4} | {:.5} | {:.2} | {:.4} |",
+            p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
+        );
+    }
+    t
+}
+
+fn csv(points: &[Point]) -> String {
+    let mut t = String::from("scene,configuration,samples,median_seconds,rmse,psnr_db,mean_flip\n");
+    for p in points {
+        let _ = writeln!(
+            t,
+            "{},{},{},{:.6},{:.6},{:.3},{:.5}",
+            p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
+        );
+    }
+    t
+}
+
+const COLOURS: [&str; 7] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+];
+
+/// One log-log panel per scene (RMSE against seconds), a line per configuration.
+fn svg(points: &[Point], caption: &str) -> String {
+    let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
+    scenes.dedup();
+    let (pw, ph, m) = (420.0, 300.0, 50.0);
+    let width = pw * scenes.len().min(2) as f64;
+    let height = ph * scenes.len().div_ceil(2) as f64 + 40.0 + 18.0 * CONFIGS.len() as f64;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    for (k, scene) in scenes.iter().enumerate() {
+        let (ox, oy) = (pw * (k % 2) as f64, ph * (k / 2) as f64);
+        let ps: Vec<&Point> = points
+            .iter()
+            .filter(|p| p.scene == *scene && p.rmse > 0.0)
+            .collect();
+        let range = |f: &dyn Fn(&Point) -> f64| {
+            let lo = ps
+                .iter()
+                .map(|p| f(p).log10())
+                .fold(f64::INFINITY, f64::min)
+                .floor();
+            let hi = ps
+                .iter()
+                .map(|p| f(p).log10())
+                .fold(f64::NEG_INFINITY, f64::max)
+                .ceil();
+            (lo, hi.max(lo + 1.0))
+        };
+        let (x0, x1) = range(&|p| p.seconds);
+        let (y0, y1) = range(&|p| p.rmse);
+        let px = |t: f64| ox + m + (t.log10() - x0) / (x1 - x0) * (pw - 1.5 * m);
+        let py = |e: f64| oy + ph - m - (e.log10() - y0) / (y1 - y0) * (ph - 1.6 * m);
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" font-size=\"13\">{scene}</text>\n<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>",
+            ox + m,
+            oy + 0.45 * m,
+            ox + m,
+            oy + 0.6 * m,
+            pw - 1.5 * m,
+            ph - 1.6 * m
+        );
+        for d in x0 as i32..=x1 as i32 {
+            let x = px(10f64.powi(d));
+            let _ = writeln!(
+                s,
+                "<text x=\"{x}\" y=\"{}\" text-anchor=\"middle\">1e{d} s</text>",
+                oy + ph - m + 14.0
+            );
+        }
+        for d in y0 as i32..=y1 as i32 {
+            let y = py(10f64.powi(d));
+            let _ = writeln!(
+                s,
+                "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">1e{d}</text>",
+                ox + m - 4.0,
+                y + 4.0
+            );
+        }
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" transform=\"rotate(-90 {} {})\" text-anchor=\"middle\">RMSE</text>",
+            ox + 12.0,
+            oy + ph / 2.0,
+            ox + 12.0,
+            oy + ph / 2.0
+        );
+        for (c, config) in CONFIGS.iter().enumerate() {
+            let line: Vec<String> = ps
+                .iter()
+                .filter(|p| p.config.name == config.name)
+                .map(|p| format!("{:.1},{:.1}", px(p.seconds), py(p.rmse)))
+                .collect();
+            if line.is_empty() {
+                continue;
+            }
+            let _ = writeln!(
+                s,
+                "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>",
+                line.join(" "),
+                COLOURS[c]
+            );
+            for xy in &line {
+                let (x, y) = xy.split_once(',').unwrap();
+                let _ = writeln!(
+                    s,
+                    "<circle cx=\"{x}\" cy=\"{y}\" r=\"2.5\" fill=\"{}\"/>",
+                    COLOURS[c]
+                );
+            }
+        }
+    }
+    let ly = ph * scenes.len().div_ceil(2) as f64 + 10.0;
+    for (c, config) in CONFIGS.iter().enumerate() {
+        let y = ly + 18.0 * c as f64;
+        let _ = writeln!(
+            s,
+            "<line x1=\"{m}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{}</text>",
+            m + 24.0,
+            COLOURS[c],
+            m + 30.0,
+            y + 4.0,
+            config.name
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{m}\" y=\"{}\" fill=\"#555\">{} (points: 1, 4, 16, 64 samples per pixel)</text>\n</svg>",
+        ly + 18.0 * CONFIGS.len() as f64 + 6.0,
+        caption.replace('&', "&amp;").replace('<', "&lt;")
+    );
+    s
+}
