@@ -211,3 +211,19 @@ fn an_image_beyond_one_storage_buffer_renders() {
     eprintln!("{}x{}: {c}", s.render.width, s.render.height);
     c.check(Tolerance::CROSS_PRECISION).unwrap();
 }
+
+/// Many samples of a mesh-heavy scene in one invocation run into lavapipe's loop budget: every
+/// camera ray must still be traced (a batch that lost some is rendered again), and the image
+/// must match the CPU's.
+#[test]
+fn sixty_four_samples_of_a_mesh_heavy_scene_are_all_traced() {
+    let mut s = load_small(&common::repo().join("scenes/instancing.toml"), 96);
+    s.render.samples = 64;
+    let bar = indicatif::ProgressBar::hidden();
+    let out = traco::gpu::render(&s, &traco::render::RenderOptions::default(), &bar).unwrap();
+    let pixels = s.render.width as u64 * s.render.height as u64;
+    assert_eq!(out.counts.camera, pixels * 64);
+    let c = compare(&cpu(&s), &out.film);
+    eprintln!("instancing at 64 spp: {c}");
+    c.check(Tolerance::CROSS_PRECISION).unwrap();
+}

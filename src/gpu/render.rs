@@ -37,12 +37,14 @@ pub fn tiles(width: u32, height: u32) -> Vec<([u32; 2], [u32; 2])> {
 }
 
 /// lavapipe ends every loop of an invocation after 65535 iterations in all. Knowing what one
-/// sample of a tile took, batch as many samples as fit half of that budget.
+/// sample of a tile took (by the kernel's own count), batch as many samples as fit LOOP_BUDGET.
 pub fn lavapipe_batch(iterations_per_sample: u32, samples: u32) -> u32 {
     (LOOP_BUDGET / iterations_per_sample.max(1)).clamp(1, samples.max(1))
 }
 
-const LOOP_BUDGET: u32 = 30_000;
+/// Well under 65535: the kernel's count misses the loops the compiler unrolls. A batch that still
+/// loses samples is rendered again with a smaller one (see `render`).
+const LOOP_BUDGET: u32 = 12_000;
 
 /// The compiled kernel for a stack size and entry point, cached for the life of the process.
 pub fn pipeline(
@@ -232,7 +234,9 @@ pub fn render(
         let counters = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("counters"),
             size: (tiles.len() * SLOT_WORDS * 4) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let scene_buffers = arrays.each_ref().map(|a| {
@@ -286,6 +290,9 @@ pub fn render(
         } else {
             (RAYS_PER_DISPATCH / tile_pixels).clamp(1, r.samples as u64) as u32
         };
+        let slot_offset = (slot * SLOT_WORDS * 4) as u64;
+        // On lavapipe, the largest batch the tile may use: lowered when a batch lost samples.
+        let mut batch_cap = r.samples;
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
         encoder.clear_buffer(&accum, 0, None);
         gpu.queue.submit([encoder.finish()]);
@@ -318,11 +325,26 @@ pub fn render(
             dispatched += 1;
             first_pixel.get_or_insert_with(|| start.elapsed());
             progress.inc(tile_pixels * (end - begin) as u64);
-            if lavapipe && begin == 0 {
-                let offset = (slot * SLOT_WORDS * 4) as u64;
+            if lavapipe {
+                // lavapipe's loop budget is only estimated from the kernel's own count, which
+                // misses the loops the compiler unrolls: a batch that lost camera rays is
+                // rendered again, from the tile's start, with a quarter of the batch.
                 let words: Vec<u32> =
-                    read_back_range(&gpu, &counters, offset, (SLOT_WORDS * 4) as u64)?;
-                batch = lavapipe_batch(words[4], r.samples);
+                    read_back_range(&gpu, &counters, slot_offset, (SLOT_WORDS * 4) as u64)?;
+                let expected = tile_pixels * end as u64;
+                if (words[0] as u64) < expected && batch > 1 {
+                    batch_cap = (batch / 4).max(1);
+                    batch = 1;
+                    begin = 0;
+                    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+                    encoder.clear_buffer(&accum, 0, None);
+                    encoder.clear_buffer(&counters, slot_offset, Some((SLOT_WORDS * 4) as u64));
+                    gpu.queue.submit([encoder.finish()]);
+                    continue;
+                }
+                if begin == 0 {
+                    batch = lavapipe_batch(words[4], r.samples).min(batch_cap);
+                }
             }
             begin = end;
         }
@@ -446,9 +468,9 @@ mod tests {
     #[test]
     fn lavapipe_batches_stay_within_the_loop_budget() {
         assert_eq!(lavapipe_batch(100_000, 16), 1);
-        assert_eq!(lavapipe_batch(1000, 16), 16);
-        assert_eq!(lavapipe_batch(4000, 16), 7);
+        assert_eq!(lavapipe_batch(500, 16), 16);
+        assert_eq!(lavapipe_batch(4000, 16), 3);
         assert_eq!(lavapipe_batch(0, 9), 9);
-        assert!(lavapipe_batch(4000, 16) * 4000 * 2 < 65_535);
+        assert!(lavapipe_batch(4000, 16) * 4000 * 5 < 65_535);
     }
 }
