@@ -73,10 +73,7 @@ fn union(boxes: impl Iterator<Item = Aabb>) -> Aabb {
             min: DVec3::INFINITY,
             max: DVec3::NEG_INFINITY,
         },
-        |a, b| Aabb {
-            min: a.min.min(b.min),
-            max: a.max.max(b.max),
-        },
+        |a, b| a.union(&b),
     )
 }
 
@@ -110,20 +107,20 @@ fn sah_split(items: &mut [u32], bounds: &[Aabb], centroids: &[DVec3]) -> Option<
     for &i in items.iter() {
         let b = bin_of(i);
         count[b] += 1;
-        bin_bounds[b] = union([bin_bounds[b], bounds[i as usize]].into_iter());
+        bin_bounds[b] = bin_bounds[b].union(&bounds[i as usize]);
     }
     // Sweep from the right to get the cost of every right side, then from the left.
     let mut right_cost = [0.0; BINS];
     let (mut acc, mut n) = (bin_bounds[BINS - 1], 0);
     for k in (1..BINS).rev() {
-        acc = union([acc, bin_bounds[k]].into_iter());
+        acc = acc.union(&bin_bounds[k]);
         n += count[k];
         right_cost[k] = half_area(&acc) * n as f64;
     }
     let (mut acc, mut n) = (bin_bounds[0], 0);
     let mut best = (f64::INFINITY, 0);
     for k in 0..BINS - 1 {
-        acc = union([acc, bin_bounds[k]].into_iter());
+        acc = acc.union(&bin_bounds[k]);
         n += count[k];
         let cost = half_area(&acc) * n as f64 + right_cost[k + 1];
         if n > 0 && n < items.len() && cost < best.0 {

@@ -29,7 +29,7 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
 }
 
-fn median(v: &mut [f64]) -> f64 {
+pub fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 {

@@ -4,6 +4,7 @@
 //! FLIP of the sRGB images. Writes a Markdown table, a CSV file and an SVG plot of error against
 //! time (log-log).
 
+use super::bench::median;
 use super::Failure;
 use crate::compare::{flip_mean, psnr, rmse};
 use crate::film::Film;
@@ -163,16 +164,6 @@ fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> Result<Film, Fai
     std::fs::create_dir_all(&args.cache).map_err(other)?;
     film.write(&file).map_err(other)?;
     Ok(film)
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
