@@ -14,6 +14,10 @@ const BVH_STACK_SIZE: u32 = 50u;
 var<private> bvh_stack: array<u32, BVH_STACK_SIZE>;
 var<private> bvh_entry: array<f32, BVH_STACK_SIZE>;
 var<private> bvh_sp: u32;
+// The top-level BVH's, which waits while a leaf's mesh is traversed.
+var<private> tlas_stack: array<u32, BVH_STACK_SIZE>;
+var<private> tlas_entry: array<f32, BVH_STACK_SIZE>;
+var<private> tlas_sp: u32;
 
 struct Roots {
     near: f32,
@@ -153,9 +157,52 @@ fn object_ray(i: u32, ray: Ray) -> Ray {
     return Ray(transform_point(m, ray.origin), transform_vector(m, ray.dir));
 }
 
-// One loop per shape kind (the host sorts instances by kind), so no lane ever branches on it.
+// Through the top-level BVH when the scene has one; else one loop per shape kind (the host
+// sorts instances by kind), so that no lane ever branches on it.
 fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     var best = HitRecord(t_max, 0u, 0u, 0.0, 0.0, false);
+    if uses_tlas() {
+        for (var i = 0u; i < params.unbounded_count; i++) {
+            loop_iterations += 1u;
+            take_instance(&best, i, ray);
+        }
+        let entry = node_entry(load_node(params.tlas_first_node, 0u), ray.origin, ray.dir, t_max);
+        if entry < 0.0 {
+            return best;
+        }
+        tlas_stack[0] = 0u;
+        tlas_entry[0] = entry;
+        tlas_sp = 1u;
+        while tlas_sp > 0u {
+            loop_iterations += 1u;
+            tlas_sp -= 1u;
+            // A box entered at the best t may still hold a tie that the lower index wins.
+            if tlas_entry[tlas_sp] >= hit_limit(best) {
+                continue;
+            }
+            let node = load_node(params.tlas_first_node, tlas_stack[tlas_sp]);
+            if node.count > 0u {
+                for (var i = node.start; i < node.start + node.count; i++) {
+                    loop_iterations += 1u;
+                    take_instance(&best, i, ray);
+                }
+                continue;
+            }
+            let limit = hit_limit(best);
+            let l = node.start;
+            let r = node.start + 1u;
+            let el = node_entry(load_node(params.tlas_first_node, l), ray.origin, ray.dir, limit);
+            let er = node_entry(load_node(params.tlas_first_node, r), ray.origin, ray.dir, limit);
+            if select(T_MAX, el, el >= 0.0) <= select(T_MAX, er, er >= 0.0) {
+                tlas_push(r, er);
+                tlas_push(l, el);
+            } else {
+                tlas_push(l, el);
+                tlas_push(r, er);
+            }
+        }
+        return best;
+    }
     let k = kind_start();
     if HAS_SPHERES {
         for (var i = k.x; i < k.y; i++) {
@@ -193,6 +240,65 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     return best;
 }
 
+fn uses_tlas() -> bool {
+    return HAS_TLAS && (params.use_bvh & 2u) != 0u;
+}
+
+// The smallest f32 above a positive t: `t' < next_up(t)` is `t' <= t`.
+fn next_up(t: f32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(t) + 1u);
+}
+
+// What a box must be entered before to hold a hit that can still win (ties included).
+fn hit_limit(best: HitRecord) -> f32 {
+    return select(best.t, next_up(best.t), best.hit);
+}
+
+fn tlas_push(node: u32, entry: f32) {
+    if entry >= 0.0 && tlas_sp < BVH_STACK_SIZE {
+        tlas_stack[tlas_sp] = node;
+        tlas_entry[tlas_sp] = entry;
+        tlas_sp += 1u;
+    }
+}
+
+// The bound a hit on instance i must beat: ties in t go to the lower index, so that any
+// traversal order finds the same hit as the loop over all instances.
+fn hit_bound(best: HitRecord, i: u32) -> f32 {
+    if best.hit && i < best.instance {
+        return next_up(best.t);
+    }
+    return best.t;
+}
+
+fn take_instance(best: ptr<function, HitRecord>, i: u32, ray: Ray) {
+    let h = intersect_instance(i, ray, hit_bound(*best, i));
+    if h.hit {
+        *best = h;
+    }
+}
+
+// The nearest hit on instance i with t in (0, t_max), whatever its kind.
+fn intersect_instance(i: u32, ray: Ray, t_max: f32) -> HitRecord {
+    let kind = instances[i].kind;
+    if HAS_MESHES && kind == KIND_MESH {
+        return intersect_mesh(i, ray, t_max);
+    }
+    var best = HitRecord(t_max, i, 0u, 0.0, 0.0, false);
+    let local = object_ray(i, ray);
+    let shape = instances[i].shape;
+    let g0 = geometry[shape];
+    let g1 = geometry[shape + 1u];
+    if HAS_SPHERES && kind == KIND_SPHERE {
+        take_nearest(&best, sphere_roots(local.origin, local.dir, g0.xyz, g0.w), i);
+    } else if HAS_BOXES && kind == KIND_BOX {
+        take_nearest(&best, box_slab(local.origin, local.dir, g0.xyz, g1.xyz, 1.0), i);
+    } else if HAS_PLANES && kind == KIND_PLANE {
+        take_nearest(&best, plane_t(local.origin, local.dir, g0.xyz, g1.xyz), i);
+    }
+    return best;
+}
+
 fn take_nearest(best: ptr<function, HitRecord>, r: Roots, i: u32) {
     let t = select(r.far, r.near, r.near > 0.0);
     if r.hit && t > 0.0 && t < (*best).t {
@@ -200,13 +306,26 @@ fn take_nearest(best: ptr<function, HitRecord>, r: Roots, i: u32) {
     }
 }
 
+// The node a mesh's traversal starts from: its BVH's root, or without the BVH one leaf holding
+// every triangle (brute force behind one bounding-box test).
+fn mesh_root(mesh: Mesh) -> BvhNode {
+    var root = load_node(mesh.first_node, 0u);
+    if (params.use_bvh & 1u) == 0u {
+        root.start = 0u;
+        root.count = mesh.triangle_count;
+    }
+    return root;
+}
+
+// Ties in t go to the lower triangle index, as on the CPU.
 fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
     let local = object_ray(i, ray);
     let o = local.origin;
     let d = local.dir;
     let mesh = meshes[instances[i].shape];
     var best = HitRecord(t_max, i, 0u, 0.0, 0.0, false);
-    let entry = node_entry(load_node(mesh, 0u), o, d, t_max);
+    let root = mesh_root(mesh);
+    let entry = node_entry(root, o, d, t_max);
     if entry < 0.0 {
         return best;
     }
@@ -217,26 +336,32 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
     while bvh_sp > 0u {
         loop_iterations += 1u;
         bvh_sp -= 1u;
-        if bvh_entry[bvh_sp] >= best.t {
+        if bvh_entry[bvh_sp] >= hit_limit(best) {
             continue;
         }
-        let node = load_node(mesh, bvh_stack[bvh_sp]);
+        let index = bvh_stack[bvh_sp];
+        var node = root;
+        if index != 0u {
+            node = load_node(mesh.first_node, index);
+        }
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
                 loop_iterations += 1u;
                 let tri = triangles[mesh.first_triangle + k];
                 let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
-                if h.hit && h.t > 0.0 && h.t < best.t {
+                let beats = h.t < best.t || (best.hit && h.t == best.t && k < best.primitive);
+                if h.hit && h.t > 0.0 && beats {
                     best = HitRecord(h.t, i, k, h.b1, h.b2, true);
                 }
             }
             continue;
         }
         // Nearer child on top of the stack, so that it is searched first.
+        let limit = hit_limit(best);
         let l = node.start;
         let r = node.start + 1u;
-        let el = node_entry(load_node(mesh, l), o, d, best.t);
-        let er = node_entry(load_node(mesh, r), o, d, best.t);
+        let el = node_entry(load_node(mesh.first_node, l), o, d, limit);
+        let er = node_entry(load_node(mesh.first_node, r), o, d, limit);
         if select(T_MAX, el, el >= 0.0) <= select(T_MAX, er, er >= 0.0) {
             bvh_push(r, er);
             bvh_push(l, el);
@@ -255,9 +380,10 @@ struct BvhNode {
     count: u32,
 }
 
-fn load_node(mesh: Mesh, index: u32) -> BvhNode {
-    let a = geometry[mesh.first_node + 2u * index];
-    let b = geometry[mesh.first_node + 2u * index + 1u];
+// Node `index` of the tree whose nodes start at geometry[first_node].
+fn load_node(first_node: u32, index: u32) -> BvhNode {
+    let a = geometry[first_node + 2u * index];
+    let b = geometry[first_node + 2u * index + 1u];
     return BvhNode(a.xyz, b.xyz, bitcast<u32>(a.w), bitcast<u32>(b.w));
 }
 
@@ -281,7 +407,8 @@ fn bvh_push(node: u32, entry: f32) {
 // Triangle crossings with t in (0, 1), counted; stops at the first when `opaque`.
 fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
     let mesh = meshes[instances[i].shape];
-    if node_entry(load_node(mesh, 0u), o, d, 1.0) < 0.0 {
+    let root = mesh_root(mesh);
+    if node_entry(root, o, d, 1.0) < 0.0 {
         return 0u;
     }
     bvh_stack[0] = 0u;
@@ -291,7 +418,11 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
     while bvh_sp > 0u {
         loop_iterations += 1u;
         bvh_sp -= 1u;
-        let node = load_node(mesh, bvh_stack[bvh_sp]);
+        let index = bvh_stack[bvh_sp];
+        var node = root;
+        if index != 0u {
+            node = load_node(mesh.first_node, index);
+        }
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
                 loop_iterations += 1u;
@@ -307,7 +438,7 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
             continue;
         }
         for (var c = node.start; c < node.start + 2u; c++) {
-            if node_entry(load_node(mesh, c), o, d, 1.0) >= 0.0 {
+            if node_entry(load_node(mesh.first_node, c), o, d, 1.0) >= 0.0 {
                 bvh_push(c, 0.0);
             }
         }
@@ -315,9 +446,48 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
     return n;
 }
 
+// Instances are visited in index order with or without the top-level BVH (its left-first walk
+// meets them so), as on the CPU.
 fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     let ray = Ray(origin, target_point - origin);
     var s = 1.0;
+    if uses_tlas() {
+        for (var i = 0u; i < params.unbounded_count; i++) {
+            loop_iterations += 1u;
+            s *= instance_transmittance(i, ray);
+            if s == 0.0 {
+                return 0.0;
+            }
+        }
+        if node_entry(load_node(params.tlas_first_node, 0u), origin, ray.dir, 1.0) < 0.0 {
+            return s;
+        }
+        tlas_stack[0] = 0u;
+        tlas_sp = 1u;
+        while tlas_sp > 0u {
+            loop_iterations += 1u;
+            tlas_sp -= 1u;
+            let node = load_node(params.tlas_first_node, tlas_stack[tlas_sp]);
+            if node.count > 0u {
+                for (var i = node.start; i < node.start + node.count; i++) {
+                    loop_iterations += 1u;
+                    s *= instance_transmittance(i, ray);
+                    if s == 0.0 {
+                        return 0.0;
+                    }
+                }
+                continue;
+            }
+            // Right pushed first, so that the left child is walked first.
+            if node_entry(load_node(params.tlas_first_node, node.start + 1u), origin, ray.dir, 1.0) >= 0.0 {
+                tlas_push(node.start + 1u, 0.0);
+            }
+            if node_entry(load_node(params.tlas_first_node, node.start), origin, ray.dir, 1.0) >= 0.0 {
+                tlas_push(node.start, 0.0);
+            }
+        }
+        return s;
+    }
     let k = kind_start();
     if HAS_SPHERES {
         for (var i = k.x; i < k.y; i++) {
@@ -359,19 +529,42 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {
             loop_iterations += 1u;
-            let local = object_ray(i, ray);
-            let kt = materials[instances[i].material].transmission;
-            // Any-hit: an opaque mesh needs only one crossing.
-            let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
-            if n > 0u {
-                s *= select(pow(kt, f32(n)), 0.0, kt == 0.0);
-                if s == 0.0 {
-                    return 0.0;
-                }
+            s *= instance_transmittance(i, ray);
+            if s == 0.0 {
+                return 0.0;
             }
         }
     }
     return s;
+}
+
+// The transmission of instance i raised to the number of its crossings inside the segment,
+// whatever its kind.
+fn instance_transmittance(i: u32, ray: Ray) -> f32 {
+    let kind = instances[i].kind;
+    let local = object_ray(i, ray);
+    if HAS_MESHES && kind == KIND_MESH {
+        let kt = materials[instances[i].material].transmission;
+        // Any-hit: an opaque mesh needs only one crossing.
+        let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
+        if n == 0u {
+            return 1.0;
+        }
+        return select(pow(kt, f32(n)), 0.0, kt == 0.0);
+    }
+    let shape = instances[i].shape;
+    let g0 = geometry[shape];
+    let g1 = geometry[shape + 1u];
+    var r = Roots(0.0, 0.0, false);
+    if HAS_SPHERES && kind == KIND_SPHERE {
+        r = sphere_roots(local.origin, local.dir, g0.xyz, g0.w);
+    } else if HAS_BOXES && kind == KIND_BOX {
+        r = box_slab(local.origin, local.dir, g0.xyz, g1.xyz, 1.0);
+    } else if HAS_PLANES && kind == KIND_PLANE {
+        r = plane_t(local.origin, local.dir, g0.xyz, g1.xyz);
+        r.far = -1.0;
+    }
+    return crossing_factor(r, i);
 }
 
 // The transmission of instance i raised to the number of its crossings inside the segment.
@@ -417,12 +610,12 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
         let b0 = 1.0 - hit.b1 - hit.b2;
         ng = cross(v1 - v0, v2 - v0);
         ns = ng;
-        if SMOOTH_NORMALS && mesh.smooth_normals != 0u {
+        if SMOOTH_NORMALS && mesh.normal_offset != 0u {
             let off = mesh.normal_offset;
             ns = b0 * geometry[tri.x + off].xyz + hit.b1 * geometry[tri.y + off].xyz + hit.b2 * geometry[tri.z + off].xyz;
         }
         p = b0 * v0 + hit.b1 * v1 + hit.b2 * v2;
-        let root = load_node(mesh, 0u);
+        let root = load_node(mesh.first_node, 0u);
         let extent = root.max - root.min;
         size = power_of_two_near(max(extent.x, max(extent.y, extent.z)));
     } else {

@@ -23,12 +23,17 @@ struct Params {
     sample_end: u32,
     counter_slot: u32,
     blocks_x: u32,
-    // First instance of each kind (sphere, box, plane, mesh); instances are sorted by kind.
+    // First instance of each kind (sphere, box, plane, mesh); without the top-level BVH the
+    // instances are sorted by kind.
     kind_start: vec4<u32>,
     min_weight: f32,
-    pad1: u32,
-    pad2: u32,
-    pad3: u32,
+    // Bit 0: traverse the mesh BVHs, else test every triangle (the brute-force baseline);
+    // bit 1: traverse the top-level BVH, else loop over the instances.
+    use_bvh: u32,
+    // The top-level BVH's nodes start at geometry[tlas_first_node] (as a mesh's do) and cover
+    // instances from unbounded_count on; the unbounded ones come first.
+    tlas_first_node: u32,
+    unbounded_count: u32,
 }
 
 // Affine maps as three rows of (linear part | translation).
@@ -45,12 +50,12 @@ struct Instance {
 // Triangles and BVH nodes of one mesh, shared by all its instances.
 struct Mesh {
     first_triangle: u32,
+    triangle_count: u32,
     // Node k is geometry[first_node + 2k] (min, start) and geometry[first_node + 2k + 1] (max, count),
     // start and count bit-cast into w.
     first_node: u32,
-    // Vertex i's normal is geometry[i + normal_offset] when smooth_normals != 0.
+    // Vertex i's normal is geometry[i + normal_offset]; 0 when the mesh has no normals.
     normal_offset: u32,
-    smooth_normals: u32,
 }
 
 struct Material {

@@ -227,3 +227,31 @@ fn sixty_four_samples_of_a_mesh_heavy_scene_are_all_traced() {
     eprintln!("instancing at 64 spp: {c}");
     c.check(Tolerance::CROSS_PRECISION).unwrap();
 }
+
+#[test]
+fn the_top_level_bvh_renders_what_brute_force_renders() {
+    let mut crowd = common::crowd();
+    crowd.render.width = 96;
+    crowd.render.height = 96;
+    let instancing = load_small(&common::repo().join("scenes/instancing.toml"), 96);
+    for (name, scene) in [("crowd", crowd), ("instancing", instancing)] {
+        assert!(
+            traco::gpu::pack::uses_tlas(&scene),
+            "{name} must use the top-level BVH"
+        );
+        let mut brute = scene.clone();
+        brute.render.bvh = false;
+        let (tree, all) = (gpu(&scene), gpu(&brute));
+        let differ = tree
+            .pixels
+            .iter()
+            .zip(&all.pixels)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert_eq!(differ, 0, "{name}: {differ} pixels differ without the BVHs");
+        let c = compare(&cpu(&scene), &tree);
+        eprintln!("{name}: {c}");
+        c.check(Tolerance::CROSS_PRECISION)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}

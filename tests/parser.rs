@@ -258,8 +258,18 @@ fn an_icosphere_mesh_has_its_subdivisions_in_range_and_nothing_else() {
         ico,
         "icosphere = 1\ntriangles = [[0, 1, 2]]",
         20,
-        "a mesh is either `icosphere`, `file` or",
+        "a mesh is either `icosphere`, `torus`, `file` or",
     );
+    let torus = try_scene(&VALID.replacen(ico, "torus = [25, 20]", 1)).unwrap();
+    assert_eq!(torus.meshes[0].triangles.len(), 1000);
+    rejects(ico, "torus = [2, 20]", 19, "torus = [ring, tube] needs");
+    rejects(
+        ico,
+        "torus = [2000, 1000]",
+        19,
+        "torus = [ring, tube] needs",
+    );
+    rejects(ico, "torus = [9, 9]\nicosphere = 1", 20, "a mesh is either");
     rejects(
         "triangles = [[0, 1, 2]]",
         "triangles = [[0, 1, 2]]\nsmooth = true",

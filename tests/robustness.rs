@@ -23,6 +23,7 @@ fn moved(scene: &Scene, s: f64, t: DVec3) -> Scene {
             l.emission *= s * s;
         }
     }
+    out.build_tlas();
     out
 }
 
@@ -117,6 +118,7 @@ fn the_acne_count_sees_a_real_shadow() {
     ))
     .unwrap();
     scene.instances.push(blocker);
+    scene.build_tlas();
     let reference = common::cpu(&unshadowed(&scene));
     assert!(darker_pixels(&reference, &common::cpu(&scene)) > 100);
 }

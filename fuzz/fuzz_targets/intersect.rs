@@ -60,9 +60,9 @@ fuzz_target!(|data: &[u8]| {
         let size = f[9].abs().max(f64::MIN_POSITIVE);
         let (mo, md) = ((o - v(6)) / size, d / size);
         let mut stack = new_bvh_stack();
-        if let Some(h) = intersect_mesh(icosphere(), mo, md, f64::INFINITY, &mut stack) {
+        if let Some(h) = intersect_mesh(icosphere(), mo, md, f64::INFINITY, f[13] > 0.0, &mut stack.mesh) {
             finite("intersect_mesh", h.t);
         }
-        mesh_crossings(icosphere(), mo, md, f[12] > 0.0, &mut stack);
+        mesh_crossings(icosphere(), mo, md, f[12] > 0.0, f[13] > 0.0, &mut stack.mesh);
     }
 });

@@ -40,9 +40,16 @@ pub fn summary(scene: &scene::Scene) -> String {
             if r.shadows { "" } else { ", no shadows" }
         ),
         format!(
-            "  objects    {} instances: {}",
+            "  objects    {} instances: {}; {}",
             scene.instances.len(),
-            kinds.join(", ")
+            kinds.join(", "),
+            if scene.uses_tlas() {
+                format!("top-level BVH of {} nodes", scene.tlas.len())
+            } else if !r.bvh {
+                "BVHs off".to_string()
+            } else {
+                "no top-level BVH".to_string()
+            }
         ),
         format!(
             "  meshes     {} ({} triangles stored, {} instanced)",

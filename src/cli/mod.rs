@@ -74,6 +74,9 @@ pub struct RenderArgs {
     /// Use the generic GPU kernel instead of one specialised to the scene's features.
     #[arg(long)]
     pub no_specialize: bool,
+    /// Test every triangle and instance instead of traversing the BVHs (the brute-force baseline).
+    #[arg(long)]
+    pub no_bvh: bool,
     /// Never show the progress bar.
     #[arg(long)]
     pub quiet: bool,

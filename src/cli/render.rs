@@ -49,6 +49,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.max_depth = args.max_depth.unwrap_or(r.max_depth);
     r.seed = args.seed.unwrap_or(r.seed);
     r.min_weight = args.min_weight.unwrap_or(r.min_weight);
+    r.bvh &= !args.no_bvh;
     if let Some(name) = &args.sampler {
         r.sampler = SamplerKind::parse(name).ok_or_else(|| {
             Failure::Input(format!(

@@ -114,12 +114,19 @@ pub fn triangle_watertight(
     (!(t.is_nan() || b1.is_nan() || b2.is_nan())).then_some((t, b1, b2))
 }
 
-/// BVH traversal stack: node and entry distance. Callers keep one per thread (the kernel's is a
-/// private array), so that no traversal pays for initialising one.
-pub type BvhStack = [(u32, f64); STACK_SIZE];
+/// BVH traversal stacks of node and entry distance: the top level's (instances) and a mesh's,
+/// which a top-level leaf uses while the top-level walk waits. Callers keep one per thread (the
+/// kernel's are private arrays), so that no traversal pays for initialising one.
+pub struct BvhStack {
+    pub top: [(u32, f64); STACK_SIZE],
+    pub mesh: [(u32, f64); STACK_SIZE],
+}
 
 pub fn new_bvh_stack() -> BvhStack {
-    [(0, 0.0); STACK_SIZE]
+    BvhStack {
+        top: [(0, 0.0); STACK_SIZE],
+        mesh: [(0, 0.0); STACK_SIZE],
+    }
 }
 
 /// The closest hit so far; surface normals are computed only for the final one.
@@ -141,7 +148,8 @@ pub fn object_ray(inst: &Instance, ray: &Ray) -> (DVec3, DVec3) {
     )
 }
 
-/// Closest hit with t in (0, t_max) over every instance.
+/// Closest hit with t in (0, t_max) over every instance: through the top-level BVH when the
+/// scene has one, else a loop over all of them.
 pub fn closest_hit(
     scene: &Scene,
     ray: &Ray,
@@ -149,15 +157,87 @@ pub fn closest_hit(
     stack: &mut BvhStack,
 ) -> Option<HitRecord> {
     let mut best: Option<HitRecord> = None;
-    let mut t_best = t_max;
-    for (index, inst) in scene.instances.iter().enumerate() {
-        if let Some(mut hit) = intersect_instance(scene, inst, ray, t_best, stack) {
-            hit.instance = index as u32;
-            t_best = hit.t;
-            best = Some(hit);
+    if !scene.uses_tlas() {
+        for index in 0..scene.instances.len() as u32 {
+            take_instance(scene, index, ray, t_max, &mut best, stack);
         }
+        return best;
+    }
+    for index in 0..scene.unbounded {
+        take_instance(scene, index, ray, t_max, &mut best, stack);
+    }
+    let (o, d) = (ray.origin, ray.dir);
+    let Some(entry) = node_entry(&scene.tlas[0], o, d, t_max) else {
+        return best;
+    };
+    stack.top[0] = (0, entry);
+    let mut sp = 1;
+    while sp > 0 {
+        sp -= 1;
+        let (index, entry) = stack.top[sp];
+        // A box entered at the best t may still hold a tie that the lower index wins.
+        let limit = best.map_or(t_max, |b| b.t.next_up());
+        if entry >= limit {
+            continue;
+        }
+        let node = &scene.tlas[index as usize];
+        if node.count > 0 {
+            for i in node.start..node.start + node.count {
+                take_instance(scene, i, ray, t_max, &mut best, stack);
+            }
+            continue;
+        }
+        let limit = best.map_or(t_max, |b| b.t.next_up());
+        let (l, r) = (node.start, node.start + 1);
+        let el = node_entry(&scene.tlas[l as usize], o, d, limit);
+        let er = node_entry(&scene.tlas[r as usize], o, d, limit);
+        push_ordered(&mut stack.top, &mut sp, (l, el), (r, er));
     }
     best
+}
+
+/// The bound a hit on instance `index` must beat: ties in t go to the lower index, so that any
+/// traversal order finds the same hit as the loop over all instances.
+pub fn hit_bound(best: &Option<HitRecord>, t_max: f64, index: u32) -> f64 {
+    match best {
+        Some(b) if index < b.instance => b.t.next_up(),
+        Some(b) => b.t,
+        None => t_max,
+    }
+}
+
+/// Makes instance `index`'s nearest hit the best one when it beats it.
+pub fn take_instance(
+    scene: &Scene,
+    index: u32,
+    ray: &Ray,
+    t_max: f64,
+    best: &mut Option<HitRecord>,
+    stack: &mut BvhStack,
+) {
+    let inst = &scene.instances[index as usize];
+    let bound = hit_bound(best, t_max, index);
+    if let Some(mut hit) = intersect_instance(scene, inst, ray, bound, stack) {
+        hit.instance = index;
+        *best = Some(hit);
+    }
+}
+
+/// Children onto a traversal stack, the nearer on top so that it is searched first.
+fn push_ordered(
+    stack: &mut [(u32, f64); STACK_SIZE],
+    sp: &mut usize,
+    l: (u32, Option<f64>),
+    r: (u32, Option<f64>),
+) {
+    let key = |e: Option<f64>| e.unwrap_or(f64::INFINITY);
+    let (first, second) = if key(l.1) <= key(r.1) { (r, l) } else { (l, r) };
+    for (i, e) in [first, second] {
+        if let Some(e) = e {
+            stack[*sp] = (i, e);
+            *sp += 1;
+        }
+    }
 }
 
 /// The nearest hit on one instance with t in (0, t_max); `instance` is left for the caller.
@@ -192,37 +272,68 @@ pub fn intersect_instance(
             let t = plane_t(o, d, point, normal)?;
             in_range(t).then(|| record(t, 0, 0.0, 0.0))
         }
-        Shape::Mesh { mesh } => intersect_mesh(&scene.meshes[mesh as usize], o, d, t_max, stack),
+        Shape::Mesh { mesh } => intersect_mesh(
+            &scene.meshes[mesh as usize],
+            o,
+            d,
+            t_max,
+            scene.render.bvh,
+            &mut stack.mesh,
+        ),
     }
 }
 
-/// Nearest triangle hit with t in (0, t_max): ordered BVH traversal with a fixed stack.
+/// The node a mesh's traversal starts from: its BVH's root, or without the BVH one leaf holding
+/// every triangle (brute force behind one bounding-box test).
+pub fn mesh_root(mesh: &Mesh, bvh: bool) -> BvhNode {
+    let root = mesh.bvh[0];
+    if bvh {
+        return root;
+    }
+    BvhNode {
+        start: 0,
+        count: mesh.triangles.len() as u32,
+        ..root
+    }
+}
+
+/// Nearest triangle hit with t in (0, t_max): ordered BVH traversal with a fixed stack. Ties in
+/// t go to the lower triangle index, so that the result is the brute-force one bit for bit.
 pub fn intersect_mesh(
     mesh: &Mesh,
     o: DVec3,
     d: DVec3,
     t_max: f64,
-    stack: &mut BvhStack,
+    bvh: bool,
+    stack: &mut [(u32, f64); STACK_SIZE],
 ) -> Option<HitRecord> {
-    let entry = node_entry(&mesh.bvh[0], o, d, t_max)?;
+    let root = mesh_root(mesh, bvh);
+    let entry = node_entry(&root, o, d, t_max)?;
     stack[0] = (0, entry);
     let mut sp = 1;
     let sh = ray_shear(d);
     let mut best: Option<HitRecord> = None;
-    let mut t_best = t_max;
     while sp > 0 {
         sp -= 1;
         let (index, entry) = stack[sp];
-        if entry >= t_best {
+        let limit = best.map_or(t_max, |b| b.t.next_up());
+        if entry >= limit {
             continue;
         }
-        let node = &mesh.bvh[index as usize];
+        let node = if index == 0 {
+            &root
+        } else {
+            &mesh.bvh[index as usize]
+        };
         if node.count > 0 {
             for k in node.start..node.start + node.count {
                 let [v0, v1, v2] = mesh.triangles[k as usize].map(|v| mesh.positions[v as usize]);
                 if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
-                    if t > 0.0 && t < t_best {
-                        t_best = t;
+                    let beats = match best {
+                        Some(b) => t < b.t || (t == b.t && k < b.primitive),
+                        None => t < t_max,
+                    };
+                    if t > 0.0 && beats {
                         best = Some(HitRecord {
                             t,
                             instance: 0,
@@ -235,23 +346,10 @@ pub fn intersect_mesh(
             }
             continue;
         }
-        // Nearer child on top of the stack, so that it is searched first.
         let (l, r) = (node.start, node.start + 1);
-        let el = node_entry(&mesh.bvh[l as usize], o, d, t_best);
-        let er = node_entry(&mesh.bvh[r as usize], o, d, t_best);
-        let mut push = |i: u32, e: Option<f64>| {
-            if let Some(e) = e {
-                stack[sp] = (i, e);
-                sp += 1;
-            }
-        };
-        if el.unwrap_or(f64::INFINITY) <= er.unwrap_or(f64::INFINITY) {
-            push(r, er);
-            push(l, el);
-        } else {
-            push(l, el);
-            push(r, er);
-        }
+        let el = node_entry(&mesh.bvh[l as usize], o, d, limit);
+        let er = node_entry(&mesh.bvh[r as usize], o, d, limit);
+        push_ordered(stack, &mut sp, (l, el), (r, er));
     }
     best
 }
@@ -263,8 +361,16 @@ pub fn node_entry(node: &BvhNode, o: DVec3, d: DVec3, t_max: f64) -> Option<f64>
 }
 
 /// Every triangle crossing with t in (0, 1), as a count; stops at the first when `opaque`.
-pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool, stack: &mut BvhStack) -> u32 {
-    if node_entry(&mesh.bvh[0], o, d, 1.0).is_none() {
+pub fn mesh_crossings(
+    mesh: &Mesh,
+    o: DVec3,
+    d: DVec3,
+    opaque: bool,
+    bvh: bool,
+    stack: &mut [(u32, f64); STACK_SIZE],
+) -> u32 {
+    let root = mesh_root(mesh, bvh);
+    if node_entry(&root, o, d, 1.0).is_none() {
         return 0;
     }
     stack[0] = (0, 0.0);
@@ -273,7 +379,12 @@ pub fn mesh_crossings(mesh: &Mesh, o: DVec3, d: DVec3, opaque: bool, stack: &mut
     let mut n = 0;
     while sp > 0 {
         sp -= 1;
-        let node = &mesh.bvh[stack[sp].0 as usize];
+        let index = stack[sp].0;
+        let node = if index == 0 {
+            &root
+        } else {
+            &mesh.bvh[index as usize]
+        };
         if node.count > 0 {
             for tri in &mesh.triangles[node.start as usize..(node.start + node.count) as usize] {
                 let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
@@ -328,6 +439,8 @@ pub fn intersect_mesh_brute_force(
 
 /// Fraction of light passing the segment from `origin` to `target`: the product of the
 /// transmission of every surface crossed strictly between them (shadow rays do not bend).
+/// Instances are visited in index order with or without the top-level BVH (its left-first walk
+/// meets them so), so that the product is the same bit for bit.
 pub fn shadow_transmittance(
     scene: &Scene,
     origin: DVec3,
@@ -338,34 +451,68 @@ pub fn shadow_transmittance(
         origin,
         dir: target - origin,
     };
-    let inside = |t: f64| t > 0.0 && t < 1.0;
+    let direct = if scene.uses_tlas() {
+        scene.unbounded
+    } else {
+        scene.instances.len() as u32
+    };
     let mut s = 1.0;
-    for inst in &scene.instances {
-        let (o, d) = object_ray(inst, &ray);
-        let crossings = match inst.shape {
-            Shape::Sphere { center, radius } => sphere_roots(o, d, center, radius)
-                .map_or(0, |(t0, t1)| inside(t0) as i32 + inside(t1) as i32),
-            Shape::Box { min, max } => box_slab(o, d, min, max, 1.0)
-                .map_or(0, |(near, far)| inside(near) as i32 + inside(far) as i32),
-            Shape::Plane { point, normal } => {
-                plane_t(o, d, point, normal).is_some_and(inside) as i32
+    for index in 0..direct {
+        s *= instance_transmittance(scene, index, &ray, stack);
+        if s == 0.0 {
+            return 0.0;
+        }
+    }
+    if !scene.uses_tlas() || node_entry(&scene.tlas[0], origin, ray.dir, 1.0).is_none() {
+        return s;
+    }
+    stack.top[0] = (0, 0.0);
+    let mut sp = 1;
+    while sp > 0 {
+        sp -= 1;
+        let node = &scene.tlas[stack.top[sp].0 as usize];
+        if node.count > 0 {
+            for index in node.start..node.start + node.count {
+                s *= instance_transmittance(scene, index, &ray, stack);
+                if s == 0.0 {
+                    return 0.0;
+                }
             }
-            Shape::Mesh { mesh } => {
-                let kt = scene.materials[inst.material as usize].transmission;
-                // Any-hit: an opaque mesh needs only one crossing.
-                mesh_crossings(&scene.meshes[mesh as usize], o, d, kt == 0.0, stack) as i32
-            }
-        };
-        if crossings > 0 {
-            s *= scene.materials[inst.material as usize]
-                .transmission
-                .powi(crossings);
-            if s == 0.0 {
-                return 0.0;
+            continue;
+        }
+        // Right pushed first, so that the left child is walked first.
+        for child in [node.start + 1, node.start] {
+            if node_entry(&scene.tlas[child as usize], origin, ray.dir, 1.0).is_some() {
+                stack.top[sp] = (child, 0.0);
+                sp += 1;
             }
         }
     }
     s
+}
+
+/// The transmission of instance `index` raised to the number of its crossings inside the segment.
+pub fn instance_transmittance(scene: &Scene, index: u32, ray: &Ray, stack: &mut BvhStack) -> f64 {
+    let inst = &scene.instances[index as usize];
+    let (o, d) = object_ray(inst, ray);
+    let inside = |t: f64| t > 0.0 && t < 1.0;
+    let kt = scene.materials[inst.material as usize].transmission;
+    let crossings = match inst.shape {
+        Shape::Sphere { center, radius } => sphere_roots(o, d, center, radius)
+            .map_or(0, |(t0, t1)| inside(t0) as i32 + inside(t1) as i32),
+        Shape::Box { min, max } => box_slab(o, d, min, max, 1.0)
+            .map_or(0, |(near, far)| inside(near) as i32 + inside(far) as i32),
+        Shape::Plane { point, normal } => plane_t(o, d, point, normal).is_some_and(inside) as i32,
+        Shape::Mesh { mesh } => {
+            // Any-hit: an opaque mesh needs only one crossing.
+            let mesh = &scene.meshes[mesh as usize];
+            mesh_crossings(mesh, o, d, kt == 0.0, scene.render.bvh, &mut stack.mesh) as i32
+        }
+    };
+    if crossings == 0 {
+        return 1.0;
+    }
+    kt.powi(crossings)
 }
 
 /// The surface at a hit: world point, outward geometric normal and shading normal, both unit,

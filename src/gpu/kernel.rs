@@ -42,6 +42,8 @@ pub struct KernelFeatures {
     pub boxes: bool,
     pub planes: bool,
     pub meshes: bool,
+    /// The top-level BVH over instances.
+    pub tlas: bool,
     pub smooth_normals: bool,
     pub highlights: bool,
     pub lights: bool,
@@ -57,6 +59,7 @@ impl KernelFeatures {
         boxes: true,
         planes: true,
         meshes: true,
+        tlas: true,
         smooth_normals: true,
         highlights: true,
         lights: true,
@@ -72,6 +75,7 @@ impl KernelFeatures {
             boxes: f.shapes.contains(&ShapeKind::Box),
             planes: f.shapes.contains(&ShapeKind::Plane),
             meshes: f.shapes.contains(&ShapeKind::Mesh),
+            tlas: f.tlas,
             smooth_normals: f.smooth_normals,
             highlights: f.highlight,
             lights: f.lights > 0,
@@ -87,6 +91,7 @@ impl KernelFeatures {
             ("HAS_BOXES", self.boxes),
             ("HAS_PLANES", self.planes),
             ("HAS_MESHES", self.meshes),
+            ("HAS_TLAS", self.tlas),
             ("SMOOTH_NORMALS", self.smooth_normals),
             ("HAS_HIGHLIGHTS", self.highlights),
             ("HAS_LIGHTS", self.lights),
@@ -241,13 +246,14 @@ mod tests {
                 .unwrap_or_else(|e| panic!("stack {stack}, fixed counts: {e}"));
         }
         // Every feature switched off on its own, and all of them at once.
-        for k in 0..=10 {
+        for k in 0..=11 {
             let mut f = KernelFeatures::ALL;
             let flags = [
                 &mut f.spheres,
                 &mut f.boxes,
                 &mut f.planes,
                 &mut f.meshes,
+                &mut f.tlas,
                 &mut f.smooth_normals,
                 &mut f.highlights,
                 &mut f.lights,
@@ -256,7 +262,7 @@ mod tests {
                 &mut f.transmission,
             ];
             for (i, flag) in flags.into_iter().enumerate() {
-                if i == k || k == 10 {
+                if i == k || k == 11 {
                     *flag = false;
                 }
             }

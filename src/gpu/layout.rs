@@ -30,9 +30,9 @@ pub struct Params {
     pub blocks_x: u32,
     pub kind_start: [u32; 4],
     pub min_weight: f32,
-    pub pad1: u32,
-    pub pad2: u32,
-    pub pad3: u32,
+    pub use_bvh: u32,
+    pub tlas_first_node: u32,
+    pub unbounded_count: u32,
 }
 
 #[repr(C)]
@@ -50,9 +50,9 @@ pub struct Instance {
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct Mesh {
     pub first_triangle: u32,
+    pub triangle_count: u32,
     pub first_node: u32,
     pub normal_offset: u32,
-    pub smooth_normals: u32,
 }
 
 #[repr(C)]
@@ -117,9 +117,9 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
             blocks_x,
             kind_start,
             min_weight,
-            pad1,
-            pad2,
-            pad3
+            use_bvh,
+            tlas_first_node,
+            unbounded_count
         }),
         layout!(Instance {
             object_to_world,
@@ -131,9 +131,9 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
         }),
         layout!(Mesh {
             first_triangle,
+            triangle_count,
             first_node,
-            normal_offset,
-            smooth_normals
+            normal_offset
         }),
         layout!(Material {
             color,

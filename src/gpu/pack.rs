@@ -46,8 +46,9 @@ pub fn pack(scene: &Scene) -> PackedScene {
     for mesh in &scene.meshes {
         let first_vertex = geometry.len() as u32;
         geometry.extend(mesh.positions.iter().map(|&p| v4(p, 1.0)));
-        let normal_offset = geometry.len() as u32 - first_vertex;
+        let mut normal_offset = 0;
         if let Some(normals) = &mesh.normals {
+            normal_offset = geometry.len() as u32 - first_vertex;
             geometry.extend(normals.iter().map(|&n| v4(n, 0.0)));
         }
         let first_node = geometry.len() as u32;
@@ -57,9 +58,9 @@ pub fn pack(scene: &Scene) -> PackedScene {
         }
         meshes.push(layout::Mesh {
             first_triangle: triangles.len() as u32,
+            triangle_count: mesh.triangles.len() as u32,
             first_node,
             normal_offset,
-            smooth_normals: mesh.normals.is_some() as u32,
         });
         triangles.extend(mesh.triangles.iter().map(|t| {
             [
@@ -70,9 +71,19 @@ pub fn pack(scene: &Scene) -> PackedScene {
             ]
         }));
     }
-    // Sorted by kind: the kernel runs one loop per kind instead of branching per instance.
+    // The top-level BVH's leaves index the scene's order. Without one, sorted by kind: the
+    // kernel then runs one loop per kind instead of branching per instance.
     let mut order: Vec<&crate::scene::Instance> = scene.instances.iter().collect();
-    order.sort_by_key(|inst| inst.shape.kind());
+    let tlas = uses_tlas(scene);
+    if !tlas {
+        order.sort_by_key(|inst| inst.shape.kind());
+    }
+    let tlas_first_node = geometry.len() as u32;
+    for node in scene.tlas.iter().filter(|_| tlas) {
+        let (min, max) = view_box(&view, node.min, node.max);
+        geometry.push(node_half(min, f32_below, node.start));
+        geometry.push(node_half(max, f32_above, node.count));
+    }
     let mut kind_start = [0u32; 4];
     for (k, start) in kind_start.iter_mut().enumerate() {
         *start = order
@@ -136,6 +147,7 @@ pub fn pack(scene: &Scene) -> PackedScene {
     let mut packed = PackedScene {
         params: layout::Params {
             kind_start,
+            tlas_first_node,
             ..params(scene)
         },
         instances,
@@ -147,6 +159,13 @@ pub fn pack(scene: &Scene) -> PackedScene {
     };
     pad_empty(&mut packed);
     packed
+}
+
+/// Whether the kernel goes through the top-level BVH. Not for scenes of up to
+/// `FIXED_COUNTS_LIMIT` instances: lavapipe unrolls their per-kind loops, which beats a tree
+/// whose leaves branch on the shape kind (measured: docs/BENCHMARKS.md, "Scaling").
+pub fn uses_tlas(scene: &Scene) -> bool {
+    scene.uses_tlas() && scene.instances.len() as u32 > super::kernel::FIXED_COUNTS_LIMIT
 }
 
 /// The largest magnitude the kernel is given: its square stays inside f32's range (3.4e38).
@@ -221,6 +240,18 @@ fn f32_above(x: f64) -> f32 {
         f
     }
 }
+
+/// A world box in the view frame, grown by far more than the f32 rounding of the instance
+/// transforms, which may move an object's surface a few ulps outside its f64 box.
+fn view_box(view: &DAffine3, min: DVec3, max: DVec3) -> (DVec3, DVec3) {
+    let (a, b) = (view.transform_point3(min), view.transform_point3(max));
+    let m = a.abs().max(b.abs()).max_element();
+    let pad = DVec3::splat(m * VIEW_BOX_PAD);
+    (a.min(b) - pad, a.max(b) + pad)
+}
+
+/// 2^-16 relative: some 128 f32 ulps.
+const VIEW_BOX_PAD: f64 = 1.0 / 65536.0;
 
 fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {
     geometry.push(a);
@@ -311,9 +342,9 @@ fn params(scene: &Scene) -> layout::Params {
         blocks_x: 0,
         kind_start: [0; 4],
         min_weight: r.min_weight as f32,
-        pad1: 0,
-        pad2: 0,
-        pad3: 0,
+        use_bvh: r.bvh as u32 | (uses_tlas(scene) as u32) << 1,
+        tlas_first_node: 0,
+        unbounded_count: scene.unbounded,
     }
 }
 

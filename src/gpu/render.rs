@@ -194,7 +194,11 @@ pub fn render(
     let arrays = scene_arrays(&packed, uniform_limit);
     let (features, depth) = if options.specialize {
         let f = scene.features();
-        (KernelFeatures::of(&f), f.depth)
+        let features = KernelFeatures {
+            tlas: super::pack::uses_tlas(scene),
+            ..KernelFeatures::of(&f)
+        };
+        (features, f.depth)
     } else {
         (KernelFeatures::ALL, r.max_depth)
     };

@@ -7,6 +7,8 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Features {
     pub shapes: BTreeSet<ShapeKind>,
+    /// Rays go through the top-level BVH over instances.
+    pub tlas: bool,
     pub smooth_normals: bool,
     pub reflection: bool,
     pub transmission: bool,
@@ -23,6 +25,7 @@ impl Features {
         let used = |i: u32| &scene.materials[i as usize];
         let mut f = Features {
             shapes: BTreeSet::new(),
+            tlas: scene.uses_tlas(),
             smooth_normals: false,
             reflection: false,
             transmission: false,
@@ -81,6 +84,7 @@ impl fmt::Display for Features {
             }
         )];
         for (on, name) in [
+            (self.tlas, "top-level BVH"),
             (self.smooth_normals, "smooth normals"),
             (self.highlight, "highlights"),
             (self.shadows, "shadows"),

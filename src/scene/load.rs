@@ -154,7 +154,7 @@ impl Loader<'_> {
             };
             instances.push(self.object(object, material, &mesh_index, &meshes)?);
         }
-        Ok(Scene {
+        let mut scene = Scene {
             source: self.file.to_path_buf(),
             render,
             camera,
@@ -163,8 +163,12 @@ impl Loader<'_> {
             lights,
             meshes,
             instances,
+            tlas: Vec::new(),
+            unbounded: 0,
             warnings: self.warnings,
-        })
+        };
+        scene.build_tlas();
+        Ok(scene)
     }
 
     fn render(&self, raw: Option<RawRender>) -> R<RenderSettings> {
@@ -198,6 +202,7 @@ impl Loader<'_> {
             ambient_light: self.color(&r.ambient_light, "ambient_light", d.ambient_light)?,
             shadows: r.shadows.as_ref().map_or(d.shadows, |s| *s.get_ref()),
             min_weight: self.non_negative(&r.min_weight, "min_weight", d.min_weight)?,
+            bvh: r.bvh.as_ref().map_or(d.bvh, |s| *s.get_ref()),
         };
         if let Err(message) = check_settings(&settings) {
             // Ranges were checked above but min_weight's top: what is left is that or a sample
@@ -342,27 +347,49 @@ impl Loader<'_> {
     fn mesh(&mut self, name: &S<String>, m: &S<RawMesh>) -> R<Mesh> {
         let raw = m.get_ref();
         if let Some(smooth) = &raw.smooth {
-            if raw.icosphere.is_none() {
-                return self.err(smooth.span(), "`smooth` belongs to `icosphere`");
+            if raw.icosphere.is_none() && raw.torus.is_none() {
+                return self.err(smooth.span(), "`smooth` belongs to `icosphere` or `torus`");
             }
         }
-        if raw.icosphere.is_some() {
-            let others = [
+        if raw.icosphere.is_some() || raw.torus.is_some() {
+            // A procedural mesh takes no other source: the second key given is the error.
+            let sources = [
+                raw.icosphere.as_ref().map(|v| v.span()),
+                raw.torus.as_ref().map(|v| v.span()),
                 raw.file.as_ref().map(|v| v.span()),
                 raw.positions.as_ref().map(|v| v.span()),
                 raw.triangles.as_ref().map(|v| v.span()),
                 raw.normals.as_ref().map(|v| v.span()),
             ];
-            if let Some(span) = others.into_iter().flatten().next() {
+            let mut given: Vec<_> = sources.into_iter().flatten().collect();
+            given.sort_by_key(|span| span.start);
+            if let Some(span) = given.into_iter().nth(1) {
                 return self.err(
                     span,
-                    "a mesh is either `icosphere`, `file` or `positions` and `triangles`",
+                    "a mesh is either `icosphere`, `torus`, `file` or `positions` and `triangles`",
                 );
             }
-            let max = procedural::MAX_ICOSPHERE_SUBDIVISIONS as i64;
-            let n = self.int_in(&raw.icosphere, "icosphere subdivisions", 0, max, 0)?;
             let smooth = raw.smooth.as_ref().is_some_and(|v| *v.get_ref());
-            let data = procedural::icosphere(n, smooth);
+            let data = match &raw.torus {
+                Some(t) => {
+                    let [ring, tube] = *t.get_ref();
+                    let max = procedural::MAX_TORUS_TRIANGLES as i64;
+                    if ring < 3 || tube < 3 || ring.saturating_mul(tube) > max / 2 {
+                        return self.err(
+                            t.span(),
+                            format!(
+                                "torus = [ring, tube] needs both at least 3 and 2·ring·tube at most {max}"
+                            ),
+                        );
+                    }
+                    procedural::torus(ring as u32, tube as u32, smooth)
+                }
+                None => {
+                    let max = procedural::MAX_ICOSPHERE_SUBDIVISIONS as i64;
+                    let n = self.int_in(&raw.icosphere, "icosphere subdivisions", 0, max, 0)?;
+                    procedural::icosphere(n, smooth)
+                }
+            };
             return self.finish_mesh(name, data.positions, data.normals, data.triangles);
         }
         let (positions, normals, triangles) = match (&raw.file, &raw.positions, &raw.triangles) {

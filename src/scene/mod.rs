@@ -9,11 +9,13 @@ mod load;
 mod mesh;
 pub mod procedural;
 mod raw;
+mod tlas;
 mod transform;
 
 pub use error::{line_column, SceneError};
 pub use features::Features;
 pub use load::{load_file, load_str};
+pub use tlas::TLAS_MIN_INSTANCES;
 pub use transform::Transform;
 
 use glam::DVec3;
@@ -29,7 +31,12 @@ pub struct Scene {
     pub material_names: Vec<String>,
     pub lights: Vec<Light>,
     pub meshes: Vec<Mesh>,
+    /// Unbounded instances (planes) first, then the bounded ones in the leaf order of `tlas`.
     pub instances: Vec<Instance>,
+    /// The top-level BVH over `instances[unbounded..]` (world space); empty when the scene has
+    /// too few bounded instances for one to pay (`TLAS_MIN_INSTANCES`).
+    pub tlas: Vec<crate::bvh::BvhNode>,
+    pub unbounded: u32,
     /// Non-fatal findings of validation (dropped triangles, energy-adding materials).
     pub warnings: Vec<String>,
 }
@@ -49,6 +56,9 @@ pub struct RenderSettings {
     /// Secondary rays whose weight (the product of kr and kt along their path) is below this
     /// are not traced; 0 traces every ray up to `max_depth`.
     pub min_weight: f64,
+    /// Whether rays are traced through the BVHs; off, every triangle and instance is tested
+    /// (the brute-force reference and the benchmark's baseline).
+    pub bvh: bool,
 }
 
 impl Default for RenderSettings {
@@ -64,6 +74,7 @@ impl Default for RenderSettings {
             ambient_light: DVec3::ZERO,
             shadows: true,
             min_weight: DEFAULT_MIN_WEIGHT,
+            bvh: true,
         }
     }
 }
@@ -291,5 +302,10 @@ impl Scene {
 
     pub fn features(&self) -> Features {
         Features::of(self)
+    }
+
+    /// Whether closest-hit and shadow queries go through the top-level BVH.
+    pub fn uses_tlas(&self) -> bool {
+        self.render.bvh && !self.tlas.is_empty()
     }
 }

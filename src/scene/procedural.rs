@@ -1,5 +1,5 @@
-//! Meshes made from a formula instead of a file: a subdivided icosphere, for scenes that need
-//! many triangles at a fixed screen coverage (the scaling and robustness suites).
+//! Meshes made from a formula instead of a file: a subdivided icosphere and a torus, for scenes
+//! that need many triangles at a fixed screen coverage (the scaling and robustness suites).
 
 use glam::DVec3;
 use std::collections::HashMap;
@@ -77,9 +77,81 @@ pub fn icosphere(subdivisions: u32, smooth: bool) -> super::mesh::ObjData {
     }
 }
 
+/// The most triangles a torus may have: 2·ring·tube ≤ 2,097,152.
+pub const MAX_TORUS_TRIANGLES: u64 = 1 << 21;
+/// The tube's radius; the ring's is 1.
+pub const TORUS_TUBE_RADIUS: f64 = 0.4;
+
+/// A torus about the z axis, ring radius 1 and tube radius 0.4: `ring` segments around the axis,
+/// `tube` around the tube, each quad split in two: exactly 2·ring·tube triangles, wound outwards,
+/// so any count from 18 up is reached to within a few percent. With `smooth`, normals point
+/// away from the ring's centre line.
+pub fn torus(ring: u32, tube: u32, smooth: bool) -> super::mesh::ObjData {
+    let (ring_f, tube_f) = (ring as f64, tube as f64);
+    let mut positions = Vec::with_capacity((ring * tube) as usize);
+    let mut normals = Vec::with_capacity(positions.capacity());
+    for i in 0..ring {
+        let (su, cu) = (std::f64::consts::TAU * i as f64 / ring_f).sin_cos();
+        for j in 0..tube {
+            let (sv, cv) = (std::f64::consts::TAU * j as f64 / tube_f).sin_cos();
+            let n = DVec3::new(cv * cu, cv * su, sv);
+            positions.push(DVec3::new(cu, su, 0.0) + TORUS_TUBE_RADIUS * n);
+            normals.push(n);
+        }
+    }
+    let index = |i: u32, j: u32| (i % ring) * tube + (j % tube);
+    let mut triangles = Vec::with_capacity(2 * (ring * tube) as usize);
+    for i in 0..ring {
+        for j in 0..tube {
+            let (a, b, c, d) = (
+                index(i, j),
+                index(i + 1, j),
+                index(i + 1, j + 1),
+                index(i, j + 1),
+            );
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    super::mesh::ObjData {
+        normals: smooth.then_some(normals),
+        positions,
+        triangles,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_torus_is_closed_outward_and_on_its_surface() {
+        for (ring, tube) in [(3, 3), (25, 20), (64, 9)] {
+            let m = torus(ring, tube, true);
+            assert_eq!(m.triangles.len(), 2 * (ring * tube) as usize);
+            let mut edges = std::collections::HashSet::new();
+            for t in &m.triangles {
+                for k in 0..3 {
+                    assert!(edges.insert((t[k], t[(k + 1) % 3])), "edge used twice");
+                }
+            }
+            assert!(edges.iter().all(|&(a, b)| edges.contains(&(b, a))), "open");
+            let normals = m.normals.as_ref().unwrap();
+            for t in &m.triangles {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                let n = t.map(|i| normals[i as usize]);
+                assert!(
+                    (b - a).cross(c - a).dot(n[0] + n[1] + n[2]) > 0.0,
+                    "wound inwards"
+                );
+            }
+            for p in &m.positions {
+                // Distance from the ring's centre line is the tube radius.
+                let ring_point = DVec3::new(p.x, p.y, 0.0).normalize();
+                assert!(((*p - ring_point).length() - TORUS_TUBE_RADIUS).abs() < 1e-15);
+            }
+        }
+    }
 
     #[test]
     fn an_icosphere_is_closed_outward_and_on_the_unit_sphere() {

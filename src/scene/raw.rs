@@ -37,6 +37,7 @@ pub struct RawRender {
     pub ambient_light: Option<S<Vec3>>,
     pub shadows: Option<S<bool>>,
     pub min_weight: Option<S<f64>>,
+    pub bvh: Option<S<bool>>,
 }
 
 #[derive(Deserialize)]
@@ -80,6 +81,7 @@ pub struct RawMesh {
     pub triangles: Option<S<Vec<S<[i64; 3]>>>>,
     pub normals: Option<S<Vec<S<Vec3>>>>,
     pub icosphere: Option<S<i64>>,
+    pub torus: Option<S<[i64; 2]>>,
     pub smooth: Option<S<bool>>,
 }
 

@@ -80,6 +80,36 @@ pub const HARD: [(&str, Tolerance); 9] = [
     ("mirrors", Tolerance::CROSS_PRECISION),
 ];
 
+/// 200 instances of every kind, rotated and scaled, some of them glass, overlapping in places,
+/// with two planes and a light.
+pub fn crowd() -> Scene {
+    let mut text = String::from(
+        "[camera]\nposition = [0.0, 0.0, 30.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+         [[lights]]\nposition = [5.0, 20.0, 20.0]\n\
+         [materials.glass]\ntransmission = 0.7\n[materials.tinted]\ntransmission = 0.3\n[materials.matte]\n\
+         [meshes.ball]\nicosphere = 2\n\
+         [[objects]]\ntype = \"plane\"\npoint = [0.0, -6.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nmaterial = \"matte\"\n\
+         [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, -8.0]\nnormal = [0.0, 0.0, 1.0]\nmaterial = \"tinted\"\n",
+    );
+    for i in 0..200u32 {
+        let h = |k: u32| {
+            traco::cpu::sampler::unit_f32(traco::cpu::sampler::random_u32(i, k, 9, 0)) as f64
+        };
+        let p = [h(0) * 12.0 - 6.0, h(1) * 12.0 - 6.0, h(2) * 12.0 - 6.0];
+        let material = ["glass", "tinted", "matte"][i as usize % 3];
+        let shape = match i % 3 {
+            0 => "type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 0.6".to_string(),
+            1 => "type = \"box\"\nmin = [-0.5, -0.3, -0.4]\nmax = [0.5, 0.3, 0.4]".to_string(),
+            _ => "type = \"mesh\"\nmesh = \"ball\"".to_string(),
+        };
+        text += &format!(
+            "[[objects]]\n{shape}\nmaterial = \"{material}\"\ntransform = [{{ scale = [1.0, {:?}, 0.7] }}, {{ rotate = {{ axis = [{:?}, {:?}, 1.0], degrees = {:?} }} }}, {{ translate = [{:?}, {:?}, {:?}] }}]\n",
+            0.5 + h(6), h(3) - 0.5, h(4) - 0.5, h(5) * 360.0, p[0], p[1], p[2]
+        );
+    }
+    scene(&text)
+}
+
 /// Every scene shipped in `scenes/` and `scenes/stress/`.
 pub fn shipped_scenes() -> Vec<PathBuf> {
     let mut out = Vec::new();
