@@ -95,6 +95,10 @@ pub fn render(
     match backend {
         Backend::Cpu => cpu(),
         Backend::Gpu => crate::gpu::render(scene, options, progress),
+        Backend::Auto if r.sampler == crate::scene::SamplerKind::Adaptive => {
+            eprintln!("notice: the adaptive sampler runs on the CPU path only; rendering there");
+            cpu()
+        }
         Backend::Auto => {
             let choice = crate::gpu::device::select_adapter(options.adapter.as_deref());
             match choice {

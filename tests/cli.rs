@@ -257,14 +257,17 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     let o = traco(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
-    // A header and two sample counts for each of the seven configurations.
-    assert_eq!(csv.lines().count(), 1 + 7 * 2, "{csv}");
+    // A header and two sample counts for each of the nine configurations, but the adaptive
+    // sampler's first, which takes 4 samples.
+    assert_eq!(csv.lines().count(), 1 + 9 * 2 - 1, "{csv}");
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
         .unwrap()
         .contains("| showcase | cpu stratified | 4 |"));
     assert!(std::fs::read_to_string(dir.join("tradeoff.svg"))
         .unwrap()
         .starts_with("<svg"));
+    let png = image::open(dir.join("tradeoff.png")).expect("tradeoff.png");
+    assert!(png.width() > 400 && png.height() > 300);
     assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1);
     // More samples, less error.
     let rmse = |config: &str, spp: &str| -> f64 {
@@ -275,4 +278,37 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
         row.split(',').nth(4).unwrap().parse().unwrap()
     };
     assert!(rmse("cpu stratified", "4") < rmse("cpu stratified", "1"));
+}
+
+#[test]
+fn scaling_writes_a_table_a_csv_and_a_plot() {
+    let dir = temp_dir("scaling");
+    let args = [
+        "scaling",
+        "--triangles",
+        "1000",
+        "--instances",
+        "1,20",
+        "--width",
+        "8",
+        "--runs",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let o = traco(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
+    // Three sizes, two backends, BVH and brute force.
+    assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2, "{csv}");
+    assert!(csv.contains("torus,992,cpu,bvh,") && csv.contains("lattice,20,gpu,brute_force,"));
+    let md = std::fs::read_to_string(dir.join("scaling.md")).unwrap();
+    assert!(
+        md.contains("| sphere lattice (instances) | 20 | cpu | BVH |"),
+        "{md}"
+    );
+    assert!(std::fs::read_to_string(dir.join("scaling.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+    assert!(image::open(dir.join("scaling.png")).is_ok());
 }

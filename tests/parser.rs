@@ -292,6 +292,35 @@ fn shadows_is_a_boolean_that_defaults_to_on() {
 }
 
 #[test]
+fn bvh_and_the_adaptive_sampler_are_render_settings() {
+    let s = try_scene(VALID).unwrap();
+    assert!(s.render.bvh);
+    assert_eq!(s.render.adaptive_threshold, 1.0 / 8.0);
+    let text = VALID.replacen(
+        "samples = 4\nsampler = \"grid\"",
+        "samples = 16\nsampler = \"adaptive\"\nbvh = false\nadaptive_threshold = 0.1",
+        1,
+    );
+    let s = try_scene(&text).unwrap();
+    assert!(!s.render.bvh);
+    assert_eq!(s.render.sampler, traco::scene::SamplerKind::Adaptive);
+    assert_eq!(s.render.adaptive_threshold, 0.1);
+    rejects("width = 32", "width = 32\nbvh = 0", 3, "expected a boolean");
+    rejects(
+        "samples = 4\nsampler = \"grid\"",
+        "samples = 9\nsampler = \"adaptive\"",
+        4,
+        "needs samples = (2m)²",
+    );
+    rejects(
+        "width = 32",
+        "width = 32\nadaptive_threshold = 2.0",
+        3,
+        "adaptive_threshold must be in 0..=1",
+    );
+}
+
+#[test]
 fn matrices_must_be_affine_and_invertible() {
     let m = "transform = [ { matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.5, 1.0]] } ]";
     rejects(

@@ -96,3 +96,69 @@ fn same_seed_same_image_other_seed_other_image() {
         );
     }
 }
+
+fn rendered(s: &traco::scene::Scene) -> traco::render::RenderOutput {
+    traco::render::render_cpu(s, &Default::default(), &|_| {}).expect("cpu render")
+}
+
+#[test]
+fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_there() {
+    let full = rendered(&edges(16, "stratified", 5));
+    let mut s = edges(16, "adaptive", 5);
+    let pixels = (s.render.width * s.render.height) as u64;
+    let refined = |o: &traco::render::RenderOutput| (o.counts.camera - 4 * pixels) / 12;
+    assert_eq!(full.counts.camera, 16 * pixels);
+    // Threshold 0: every pixel that is not flat is refined, and a refined pixel traces exactly
+    // the stratified pattern, so the image is the stratified one but for the order of the sums.
+    s.render.adaptive_threshold = 0.0;
+    let all = rendered(&s);
+    let c = traco::compare::compare(&full.film, &all.film);
+    assert!(c.share_within() >= 0.999, "{c}");
+    assert!(
+        refined(&all) < pixels,
+        "the flat background was refined too"
+    );
+    // The default refines edges only: far fewer pixels, the image still close.
+    s.render.adaptive_threshold = traco::scene::DEFAULT_ADAPTIVE_THRESHOLD;
+    let adaptive = rendered(&s);
+    assert!(
+        refined(&adaptive) > pixels / 20 && refined(&adaptive) < refined(&all) * 2 / 3,
+        "{} of {pixels} pixels refined ({} at threshold 0)",
+        refined(&adaptive),
+        refined(&all)
+    );
+    let c = traco::compare::compare(&full.film, &adaptive.film);
+    assert!(c.share_within() >= 0.97, "{c}");
+    assert_eq!(
+        adaptive.film.pixels,
+        rendered(&s).film.pixels,
+        "not deterministic"
+    );
+    // Negative control: a threshold no contrast reaches refines nothing, and the comparison sees it.
+    s.render.adaptive_threshold = 1.0;
+    let coarse = rendered(&s);
+    assert_eq!(coarse.counts.camera, 4 * pixels);
+    let c = traco::compare::compare(&full.film, &coarse.film);
+    assert!(
+        c.share_within() < c_share(&full, &adaptive),
+        "four samples passed for adaptive: {c}"
+    );
+}
+
+fn c_share(a: &traco::render::RenderOutput, b: &traco::render::RenderOutput) -> f64 {
+    traco::compare::compare(&a.film, &b.film).share_within()
+}
+
+#[test]
+fn the_adaptive_sampler_needs_an_even_grid_and_stays_off_the_gpu() {
+    let mut s = edges(16, "adaptive", 0);
+    s.render.samples = 9;
+    let e = traco::scene::check_settings(&s.render).unwrap_err();
+    assert!(e.contains("(2m)²"), "{e}");
+    s.render.samples = 16;
+    let e = traco::gpu::render(&s, &Default::default(), &indicatif::ProgressBar::hidden())
+        .err()
+        .expect("the GPU path must refuse the adaptive sampler")
+        .to_string();
+    assert!(e.contains("CPU path only"), "{e}");
+}

@@ -4,7 +4,9 @@ mod bench;
 mod check;
 mod compare;
 mod info;
+mod plot;
 mod render;
+mod scaling;
 mod tradeoff;
 
 use crate::render::Backend;
@@ -35,6 +37,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Run time against error: every configuration against a high-quality reference.
     Tradeoff(tradeoff::TradeoffArgs),
+    /// Render time against scene size, with the BVHs and by brute force, on both paths.
+    Scaling(scaling::ScalingArgs),
     /// Compare two images (PNG or EXR) as the CPU-versus-GPU tests do.
     Compare(compare::CompareArgs),
 }
@@ -53,7 +57,7 @@ pub struct RenderArgs {
     /// Samples per pixel.
     #[arg(long)]
     pub samples: Option<u32>,
-    /// uniform, stratified or grid.
+    /// uniform, stratified, grid or adaptive (CPU path only).
     #[arg(long)]
     pub sampler: Option<String>,
     #[arg(long)]
@@ -118,6 +122,7 @@ pub fn main() -> ExitCode {
         Command::Info => info::run(),
         Command::Bench(args) => bench::run(args),
         Command::Tradeoff(args) => tradeoff::run(args),
+        Command::Scaling(args) => scaling::run(args),
         Command::Compare(args) => compare::run(args),
     };
     match result {

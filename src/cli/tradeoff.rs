@@ -1,8 +1,8 @@
 //! `traco tradeoff`: run time against error. For each scene and configuration (backend,
 //! sampler, samples per pixel, kernel specialisation, pruning), the median wall time of warm runs
 //! and the error against a high-quality reference: RMSE and PSNR of the linear values and mean
-//! FLIP of the sRGB images. Writes a Markdown table, a CSV file and an SVG plot of error against
-//! time (log-log).
+//! FLIP of the sRGB images. Writes a Markdown table, a CSV file and a plot of error against time
+//! (log-log, SVG and PNG).
 
 use super::bench::median;
 use super::Failure;
@@ -37,7 +37,7 @@ pub struct TradeoffArgs {
     /// Where the references are cached, under a hash of the scene and settings.
     #[arg(long, default_value = "target/traco-references")]
     pub cache: PathBuf,
-    /// Directory for tradeoff.md, tradeoff.csv and tradeoff.svg.
+    /// Directory for tradeoff.md, tradeoff.csv, tradeoff.svg and tradeoff.png.
     #[arg(long, default_value = "docs/tradeoff")]
     pub out: PathBuf,
 }
@@ -50,15 +50,17 @@ struct Config {
     sampler: SamplerKind,
     specialize: bool,
     min_weight: f64,
+    bvh: bool,
 }
 
-const CONFIGS: [Config; 7] = [
+const CONFIGS: [Config; 9] = [
     Config {
         name: "cpu stratified",
         backend: Backend::Cpu,
         sampler: SamplerKind::Stratified,
         specialize: true,
         min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: true,
     },
     Config {
         name: "cpu uniform",
@@ -66,6 +68,15 @@ const CONFIGS: [Config; 7] = [
         sampler: SamplerKind::Uniform,
         specialize: true,
         min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: true,
+    },
+    Config {
+        name: "cpu adaptive",
+        backend: Backend::Cpu,
+        sampler: SamplerKind::Adaptive,
+        specialize: true,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: true,
     },
     Config {
         name: "cpu stratified, no pruning",
@@ -73,6 +84,7 @@ const CONFIGS: [Config; 7] = [
         sampler: SamplerKind::Stratified,
         specialize: true,
         min_weight: 0.0,
+        bvh: true,
     },
     Config {
         name: "cpu stratified, pruning 0.01",
@@ -80,6 +92,15 @@ const CONFIGS: [Config; 7] = [
         sampler: SamplerKind::Stratified,
         specialize: true,
         min_weight: 0.01,
+        bvh: true,
+    },
+    Config {
+        name: "cpu stratified, no BVH",
+        backend: Backend::Cpu,
+        sampler: SamplerKind::Stratified,
+        specialize: true,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: false,
     },
     Config {
         name: "gpu stratified",
@@ -87,6 +108,7 @@ const CONFIGS: [Config; 7] = [
         sampler: SamplerKind::Stratified,
         specialize: true,
         min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: true,
     },
     Config {
         name: "gpu uniform",
@@ -94,6 +116,7 @@ const CONFIGS: [Config; 7] = [
         sampler: SamplerKind::Uniform,
         specialize: true,
         min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: true,
     },
     Config {
         name: "gpu stratified, generic kernel",
@@ -101,6 +124,7 @@ const CONFIGS: [Config; 7] = [
         sampler: SamplerKind::Stratified,
         specialize: false,
         min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: true,
     },
 ];
 
@@ -190,6 +214,10 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
                 s.render.samples = samples;
                 s.render.sampler = config.sampler;
                 s.render.min_weight = config.min_weight;
+                s.render.bvh = config.bvh;
+                if config.sampler == SamplerKind::Adaptive && samples < 4 {
+                    continue; // its first pass alone takes 4
+                }
                 scene::check_settings(&s.render)
                     .map_err(|e| Failure::Input(format!("--samples: {e}")))?;
                 let options = RenderOptions {
@@ -245,9 +273,14 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
     };
     write("tradeoff.md", markdown(&points, &caption))?;
     write("tradeoff.csv", csv(&points))?;
-    write("tradeoff.svg", svg(&points, &caption))?;
+    let plot = plot(&points, &caption);
+    write("tradeoff.svg", plot.svg())?;
+    let png = args.out.join("tradeoff.png");
+    plot.png()
+        .save(&png)
+        .map_err(|e| other(format!("cannot write {}: {e}", png.display())))?;
     super::print_out(&format!(
-        "tradeoff: wrote {}/tradeoff.{{md,csv,svg}}",
+        "tradeoff: wrote {}/tradeoff.{{md,csv,svg,png}}",
         args.out.display()
     ));
     Ok(())
@@ -279,121 +312,33 @@ fn csv(points: &[Point]) -> String {
     t
 }
 
-const COLOURS: [&str; 7] = [
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-];
-
 /// One log-log panel per scene (RMSE against seconds), a line per configuration.
-fn svg(points: &[Point], caption: &str) -> String {
+fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
+    use super::plot::{Panel, Plot, Series};
     let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
     scenes.dedup();
-    let (pw, ph, m) = (420.0, 300.0, 50.0);
-    let width = pw * scenes.len().min(2) as f64;
-    let height = ph * scenes.len().div_ceil(2) as f64 + 40.0 + 18.0 * CONFIGS.len() as f64;
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    );
-    for (k, scene) in scenes.iter().enumerate() {
-        let (ox, oy) = (pw * (k % 2) as f64, ph * (k / 2) as f64);
-        let ps: Vec<&Point> = points
-            .iter()
-            .filter(|p| p.scene == *scene && p.rmse > 0.0)
-            .collect();
-        let range = |f: &dyn Fn(&Point) -> f64| {
-            let lo = ps
+    let panels = scenes
+        .iter()
+        .map(|scene| Panel {
+            title: scene.to_string(),
+            x_label: "median wall time (s)".into(),
+            y_label: "RMSE".into(),
+            series: CONFIGS
                 .iter()
-                .map(|p| f(p).log10())
-                .fold(f64::INFINITY, f64::min)
-                .floor();
-            let hi = ps
-                .iter()
-                .map(|p| f(p).log10())
-                .fold(f64::NEG_INFINITY, f64::max)
-                .ceil();
-            (lo, hi.max(lo + 1.0))
-        };
-        let (x0, x1) = range(&|p| p.seconds);
-        let (y0, y1) = range(&|p| p.rmse);
-        let px = |t: f64| ox + m + (t.log10() - x0) / (x1 - x0) * (pw - 1.5 * m);
-        let py = |e: f64| oy + ph - m - (e.log10() - y0) / (y1 - y0) * (ph - 1.6 * m);
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{}\" font-size=\"13\">{scene}</text>\n<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>",
-            ox + m,
-            oy + 0.45 * m,
-            ox + m,
-            oy + 0.6 * m,
-            pw - 1.5 * m,
-            ph - 1.6 * m
-        );
-        for d in x0 as i32..=x1 as i32 {
-            let x = px(10f64.powi(d));
-            let _ = writeln!(
-                s,
-                "<text x=\"{x}\" y=\"{}\" text-anchor=\"middle\">1e{d} s</text>",
-                oy + ph - m + 14.0
-            );
-        }
-        for d in y0 as i32..=y1 as i32 {
-            let y = py(10f64.powi(d));
-            let _ = writeln!(
-                s,
-                "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">1e{d}</text>",
-                ox + m - 4.0,
-                y + 4.0
-            );
-        }
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{}\" transform=\"rotate(-90 {} {})\" text-anchor=\"middle\">RMSE</text>",
-            ox + 12.0,
-            oy + ph / 2.0,
-            ox + 12.0,
-            oy + ph / 2.0
-        );
-        for (c, config) in CONFIGS.iter().enumerate() {
-            let line: Vec<String> = ps
-                .iter()
-                .filter(|p| p.config.name == config.name)
-                .map(|p| format!("{:.1},{:.1}", px(p.seconds), py(p.rmse)))
-                .collect();
-            if line.is_empty() {
-                continue;
-            }
-            let _ = writeln!(
-                s,
-                "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"/>",
-                line.join(" "),
-                COLOURS[c]
-            );
-            for xy in &line {
-                let (x, y) = xy.split_once(',').unwrap();
-                let _ = writeln!(
-                    s,
-                    "<circle cx=\"{x}\" cy=\"{y}\" r=\"2.5\" fill=\"{}\"/>",
-                    COLOURS[c]
-                );
-            }
-        }
+                .map(|c| Series {
+                    name: c.name.into(),
+                    points: points
+                        .iter()
+                        .filter(|p| p.scene == *scene && p.config.name == c.name)
+                        .map(|p| (p.seconds, p.rmse))
+                        .collect(),
+                })
+                .collect(),
+        })
+        .collect();
+    Plot {
+        panels,
+        legend: CONFIGS.iter().map(|c| c.name.to_string()).collect(),
+        caption: format!("{caption} (points: 1, 4, 16, 64 samples per pixel)"),
     }
-    let ly = ph * scenes.len().div_ceil(2) as f64 + 10.0;
-    for (c, config) in CONFIGS.iter().enumerate() {
-        let y = ly + 18.0 * c as f64;
-        let _ = writeln!(
-            s,
-            "<line x1=\"{m}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{}</text>",
-            m + 24.0,
-            COLOURS[c],
-            m + 30.0,
-            y + 4.0,
-            config.name
-        );
-    }
-    let _ = writeln!(
-        s,
-        "<text x=\"{m}\" y=\"{}\" fill=\"#555\">{} (points: 1, 4, 16, 64 samples per pixel)</text>\n</svg>",
-        ly + 18.0 * CONFIGS.len() as f64 + 6.0,
-        caption.replace('&', "&amp;").replace('<', "&lt;")
-    );
-    s
 }

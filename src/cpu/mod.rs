@@ -1,6 +1,7 @@
 //! The CPU reference renderer: f64 throughout, the accuracy oracle for the GPU kernel and the
 //! fallback where there is no GPU. Each file ports the WGSL file of the same name in `shaders/`.
 
+pub mod adaptive;
 pub mod camera;
 pub mod intersect;
 pub mod offset;

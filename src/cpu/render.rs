@@ -47,6 +47,9 @@ fn pixel(
 
 /// Renders every pixel on the current rayon pool; `progress` is told each finished row's pixel samples.
 pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
+    if scene.render.sampler == crate::scene::SamplerKind::Adaptive {
+        return super::adaptive::render(scene, progress);
+    }
     let (w, h) = (scene.render.width, scene.render.height);
     let frame = CameraFrame::new(&scene.camera, w, h);
     let sampler = SamplerSettings::of(&scene.render);

@@ -33,7 +33,8 @@ pub fn sample_offset(pixel: u32, sample: u32, settings: &SamplerSettings) -> [f3
             unit_f32(random_u32(pixel, sample, settings.seed, 0)),
             unit_f32(random_u32(pixel, sample, settings.seed, 1)),
         ],
-        SamplerKind::Stratified => {
+        // The adaptive sampler picks which strata to trace; each is placed as stratified.
+        SamplerKind::Stratified | SamplerKind::Adaptive => {
             let (i, j) = (sample % k, sample / k);
             let jitter = [
                 unit_f32(random_u32(pixel, sample, settings.seed, 0)),

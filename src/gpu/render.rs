@@ -9,7 +9,7 @@ use crate::cpu::trace::stack_size;
 use crate::cpu::RayCounts;
 use crate::film::Film;
 use crate::render::{RenderOptions, RenderOutput};
-use crate::scene::Scene;
+use crate::scene::{SamplerKind, Scene};
 use anyhow::{bail, Context, Result};
 use std::sync::Arc;
 use std::time::Instant;
@@ -178,6 +178,9 @@ pub fn render(
     options: &RenderOptions,
     progress: &indicatif::ProgressBar,
 ) -> Result<RenderOutput> {
+    if scene.render.sampler == SamplerKind::Adaptive {
+        bail!("the adaptive sampler runs on the CPU path only: use --backend cpu");
+    }
     let start = Instant::now();
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let r = &scene.render;

@@ -203,12 +203,19 @@ impl Loader<'_> {
             shadows: r.shadows.as_ref().map_or(d.shadows, |s| *s.get_ref()),
             min_weight: self.non_negative(&r.min_weight, "min_weight", d.min_weight)?,
             bvh: r.bvh.as_ref().map_or(d.bvh, |s| *s.get_ref()),
+            adaptive_threshold: self.non_negative(
+                &r.adaptive_threshold,
+                "adaptive_threshold",
+                d.adaptive_threshold,
+            )?,
         };
         if let Err(message) = check_settings(&settings) {
-            // Ranges were checked above but min_weight's top: what is left is that or a sample
-            // count that is not a square.
+            // Ranges were checked above but the tops of min_weight and adaptive_threshold: what
+            // is left is one of those or a sample count that does not suit the sampler.
             let span = if settings.min_weight > 1.0 {
                 r.min_weight.as_ref().map(|s| s.span())
+            } else if settings.adaptive_threshold > 1.0 {
+                r.adaptive_threshold.as_ref().map(|s| s.span())
             } else {
                 r.samples
                     .as_ref()

@@ -56,6 +56,9 @@ pub struct RenderSettings {
     /// Secondary rays whose weight (the product of kr and kt along their path) is below this
     /// are not traced; 0 traces every ray up to `max_depth`.
     pub min_weight: f64,
+    /// The adaptive sampler refines a pixel whose samples, or whose mean and a neighbour's,
+    /// differ by more than this in a channel after sRGB encoding (0..=1).
+    pub adaptive_threshold: f64,
     /// Whether rays are traced through the BVHs; off, every triangle and instance is tested
     /// (the brute-force reference and the benchmark's baseline).
     pub bvh: bool,
@@ -74,6 +77,7 @@ impl Default for RenderSettings {
             ambient_light: DVec3::ZERO,
             shadows: true,
             min_weight: DEFAULT_MIN_WEIGHT,
+            adaptive_threshold: DEFAULT_ADAPTIVE_THRESHOLD,
             bvh: true,
         }
     }
@@ -84,16 +88,19 @@ pub enum SamplerKind {
     Uniform,
     Stratified,
     Grid,
+    /// Four stratified samples per pixel, the rest of the k×k strata where they disagree.
+    Adaptive,
 }
 
 impl SamplerKind {
-    pub const NAMES: [&'static str; 3] = ["uniform", "stratified", "grid"];
+    pub const NAMES: [&'static str; 4] = ["uniform", "stratified", "grid", "adaptive"];
 
     pub fn parse(name: &str) -> Option<Self> {
         match name {
             "uniform" => Some(SamplerKind::Uniform),
             "stratified" => Some(SamplerKind::Stratified),
             "grid" => Some(SamplerKind::Grid),
+            "adaptive" => Some(SamplerKind::Adaptive),
             _ => None,
         }
     }
@@ -102,7 +109,7 @@ impl SamplerKind {
         Self::NAMES[self as usize]
     }
 
-    /// Stratified and grid sampling lay samples on a k×k grid.
+    /// Stratified, grid and adaptive sampling lay samples on a k×k grid.
     pub fn needs_square(self) -> bool {
         !matches!(self, SamplerKind::Uniform)
     }
@@ -123,6 +130,20 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
             "sampler \"{}\" needs a perfect square number of samples, not {}",
             render.sampler.name(),
             render.samples
+        ));
+    }
+    if render.sampler == SamplerKind::Adaptive
+        && grid_side(render.samples).is_some_and(|k| k % 2 == 1)
+    {
+        return Err(format!(
+            "sampler \"adaptive\" needs samples = (2m)², such as 4, 16 or 64, not {}",
+            render.samples
+        ));
+    }
+    if !(0.0..=1.0).contains(&render.adaptive_threshold) {
+        return Err(format!(
+            "adaptive_threshold must be in 0..=1, not {}",
+            render.adaptive_threshold
         ));
     }
     if render.max_depth > MAX_DEPTH {
@@ -147,6 +168,11 @@ pub const MAX_RADIANCE: f64 = 1e18;
 /// A ray of weight w adds at most w × its radiance: below 1/1024 that is under a quarter of an
 /// 8-bit step for radiance up to 1 (docs/BENCHMARKS.md measures time and error against it).
 pub const DEFAULT_MIN_WEIGHT: f64 = 1.0 / 1024.0;
+
+/// Measured on the showcase (docs/BENCHMARKS.md): at 1/8 the adaptive sampler, at most 16
+/// samples, has 0.6× the error of 16 uniform samples in under half their time; finer
+/// thresholds also refine the smooth gradients of curved surfaces.
+pub const DEFAULT_ADAPTIVE_THRESHOLD: f64 = 1.0 / 8.0;
 
 /// k when `samples` = k², else None.
 pub fn grid_side(samples: u32) -> Option<u32> {

@@ -38,6 +38,7 @@ pub struct RawRender {
     pub shadows: Option<S<bool>>,
     pub min_weight: Option<S<f64>>,
     pub bvh: Option<S<bool>>,
+    pub adaptive_threshold: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]

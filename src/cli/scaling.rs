@@ -1,0 +1,371 @@
+//! `traco scaling`: render time against scene size, with the BVHs and by brute force, on both
+//! paths. A torus from 1,000 to 1,000,000 triangles at the same screen coverage, and a lattice
+//! of 1 to 100,000 spheres filling the same volume. Writes Markdown, CSV and a plot (SVG, PNG).
+
+use super::bench::median;
+use super::plot::{Panel, Plot, Series};
+use super::Failure;
+use crate::render::{render, Backend, RenderOptions};
+use crate::scene::{self, Scene};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct ScalingArgs {
+    /// Triangle counts of the torus, comma-separated (each reached to within a few percent).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1000,10000,100000,1000000"
+    )]
+    pub triangles: Vec<u64>,
+    /// Sphere counts of the lattice, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1,10,100,1000,10000,100000"
+    )]
+    pub instances: Vec<u64>,
+    /// Width and height of the (square) image; one sample per pixel.
+    #[arg(long, default_value_t = 96)]
+    pub width: u32,
+    /// Brute force is not run above this many triangles or instances (at a million it takes
+    /// minutes a run here).
+    #[arg(long, default_value_t = 100_000)]
+    pub brute_force_limit: u64,
+    /// Timed runs after one warm-up run.
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Backends to time, comma-separated (cpu, gpu).
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+    pub backends: Vec<Backend>,
+    /// Directory for scaling.md, scaling.csv, scaling.svg and scaling.png.
+    #[arg(long, default_value = "docs/scaling")]
+    pub out: PathBuf,
+}
+
+/// lavapipe ends every loop of an invocation after 65,535 iterations in all: brute force over
+/// more than this many triangles or instances per ray (a camera and a shadow ray per pixel)
+/// cannot finish there, so it is not run.
+const LAVAPIPE_BRUTE_FORCE_LIMIT: u64 = 25_000;
+
+struct Row {
+    series: &'static str,
+    size: u64,
+    backend: Backend,
+    bvh: bool,
+    /// None: not run, for the reason in `note`.
+    seconds: Option<f64>,
+    build_seconds: f64,
+    note: &'static str,
+}
+
+fn other(e: impl std::fmt::Display) -> Failure {
+    Failure::Other(anyhow::anyhow!("{e}"))
+}
+
+fn header(width: u32) -> String {
+    format!(
+        "[render]\nwidth = {width}\nheight = {width}\nsamples = 1\nmax_depth = 0\n\
+         [camera]\nposition = [0.0, -3.0, 2.6]\nlook_at = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\n\
+         [[lights]]\nposition = [2.0, -3.0, 5.0]\n"
+    )
+}
+
+/// A torus of about `n` triangles, twice as many segments around its ring as around its tube.
+fn torus(n: u64, width: u32) -> String {
+    let tube = ((n as f64 / 4.0).sqrt().round() as u64).max(3);
+    let ring = ((n as f64 / (2.0 * tube as f64)).round() as u64).max(3);
+    header(width)
+        + &format!(
+            "[meshes.torus]\ntorus = [{ring}, {tube}]\n[[objects]]\ntype = \"mesh\"\nmesh = \"torus\"\n"
+        )
+}
+
+/// `n` spheres on a cubic lattice filling [-1, 1]³, whatever `n`.
+fn lattice(n: u64, width: u32) -> String {
+    let side = (n as f64).cbrt().ceil().max(1.0) as u64;
+    let spacing = 2.0 / side as f64;
+    let mut text = header(width);
+    for i in 0..n {
+        let c = |k: u64| -1.0 + spacing * (k as f64 + 0.5);
+        let _ = write!(
+            text,
+            "[[objects]]\ntype = \"sphere\"\ncenter = [{:?}, {:?}, {:?}]\nradius = {:?}\n",
+            c(i % side),
+            c(i / side % side),
+            c(i / (side * side)),
+            0.35 * spacing
+        );
+    }
+    text
+}
+
+/// The median of `runs` calls of `f`, in seconds.
+fn timed(runs: usize, mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    median(&mut t)
+}
+
+/// The time to build the scene's BVHs: the torus's mesh BVH or the lattice's top-level one.
+fn build_seconds(scene: &Scene, runs: usize) -> f64 {
+    match scene.meshes.first() {
+        Some(mesh) => {
+            let bounds: Vec<scene::Aabb> = mesh
+                .triangles
+                .iter()
+                .map(|t| scene::Aabb::of_points(t.map(|v| mesh.positions[v as usize])))
+                .collect();
+            timed(runs, || drop(crate::bvh::build(&bounds)))
+        }
+        None => {
+            let mut s = scene.clone();
+            timed(runs, || s.build_tlas())
+        }
+    }
+}
+
+pub fn run(args: ScalingArgs) -> Result<(), Failure> {
+    if args.runs == 0 {
+        return Err(Failure::Input("--runs must be at least 1".into()));
+    }
+    let hidden = indicatif::ProgressBar::hidden();
+    let lavapipe = args.backends.contains(&Backend::Gpu)
+        && crate::gpu::Gpu::get(None).is_ok_and(|g| g.info.device_type == wgpu::DeviceType::Cpu);
+    let mut device = String::new();
+    let mut rows = Vec::new();
+    let cases = args
+        .triangles
+        .iter()
+        .map(|&n| ("torus", n))
+        .chain(args.instances.iter().map(|&n| ("lattice", n)));
+    for (series, n) in cases {
+        let text = match series {
+            "torus" => torus(n, args.width),
+            _ => lattice(n, args.width),
+        };
+        let base = scene::load_str(&text, Path::new("scaling.toml"), Path::new("."))
+            .map_err(|e| Failure::Input(format!("--triangles or --instances {n}: {e}")))?;
+        let size = match series {
+            "torus" => base.triangle_count() as u64,
+            _ => base.instances.len() as u64,
+        };
+        let build = build_seconds(&base, args.runs);
+        for &backend in &args.backends {
+            for bvh in [true, false] {
+                let mut row = Row {
+                    series,
+                    size,
+                    backend,
+                    bvh,
+                    seconds: None,
+                    build_seconds: build,
+                    note: "",
+                };
+                if !bvh && size > args.brute_force_limit {
+                    row.note = "above --brute-force-limit";
+                    rows.push(row);
+                    continue;
+                }
+                if backend == Backend::Gpu && !bvh && lavapipe && size > LAVAPIPE_BRUTE_FORCE_LIMIT
+                {
+                    row.note = "beyond lavapipe's loop limit";
+                    rows.push(row);
+                    continue;
+                }
+                let mut s = base.clone();
+                s.render.bvh = bvh;
+                let options = RenderOptions::default();
+                let cold = render(&s, backend, &options, &hidden)?;
+                if backend == Backend::Gpu {
+                    device = cold.device.clone();
+                }
+                let mut wall: Vec<f64> = (0..args.runs)
+                    .map(|_| {
+                        render(&s, backend, &options, &hidden).map(|o| o.elapsed.as_secs_f64())
+                    })
+                    .collect::<Result<_, _>>()?;
+                row.seconds = Some(median(&mut wall));
+                eprintln!(
+                    "scaling {series} {size} | {} | {}: {:.4} s (build {:.4} s)",
+                    name(backend),
+                    if bvh { "BVH" } else { "brute force" },
+                    row.seconds.unwrap(),
+                    build
+                );
+                rows.push(row);
+            }
+        }
+    }
+    let caption = format!(
+        "{w}x{w} px, 1 spp, median of {} warm runs; CPU: {}; GPU: {}",
+        args.runs,
+        super::bench::machine(),
+        if device.is_empty() {
+            "not measured".into()
+        } else {
+            device
+        },
+        w = args.width
+    );
+    std::fs::create_dir_all(&args.out).map_err(other)?;
+    let write = |name: &str, text: String| {
+        let file = args.out.join(name);
+        std::fs::write(&file, text)
+            .map_err(|e| other(format!("cannot write {}: {e}", file.display())))
+    };
+    write("scaling.md", markdown(&rows, &caption))?;
+    write("scaling.csv", csv(&rows))?;
+    let plot = plot(&rows, &args.backends, &caption);
+    write("scaling.svg", plot.svg())?;
+    let png = args.out.join("scaling.png");
+    plot.png()
+        .save(&png)
+        .map_err(|e| other(format!("cannot write {}: {e}", png.display())))?;
+    super::print_out(&format!(
+        "scaling: wrote {}/scaling.{{md,csv,svg,png}}",
+        args.out.display()
+    ));
+    Ok(())
+}
+
+fn name(b: Backend) -> &'static str {
+    match b {
+        Backend::Cpu => "cpu",
+        Backend::Gpu => "gpu",
+        Backend::Auto => "auto",
+    }
+}
+
+fn line_name(backend: Backend, bvh: bool) -> String {
+    format!(
+        "{}, {}",
+        name(backend),
+        if bvh { "BVH" } else { "brute force" }
+    )
+}
+
+fn seconds(rows: &[Row], series: &str, size: u64, backend: Backend, bvh: bool) -> Option<f64> {
+    rows.iter()
+        .find(|r| r.series == series && r.size == size && r.backend == backend && r.bvh == bvh)
+        .and_then(|r| r.seconds)
+}
+
+fn markdown(rows: &[Row], caption: &str) -> String {
+    let mut t = format!(
+        "{caption}.\n\n| scene | size | backend | traversal | median wall (s) | BVH build (s) |\n|---|---:|---|---|---:|---:|\n"
+    );
+    for r in rows {
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {} | {} | {:.4} |",
+            if r.series == "torus" {
+                "torus (triangles)"
+            } else {
+                "sphere lattice (instances)"
+            },
+            r.size,
+            name(r.backend),
+            if r.bvh { "BVH" } else { "brute force" },
+            r.seconds
+                .map_or(format!("not run: {}", r.note), |s| format!("{s:.4}")),
+            r.build_seconds
+        );
+    }
+    // The scaling targets of docs/BENCHMARKS.md, read off the table.
+    for backend in [Backend::Cpu, Backend::Gpu] {
+        let mut sizes: Vec<u64> = rows
+            .iter()
+            .filter(|r| r.series == "torus")
+            .map(|r| r.size)
+            .collect();
+        sizes.dedup();
+        let (Some(&lo), Some(&hi)) = (sizes.iter().min(), sizes.iter().max()) else {
+            continue;
+        };
+        if let (Some(a), Some(b)) = (
+            seconds(rows, "torus", lo, backend, true),
+            seconds(rows, "torus", hi, backend, true),
+        ) {
+            let _ = writeln!(
+                t,
+                "\n{}: {hi} triangles take {:.2}× the time of {lo} (BVH).",
+                name(backend),
+                b / a
+            );
+        }
+        for &size in sizes.iter().filter(|&&s| (50_000..=200_000).contains(&s)) {
+            if let (Some(a), Some(b)) = (
+                seconds(rows, "torus", size, backend, true),
+                seconds(rows, "torus", size, backend, false),
+            ) {
+                let _ = writeln!(
+                    t,
+                    "\n{}: at {size} triangles the BVH is {:.0}× faster than brute force.",
+                    name(backend),
+                    b / a
+                );
+            }
+        }
+    }
+    t
+}
+
+fn csv(rows: &[Row]) -> String {
+    let mut t = String::from("scene,size,backend,traversal,median_seconds,build_seconds\n");
+    for r in rows {
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{},{:.6}",
+            r.series,
+            r.size,
+            name(r.backend),
+            if r.bvh { "bvh" } else { "brute_force" },
+            r.seconds.map_or(String::new(), |s| format!("{s:.6}")),
+            r.build_seconds
+        );
+    }
+    t
+}
+
+fn plot(rows: &[Row], backends: &[Backend], caption: &str) -> Plot {
+    let lines: Vec<(Backend, bool)> = backends
+        .iter()
+        .flat_map(|&b| [(b, true), (b, false)])
+        .collect();
+    let panel = |series: &str, title: &str, x_label: &str| Panel {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: "median wall time (s)".into(),
+        series: lines
+            .iter()
+            .map(|&(backend, bvh)| Series {
+                name: line_name(backend, bvh),
+                points: rows
+                    .iter()
+                    .filter(|r| r.series == series && r.backend == backend && r.bvh == bvh)
+                    .filter_map(|r| r.seconds.map(|s| (r.size as f64, s)))
+                    .collect(),
+            })
+            .collect(),
+    };
+    Plot {
+        panels: vec![
+            panel("torus", "torus: time against triangles", "triangles"),
+            panel(
+                "lattice",
+                "sphere lattice: time against instances",
+                "instances",
+            ),
+        ],
+        legend: lines.iter().map(|&(b, bvh)| line_name(b, bvh)).collect(),
+        caption: caption.into(),
+    }
+}

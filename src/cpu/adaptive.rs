@@ -1,0 +1,175 @@
+//! The adaptive sampler (`sampler = "adaptive"`): four stratified samples in every pixel, then
+//! the rest of its k×k strata only where samples disagree, within the pixel or with a
+//! neighbour, by more than `adaptive_threshold` after sRGB encoding. Deterministic: the decision
+//! depends only on the first pass, which depends only on the scene. CPU path only: the kernel
+//! traces one sample range for every pixel of a dispatch.
+
+use super::camera::{camera_ray, CameraFrame};
+use super::sampler::{random_u32, sample_offset, SamplerSettings};
+use super::trace::{trace_ray, Workspace};
+use super::RayCounts;
+use crate::film::{linear_to_srgb, Film};
+use crate::scene::Scene;
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::Mutex;
+
+/// The strata traced first: one in each quadrant of the k×k pattern (k even), picked by hash,
+/// so that the four are a 2×2 stratification whose jitter covers each quadrant uniformly.
+pub fn base_samples(pixel: u32, seed: u32, k: u32) -> [u32; 4] {
+    let half = k / 2;
+    std::array::from_fn(|q| {
+        let (qx, qy) = (q as u32 % 2, q as u32 / 2);
+        let r = random_u32(pixel, q as u32, seed, 2);
+        let (i, j) = (r % half, r / half % half);
+        (qy * half + j) * k + qx * half + i
+    })
+}
+
+/// A pixel after the first pass: the sum of its four samples and the range of their encoded
+/// values per channel.
+#[derive(Clone, Copy)]
+struct Base {
+    sum: DVec3,
+    lo: [f32; 3],
+    hi: [f32; 3],
+}
+
+fn encoded(c: DVec3) -> [f32; 3] {
+    c.as_vec3().to_array().map(linear_to_srgb)
+}
+
+fn differ(a: [f32; 3], b: [f32; 3], threshold: f32) -> bool {
+    (0..3).any(|i| (a[i] - b[i]).abs() > threshold)
+}
+
+/// Which pixels get the rest of their strata: those whose own samples disagree, and both
+/// pixels of every horizontally or vertically adjacent pair whose means disagree.
+fn refine(base: &[Base], w: usize, threshold: f32) -> Vec<bool> {
+    let mean = |b: &Base| encoded(b.sum / 4.0);
+    let mut flags: Vec<bool> = base.iter().map(|b| differ(b.lo, b.hi, threshold)).collect();
+    for p in 0..base.len() {
+        for q in [p + 1, p + w] {
+            let same_row = q != p + 1 || q % w != 0;
+            if q < base.len() && same_row && differ(mean(&base[p]), mean(&base[q]), threshold) {
+                flags[p] = true;
+                flags[q] = true;
+            }
+        }
+    }
+    flags
+}
+
+/// Renders with the adaptive sampler; `progress` is told each row's share of the most samples.
+pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
+    let (w, h) = (scene.render.width, scene.render.height);
+    let frame = CameraFrame::new(&scene.camera, w, h);
+    let sampler = SamplerSettings::of(&scene.render);
+    let k = sampler.grid_side;
+    let all = k * k;
+    let total = Mutex::new(RayCounts::default());
+    let trace = |index: u32, x: u32, y: u32, s: u32, ws: &mut Workspace, counts: &mut RayCounts| {
+        counts.camera += 1;
+        let ray = camera_ray(&frame, x, y, sample_offset(index, s, &sampler));
+        trace_ray(scene, ray, ws, counts)
+    };
+    let mut base = vec![
+        Base {
+            sum: DVec3::ZERO,
+            lo: [0.0; 3],
+            hi: [0.0; 3],
+        };
+        (w * h) as usize
+    ];
+    base.par_chunks_mut(w as usize).enumerate().for_each_init(
+        || Workspace::new(scene.render.max_depth),
+        |ws, (y, row)| {
+            let mut counts = RayCounts::default();
+            for (x, out) in row.iter_mut().enumerate() {
+                let index = y as u32 * w + x as u32;
+                let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+                let mut sum = DVec3::ZERO;
+                for s in base_samples(index, sampler.seed, k) {
+                    let c = trace(index, x as u32, y as u32, s, ws, &mut counts);
+                    sum += c;
+                    let e = encoded(c);
+                    for i in 0..3 {
+                        lo[i] = lo[i].min(e[i]);
+                        hi[i] = hi[i].max(e[i]);
+                    }
+                }
+                *out = Base { sum, lo, hi };
+            }
+            total.lock().unwrap().add(&counts);
+            progress(w as u64 * 4);
+        },
+    );
+    let flags = refine(&base, w as usize, scene.render.adaptive_threshold as f32);
+    let mut film = Film::new(w, h);
+    film.pixels
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .for_each_init(
+            || Workspace::new(scene.render.max_depth),
+            |ws, (y, row)| {
+                let mut counts = RayCounts::default();
+                for (x, out) in row.iter_mut().enumerate() {
+                    let index = y as u32 * w + x as u32;
+                    let b = &base[index as usize];
+                    let value = if flags[index as usize] && all > 4 {
+                        let first = base_samples(index, sampler.seed, k);
+                        let mut sum = b.sum;
+                        for s in (0..all).filter(|s| !first.contains(s)) {
+                            sum += trace(index, x as u32, y as u32, s, ws, &mut counts);
+                        }
+                        sum / all as f64
+                    } else {
+                        b.sum / 4.0
+                    };
+                    *out = value.as_vec3().to_array();
+                }
+                total.lock().unwrap().add(&counts);
+                progress(w as u64 * (all as u64 - 4));
+            },
+        );
+    (film, total.into_inner().unwrap())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_base_samples_are_one_stratum_in_each_quadrant() {
+        for k in [2, 4, 8] {
+            for pixel in 0..200 {
+                let s = base_samples(pixel, 3, k);
+                let quadrant = |s: u32| ((s % k) / (k / 2), (s / k) / (k / 2));
+                assert_eq!(s.map(quadrant), [(0, 0), (1, 0), (0, 1), (1, 1)]);
+            }
+        }
+    }
+
+    #[test]
+    fn pixels_that_disagree_with_a_neighbour_are_refined_and_flat_ones_are_not() {
+        let flat = Base {
+            sum: DVec3::splat(2.0),
+            lo: [0.73; 3],
+            hi: [0.73; 3],
+        };
+        let bright = Base {
+            sum: DVec3::splat(4.0),
+            ..flat
+        };
+        // A 3×2 image: one bright pixel at (2, 0).
+        let base = [flat, flat, bright, flat, flat, flat];
+        let flags = refine(&base, 3, 0.02);
+        assert_eq!(flags, [false, true, true, false, false, true]);
+        // The end of a row is not the start of the next one's neighbour.
+        let base = [flat, flat, flat, bright, flat, flat];
+        assert_eq!(
+            refine(&base, 3, 0.02),
+            [true, false, false, true, true, false]
+        );
+    }
+}
