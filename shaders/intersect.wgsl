@@ -310,7 +310,7 @@ fn take_nearest(best: ptr<function, HitRecord>, r: Roots, i: u32) {
 // every triangle (brute force behind one bounding-box test).
 fn mesh_root(mesh: Mesh) -> BvhNode {
     var root = load_node(mesh.first_node, 0u);
-    if (params.use_bvh & 1u) == 0u {
+    if BRUTE_FORCE && (params.use_bvh & 1u) == 0u {
         root.start = 0u;
         root.count = mesh.triangle_count;
     }
@@ -340,9 +340,9 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
             continue;
         }
         let index = bvh_stack[bvh_sp];
-        var node = root;
-        if index != 0u {
-            node = load_node(mesh.first_node, index);
+        var node = load_node(mesh.first_node, index);
+        if BRUTE_FORCE && index == 0u {
+            node = root;
         }
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
@@ -419,9 +419,9 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
         loop_iterations += 1u;
         bvh_sp -= 1u;
         let index = bvh_stack[bvh_sp];
-        var node = root;
-        if index != 0u {
-            node = load_node(mesh.first_node, index);
+        var node = load_node(mesh.first_node, index);
+        if BRUTE_FORCE && index == 0u {
+            node = root;
         }
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
@@ -529,7 +529,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {
             loop_iterations += 1u;
-            s *= instance_transmittance(i, ray);
+            s *= mesh_transmittance(i, ray);
             if s == 0.0 {
                 return 0.0;
             }
@@ -542,16 +542,10 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
 // whatever its kind.
 fn instance_transmittance(i: u32, ray: Ray) -> f32 {
     let kind = instances[i].kind;
-    let local = object_ray(i, ray);
     if HAS_MESHES && kind == KIND_MESH {
-        let kt = materials[instances[i].material].transmission;
-        // Any-hit: an opaque mesh needs only one crossing.
-        let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
-        if n == 0u {
-            return 1.0;
-        }
-        return select(pow(kt, f32(n)), 0.0, kt == 0.0);
+        return mesh_transmittance(i, ray);
     }
+    let local = object_ray(i, ray);
     let shape = instances[i].shape;
     let g0 = geometry[shape];
     let g1 = geometry[shape + 1u];
@@ -565,6 +559,19 @@ fn instance_transmittance(i: u32, ray: Ray) -> f32 {
         r.far = -1.0;
     }
     return crossing_factor(r, i);
+}
+
+// instance_transmittance for a mesh: its own function, so that the per-kind loop over meshes
+// carries no code for the other kinds (lavapipe would run it under a mask).
+fn mesh_transmittance(i: u32, ray: Ray) -> f32 {
+    let local = object_ray(i, ray);
+    let kt = materials[instances[i].material].transmission;
+    // Any-hit: an opaque mesh needs only one crossing.
+    let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
+    if n == 0u {
+        return 1.0;
+    }
+    return select(pow(kt, f32(n)), 0.0, kt == 0.0);
 }
 
 // The transmission of instance i raised to the number of its crossings inside the segment.

@@ -260,6 +260,14 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     // A header and two sample counts for each of the nine configurations, but the adaptive
     // sampler's first, which takes 4 samples.
     assert_eq!(csv.lines().count(), 1 + 9 * 2 - 1, "{csv}");
+    // Every row has the header's seven fields, however many commas a name holds.
+    assert!(
+        csv.lines().all(|l| l
+            .split('"')
+            .nth(2)
+            .map_or(true, |rest| rest.split(',').count() == 6)),
+        "{csv}"
+    );
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
         .unwrap()
         .contains("| showcase | cpu stratified | 4 |"));
@@ -273,7 +281,7 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     let rmse = |config: &str, spp: &str| -> f64 {
         let row = csv
             .lines()
-            .find(|l| l.contains(&format!(",{config},{spp},")))
+            .find(|l| l.contains(&format!(",\"{config}\",{spp},")))
             .unwrap();
         row.split(',').nth(4).unwrap().parse().unwrap()
     };

@@ -305,7 +305,8 @@ fn csv(points: &[Point]) -> String {
     for p in points {
         let _ = writeln!(
             t,
-            "{},{},{},{:.6},{:.6},{:.3},{:.5}",
+            // Configuration names hold commas: quoted, as RFC 4180 has it.
+            "{},\"{}\",{},{:.6},{:.6},{:.3},{:.5}",
             p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
         );
     }

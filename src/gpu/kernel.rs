@@ -44,6 +44,8 @@ pub struct KernelFeatures {
     pub meshes: bool,
     /// The top-level BVH over instances.
     pub tlas: bool,
+    /// Meshes may be searched triangle by triangle (`bvh = false`).
+    pub brute_force: bool,
     pub smooth_normals: bool,
     pub highlights: bool,
     pub lights: bool,
@@ -60,6 +62,7 @@ impl KernelFeatures {
         planes: true,
         meshes: true,
         tlas: true,
+        brute_force: true,
         smooth_normals: true,
         highlights: true,
         lights: true,
@@ -76,6 +79,7 @@ impl KernelFeatures {
             planes: f.shapes.contains(&ShapeKind::Plane),
             meshes: f.shapes.contains(&ShapeKind::Mesh),
             tlas: f.tlas,
+            brute_force: !f.bvh,
             smooth_normals: f.smooth_normals,
             highlights: f.highlight,
             lights: f.lights > 0,
@@ -92,6 +96,7 @@ impl KernelFeatures {
             ("HAS_PLANES", self.planes),
             ("HAS_MESHES", self.meshes),
             ("HAS_TLAS", self.tlas),
+            ("BRUTE_FORCE", self.brute_force),
             ("SMOOTH_NORMALS", self.smooth_normals),
             ("HAS_HIGHLIGHTS", self.highlights),
             ("HAS_LIGHTS", self.lights),
@@ -246,7 +251,7 @@ mod tests {
                 .unwrap_or_else(|e| panic!("stack {stack}, fixed counts: {e}"));
         }
         // Every feature switched off on its own, and all of them at once.
-        for k in 0..=11 {
+        for k in 0..=12 {
             let mut f = KernelFeatures::ALL;
             let flags = [
                 &mut f.spheres,
@@ -254,6 +259,7 @@ mod tests {
                 &mut f.planes,
                 &mut f.meshes,
                 &mut f.tlas,
+                &mut f.brute_force,
                 &mut f.smooth_normals,
                 &mut f.highlights,
                 &mut f.lights,
@@ -262,7 +268,7 @@ mod tests {
                 &mut f.transmission,
             ];
             for (i, flag) in flags.into_iter().enumerate() {
-                if i == k || k == 11 {
+                if i == k || k == 12 {
                     *flag = false;
                 }
             }

@@ -9,6 +9,8 @@ pub struct Features {
     pub shapes: BTreeSet<ShapeKind>,
     /// Rays go through the top-level BVH over instances.
     pub tlas: bool,
+    /// Rays go through the mesh BVHs (`[render] bvh`); else every triangle is tested.
+    pub bvh: bool,
     pub smooth_normals: bool,
     pub reflection: bool,
     pub transmission: bool,
@@ -26,6 +28,7 @@ impl Features {
         let mut f = Features {
             shapes: BTreeSet::new(),
             tlas: scene.uses_tlas(),
+            bvh: scene.render.bvh,
             smooth_normals: false,
             reflection: false,
             transmission: false,
@@ -85,6 +88,7 @@ impl fmt::Display for Features {
         )];
         for (on, name) in [
             (self.tlas, "top-level BVH"),
+            (!self.bvh, "BVHs off"),
             (self.smooth_normals, "smooth normals"),
             (self.highlight, "highlights"),
             (self.shadows, "shadows"),
