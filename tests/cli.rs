@@ -261,13 +261,12 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     // sampler's first, which takes 4 samples.
     assert_eq!(csv.lines().count(), 1 + 9 * 2 - 1, "{csv}");
     // Every row has the header's seven fields, however many commas a name holds.
-    assert!(
-        csv.lines().all(|l| l
-            .split('"')
+    let fields = |l: &str| {
+        l.split('"')
             .nth(2)
-            .map_or(true, |rest| rest.split(',').count() == 6)),
-        "{csv}"
-    );
+            .is_none_or(|rest| rest.split(',').count() == 6)
+    };
+    assert!(csv.lines().all(fields), "{csv}");
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
         .unwrap()
         .contains("| showcase | cpu stratified | 4 |"));
