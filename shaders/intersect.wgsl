@@ -177,7 +177,8 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
             loop_iterations += 1u;
             tlas_sp -= 1u;
             // A box entered at the best t may still hold a tie that the lower index wins.
-            if tlas_entry[tlas_sp] >= hit_limit(best) {
+            let limit = hit_limit(best);
+            if tlas_entry[tlas_sp] >= limit {
                 continue;
             }
             let node = load_node(params.tlas_first_node, tlas_stack[tlas_sp]);
@@ -188,7 +189,6 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
                 }
                 continue;
             }
-            let limit = hit_limit(best);
             let l = node.start;
             let r = node.start + 1u;
             let el = node_entry(load_node(params.tlas_first_node, l), ray.origin, ray.dir, limit);
@@ -336,7 +336,8 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
     while bvh_sp > 0u {
         loop_iterations += 1u;
         bvh_sp -= 1u;
-        if bvh_entry[bvh_sp] >= hit_limit(best) {
+        let limit = hit_limit(best);
+        if bvh_entry[bvh_sp] >= limit {
             continue;
         }
         let index = bvh_stack[bvh_sp];
@@ -357,7 +358,6 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
             continue;
         }
         // Nearer child on top of the stack, so that it is searched first.
-        let limit = hit_limit(best);
         let l = node.start;
         let r = node.start + 1u;
         let el = node_entry(load_node(mesh.first_node, l), o, d, limit);

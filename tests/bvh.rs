@@ -96,12 +96,7 @@ fn every_shipped_scene_renders_the_same_bits_without_the_bvhs() {
         let mut brute = scene.clone();
         brute.render.bvh = false;
         let (a, b) = (common::cpu(&scene), common::cpu(&brute));
-        let differ = a
-            .pixels
-            .iter()
-            .zip(&b.pixels)
-            .filter(|(x, y)| x != y)
-            .count();
+        let differ = common::differing_pixels(&a, &b);
         assert_eq!(differ, 0, "{}: {differ} pixels differ", path.display());
     }
 }
@@ -123,12 +118,7 @@ fn the_comparison_sees_a_changed_scene() {
         common::cpu(&s)
     };
     let (a, b) = (small(&with), small(&moved));
-    let differ = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(x, y)| x != y)
-        .count();
+    let differ = common::differing_pixels(&a, &b);
     assert!(differ > 0, "moving an instance changed no pixel");
 }
 

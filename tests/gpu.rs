@@ -242,12 +242,7 @@ fn the_top_level_bvh_renders_what_brute_force_renders() {
         let mut brute = scene.clone();
         brute.render.bvh = false;
         let (tree, all) = (gpu(&scene), gpu(&brute));
-        let differ = tree
-            .pixels
-            .iter()
-            .zip(&all.pixels)
-            .filter(|(a, b)| a != b)
-            .count();
+        let differ = common::differing_pixels(&tree, &all);
         assert_eq!(differ, 0, "{name}: {differ} pixels differ without the BVHs");
         let c = compare(&cpu(&scene), &tree);
         eprintln!("{name}: {c}");

@@ -2,7 +2,7 @@
 
 mod common;
 use common::{cpu, cpu_threads, scene};
-use traco::film::Film;
+use traco::compare::rmse;
 
 fn edges(samples: u32, sampler: &str, seed: u32) -> traco::scene::Scene {
     scene(&format!(
@@ -41,16 +41,6 @@ material = "m"
 transform = [{{ rotate_z = 17.0 }}]
 "#
     ))
-}
-
-fn rmse(a: &Film, b: &Film) -> f64 {
-    let sum: f64 = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .flat_map(|(p, q)| (0..3).map(move |i| (p[i] as f64 - q[i] as f64).powi(2)))
-        .sum();
-    (sum / (3.0 * a.pixels.len() as f64)).sqrt()
 }
 
 #[test]

@@ -11,7 +11,7 @@ mod tradeoff;
 
 use crate::render::Backend;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -141,6 +141,35 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+fn other(e: impl std::fmt::Display) -> Failure {
+    Failure::Other(anyhow::anyhow!("{e}"))
+}
+
+/// A benchmark's report: DIR/STEM.md, .csv, .svg and .png, then one line saying so.
+fn write_report(
+    dir: &Path,
+    stem: &str,
+    markdown: String,
+    csv: String,
+    plot: &plot::Plot,
+) -> Result<(), Failure> {
+    let cannot = |file: &Path, e: &dyn std::fmt::Display| {
+        other(format!("cannot write {}: {e}", file.display()))
+    };
+    std::fs::create_dir_all(dir).map_err(|e| cannot(dir, &e))?;
+    for (ext, text) in [("md", markdown), ("csv", csv), ("svg", plot.svg())] {
+        let file = dir.join(format!("{stem}.{ext}"));
+        std::fs::write(&file, text).map_err(|e| cannot(&file, &e))?;
+    }
+    let png = dir.join(format!("{stem}.png"));
+    plot.png().save(&png).map_err(|e| cannot(&png, &e))?;
+    print_out(&format!(
+        "{stem}: wrote {}/{stem}.{{md,csv,svg,png}}",
+        dir.display()
+    ));
+    Ok(())
 }
 
 /// One line of output on stdout. A reader that went away (`traco check … | head`) is not an

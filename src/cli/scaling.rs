@@ -61,10 +61,6 @@ struct Row {
     note: &'static str,
 }
 
-fn other(e: impl std::fmt::Display) -> Failure {
-    Failure::Other(anyhow::anyhow!("{e}"))
-}
-
 fn header(width: u32) -> String {
     format!(
         "[render]\nwidth = {width}\nheight = {width}\nsamples = 1\nmax_depth = 0\n\
@@ -215,25 +211,14 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
         },
         w = args.width
     );
-    std::fs::create_dir_all(&args.out).map_err(other)?;
-    let write = |name: &str, text: String| {
-        let file = args.out.join(name);
-        std::fs::write(&file, text)
-            .map_err(|e| other(format!("cannot write {}: {e}", file.display())))
-    };
-    write("scaling.md", markdown(&rows, &caption))?;
-    write("scaling.csv", csv(&rows))?;
     let plot = plot(&rows, &args.backends, &caption);
-    write("scaling.svg", plot.svg())?;
-    let png = args.out.join("scaling.png");
-    plot.png()
-        .save(&png)
-        .map_err(|e| other(format!("cannot write {}: {e}", png.display())))?;
-    super::print_out(&format!(
-        "scaling: wrote {}/scaling.{{md,csv,svg,png}}",
-        args.out.display()
-    ));
-    Ok(())
+    super::write_report(
+        &args.out,
+        "scaling",
+        markdown(&rows, &caption),
+        csv(&rows),
+        &plot,
+    )
 }
 
 fn name(b: Backend) -> &'static str {
@@ -290,27 +275,25 @@ fn markdown(rows: &[Row], caption: &str) -> String {
         let (Some(&lo), Some(&hi)) = (sizes.iter().min(), sizes.iter().max()) else {
             continue;
         };
-        if let (Some(a), Some(b)) = (
-            seconds(rows, "torus", lo, backend, true),
-            seconds(rows, "torus", hi, backend, true),
-        ) {
+        // Time of (size, bvh) `slow` over `fast`, where both were run.
+        let ratio = |slow: (u64, bool), fast: (u64, bool)| {
+            Some(
+                seconds(rows, "torus", slow.0, backend, slow.1)?
+                    / seconds(rows, "torus", fast.0, backend, fast.1)?,
+            )
+        };
+        let b = name(backend);
+        if let Some(r) = ratio((hi, true), (lo, true)) {
             let _ = writeln!(
                 t,
-                "\n{}: {hi} triangles take {:.2}× the time of {lo} (BVH).",
-                name(backend),
-                b / a
+                "\n{b}: {hi} triangles take {r:.2}× the time of {lo} (BVH)."
             );
         }
         for &size in sizes.iter().filter(|&&s| (50_000..=200_000).contains(&s)) {
-            if let (Some(a), Some(b)) = (
-                seconds(rows, "torus", size, backend, true),
-                seconds(rows, "torus", size, backend, false),
-            ) {
+            if let Some(r) = ratio((size, false), (size, true)) {
                 let _ = writeln!(
                     t,
-                    "\n{}: at {size} triangles the BVH is {:.0}× faster than brute force.",
-                    name(backend),
-                    b / a
+                    "\n{b}: at {size} triangles the BVH is {r:.0}× faster than brute force."
                 );
             }
         }

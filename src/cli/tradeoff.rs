@@ -5,7 +5,7 @@
 //! (log-log, SVG and PNG).
 
 use super::bench::median;
-use super::Failure;
+use super::{other, Failure};
 use crate::compare::{flip_mean, psnr, rmse};
 use crate::film::Film;
 use crate::render::{render, Backend, RenderOptions};
@@ -138,10 +138,6 @@ struct Point {
     flip: f32,
 }
 
-fn other(e: impl std::fmt::Display) -> Failure {
-    Failure::Other(anyhow::anyhow!("{e}"))
-}
-
 /// FNV-1a: a hash that stays the same across builds, for cache file names.
 fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
@@ -252,7 +248,6 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
             }
         }
     }
-    std::fs::create_dir_all(&args.out).map_err(other)?;
     let caption = format!(
         "{} px wide; median of {} warm runs; error against the CPU path's {} spp grid render; \
          CPU: {}; GPU: {}",
@@ -266,24 +261,14 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
             device
         }
     );
-    let write = |name: &str, text: String| {
-        let file = args.out.join(name);
-        std::fs::write(&file, text)
-            .map_err(|e| other(format!("cannot write {}: {e}", file.display())))
-    };
-    write("tradeoff.md", markdown(&points, &caption))?;
-    write("tradeoff.csv", csv(&points))?;
     let plot = plot(&points, &caption);
-    write("tradeoff.svg", plot.svg())?;
-    let png = args.out.join("tradeoff.png");
-    plot.png()
-        .save(&png)
-        .map_err(|e| other(format!("cannot write {}: {e}", png.display())))?;
-    super::print_out(&format!(
-        "tradeoff: wrote {}/tradeoff.{{md,csv,svg,png}}",
-        args.out.display()
-    ));
-    Ok(())
+    super::write_report(
+        &args.out,
+        "tradeoff",
+        markdown(&points, &caption),
+        csv(&points),
+        &plot,
+    )
 }
 
 fn markdown(points: &[Point], caption: &str) -> String {

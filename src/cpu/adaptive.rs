@@ -5,14 +5,13 @@
 //! traces one sample range for every pixel of a dispatch.
 
 use super::camera::{camera_ray, CameraFrame};
+use super::render::for_each_row;
 use super::sampler::{random_u32, sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use super::RayCounts;
 use crate::film::{linear_to_srgb, Film};
 use crate::scene::Scene;
 use glam::DVec3;
-use rayon::prelude::*;
-use std::sync::Mutex;
 
 /// The strata traced first: one in each quadrant of the k×k pattern (k even), picked by hash,
 /// so that the four are a 2×2 stratification whose jitter covers each quadrant uniformly.
@@ -67,72 +66,57 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
     let sampler = SamplerSettings::of(&scene.render);
     let k = sampler.grid_side;
     let all = k * k;
-    let total = Mutex::new(RayCounts::default());
     let trace = |index: u32, x: u32, y: u32, s: u32, ws: &mut Workspace, counts: &mut RayCounts| {
         counts.camera += 1;
         let ray = camera_ray(&frame, x, y, sample_offset(index, s, &sampler));
         trace_ray(scene, ray, ws, counts)
     };
-    let mut base = vec![
-        Base {
-            sum: DVec3::ZERO,
-            lo: [0.0; 3],
-            hi: [0.0; 3],
-        };
-        (w * h) as usize
-    ];
-    base.par_chunks_mut(w as usize).enumerate().for_each_init(
-        || Workspace::new(scene.render.max_depth),
-        |ws, (y, row)| {
-            let mut counts = RayCounts::default();
-            for (x, out) in row.iter_mut().enumerate() {
-                let index = y as u32 * w + x as u32;
-                let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-                let mut sum = DVec3::ZERO;
-                for s in base_samples(index, sampler.seed, k) {
-                    let c = trace(index, x as u32, y as u32, s, ws, &mut counts);
-                    sum += c;
-                    let e = encoded(c);
-                    for i in 0..3 {
-                        lo[i] = lo[i].min(e[i]);
-                        hi[i] = hi[i].max(e[i]);
-                    }
+    let empty = Base {
+        sum: DVec3::ZERO,
+        lo: [0.0; 3],
+        hi: [0.0; 3],
+    };
+    let mut base = vec![empty; (w * h) as usize];
+    let mut counts = for_each_row(scene, &mut base, |ws, y, row, counts| {
+        for (x, out) in row.iter_mut().enumerate() {
+            let index = y * w + x as u32;
+            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+            let mut sum = DVec3::ZERO;
+            for s in base_samples(index, sampler.seed, k) {
+                let c = trace(index, x as u32, y, s, ws, counts);
+                sum += c;
+                let e = encoded(c);
+                for i in 0..3 {
+                    lo[i] = lo[i].min(e[i]);
+                    hi[i] = hi[i].max(e[i]);
                 }
-                *out = Base { sum, lo, hi };
             }
-            total.lock().unwrap().add(&counts);
-            progress(w as u64 * 4);
-        },
-    );
+            *out = Base { sum, lo, hi };
+        }
+        progress(w as u64 * 4);
+    });
     let flags = refine(&base, w as usize, scene.render.adaptive_threshold as f32);
     let mut film = Film::new(w, h);
-    film.pixels
-        .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each_init(
-            || Workspace::new(scene.render.max_depth),
-            |ws, (y, row)| {
-                let mut counts = RayCounts::default();
-                for (x, out) in row.iter_mut().enumerate() {
-                    let index = y as u32 * w + x as u32;
-                    let b = &base[index as usize];
-                    let value = if flags[index as usize] && all > 4 {
-                        let first = base_samples(index, sampler.seed, k);
-                        let mut sum = b.sum;
-                        for s in (0..all).filter(|s| !first.contains(s)) {
-                            sum += trace(index, x as u32, y as u32, s, ws, &mut counts);
-                        }
-                        sum / all as f64
-                    } else {
-                        b.sum / 4.0
-                    };
-                    *out = value.as_vec3().to_array();
+    let refined = for_each_row(scene, &mut film.pixels, |ws, y, row, counts| {
+        for (x, out) in row.iter_mut().enumerate() {
+            let index = y * w + x as u32;
+            let b = &base[index as usize];
+            let value = if flags[index as usize] && all > 4 {
+                let first = base_samples(index, sampler.seed, k);
+                let mut sum = b.sum;
+                for s in (0..all).filter(|s| !first.contains(s)) {
+                    sum += trace(index, x as u32, y, s, ws, counts);
                 }
-                total.lock().unwrap().add(&counts);
-                progress(w as u64 * (all as u64 - 4));
-            },
-        );
-    (film, total.into_inner().unwrap())
+                sum / all as f64
+            } else {
+                b.sum / 4.0
+            };
+            *out = value.as_vec3().to_array();
+        }
+        progress(w as u64 * (all as u64 - 4));
+    });
+    counts.add(&refined);
+    (film, counts)
 }
 
 #[cfg(test)]

@@ -176,7 +176,7 @@ pub fn closest_hit(
         sp -= 1;
         let (index, entry) = stack.top[sp];
         // A box entered at the best t may still hold a tie that the lower index wins.
-        let limit = best.map_or(t_max, |b| b.t.next_up());
+        let limit = hit_limit(&best, t_max);
         if entry >= limit {
             continue;
         }
@@ -187,13 +187,17 @@ pub fn closest_hit(
             }
             continue;
         }
-        let limit = best.map_or(t_max, |b| b.t.next_up());
         let (l, r) = (node.start, node.start + 1);
         let el = node_entry(&scene.tlas[l as usize], o, d, limit);
         let er = node_entry(&scene.tlas[r as usize], o, d, limit);
         push_ordered(&mut stack.top, &mut sp, (l, el), (r, er));
     }
     best
+}
+
+/// What a box must be entered before to hold a hit that can still win (ties included).
+pub fn hit_limit(best: &Option<HitRecord>, t_max: f64) -> f64 {
+    best.map_or(t_max, |b| b.t.next_up())
 }
 
 /// The bound a hit on instance `index` must beat: ties in t go to the lower index, so that any
@@ -316,7 +320,7 @@ pub fn intersect_mesh(
     while sp > 0 {
         sp -= 1;
         let (index, entry) = stack[sp];
-        let limit = best.map_or(t_max, |b| b.t.next_up());
+        let limit = hit_limit(&best, t_max);
         if entry >= limit {
             continue;
         }

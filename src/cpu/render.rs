@@ -54,21 +54,33 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
     let frame = CameraFrame::new(&scene.camera, w, h);
     let sampler = SamplerSettings::of(&scene.render);
     let mut film = Film::new(w, h);
+    let counts = for_each_row(scene, &mut film.pixels, |ws, y, row, counts| {
+        for (x, out) in row.iter_mut().enumerate() {
+            let c = pixel(scene, &frame, &sampler, x as u32, y, ws, counts);
+            *out = c.as_vec3().to_array();
+        }
+        progress(w as u64 * scene.render.samples as u64);
+    });
+    (film, counts)
+}
+
+/// Runs `row` on every image row of `data` in parallel, each thread with its own workspace,
+/// and returns the rays they all counted.
+pub(super) fn for_each_row<T: Send>(
+    scene: &Scene,
+    data: &mut [T],
+    row: impl Fn(&mut Workspace, u32, &mut [T], &mut RayCounts) + Sync + Send,
+) -> RayCounts {
     let total = Mutex::new(RayCounts::default());
-    film.pixels
-        .par_chunks_mut(w as usize)
+    data.par_chunks_mut(scene.render.width as usize)
         .enumerate()
         .for_each_init(
             || Workspace::new(scene.render.max_depth),
-            |ws, (y, row)| {
+            |ws, (y, cells)| {
                 let mut counts = RayCounts::default();
-                for (x, out) in row.iter_mut().enumerate() {
-                    let c = pixel(scene, &frame, &sampler, x as u32, y as u32, ws, &mut counts);
-                    *out = c.as_vec3().to_array();
-                }
+                row(ws, y as u32, cells, &mut counts);
                 total.lock().unwrap().add(&counts);
-                progress(w as u64 * scene.render.samples as u64);
             },
         );
-    (film, total.into_inner().unwrap())
+    total.into_inner().unwrap()
 }

@@ -71,14 +71,16 @@ impl KernelFeatures {
         transmission: true,
     };
 
-    pub fn of(f: &crate::scene::Features) -> KernelFeatures {
+    /// `tlas`: whether the kernel goes through the top-level BVH, which is the GPU's own
+    /// choice (`pack::uses_tlas`), not the CPU's `f.tlas`.
+    pub fn of(f: &crate::scene::Features, tlas: bool) -> KernelFeatures {
         use crate::scene::ShapeKind;
         KernelFeatures {
             spheres: f.shapes.contains(&ShapeKind::Sphere),
             boxes: f.shapes.contains(&ShapeKind::Box),
             planes: f.shapes.contains(&ShapeKind::Plane),
             meshes: f.shapes.contains(&ShapeKind::Mesh),
-            tlas: f.tlas,
+            tlas,
             brute_force: !f.bvh,
             smooth_normals: f.smooth_normals,
             highlights: f.highlight,

@@ -79,10 +79,12 @@ pub fn pack(scene: &Scene) -> PackedScene {
         order.sort_by_key(|inst| inst.shape.kind());
     }
     let tlas_first_node = geometry.len() as u32;
-    for node in scene.tlas.iter().filter(|_| tlas) {
-        let (min, max) = view_box(&view, node.min, node.max);
-        geometry.push(node_half(min, f32_below, node.start));
-        geometry.push(node_half(max, f32_above, node.count));
+    if tlas {
+        for node in &scene.tlas {
+            let (min, max) = view_box(&view, node.min, node.max);
+            geometry.push(node_half(min, f32_below, node.start));
+            geometry.push(node_half(max, f32_above, node.count));
+        }
     }
     let mut kind_start = [0u32; 4];
     for (k, start) in kind_start.iter_mut().enumerate() {
@@ -148,6 +150,7 @@ pub fn pack(scene: &Scene) -> PackedScene {
         params: layout::Params {
             kind_start,
             tlas_first_node,
+            use_bvh: scene.render.bvh as u32 | (tlas as u32) << 1,
             ..params(scene)
         },
         instances,
@@ -342,7 +345,7 @@ fn params(scene: &Scene) -> layout::Params {
         blocks_x: 0,
         kind_start: [0; 4],
         min_weight: r.min_weight as f32,
-        use_bvh: r.bvh as u32 | (uses_tlas(scene) as u32) << 1,
+        use_bvh: r.bvh as u32,
         tlas_first_node: 0,
         unbounded_count: scene.unbounded,
     }

@@ -197,11 +197,10 @@ pub fn render(
     let arrays = scene_arrays(&packed, uniform_limit);
     let (features, depth) = if options.specialize {
         let f = scene.features();
-        let features = KernelFeatures {
-            tlas: super::pack::uses_tlas(scene),
-            ..KernelFeatures::of(&f)
-        };
-        (features, f.depth)
+        (
+            KernelFeatures::of(&f, super::pack::uses_tlas(scene)),
+            f.depth,
+        )
     } else {
         (KernelFeatures::ALL, r.max_depth)
     };

@@ -137,6 +137,15 @@ pub fn load_small(path: &Path, width: u32) -> Scene {
     s
 }
 
+/// Pixels whose bits differ between two films of the same size.
+pub fn differing_pixels(a: &Film, b: &Film) -> usize {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(x, y)| x != y)
+        .count()
+}
+
 pub fn relative_error(a: f64, b: f64) -> f64 {
     if a == b {
         0.0
