@@ -11,8 +11,14 @@ const T_MAX: f32 = 3.0e38;
 var<private> loop_iterations: u32;
 // BVH traversal stack: src/bvh.rs STACK_SIZE (a test checks the two agree).
 const BVH_STACK_SIZE: u32 = 50u;
-var<private> bvh_stack: array<u32, BVH_STACK_SIZE>;
-var<private> bvh_entry: array<f32, BVH_STACK_SIZE>;
+// With FIXED_COUNTS every mesh instance's root may wait on it too (see intersect_meshes).
+const MESH_STACK_SIZE: u32 = BVH_STACK_SIZE + FIXED_INSTANCE_COUNT;
+var<private> bvh_stack: array<u32, MESH_STACK_SIZE>;
+var<private> bvh_entry: array<f32, MESH_STACK_SIZE>;
+// intersect_meshes and meshes_transmittance keep each entry's node (its start and count, as
+// loaded for the parent's test: a reload is a gather per lane on lavapipe) and instance.
+var<private> bvh_count: array<u32, MESH_STACK_SIZE>;
+var<private> bvh_owner: array<u32, MESH_STACK_SIZE>;
 var<private> bvh_sp: u32;
 // The top-level BVH's, which waits while a leaf's mesh is traversed.
 var<private> tlas_stack: array<u32, BVH_STACK_SIZE>;
@@ -208,7 +214,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
         for (var i = k.x; i < k.y; i++) {
             loop_iterations += 1u;
             let local = object_ray(i, ray);
-            let g = geometry[instances[i].shape];
+            let g = instances[i].shape[0];
             take_nearest(&best, sphere_roots(local.origin, local.dir, g.xyz, g.w), i);
         }
     }
@@ -216,19 +222,21 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
         for (var i = k.y; i < k.z; i++) {
             loop_iterations += 1u;
             let local = object_ray(i, ray);
-            let shape = instances[i].shape;
-            take_nearest(&best, box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0), i);
+            let g = instances[i].shape;
+            take_nearest(&best, box_slab(local.origin, local.dir, g[0].xyz, g[1].xyz, 1.0), i);
         }
     }
     if HAS_PLANES {
         for (var i = k.z; i < k.w; i++) {
             loop_iterations += 1u;
             let local = object_ray(i, ray);
-            let shape = instances[i].shape;
-            take_nearest(&best, plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz), i);
+            let g = instances[i].shape;
+            take_nearest(&best, plane_t(local.origin, local.dir, g[0].xyz, g[1].xyz), i);
         }
     }
-    if HAS_MESHES {
+    if HAS_MESHES && FIXED_COUNTS {
+        intersect_meshes(&best, ray);
+    } else if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {
             loop_iterations += 1u;
             let hit = intersect_mesh(i, ray, best.t);
@@ -286,9 +294,8 @@ fn intersect_instance(i: u32, ray: Ray, t_max: f32) -> HitRecord {
     }
     var best = HitRecord(t_max, i, 0u, 0.0, 0.0, false);
     let local = object_ray(i, ray);
-    let shape = instances[i].shape;
-    let g0 = geometry[shape];
-    let g1 = geometry[shape + 1u];
+    let g0 = instances[i].shape[0];
+    let g1 = instances[i].shape[1];
     if HAS_SPHERES && kind == KIND_SPHERE {
         take_nearest(&best, sphere_roots(local.origin, local.dir, g0.xyz, g0.w), i);
     } else if HAS_BOXES && kind == KIND_BOX {
@@ -308,11 +315,14 @@ fn take_nearest(best: ptr<function, HitRecord>, r: Roots, i: u32) {
 
 // The node a mesh's traversal starts from: its BVH's root, or without the BVH one leaf holding
 // every triangle (brute force behind one bounding-box test).
-fn mesh_root(mesh: Mesh) -> BvhNode {
-    var root = load_node(mesh.first_node, 0u);
+// The root is read from the instance (a copy of node 0 in Instance.shape), which costs no gather
+// where i is a constant.
+fn mesh_root(i: u32) -> BvhNode {
+    let g = instances[i].shape;
+    var root = BvhNode(g[0].xyz, g[1].xyz, bitcast<u32>(g[0].w), bitcast<u32>(g[1].w));
     if BRUTE_FORCE && (params.use_bvh & 1u) == 0u {
         root.start = 0u;
-        root.count = mesh.triangle_count;
+        root.count = meshes[instances[i].mesh].triangle_count;
     }
     return root;
 }
@@ -322,9 +332,9 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
     let local = object_ray(i, ray);
     let o = local.origin;
     let d = local.dir;
-    let mesh = meshes[instances[i].shape];
+    let mesh = meshes[instances[i].mesh];
     var best = HitRecord(t_max, i, 0u, 0.0, 0.0, false);
-    let root = mesh_root(mesh);
+    let root = mesh_root(i);
     let entry = node_entry(root, o, d, t_max);
     if entry < 0.0 {
         return best;
@@ -348,8 +358,8 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
                 loop_iterations += 1u;
-                let tri = triangles[mesh.first_triangle + k];
-                let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+                let tri = triangle_at(mesh.first_triangle + k);
+                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
                 let beats = h.t < best.t || (best.hit && h.t == best.t && k < best.primitive);
                 if h.hit && h.t > 0.0 && beats {
                     best = HitRecord(h.t, i, k, h.b1, h.b2, true);
@@ -382,8 +392,8 @@ struct BvhNode {
 
 // Node `index` of the tree whose nodes start at geometry[first_node].
 fn load_node(first_node: u32, index: u32) -> BvhNode {
-    let a = geometry[first_node + 2u * index];
-    let b = geometry[first_node + 2u * index + 1u];
+    let a = geometry_at(first_node + 2u * index);
+    let b = geometry_at(first_node + 2u * index + 1u);
     return BvhNode(a.xyz, b.xyz, bitcast<u32>(a.w), bitcast<u32>(b.w));
 }
 
@@ -404,10 +414,142 @@ fn bvh_push(node: u32, entry: f32) {
     }
 }
 
+fn owned_push(owner: u32, node: BvhNode, entry: f32) {
+    if entry >= 0.0 && bvh_sp < MESH_STACK_SIZE {
+        bvh_stack[bvh_sp] = node.start;
+        bvh_count[bvh_sp] = node.count;
+        bvh_entry[bvh_sp] = entry;
+        bvh_owner[bvh_sp] = owner;
+        bvh_sp += 1u;
+    }
+}
+
+// intersect_mesh for every mesh instance of a FIXED_COUNTS scene in one traversal loop, whose
+// stack starts with each root the ray enters. lavapipe runs a loop's body at least once even
+// when no lane needs it: one loop instead of one per mesh. The walk meets the instances in index
+// order, each with the bounds intersect_mesh would use at its turn, so the hit is the
+// per-instance loop's bit for bit.
+fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
+    bvh_sp = 0u;
+    // Highest instance pushed first, so that the lowest is walked first.
+    for (var j = instance_count(); j > kind_start().w; j--) {
+        let i = j - 1u;
+        let local = object_ray(i, ray);
+        let root = mesh_root(i);
+        owned_push(i, root, node_entry(root, local.origin, local.dir, (*best).t));
+    }
+    while bvh_sp > 0u {
+        loop_iterations += 1u;
+        bvh_sp -= 1u;
+        let i = bvh_owner[bvh_sp];
+        // As intersect_mesh's hit_limit: ties only within the instance.
+        let b = *best;
+        let limit = select(b.t, next_up(b.t), b.hit && b.instance == i);
+        if bvh_entry[bvh_sp] >= limit {
+            continue;
+        }
+        let start = bvh_stack[bvh_sp];
+        let count = bvh_count[bvh_sp];
+        let local = object_ray(i, ray);
+        let o = local.origin;
+        let d = local.dir;
+        let mesh = meshes[instances[i].mesh];
+        if count > 0u {
+            let sh = ray_shear(d);
+            for (var k = start; k < start + count; k++) {
+                loop_iterations += 1u;
+                let tri = triangle_at(mesh.first_triangle + k);
+                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
+                let b = *best;
+                let tie = b.hit && b.instance == i && h.t == b.t && k < b.primitive;
+                if h.hit && h.t > 0.0 && (h.t < b.t || tie) {
+                    *best = HitRecord(h.t, i, k, h.b1, h.b2, true);
+                }
+            }
+            continue;
+        }
+        let l = load_node(mesh.first_node, start);
+        let r = load_node(mesh.first_node, start + 1u);
+        let el = node_entry(l, o, d, limit);
+        let er = node_entry(r, o, d, limit);
+        if select(T_MAX, el, el >= 0.0) <= select(T_MAX, er, er >= 0.0) {
+            owned_push(i, r, er);
+            owned_push(i, l, el);
+        } else {
+            owned_push(i, l, el);
+            owned_push(i, r, er);
+        }
+    }
+}
+
+// mesh_transmittance for every mesh instance of a FIXED_COUNTS scene in one traversal loop (as
+// intersect_meshes). Instances are walked in index order, each one's factor taken when the
+// walk leaves it, so the product is the per-instance loop's bit for bit.
+fn meshes_transmittance(ray: Ray) -> f32 {
+    bvh_sp = 0u;
+    for (var j = instance_count(); j > kind_start().w; j--) {
+        let i = j - 1u;
+        let local = object_ray(i, ray);
+        let root = mesh_root(i);
+        owned_push(i, root, select(-1.0, 0.0, node_entry(root, local.origin, local.dir, 1.0) >= 0.0));
+    }
+    var s = 1.0;
+    // The instance being walked (none yet), its kt and its crossings so far.
+    var current = 0xffffffffu;
+    var kt = 1.0;
+    var n = 0u;
+    while bvh_sp > 0u {
+        loop_iterations += 1u;
+        bvh_sp -= 1u;
+        let i = bvh_owner[bvh_sp];
+        let start = bvh_stack[bvh_sp];
+        let count = bvh_count[bvh_sp];
+        if i != current {
+            s *= crossed_factor(kt, n);
+            current = i;
+            kt = instances[i].transmission;
+            n = 0u;
+        }
+        let local = object_ray(i, ray);
+        let o = local.origin;
+        let d = local.dir;
+        let mesh = meshes[instances[i].mesh];
+        if count > 0u {
+            let sh = ray_shear(d);
+            for (var k = start; k < start + count; k++) {
+                loop_iterations += 1u;
+                let tri = triangle_at(mesh.first_triangle + k);
+                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
+                if h.hit && inside_segment(h.t) {
+                    n += 1u;
+                    // Any-hit: an opaque mesh needs only one crossing.
+                    if kt == 0.0 {
+                        return 0.0;
+                    }
+                }
+            }
+            continue;
+        }
+        for (var c = start; c < start + 2u; c++) {
+            let child = load_node(mesh.first_node, c);
+            owned_push(i, child, select(-1.0, 0.0, node_entry(child, o, d, 1.0) >= 0.0));
+        }
+    }
+    return s * crossed_factor(kt, n);
+}
+
+// kt^n for n crossings of one instance, as mesh_transmittance takes it.
+fn crossed_factor(kt: f32, n: u32) -> f32 {
+    if n == 0u {
+        return 1.0;
+    }
+    return select(pow(kt, f32(n)), 0.0, kt == 0.0);
+}
+
 // Triangle crossings with t in (0, 1), counted; stops at the first when `opaque`.
 fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
-    let mesh = meshes[instances[i].shape];
-    let root = mesh_root(mesh);
+    let mesh = meshes[instances[i].mesh];
+    let root = mesh_root(i);
     if node_entry(root, o, d, 1.0) < 0.0 {
         return 0u;
     }
@@ -426,8 +568,8 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
                 loop_iterations += 1u;
-                let tri = triangles[mesh.first_triangle + k];
-                let h = triangle_watertight(o, sh, geometry[tri.x].xyz, geometry[tri.y].xyz, geometry[tri.z].xyz);
+                let tri = triangle_at(mesh.first_triangle + k);
+                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
                 if h.hit && inside_segment(h.t) {
                     n += 1u;
                     if opaque {
@@ -493,7 +635,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         for (var i = k.x; i < k.y; i++) {
             loop_iterations += 1u;
             let local = object_ray(i, ray);
-            let g = geometry[instances[i].shape];
+            let g = instances[i].shape[0];
             let r = sphere_roots(local.origin, local.dir, g.xyz, g.w);
             s *= crossing_factor(r, i);
             if s == 0.0 {
@@ -505,8 +647,8 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         for (var i = k.y; i < k.z; i++) {
             loop_iterations += 1u;
             let local = object_ray(i, ray);
-            let shape = instances[i].shape;
-            let r = box_slab(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz, 1.0);
+            let g = instances[i].shape;
+            let r = box_slab(local.origin, local.dir, g[0].xyz, g[1].xyz, 1.0);
             s *= crossing_factor(r, i);
             if s == 0.0 {
                 return 0.0;
@@ -517,8 +659,8 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         for (var i = k.z; i < k.w; i++) {
             loop_iterations += 1u;
             let local = object_ray(i, ray);
-            let shape = instances[i].shape;
-            var r = plane_t(local.origin, local.dir, geometry[shape].xyz, geometry[shape + 1u].xyz);
+            let g = instances[i].shape;
+            var r = plane_t(local.origin, local.dir, g[0].xyz, g[1].xyz);
             r.far = -1.0;
             s *= crossing_factor(r, i);
             if s == 0.0 {
@@ -526,7 +668,9 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
             }
         }
     }
-    if HAS_MESHES {
+    if HAS_MESHES && FIXED_COUNTS {
+        return s * meshes_transmittance(ray);
+    } else if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {
             loop_iterations += 1u;
             s *= mesh_transmittance(i, ray);
@@ -546,9 +690,8 @@ fn instance_transmittance(i: u32, ray: Ray) -> f32 {
         return mesh_transmittance(i, ray);
     }
     let local = object_ray(i, ray);
-    let shape = instances[i].shape;
-    let g0 = geometry[shape];
-    let g1 = geometry[shape + 1u];
+    let g0 = instances[i].shape[0];
+    let g1 = instances[i].shape[1];
     var r = Roots(0.0, 0.0, false);
     if HAS_SPHERES && kind == KIND_SPHERE {
         r = sphere_roots(local.origin, local.dir, g0.xyz, g0.w);
@@ -565,13 +708,9 @@ fn instance_transmittance(i: u32, ray: Ray) -> f32 {
 // carries no code for the other kinds (lavapipe would run it under a mask).
 fn mesh_transmittance(i: u32, ray: Ray) -> f32 {
     let local = object_ray(i, ray);
-    let kt = materials[instances[i].material].transmission;
+    let kt = instances[i].transmission;
     // Any-hit: an opaque mesh needs only one crossing.
-    let n = mesh_crossings(i, local.origin, local.dir, kt == 0.0);
-    if n == 0u {
-        return 1.0;
-    }
-    return select(pow(kt, f32(n)), 0.0, kt == 0.0);
+    return crossed_factor(kt, mesh_crossings(i, local.origin, local.dir, kt == 0.0));
 }
 
 // The transmission of instance i raised to the number of its crossings inside the segment.
@@ -579,7 +718,7 @@ fn crossing_factor(r: Roots, i: u32) -> f32 {
     if !r.hit {
         return 1.0;
     }
-    let kt = materials[instances[i].material].transmission;
+    let kt = instances[i].transmission;
     return select(1.0, kt, inside_segment(r.near)) * select(1.0, kt, inside_segment(r.far));
 }
 
@@ -601,7 +740,6 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     let local = object_ray(i, ray);
     var p = local.origin + hit.t * local.dir;
     let kind = instances[i].kind;
-    let shape = instances[i].shape;
     var ng: vec3<f32>;
     var ns: vec3<f32>;
     // The frame the point's error follows: (anchor, power-of-two size).
@@ -609,25 +747,25 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     var size = 1.0;
     // The point is rebuilt from the surface itself: o + t·d errs relative to the ray origin.
     if HAS_MESHES && kind == KIND_MESH {
-        let mesh = meshes[shape];
-        let tri = triangles[mesh.first_triangle + hit.primitive];
-        let v0 = geometry[tri.x].xyz;
-        let v1 = geometry[tri.y].xyz;
-        let v2 = geometry[tri.z].xyz;
+        let mesh = meshes[instances[i].mesh];
+        let tri = triangle_at(mesh.first_triangle + hit.primitive);
+        let v0 = geometry_at(tri.x).xyz;
+        let v1 = geometry_at(tri.y).xyz;
+        let v2 = geometry_at(tri.z).xyz;
         let b0 = 1.0 - hit.b1 - hit.b2;
         ng = cross(v1 - v0, v2 - v0);
         ns = ng;
         if SMOOTH_NORMALS && mesh.normal_offset != 0u {
             let off = mesh.normal_offset;
-            ns = b0 * geometry[tri.x + off].xyz + hit.b1 * geometry[tri.y + off].xyz + hit.b2 * geometry[tri.z + off].xyz;
+            ns = b0 * geometry_at(tri.x + off).xyz + hit.b1 * geometry_at(tri.y + off).xyz + hit.b2 * geometry_at(tri.z + off).xyz;
         }
         p = b0 * v0 + hit.b1 * v1 + hit.b2 * v2;
-        let root = load_node(mesh.first_node, 0u);
+        let root = mesh_root(i);
         let extent = root.max - root.min;
         size = power_of_two_near(max(extent.x, max(extent.y, extent.z)));
     } else {
-        let g0 = geometry[shape];
-        let g1 = geometry[shape + 1u];
+        let g0 = instances[i].shape[0];
+        let g1 = instances[i].shape[1];
         if HAS_SPHERES && kind == KIND_SPHERE {
             let r = p - g0.xyz;
             ng = r;

@@ -40,11 +40,17 @@ struct Params {
 struct Instance {
     object_to_world: array<vec4<f32>, 3>,
     world_to_object: array<vec4<f32>, 3>,
+    // The shape's parameters: sphere (center, radius) and zeros, box (min, max), plane (point,
+    // normal), mesh: a copy of its BVH's root node (both halves as `geometry` holds them). Kept
+    // here, so that the per-kind loops (unrolled, constant indices) load them without lavapipe's
+    // lane-by-lane gather.
+    shape: array<vec4<f32>, 2>,
     kind: u32,
-    // Sphere, box, plane: first of two vec4 in `geometry`; mesh: index into `meshes`.
-    shape: u32,
+    // Mesh: index into `meshes`.
+    mesh: u32,
     material: u32,
-    pad: u32,
+    // The material's kt, which shadow rays need for every instance they cross.
+    transmission: f32,
 }
 
 // Triangles and BVH nodes of one mesh, shared by all its instances.

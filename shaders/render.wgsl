@@ -3,8 +3,9 @@
 // since lavapipe pays a fixed cost per workgroup) are scattered over the dispatch so that each
 // lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
 
-// The host's BLOCK (src/gpu/render.rs).
+// The host's BLOCK and BLOCKS_PER_TILE (src/gpu/render.rs).
 const BLOCK: u32 = 16u;
+const BLOCKS_PER_TILE: u32 = 256u;
 
 // Iterations past which a pixel may have been cut short by lavapipe's limit of 65535, with a
 // margin for loops that the kernel does not count (those the compiler unrolls).
@@ -16,8 +17,11 @@ const BLOCK_SCATTER: u32 = 1031u;
 @compute @workgroup_size(BLOCK, BLOCK, 1)
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let block = (wg.x * BLOCK_SCATTER) % params.block_count;
-    let x = params.tile_origin.x + (block % params.blocks_x) * BLOCK + lid.x;
-    let y = params.tile_origin.y + (block / params.blocks_x) * BLOCK + lid.y;
+    let local = lid.y * BLOCK + lid.x;
+    let lane = local % 8u;
+    let group = local / 8u;
+    let x = params.tile_origin.x + (block % params.blocks_x) * BLOCK + 2u * (group % 8u) + lane % 2u;
+    let y = params.tile_origin.y + (block / params.blocks_x) * BLOCK + 4u * (group / 8u) + lane / 2u;
     if x >= params.tile_origin.x + params.tile_size.x || y >= params.tile_origin.y + params.tile_size.y {
         return;
     }
@@ -34,7 +38,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     }
     // The accumulator holds one tile, so that no image is too large for a storage buffer.
     accum[(y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x)] += vec4<f32>(sum, 0.0);
-    let slot = params.counter_slot * 5u;
+    let slot = (params.counter_slot * BLOCKS_PER_TILE + wg.x) * 5u;
     atomicAdd(&counters[slot], traced);
     atomicAdd(&counters[slot + 1u], shadow_rays);
     atomicAdd(&counters[slot + 2u], secondary_rays);

@@ -22,6 +22,10 @@ pub struct RenderOptions {
     pub adapter: Option<String>,
     /// Compile a GPU kernel holding only the code paths the scene uses (else the generic one).
     pub specialize: bool,
+    /// The most bytes of one part of the GPU's vertex and triangle arrays, which are bound in
+    /// parts when larger (default and ceiling: the adapter's storage binding limit; lower it to
+    /// test the split).
+    pub part_limit: Option<u64>,
 }
 
 impl Default for RenderOptions {
@@ -30,6 +34,7 @@ impl Default for RenderOptions {
             threads: None,
             adapter: None,
             specialize: true,
+            part_limit: None,
         }
     }
 }

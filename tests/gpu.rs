@@ -250,3 +250,30 @@ fn the_top_level_bvh_renders_what_brute_force_renders() {
             .unwrap_or_else(|e| panic!("{name}: {e}"));
     }
 }
+
+/// Vertices and triangles larger than one storage binding are bound in parts: with parts of
+/// 4 KiB the showcase (per-kind loops) splits both arrays, and with 1 KiB the instancing scene
+/// (top-level BVH) its vertices and nodes; each renders exactly what one binding each renders.
+#[test]
+fn vertex_and_triangle_arrays_split_across_bindings_render_the_same() {
+    let bar = indicatif::ProgressBar::hidden();
+    let size = |a: &[[f32; 4]]| std::mem::size_of_val(a);
+    for (name, part) in [("showcase", 4096), ("instancing", 1024)] {
+        let s = load_small(&common::repo().join(format!("scenes/{name}.toml")), 64);
+        let packed = traco::gpu::pack::pack(&s);
+        assert!(
+            size(&packed.geometry) > 2 * part,
+            "{name}: geometry in 3 or more parts"
+        );
+        if name == "showcase" {
+            assert!(std::mem::size_of_val(packed.triangles.as_slice()) > part);
+        }
+        let split = traco::render::RenderOptions {
+            part_limit: Some(part as u64),
+            ..Default::default()
+        };
+        let parts = traco::gpu::render(&s, &split, &bar).unwrap().film;
+        let differ = common::differing_pixels(&gpu(&s), &parts);
+        assert_eq!(differ, 0, "{name}: {differ} pixels differ when split");
+    }
+}

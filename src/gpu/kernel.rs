@@ -25,7 +25,7 @@ pub const ENTRY_POINT: &str = "render";
 /// The scene arrays bound at 1..=6: name, element type, and a note for the reader.
 pub const SCENE_ARRAYS: [(&str, &str); 6] = [
     ("instances", "Instance"),
-    // Shape parameters, mesh vertices and vertex normals, one vec4 each.
+    // Mesh vertices, vertex normals and BVH nodes, one vec4 each.
     ("geometry", "vec4<f32>"),
     ("meshes", "Mesh"),
     // Vertex indices into `geometry` (xyz).
@@ -33,6 +33,26 @@ pub const SCENE_ARRAYS: [(&str, &str); 6] = [
     ("materials", "Material"),
     ("lights", "Light"),
 ];
+
+/// The scene arrays that grow with the triangle count and so may be bound in parts: index into
+/// `SCENE_ARRAYS`, and the function the kernel reads an element through.
+pub const SPLIT_ARRAYS: [(usize, &str); 2] = [(1, "geometry_at"), (3, "triangle_at")];
+
+/// Most parts of one split array (each part takes one storage binding).
+pub const MAX_PARTS: u32 = 15;
+
+/// A storage array bound as `parts` bindings of `chunk` elements each (the last may hold fewer):
+/// so that an array larger than the adapter's largest storage binding still fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Split {
+    pub chunk: u32,
+    pub parts: u32,
+}
+
+/// The binding of part `part` ≥ 1 of scene array `array` (part 0 keeps the array's own).
+pub fn part_binding(array: usize, part: u32) -> u32 {
+    16 * (array as u32 + 1) + part
+}
 
 /// The code paths a kernel contains: `HAS_*` constants that the driver folds away when false.
 /// lavapipe runs both sides of every branch under a mask, so absent code must not be compiled in.
@@ -120,6 +140,8 @@ pub struct KernelConfig {
     pub stack_size: u32,
     /// For each of `SCENE_ARRAYS`: Some(n) binds it as a uniform array of n elements, None as storage.
     pub uniform_lengths: [Option<u32>; 6],
+    /// For each of `SPLIT_ARRAYS`: Some when it is bound in parts.
+    pub splits: [Option<Split>; 2],
     pub features: KernelFeatures,
     /// The sample pattern, fixed at compile time so that only its code is in the kernel.
     pub sampler: SamplerKind,
@@ -144,6 +166,7 @@ impl KernelConfig {
         KernelConfig {
             stack_size,
             uniform_lengths: [None; 6],
+            splits: [None; 2],
             features: KernelFeatures::ALL,
             sampler,
             fixed_counts: None,
@@ -189,8 +212,37 @@ pub fn source(config: &KernelConfig) -> String {
                     ),
                 });
             }
+            for ((index, accessor), split) in SPLIT_ARRAYS.iter().zip(config.splits) {
+                s.push_str(&split_accessor(*index, accessor, split));
+            }
         }
     }
+    s
+}
+
+/// The function the kernel reads a split array through, and the bindings of its parts 1.. (lavapipe
+/// runs every branch, so an unsplit array is read directly).
+fn split_accessor(index: usize, accessor: &str, split: Option<Split>) -> String {
+    let (array, ty) = SCENE_ARRAYS[index];
+    let Some(Split { chunk, parts }) = split else {
+        return format!("fn {accessor}(i: u32) -> {ty} {{\n    return {array}[i];\n}}\n");
+    };
+    let mut s = String::new();
+    for part in 1..parts {
+        let binding = part_binding(index, part);
+        s.push_str(&format!(
+            "@group(0) @binding({binding}) var<storage, read> {array}_{part}: array<{ty}>;\n"
+        ));
+    }
+    s.push_str(&format!(
+        "fn {accessor}(i: u32) -> {ty} {{\n    let part = i / {chunk}u;\n    let j = i - part * {chunk}u;\n"
+    ));
+    for part in 1..parts {
+        s.push_str(&format!(
+            "    if part == {part}u {{\n        return {array}_{part}[j];\n    }}\n"
+        ));
+    }
+    s.push_str(&format!("    return {array}[j];\n}}\n"));
     s
 }
 

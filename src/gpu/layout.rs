@@ -40,10 +40,11 @@ pub struct Params {
 pub struct Instance {
     pub object_to_world: [[f32; 4]; 3],
     pub world_to_object: [[f32; 4]; 3],
+    pub shape: [[f32; 4]; 2],
     pub kind: u32,
-    pub shape: u32,
+    pub mesh: u32,
     pub material: u32,
-    pub pad: u32,
+    pub transmission: f32,
 }
 
 #[repr(C)]
@@ -124,10 +125,11 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
         layout!(Instance {
             object_to_world,
             world_to_object,
-            kind,
             shape,
+            kind,
+            mesh,
             material,
-            pad
+            transmission
         }),
         layout!(Mesh {
             first_triangle,

@@ -3,7 +3,7 @@
 use super::layout;
 use crate::cpu::camera::CameraFrame;
 use crate::cpu::offset::power_of_two_near;
-use crate::scene::{Falloff, Scene, Shape, Transform};
+use crate::scene::{Falloff, Scene, Shape, ShapeKind};
 use glam::{DAffine3, DVec3};
 
 /// Everything the kernel reads, ready for upload. Every array has at least one element because
@@ -96,23 +96,30 @@ pub fn pack(scene: &Scene) -> PackedScene {
     let instances = order
         .into_iter()
         .map(|inst| {
-            let shape = match inst.shape {
-                Shape::Mesh { mesh } => mesh,
-                Shape::Sphere { center, radius } => {
-                    push_shape(&mut geometry, v4(center, radius), [0.0; 4])
+            let (shape, mesh) = match inst.shape {
+                Shape::Mesh { mesh } => {
+                    let root = &scene.meshes[mesh as usize].bvh[0];
+                    (
+                        [
+                            node_half(root.min, f32_below, root.start),
+                            node_half(root.max, f32_above, root.count),
+                        ],
+                        mesh,
+                    )
                 }
-                Shape::Box { min, max } => push_shape(&mut geometry, v4(min, 0.0), v4(max, 0.0)),
-                Shape::Plane { point, normal } => {
-                    push_shape(&mut geometry, v4(point, 0.0), v4(normal, 0.0))
-                }
+                Shape::Sphere { center, radius } => ([v4(center, radius), [0.0; 4]], 0),
+                Shape::Box { min, max } => ([v4(min, 0.0), v4(max, 0.0)], 0),
+                Shape::Plane { point, normal } => ([v4(point, 0.0), v4(normal, 0.0)], 0),
             };
-            instance(
-                &inst.transform,
-                &view,
-                inst.shape.kind() as u32,
+            layout::Instance {
+                object_to_world: rows(&(view * inst.transform.object_to_world)),
+                world_to_object: rows(&(inst.transform.world_to_object * view.inverse())),
                 shape,
-                inst.material,
-            )
+                kind: inst.shape.kind() as u32,
+                mesh,
+                material: inst.material,
+                transmission: scene.materials[inst.material as usize].transmission as f32,
+            }
         })
         .collect();
     let materials = scene
@@ -187,9 +194,19 @@ impl PackedScene {
                 .all(|r| finite(r))
         }) {
             Some("an object's transform")
+        } else if !self.instances.iter().all(|i| {
+            // xyz are floats; w is a sphere's radius, or a mesh root's integer.
+            let radius = if i.kind == ShapeKind::Sphere as u32 {
+                4
+            } else {
+                3
+            };
+            finite(&i.shape[0][..radius]) && finite(&i.shape[1][..3])
+        }) {
+            Some("a shape")
         } else if !self.geometry.iter().all(|g| finite(&g[..3])) {
-            // Shapes, vertices, normals and BVH corners: xyz are floats, w may be an integer.
-            Some("a shape or mesh")
+            // Vertices, normals and BVH corners: xyz are floats, w may be an integer.
+            Some("a mesh")
         } else if !self
             .lights
             .iter()
@@ -256,12 +273,6 @@ fn view_box(view: &DAffine3, min: DVec3, max: DVec3) -> (DVec3, DVec3) {
 /// 2^-16 relative: some 128 f32 ulps.
 const VIEW_BOX_PAD: f64 = 1.0 / 65536.0;
 
-fn push_shape(geometry: &mut Vec<[f32; 4]>, a: [f32; 4], b: [f32; 4]) -> u32 {
-    geometry.push(a);
-    geometry.push(b);
-    geometry.len() as u32 - 2
-}
-
 /// World to view: translate by −camera, then scale by the power of two that brings the scene's
 /// size nearest to 1. The size is the smaller of the bounded objects' extent and the distance to
 /// `look_at`: a ground sphere 1e6 across must not set the scale of the unit objects in view.
@@ -275,23 +286,6 @@ pub fn view_transform(scene: &Scene) -> DAffine3 {
     };
     let scale = 1.0 / power_of_two_near(size);
     DAffine3::from_scale(DVec3::splat(scale)) * DAffine3::from_translation(-eye)
-}
-
-fn instance(
-    t: &Transform,
-    view: &DAffine3,
-    kind: u32,
-    shape: u32,
-    material: u32,
-) -> layout::Instance {
-    layout::Instance {
-        object_to_world: rows(&(*view * t.object_to_world)),
-        world_to_object: rows(&(t.world_to_object * view.inverse())),
-        kind,
-        shape,
-        material,
-        pad: 0,
-    }
 }
 
 fn pad_empty(p: &mut PackedScene) {

@@ -2,7 +2,7 @@
 //! each tile on the GPU and reads it back when its samples are done.
 
 use super::device::Gpu;
-use super::kernel::{self, FixedCounts, KernelConfig, KernelFeatures, FIXED_COUNTS_LIMIT};
+use super::kernel::{self, FixedCounts, KernelConfig, KernelFeatures, Split, FIXED_COUNTS_LIMIT};
 use super::layout::Params;
 use super::pack::{pack, PackedScene};
 use crate::cpu::trace::stack_size;
@@ -21,9 +21,13 @@ const TILE: u32 = 256;
 pub const BLOCK: u32 = 16;
 /// Camera rays per dispatch: small enough that no dispatch nears an OS watchdog (about 2 s).
 const RAYS_PER_DISPATCH: u64 = 1 << 20;
-/// Counters per tile: camera, shadow and secondary rays, pixels near lavapipe's loop limit,
-/// and the most loop iterations one sample of the tile took.
+/// Counters per workgroup: camera, shadow and secondary rays, pixels near lavapipe's loop limit,
+/// and the most loop iterations one sample took. One slot per workgroup, not per tile: atomics
+/// that both lavapipe threads hit cost some 7 ms per 65,536 invocations.
 const SLOT_WORDS: usize = 5;
+/// Workgroups of a full tile: `BLOCKS_PER_TILE` in shaders/render.wgsl.
+const BLOCKS_PER_TILE: usize = ((TILE / BLOCK) * (TILE / BLOCK)) as usize;
+const TILE_WORDS: usize = BLOCKS_PER_TILE * SLOT_WORDS;
 
 /// The tiles of at most TILE×TILE pixels covering the image: (origin, size).
 pub fn tiles(width: u32, height: u32) -> Vec<([u32; 2], [u32; 2])> {
@@ -85,82 +89,121 @@ pub fn pipeline(
 }
 
 /// A scene array as the kernel binds it: a uniform array (padded to a power of two, so that few
-/// kernel variants exist) when it fits the uniform limit, else a storage array.
+/// kernel variants exist) when it fits the uniform limit, else a storage array, in parts of at
+/// most `part_limit` bytes when it is one of `SPLIT_ARRAYS`.
 struct SceneArray {
-    bytes: Vec<u8>,
+    /// The bytes of each binding: one unless split.
+    parts: Vec<Vec<u8>>,
     uniform_length: Option<u32>,
+    split: Option<Split>,
 }
 
-fn scene_array<T: bytemuck::Pod>(items: &[T], uniform_limit: u64) -> SceneArray {
-    let mut bytes = bytemuck::cast_slice(items).to_vec();
+fn scene_array<T: bytemuck::Pod>(
+    items: &[T],
+    uniform_limit: u64,
+    part_limit: Option<u64>,
+) -> SceneArray {
+    let size = std::mem::size_of::<T>();
     let length = items.len().next_power_of_two();
-    let padded = length * std::mem::size_of::<T>();
-    let uniform = padded as u64 <= uniform_limit;
-    if uniform {
-        bytes.resize(padded, 0);
+    if (length * size) as u64 <= uniform_limit {
+        let mut bytes = bytemuck::cast_slice(items).to_vec();
+        bytes.resize(length * size, 0);
+        return SceneArray {
+            parts: vec![bytes],
+            uniform_length: Some(length as u32),
+            split: None,
+        };
     }
+    let chunk = part_limit.map_or(usize::MAX, |l| (l as usize / size).max(1));
+    let parts: Vec<Vec<u8>> = items
+        .chunks(chunk)
+        .map(|c| bytemuck::cast_slice(c).to_vec())
+        .collect();
     SceneArray {
-        bytes,
-        uniform_length: uniform.then_some(length as u32),
+        split: (parts.len() > 1).then_some(Split {
+            chunk: chunk as u32,
+            parts: parts.len() as u32,
+        }),
+        parts,
+        uniform_length: None,
     }
 }
 
-fn scene_arrays(packed: &PackedScene, uniform_limit: u64) -> [SceneArray; 6] {
+/// `part_limit`: the most bytes of one part of the arrays that may be split (`SPLIT_ARRAYS`),
+/// which are uniform only when they fit it too.
+fn scene_arrays(packed: &PackedScene, uniform_limit: u64, part_limit: u64) -> [SceneArray; 6] {
+    let split_uniform = uniform_limit.min(part_limit);
     [
-        scene_array(&packed.instances, uniform_limit),
-        scene_array(&packed.geometry, uniform_limit),
-        scene_array(&packed.meshes, uniform_limit),
-        scene_array(&packed.triangles, uniform_limit),
-        scene_array(&packed.materials, uniform_limit),
-        scene_array(&packed.lights, uniform_limit),
+        scene_array(&packed.instances, uniform_limit, None),
+        scene_array(&packed.geometry, split_uniform, Some(part_limit)),
+        scene_array(&packed.meshes, uniform_limit, None),
+        scene_array(&packed.triangles, split_uniform, Some(part_limit)),
+        scene_array(&packed.materials, uniform_limit, None),
+        scene_array(&packed.lights, uniform_limit, None),
     ]
 }
 
-/// A clear error, before any allocation, for a scene that does not fit the adapter's limits.
+/// The most bytes one storage binding may hold on this adapter.
+fn binding_limit(limits: &wgpu::Limits) -> u64 {
+    limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size)
+}
+
+/// A clear error, before any GPU allocation, for a scene that does not fit the adapter's limits.
 fn check_limits(
     limits: &wgpu::Limits,
     device: &str,
-    packed: &PackedScene,
+    arrays: &[SceneArray; 6],
     tiles: usize,
+    part_limit: u64,
 ) -> Result<()> {
-    let sizes = [
-        (
-            "instances",
-            std::mem::size_of_val(packed.instances.as_slice()) as u64,
-        ),
-        (
-            "geometry (shapes, vertices, normals)",
-            std::mem::size_of_val(packed.geometry.as_slice()) as u64,
-        ),
-        (
-            "meshes",
-            std::mem::size_of_val(packed.meshes.as_slice()) as u64,
-        ),
-        (
-            "triangles",
-            std::mem::size_of_val(packed.triangles.as_slice()) as u64,
-        ),
-        (
-            "materials",
-            std::mem::size_of_val(packed.materials.as_slice()) as u64,
-        ),
-        (
-            "lights",
-            std::mem::size_of_val(packed.lights.as_slice()) as u64,
-        ),
-        ("ray counters", (tiles * SLOT_WORDS * 4) as u64),
+    const NAMES: [&str; 6] = [
+        "instances",
+        "geometry (vertices, normals, BVH nodes)",
+        "meshes",
+        "triangles",
+        "materials",
+        "lights",
     ];
-    let binding = limits.max_storage_buffer_binding_size;
-    let buffer = limits.max_buffer_size;
-    for (what, size) in sizes {
-        let limit = binding.min(buffer);
-        if size > limit {
+    let limit = binding_limit(limits);
+    // The accumulator and the ray counters.
+    let mut bindings = 2;
+    for (array, what) in arrays.iter().zip(NAMES) {
+        if array.uniform_length.is_some() {
+            continue;
+        }
+        let size: u64 = array.parts.iter().map(|p| p.len() as u64).sum();
+        if array.parts.len() as u32 > kernel::MAX_PARTS {
+            bail!(
+                "the {what} would take {}: more than {} storage buffers of {}",
+                byte_size(size),
+                kernel::MAX_PARTS,
+                byte_size(part_limit)
+            );
+        }
+        if array.parts.iter().any(|p| p.len() as u64 > limit) {
             bail!(
                 "the {what} would take {}, but {device} allows {} per storage buffer",
                 byte_size(size),
                 byte_size(limit)
             );
         }
+        bindings += array.parts.len() as u32;
+    }
+    let counters = (tiles * TILE_WORDS * 4) as u64;
+    if counters > limit {
+        bail!(
+            "the ray counters would take {}, but {device} allows {} per storage buffer",
+            byte_size(counters),
+            byte_size(limit)
+        );
+    }
+    if bindings > limits.max_storage_buffers_per_shader_stage {
+        bail!(
+            "the scene needs {bindings} storage buffers, but {device} allows {} per shader",
+            limits.max_storage_buffers_per_shader_stage
+        );
     }
     Ok(())
 }
@@ -191,10 +234,18 @@ pub fn render(
     let lavapipe = gpu.info.device_type == wgpu::DeviceType::Cpu;
     let tiles = tiles(r.width, r.height);
     let pixels = r.width as u64 * r.height as u64;
-    check_limits(&gpu.limits, &gpu.info.name, &packed, tiles.len())?;
     // 64 KiB is the uniform binding size every Vulkan device offers.
     let uniform_limit = gpu.limits.max_uniform_buffer_binding_size.min(64 << 10);
-    let arrays = scene_arrays(&packed, uniform_limit);
+    let limit = binding_limit(&gpu.limits);
+    let part_limit = options.part_limit.map_or(limit, |l| l.min(limit));
+    let arrays = scene_arrays(&packed, uniform_limit, part_limit);
+    check_limits(
+        &gpu.limits,
+        &gpu.info.name,
+        &arrays,
+        tiles.len(),
+        part_limit,
+    )?;
     let (features, depth) = if options.specialize {
         let f = scene.features();
         (
@@ -207,6 +258,7 @@ pub fn render(
     let config = KernelConfig {
         stack_size: stack_size(depth) as u32,
         uniform_lengths: arrays.each_ref().map(|a| a.uniform_length),
+        splits: kernel::SPLIT_ARRAYS.map(|(i, _)| arrays[i].split),
         features,
         sampler: r.sampler,
         fixed_counts: (options.specialize
@@ -239,30 +291,40 @@ pub fn render(
         });
         let counters = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("counters"),
-            size: (tiles.len() * SLOT_WORDS * 4) as u64,
+            size: (tiles.len() * TILE_WORDS * 4) as u64,
             usage: wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_SRC
                 | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let scene_buffers = arrays.each_ref().map(|a| {
-            gpu.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("scene array"),
-                    contents: &a.bytes,
-                    usage: match a.uniform_length {
-                        Some(_) => wgpu::BufferUsages::UNIFORM,
-                        None => wgpu::BufferUsages::STORAGE,
-                    },
-                })
-        });
+        // (binding, buffer) for every part of every scene array.
+        let mut scene_buffers = Vec::new();
+        for (i, a) in arrays.iter().enumerate() {
+            for (part, bytes) in a.parts.iter().enumerate() {
+                let binding = match part {
+                    0 => 1 + i as u32,
+                    p => kernel::part_binding(i, p as u32),
+                };
+                let buffer = gpu
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("scene array"),
+                        contents: bytes,
+                        usage: match a.uniform_length {
+                            Some(_) => wgpu::BufferUsages::UNIFORM,
+                            None => wgpu::BufferUsages::STORAGE,
+                        },
+                    });
+                scene_buffers.push((binding, buffer));
+            }
+        }
         let mut entries = vec![wgpu::BindGroupEntry {
             binding: 0,
             resource: params.as_entire_binding(),
         }];
-        for (i, b) in scene_buffers.iter().enumerate() {
+        for (binding, b) in &scene_buffers {
             entries.push(wgpu::BindGroupEntry {
-                binding: 1 + i as u32,
+                binding: *binding,
                 resource: b.as_entire_binding(),
             });
         }
@@ -296,7 +358,7 @@ pub fn render(
         } else {
             (RAYS_PER_DISPATCH / tile_pixels).clamp(1, r.samples as u64) as u32
         };
-        let slot_offset = (slot * SLOT_WORDS * 4) as u64;
+        let slot_offset = (slot * TILE_WORDS * 4) as u64;
         // On lavapipe, the largest batch the tile may use: lowered when a batch lost samples.
         let mut batch_cap = r.samples;
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
@@ -336,20 +398,22 @@ pub fn render(
                 // misses the loops the compiler unrolls: a batch that lost camera rays is
                 // rendered again, from the tile's start, with a quarter of the batch.
                 let words: Vec<u32> =
-                    read_back_range(&gpu, &counters, slot_offset, (SLOT_WORDS * 4) as u64)?;
+                    read_back_range(&gpu, &counters, slot_offset, (TILE_WORDS * 4) as u64)?;
+                let traced: u64 = words.chunks_exact(SLOT_WORDS).map(|c| c[0] as u64).sum();
                 let expected = tile_pixels * end as u64;
-                if (words[0] as u64) < expected && batch > 1 {
+                if traced < expected && batch > 1 {
                     batch_cap = (batch / 4).max(1);
                     batch = 1;
                     begin = 0;
                     let mut encoder = gpu.device.create_command_encoder(&Default::default());
                     encoder.clear_buffer(&accum, 0, None);
-                    encoder.clear_buffer(&counters, slot_offset, Some((SLOT_WORDS * 4) as u64));
+                    encoder.clear_buffer(&counters, slot_offset, Some((TILE_WORDS * 4) as u64));
                     gpu.queue.submit([encoder.finish()]);
                     continue;
                 }
                 if begin == 0 {
-                    batch = lavapipe_batch(words[4], r.samples).min(batch_cap);
+                    let most = words.chunks_exact(SLOT_WORDS).map(|c| c[4]).max();
+                    batch = lavapipe_batch(most.unwrap_or(0), r.samples).min(batch_cap);
                 }
             }
             begin = end;
@@ -432,28 +496,90 @@ mod tests {
 
     #[test]
     fn a_scene_beyond_the_adapter_limits_is_a_clear_error() {
-        let text = "[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\n[meshes.m]\n\
-                    positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]\n\
-                    [[objects]]\ntype = \"mesh\"\nmesh = \"m\"\n";
-        let scene = crate::scene::load_str(
-            text,
-            std::path::Path::new("t.toml"),
-            std::path::Path::new("."),
+        let scene = crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
+        let packed = pack(&scene);
+        let limits = wgpu::Limits::default();
+        let big = binding_limit(&limits);
+        check_limits(
+            &limits,
+            "big",
+            &scene_arrays(&packed, 64 << 10, big),
+            4,
+            big,
         )
         .unwrap();
-        let packed = pack(&scene);
-        check_limits(&wgpu::Limits::default(), "big", &packed, 4).unwrap();
+        // Every array in storage, in bindings of at most 256 bytes: the instances cannot be split.
         let tiny = wgpu::Limits {
-            max_storage_buffer_binding_size: 32,
+            max_storage_buffer_binding_size: 256,
             ..wgpu::Limits::default()
         };
-        let e = check_limits(&tiny, "tiny", &packed, 4)
+        let arrays = scene_arrays(&packed, 0, 256);
+        assert!(arrays[1].split.is_some_and(|s| s.parts > 1));
+        let e = check_limits(&tiny, "tiny", &arrays, 4, 256)
             .unwrap_err()
             .to_string();
+        let size = std::mem::size_of_val(packed.instances.as_slice());
         assert_eq!(
             e,
-            "the instances would take 112 bytes, but tiny allows 32 bytes per storage buffer"
+            format!(
+                "the instances would take {}, but tiny allows 256 bytes per storage buffer",
+                byte_size(size as u64)
+            )
         );
+        // Vertices split into more parts than the kernel binds.
+        let arrays = scene_arrays(&packed, 64 << 10, 256);
+        let e = check_limits(&limits, "big", &arrays, 4, 256)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("the geometry (vertices, normals, BVH nodes) would take"),
+            "{e}"
+        );
+        assert!(
+            e.ends_with("more than 15 storage buffers of 256 bytes"),
+            "{e}"
+        );
+        // More storage bindings than the adapter has.
+        let few = wgpu::Limits {
+            max_storage_buffers_per_shader_stage: 4,
+            ..wgpu::Limits::default()
+        };
+        let arrays = scene_arrays(&packed, 0, 4096);
+        let e = check_limits(&few, "few", &arrays, 4, 4096)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("storage buffers, but few allows 4 per shader"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn split_arrays_keep_every_element_in_order() {
+        let items: Vec<[f32; 4]> = (0..1000).map(|i| [i as f32; 4]).collect();
+        let a = scene_array(&items, 0, Some(16 * 300));
+        assert_eq!(
+            a.split,
+            Some(Split {
+                chunk: 300,
+                parts: 4
+            })
+        );
+        let joined: Vec<u8> = a.parts.concat();
+        assert_eq!(joined, bytemuck::cast_slice::<_, u8>(&items));
+        let whole = scene_array(&items, 0, Some(16 * 1000));
+        assert_eq!((whole.split, whole.parts.len()), (None, 1));
+    }
+
+    #[test]
+    fn the_kernel_uses_the_hosts_block_sizes() {
+        let wgsl = include_str!("../../shaders/render.wgsl");
+        for want in [
+            format!("const BLOCK: u32 = {BLOCK}u;"),
+            format!("const BLOCKS_PER_TILE: u32 = {BLOCKS_PER_TILE}u;"),
+        ] {
+            assert!(wgsl.contains(&want), "render.wgsl must declare {want}");
+        }
     }
 
     #[test]
