@@ -358,8 +358,7 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
                 loop_iterations += 1u;
-                let tri = triangle_at(mesh.first_triangle + k);
-                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
+                let h = mesh_triangle(mesh, k, o, sh);
                 let beats = h.t < best.t || (best.hit && h.t == best.t && k < best.primitive);
                 if h.hit && h.t > 0.0 && beats {
                     best = HitRecord(h.t, i, k, h.b1, h.b2, true);
@@ -381,6 +380,12 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
         }
     }
     return best;
+}
+
+// Triangle k of a mesh against the ray (o, sh) in its object space.
+fn mesh_triangle(mesh: Mesh, k: u32, o: vec3<f32>, sh: Shear) -> TriangleHit {
+    let tri = triangle_at(mesh.first_triangle + k);
+    return triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
 }
 
 struct BvhNode {
@@ -458,8 +463,7 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
             let sh = ray_shear(d);
             for (var k = start; k < start + count; k++) {
                 loop_iterations += 1u;
-                let tri = triangle_at(mesh.first_triangle + k);
-                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
+                let h = mesh_triangle(mesh, k, o, sh);
                 let b = *best;
                 let tie = b.hit && b.instance == i && h.t == b.t && k < b.primitive;
                 if h.hit && h.t > 0.0 && (h.t < b.t || tie) {
@@ -505,7 +509,7 @@ fn meshes_transmittance(ray: Ray) -> f32 {
         let start = bvh_stack[bvh_sp];
         let count = bvh_count[bvh_sp];
         if i != current {
-            s *= crossed_factor(kt, n);
+            s *= kt_power(kt, n);
             current = i;
             kt = instances[i].transmission;
             n = 0u;
@@ -518,8 +522,7 @@ fn meshes_transmittance(ray: Ray) -> f32 {
             let sh = ray_shear(d);
             for (var k = start; k < start + count; k++) {
                 loop_iterations += 1u;
-                let tri = triangle_at(mesh.first_triangle + k);
-                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
+                let h = mesh_triangle(mesh, k, o, sh);
                 if h.hit && inside_segment(h.t) {
                     n += 1u;
                     // Any-hit: an opaque mesh needs only one crossing.
@@ -535,11 +538,11 @@ fn meshes_transmittance(ray: Ray) -> f32 {
             owned_push(i, child, select(-1.0, 0.0, node_entry(child, o, d, 1.0) >= 0.0));
         }
     }
-    return s * crossed_factor(kt, n);
+    return s * kt_power(kt, n);
 }
 
 // kt^n for n crossings of one instance, as mesh_transmittance takes it.
-fn crossed_factor(kt: f32, n: u32) -> f32 {
+fn kt_power(kt: f32, n: u32) -> f32 {
     if n == 0u {
         return 1.0;
     }
@@ -568,8 +571,7 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
                 loop_iterations += 1u;
-                let tri = triangle_at(mesh.first_triangle + k);
-                let h = triangle_watertight(o, sh, geometry_at(tri.x).xyz, geometry_at(tri.y).xyz, geometry_at(tri.z).xyz);
+                let h = mesh_triangle(mesh, k, o, sh);
                 if h.hit && inside_segment(h.t) {
                     n += 1u;
                     if opaque {
@@ -710,7 +712,7 @@ fn mesh_transmittance(i: u32, ray: Ray) -> f32 {
     let local = object_ray(i, ray);
     let kt = instances[i].transmission;
     // Any-hit: an opaque mesh needs only one crossing.
-    return crossed_factor(kt, mesh_crossings(i, local.origin, local.dir, kt == 0.0));
+    return kt_power(kt, mesh_crossings(i, local.origin, local.dir, kt == 0.0));
 }
 
 // The transmission of instance i raised to the number of its crossings inside the segment.

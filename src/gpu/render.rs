@@ -132,14 +132,20 @@ fn scene_array<T: bytemuck::Pod>(
 /// `part_limit`: the most bytes of one part of the arrays that may be split (`SPLIT_ARRAYS`),
 /// which are uniform only when they fit it too.
 fn scene_arrays(packed: &PackedScene, uniform_limit: u64, part_limit: u64) -> [SceneArray; 6] {
-    let split_uniform = uniform_limit.min(part_limit);
+    let part = |index: usize| {
+        kernel::SPLIT_ARRAYS
+            .iter()
+            .any(|(i, _)| *i == index)
+            .then_some(part_limit)
+    };
+    let uniform = |index: usize| part(index).map_or(uniform_limit, |p| p.min(uniform_limit));
     [
-        scene_array(&packed.instances, uniform_limit, None),
-        scene_array(&packed.geometry, split_uniform, Some(part_limit)),
-        scene_array(&packed.meshes, uniform_limit, None),
-        scene_array(&packed.triangles, split_uniform, Some(part_limit)),
-        scene_array(&packed.materials, uniform_limit, None),
-        scene_array(&packed.lights, uniform_limit, None),
+        scene_array(&packed.instances, uniform(0), part(0)),
+        scene_array(&packed.geometry, uniform(1), part(1)),
+        scene_array(&packed.meshes, uniform(2), part(2)),
+        scene_array(&packed.triangles, uniform(3), part(3)),
+        scene_array(&packed.materials, uniform(4), part(4)),
+        scene_array(&packed.lights, uniform(5), part(5)),
     ]
 }
 
