@@ -525,9 +525,11 @@ fn meshes_transmittance(ray: Ray) -> f32 {
                 let h = mesh_triangle(mesh, k, o, sh);
                 if h.hit && inside_segment(h.t) {
                     n += 1u;
-                    // Any-hit: an opaque mesh needs only one crossing.
+                    // Any-hit: an opaque mesh needs only one crossing. The walk ends by emptying
+                    // its stack: lavapipe pays far more for a return inside a loop.
                     if kt == 0.0 {
-                        return 0.0;
+                        bvh_sp = 0u;
+                        break;
                     }
                 }
             }
@@ -575,7 +577,8 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
                 if h.hit && inside_segment(h.t) {
                     n += 1u;
                     if opaque {
-                        return n;
+                        bvh_sp = 0u;
+                        break;
                     }
                 }
             }
@@ -632,6 +635,8 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         }
         return s;
     }
+    // The analytic shapes without an early exit (a product that reached 0 stays 0): a return
+    // inside these loops cost lavapipe 5 % of a render. Only the meshes' walk is skipped.
     let k = kind_start();
     if HAS_SPHERES {
         for (var i = k.x; i < k.y; i++) {
@@ -640,9 +645,6 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
             let g = instances[i].shape[0];
             let r = sphere_roots(local.origin, local.dir, g.xyz, g.w);
             s *= crossing_factor(r, i);
-            if s == 0.0 {
-                return 0.0;
-            }
         }
     }
     if HAS_BOXES {
@@ -652,9 +654,6 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
             let g = instances[i].shape;
             let r = box_slab(local.origin, local.dir, g[0].xyz, g[1].xyz, 1.0);
             s *= crossing_factor(r, i);
-            if s == 0.0 {
-                return 0.0;
-            }
         }
     }
     if HAS_PLANES {
@@ -665,10 +664,10 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
             var r = plane_t(local.origin, local.dir, g[0].xyz, g[1].xyz);
             r.far = -1.0;
             s *= crossing_factor(r, i);
-            if s == 0.0 {
-                return 0.0;
-            }
         }
+    }
+    if s == 0.0 {
+        return 0.0;
     }
     if HAS_MESHES && FIXED_COUNTS {
         return s * meshes_transmittance(ray);

@@ -31,19 +31,31 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     secondary_rays = 0u;
     loop_iterations = 0u;
     var traced = 0u;
-    for (var s = params.sample_begin; s < params.sample_end; s++) {
+    // trace_ray's loop (src/cpu/trace.rs) merged with the loop over samples: lavapipe pays for
+    // every level of loop nesting, and one loop over each sample's ray stack in turn is 7 %
+    // faster at one sample. A sample counts as traced once its stack is empty.
+    var next = params.sample_begin;
+    var color = vec3<f32>(0.0);
+    stack_len = 0u;
+    loop {
+        if stack_len == 0u {
+            if next >= params.sample_end {
+                break;
+            }
+            stack[0] = RayTask(camera_ray(x, y, sample_offset(index, next)), 1.0, 0u);
+            stack_len = 1u;
+            next += 1u;
+        }
         loop_iterations += 1u;
-        sum += trace_ray(camera_ray(x, y, sample_offset(index, s)));
-        traced += 1u;
+        stack_len -= 1u;
+        color += trace_task(stack[stack_len]);
+        if stack_len == 0u {
+            sum += color;
+            color = vec3<f32>(0.0);
+            traced += 1u;
+        }
     }
     // The accumulator holds one tile, so that no image is too large for a storage buffer.
     accum[(y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x)] += vec4<f32>(sum, 0.0);
-    let slot = (params.counter_slot * BLOCKS_PER_TILE + wg.x) * 5u;
-    atomicAdd(&counters[slot], traced);
-    atomicAdd(&counters[slot + 1u], shadow_rays);
-    atomicAdd(&counters[slot + 2u], secondary_rays);
-    if loop_iterations >= LOOP_GUARD {
-        atomicAdd(&counters[slot + 3u], 1u);
-    }
-    atomicMax(&counters[slot + 4u], loop_iterations / max(traced, 1u));
+    add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x) * 5u, traced);
 }

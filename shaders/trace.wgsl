@@ -1,6 +1,7 @@
 // Whitted tracing with an explicit stack of pending rays (WGSL has no recursion): ported to the
-// CPU as src/cpu/trace.rs. STACK_SIZE and the HAS_* feature constants are prepended by the host
-// (src/gpu/kernel.rs): code for what a scene lacks is compiled out.
+// CPU as src/cpu/trace.rs. The loop that pops the stack (the CPU's trace_ray) is in render.wgsl,
+// merged with the loop over samples. STACK_SIZE and the HAS_* feature constants are prepended
+// by the host (src/gpu/kernel.rs): code for what a scene lacks is compiled out.
 
 struct RayTask {
     ray: Ray,
@@ -13,41 +14,34 @@ var<private> stack_len: u32;
 var<private> shadow_rays: u32;
 var<private> secondary_rays: u32;
 
-fn trace_ray(primary: Ray) -> vec3<f32> {
-    stack[0] = RayTask(primary, 1.0, 0u);
-    stack_len = 1u;
-    var color = vec3<f32>(0.0);
-    while stack_len > 0u {
-        loop_iterations += 1u;
-        stack_len -= 1u;
-        let task = stack[stack_len];
-        let hit = closest_hit(task.ray, T_MAX);
-        if !hit.hit {
-            color += task.weight * params.background;
-            continue;
-        }
+// One pending ray: its direct light, and its secondary rays queued.
+// One popped ray: the colour it adds, with its secondary rays pushed. No early return: lavapipe
+// pays for one inside the loop that calls this.
+fn trace_task(task: RayTask) -> vec3<f32> {
+    let hit = closest_hit(task.ray, T_MAX);
+    var color = task.weight * params.background;
+    if hit.hit {
         let surface = surface_at(task.ray, hit);
         let m = materials[instances[hit.instance].material];
-        color += task.weight * shade_direct(surface, m, task.ray.dir);
-        if !HAS_SECONDARY || task.depth >= params.max_depth {
-            continue;
-        }
-        let d = task.ray.dir;
-        let n = face_forward(surface.shading_normal, d);
-        var reflected = m.reflection;
-        if HAS_TRANSMISSION && m.transmission > 0.0 {
-            let entering = dot(surface.geometric_normal, d) < 0.0;
-            let eta = select(m.ior, 1.0 / m.ior, entering);
-            let t = refract_dir(d, n, eta);
-            if t.ok {
-                push_secondary(surface, t.dir, task.weight * m.transmission, task.depth);
-            } else {
-                reflected += m.transmission;
+        color = task.weight * shade_direct(surface, m, task.ray.dir);
+        if HAS_SECONDARY && task.depth < params.max_depth {
+            let d = task.ray.dir;
+            let n = face_forward(surface.shading_normal, d);
+            var reflected = m.reflection;
+            if HAS_TRANSMISSION && m.transmission > 0.0 {
+                let entering = dot(surface.geometric_normal, d) < 0.0;
+                let eta = select(m.ior, 1.0 / m.ior, entering);
+                let t = refract_dir(d, n, eta);
+                if t.ok {
+                    push_secondary(surface, t.dir, task.weight * m.transmission, task.depth);
+                } else {
+                    reflected += m.transmission;
+                }
             }
-        }
-        if reflected > 0.0 {
-            let r = reflect_dir(d, n);
-            push_secondary(surface, r, task.weight * reflected, task.depth);
+            if reflected > 0.0 {
+                let r = reflect_dir(d, n);
+                push_secondary(surface, r, task.weight * reflected, task.depth);
+            }
         }
     }
     return color;

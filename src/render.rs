@@ -26,6 +26,9 @@ pub struct RenderOptions {
     /// parts when larger (default and ceiling: the adapter's storage binding limit; lower it to
     /// test the split).
     pub part_limit: Option<u64>,
+    /// Sum the GPU's ray counts over subgroups where the adapter can (off: one atomic per
+    /// invocation, as on adapters without subgroup operations).
+    pub subgroups: bool,
 }
 
 impl Default for RenderOptions {
@@ -35,6 +38,7 @@ impl Default for RenderOptions {
             adapter: None,
             specialize: true,
             part_limit: None,
+            subgroups: true,
         }
     }
 }

@@ -228,6 +228,48 @@ fn sixty_four_samples_of_a_mesh_heavy_scene_are_all_traced() {
     c.check(Tolerance::CROSS_PRECISION).unwrap();
 }
 
+/// Ray counts summed over subgroups (lavapipe has them, in subgroups of 8) are the counts of one
+/// atomic per invocation, and the CPU's to within the f32 decisions at edges.
+#[test]
+fn ray_counts_are_the_same_with_and_without_subgroups() {
+    assert!(
+        device().subgroups,
+        "{} offers no subgroup operations",
+        device().info.name
+    );
+    let bar = indicatif::ProgressBar::hidden();
+    for name in ["showcase", "instancing"] {
+        let s = load_small(&common::repo().join(format!("scenes/{name}.toml")), 64);
+        let summed =
+            traco::gpu::render(&s, &traco::render::RenderOptions::default(), &bar).unwrap();
+        let atomic = traco::render::RenderOptions {
+            subgroups: false,
+            ..Default::default()
+        };
+        let each = traco::gpu::render(&s, &atomic, &bar).unwrap();
+        assert_eq!(summed.counts, each.counts, "{name}");
+        assert_eq!(
+            common::differing_pixels(&summed.film, &each.film),
+            0,
+            "{name}"
+        );
+        let reference = traco::render::render_cpu(&s, &Default::default(), &|_| {})
+            .unwrap()
+            .counts;
+        eprintln!("{name}: gpu {:?}, cpu {reference:?}", summed.counts);
+        assert_eq!(summed.counts.camera, reference.camera, "{name}");
+        for (gpu, cpu) in [
+            (summed.counts.shadow, reference.shadow),
+            (summed.counts.secondary, reference.secondary),
+        ] {
+            assert!(
+                gpu.abs_diff(cpu) * 100 <= cpu,
+                "{name}: {gpu} against {cpu}"
+            );
+        }
+    }
+}
+
 #[test]
 fn the_top_level_bvh_renders_what_brute_force_renders() {
     let mut crowd = common::crowd();

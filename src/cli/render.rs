@@ -24,7 +24,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         threads: args.threads,
         adapter: args.adapter.clone(),
         specialize: !args.no_specialize,
-        part_limit: None,
+        ..Default::default()
     };
     let out = render_with_progress(&scene, args.backend, &options, !args.quiet)?;
     if out.near_loop_limit > 0 {

@@ -37,58 +37,67 @@ pub fn stack_size(max_depth: u32) -> usize {
 
 /// Colour seen along `primary`; `stack` is reused storage so that no ray allocates.
 pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut RayCounts) -> DVec3 {
-    let stack = &mut ws.tasks;
-    stack.clear();
-    stack.push(RayTask {
+    ws.tasks.clear();
+    ws.tasks.push(RayTask {
         ray: primary,
         weight: 1.0,
         depth: 0,
     });
     let mut color = DVec3::ZERO;
-    while let Some(task) = stack.pop() {
-        let Some(hit) = closest_hit(scene, &task.ray, f64::INFINITY, &mut ws.bvh) else {
-            color += task.weight * scene.render.background;
-            continue;
-        };
-        let surface = surface_at(scene, &task.ray, &hit);
-        let m = &scene.materials[scene.instances[hit.instance as usize].material as usize];
-        color += task.weight * shade_direct(scene, &surface, m, task.ray.dir, counts, &mut ws.bvh);
-        if task.depth >= scene.render.max_depth {
-            continue;
-        }
-        let d = task.ray.dir;
-        let n = face_forward(surface.shading_normal, d);
-        let mut reflected = m.reflection;
-        if m.transmission > 0.0 {
-            // Entering when the ray meets the outside of the surface; the geometric normal decides.
-            let entering = surface.geometric_normal.dot(d) < 0.0;
-            let eta = if entering { 1.0 / m.ior } else { m.ior };
-            match refract(d, n, eta) {
-                Some(t) => push_secondary(
-                    scene,
-                    stack,
-                    &surface,
-                    t,
-                    task.weight * m.transmission,
-                    task.depth,
-                    counts,
-                ),
-                // Total internal reflection: the transmitted share follows the mirror direction.
-                None => reflected += m.transmission,
-            }
-        }
-        if reflected > 0.0 {
-            let r = reflect(d, n);
-            push_secondary(
+    while let Some(task) = ws.tasks.pop() {
+        color += trace_task(scene, task, ws, counts);
+    }
+    color
+}
+
+/// One popped ray: the colour it adds, with its secondary rays pushed.
+pub fn trace_task(
+    scene: &Scene,
+    task: RayTask,
+    ws: &mut Workspace,
+    counts: &mut RayCounts,
+) -> DVec3 {
+    let Some(hit) = closest_hit(scene, &task.ray, f64::INFINITY, &mut ws.bvh) else {
+        return task.weight * scene.render.background;
+    };
+    let surface = surface_at(scene, &task.ray, &hit);
+    let m = &scene.materials[scene.instances[hit.instance as usize].material as usize];
+    let color = task.weight * shade_direct(scene, &surface, m, task.ray.dir, counts, &mut ws.bvh);
+    if task.depth >= scene.render.max_depth {
+        return color;
+    }
+    let d = task.ray.dir;
+    let n = face_forward(surface.shading_normal, d);
+    let mut reflected = m.reflection;
+    if m.transmission > 0.0 {
+        // Entering when the ray meets the outside of the surface; the geometric normal decides.
+        let entering = surface.geometric_normal.dot(d) < 0.0;
+        let eta = if entering { 1.0 / m.ior } else { m.ior };
+        match refract(d, n, eta) {
+            Some(t) => push_secondary(
                 scene,
-                stack,
+                &mut ws.tasks,
                 &surface,
-                r,
-                task.weight * reflected,
+                t,
+                task.weight * m.transmission,
                 task.depth,
                 counts,
-            );
+            ),
+            // Total internal reflection: the transmitted share follows the mirror direction.
+            None => reflected += m.transmission,
         }
+    }
+    if reflected > 0.0 {
+        let r = reflect(d, n);
+        push_secondary(
+            scene,
+            &mut ws.tasks,
+            &surface,
+            r,
+            task.weight * reflected,
+            task.depth,
+            counts,
+        );
     }
     color
 }

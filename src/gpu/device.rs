@@ -58,6 +58,8 @@ pub struct Gpu {
     pub limits: wgpu::Limits,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    /// Whether the device was opened with subgroup operations (`Features::SUBGROUP`).
+    pub subgroups: bool,
     /// The first error wgpu reported outside an error scope, or a lost device.
     failure: Arc<Mutex<Option<String>>>,
     pub(super) pipelines:
@@ -73,6 +75,7 @@ impl Gpu {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("traco"),
             required_limits: limits.clone(),
+            required_features: adapter.features() & wgpu::Features::SUBGROUP,
             ..Default::default()
         }))
         .with_context(|| format!("cannot open {}", info.name))?;
@@ -92,6 +95,7 @@ impl Gpu {
         Ok(Gpu {
             info,
             limits,
+            subgroups: device.features().contains(wgpu::Features::SUBGROUP),
             device,
             queue,
             failure,

@@ -17,6 +17,16 @@ const PARTS: [(&str, &str); 8] = [
     ("render.wgsl", include_str!("../../shaders/render.wgsl")),
 ];
 
+/// How invocations add their ray counts, placed before render.wgsl: summed over the subgroup
+/// first where the adapter has subgroup operations, else one atomic each.
+const COUNTERS: [(&str, &str); 2] = [
+    ("counters.wgsl", include_str!("../../shaders/counters.wgsl")),
+    (
+        "counters_subgroup.wgsl",
+        include_str!("../../shaders/counters_subgroup.wgsl"),
+    ),
+];
+
 /// Entry points that expose single kernel functions to the tests.
 const PROBE: &str = include_str!("../../shaders/probe.wgsl");
 
@@ -148,6 +158,8 @@ pub struct KernelConfig {
     /// For small scenes: the first instance of each kind, the instance count and the light
     /// count as constants (lavapipe then unrolls the loops over them).
     pub fixed_counts: Option<FixedCounts>,
+    /// Ray counts summed over each subgroup before the atomics (needs `Features::SUBGROUP`).
+    pub subgroups: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -170,6 +182,7 @@ impl KernelConfig {
             features: KernelFeatures::ALL,
             sampler,
             fixed_counts: None,
+            subgroups: false,
         }
     }
 }
@@ -196,6 +209,10 @@ pub fn source(config: &KernelConfig) -> String {
         f.lights
     );
     for (name, text) in PARTS {
+        if name == "render.wgsl" {
+            let (counters, text) = COUNTERS[config.subgroups as usize];
+            s.push_str(&format!("\n// ---- {counters} ----\n{text}"));
+        }
         s.push_str(&format!("\n// ---- {name} ----\n"));
         s.push_str(text);
         if name == "layout.wgsl" {
@@ -255,16 +272,23 @@ pub fn parse_module(source: &str) -> Result<naga::Module, String> {
 }
 
 /// Parses and validates, as wgpu would, but without a device: a broken kernel is caught early and
-/// reported with its WGSL line.
-pub fn validate(source: &str) -> Result<(), String> {
+/// reported with its WGSL line. `subgroups`: whether the device offers subgroup operations.
+pub fn validate(source: &str, subgroups: bool) -> Result<(), String> {
     let module = parse_module(source)?;
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&module)
-    .map(|_| ())
-    .map_err(|e| e.emit_to_string(source))
+    let (capabilities, operations) = if subgroups {
+        (
+            naga::valid::Capabilities::SUBGROUP,
+            naga::valid::SubgroupOperationSet::ARITHMETIC,
+        )
+    } else {
+        Default::default()
+    };
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), capabilities)
+        .subgroup_stages(naga::valid::ShaderStages::COMPUTE)
+        .subgroup_operations(operations)
+        .validate(&module)
+        .map(|_| ())
+        .map_err(|e| e.emit_to_string(source))
 }
 
 #[cfg(test)]
@@ -277,22 +301,25 @@ mod tests {
         }
     }
 
+    fn valid(config: &KernelConfig) -> Result<(), String> {
+        validate(&source(config), config.subgroups)
+    }
+
     #[test]
     fn every_stack_size_and_the_probe_validate() {
         for stack in [1, 2, 3, 6, 17, 65] {
             let config = KernelConfig::generic_test(stack);
-            validate(&source(&config)).unwrap_or_else(|e| panic!("stack {stack}: {e}"));
+            valid(&config).unwrap_or_else(|e| panic!("stack {stack}: {e}"));
             for i in 0..6 {
                 let mut uniform = config;
                 uniform.uniform_lengths[i] = Some(4);
-                validate(&source(&uniform))
-                    .unwrap_or_else(|e| panic!("stack {stack}, uniform {i}: {e}"));
+                valid(&uniform).unwrap_or_else(|e| panic!("stack {stack}, uniform {i}: {e}"));
             }
             let all = KernelConfig {
                 uniform_lengths: [Some(8); 6],
                 ..config
             };
-            validate(&source(&all)).unwrap_or_else(|e| panic!("stack {stack}, all uniform: {e}"));
+            valid(&all).unwrap_or_else(|e| panic!("stack {stack}, all uniform: {e}"));
             let fixed = KernelConfig {
                 fixed_counts: Some(FixedCounts {
                     kind_start: [0, 2, 3, 3],
@@ -301,8 +328,16 @@ mod tests {
                 }),
                 ..all
             };
-            validate(&source(&fixed))
-                .unwrap_or_else(|e| panic!("stack {stack}, fixed counts: {e}"));
+            valid(&fixed).unwrap_or_else(|e| panic!("stack {stack}, fixed counts: {e}"));
+            let subgroups = KernelConfig {
+                subgroups: true,
+                ..fixed
+            };
+            valid(&subgroups).unwrap_or_else(|e| panic!("stack {stack}, subgroups: {e}"));
+            assert!(
+                validate(&source(&subgroups), false).is_err(),
+                "the subgroup counters must need the subgroup capability"
+            );
         }
         // Every feature switched off on its own, and all of them at once.
         for k in 0..=12 {
@@ -330,14 +365,14 @@ mod tests {
                 features: f,
                 ..KernelConfig::generic_test(3)
             };
-            validate(&source(&config)).unwrap_or_else(|e| panic!("features {f:?}: {e}"));
+            valid(&config).unwrap_or_else(|e| panic!("features {f:?}: {e}"));
         }
         for sampler in [
             SamplerKind::Uniform,
             SamplerKind::Stratified,
             SamplerKind::Grid,
         ] {
-            validate(&probe_source(&KernelConfig::generic(1, sampler))).unwrap();
+            validate(&probe_source(&KernelConfig::generic(1, sampler)), false).unwrap();
         }
     }
 
@@ -355,8 +390,8 @@ mod tests {
     #[test]
     fn a_broken_kernel_is_rejected() {
         let broken = source(&KernelConfig::generic_test(2))
-            .replace("fn trace_ray(", "fn trace_ray_renamed(");
-        assert!(validate(&broken).is_err());
+            .replace("fn trace_task(", "fn trace_task_renamed(");
+        assert!(validate(&broken, false).is_err());
     }
 
     #[test]

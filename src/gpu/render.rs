@@ -61,7 +61,7 @@ pub fn pipeline(
         return Ok(p.clone());
     }
     let source = source();
-    kernel::validate(&source)
+    kernel::validate(&source, config.subgroups)
         .map_err(|e| anyhow::anyhow!("the WGSL kernel does not validate: {e}"))?;
     let pipeline = gpu.scoped("compiling the kernel", || {
         let module = gpu
@@ -275,6 +275,7 @@ pub fn render(
                 instances: scene.instances.len() as u32,
                 lights: scene.lights.len() as u32,
             }),
+        subgroups: options.subgroups && gpu.subgroups,
     };
     let pipeline = pipeline(&gpu, config, kernel::ENTRY_POINT, || {
         kernel::source(&config)
