@@ -16,9 +16,11 @@ const MESH_STACK_SIZE: u32 = BVH_STACK_SIZE + FIXED_INSTANCE_COUNT;
 var<private> bvh_stack: array<u32, MESH_STACK_SIZE>;
 var<private> bvh_entry: array<f32, MESH_STACK_SIZE>;
 // intersect_meshes and meshes_transmittance keep each entry's node (its start and count, as
-// loaded for the parent's test: a reload is a gather per lane on lavapipe) and instance.
-var<private> bvh_count: array<u32, MESH_STACK_SIZE>;
-var<private> bvh_owner: array<u32, MESH_STACK_SIZE>;
+// loaded for the parent's test: a reload is a gather per lane on lavapipe) and instance, the
+// count and the instance in one word (one store less per push: 2 % of a render). The instance
+// is below FIXED_COUNTS_LIMIT (32) and the count below 2^27 (the host checks both).
+const OWNER_BITS: u32 = 5u;
+var<private> bvh_owned: array<u32, MESH_STACK_SIZE>;
 var<private> bvh_sp: u32;
 // The top-level BVH's, which waits while a leaf's mesh is traversed.
 var<private> tlas_stack: array<u32, BVH_STACK_SIZE>;
@@ -421,10 +423,16 @@ fn bvh_push(node: u32, entry: f32) {
 
 fn owned_push(owner: u32, node: BvhNode, entry: f32) {
     if entry >= 0.0 && bvh_sp < MESH_STACK_SIZE {
-        bvh_stack[bvh_sp] = node.start;
-        bvh_count[bvh_sp] = node.count;
         bvh_entry[bvh_sp] = entry;
-        bvh_owner[bvh_sp] = owner;
+        any_hit_push(owner, node);
+    }
+}
+
+// owned_push without the entry distance, which an any-hit walk never culls by.
+fn any_hit_push(owner: u32, node: BvhNode) {
+    if bvh_sp < MESH_STACK_SIZE {
+        bvh_stack[bvh_sp] = node.start;
+        bvh_owned[bvh_sp] = (node.count << OWNER_BITS) | owner;
         bvh_sp += 1u;
     }
 }
@@ -446,7 +454,7 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
     while bvh_sp > 0u {
         loop_iterations += 1u;
         bvh_sp -= 1u;
-        let i = bvh_owner[bvh_sp];
+        let i = bvh_owned[bvh_sp] & ((1u << OWNER_BITS) - 1u);
         // As intersect_mesh's hit_limit: ties only within the instance.
         let b = *best;
         let limit = select(b.t, next_up(b.t), b.hit && b.instance == i);
@@ -454,7 +462,7 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
             continue;
         }
         let start = bvh_stack[bvh_sp];
-        let count = bvh_count[bvh_sp];
+        let count = bvh_owned[bvh_sp] >> OWNER_BITS;
         let local = object_ray(i, ray);
         let o = local.origin;
         let d = local.dir;
@@ -495,7 +503,9 @@ fn meshes_transmittance(ray: Ray) -> f32 {
         let i = j - 1u;
         let local = object_ray(i, ray);
         let root = mesh_root(i);
-        owned_push(i, root, select(-1.0, 0.0, node_entry(root, local.origin, local.dir, 1.0) >= 0.0));
+        if node_entry(root, local.origin, local.dir, 1.0) >= 0.0 {
+            any_hit_push(i, root);
+        }
     }
     var s = 1.0;
     // The instance being walked (none yet), its kt and its crossings so far.
@@ -505,9 +515,9 @@ fn meshes_transmittance(ray: Ray) -> f32 {
     while bvh_sp > 0u {
         loop_iterations += 1u;
         bvh_sp -= 1u;
-        let i = bvh_owner[bvh_sp];
+        let i = bvh_owned[bvh_sp] & ((1u << OWNER_BITS) - 1u);
         let start = bvh_stack[bvh_sp];
-        let count = bvh_count[bvh_sp];
+        let count = bvh_owned[bvh_sp] >> OWNER_BITS;
         if i != current {
             s *= kt_power(kt, n);
             current = i;
@@ -537,7 +547,9 @@ fn meshes_transmittance(ray: Ray) -> f32 {
         }
         for (var c = start; c < start + 2u; c++) {
             let child = load_node(mesh.first_node, c);
-            owned_push(i, child, select(-1.0, 0.0, node_entry(child, o, d, 1.0) >= 0.0));
+            if node_entry(child, o, d, 1.0) >= 0.0 {
+                any_hit_push(i, child);
+            }
         }
     }
     return s * kt_power(kt, n);

@@ -169,8 +169,11 @@ pub struct FixedCounts {
     pub lights: u32,
 }
 
-/// Scenes with at most this many instances and lights get `FixedCounts`.
+/// Scenes with at most this many instances and lights get `FixedCounts`. Their mesh walks keep
+/// an instance and a node's triangle count in one word: `OWNER_BITS` in shaders/intersect.wgsl.
 pub const FIXED_COUNTS_LIMIT: u32 = 32;
+/// And none of their meshes may reach this many triangles (the count's share of that word).
+pub const FIXED_COUNTS_TRIANGLE_LIMIT: u32 = 1 << 27;
 
 impl KernelConfig {
     /// The generic kernel for `sampler`, with every array in storage.
@@ -385,6 +388,24 @@ mod tests {
             .1;
         let want = format!("const BVH_STACK_SIZE: u32 = {}u;", crate::bvh::STACK_SIZE);
         assert!(wgsl.contains(&want), "intersect.wgsl must declare {want}");
+    }
+
+    #[test]
+    fn a_mesh_stack_word_holds_every_fixed_instance_and_triangle_count() {
+        let wgsl = PARTS
+            .iter()
+            .find(|(n, _)| *n == "intersect.wgsl")
+            .unwrap()
+            .1;
+        let bits: u32 = wgsl
+            .lines()
+            .find_map(|l| l.strip_prefix("const OWNER_BITS: u32 = "))
+            .and_then(|v| v.strip_suffix("u;"))
+            .expect("intersect.wgsl declares OWNER_BITS")
+            .parse()
+            .unwrap();
+        assert!(FIXED_COUNTS_LIMIT <= 1 << bits);
+        assert_eq!(FIXED_COUNTS_TRIANGLE_LIMIT as u64, 1u64 << (32 - bits));
     }
 
     #[test]

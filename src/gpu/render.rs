@@ -2,7 +2,10 @@
 //! each tile on the GPU and reads it back when its samples are done.
 
 use super::device::Gpu;
-use super::kernel::{self, FixedCounts, KernelConfig, KernelFeatures, Split, FIXED_COUNTS_LIMIT};
+use super::kernel::{
+    self, FixedCounts, KernelConfig, KernelFeatures, Split, FIXED_COUNTS_LIMIT,
+    FIXED_COUNTS_TRIANGLE_LIMIT,
+};
 use super::layout::Params;
 use super::pack::{pack, PackedScene};
 use crate::cpu::trace::stack_size;
@@ -269,12 +272,16 @@ pub fn render(
         sampler: r.sampler,
         fixed_counts: (options.specialize
             && scene.instances.len() as u32 <= FIXED_COUNTS_LIMIT
-            && scene.lights.len() as u32 <= FIXED_COUNTS_LIMIT)
-            .then_some(FixedCounts {
-                kind_start: packed.params.kind_start,
-                instances: scene.instances.len() as u32,
-                lights: scene.lights.len() as u32,
-            }),
+            && scene.lights.len() as u32 <= FIXED_COUNTS_LIMIT
+            && scene
+                .meshes
+                .iter()
+                .all(|m| (m.triangles.len() as u64) < FIXED_COUNTS_TRIANGLE_LIMIT as u64))
+        .then_some(FixedCounts {
+            kind_start: packed.params.kind_start,
+            instances: scene.instances.len() as u32,
+            lights: scene.lights.len() as u32,
+        }),
         subgroups: options.subgroups && gpu.subgroups,
     };
     let pipeline = pipeline(&gpu, config, kernel::ENTRY_POINT, || {
