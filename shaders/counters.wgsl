@@ -12,3 +12,9 @@ fn add_counts(slot: u32, traced: u32) {
     }
     atomicMax(&counters[slot + 4u], loop_iterations / max(traced, 1u));
 }
+
+// What lavapipe's loop limit has counted for this invocation's SIMD group, as far as the kernel
+// can tell: here the invocation's own count.
+fn group_iterations(n: u32) -> u32 {
+    return n;
+}

@@ -16,3 +16,8 @@ fn add_counts(slot: u32, traced: u32) {
         atomicMax(&counters[slot + 4u], most);
     }
 }
+
+// group_iterations of counters.wgsl: the most any active invocation of the subgroup counted.
+fn group_iterations(n: u32) -> u32 {
+    return subgroupMax(n);
+}

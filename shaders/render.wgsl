@@ -54,6 +54,9 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
             color = vec3<f32>(0.0);
             traced += 1u;
         }
+        // lavapipe's limit counts the loops of the whole SIMD group, whose invocations drift
+        // apart here (one may be on its third sample while another is on its first).
+        loop_iterations = group_iterations(loop_iterations);
     }
     // The accumulator holds one tile, so that no image is too large for a storage buffer.
     accum[(y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x)] += vec4<f32>(sum, 0.0);

@@ -55,6 +55,9 @@ pub struct RenderOutput {
     /// GPU dispatches of pixels that ran close to lavapipe's per-invocation loop limit, where its
     /// driver may have cut them short (always 0 elsewhere).
     pub near_loop_limit: u64,
+    /// Sample batches that lost camera rays to lavapipe's loop limit and were rendered again
+    /// with smaller ones (time lost, not quality: 0 when the batches were sized right).
+    pub rerendered_batches: u64,
 }
 
 /// Renders on the CPU path; `progress` is told each finished row.
@@ -83,6 +86,7 @@ pub fn render_cpu(
         elapsed: start.elapsed(),
         first_pixel: first.get().copied().unwrap_or_default(),
         near_loop_limit: 0,
+        rerendered_batches: 0,
     })
 }
 

@@ -213,16 +213,19 @@ fn an_image_beyond_one_storage_buffer_renders() {
 }
 
 /// Many samples of a mesh-heavy scene in one invocation run into lavapipe's loop budget: every
-/// camera ray must still be traced (a batch that lost some is rendered again), and the image
-/// must match the CPU's.
+/// camera ray must still be traced, no batch may need rendering again, and the image must
+/// match the CPU's.
 #[test]
 fn sixty_four_samples_of_a_mesh_heavy_scene_are_all_traced() {
-    let mut s = load_small(&common::repo().join("scenes/instancing.toml"), 96);
+    let mut s = load_small(&common::repo().join("scenes/instancing.toml"), 160);
     s.render.samples = 64;
     let bar = indicatif::ProgressBar::hidden();
     let out = traco::gpu::render(&s, &traco::render::RenderOptions::default(), &bar).unwrap();
     let pixels = s.render.width as u64 * s.render.height as u64;
     assert_eq!(out.counts.camera, pixels * 64);
+    // The batches are sized from the kernel's own count of loop iterations: one that falls
+    // short of what lavapipe counts loses samples, which costs a whole batch again.
+    assert_eq!(out.rerendered_batches, 0, "batches sized too large");
     let c = compare(&cpu(&s), &out.film);
     eprintln!("instancing at 64 spp: {c}");
     c.check(Tolerance::CROSS_PRECISION).unwrap();

@@ -363,6 +363,7 @@ pub fn render(
     let inv = 1.0 / r.samples as f32;
     let mut first_pixel = None;
     let mut dispatched = 0;
+    let mut rerendered = 0;
     for (slot, &(origin, size)) in tiles.iter().enumerate() {
         let blocks_x = size[0].div_ceil(BLOCK);
         let blocks = blocks_x * size[1].div_ceil(BLOCK);
@@ -416,6 +417,7 @@ pub fn render(
                 let traced: u64 = words.chunks_exact(SLOT_WORDS).map(|c| c[0] as u64).sum();
                 let expected = tile_pixels * end as u64;
                 if traced < expected && batch > 1 {
+                    rerendered += 1;
                     batch_cap = (batch / 4).max(1);
                     batch = 1;
                     begin = 0;
@@ -463,6 +465,7 @@ pub fn render(
         elapsed: start.elapsed(),
         first_pixel: first_pixel.unwrap_or_default(),
         near_loop_limit,
+        rerendered_batches: rerendered,
     })
 }
 
