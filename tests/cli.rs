@@ -319,3 +319,27 @@ fn scaling_writes_a_table_a_csv_and_a_plot() {
         .starts_with("<svg"));
     assert!(image::open(dir.join("scaling.png")).is_ok());
 }
+
+/// `traco info` lists every adapter with the limits that matter, and the one `--backend gpu`
+/// takes: in CI that is lavapipe, with its subgroups of 8.
+#[test]
+fn info_lists_the_lavapipe_adapter() {
+    let o = traco(&["info"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lavapipe = out
+        .lines()
+        .find(|l| l.starts_with("llvmpipe"))
+        .unwrap_or_else(|| panic!("no llvmpipe line in:\n{out}"));
+    for field in [
+        "| Vulkan | Cpu |",
+        "max storage binding",
+        "subgroups of 8..8",
+    ] {
+        assert!(lavapipe.contains(field), "{field} missing: {lavapipe}");
+    }
+    assert!(
+        out.lines().any(|l| l.starts_with("--backend gpu uses: ")),
+        "{out}"
+    );
+}

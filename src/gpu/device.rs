@@ -156,7 +156,7 @@ pub fn describe(adapter: &wgpu::Adapter) -> String {
     let i = adapter.get_info();
     let l = adapter.limits();
     format!(
-        "{} | {:?} | {:?} | driver {} {} | max storage binding {} MiB, max buffer {} MiB, storage buffers/stage {}, workgroup invocations {}",
+        "{} | {:?} | {:?} | driver {} {} | max storage binding {} MiB, max buffer {} MiB, storage buffers/stage {}, workgroup invocations {}, subgroups {}",
         i.name,
         i.backend,
         i.device_type,
@@ -165,6 +165,10 @@ pub fn describe(adapter: &wgpu::Adapter) -> String {
         l.max_storage_buffer_binding_size >> 20,
         l.max_buffer_size >> 20,
         l.max_storage_buffers_per_shader_stage,
-        l.max_compute_invocations_per_workgroup
+        l.max_compute_invocations_per_workgroup,
+        match adapter.features().contains(wgpu::Features::SUBGROUP) {
+            true => format!("of {}..{}", i.subgroup_min_size, i.subgroup_max_size),
+            false => "no".to_string(),
+        }
     )
 }
