@@ -33,19 +33,13 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     var traced = 0u;
     // trace_ray's loop (src/cpu/trace.rs) merged with the loop over samples: lavapipe pays for
     // every level of loop nesting, and one loop over each sample's ray stack in turn is 7 %
-    // faster at one sample. A sample counts as traced once its stack is empty.
+    // faster at one sample. A sample counts as traced once its stack is empty. The loop ends
+    // at the bottom of its body: a test at the top would cost a whole masked pass through it.
     var next = params.sample_begin;
+    push_camera_ray(x, y, index, next);
+    next += 1u;
     var color = vec3<f32>(0.0);
-    stack_len = 0u;
     loop {
-        if stack_len == 0u {
-            if next >= params.sample_end {
-                break;
-            }
-            stack[0] = RayTask(camera_ray(x, y, sample_offset(index, next)), 1.0, 0u);
-            stack_len = 1u;
-            next += 1u;
-        }
         loop_iterations += 1u;
         stack_len -= 1u;
         color += trace_task(stack[stack_len]);
@@ -53,6 +47,11 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
             sum += color;
             color = vec3<f32>(0.0);
             traced += 1u;
+            if next >= params.sample_end {
+                break;
+            }
+            push_camera_ray(x, y, index, next);
+            next += 1u;
         }
         // lavapipe's limit counts the loops of the whole SIMD group, whose invocations drift
         // apart here (one may be on its third sample while another is on its first).
@@ -61,4 +60,10 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     // The accumulator holds one tile, so that no image is too large for a storage buffer.
     accum[(y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x)] += vec4<f32>(sum, 0.0);
     add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x) * 5u, traced);
+}
+
+// Sample `n`'s camera ray as the only task on the stack.
+fn push_camera_ray(x: u32, y: u32, index: u32, n: u32) {
+    stack[0] = RayTask(camera_ray(x, y, sample_offset(index, n)), 1.0, 0u);
+    stack_len = 1u;
 }

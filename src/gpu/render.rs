@@ -49,9 +49,11 @@ pub fn lavapipe_batch(iterations_per_sample: u32, samples: u32) -> u32 {
     (LOOP_BUDGET / iterations_per_sample.max(1)).clamp(1, samples.max(1))
 }
 
-/// Well under 65535: the kernel's count misses the loops the compiler unrolls. A batch that still
-/// loses samples is rendered again with a smaller one (see `render`).
-const LOOP_BUDGET: u32 = 12_000;
+/// An eighth of 65535: lavapipe counts the loops of a whole SIMD group, which the kernel's
+/// count falls short of (it misses unrolled loops and passes that no lane needs; the instancing
+/// scene at 64 samples measured 5.5× its count). A batch that still loses samples is rendered
+/// again with a smaller one (see `render`).
+const LOOP_BUDGET: u32 = 8_000;
 
 /// The compiled kernel for a stack size and entry point, cached for the life of the process.
 pub fn pipeline(
@@ -618,8 +620,8 @@ mod tests {
     fn lavapipe_batches_stay_within_the_loop_budget() {
         assert_eq!(lavapipe_batch(100_000, 16), 1);
         assert_eq!(lavapipe_batch(500, 16), 16);
-        assert_eq!(lavapipe_batch(4000, 16), 3);
+        assert_eq!(lavapipe_batch(4000, 16), 2);
         assert_eq!(lavapipe_batch(0, 9), 9);
-        assert!(lavapipe_batch(4000, 16) * 4000 * 5 < 65_535);
+        assert!(lavapipe_batch(4000, 16) * 4000 * 8 < 65_535);
     }
 }
