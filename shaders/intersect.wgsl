@@ -428,6 +428,15 @@ fn owned_push(owner: u32, node: BvhNode, entry: f32) {
     }
 }
 
+// The instance and the triangle count of a `bvh_owned` word.
+fn owned_instance(word: u32) -> u32 {
+    return word & ((1u << OWNER_BITS) - 1u);
+}
+
+fn owned_count(word: u32) -> u32 {
+    return word >> OWNER_BITS;
+}
+
 // owned_push without the entry distance, which an any-hit walk never culls by.
 fn any_hit_push(owner: u32, node: BvhNode) {
     if bvh_sp < MESH_STACK_SIZE {
@@ -454,7 +463,7 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
     while bvh_sp > 0u {
         loop_iterations += 1u;
         bvh_sp -= 1u;
-        let i = bvh_owned[bvh_sp] & ((1u << OWNER_BITS) - 1u);
+        let i = owned_instance(bvh_owned[bvh_sp]);
         // As intersect_mesh's hit_limit: ties only within the instance.
         let b = *best;
         let limit = select(b.t, next_up(b.t), b.hit && b.instance == i);
@@ -462,7 +471,7 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
             continue;
         }
         let start = bvh_stack[bvh_sp];
-        let count = bvh_owned[bvh_sp] >> OWNER_BITS;
+        let count = owned_count(bvh_owned[bvh_sp]);
         let local = object_ray(i, ray);
         let o = local.origin;
         let d = local.dir;
@@ -515,9 +524,9 @@ fn meshes_transmittance(ray: Ray) -> f32 {
     while bvh_sp > 0u {
         loop_iterations += 1u;
         bvh_sp -= 1u;
-        let i = bvh_owned[bvh_sp] & ((1u << OWNER_BITS) - 1u);
+        let i = owned_instance(bvh_owned[bvh_sp]);
         let start = bvh_stack[bvh_sp];
-        let count = bvh_owned[bvh_sp] >> OWNER_BITS;
+        let count = owned_count(bvh_owned[bvh_sp]);
         if i != current {
             s *= kt_power(kt, n);
             current = i;
