@@ -1,20 +1,18 @@
 #!/usr/bin/env bash
-# Runs every test of traco. The GPU tests need a Vulkan device; where no lavapipe driver is
-# installed, Mesa's (Debian package mesa-vulkan-drivers) is installed first.
+# Runs every test of traco. The GPU tests need a Vulkan device: Mesa's lavapipe, installed (from
+# Debian 12's backports suite, for Mesa 25) by scripts/install-lavapipe.sh where it is missing.
 set -euo pipefail
 cd "$(dirname "$0")"
 
-if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
-  echo "test.sh: installing Mesa's lavapipe Vulkan driver (mesa-vulkan-drivers)"
-  sudo=""
-  [ "$(id -u)" -ne 0 ] && sudo=sudo
-  $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq mesa-vulkan-drivers >/dev/null
-fi
+scripts/install-lavapipe.sh
 
 # Mesa's Wayland probe complains on every adapter without this; its shader cache stays in target/.
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 export MESA_SHADER_CACHE_DIR="${MESA_SHADER_CACHE_DIR:-$PWD/target/mesa-shader-cache}"
+
+# Build the tests (and the binary they run), then say which driver the GPU tests run on.
+cargo test --release --no-run --quiet "$@"
+target/release/traco info
 
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
