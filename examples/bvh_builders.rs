@@ -9,8 +9,9 @@
 use glam::DVec3;
 use std::time::{Duration, Instant};
 use traco::bvh::BvhNode;
-use traco::cpu::intersect::{intersect_mesh, new_bvh_stack};
-use traco::scene::{procedural, Aabb, Mesh};
+use traco::cpu::traverse::{intersect_mesh, new_bvh_stack};
+use traco::geometry::Aabb;
+use traco::scene::{procedural, Mesh};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);

@@ -9,11 +9,11 @@ fn add_counts(slot: u32, traced: u32) {
     let most = subgroupMax(loop_iterations / max(traced, 1u));
     // The first active invocation: pixels outside the tile have returned.
     if subgroupExclusiveAdd(1u) == 0u {
-        atomicAdd(&counters[slot], camera);
-        atomicAdd(&counters[slot + 1u], shadow);
-        atomicAdd(&counters[slot + 2u], secondary);
-        atomicAdd(&counters[slot + 3u], near_limit);
-        atomicMax(&counters[slot + 4u], most);
+        atomicAdd(&counters[slot + COUNTER_CAMERA], camera);
+        atomicAdd(&counters[slot + COUNTER_SHADOW], shadow);
+        atomicAdd(&counters[slot + COUNTER_SECONDARY], secondary);
+        atomicAdd(&counters[slot + COUNTER_NEAR_LOOP_LIMIT], near_limit);
+        atomicMax(&counters[slot + COUNTER_MOST_ITERATIONS], most);
     }
 }
 

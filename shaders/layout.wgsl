@@ -27,8 +27,8 @@ struct Params {
     // instances are sorted by kind.
     kind_start: vec4<u32>,
     min_weight: f32,
-    // Bit 0: traverse the mesh BVHs, else test every triangle (the brute-force baseline);
-    // bit 1: traverse the top-level BVH, else loop over the instances.
+    // USE_MESH_BVH: traverse the mesh BVHs, else test every triangle (the brute-force baseline);
+    // USE_TLAS: traverse the top-level BVH, else loop over the instances.
     use_bvh: u32,
     // The top-level BVH's nodes start at geometry[tlas_first_node] (as a mesh's do) and cover
     // instances from unbounded_count on; the unbounded ones come first.
@@ -110,19 +110,6 @@ fn light_count() -> u32 {
     return params.light_count;
 }
 
-const KIND_SPHERE: u32 = 0u;
-const KIND_BOX: u32 = 1u;
-const KIND_PLANE: u32 = 2u;
-const KIND_MESH: u32 = 3u;
-
-const FALLOFF_INVERSE_SQUARE: u32 = 1u;
-
-@group(0) @binding(0) var<uniform> params: Params;
-// Bindings 1-6 (instances, geometry, meshes, triangles, materials, lights) are declared by the
-// host (src/gpu/kernel.rs): as uniform arrays when they fit, which lavapipe loads far faster,
-// else as storage arrays.
-// Sum of the samples traced so far, per pixel of the tile being rendered.
-@group(0) @binding(7) var<storage, read_write> accum: array<vec4<f32>>;
-// Per tile: camera, shadow and secondary rays, pixels near lavapipe's loop limit, and the most
-// loop iterations one sample took.
-@group(0) @binding(8) var<storage, read_write> counters: array<atomic<u32>>;
+// The bindings (params, the scene arrays, accum and counters), the shape-kind ids (KIND_*),
+// the flag bits and the shared constants are declared in src/gpu/interface.rs, which generates
+// them into the kernel's prelude.

@@ -1,14 +1,13 @@
 // Secondary-ray origins that cannot re-hit their own surface (Wächter & Binder, Ray Tracing Gems
 // ch. 6): ported to the CPU as src/cpu/offset.rs, whose f32 version gives the same bits.
 
-const ORIGIN: f32 = 1.0 / 32.0;
-const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-const INT_SCALE: f32 = 256.0;
+// OFFSET_ORIGIN, OFFSET_FLOAT_SCALE and OFFSET_INT_SCALE: the published constants, generated into
+// the prelude from src/cpu/offset.rs.
 
 fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let of_i = vec3<i32>(INT_SCALE * n);
+    let of_i = vec3<i32>(OFFSET_INT_SCALE * n);
     let p_i = bitcast<vec3<f32>>(bitcast<vec3<i32>>(p) + select(of_i, -of_i, p < vec3<f32>(0.0)));
-    return select(p_i, p + FLOAT_SCALE * n, abs(p) < vec3<f32>(ORIGIN));
+    return select(p_i, p + OFFSET_FLOAT_SCALE * n, abs(p) < vec3<f32>(OFFSET_ORIGIN));
 }
 
 fn offset_in_frame(p: vec3<f32>, n: vec3<f32>, anchor: vec3<f32>, scale: f32) -> vec3<f32> {

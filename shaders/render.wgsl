@@ -3,16 +3,8 @@
 // since lavapipe pays a fixed cost per workgroup) are scattered over the dispatch so that each
 // lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
 
-// The host's BLOCK and BLOCKS_PER_TILE (src/gpu/render.rs).
-const BLOCK: u32 = 16u;
-const BLOCKS_PER_TILE: u32 = 256u;
-
-// Iterations past which a pixel may have been cut short by lavapipe's limit of 65535, with a
-// margin for loops that the kernel does not count (those the compiler unrolls).
-const LOOP_GUARD: u32 = 60000u;
-
-// A prime above the most blocks a tile has (BLOCK_SCATTER_LIMIT), so the scatter is a permutation.
-const BLOCK_SCATTER: u32 = 1031u;
+// BLOCK, BLOCKS_PER_TILE, BLOCK_SCATTER (a prime above the most blocks a tile has, so that the
+// scatter is a permutation) and LOOP_GUARD are declared in src/gpu/interface.rs.
 
 @compute @workgroup_size(BLOCK, BLOCK, 1)
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -59,7 +51,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     }
     // The accumulator holds one tile, so that no image is too large for a storage buffer.
     accum[(y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x)] += vec4<f32>(sum, 0.0);
-    add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x) * 5u, traced);
+    add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x) * COUNTER_WORDS, traced);
 }
 
 // Sample `n`'s camera ray as the only task on the stack.

@@ -1,8 +1,7 @@
 // Pixel sample positions from a counter-based hash: ported to the CPU as src/cpu/sampler.rs.
 
-// SAMPLER (prepended by the host) picks one of these at compile time.
-const SAMPLER_UNIFORM: u32 = 0u;
-const SAMPLER_STRATIFIED: u32 = 1u;
+// SAMPLER (prepended by the host) picks one of SAMPLER_UNIFORM, SAMPLER_STRATIFIED and
+// SAMPLER_GRID (src/gpu/interface.rs) at compile time.
 
 // Chris Wellons' lowbias32.
 fn hash_u32(v: u32) -> u32 {

@@ -1,7 +1,7 @@
 //! Bounding volume hierarchies: binned-SAH build and the flattened node layout that the CPU path
 //! and the WGSL kernel traverse alike. One BVH per mesh (built once, shared by its instances).
 
-use crate::scene::Aabb;
+use crate::geometry::{max_axis, Aabb};
 use glam::DVec3;
 
 /// A node: a leaf when `count > 0` (primitives `start..start + count`), else an interior node
@@ -90,7 +90,7 @@ fn sah_split(items: &mut [u32], bounds: &[Aabb], centroids: &[DVec3]) -> Option<
         max: centroids[i as usize],
     }));
     let extent = c.max - c.min;
-    let axis = crate::cpu::intersect::max_axis(extent);
+    let axis = max_axis(extent);
     if extent[axis] <= 0.0 {
         // Every centroid coincides: split in the middle of the list.
         return (items.len() > LEAF_SIZE * 4).then_some(items.len() / 2);

@@ -1,3 +1,7 @@
+//! The `traco` command line.
+
+mod cli;
+
 fn main() -> std::process::ExitCode {
-    traco::cli::main()
+    cli::main()
 }

@@ -3,10 +3,11 @@
 mod common;
 use glam::DVec3;
 use proptest::prelude::*;
-use traco::cpu::intersect::{
-    closest_hit, intersect_mesh, intersect_mesh_brute_force, new_bvh_stack, shadow_transmittance,
+use traco::cpu::shadows::shadow_transmittance;
+use traco::cpu::traverse::{
+    closest_hit, intersect_mesh, intersect_mesh_brute_force, new_bvh_stack,
 };
-use traco::cpu::Ray;
+use traco::geometry::Ray;
 use traco::scene::Scene;
 
 fn icosphere() -> traco::scene::Mesh {
@@ -40,7 +41,7 @@ proptest! {
         let a = intersect_mesh(&mesh, o, d, t_max, true, &mut new_bvh_stack().mesh);
         let b = intersect_mesh_brute_force(&mesh, o, d, t_max);
         let c = intersect_mesh(&mesh, o, d, t_max, false, &mut new_bvh_stack().mesh);
-        let key = |h: Option<traco::cpu::intersect::HitRecord>| h.map(|h| (h.t, h.primitive, h.b1, h.b2));
+        let key = |h: Option<traco::cpu::traverse::HitRecord>| h.map(|h| (h.t, h.primitive, h.b1, h.b2));
         prop_assert_eq!(key(a), key(b));
         prop_assert_eq!(key(c), key(b));
     }
@@ -61,7 +62,7 @@ fn the_top_level_bvh_finds_the_brute_force_hit_and_shadow() {
             continue;
         }
         let ray = Ray { origin, dir };
-        let key = |h: Option<traco::cpu::intersect::HitRecord>| {
+        let key = |h: Option<traco::cpu::traverse::HitRecord>| {
             h.map(|h| (h.t, h.instance, h.primitive, h.b1, h.b2))
         };
         let a = key(closest_hit(&with, &ray, f64::INFINITY, &mut stack));

@@ -163,7 +163,7 @@ transform = [{{ scale = [{}, {}, {}] }}]
 "#,
         axes.x, axes.y, axes.z
     ));
-    let frame = traco::cpu::camera::CameraFrame::new(&s.camera, s.render.width, s.render.height);
+    let frame = s.camera.frame(s.render.width, s.render.height);
     let (mut checked, mut disagree) = (0, 0);
     for y in 0..s.render.height {
         for x in 0..s.render.width {

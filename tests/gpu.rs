@@ -179,15 +179,14 @@ fn large_buffers_render_the_same_on_both_paths() {
 
 #[test]
 fn every_specialised_kernel_renders_what_the_generic_kernel_renders() {
-    let generic = traco::render::RenderOptions {
+    let generic = traco::RenderOptions {
         specialize: false,
         ..Default::default()
     };
-    let bar = indicatif::ProgressBar::hidden();
     for path in shipped_scenes() {
         let scene = load_small(&path, 96);
         let a = gpu(&scene);
-        let b = traco::gpu::render(&scene, &generic, &bar).unwrap().film;
+        let b = traco::gpu::render(&scene, &generic, &|_| {}).unwrap().film;
         let c = compare(&a, &b);
         // The same f32 arithmetic in both: any difference is a specialisation bug.
         assert_eq!(c.within, a.pixels.len(), "{}: {c}", path.display());
@@ -219,8 +218,7 @@ fn an_image_beyond_one_storage_buffer_renders() {
 fn sixty_four_samples_of_a_mesh_heavy_scene_are_all_traced() {
     let mut s = load_small(&common::repo().join("scenes/instancing.toml"), 160);
     s.render.samples = 64;
-    let bar = indicatif::ProgressBar::hidden();
-    let out = traco::gpu::render(&s, &traco::render::RenderOptions::default(), &bar).unwrap();
+    let out = traco::gpu::render(&s, &traco::RenderOptions::default(), &|_| {}).unwrap();
     let pixels = s.render.width as u64 * s.render.height as u64;
     assert_eq!(out.counts.camera, pixels * 64);
     // The batches are sized from the kernel's own count of loop iterations: one that falls
@@ -240,23 +238,21 @@ fn ray_counts_are_the_same_with_and_without_subgroups() {
         "{} offers no subgroup operations",
         device().info.name
     );
-    let bar = indicatif::ProgressBar::hidden();
     for name in ["showcase", "instancing"] {
         let s = load_small(&common::repo().join(format!("scenes/{name}.toml")), 64);
-        let summed =
-            traco::gpu::render(&s, &traco::render::RenderOptions::default(), &bar).unwrap();
-        let atomic = traco::render::RenderOptions {
+        let summed = traco::gpu::render(&s, &traco::RenderOptions::default(), &|_| {}).unwrap();
+        let atomic = traco::RenderOptions {
             subgroups: false,
             ..Default::default()
         };
-        let each = traco::gpu::render(&s, &atomic, &bar).unwrap();
+        let each = traco::gpu::render(&s, &atomic, &|_| {}).unwrap();
         assert_eq!(summed.counts, each.counts, "{name}");
         assert_eq!(
             common::differing_pixels(&summed.film, &each.film),
             0,
             "{name}"
         );
-        let reference = traco::render::render_cpu(&s, &Default::default(), &|_| {})
+        let reference = traco::render_cpu(&s, &Default::default(), &|_| {})
             .unwrap()
             .counts;
         eprintln!("{name}: gpu {:?}, cpu {reference:?}", summed.counts);
@@ -281,7 +277,7 @@ fn the_top_level_bvh_renders_what_brute_force_renders() {
     let instancing = load_small(&common::repo().join("scenes/instancing.toml"), 96);
     for (name, scene) in [("crowd", crowd), ("instancing", instancing)] {
         assert!(
-            traco::gpu::pack::uses_tlas(&scene),
+            traco::gpu::plan::uses_tlas(&scene),
             "{name} must use the top-level BVH"
         );
         let mut brute = scene.clone();
@@ -301,23 +297,22 @@ fn the_top_level_bvh_renders_what_brute_force_renders() {
 /// (top-level BVH) its vertices and nodes; each renders exactly what one binding each renders.
 #[test]
 fn vertex_and_triangle_arrays_split_across_bindings_render_the_same() {
-    let bar = indicatif::ProgressBar::hidden();
     let size = |a: &[[f32; 4]]| std::mem::size_of_val(a);
     for (name, part) in [("showcase", 4096), ("instancing", 1024)] {
         let s = load_small(&common::repo().join(format!("scenes/{name}.toml")), 64);
-        let packed = traco::gpu::pack::pack(&s);
+        let packed = traco::gpu::pack::pack(&s, traco::gpu::plan::uses_tlas(&s));
         assert!(
-            size(&packed.geometry) > 2 * part,
+            size(&packed.arrays.geometry) > 2 * part,
             "{name}: geometry in 3 or more parts"
         );
         if name == "showcase" {
-            assert!(std::mem::size_of_val(packed.triangles.as_slice()) > part);
+            assert!(std::mem::size_of_val(packed.arrays.triangles.as_slice()) > part);
         }
-        let split = traco::render::RenderOptions {
+        let split = traco::RenderOptions {
             part_limit: Some(part as u64),
             ..Default::default()
         };
-        let parts = traco::gpu::render(&s, &split, &bar).unwrap().film;
+        let parts = traco::gpu::render(&s, &split, &|_| {}).unwrap().film;
         let differ = common::differing_pixels(&gpu(&s), &parts);
         assert_eq!(differ, 0, "{name}: {differ} pixels differ when split");
     }

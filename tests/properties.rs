@@ -9,9 +9,10 @@
 mod common;
 use glam::DVec3;
 use proptest::prelude::*;
-use traco::cpu::intersect::{closest_hit, new_bvh_stack, surface_at};
 use traco::cpu::shade::spawn_origin;
-use traco::cpu::Ray;
+use traco::cpu::surface::surface_at;
+use traco::cpu::traverse::{closest_hit, new_bvh_stack};
+use traco::geometry::Ray;
 use traco::scene::Scene;
 
 const EPS: f64 = f64::EPSILON;

@@ -278,8 +278,7 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
         };
         let cpu = common::cpu(&scene);
         assert_eq!(cpu.non_finite_count(), 0, "{what}: cpu");
-        let bar = indicatif::ProgressBar::hidden();
-        match traco::gpu::render(&scene, &traco::render::RenderOptions::default(), &bar) {
+        match traco::gpu::render(&scene, &traco::RenderOptions::default(), &|_| {}) {
             Ok(out) => {
                 let c = compare(&cpu, &out.film);
                 eprintln!("extreme {what}: rendered; {c}");

@@ -87,8 +87,8 @@ fn same_seed_same_image_other_seed_other_image() {
     }
 }
 
-fn rendered(s: &traco::scene::Scene) -> traco::render::RenderOutput {
-    traco::render::render_cpu(s, &Default::default(), &|_| {}).expect("cpu render")
+fn rendered(s: &traco::scene::Scene) -> traco::RenderOutput {
+    traco::render_cpu(s, &Default::default(), &|_| {}).expect("cpu render")
 }
 
 #[test]
@@ -96,7 +96,7 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
     let full = rendered(&edges(16, "stratified", 5));
     let mut s = edges(16, "adaptive", 5);
     let pixels = (s.render.width * s.render.height) as u64;
-    let refined = |o: &traco::render::RenderOutput| (o.counts.camera - 4 * pixels) / 12;
+    let refined = |o: &traco::RenderOutput| (o.counts.camera - 4 * pixels) / 12;
     assert_eq!(full.counts.camera, 16 * pixels);
     // Threshold 0: every pixel that is not flat is refined, and a refined pixel traces exactly
     // the stratified pattern, so the image is the stratified one but for the order of the sums.
@@ -135,7 +135,7 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
     );
 }
 
-fn c_share(a: &traco::render::RenderOutput, b: &traco::render::RenderOutput) -> f64 {
+fn c_share(a: &traco::RenderOutput, b: &traco::RenderOutput) -> f64 {
     traco::compare::compare(&a.film, &b.film).share_within()
 }
 
@@ -146,7 +146,7 @@ fn the_adaptive_sampler_needs_an_even_grid_and_stays_off_the_gpu() {
     let e = traco::scene::check_settings(&s.render).unwrap_err();
     assert!(e.contains("(2m)²"), "{e}");
     s.render.samples = 16;
-    let e = traco::gpu::render(&s, &Default::default(), &indicatif::ProgressBar::hidden())
+    let e = traco::gpu::render(&s, &Default::default(), &|_| {})
         .err()
         .expect("the GPU path must refuse the adaptive sampler")
         .to_string();

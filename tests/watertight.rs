@@ -3,8 +3,8 @@
 
 mod common;
 use glam::{DAffine3, DVec3};
-use traco::cpu::intersect::{closest_hit, new_bvh_stack};
-use traco::cpu::Ray;
+use traco::cpu::traverse::{closest_hit, new_bvh_stack};
+use traco::geometry::Ray;
 use traco::scene::Scene;
 
 const RAYS: usize = 1_000_000;

@@ -6,10 +6,9 @@
 use glam::DVec3;
 use libfuzzer_sys::fuzz_target;
 use std::sync::OnceLock;
-use traco::cpu::intersect::{
-    box_slab, intersect_mesh, mesh_crossings, new_bvh_stack, plane_t, ray_shear, sphere_roots,
-    triangle_watertight,
-};
+use traco::cpu::shadows::mesh_crossings;
+use traco::cpu::shapes::{box_slab, plane_t, ray_shear, sphere_roots, triangle_watertight};
+use traco::cpu::traverse::{intersect_mesh, new_bvh_stack};
 use traco::scene::Mesh;
 
 fn icosphere() -> &'static Mesh {

@@ -1,10 +1,11 @@
 //! `traco bench`: medians of warm runs for each backend and sample count, as a Markdown table.
 
 use super::Failure;
-use crate::render::{render, Backend, RenderOptions};
-use crate::scene;
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use traco::backend::render;
+use traco::options::{Backend, RenderOptions};
+use traco::scene;
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -19,7 +20,7 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,9,16")]
     pub samples: Vec<u32>,
     /// Backends to time, comma-separated (cpu, gpu).
-    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu", value_parser = super::parse_backend)]
     pub backends: Vec<Backend>,
     /// Timed runs after one warm-up run (at least 5 for a meaningful median).
     #[arg(long, default_value_t = 5)]
@@ -57,7 +58,6 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         machine(),
         args.runs
     );
-    let hidden = indicatif::ProgressBar::hidden();
     for &backend in &args.backends {
         for &samples in &args.samples {
             let mut s = base.clone();
@@ -66,10 +66,10 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 s.render.sampler = scene::SamplerKind::Uniform;
             }
             let options = RenderOptions::default();
-            let cold = render(&s, backend, &options, &hidden)?;
+            let cold = render(&s, backend, &options, &|_| {})?;
             let (mut wall, mut first, mut rays) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..args.runs {
-                let out = render(&s, backend, &options, &hidden)?;
+                let out = render(&s, backend, &options, &|_| {})?;
                 wall.push(out.elapsed.as_secs_f64());
                 first.push(out.first_pixel.as_secs_f64());
                 rays.push(out.counts.total() as f64 / out.elapsed.as_secs_f64() / 1e6);

@@ -1,8 +1,8 @@
 //! `traco check`: validate a scene and summarise it.
 
 use super::Failure;
-use crate::scene::{self, ShapeKind};
 use std::path::Path;
+use traco::scene::{self, ShapeKind};
 
 pub fn run(path: &Path) -> Result<(), Failure> {
     let scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;

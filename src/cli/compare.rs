@@ -1,9 +1,9 @@
 //! `traco compare`: the image comparator of the tests, for any two renders.
 
 use super::Failure;
-use crate::compare::{compare, Tolerance};
-use crate::film::Film;
 use std::path::PathBuf;
+use traco::compare::{compare, Tolerance};
+use traco::film::Film;
 
 #[derive(clap::Args)]
 pub struct CompareArgs {

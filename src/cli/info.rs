@@ -1,7 +1,7 @@
 //! `traco info`: every adapter wgpu can see, and which one `--backend gpu` would pick.
 
 use super::Failure;
-use crate::gpu::device;
+use traco::gpu::device;
 
 pub fn run() -> Result<(), Failure> {
     let adapters = device::adapters();

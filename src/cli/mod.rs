@@ -1,4 +1,5 @@
-//! The `traco` command line: `render`, `check`, `info`.
+//! The `traco` command line: `render`, `check`, `info`, `bench`, `tradeoff`, `scaling` and
+//! `compare`, each in its own file. It lives in the binary; the library has no CLI.
 
 mod bench;
 mod check;
@@ -9,10 +10,10 @@ mod render;
 mod scaling;
 mod tradeoff;
 
-use crate::render::Backend;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use traco::options::Backend;
 
 #[derive(Parser)]
 #[command(
@@ -70,7 +71,8 @@ pub struct RenderArgs {
     /// CPU worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
-    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    /// cpu, gpu or auto (a hardware GPU when there is one, else the CPU path).
+    #[arg(long, default_value = "auto", value_parser = parse_backend)]
     pub backend: Backend,
     /// Use the GPU adapter whose name contains this text (case-insensitive).
     #[arg(long)]
@@ -141,6 +143,14 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// `--backend` and `--backends`: the library's backend names.
+fn parse_backend(name: &str) -> Result<Backend, String> {
+    Backend::parse(name).ok_or_else(|| {
+        let names: Vec<&str> = Backend::ALL.iter().map(|b| b.name()).collect();
+        format!("expected one of {}", names.join(", "))
+    })
 }
 
 fn other(e: impl std::fmt::Display) -> Failure {

@@ -1,12 +1,12 @@
 //! `traco render`: load, override, render, write, summarise.
 
 use super::{Failure, RenderArgs};
-use crate::film::OutputFormat;
-use crate::render::{Backend, RenderOptions, RenderOutput};
-use crate::scene::{self, SamplerKind, Scene};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use traco::film::OutputFormat;
+use traco::options::{Backend, RenderOptions, RenderOutput};
+use traco::scene::{self, SamplerKind, Scene};
 
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let output = args
@@ -82,7 +82,8 @@ fn render_with_progress(
         ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% eta {eta}")
             .expect("template"),
     );
-    let out = crate::render::render(scene, backend, options, &bar).map_err(Failure::Other);
+    let out =
+        traco::backend::render(scene, backend, options, &|n| bar.inc(n)).map_err(Failure::Other);
     bar.finish_and_clear();
     out
 }

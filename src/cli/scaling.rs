@@ -5,11 +5,12 @@
 use super::bench::median;
 use super::plot::{Panel, Plot, Series};
 use super::Failure;
-use crate::render::{render, Backend, RenderOptions};
-use crate::scene::{self, Scene};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use traco::backend::render;
+use traco::options::{Backend, RenderOptions};
+use traco::scene::{self, Scene};
 
 #[derive(clap::Args)]
 pub struct ScalingArgs {
@@ -38,7 +39,7 @@ pub struct ScalingArgs {
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
     /// Backends to time, comma-separated (cpu, gpu).
-    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu", value_parser = super::parse_backend)]
     pub backends: Vec<Backend>,
     /// Directory for scaling.md, scaling.csv, scaling.svg and scaling.png.
     #[arg(long, default_value = "docs/scaling")]
@@ -114,12 +115,12 @@ fn timed(runs: usize, mut f: impl FnMut()) -> f64 {
 fn build_seconds(scene: &Scene, runs: usize) -> f64 {
     match scene.meshes.first() {
         Some(mesh) => {
-            let bounds: Vec<scene::Aabb> = mesh
+            let bounds: Vec<traco::geometry::Aabb> = mesh
                 .triangles
                 .iter()
-                .map(|t| scene::Aabb::of_points(t.map(|v| mesh.positions[v as usize])))
+                .map(|t| traco::geometry::Aabb::of_points(t.map(|v| mesh.positions[v as usize])))
                 .collect();
-            timed(runs, || drop(crate::bvh::build(&bounds)))
+            timed(runs, || drop(traco::bvh::build(&bounds)))
         }
         None => {
             let mut s = scene.clone();
@@ -132,9 +133,8 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
     if args.runs == 0 {
         return Err(Failure::Input("--runs must be at least 1".into()));
     }
-    let hidden = indicatif::ProgressBar::hidden();
     let lavapipe = args.backends.contains(&Backend::Gpu)
-        && crate::gpu::Gpu::get(None).is_ok_and(|g| g.info.device_type == wgpu::DeviceType::Cpu);
+        && traco::gpu::Gpu::get(None).is_ok_and(|g| g.info.device_type == wgpu::DeviceType::Cpu);
     let mut device = String::new();
     let mut rows = Vec::new();
     let cases = args
@@ -179,13 +179,13 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
                 let mut s = base.clone();
                 s.render.bvh = bvh;
                 let options = RenderOptions::default();
-                let cold = render(&s, backend, &options, &hidden)?;
+                let cold = render(&s, backend, &options, &|_| {})?;
                 if backend == Backend::Gpu {
                     device = cold.device.clone();
                 }
                 let mut wall: Vec<f64> = (0..args.runs)
                     .map(|_| {
-                        render(&s, backend, &options, &hidden).map(|o| o.elapsed.as_secs_f64())
+                        render(&s, backend, &options, &|_| {}).map(|o| o.elapsed.as_secs_f64())
                     })
                     .collect::<Result<_, _>>()?;
                 row.seconds = Some(median(&mut wall));
@@ -222,11 +222,7 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
 }
 
 fn name(b: Backend) -> &'static str {
-    match b {
-        Backend::Cpu => "cpu",
-        Backend::Gpu => "gpu",
-        Backend::Auto => "auto",
-    }
+    b.name()
 }
 
 fn line_name(backend: Backend, bvh: bool) -> String {

@@ -6,12 +6,13 @@
 
 use super::bench::median;
 use super::{other, Failure};
-use crate::compare::{flip_mean, psnr, rmse};
-use crate::film::Film;
-use crate::render::{render, Backend, RenderOptions};
-use crate::scene::{self, SamplerKind, Scene};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use traco::backend::render;
+use traco::compare::{flip_mean, psnr, rmse};
+use traco::film::Film;
+use traco::options::{Backend, RenderOptions};
+use traco::scene::{self, SamplerKind, Scene};
 
 #[derive(clap::Args)]
 pub struct TradeoffArgs {
@@ -174,13 +175,7 @@ fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> Result<Film, Fai
         path.display(),
         args.reference_samples
     );
-    let film = render(
-        &s,
-        Backend::Cpu,
-        &RenderOptions::default(),
-        &indicatif::ProgressBar::hidden(),
-    )?
-    .film;
+    let film = render(&s, Backend::Cpu, &RenderOptions::default(), &|_| {})?.film;
     std::fs::create_dir_all(&args.cache).map_err(other)?;
     film.write(&file).map_err(other)?;
     Ok(film)
@@ -190,7 +185,6 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
     if args.runs == 0 {
         return Err(Failure::Input("--runs must be at least 1".into()));
     }
-    let hidden = indicatif::ProgressBar::hidden();
     let mut points = Vec::new();
     let mut device = String::new();
     for path in &args.scenes {
@@ -220,13 +214,13 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
                     specialize: config.specialize,
                     ..RenderOptions::default()
                 };
-                let cold = render(&s, config.backend, &options, &hidden)?;
+                let cold = render(&s, config.backend, &options, &|_| {})?;
                 if config.backend == Backend::Gpu {
                     device = cold.device.clone();
                 }
                 let mut wall: Vec<f64> = (0..args.runs)
                     .map(|_| {
-                        render(&s, config.backend, &options, &hidden)
+                        render(&s, config.backend, &options, &|_| {})
                             .map(|o| o.elapsed.as_secs_f64())
                     })
                     .collect::<Result<_, _>>()?;

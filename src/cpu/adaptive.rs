@@ -4,12 +4,12 @@
 //! depends only on the first pass, which depends only on the scene. CPU path only: the kernel
 //! traces one sample range for every pixel of a dispatch.
 
-use super::camera::{camera_ray, CameraFrame};
-use super::render::for_each_row;
+use super::camera::camera_ray;
+use super::rows::for_each_row;
 use super::sampler::{random_u32, sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
-use super::RayCounts;
 use crate::film::{linear_to_srgb, Film};
+use crate::geometry::RayCounts;
 use crate::scene::Scene;
 use glam::DVec3;
 
@@ -62,7 +62,7 @@ fn refine(base: &[Base], w: usize, threshold: f32) -> Vec<bool> {
 /// Renders with the adaptive sampler; `progress` is told each row's share of the most samples.
 pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
     let (w, h) = (scene.render.width, scene.render.height);
-    let frame = CameraFrame::new(&scene.camera, w, h);
+    let frame = scene.camera.frame(w, h);
     let sampler = SamplerSettings::of(&scene.render);
     let k = sampler.grid_side;
     let all = k * k;

@@ -3,39 +3,15 @@
 
 pub mod adaptive;
 pub mod camera;
-pub mod intersect;
 pub mod offset;
 pub mod render;
+pub mod rows;
 pub mod sampler;
 pub mod shade;
+pub mod shadows;
+pub mod shapes;
+pub mod surface;
 pub mod trace;
+pub mod traverse;
 
 pub use render::{render, render_pixel};
-
-use glam::DVec3;
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ray {
-    pub origin: DVec3,
-    pub dir: DVec3,
-}
-
-/// Rays traced, by kind, for the summary line and rays/s.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct RayCounts {
-    pub camera: u64,
-    pub shadow: u64,
-    pub secondary: u64,
-}
-
-impl RayCounts {
-    pub fn total(&self) -> u64 {
-        self.camera + self.shadow + self.secondary
-    }
-
-    pub fn add(&mut self, other: &RayCounts) {
-        self.camera += other.camera;
-        self.shadow += other.shadow;
-        self.secondary += other.secondary;
-    }
-}

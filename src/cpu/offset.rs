@@ -42,15 +42,6 @@ pub fn offset_in_frame(p: DVec3, n: DVec3, anchor: DVec3, scale: f64) -> DVec3 {
     anchor + scale * offset_ray_origin((p - anchor) / scale, n)
 }
 
-/// The power of two nearest to `x` in log scale; 1 for zero or non-finite `x`.
-pub fn power_of_two_near(x: f64) -> f64 {
-    if x > 0.0 && x.is_finite() {
-        x.log2().round().exp2()
-    } else {
-        1.0
-    }
-}
-
 /// The f32 version the WGSL kernel runs, bit for bit (checked on the GPU by a test).
 pub fn offset_ray_origin_f32(p: [f32; 3], n: [f32; 3]) -> [f32; 3] {
     [

@@ -1,18 +1,18 @@
 //! The whole image: rows in parallel with rayon, samples averaged with a box filter.
 
-use super::camera::{camera_ray, CameraFrame};
+use super::camera::camera_ray;
+use super::rows::for_each_row;
 use super::sampler::{sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
-use super::RayCounts;
 use crate::film::Film;
+use crate::geometry::RayCounts;
+use crate::scene::CameraFrame;
 use crate::scene::Scene;
 use glam::DVec3;
-use rayon::prelude::*;
-use std::sync::Mutex;
 
 /// The average of every sample of pixel (x, y), in f64.
 pub fn render_pixel(scene: &Scene, x: u32, y: u32) -> DVec3 {
-    let frame = CameraFrame::new(&scene.camera, scene.render.width, scene.render.height);
+    let frame = scene.camera.frame(scene.render.width, scene.render.height);
     let mut ws = Workspace::new(scene.render.max_depth);
     pixel(
         scene,
@@ -51,7 +51,7 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
         return super::adaptive::render(scene, progress);
     }
     let (w, h) = (scene.render.width, scene.render.height);
-    let frame = CameraFrame::new(&scene.camera, w, h);
+    let frame = scene.camera.frame(w, h);
     let sampler = SamplerSettings::of(&scene.render);
     let mut film = Film::new(w, h);
     let counts = for_each_row(scene, &mut film.pixels, |ws, y, row, counts| {
@@ -62,25 +62,4 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
         progress(w as u64 * scene.render.samples as u64);
     });
     (film, counts)
-}
-
-/// Runs `row` on every image row of `data` in parallel, each thread with its own workspace,
-/// and returns the rays they all counted.
-pub(super) fn for_each_row<T: Send>(
-    scene: &Scene,
-    data: &mut [T],
-    row: impl Fn(&mut Workspace, u32, &mut [T], &mut RayCounts) + Sync + Send,
-) -> RayCounts {
-    let total = Mutex::new(RayCounts::default());
-    data.par_chunks_mut(scene.render.width as usize)
-        .enumerate()
-        .for_each_init(
-            || Workspace::new(scene.render.max_depth),
-            |ws, (y, cells)| {
-                let mut counts = RayCounts::default();
-                row(ws, y as u32, cells, &mut counts);
-                total.lock().unwrap().add(&counts);
-            },
-        );
-    total.into_inner().unwrap()
 }

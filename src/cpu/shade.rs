@@ -1,8 +1,10 @@
 //! The Phong model with shadow rays, and the directions of secondary rays: the CPU port of
 //! `shaders/shade.wgsl`. The formula is the contract in `docs/scene-format.md`.
 
-use super::intersect::{shadow_transmittance, BvhStack, Surface};
-use super::RayCounts;
+use super::shadows::shadow_transmittance;
+use super::surface::Surface;
+use super::traverse::BvhStack;
+use crate::geometry::RayCounts;
 use crate::scene::{Falloff, Material, Scene};
 use glam::DVec3;
 
@@ -79,12 +81,12 @@ pub fn shade_direct(
     color
 }
 
-pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
+pub fn reflect_dir(d: DVec3, n: DVec3) -> DVec3 {
     (d - 2.0 * d.dot(n) * n).normalize()
 }
 
 /// Snell's law for unit `d` and a unit `n` facing against it; None on total internal reflection.
-pub fn refract(d: DVec3, n: DVec3, eta: f64) -> Option<DVec3> {
+pub fn refract_dir(d: DVec3, n: DVec3, eta: f64) -> Option<DVec3> {
     let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
     let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
     if k < 0.0 {
@@ -101,16 +103,16 @@ mod tests {
     fn refraction_bends_towards_the_normal_and_total_internal_reflection_happens() {
         let n = DVec3::Y;
         let d = DVec3::new(1.0, -1.0, 0.0).normalize();
-        let t = refract(d, n, 1.0 / 1.5).unwrap();
+        let t = refract_dir(d, n, 1.0 / 1.5).unwrap();
         // Snell: sin θt = sin θi / 1.5.
         assert!((t.x - (0.5f64.sqrt() / 1.5)).abs() < 1e-15);
-        assert!(refract(d, n, 1.5).is_none());
-        assert!((refract(d, n, 1.0).unwrap() - d).length() < 1e-15);
+        assert!(refract_dir(d, n, 1.5).is_none());
+        assert!((refract_dir(d, n, 1.0).unwrap() - d).length() < 1e-15);
     }
 
     #[test]
     fn reflection_mirrors_about_the_normal() {
-        let r = reflect(DVec3::new(1.0, -1.0, 0.0).normalize(), DVec3::Y);
+        let r = reflect_dir(DVec3::new(1.0, -1.0, 0.0).normalize(), DVec3::Y);
         assert!((r - DVec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-15);
     }
 }

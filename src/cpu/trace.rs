@@ -1,9 +1,10 @@
 //! Whitted tracing with an explicit stack of pending rays: the CPU port of `shaders/trace.wgsl`.
 //! The GPU has no recursion, so the CPU walks the ray tree the same way, in the same order.
 
-use super::intersect::{closest_hit, new_bvh_stack, surface_at, BvhStack, Surface};
-use super::shade::{face_forward, reflect, refract, shade_direct, spawn_origin};
-use super::{Ray, RayCounts};
+use super::shade::{face_forward, reflect_dir, refract_dir, shade_direct, spawn_origin};
+use super::surface::{surface_at, Surface};
+use super::traverse::{closest_hit, new_bvh_stack, BvhStack};
+use crate::geometry::{Ray, RayCounts};
 use crate::scene::Scene;
 use glam::DVec3;
 
@@ -73,7 +74,7 @@ pub fn trace_task(
         // Entering when the ray meets the outside of the surface; the geometric normal decides.
         let entering = surface.geometric_normal.dot(d) < 0.0;
         let eta = if entering { 1.0 / m.ior } else { m.ior };
-        match refract(d, n, eta) {
+        match refract_dir(d, n, eta) {
             Some(t) => push_secondary(
                 scene,
                 &mut ws.tasks,
@@ -88,7 +89,7 @@ pub fn trace_task(
         }
     }
     if reflected > 0.0 {
-        let r = reflect(d, n);
+        let r = reflect_dir(d, n);
         push_secondary(
             scene,
             &mut ws.tasks,

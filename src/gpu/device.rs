@@ -52,7 +52,7 @@ pub fn select_adapter(name: Option<&str>) -> Result<wgpu::Adapter> {
     }
 }
 
-/// An open device, shared by every render of the process, with its compiled pipelines.
+/// An open device, shared by every render of the process.
 pub struct Gpu {
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
@@ -62,8 +62,8 @@ pub struct Gpu {
     pub subgroups: bool,
     /// The first error wgpu reported outside an error scope, or a lost device.
     failure: Arc<Mutex<Option<String>>>,
-    pub(super) pipelines:
-        Mutex<HashMap<(super::kernel::KernelConfig, &'static str), Arc<wgpu::ComputePipeline>>>,
+    /// Tells devices apart, for the kernels compiled for each (`pipeline`).
+    pub id: u64,
 }
 
 impl Gpu {
@@ -99,7 +99,10 @@ impl Gpu {
             device,
             queue,
             failure,
-            pipelines: Mutex::new(HashMap::new()),
+            id: {
+                static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+                NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            },
         })
     }
 

@@ -1,108 +1,108 @@
 //! The WGSL kernel, composed from `shaders/` (WGSL has no includes) and checked with naga.
 
+use super::interface::{self, ArrayBinding, SCENE_ARRAY_COUNT};
 use crate::scene::SamplerKind;
 
-/// In dependency order; the kernel reads top to bottom like the CPU path.
-const PARTS: [(&str, &str); 8] = [
-    ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
-    ("sampler.wgsl", include_str!("../../shaders/sampler.wgsl")),
-    ("camera.wgsl", include_str!("../../shaders/camera.wgsl")),
-    ("offset.wgsl", include_str!("../../shaders/offset.wgsl")),
-    (
-        "intersect.wgsl",
-        include_str!("../../shaders/intersect.wgsl"),
-    ),
-    ("shade.wgsl", include_str!("../../shaders/shade.wgsl")),
-    ("trace.wgsl", include_str!("../../shaders/trace.wgsl")),
-    ("render.wgsl", include_str!("../../shaders/render.wgsl")),
-];
+/// Which kernels hold a module.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum When {
+    Always,
+    /// Kernels for adapters with (true) or without (false) subgroup operations.
+    Subgroups(bool),
+    /// Only the test kernels (`probe_source`).
+    Probe,
+}
 
-/// How invocations add their ray counts, placed before render.wgsl: summed over the subgroup
-/// first where the adapter has subgroup operations, else one atomic each.
-const COUNTERS: [(&str, &str); 2] = [
-    ("counters.wgsl", include_str!("../../shaders/counters.wgsl")),
-    (
-        "counters_subgroup.wgsl",
-        include_str!("../../shaders/counters_subgroup.wgsl"),
-    ),
-];
+struct Module {
+    name: &'static str,
+    text: &'static str,
+    when: When,
+}
 
-/// Entry points that expose single kernel functions to the tests.
-const PROBE: &str = include_str!("../../shaders/probe.wgsl");
+macro_rules! module {
+    ($name:literal, $when:expr) => {
+        Module {
+            name: $name,
+            text: include_str!(concat!("../../shaders/", $name)),
+            when: $when,
+        }
+    };
+}
+
+/// Every kernel is the generated prelude (`prelude`), then these modules in order, each where
+/// its `when` holds: the kernel reads top to bottom like the CPU path.
+const MODULES: [Module; 15] = [
+    module!("layout.wgsl", When::Always),
+    module!("sampler.wgsl", When::Always),
+    module!("camera.wgsl", When::Always),
+    module!("offset.wgsl", When::Always),
+    module!("shapes.wgsl", When::Always),
+    module!("traverse.wgsl", When::Always),
+    module!("mesh_walks.wgsl", When::Always),
+    module!("shadows.wgsl", When::Always),
+    module!("surface.wgsl", When::Always),
+    module!("shade.wgsl", When::Always),
+    module!("trace.wgsl", When::Always),
+    // How invocations add their ray counts: summed over the subgroup first where the adapter
+    // has subgroup operations, else one atomic each.
+    module!("counters.wgsl", When::Subgroups(false)),
+    module!("counters_subgroup.wgsl", When::Subgroups(true)),
+    module!("render.wgsl", When::Always),
+    // Entry points that expose single kernel functions to the tests.
+    module!("probe.wgsl", When::Probe),
+];
 
 pub const ENTRY_POINT: &str = "render";
 
-/// The scene arrays bound at 1..=6: name, element type, and a note for the reader.
-pub const SCENE_ARRAYS: [(&str, &str); 6] = [
-    ("instances", "Instance"),
-    // Mesh vertices, vertex normals and BVH nodes, one vec4 each.
-    ("geometry", "vec4<f32>"),
-    ("meshes", "Mesh"),
-    // Vertex indices into `geometry` (xyz).
-    ("triangles", "vec4<u32>"),
-    ("materials", "Material"),
-    ("lights", "Light"),
-];
+macro_rules! kernel_features {
+    ($( $(#[$doc:meta])* $field:ident => $wgsl:literal, )*) => {
+        /// The code paths a kernel contains: `HAS_*` constants that the driver folds away when
+        /// false. lavapipe runs both sides of every branch under a mask, so absent code must not
+        /// be compiled in.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub struct KernelFeatures {
+            $( $(#[$doc])* pub $field: bool, )*
+        }
 
-/// The scene arrays that grow with the triangle count and so may be bound in parts: index into
-/// `SCENE_ARRAYS`, and the function the kernel reads an element through.
-pub const SPLIT_ARRAYS: [(usize, &str); 2] = [(1, "geometry_at"), (3, "triangle_at")];
+        impl KernelFeatures {
+            /// The generic kernel: every path compiled in (`--no-specialize`).
+            pub const ALL: KernelFeatures = KernelFeatures { $( $field: true, )* };
 
-/// Most parts of one split array (each part takes one storage binding).
-pub const MAX_PARTS: u32 = 15;
+            /// Each switch under its WGSL name.
+            pub fn switches(&self) -> Vec<(&'static str, bool)> {
+                vec![ $( ($wgsl, self.$field), )* ]
+            }
 
-/// A storage array bound as `parts` bindings of `chunk` elements each (the last may hold fewer):
-/// so that an array larger than the adapter's largest storage binding still fits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Split {
-    pub chunk: u32,
-    pub parts: u32,
+            /// These features with the switch `name` off.
+            #[cfg(test)]
+            fn with_off(mut self, name: &str) -> KernelFeatures {
+                $( if $wgsl == name { self.$field = false; } )*
+                self
+            }
+        }
+    };
 }
 
-/// The binding of part `part` ≥ 1 of scene array `array` (part 0 keeps the array's own).
-pub fn part_binding(array: usize, part: u32) -> u32 {
-    16 * (array as u32 + 1) + part
-}
-
-/// The code paths a kernel contains: `HAS_*` constants that the driver folds away when false.
-/// lavapipe runs both sides of every branch under a mask, so absent code must not be compiled in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct KernelFeatures {
-    pub spheres: bool,
-    pub boxes: bool,
-    pub planes: bool,
-    pub meshes: bool,
+kernel_features! {
+    spheres => "HAS_SPHERES",
+    boxes => "HAS_BOXES",
+    planes => "HAS_PLANES",
+    meshes => "HAS_MESHES",
     /// The top-level BVH over instances.
-    pub tlas: bool,
+    tlas => "HAS_TLAS",
     /// Meshes may be searched triangle by triangle (`bvh = false`).
-    pub brute_force: bool,
-    pub smooth_normals: bool,
-    pub highlights: bool,
-    pub lights: bool,
-    pub shadows: bool,
-    pub reflection: bool,
-    pub transmission: bool,
+    brute_force => "BRUTE_FORCE",
+    smooth_normals => "SMOOTH_NORMALS",
+    highlights => "HAS_HIGHLIGHTS",
+    lights => "HAS_LIGHTS",
+    shadows => "HAS_SHADOWS",
+    reflection => "HAS_REFLECTION",
+    transmission => "HAS_TRANSMISSION",
 }
 
 impl KernelFeatures {
-    /// The generic kernel: every path compiled in (`--no-specialize`).
-    pub const ALL: KernelFeatures = KernelFeatures {
-        spheres: true,
-        boxes: true,
-        planes: true,
-        meshes: true,
-        tlas: true,
-        brute_force: true,
-        smooth_normals: true,
-        highlights: true,
-        lights: true,
-        shadows: true,
-        reflection: true,
-        transmission: true,
-    };
-
     /// `tlas`: whether the kernel goes through the top-level BVH, which is the GPU's own
-    /// choice (`pack::uses_tlas`), not the CPU's `f.tlas`.
+    /// choice (`plan::uses_tlas`), not the CPU's `f.tlas`.
     pub fn of(f: &crate::scene::Features, tlas: bool) -> KernelFeatures {
         use crate::scene::ShapeKind;
         KernelFeatures {
@@ -122,24 +122,12 @@ impl KernelFeatures {
     }
 
     fn constants(&self) -> String {
-        [
-            ("HAS_SPHERES", self.spheres),
-            ("HAS_BOXES", self.boxes),
-            ("HAS_PLANES", self.planes),
-            ("HAS_MESHES", self.meshes),
-            ("HAS_TLAS", self.tlas),
-            ("BRUTE_FORCE", self.brute_force),
-            ("SMOOTH_NORMALS", self.smooth_normals),
-            ("HAS_HIGHLIGHTS", self.highlights),
-            ("HAS_LIGHTS", self.lights),
-            ("HAS_SHADOWS", self.shadows),
-            ("HAS_REFLECTION", self.reflection),
-            ("HAS_TRANSMISSION", self.transmission),
-            ("HAS_SECONDARY", self.reflection || self.transmission),
-        ]
-        .iter()
-        .map(|(name, on)| format!("const {name}: bool = {on};\n"))
-        .collect()
+        let mut switches = self.switches();
+        switches.push(("HAS_SECONDARY", self.reflection || self.transmission));
+        switches
+            .iter()
+            .map(|(name, on)| format!("const {name}: bool = {on};\n"))
+            .collect()
     }
 }
 
@@ -148,10 +136,8 @@ impl KernelFeatures {
 pub struct KernelConfig {
     /// Entries of the ray stack: one more than the deepest secondary ray that can matter.
     pub stack_size: u32,
-    /// For each of `SCENE_ARRAYS`: Some(n) binds it as a uniform array of n elements, None as storage.
-    pub uniform_lengths: [Option<u32>; 6],
-    /// For each of `SPLIT_ARRAYS`: Some when it is bound in parts.
-    pub splits: [Option<Split>; 2],
+    /// How each of `interface::SCENE_ARRAYS` is bound.
+    pub arrays: [ArrayBinding; SCENE_ARRAY_COUNT],
     pub features: KernelFeatures,
     /// The sample pattern, fixed at compile time so that only its code is in the kernel.
     pub sampler: SamplerKind,
@@ -162,112 +148,75 @@ pub struct KernelConfig {
     pub subgroups: bool,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// Compile-time counts, for scenes of at most `interface::FIXED_COUNTS_LIMIT` instances and lights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct FixedCounts {
     pub kind_start: [u32; 4],
     pub instances: u32,
     pub lights: u32,
 }
 
-/// Scenes with at most this many instances and lights get `FixedCounts`. Their mesh walks keep
-/// an instance and a node's triangle count in one word: `OWNER_BITS` in shaders/intersect.wgsl.
-pub const FIXED_COUNTS_LIMIT: u32 = 32;
-/// And none of their meshes may reach this many triangles (the count's share of that word).
-pub const FIXED_COUNTS_TRIANGLE_LIMIT: u32 = 1 << 27;
-
 impl KernelConfig {
     /// The generic kernel for `sampler`, with every array in storage.
     pub fn generic(stack_size: u32, sampler: SamplerKind) -> Self {
         KernelConfig {
             stack_size,
-            uniform_lengths: [None; 6],
-            splits: [None; 2],
+            arrays: [ArrayBinding::Storage; SCENE_ARRAY_COUNT],
             features: KernelFeatures::ALL,
             sampler,
             fixed_counts: None,
             subgroups: false,
         }
     }
+
+    /// What `source` makes of this configuration: its own constants, then the interface's.
+    fn prelude(&self) -> String {
+        let f = self.fixed_counts.unwrap_or_default();
+        let k = f.kind_start;
+        format!(
+            "// traco kernel, composed by src/gpu/kernel.rs\n\
+             const STACK_SIZE: u32 = {}u;\nconst SAMPLER: u32 = {}u;\n{}\
+             const FIXED_COUNTS: bool = {};\n\
+             const FIXED_KIND_START: vec4<u32> = vec4<u32>({}u, {}u, {}u, {}u);\n\
+             const FIXED_INSTANCE_COUNT: u32 = {}u;\nconst FIXED_LIGHT_COUNT: u32 = {}u;\n{}",
+            self.stack_size,
+            self.sampler as u32,
+            self.features.constants(),
+            self.fixed_counts.is_some(),
+            k[0],
+            k[1],
+            k[2],
+            k[3],
+            f.instances,
+            f.lights,
+            interface::prelude(&self.arrays),
+        )
+    }
 }
 
+/// The render kernel of a configuration.
 pub fn source(config: &KernelConfig) -> String {
-    let f = config.fixed_counts.unwrap_or(FixedCounts {
-        kind_start: [0; 4],
-        instances: 0,
-        lights: 0,
-    });
-    let mut s = format!(
-        "// traco kernel, composed by src/gpu/kernel.rs\nconst STACK_SIZE: u32 = {}u;\nconst SAMPLER: u32 = {}u;\n{}\
-         const FIXED_COUNTS: bool = {};\nconst FIXED_KIND_START: vec4<u32> = vec4<u32>({}u, {}u, {}u, {}u);\n\
-         const FIXED_INSTANCE_COUNT: u32 = {}u;\nconst FIXED_LIGHT_COUNT: u32 = {}u;\n",
-        config.stack_size,
-        config.sampler as u32,
-        config.features.constants(),
-        config.fixed_counts.is_some(),
-        f.kind_start[0],
-        f.kind_start[1],
-        f.kind_start[2],
-        f.kind_start[3],
-        f.instances,
-        f.lights
-    );
-    for (name, text) in PARTS {
-        if name == "render.wgsl" {
-            let (counters, text) = COUNTERS[config.subgroups as usize];
-            s.push_str(&format!("\n// ---- {counters} ----\n{text}"));
-        }
-        s.push_str(&format!("\n// ---- {name} ----\n"));
-        s.push_str(text);
-        if name == "layout.wgsl" {
-            for (i, ((array, ty), len)) in
-                SCENE_ARRAYS.iter().zip(config.uniform_lengths).enumerate()
-            {
-                let binding = i + 1;
-                s.push_str(&match len {
-                    Some(n) => format!(
-                        "@group(0) @binding({binding}) var<uniform> {array}: array<{ty}, {n}>;\n"
-                    ),
-                    None => format!(
-                        "@group(0) @binding({binding}) var<storage, read> {array}: array<{ty}>;\n"
-                    ),
-                });
-            }
-            for ((index, accessor), split) in SPLIT_ARRAYS.iter().zip(config.splits) {
-                s.push_str(&split_accessor(*index, accessor, split));
-            }
-        }
-    }
-    s
+    compose(config, false)
 }
 
-/// The function the kernel reads a split array through, and the bindings of its parts 1.. (lavapipe
-/// runs every branch, so an unsplit array is read directly).
-fn split_accessor(index: usize, accessor: &str, split: Option<Split>) -> String {
-    let (array, ty) = SCENE_ARRAYS[index];
-    let Some(Split { chunk, parts }) = split else {
-        return format!("fn {accessor}(i: u32) -> {ty} {{\n    return {array}[i];\n}}\n");
-    };
-    let mut s = String::new();
-    for part in 1..parts {
-        let binding = part_binding(index, part);
-        s.push_str(&format!(
-            "@group(0) @binding({binding}) var<storage, read> {array}_{part}: array<{ty}>;\n"
-        ));
-    }
-    s.push_str(&format!(
-        "fn {accessor}(i: u32) -> {ty} {{\n    let part = i / {chunk}u;\n    let j = i - part * {chunk}u;\n"
-    ));
-    for part in 1..parts {
-        s.push_str(&format!(
-            "    if part == {part}u {{\n        return {array}_{part}[j];\n    }}\n"
-        ));
-    }
-    s.push_str(&format!("    return {array}[j];\n}}\n"));
-    s
-}
-
+/// The render kernel with the test entry points of probe.wgsl.
 pub fn probe_source(config: &KernelConfig) -> String {
-    source(config) + "\n// ---- probe.wgsl ----\n" + PROBE
+    compose(config, true)
+}
+
+fn compose(config: &KernelConfig, probe: bool) -> String {
+    let mut s = config.prelude();
+    for m in &MODULES {
+        let included = match m.when {
+            When::Always => true,
+            When::Subgroups(on) => on == config.subgroups,
+            When::Probe => probe,
+        };
+        if included {
+            s += &format!("\n// ---- {} ----\n{}", m.name, m.text);
+        }
+    }
+    s
 }
 
 pub fn parse_module(source: &str) -> Result<naga::Module, String> {
@@ -298,12 +247,6 @@ pub fn validate(source: &str, subgroups: bool) -> Result<(), String> {
 mod tests {
     use super::*;
 
-    impl KernelConfig {
-        fn generic_test(stack: u32) -> Self {
-            KernelConfig::generic(stack, SamplerKind::Stratified)
-        }
-    }
-
     fn valid(config: &KernelConfig) -> Result<(), String> {
         validate(&source(config), config.subgroups)
     }
@@ -311,15 +254,15 @@ mod tests {
     #[test]
     fn every_stack_size_and_the_probe_validate() {
         for stack in [1, 2, 3, 6, 17, 65] {
-            let config = KernelConfig::generic_test(stack);
+            let config = KernelConfig::generic(stack, SamplerKind::Stratified);
             valid(&config).unwrap_or_else(|e| panic!("stack {stack}: {e}"));
-            for i in 0..6 {
+            for i in 0..SCENE_ARRAY_COUNT {
                 let mut uniform = config;
-                uniform.uniform_lengths[i] = Some(4);
+                uniform.arrays[i] = ArrayBinding::Uniform(4);
                 valid(&uniform).unwrap_or_else(|e| panic!("stack {stack}, uniform {i}: {e}"));
             }
             let all = KernelConfig {
-                uniform_lengths: [Some(8); 6],
+                arrays: [ArrayBinding::Uniform(8); SCENE_ARRAY_COUNT],
                 ..config
             };
             valid(&all).unwrap_or_else(|e| panic!("stack {stack}, all uniform: {e}"));
@@ -343,116 +286,209 @@ mod tests {
             );
         }
         // Every feature switched off on its own, and all of them at once.
-        for k in 0..=12 {
-            let mut f = KernelFeatures::ALL;
-            let flags = [
-                &mut f.spheres,
-                &mut f.boxes,
-                &mut f.planes,
-                &mut f.meshes,
-                &mut f.tlas,
-                &mut f.brute_force,
-                &mut f.smooth_normals,
-                &mut f.highlights,
-                &mut f.lights,
-                &mut f.shadows,
-                &mut f.reflection,
-                &mut f.transmission,
-            ];
-            for (i, flag) in flags.into_iter().enumerate() {
-                if i == k || k == 12 {
-                    *flag = false;
-                }
-            }
+        let names: Vec<&str> = KernelFeatures::ALL.switches().iter().map(|s| s.0).collect();
+        let mut none = KernelFeatures::ALL;
+        for name in &names {
+            let f = KernelFeatures::ALL.with_off(name);
+            assert_ne!(f, KernelFeatures::ALL, "{name} switches nothing");
             let config = KernelConfig {
                 features: f,
-                ..KernelConfig::generic_test(3)
+                ..KernelConfig::generic(3, SamplerKind::Stratified)
             };
             valid(&config).unwrap_or_else(|e| panic!("features {f:?}: {e}"));
+            none = none.with_off(name);
         }
-        for sampler in [
-            SamplerKind::Uniform,
-            SamplerKind::Stratified,
-            SamplerKind::Grid,
-        ] {
+        assert!(none.switches().iter().all(|s| !s.1));
+        let config = KernelConfig {
+            features: none,
+            ..KernelConfig::generic(3, SamplerKind::Stratified)
+        };
+        valid(&config).unwrap_or_else(|e| panic!("no features: {e}"));
+        for sampler in interface::KERNEL_SAMPLERS {
             validate(&probe_source(&KernelConfig::generic(1, sampler)), false).unwrap();
         }
     }
 
     #[test]
-    fn the_bvh_stack_matches_the_cpu_one() {
-        let wgsl = PARTS
-            .iter()
-            .find(|(n, _)| *n == "intersect.wgsl")
-            .unwrap()
-            .1;
-        let want = format!("const BVH_STACK_SIZE: u32 = {}u;", crate::bvh::STACK_SIZE);
-        assert!(wgsl.contains(&want), "intersect.wgsl must declare {want}");
-    }
-
-    #[test]
-    fn a_mesh_stack_word_holds_every_fixed_instance_and_triangle_count() {
-        let wgsl = PARTS
-            .iter()
-            .find(|(n, _)| *n == "intersect.wgsl")
-            .unwrap()
-            .1;
-        let bits: u32 = wgsl
-            .lines()
-            .find_map(|l| l.strip_prefix("const OWNER_BITS: u32 = "))
-            .and_then(|v| v.strip_suffix("u;"))
-            .expect("intersect.wgsl declares OWNER_BITS")
-            .parse()
-            .unwrap();
-        assert!(FIXED_COUNTS_LIMIT <= 1 << bits);
-        assert_eq!(FIXED_COUNTS_TRIANGLE_LIMIT as u64, 1u64 << (32 - bits));
-    }
-
-    #[test]
     fn a_broken_kernel_is_rejected() {
-        let broken = source(&KernelConfig::generic_test(2))
+        let broken = source(&KernelConfig::generic(2, SamplerKind::Stratified))
             .replace("fn trace_task(", "fn trace_task_renamed(");
         assert!(validate(&broken, false).is_err());
     }
 
     #[test]
-    fn kernel_functions_appear_in_the_cpu_order() {
-        // The WGSL and the CPU port declare the same steps in the same order (see each file's header).
-        let pairs = [
-            ("sampler.wgsl", include_str!("../cpu/sampler.rs")),
-            ("camera.wgsl", include_str!("../cpu/camera.rs")),
-            ("offset.wgsl", include_str!("../cpu/offset.rs")),
-            ("intersect.wgsl", include_str!("../cpu/intersect.rs")),
-            ("shade.wgsl", include_str!("../cpu/shade.rs")),
-            ("trace.wgsl", include_str!("../cpu/trace.rs")),
-        ];
-        for (wgsl_name, rust) in pairs {
-            let wgsl = PARTS.iter().find(|(n, _)| *n == wgsl_name).unwrap().1;
-            let names = |text: &str, prefix: &str| -> Vec<String> {
-                text.lines()
-                    .filter_map(|l| l.trim_start().strip_prefix(prefix))
-                    .filter_map(|l| l.split(['(', '<']).next())
-                    .map(str::to_string)
-                    .collect()
-            };
-            let rust_fns = names(rust, "pub fn ");
-            let wgsl_fns: Vec<String> = names(wgsl, "fn ")
-                .into_iter()
-                .filter(|f| rust_fns.contains(f))
-                .collect();
-            let rust_shared: Vec<String> = rust_fns
-                .iter()
-                .filter(|f| wgsl_fns.contains(f))
-                .cloned()
-                .collect();
+    fn each_module_is_in_the_kernels_it_is_declared_for() {
+        let plain = KernelConfig::generic(2, SamplerKind::Grid);
+        let subgroups = KernelConfig {
+            subgroups: true,
+            ..plain
+        };
+        let has = |text: &str, name: &str| text.contains(&format!("// ---- {name} ----"));
+        assert!(
+            has(&source(&plain), "counters.wgsl")
+                && !has(&source(&plain), "counters_subgroup.wgsl")
+        );
+        assert!(
+            has(&source(&subgroups), "counters_subgroup.wgsl")
+                && !has(&source(&subgroups), "counters.wgsl")
+        );
+        assert!(!has(&source(&plain), "probe.wgsl") && has(&probe_source(&plain), "probe.wgsl"));
+    }
+
+    /// Each WGSL file and its CPU port, and the GPU-only files.
+    const PORTS: [(&str, Option<&str>); 15] = [
+        ("layout.wgsl", None),
+        ("sampler.wgsl", Some(include_str!("../cpu/sampler.rs"))),
+        ("camera.wgsl", Some(include_str!("../cpu/camera.rs"))),
+        ("offset.wgsl", Some(include_str!("../cpu/offset.rs"))),
+        ("shapes.wgsl", Some(include_str!("../cpu/shapes.rs"))),
+        ("traverse.wgsl", Some(include_str!("../cpu/traverse.rs"))),
+        ("mesh_walks.wgsl", None),
+        ("shadows.wgsl", Some(include_str!("../cpu/shadows.rs"))),
+        ("surface.wgsl", Some(include_str!("../cpu/surface.rs"))),
+        ("shade.wgsl", Some(include_str!("../cpu/shade.rs"))),
+        ("trace.wgsl", Some(include_str!("../cpu/trace.rs"))),
+        ("counters.wgsl", None),
+        ("counters_subgroup.wgsl", None),
+        ("render.wgsl", Some(include_str!("../cpu/render.rs"))),
+        ("probe.wgsl", None),
+    ];
+
+    /// Functions with no twin of the same name on the other side, and why.
+    const UNPAIRED: [(&str, &str); 31] = [
+        (
+            "of",
+            "SamplerSettings::of: the kernel reads the same settings from params",
+        ),
+        (
+            "offset_f64",
+            "per component: the kernel offsets a vec3 at once",
+        ),
+        ("offset_f32", "per component, for offset_ray_origin_f32"),
+        (
+            "offset_ray_origin_f32",
+            "the f32 twin that tests compare the kernel's bits with",
+        ),
+        ("power_of_two_near", "shared with the host: src/geometry.rs"),
+        ("axis_vector", "one-hot axes: the CPU indexes components"),
+        ("max_axis", "src/geometry.rs"),
+        ("transform_point", "glam's DAffine3::transform_point3"),
+        ("transform_vector", "glam's DAffine3::transform_vector3"),
+        (
+            "uses_tlas",
+            "Scene::uses_tlas, and on the GPU plan::uses_tlas",
+        ),
+        ("next_up", "f64::next_up"),
+        ("tlas_push", "push_ordered"),
+        ("bvh_push", "push_ordered"),
+        ("push_ordered", "the kernel's tlas_push and bvh_push"),
+        ("new_bvh_stack", "the kernel's stacks are private arrays"),
+        ("take_nearest", "inline in the CPU's intersect_instance"),
+        ("mesh_triangle", "inline in the CPU's triangle loops"),
+        ("load_node", "the CPU's nodes are BvhNode structs"),
+        (
+            "intersect_mesh_brute_force",
+            "the reference that BVH traversal is tested against",
+        ),
+        ("kt_power", "f64::powi in instance_transmittance"),
+        (
+            "mesh_transmittance",
+            "a match arm of the CPU's instance_transmittance",
+        ),
+        (
+            "crossing_factor",
+            "inline in the CPU's instance_transmittance",
+        ),
+        (
+            "inside_segment",
+            "a closure in the CPU's instance_transmittance",
+        ),
+        ("normal_to_world", "Transform::normal_to_world"),
+        ("safe_normalize", "glam's normalize_or_zero"),
+        (
+            "new",
+            "Workspace::new: the kernel's stack is a private array",
+        ),
+        (
+            "stack_size",
+            "the host sizes the kernel's STACK_SIZE with it",
+        ),
+        ("trace_ray", "merged into render.wgsl's loop over samples"),
+        (
+            "render_pixel",
+            "one pixel for tests; the kernel runs one invocation per pixel",
+        ),
+        (
+            "pixel",
+            "a pixel's samples: the kernel's invocation (render)",
+        ),
+        ("push_camera_ray", "inline in the CPU's pixel loop"),
+    ];
+
+    /// The functions a file declares, in order, outside its tests.
+    fn functions(text: &str) -> Vec<String> {
+        let code = text.split("#[cfg(test)]").next().unwrap();
+        code.lines()
+            .filter_map(|l| {
+                let l = l.trim_start();
+                let l = l
+                    .strip_prefix("pub(super) ")
+                    .or(l.strip_prefix("pub "))
+                    .unwrap_or(l);
+                l.strip_prefix("fn ")
+            })
+            .filter_map(|l| l.split(['(', '<']).next())
+            .map(str::to_string)
+            .collect()
+    }
+
+    #[test]
+    fn every_kernel_function_has_its_cpu_twin_in_the_same_order() {
+        assert_eq!(
+            PORTS.map(|p| p.0),
+            MODULES.map(|m| m.name),
+            "PORTS lists every module"
+        );
+        let unpaired = |f: &String| UNPAIRED.iter().any(|(n, _)| n == f);
+        let mut used = std::collections::BTreeSet::new();
+        for (m, (_, rust)) in MODULES.iter().zip(PORTS) {
+            let Some(rust) = rust else { continue };
+            let (wgsl, cpu) = (functions(m.text), functions(rust));
+            let shared: Vec<&String> = wgsl.iter().filter(|f| cpu.contains(f)).collect();
             assert!(
-                !wgsl_fns.is_empty(),
-                "{wgsl_name} shares no function with its CPU port"
+                !shared.is_empty(),
+                "{} shares no function with its CPU port",
+                m.name
             );
+            let cpu_shared: Vec<&String> = cpu.iter().filter(|f| wgsl.contains(f)).collect();
             assert_eq!(
-                wgsl_fns, rust_shared,
-                "order of the functions in {wgsl_name} and its CPU port"
+                shared, cpu_shared,
+                "order of the functions in {} and its CPU port",
+                m.name
+            );
+            for f in wgsl.iter().chain(&cpu) {
+                if !(wgsl.contains(f) && cpu.contains(f)) {
+                    assert!(
+                        unpaired(f),
+                        "{f} ({}) has no twin and is not in UNPAIRED",
+                        m.name
+                    );
+                    used.insert(f.clone());
+                }
+            }
+        }
+        for (name, _) in UNPAIRED {
+            assert!(
+                used.contains(name),
+                "{name} is in UNPAIRED but has a twin or is gone"
             );
         }
+    }
+
+    #[test]
+    fn negative_control_a_function_without_a_twin_is_found() {
+        let cpu = functions("pub fn a() {}\nfn b() {}\n#[cfg(test)]\nfn in_tests() {}\n");
+        assert_eq!(cpu, ["a", "b"]);
+        assert_eq!(functions("fn a(x: u32) {}\nfn c<T>() {}"), ["a", "c"]);
     }
 }

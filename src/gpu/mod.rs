@@ -1,11 +1,41 @@
 //! The GPU path: the scene packed into storage buffers and traced by the WGSL kernel in `shaders/`.
+//!
+//! A render is a `plan` (pure: what to bind and compile, how to tile and batch), an uploaded
+//! scene (`upload`), the tile and batch loop (`tiles`) and the readback into the film.
 
 pub mod device;
+pub mod interface;
 pub mod kernel;
 pub mod layout;
 pub mod pack;
+pub mod pipeline;
+pub mod plan;
 pub mod probe;
-pub mod render;
+pub mod readback;
+pub mod tiles;
+pub mod upload;
 
 pub use device::Gpu;
-pub use render::render;
+
+use crate::options::{Progress, RenderOptions, RenderOutput};
+use crate::scene::Scene;
+use anyhow::Result;
+use std::time::Instant;
+
+/// Renders `scene` with the WGSL kernel.
+pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Result<RenderOutput> {
+    let start = Instant::now();
+    let gpu = Gpu::get(options.adapter.as_deref())?;
+    let plan = plan::Plan::new(scene, options, &plan::AdapterFacts::of(&gpu))?;
+    let uploaded = upload::UploadedScene::new(&gpu, &plan)?;
+    let out = tiles::render(&gpu, &uploaded, &plan, scene.render.height, start, progress)?;
+    Ok(RenderOutput {
+        film: out.film,
+        counts: out.counts,
+        device: format!("gpu ({})", gpu.info.name),
+        elapsed: start.elapsed(),
+        first_pixel: out.first_pixel,
+        near_loop_limit: out.near_loop_limit,
+        rerendered_batches: out.rerendered_batches,
+    })
+}

@@ -1,21 +1,16 @@
 //! Packs the validated scene into the flat arrays of `layout`, in f32.
 
+use super::interface::{SceneArrays, FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, USE_MESH_BVH, USE_TLAS};
 use super::layout;
-use crate::cpu::camera::CameraFrame;
-use crate::cpu::offset::power_of_two_near;
+use crate::geometry::power_of_two_near;
 use crate::scene::{Falloff, Scene, Shape, ShapeKind};
 use glam::{DAffine3, DVec3};
 
-/// Everything the kernel reads, ready for upload. Every array has at least one element because
-/// wgpu cannot bind an empty storage buffer.
+/// Everything the kernel reads, ready for upload: the uniform block (its per-dispatch fields
+/// zero: the tile loop sets them) and the scene arrays.
 pub struct PackedScene {
     pub params: layout::Params,
-    pub instances: Vec<layout::Instance>,
-    pub geometry: Vec<[f32; 4]>,
-    pub meshes: Vec<layout::Mesh>,
-    pub triangles: Vec<[u32; 4]>,
-    pub materials: Vec<layout::Material>,
-    pub lights: Vec<layout::Light>,
+    pub arrays: SceneArrays,
 }
 
 fn v3(v: DVec3) -> [f32; 3] {
@@ -37,7 +32,8 @@ fn rows(m: &DAffine3) -> [[f32; 4]; 3] {
 /// where it is seen, and a tiny or huge one meets the ray offset's f32 constants at the scale
 /// they were made for. The image does not change: a power-of-two scale is exact, directions and
 /// ratios are unchanged, and inverse-square emission is scaled with the squared distances.
-pub fn pack(scene: &Scene) -> PackedScene {
+/// `tlas`: whether the kernel goes through the top-level BVH (`plan::uses_tlas`).
+pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     let view = view_transform(scene);
     let scale = view.matrix3.x_axis.x;
     let mut geometry: Vec<[f32; 4]> = Vec::new();
@@ -74,7 +70,6 @@ pub fn pack(scene: &Scene) -> PackedScene {
     // The top-level BVH's leaves index the scene's order. Without one, sorted by kind: the
     // kernel then runs one loop per kind instead of branching per instance.
     let mut order: Vec<&crate::scene::Instance> = scene.instances.iter().collect();
-    let tlas = uses_tlas(scene);
     if !tlas {
         order.sort_by_key(|inst| inst.shape.kind());
     }
@@ -145,7 +140,10 @@ pub fn pack(scene: &Scene) -> PackedScene {
         .iter()
         .map(|l| layout::Light {
             position: v3(view.transform_point3(l.position)),
-            falloff: matches!(l.falloff, Falloff::InverseSquare) as u32,
+            falloff: match l.falloff {
+                Falloff::None => FALLOFF_NONE,
+                Falloff::InverseSquare => FALLOFF_INVERSE_SQUARE,
+            },
             emission: v3(match l.falloff {
                 Falloff::None => l.emission,
                 Falloff::InverseSquare => l.emission * scale * scale,
@@ -153,29 +151,24 @@ pub fn pack(scene: &Scene) -> PackedScene {
             pad: 0,
         })
         .collect();
-    let mut packed = PackedScene {
-        params: layout::Params {
-            kind_start,
-            tlas_first_node,
-            use_bvh: scene.render.bvh as u32 | (tlas as u32) << 1,
-            ..params(scene)
+    let mut use_bvh = 0;
+    if scene.render.bvh {
+        use_bvh |= USE_MESH_BVH;
+    }
+    if tlas {
+        use_bvh |= USE_TLAS;
+    }
+    PackedScene {
+        params: params(scene, kind_start, tlas_first_node, use_bvh),
+        arrays: SceneArrays {
+            instances,
+            geometry,
+            meshes,
+            triangles,
+            materials,
+            lights,
         },
-        instances,
-        geometry,
-        meshes,
-        triangles,
-        materials,
-        lights,
-    };
-    pad_empty(&mut packed);
-    packed
-}
-
-/// Whether the kernel goes through the top-level BVH. Not for scenes of up to
-/// `FIXED_COUNTS_LIMIT` instances: lavapipe unrolls their per-kind loops, which beats a tree
-/// whose leaves branch on the shape kind (measured: docs/BENCHMARKS.md, "Scaling").
-pub fn uses_tlas(scene: &Scene) -> bool {
-    scene.uses_tlas() && scene.instances.len() as u32 > super::kernel::FIXED_COUNTS_LIMIT
+    }
 }
 
 /// The largest magnitude the kernel is given: its square stays inside f32's range (3.4e38).
@@ -187,14 +180,15 @@ impl PackedScene {
     /// are not looked at.
     pub fn check_f32_range(&self) -> Result<(), String> {
         let finite = |v: &[f32]| v.iter().all(|x| x.abs() <= F32_SAFE);
-        let bad = if !self.instances.iter().all(|i| {
+        let a = &self.arrays;
+        let bad = if !a.instances.iter().all(|i| {
             i.object_to_world
                 .iter()
                 .chain(&i.world_to_object)
                 .all(|r| finite(r))
         }) {
             Some("an object's transform")
-        } else if !self.instances.iter().all(|i| {
+        } else if !a.instances.iter().all(|i| {
             // xyz are floats; w is a sphere's radius, or a mesh root's integer.
             let radius = if i.kind == ShapeKind::Sphere as u32 {
                 4
@@ -204,16 +198,16 @@ impl PackedScene {
             finite(&i.shape[0][..radius]) && finite(&i.shape[1][..3])
         }) {
             Some("a shape")
-        } else if !self.geometry.iter().all(|g| finite(&g[..3])) {
+        } else if !a.geometry.iter().all(|g| finite(&g[..3])) {
             // Vertices, normals and BVH corners: xyz are floats, w may be an integer.
             Some("a mesh")
-        } else if !self
+        } else if !a
             .lights
             .iter()
             .all(|l| finite(&l.position) && finite(&l.emission))
         {
             Some("a light")
-        } else if !self
+        } else if !a
             .materials
             .iter()
             .all(|m| finite(bytemuck::cast_slice(&[*m])))
@@ -288,32 +282,15 @@ pub fn view_transform(scene: &Scene) -> DAffine3 {
     DAffine3::from_scale(DVec3::splat(scale)) * DAffine3::from_translation(-eye)
 }
 
-fn pad_empty(p: &mut PackedScene) {
-    use bytemuck::Zeroable;
-    if p.instances.is_empty() {
-        p.instances.push(layout::Instance::zeroed());
-    }
-    if p.geometry.is_empty() {
-        p.geometry.push([0.0; 4]);
-    }
-    if p.meshes.is_empty() {
-        p.meshes.push(layout::Mesh::zeroed());
-    }
-    if p.triangles.is_empty() {
-        p.triangles.push([0; 4]);
-    }
-    if p.materials.is_empty() {
-        p.materials.push(layout::Material::zeroed());
-    }
-    if p.lights.is_empty() {
-        p.lights.push(layout::Light::zeroed());
-    }
-}
-
-/// The per-image part of the uniform block; the dispatch fills in its tile and samples.
-fn params(scene: &Scene) -> layout::Params {
+/// The uniform block of the image; each dispatch fills in its tile and samples (zero here).
+fn params(
+    scene: &Scene,
+    kind_start: [u32; 4],
+    tlas_first_node: u32,
+    use_bvh: u32,
+) -> layout::Params {
     let r = &scene.render;
-    let frame = CameraFrame::new(&scene.camera, r.width, r.height);
+    let frame = scene.camera.frame(r.width, r.height);
     layout::Params {
         origin: v3(frame.origin - scene.camera.position),
         width: r.width,
@@ -337,10 +314,10 @@ fn params(scene: &Scene) -> layout::Params {
         sample_end: 0,
         counter_slot: 0,
         blocks_x: 0,
-        kind_start: [0; 4],
+        kind_start,
         min_weight: r.min_weight as f32,
-        use_bvh: r.bvh as u32,
-        tlas_first_node: 0,
+        use_bvh,
+        tlas_first_node,
         unbounded_count: scene.unbounded,
     }
 }

@@ -1,29 +1,33 @@
 //! Runs single kernel functions on the GPU so that tests can compare their bits with the CPU port.
 
 use super::device::Gpu;
+use super::interface::{
+    array_binding, ACCUM_BINDING, COUNTERS_BINDING, PARAMS_BINDING, SCENE_ARRAYS,
+};
 use super::kernel;
 use super::layout::Params;
 use super::pack::{pack, view_transform};
-use super::render::{pipeline, read_back};
+use super::pipeline;
+use super::readback::read_back;
 use crate::scene::{RenderSettings, SamplerKind, Scene};
 use anyhow::Result;
 use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
-/// One probe dispatch: `invocations` runs of `entry`, reading and writing `io` (binding 7) and
-/// reading the extra bindings given.
+/// One probe dispatch: `invocations` runs of `entry`, reading and writing `io` (the `accum`
+/// binding) and reading the scene arrays given by name; the others are bound to zeros.
 struct Probe<'a> {
     entry: &'static str,
     sampler: SamplerKind,
     params: Params,
-    bindings: Vec<(u32, &'a [u8])>,
+    arrays: Vec<(&'static str, &'a [u8])>,
     io: Vec<[f32; 4]>,
     invocations: u32,
 }
 
 fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
     let config = kernel::KernelConfig::generic(1, probe.sampler);
-    let pipeline = pipeline(gpu, config, probe.entry, || kernel::probe_source(&config))?;
+    let kernel = pipeline::kernel(gpu, config, probe.entry, || kernel::probe_source(&config))?;
     let init = |label, bytes: &[u8], usage| {
         gpu.device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -32,6 +36,7 @@ fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
                 usage,
             })
     };
+    let storage = wgpu::BufferUsages::STORAGE;
     let params = init(
         "probe params",
         bytemuck::bytes_of(&probe.params),
@@ -40,40 +45,33 @@ fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
     let io = init(
         "probe io",
         bytemuck::cast_slice(&probe.io),
-        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        storage | wgpu::BufferUsages::COPY_SRC,
     );
-    let inputs: Vec<(u32, wgpu::Buffer)> = probe
-        .bindings
+    let counters = init("probe counters", &[0; 16], storage);
+    let arrays: Vec<(u32, wgpu::Buffer)> = SCENE_ARRAYS
         .iter()
-        .map(|&(b, bytes)| (b, init("probe input", bytes, wgpu::BufferUsages::STORAGE)))
-        .collect();
-    let mut entries = vec![
-        wgpu::BindGroupEntry {
-            binding: 0,
-            resource: params.as_entire_binding(),
-        },
-        wgpu::BindGroupEntry {
-            binding: 7,
-            resource: io.as_entire_binding(),
-        },
-    ];
-    for (binding, buffer) in &inputs {
-        entries.push(wgpu::BindGroupEntry {
-            binding: *binding,
-            resource: buffer.as_entire_binding(),
-        });
-    }
-    let bind_group = gpu.scoped("binding the probe", || {
-        gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(probe.entry),
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries,
+        .enumerate()
+        .map(|(i, a)| {
+            let zeros = vec![0u8; a.element_size];
+            let bytes = probe
+                .arrays
+                .iter()
+                .find(|(name, b)| *name == a.name && !b.is_empty())
+                .map_or(zeros.as_slice(), |(_, b)| b);
+            (array_binding(i), init("probe input", bytes, storage))
         })
-    })?;
+        .collect();
+    let mut buffers = vec![
+        (PARAMS_BINDING, &params),
+        (ACCUM_BINDING, &io),
+        (COUNTERS_BINDING, &counters),
+    ];
+    buffers.extend(arrays.iter().map(|(b, buf)| (*b, buf)));
+    let bind_group = pipeline::bind_group(gpu, &kernel, &buffers)?;
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     {
         let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
+        pass.set_pipeline(&kernel.pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
         pass.dispatch_workgroups(probe.invocations.div_ceil(64), 1, 1);
     }
@@ -96,7 +94,7 @@ pub fn sample_offsets(gpu: &Gpu, render: &RenderSettings, pixels: u32) -> Result
         entry: "probe_samples",
         sampler: render.sampler,
         params,
-        bindings: Vec::new(),
+        arrays: Vec::new(),
         io: vec![[0.0; 4]; n as usize],
         invocations: n,
     };
@@ -117,7 +115,7 @@ pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]
         entry: "probe_offsets",
         sampler: SamplerKind::Uniform,
         params,
-        bindings: vec![(2, bytemuck::cast_slice(&geometry))],
+        arrays: vec![("geometry", bytemuck::cast_slice(&geometry))],
         io: vec![[0.0; 4]; cases.len()],
         invocations: cases.len() as u32,
     };
@@ -135,7 +133,7 @@ pub fn closest_hits(
     scene: &Scene,
     rays: &[([f32; 3], [f32; 3])],
 ) -> Result<Vec<Option<f32>>> {
-    let packed = pack(scene);
+    let packed = pack(scene, super::plan::uses_tlas(scene));
     let view = view_transform(scene);
     let (eye, scale) = (
         scene.camera.position.as_vec3(),
@@ -157,12 +155,11 @@ pub fn closest_hits(
         entry: "probe_hits",
         sampler: SamplerKind::Uniform,
         params,
-        bindings: vec![
-            (1, bytemuck::cast_slice(&packed.instances)),
-            (2, bytemuck::cast_slice(&packed.geometry)),
-            (3, bytemuck::cast_slice(&packed.meshes)),
-            (4, bytemuck::cast_slice(&packed.triangles)),
-        ],
+        arrays: SCENE_ARRAYS
+            .iter()
+            .map(|a| a.name)
+            .zip(packed.arrays.bytes())
+            .collect(),
         io,
         invocations: rays.len() as u32,
     };

@@ -1,26 +1,7 @@
 //! Axis-aligned bounds of shapes and instances (planes are unbounded).
 
-use super::{Aabb, Instance, Scene, Shape};
-use glam::DVec3;
-
-impl Aabb {
-    pub fn union(&self, other: &Aabb) -> Aabb {
-        Aabb {
-            min: self.min.min(other.min),
-            max: self.max.max(other.max),
-        }
-    }
-
-    pub fn corners(&self) -> [DVec3; 8] {
-        std::array::from_fn(|i| {
-            DVec3::new(
-                if i & 1 == 0 { self.min.x } else { self.max.x },
-                if i & 2 == 0 { self.min.y } else { self.max.y },
-                if i & 4 == 0 { self.min.z } else { self.max.z },
-            )
-        })
-    }
-}
+use super::{Instance, Scene, Shape};
+use crate::geometry::Aabb;
 
 impl Scene {
     /// The bounds of a shape in its object space; None for a plane.

@@ -1,6 +1,7 @@
 //! Triangle meshes: inline arrays or OBJ files, cleaned of zero-area triangles.
 
-use super::{Aabb, Mesh};
+use super::Mesh;
+use crate::geometry::Aabb;
 use glam::DVec3;
 use std::path::Path;
 

@@ -3,6 +3,7 @@
 //! Everything here has passed validation (see `load`), so the renderers never check input.
 
 mod bounds;
+mod camera;
 mod error;
 mod features;
 mod load;
@@ -12,6 +13,7 @@ mod raw;
 mod tlas;
 mod transform;
 
+pub use camera::{Camera, CameraFrame, FovAxis};
 pub use error::{line_column, SceneError};
 pub use features::Features;
 pub use load::{load_file, load_str};
@@ -180,22 +182,6 @@ pub fn grid_side(samples: u32) -> Option<u32> {
     (k * k == samples).then_some(k)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FovAxis {
-    Vertical,
-    Horizontal,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct Camera {
-    pub position: DVec3,
-    pub look_at: DVec3,
-    pub up: DVec3,
-    /// Full field of view in degrees, along `fov_axis`.
-    pub fov: f64,
-    pub fov_axis: FovAxis,
-}
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
     pub color: DVec3,
@@ -250,27 +236,6 @@ pub struct Mesh {
     pub triangles: Vec<[u32; 3]>,
     /// Node 0 bounds the whole mesh.
     pub bvh: Vec<crate::bvh::BvhNode>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Aabb {
-    pub min: DVec3,
-    pub max: DVec3,
-}
-
-impl Aabb {
-    pub fn of_points(points: impl IntoIterator<Item = DVec3>) -> Aabb {
-        points.into_iter().fold(
-            Aabb {
-                min: DVec3::INFINITY,
-                max: DVec3::NEG_INFINITY,
-            },
-            |b, p| Aabb {
-                min: b.min.min(p),
-                max: b.max.max(p),
-            },
-        )
-    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,6 +1,7 @@
 //! The top-level BVH over instances: built once per scene, traversed alike by both paths.
 
-use super::{Aabb, Scene};
+use super::Scene;
+use crate::geometry::Aabb;
 use glam::DVec3;
 
 /// With fewer bounded instances than this a loop over them beats a tree: the tree's box tests

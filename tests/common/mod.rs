@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use traco::compare::Tolerance;
 use traco::film::Film;
-use traco::render::{render_cpu, RenderOptions};
 use traco::scene::{self, Scene};
+use traco::{render_cpu, RenderOptions};
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -36,8 +36,7 @@ pub fn cpu_threads(scene: &Scene, threads: Option<usize>) -> Film {
 
 /// Renders on the GPU path; fails (never skips) when there is no adapter.
 pub fn gpu(scene: &Scene) -> Film {
-    let bar = indicatif::ProgressBar::hidden();
-    traco::gpu::render(scene, &RenderOptions::default(), &bar)
+    traco::gpu::render(scene, &RenderOptions::default(), &|_| {})
         .unwrap_or_else(|e| panic!("GPU render failed: {e:#}"))
         .film
 }

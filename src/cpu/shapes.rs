@@ -1,0 +1,213 @@
+//! Ray/shape intersection in object space (sphere, box, plane, triangle): the CPU port of
+//! `shaders/shapes.wgsl`.
+//!
+//! Rays are carried into each instance's object space unnormalised, so a distance t means the same
+//! point in both spaces and non-uniform scale stays exact.
+
+use crate::geometry::max_axis;
+use glam::DVec3;
+
+/// Both distances where the line meets the sphere, nearest first (Ray Tracing Gems, ch. 7).
+pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f64, f64)> {
+    let f = o - center;
+    let a = d.dot(d);
+    let b = f.dot(d);
+    let c = f.dot(f) - radius * radius;
+    // |f - (b/a) d| is the distance of the centre from the line, free of the cancellation in b² - ac.
+    let l = f - (b / a) * d;
+    let disc = a * (radius * radius - l.dot(l));
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -(b + disc.sqrt().copysign(b));
+    if q == 0.0 {
+        return None;
+    }
+    let (t0, t1) = (c / q, q / a);
+    // Inputs near the f64 limits overflow into ∞ − ∞ (found by fuzzing); the kernel's inputs are
+    // bounded (1e18), so only the CPU needs the guard.
+    if t0.is_nan() || t1.is_nan() {
+        return None;
+    }
+    Some((t0.min(t1), t0.max(t1)))
+}
+
+/// Entry and exit distances of the line through the box; zero direction components need no division.
+/// `far_factor` > 1 makes the test conservative for culling.
+pub fn box_slab(o: DVec3, d: DVec3, min: DVec3, max: DVec3, far_factor: f64) -> Option<(f64, f64)> {
+    let mut near = f64::NEG_INFINITY;
+    let mut far = f64::INFINITY;
+    for axis in 0..3 {
+        if d[axis] == 0.0 {
+            if o[axis] < min[axis] || o[axis] > max[axis] {
+                return None;
+            }
+            continue;
+        }
+        // Division, not a reciprocal: (min - o) / d is never 0 × ∞.
+        let t0 = (min[axis] - o[axis]) / d[axis];
+        let t1 = (max[axis] - o[axis]) / d[axis];
+        near = near.max(t0.min(t1));
+        far = far.min(t0.max(t1) * far_factor);
+    }
+    (near <= far).then_some((near, far))
+}
+
+pub fn plane_t(o: DVec3, d: DVec3, point: DVec3, normal: DVec3) -> Option<f64> {
+    let denom = d.dot(normal);
+    let t = (point - o).dot(normal) / denom;
+    (denom != 0.0 && !t.is_nan()).then_some(t)
+}
+
+/// The per-ray shear of the watertight ray/triangle test (Woop, Benthin & Wald, JCGT 2013).
+#[derive(Debug, Clone, Copy)]
+pub struct Shear {
+    k: [usize; 3],
+    s: DVec3,
+}
+
+pub fn ray_shear(d: DVec3) -> Shear {
+    let kz = max_axis(d.abs());
+    let mut kx = (kz + 1) % 3;
+    let mut ky = (kx + 1) % 3;
+    // Keep the winding, and so the sign of the determinant, independent of the direction's sign.
+    if d[kz] < 0.0 {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    Shear {
+        k: [kx, ky, kz],
+        s: DVec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]),
+    }
+}
+
+/// Distance and the barycentrics of v1 and v2; two-sided. Edges shared by two triangles are hit by
+/// exactly one of them or both, never neither.
+pub fn triangle_watertight(
+    o: DVec3,
+    sh: &Shear,
+    v0: DVec3,
+    v1: DVec3,
+    v2: DVec3,
+) -> Option<(f64, f64, f64)> {
+    let [kx, ky, kz] = sh.k;
+    let (a, b, c) = (v0 - o, v1 - o, v2 - o);
+    let (ax, ay) = (a[kx] - sh.s.x * a[kz], a[ky] - sh.s.y * a[kz]);
+    let (bx, by) = (b[kx] - sh.s.x * b[kz], b[ky] - sh.s.y * b[kz]);
+    let (cx, cy) = (c[kx] - sh.s.x * c[kz], c[ky] - sh.s.y * c[kz]);
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t = (u * sh.s.z * a[kz] + v * sh.s.z * b[kz] + w * sh.s.z * c[kz]) / det;
+    let (b1, b2) = (v / det, w / det);
+    (!(t.is_nan() || b1.is_nan() || b2.is_nan())).then_some((t, b1, b2))
+}
+
+/// The face normal of the box face nearest to `p` (object space).
+pub fn box_normal(p: DVec3, min: DVec3, max: DVec3) -> DVec3 {
+    let q = (p - 0.5 * (min + max)) / (0.5 * (max - min));
+    let axis = max_axis(q.abs());
+    let mut n = DVec3::ZERO;
+    n[axis] = q[axis].signum();
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overflowing_inputs_give_no_nan_distance() {
+        // ∞ − ∞ inside each routine (the first found by scripts/fuzz.sh).
+        let o = DVec3::new(-1e-204, -9.1e303, 4.8e-317);
+        let d = DVec3::new(-1e-200, 1e-300, -1e-299);
+        let no_nan = |r: Option<(f64, f64)>| r.is_none_or(|(a, b)| !a.is_nan() && !b.is_nan());
+        assert!(no_nan(sphere_roots(
+            o,
+            d,
+            DVec3::new(1e300, 0.0, 0.0),
+            1e300
+        )));
+        let big = DVec3::new(1e308, 0.0, 0.0);
+        assert!(no_nan(sphere_roots(big, -DVec3::X, DVec3::ZERO, 1e308)));
+        assert!(plane_t(
+            big,
+            DVec3::new(1e308, 1e308, 0.0),
+            -big,
+            DVec3::new(1e308, 1.0, 0.0)
+        )
+        .is_none_or(|t| !t.is_nan()));
+        let h = triangle_watertight(
+            big,
+            &ray_shear(DVec3::X),
+            -big,
+            DVec3::Y * 1e308,
+            DVec3::Z * 1e308,
+        );
+        assert!(h.is_none_or(|(t, b1, b2)| !(t.is_nan() || b1.is_nan() || b2.is_nan())));
+    }
+
+    #[test]
+    fn sphere_roots_are_exact_far_from_the_sphere() {
+        let (t0, t1) =
+            sphere_roots(DVec3::new(0.0, 0.0, -1e9), DVec3::Z, DVec3::ZERO, 1.0).unwrap();
+        assert_eq!((t0, t1), (1e9 - 1.0, 1e9 + 1.0));
+        assert!(sphere_roots(DVec3::new(0.0, 2.0, -5.0), DVec3::Z, DVec3::ZERO, 1.0).is_none());
+    }
+
+    #[test]
+    fn box_slab_handles_zero_direction_components_on_the_slab_plane() {
+        // The origin lies exactly on the min.x plane with d.x = 0: a naive slab test makes 0 × ∞ = NaN.
+        let hit = box_slab(
+            DVec3::new(0.0, 0.5, -2.0),
+            DVec3::Z,
+            DVec3::ZERO,
+            DVec3::ONE,
+            1.0,
+        );
+        assert_eq!(hit, Some((2.0, 3.0)));
+        assert!(box_slab(
+            DVec3::new(-1e-300, 0.5, -2.0),
+            DVec3::Z,
+            DVec3::ZERO,
+            DVec3::ONE,
+            1.0
+        )
+        .is_none());
+    }
+
+    #[test]
+    fn shared_edge_is_never_missed() {
+        // Two triangles sharing the diagonal of a unit square; rays aimed exactly at the diagonal.
+        let (a, b, c, d) = (DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y);
+        for i in 1..100 {
+            let s = i as f64 / 100.0;
+            let o = DVec3::new(s, s, 1.0);
+            let dir = DVec3::new(0.0, 0.0, -1.0);
+            let sh = ray_shear(dir);
+            let hits = triangle_watertight(o, &sh, a, b, c).is_some() as u32
+                + triangle_watertight(o, &sh, a, c, d).is_some() as u32;
+            assert!(hits >= 1, "ray {i} slipped through");
+        }
+    }
+
+    #[test]
+    fn triangle_barycentrics_and_distance() {
+        let sh = ray_shear(DVec3::NEG_Z);
+        let (t, b1, b2) = triangle_watertight(
+            DVec3::new(0.25, 0.5, 2.0),
+            &sh,
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::Y,
+        )
+        .unwrap();
+        assert_eq!((t, b1, b2), (2.0, 0.25, 0.5));
+    }
+}

@@ -1,0 +1,109 @@
+//! The surface at a hit, rebuilt from the shape itself, with the origins of the rays that leave
+//! it: the CPU port of `shaders/surface.wgsl`.
+
+use super::offset::{offset_in_frame, offset_ray_origin};
+use super::shapes::box_normal;
+use super::traverse::{object_ray, HitRecord};
+use crate::geometry::{max_axis, power_of_two_near, Ray};
+use crate::scene::{Scene, Shape};
+use glam::DVec3;
+
+/// The surface at a hit: world point, outward geometric normal and shading normal, both unit,
+/// and the origins for new rays leaving it on either side.
+#[derive(Debug, Clone, Copy)]
+pub struct Surface {
+    pub point: DVec3,
+    pub geometric_normal: DVec3,
+    pub shading_normal: DVec3,
+    /// Moved off the surface to the side the geometric normal points to, and to the other side.
+    pub above: DVec3,
+    pub below: DVec3,
+}
+
+pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
+    let inst = &scene.instances[hit.instance as usize];
+    let (o, d) = object_ray(inst, ray);
+    let p = o + hit.t * d;
+    // The point is rebuilt from the surface itself (Wächter & Binder): o + t·d carries an error
+    // relative to the ray origin, which the ULP offset, relative to the point, cannot cover.
+    // Each shape also gives the frame its point's error follows: (anchor, power-of-two size).
+    let (p, ng, ns, anchor, size) = match inst.shape {
+        Shape::Sphere { center, radius } => {
+            let r = p - center;
+            let on = center + r * (radius / r.length());
+            let on = if on.is_finite() { on } else { p };
+            (on, r, r, center, power_of_two_near(radius))
+        }
+        Shape::Box { min, max } => {
+            let n = box_normal(p, min, max);
+            let axis = max_axis(n.abs());
+            let mut on = p;
+            on[axis] = if n[axis] > 0.0 { max[axis] } else { min[axis] };
+            let size = power_of_two_near((max - min).max_element());
+            (on, n, n, DVec3::ZERO, size)
+        }
+        Shape::Plane { point, normal } => {
+            let on = p - (p - point).dot(normal) * normal;
+            let size = power_of_two_near((on - point).length());
+            (on, normal, normal, point, size)
+        }
+        Shape::Mesh { mesh } => {
+            let mesh = &scene.meshes[mesh as usize];
+            let tri = mesh.triangles[hit.primitive as usize];
+            let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+            let b0 = 1.0 - hit.b1 - hit.b2;
+            let ng = (v1 - v0).cross(v2 - v0);
+            let ns = match &mesh.normals {
+                Some(n) => {
+                    let [n0, n1, n2] = tri.map(|v| n[v as usize]);
+                    b0 * n0 + hit.b1 * n1 + hit.b2 * n2
+                }
+                None => ng,
+            };
+            let root = &mesh.bvh[0];
+            let size = power_of_two_near((root.max - root.min).max_element());
+            (
+                b0 * v0 + hit.b1 * v1 + hit.b2 * v2,
+                ng,
+                ns,
+                DVec3::ZERO,
+                size,
+            )
+        }
+    };
+    let geometric_normal = inst.transform.normal_to_world(ng).normalize();
+    let ns = inst.transform.normal_to_world(ns).normalize_or_zero();
+    let to_world = &inst.transform.object_to_world;
+    // The point errs by its world coordinates' rounding and by its shape's: a point of a sphere of
+    // radius 1e6 errs by 1e6 × ε however near the origin it lies. Where the shape's frame needs
+    // the larger step, it is taken first (in object space), then the world one; else the world
+    // one alone, since every extra step moves shadow edges.
+    let point = to_world.transform_point3(p);
+    let n = ng.normalize_or_zero();
+    let off = |side: f64| {
+        let shape = to_world.transform_point3(offset_in_frame(p, side * n, anchor, size));
+        spawn_point(point, side * geometric_normal, shape)
+    };
+    Surface {
+        point,
+        above: off(1.0),
+        below: off(-1.0),
+        geometric_normal,
+        shading_normal: if ns == DVec3::ZERO {
+            geometric_normal
+        } else {
+            ns
+        },
+    }
+}
+
+/// `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)
+/// when that moved it farther.
+pub fn spawn_point(point: DVec3, n: DVec3, shape: DVec3) -> DVec3 {
+    let world = offset_ray_origin(point, n);
+    if (shape - point).length_squared() > (world - point).length_squared() {
+        offset_ray_origin(shape, n)
+    } else {
+        world
+    }
+}

@@ -1,0 +1,289 @@
+//! Closest hits: the loops over instances, the top-level BVH and each mesh's BVH: the CPU port
+//! of `shaders/traverse.wgsl`.
+
+use super::shapes::{box_slab, plane_t, ray_shear, sphere_roots, triangle_watertight};
+use crate::bvh::{BvhNode, STACK_SIZE};
+use crate::geometry::Ray;
+use crate::scene::{Instance, Mesh, Scene, Shape};
+use glam::DVec3;
+
+/// γ(3) of Pharr et al. for f64: bounds far distances so that round-off never loses a hit (Ize 2013).
+const FAR_FACTOR: f64 = 1.0 + 2.0 * (3.0 * f64::EPSILON * 0.5) / (1.0 - 3.0 * f64::EPSILON * 0.5);
+
+/// BVH traversal stacks of node and entry distance: the top level's (instances) and a mesh's,
+/// which a top-level leaf uses while the top-level walk waits. Callers keep one per thread (the
+/// kernel's are private arrays), so that no traversal pays for initialising one.
+pub struct BvhStack {
+    pub top: [(u32, f64); STACK_SIZE],
+    pub mesh: [(u32, f64); STACK_SIZE],
+}
+
+pub fn new_bvh_stack() -> BvhStack {
+    BvhStack {
+        top: [(0, 0.0); STACK_SIZE],
+        mesh: [(0, 0.0); STACK_SIZE],
+    }
+}
+
+/// The closest hit so far; surface normals are computed only for the final one.
+#[derive(Debug, Clone, Copy)]
+pub struct HitRecord {
+    pub t: f64,
+    pub instance: u32,
+    pub primitive: u32,
+    pub b1: f64,
+    pub b2: f64,
+}
+
+/// The ray in an instance's object space.
+pub fn object_ray(inst: &Instance, ray: &Ray) -> (DVec3, DVec3) {
+    let w2o = &inst.transform.world_to_object;
+    (
+        w2o.transform_point3(ray.origin),
+        w2o.transform_vector3(ray.dir),
+    )
+}
+
+/// Closest hit with t in (0, t_max) over every instance: through the top-level BVH when the
+/// scene has one, else a loop over all of them.
+pub fn closest_hit(
+    scene: &Scene,
+    ray: &Ray,
+    t_max: f64,
+    stack: &mut BvhStack,
+) -> Option<HitRecord> {
+    let mut best: Option<HitRecord> = None;
+    if !scene.uses_tlas() {
+        for index in 0..scene.instances.len() as u32 {
+            take_instance(scene, index, ray, t_max, &mut best, stack);
+        }
+        return best;
+    }
+    for index in 0..scene.unbounded {
+        take_instance(scene, index, ray, t_max, &mut best, stack);
+    }
+    let (o, d) = (ray.origin, ray.dir);
+    let Some(entry) = node_entry(&scene.tlas[0], o, d, t_max) else {
+        return best;
+    };
+    stack.top[0] = (0, entry);
+    let mut sp = 1;
+    while sp > 0 {
+        sp -= 1;
+        let (index, entry) = stack.top[sp];
+        // A box entered at the best t may still hold a tie that the lower index wins.
+        let limit = hit_limit(&best, t_max);
+        if entry >= limit {
+            continue;
+        }
+        let node = &scene.tlas[index as usize];
+        if node.count > 0 {
+            for i in node.start..node.start + node.count {
+                take_instance(scene, i, ray, t_max, &mut best, stack);
+            }
+            continue;
+        }
+        let (l, r) = (node.start, node.start + 1);
+        let el = node_entry(&scene.tlas[l as usize], o, d, limit);
+        let er = node_entry(&scene.tlas[r as usize], o, d, limit);
+        push_ordered(&mut stack.top, &mut sp, (l, el), (r, er));
+    }
+    best
+}
+
+/// What a box must be entered before to hold a hit that can still win (ties included).
+pub fn hit_limit(best: &Option<HitRecord>, t_max: f64) -> f64 {
+    best.map_or(t_max, |b| b.t.next_up())
+}
+
+/// The bound a hit on instance `index` must beat: ties in t go to the lower index, so that any
+/// traversal order finds the same hit as the loop over all instances.
+pub fn hit_bound(best: &Option<HitRecord>, t_max: f64, index: u32) -> f64 {
+    match best {
+        Some(b) if index < b.instance => b.t.next_up(),
+        Some(b) => b.t,
+        None => t_max,
+    }
+}
+
+/// Makes instance `index`'s nearest hit the best one when it beats it.
+pub fn take_instance(
+    scene: &Scene,
+    index: u32,
+    ray: &Ray,
+    t_max: f64,
+    best: &mut Option<HitRecord>,
+    stack: &mut BvhStack,
+) {
+    let inst = &scene.instances[index as usize];
+    let bound = hit_bound(best, t_max, index);
+    if let Some(mut hit) = intersect_instance(scene, inst, ray, bound, stack) {
+        hit.instance = index;
+        *best = Some(hit);
+    }
+}
+
+/// Children onto a traversal stack, the nearer on top so that it is searched first.
+fn push_ordered(
+    stack: &mut [(u32, f64); STACK_SIZE],
+    sp: &mut usize,
+    l: (u32, Option<f64>),
+    r: (u32, Option<f64>),
+) {
+    let key = |e: Option<f64>| e.unwrap_or(f64::INFINITY);
+    let (first, second) = if key(l.1) <= key(r.1) { (r, l) } else { (l, r) };
+    for (i, e) in [first, second] {
+        if let Some(e) = e {
+            stack[*sp] = (i, e);
+            *sp += 1;
+        }
+    }
+}
+
+/// The nearest hit on one instance with t in (0, t_max); `instance` is left for the caller.
+pub fn intersect_instance(
+    scene: &Scene,
+    inst: &Instance,
+    ray: &Ray,
+    t_max: f64,
+    stack: &mut BvhStack,
+) -> Option<HitRecord> {
+    let (o, d) = object_ray(inst, ray);
+    let in_range = |t: f64| t > 0.0 && t < t_max;
+    let record = |t: f64, primitive: u32, b1: f64, b2: f64| HitRecord {
+        t,
+        instance: 0,
+        primitive,
+        b1,
+        b2,
+    };
+    match inst.shape {
+        Shape::Sphere { center, radius } => {
+            let (near, far) = sphere_roots(o, d, center, radius)?;
+            let t = if near > 0.0 { near } else { far };
+            in_range(t).then(|| record(t, 0, 0.0, 0.0))
+        }
+        Shape::Box { min, max } => {
+            let (near, far) = box_slab(o, d, min, max, 1.0)?;
+            let t = if near > 0.0 { near } else { far };
+            in_range(t).then(|| record(t, 0, 0.0, 0.0))
+        }
+        Shape::Plane { point, normal } => {
+            let t = plane_t(o, d, point, normal)?;
+            in_range(t).then(|| record(t, 0, 0.0, 0.0))
+        }
+        Shape::Mesh { mesh } => intersect_mesh(
+            &scene.meshes[mesh as usize],
+            o,
+            d,
+            t_max,
+            scene.render.bvh,
+            &mut stack.mesh,
+        ),
+    }
+}
+
+/// The node a mesh's traversal starts from: its BVH's root, or without the BVH one leaf holding
+/// every triangle (brute force behind one bounding-box test).
+pub fn mesh_root(mesh: &Mesh, bvh: bool) -> BvhNode {
+    let root = mesh.bvh[0];
+    if bvh {
+        return root;
+    }
+    BvhNode {
+        start: 0,
+        count: mesh.triangles.len() as u32,
+        ..root
+    }
+}
+
+/// Nearest triangle hit with t in (0, t_max): ordered BVH traversal with a fixed stack. Ties in
+/// t go to the lower triangle index, so that the result is the brute-force one bit for bit.
+pub fn intersect_mesh(
+    mesh: &Mesh,
+    o: DVec3,
+    d: DVec3,
+    t_max: f64,
+    bvh: bool,
+    stack: &mut [(u32, f64); STACK_SIZE],
+) -> Option<HitRecord> {
+    let root = mesh_root(mesh, bvh);
+    let entry = node_entry(&root, o, d, t_max)?;
+    stack[0] = (0, entry);
+    let mut sp = 1;
+    let sh = ray_shear(d);
+    let mut best: Option<HitRecord> = None;
+    while sp > 0 {
+        sp -= 1;
+        let (index, entry) = stack[sp];
+        let limit = hit_limit(&best, t_max);
+        if entry >= limit {
+            continue;
+        }
+        let node = if index == 0 {
+            &root
+        } else {
+            &mesh.bvh[index as usize]
+        };
+        if node.count > 0 {
+            for k in node.start..node.start + node.count {
+                let [v0, v1, v2] = mesh.triangles[k as usize].map(|v| mesh.positions[v as usize]);
+                if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
+                    let beats = match best {
+                        Some(b) => t < b.t || (t == b.t && k < b.primitive),
+                        None => t < t_max,
+                    };
+                    if t > 0.0 && beats {
+                        best = Some(HitRecord {
+                            t,
+                            instance: 0,
+                            primitive: k,
+                            b1,
+                            b2,
+                        });
+                    }
+                }
+            }
+            continue;
+        }
+        let (l, r) = (node.start, node.start + 1);
+        let el = node_entry(&mesh.bvh[l as usize], o, d, limit);
+        let er = node_entry(&mesh.bvh[r as usize], o, d, limit);
+        push_ordered(stack, &mut sp, (l, el), (r, er));
+    }
+    best
+}
+
+/// Where the ray enters the node's box (0 if it starts inside), when that is before `t_max`.
+pub fn node_entry(node: &BvhNode, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
+    let (near, far) = box_slab(o, d, node.min, node.max, FAR_FACTOR)?;
+    (far > 0.0 && near < t_max).then_some(near.max(0.0))
+}
+
+/// Every triangle tested: the reference that BVH traversal must reproduce.
+pub fn intersect_mesh_brute_force(
+    mesh: &Mesh,
+    o: DVec3,
+    d: DVec3,
+    t_max: f64,
+) -> Option<HitRecord> {
+    let sh = ray_shear(d);
+    let mut best: Option<HitRecord> = None;
+    let mut t_best = t_max;
+    for (k, tri) in mesh.triangles.iter().enumerate() {
+        let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+        if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
+            if t > 0.0 && t < t_best {
+                t_best = t;
+                best = Some(HitRecord {
+                    t,
+                    instance: 0,
+                    primitive: k as u32,
+                    b1,
+                    b2,
+                });
+            }
+        }
+    }
+    best
+}

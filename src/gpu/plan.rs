@@ -1,0 +1,433 @@
+//! What a GPU render will do, decided once and without a device: the packed scene, how each
+//! scene array is bound, the kernel configuration, the tiles and how their samples are batched.
+//! Every choice here is a pure function of the scene, the options and the adapter's facts.
+
+use super::interface::{
+    ArrayBinding, BLOCKS_PER_TILE, COUNTER_WORDS, FIXED_COUNTS_LIMIT, FIXED_COUNTS_TRIANGLE_LIMIT,
+    MAX_PARTS, SCENE_ARRAYS, SCENE_ARRAY_COUNT, TILE,
+};
+use super::kernel::{FixedCounts, KernelConfig, KernelFeatures};
+use super::pack::{pack, PackedScene};
+use crate::options::RenderOptions;
+use crate::scene::{SamplerKind, Scene};
+use anyhow::{bail, Result};
+
+/// What the plan needs to know of the adapter.
+#[derive(Debug, Clone)]
+pub struct AdapterFacts {
+    pub name: String,
+    pub limits: wgpu::Limits,
+    /// A CPU-based device (lavapipe): its loop limit decides the batching.
+    pub cpu_based: bool,
+    /// Opened with subgroup operations.
+    pub subgroups: bool,
+}
+
+impl AdapterFacts {
+    pub fn of(gpu: &super::Gpu) -> AdapterFacts {
+        AdapterFacts {
+            name: gpu.info.name.clone(),
+            limits: gpu.limits.clone(),
+            cpu_based: gpu.info.device_type == wgpu::DeviceType::Cpu,
+            subgroups: gpu.subgroups,
+        }
+    }
+}
+
+/// A scene array as the kernel binds it, with the bytes of each of its bindings.
+#[derive(Debug, Clone)]
+pub struct BoundArray {
+    pub binding: ArrayBinding,
+    /// One entry unless split; never empty (wgpu cannot bind an empty buffer).
+    pub parts: Vec<Vec<u8>>,
+}
+
+/// A tile of the image: at most TILE×TILE pixels, accumulated on the GPU and read back whole.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tile {
+    pub origin: [u32; 2],
+    pub size: [u32; 2],
+}
+
+impl Tile {
+    pub fn pixels(&self) -> u64 {
+        self.size[0] as u64 * self.size[1] as u64
+    }
+}
+
+/// How a tile's samples are split into dispatches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Batching {
+    /// lavapipe: one sample first, then as many as fit its loop budget (`tiles::LavapipeBatches`).
+    Lavapipe,
+    /// Real GPUs: as many samples per dispatch as keep it near `RAYS_PER_DISPATCH` camera rays.
+    Fixed,
+}
+
+pub struct Plan {
+    pub packed: PackedScene,
+    pub arrays: [BoundArray; SCENE_ARRAY_COUNT],
+    pub config: KernelConfig,
+    pub tiles: Vec<Tile>,
+    pub batching: Batching,
+    pub samples: u32,
+    pub width: u32,
+}
+
+/// 64 KiB is the uniform binding size every Vulkan device offers.
+const UNIFORM_LIMIT: u64 = 64 << 10;
+
+impl Plan {
+    pub fn new(scene: &Scene, options: &RenderOptions, adapter: &AdapterFacts) -> Result<Plan> {
+        let r = &scene.render;
+        if r.sampler == SamplerKind::Adaptive {
+            bail!("the adaptive sampler runs on the CPU path only: use --backend cpu");
+        }
+        let tlas = uses_tlas(scene);
+        let packed = pack(scene, tlas);
+        packed.check_f32_range().map_err(anyhow::Error::msg)?;
+        let tiles = tiles(r.width, r.height);
+        let uniform_limit = adapter
+            .limits
+            .max_uniform_buffer_binding_size
+            .min(UNIFORM_LIMIT);
+        let limit = binding_limit(&adapter.limits);
+        let part_limit = options.part_limit.map_or(limit, |l| l.min(limit));
+        let arrays = bind_arrays(&packed, uniform_limit, part_limit);
+        check_limits(
+            &adapter.limits,
+            &adapter.name,
+            &arrays,
+            tiles.len(),
+            part_limit,
+        )?;
+        let (features, depth) = if options.specialize {
+            let f = scene.features();
+            (KernelFeatures::of(&f, tlas), f.depth)
+        } else {
+            (KernelFeatures::ALL, r.max_depth)
+        };
+        let fixed = options.specialize
+            && scene.instances.len() as u32 <= FIXED_COUNTS_LIMIT
+            && scene.lights.len() as u32 <= FIXED_COUNTS_LIMIT
+            && scene
+                .meshes
+                .iter()
+                .all(|m| (m.triangles.len() as u64) < FIXED_COUNTS_TRIANGLE_LIMIT as u64);
+        let config = KernelConfig {
+            stack_size: crate::cpu::trace::stack_size(depth) as u32,
+            arrays: arrays.each_ref().map(|a| a.binding),
+            features,
+            sampler: r.sampler,
+            fixed_counts: fixed.then_some(FixedCounts {
+                kind_start: packed.params.kind_start,
+                instances: scene.instances.len() as u32,
+                lights: scene.lights.len() as u32,
+            }),
+            subgroups: options.subgroups && adapter.subgroups,
+        };
+        Ok(Plan {
+            packed,
+            arrays,
+            config,
+            tiles,
+            batching: if adapter.cpu_based {
+                Batching::Lavapipe
+            } else {
+                Batching::Fixed
+            },
+            samples: r.samples,
+            width: r.width,
+        })
+    }
+
+    /// Bytes of the counters buffer: one slot per workgroup of every tile.
+    pub fn counter_bytes(&self) -> u64 {
+        counter_bytes(self.tiles.len())
+    }
+}
+
+fn counter_bytes(tiles: usize) -> u64 {
+    (tiles * BLOCKS_PER_TILE as usize * COUNTER_WORDS * 4) as u64
+}
+
+/// Whether the kernel goes through the top-level BVH: where the scene has one (the CPU's rule),
+/// but not for scenes of up to `FIXED_COUNTS_LIMIT` instances: lavapipe unrolls their per-kind
+/// loops, which beats a tree whose leaves branch on the shape kind (measured:
+/// docs/BENCHMARKS.md, "Scaling").
+pub fn uses_tlas(scene: &Scene) -> bool {
+    scene.uses_tlas() && scene.instances.len() as u32 > FIXED_COUNTS_LIMIT
+}
+
+/// The tiles of at most TILE×TILE pixels covering the image.
+pub fn tiles(width: u32, height: u32) -> Vec<Tile> {
+    let mut out = Vec::new();
+    for y in (0..height).step_by(TILE as usize) {
+        for x in (0..width).step_by(TILE as usize) {
+            out.push(Tile {
+                origin: [x, y],
+                size: [TILE.min(width - x), TILE.min(height - y)],
+            });
+        }
+    }
+    out
+}
+
+/// A scene array as the kernel binds it: a uniform array (padded to a power of two, so that few
+/// kernel variants exist) when it fits the uniform limit, else a storage array, in parts of at
+/// most `part_limit` bytes when it is splittable.
+fn bind_array(
+    bytes: &[u8],
+    element: usize,
+    uniform_limit: u64,
+    part_limit: Option<u64>,
+) -> BoundArray {
+    // An empty array is bound as one zeroed element.
+    let count = (bytes.len() / element).max(1);
+    let mut bytes = bytes.to_vec();
+    bytes.resize(count * element, 0);
+    let length = count.next_power_of_two();
+    if (length * element) as u64 <= uniform_limit {
+        bytes.resize(length * element, 0);
+        return BoundArray {
+            binding: ArrayBinding::Uniform(length as u32),
+            parts: vec![bytes],
+        };
+    }
+    let chunk = part_limit.map_or(usize::MAX, |l| (l as usize / element).max(1));
+    let parts: Vec<Vec<u8>> = bytes
+        .chunks(chunk.saturating_mul(element))
+        .map(<[u8]>::to_vec)
+        .collect();
+    BoundArray {
+        binding: match parts.len() {
+            1 => ArrayBinding::Storage,
+            n => ArrayBinding::Split {
+                chunk: chunk as u32,
+                parts: n as u32,
+            },
+        },
+        parts,
+    }
+}
+
+/// Every scene array bound. `part_limit`: the most bytes of one part of a splittable array,
+/// which is uniform only when it fits that too.
+fn bind_arrays(
+    packed: &PackedScene,
+    uniform_limit: u64,
+    part_limit: u64,
+) -> [BoundArray; SCENE_ARRAY_COUNT] {
+    let bytes = packed.arrays.bytes();
+    std::array::from_fn(|i| {
+        let a = &SCENE_ARRAYS[i];
+        let part = a.split_accessor.map(|_| part_limit);
+        let uniform = part.map_or(uniform_limit, |p| p.min(uniform_limit));
+        bind_array(bytes[i], a.element_size, uniform, part)
+    })
+}
+
+/// The most bytes one storage binding may hold on this adapter.
+fn binding_limit(limits: &wgpu::Limits) -> u64 {
+    limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size)
+}
+
+/// A clear error, before any GPU allocation, for a scene that does not fit the adapter's limits.
+fn check_limits(
+    limits: &wgpu::Limits,
+    device: &str,
+    arrays: &[BoundArray; SCENE_ARRAY_COUNT],
+    tiles: usize,
+    part_limit: u64,
+) -> Result<()> {
+    let limit = binding_limit(limits);
+    // The accumulator and the ray counters.
+    let mut bindings = 2;
+    for (array, decl) in arrays.iter().zip(&SCENE_ARRAYS) {
+        if let ArrayBinding::Uniform(_) = array.binding {
+            continue;
+        }
+        let what = decl.what;
+        let size: u64 = array.parts.iter().map(|p| p.len() as u64).sum();
+        if array.parts.len() as u32 > MAX_PARTS {
+            bail!(
+                "the {what} would take {}: more than {MAX_PARTS} storage buffers of {}",
+                byte_size(size),
+                byte_size(part_limit)
+            );
+        }
+        if array.parts.iter().any(|p| p.len() as u64 > limit) {
+            bail!(
+                "the {what} would take {}, but {device} allows {} per storage buffer",
+                byte_size(size),
+                byte_size(limit)
+            );
+        }
+        bindings += array.parts.len() as u32;
+    }
+    let counters = counter_bytes(tiles);
+    if counters > limit {
+        bail!(
+            "the ray counters would take {}, but {device} allows {} per storage buffer",
+            byte_size(counters),
+            byte_size(limit)
+        );
+    }
+    if bindings > limits.max_storage_buffers_per_shader_stage {
+        bail!(
+            "the scene needs {bindings} storage buffers, but {device} allows {} per shader",
+            limits.max_storage_buffers_per_shader_stage
+        );
+    }
+    Ok(())
+}
+
+fn byte_size(bytes: u64) -> String {
+    match bytes {
+        b if b >= 1 << 20 => format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64),
+        b if b >= 1 << 10 => format!("{:.1} KiB", b as f64 / 1024.0),
+        b => format!("{b} bytes"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gpu::interface::BLOCK;
+
+    fn showcase() -> Scene {
+        crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap()
+    }
+
+    fn facts(limits: wgpu::Limits, cpu_based: bool) -> AdapterFacts {
+        AdapterFacts {
+            name: "test".into(),
+            limits,
+            cpu_based,
+            subgroups: true,
+        }
+    }
+
+    #[test]
+    fn a_scene_beyond_the_adapter_limits_is_a_clear_error() {
+        let packed = pack(&showcase(), false);
+        let limits = wgpu::Limits::default();
+        let big = binding_limit(&limits);
+        check_limits(&limits, "big", &bind_arrays(&packed, 64 << 10, big), 4, big).unwrap();
+        // Every array in storage, in bindings of at most 256 bytes: the instances cannot be split.
+        let tiny = wgpu::Limits {
+            max_storage_buffer_binding_size: 256,
+            ..wgpu::Limits::default()
+        };
+        let arrays = bind_arrays(&packed, 0, 256);
+        assert!(matches!(arrays[1].binding, ArrayBinding::Split { parts, .. } if parts > 1));
+        let e = check_limits(&tiny, "tiny", &arrays, 4, 256)
+            .unwrap_err()
+            .to_string();
+        let size = std::mem::size_of_val(packed.arrays.instances.as_slice());
+        assert_eq!(
+            e,
+            format!(
+                "the instances would take {}, but tiny allows 256 bytes per storage buffer",
+                byte_size(size as u64)
+            )
+        );
+        // Vertices split into more parts than the kernel binds.
+        let arrays = bind_arrays(&packed, 64 << 10, 256);
+        let e = check_limits(&limits, "big", &arrays, 4, 256)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("the geometry (vertices, normals, BVH nodes) would take"),
+            "{e}"
+        );
+        assert!(
+            e.ends_with("more than 15 storage buffers of 256 bytes"),
+            "{e}"
+        );
+        // More storage bindings than the adapter has.
+        let few = wgpu::Limits {
+            max_storage_buffers_per_shader_stage: 4,
+            ..wgpu::Limits::default()
+        };
+        let arrays = bind_arrays(&packed, 0, 4096);
+        let e = check_limits(&few, "few", &arrays, 4, 4096)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("storage buffers, but few allows 4 per shader"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn split_arrays_keep_every_element_in_order() {
+        let items: Vec<[f32; 4]> = (0..1000).map(|i| [i as f32; 4]).collect();
+        let bytes: &[u8] = bytemuck::cast_slice(&items);
+        let a = bind_array(bytes, 16, 0, Some(16 * 300));
+        assert_eq!(
+            a.binding,
+            ArrayBinding::Split {
+                chunk: 300,
+                parts: 4
+            }
+        );
+        assert_eq!(a.parts.concat(), bytes);
+        let whole = bind_array(bytes, 16, 0, Some(16 * 1000));
+        assert_eq!(
+            (whole.binding, whole.parts.len()),
+            (ArrayBinding::Storage, 1)
+        );
+    }
+
+    #[test]
+    fn empty_arrays_are_bound_as_one_zeroed_element() {
+        let uniform = bind_array(&[], 48, 1 << 16, None);
+        assert_eq!(uniform.binding, ArrayBinding::Uniform(1));
+        assert_eq!(uniform.parts, vec![vec![0u8; 48]]);
+        let storage = bind_array(&[], 48, 0, None);
+        assert_eq!(storage.binding, ArrayBinding::Storage);
+        assert_eq!(storage.parts, vec![vec![0u8; 48]]);
+    }
+
+    #[test]
+    fn tiles_cover_every_pixel_once_in_few_enough_blocks() {
+        let (w, h) = (600, 300);
+        let mut seen = vec![0u32; (w * h) as usize];
+        for t in tiles(w, h) {
+            assert!(t.size[0].div_ceil(BLOCK) * t.size[1].div_ceil(BLOCK) <= BLOCKS_PER_TILE);
+            for y in t.origin[1]..t.origin[1] + t.size[1] {
+                for x in t.origin[0]..t.origin[0] + t.size[0] {
+                    seen[(y * w + x) as usize] += 1;
+                }
+            }
+        }
+        assert!(seen.iter().all(|&n| n == 1));
+    }
+
+    #[test]
+    fn the_plan_follows_the_scene_and_the_adapter() {
+        let scene = showcase();
+        let options = RenderOptions::default();
+        let plan = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), true)).unwrap();
+        assert_eq!(plan.batching, Batching::Lavapipe);
+        assert!(plan.config.subgroups);
+        assert!(plan.config.fixed_counts.is_some());
+        assert_eq!(plan.tiles.len(), 5 * 3);
+        let real = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), false)).unwrap();
+        assert_eq!(real.batching, Batching::Fixed);
+        let generic = RenderOptions {
+            specialize: false,
+            subgroups: false,
+            ..Default::default()
+        };
+        let plan = Plan::new(&scene, &generic, &facts(wgpu::Limits::default(), true)).unwrap();
+        assert_eq!(plan.config.features, KernelFeatures::ALL);
+        assert!(!plan.config.subgroups && plan.config.fixed_counts.is_none());
+        let mut adaptive = scene.clone();
+        adaptive.render.sampler = SamplerKind::Adaptive;
+        assert!(Plan::new(&adaptive, &options, &facts(wgpu::Limits::default(), true)).is_err());
+    }
+}

@@ -1,0 +1,251 @@
+//! The tile and batch loop: each tile's samples dispatched in batches, accumulated on the GPU,
+//! and read back into the film when the tile is done.
+
+use super::device::Gpu;
+use super::interface::{Counter, BLOCK, BLOCKS_PER_TILE, COUNTER_WORDS};
+use super::layout::Params;
+use super::plan::{Batching, Plan, Tile};
+use super::readback::{read_back, read_back_range};
+use super::upload::UploadedScene;
+use crate::film::Film;
+use crate::geometry::RayCounts;
+use anyhow::{Context, Result};
+use std::time::{Duration, Instant};
+
+/// Camera rays per dispatch on real GPUs: small enough that no dispatch nears an OS watchdog
+/// (about 2 s).
+const RAYS_PER_DISPATCH: u64 = 1 << 20;
+
+/// An eighth of lavapipe's 65535: it counts the loops of a whole SIMD group, which the kernel's
+/// count falls short of (it misses unrolled loops and passes that no lane needs; the instancing
+/// scene at 64 samples measured 5.5× its count). A batch that still loses samples is rendered
+/// again with a smaller one.
+const LOOP_BUDGET: u32 = 8_000;
+
+/// What the tile loop found besides the image.
+pub struct TileOutput {
+    pub film: Film,
+    pub counts: RayCounts,
+    pub first_pixel: Duration,
+    pub near_loop_limit: u64,
+    pub rerendered_batches: u64,
+}
+
+/// lavapipe ends every loop of an invocation after 65535 iterations in all. Knowing what one
+/// sample of a tile took (by the kernel's own count), batch as many samples as fit LOOP_BUDGET.
+pub fn lavapipe_batch(iterations_per_sample: u32, samples: u32) -> u32 {
+    (LOOP_BUDGET / iterations_per_sample.max(1)).clamp(1, samples.max(1))
+}
+
+/// lavapipe's batch sizes for one tile: one sample first, then as many as its count allows; a
+/// batch that lost camera rays starts the tile again with a quarter of that batch at most.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LavapipeBatches {
+    samples: u32,
+    batch: u32,
+    cap: u32,
+}
+
+/// What to do after a lavapipe dispatch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step {
+    Next,
+    /// Render the tile again from sample 0.
+    Restart,
+}
+
+impl LavapipeBatches {
+    pub fn new(samples: u32) -> Self {
+        LavapipeBatches {
+            samples,
+            batch: 1,
+            cap: samples,
+        }
+    }
+
+    pub fn batch(&self) -> u32 {
+        self.batch
+    }
+
+    /// After the dispatch of samples `begin..end`: `traced` camera rays of the `expected`, and
+    /// the most loop iterations one sample took.
+    pub fn after(&mut self, begin: u32, traced: u64, expected: u64, most: u32) -> Step {
+        if traced < expected && self.batch > 1 {
+            self.cap = (self.batch / 4).max(1);
+            self.batch = 1;
+            return Step::Restart;
+        }
+        if begin == 0 {
+            self.batch = lavapipe_batch(most, self.samples).min(self.cap);
+        }
+        Step::Next
+    }
+}
+
+/// Renders every tile of `plan`; `progress` is told each dispatch's pixel samples.
+pub fn render(
+    gpu: &Gpu,
+    scene: &UploadedScene,
+    plan: &Plan,
+    height: u32,
+    start: Instant,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<TileOutput> {
+    let mut film = Film::new(plan.width, height);
+    let mut first_pixel = None;
+    let mut dispatched = 0;
+    let mut rerendered = 0;
+    let samples = plan.samples;
+    let slot_bytes = (BLOCKS_PER_TILE as usize * COUNTER_WORDS * 4) as u64;
+    for (slot, tile) in plan.tiles.iter().enumerate() {
+        let tile_pixels = tile.pixels();
+        let slot_offset = slot as u64 * slot_bytes;
+        let mut lavapipe = LavapipeBatches::new(samples);
+        let fixed = (RAYS_PER_DISPATCH / tile_pixels).clamp(1, samples as u64) as u32;
+        clear(gpu, scene, None);
+        let mut begin = 0;
+        while begin < samples {
+            let batch = match plan.batching {
+                Batching::Lavapipe => lavapipe.batch(),
+                Batching::Fixed => fixed,
+            };
+            let end = (begin + batch).min(samples);
+            dispatch(gpu, scene, plan, slot, tile, begin, end).with_context(|| {
+                format!("dispatch {dispatched} (tile {slot}, samples {begin}..{end})")
+            })?;
+            dispatched += 1;
+            first_pixel.get_or_insert_with(|| start.elapsed());
+            progress(tile_pixels * (end - begin) as u64);
+            if plan.batching == Batching::Lavapipe {
+                // lavapipe's loop budget is only estimated from the kernel's own count, which
+                // misses the loops the compiler unrolls: a batch that lost camera rays is
+                // rendered again, from the tile's start.
+                let words: Vec<u32> =
+                    read_back_range(gpu, &scene.counters, slot_offset, slot_bytes)?;
+                let slots = words.chunks_exact(COUNTER_WORDS);
+                let traced: u64 = slots.clone().map(|c| Counter::Camera.of(c) as u64).sum();
+                let most = slots
+                    .map(|c| Counter::MostIterations.of(c))
+                    .max()
+                    .unwrap_or(0);
+                let expected = tile_pixels * end as u64;
+                if lavapipe.after(begin, traced, expected, most) == Step::Restart {
+                    rerendered += 1;
+                    begin = 0;
+                    clear(gpu, scene, Some((slot_offset, slot_bytes)));
+                    continue;
+                }
+            }
+            begin = end;
+        }
+        let sums: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile_pixels * 16)?;
+        let inv = 1.0 / samples as f32;
+        for (row, line) in sums.chunks_exact(tile.size[0] as usize).enumerate() {
+            let first =
+                (tile.origin[1] as usize + row) * plan.width as usize + tile.origin[0] as usize;
+            for (p, s) in film.pixels[first..first + line.len()].iter_mut().zip(line) {
+                *p = [s[0] * inv, s[1] * inv, s[2] * inv];
+            }
+        }
+    }
+    let words: Vec<u32> = read_back(gpu, &scene.counters)?;
+    let mut counts = RayCounts::default();
+    let mut near_loop_limit = 0u64;
+    for c in words.chunks_exact(COUNTER_WORDS) {
+        counts.add(&RayCounts {
+            camera: Counter::Camera.of(c) as u64,
+            shadow: Counter::Shadow.of(c) as u64,
+            secondary: Counter::Secondary.of(c) as u64,
+        });
+        near_loop_limit += Counter::NearLoopLimit.of(c) as u64;
+    }
+    // Only lavapipe cuts loops short; elsewhere the count means nothing.
+    if plan.batching != Batching::Lavapipe {
+        near_loop_limit = 0;
+    }
+    Ok(TileOutput {
+        film,
+        counts,
+        first_pixel: first_pixel.unwrap_or_default(),
+        near_loop_limit,
+        rerendered_batches: rerendered,
+    })
+}
+
+/// Zeroes the accumulator, and the counter range given.
+fn clear(gpu: &Gpu, scene: &UploadedScene, counters: Option<(u64, u64)>) {
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.clear_buffer(&scene.accum, 0, None);
+    if let Some((offset, size)) = counters {
+        encoder.clear_buffer(&scene.counters, offset, Some(size));
+    }
+    gpu.queue.submit([encoder.finish()]);
+}
+
+/// One dispatch: samples `begin..end` of every pixel of `tile`, waited for, so that progress
+/// advances per dispatch and a fault surfaces at once.
+fn dispatch(
+    gpu: &Gpu,
+    scene: &UploadedScene,
+    plan: &Plan,
+    slot: usize,
+    tile: &Tile,
+    begin: u32,
+    end: u32,
+) -> Result<()> {
+    let blocks_x = tile.size[0].div_ceil(BLOCK);
+    let blocks = blocks_x * tile.size[1].div_ceil(BLOCK);
+    let p = Params {
+        block_count: blocks,
+        tile_origin: tile.origin,
+        tile_size: tile.size,
+        sample_begin: begin,
+        sample_end: end,
+        counter_slot: slot as u32,
+        blocks_x,
+        ..plan.packed.params
+    };
+    gpu.queue
+        .write_buffer(&scene.params, 0, bytemuck::bytes_of(&p));
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&scene.kernel.pipeline);
+        pass.set_bind_group(0, &scene.bind_group, &[]);
+        pass.dispatch_workgroups(blocks, 1, 1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    gpu.wait()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lavapipe_batches_stay_within_the_loop_budget() {
+        assert_eq!(lavapipe_batch(100_000, 16), 1);
+        assert_eq!(lavapipe_batch(500, 16), 16);
+        assert_eq!(lavapipe_batch(4000, 16), 2);
+        assert_eq!(lavapipe_batch(0, 9), 9);
+        assert!(lavapipe_batch(4000, 16) * 4000 * 8 < 65_535);
+    }
+
+    #[test]
+    fn a_batch_that_lost_samples_restarts_the_tile_with_a_quarter() {
+        let mut b = LavapipeBatches::new(64);
+        assert_eq!(b.batch(), 1);
+        // One sample took 100 iterations: 80 fit the budget, capped at 64.
+        assert_eq!(b.after(0, 256, 256, 100), Step::Next);
+        assert_eq!(b.batch(), 64);
+        // That batch lost camera rays: start again, one sample, then at most 16.
+        assert_eq!(b.after(1, 1000, 256 * 64, 100), Step::Restart);
+        assert_eq!(b.batch(), 1);
+        assert_eq!(b.after(0, 256, 256, 100), Step::Next);
+        assert_eq!(b.batch(), 16);
+        // A single-sample batch that lost rays is not retried (it cannot get smaller).
+        let mut one = LavapipeBatches::new(4);
+        assert_eq!(one.after(0, 10, 256, 70_000), Step::Next);
+        assert_eq!(one.batch(), 1);
+    }
+}

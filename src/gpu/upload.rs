@@ -1,0 +1,90 @@
+//! The scene on the GPU: its arrays uploaded, the kernel compiled and bound, and the tile's
+//! accumulator and the counters allocated. Built once per render; every tile reuses it.
+
+use super::device::Gpu;
+use super::interface::{
+    array_binding, part_binding, ArrayBinding, ACCUM_BINDING, COUNTERS_BINDING, PARAMS_BINDING,
+    TILE,
+};
+use super::kernel::{self, ENTRY_POINT};
+use super::layout::Params;
+use super::pipeline::{self, Kernel};
+use super::plan::Plan;
+use anyhow::Result;
+use std::sync::Arc;
+use wgpu::util::DeviceExt;
+
+pub struct UploadedScene {
+    pub kernel: Arc<Kernel>,
+    pub bind_group: wgpu::BindGroup,
+    pub params: wgpu::Buffer,
+    /// Sums of the samples traced so far, per pixel of one tile.
+    pub accum: wgpu::Buffer,
+    pub counters: wgpu::Buffer,
+    /// Kept alive for the bind group.
+    _arrays: Vec<wgpu::Buffer>,
+}
+
+impl UploadedScene {
+    pub fn new(gpu: &Gpu, plan: &Plan) -> Result<UploadedScene> {
+        let config = plan.config;
+        let kernel = pipeline::kernel(gpu, config, ENTRY_POINT, || kernel::source(&config))?;
+        let (params, accum, counters, arrays) = gpu.scoped("uploading the scene", || {
+            let storage = wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST;
+            let buffer = |label, size, usage| {
+                gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            let params = buffer(
+                "params",
+                std::mem::size_of::<Params>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            );
+            let accum = buffer("accum", TILE as u64 * TILE as u64 * 16, storage);
+            let counters = buffer("counters", plan.counter_bytes(), storage);
+            let mut arrays = Vec::new();
+            for (i, a) in plan.arrays.iter().enumerate() {
+                for (part, bytes) in a.parts.iter().enumerate() {
+                    let binding = match part {
+                        0 => array_binding(i),
+                        p => part_binding(i, p as u32),
+                    };
+                    let usage = match a.binding {
+                        ArrayBinding::Uniform(_) => wgpu::BufferUsages::UNIFORM,
+                        _ => wgpu::BufferUsages::STORAGE,
+                    };
+                    let b = gpu
+                        .device
+                        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("scene array"),
+                            contents: bytes,
+                            usage,
+                        });
+                    arrays.push((binding, b));
+                }
+            }
+            (params, accum, counters, arrays)
+        })?;
+        let mut buffers: Vec<(u32, &wgpu::Buffer)> = vec![
+            (PARAMS_BINDING, &params),
+            (ACCUM_BINDING, &accum),
+            (COUNTERS_BINDING, &counters),
+        ];
+        buffers.extend(arrays.iter().map(|(b, buf)| (*b, buf)));
+        let bind_group = pipeline::bind_group(gpu, &kernel, &buffers)?;
+        Ok(UploadedScene {
+            kernel,
+            bind_group,
+            params,
+            accum,
+            counters,
+            _arrays: arrays.into_iter().map(|(_, b)| b).collect(),
+        })
+    }
+}

@@ -1,0 +1,78 @@
+//! What a render is asked to do and what it gives back, below both backends.
+
+use crate::film::Film;
+use crate::geometry::RayCounts;
+use std::time::Duration;
+
+/// Which renderer traces the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// The f64 CPU reference renderer.
+    Cpu,
+    /// The WGSL kernel on a GPU adapter.
+    Gpu,
+    /// A hardware GPU when one exists, else the CPU path.
+    Auto,
+}
+
+impl Backend {
+    pub const ALL: [Backend; 3] = [Backend::Cpu, Backend::Gpu, Backend::Auto];
+
+    pub fn name(self) -> &'static str {
+        ["cpu", "gpu", "auto"][self as usize]
+    }
+
+    pub fn parse(name: &str) -> Option<Backend> {
+        Backend::ALL.into_iter().find(|b| b.name() == name)
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct RenderOptions {
+    /// Worker threads of the CPU path (default: one per core).
+    pub threads: Option<usize>,
+    /// Substring of the adapter name to use on the GPU path.
+    pub adapter: Option<String>,
+    /// Compile a GPU kernel holding only the code paths the scene uses (else the generic one).
+    pub specialize: bool,
+    /// The most bytes of one part of the GPU's vertex and triangle arrays, which are bound in
+    /// parts when larger (default and ceiling: the adapter's storage binding limit; lower it to
+    /// test the split).
+    pub part_limit: Option<u64>,
+    /// Sum the GPU's ray counts over subgroups where the adapter can (off: one atomic per
+    /// invocation, as on adapters without subgroup operations).
+    pub subgroups: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            threads: None,
+            adapter: None,
+            specialize: true,
+            part_limit: None,
+            subgroups: true,
+        }
+    }
+}
+
+/// Told the pixel samples finished since the last call; a render's total is
+/// width × height × samples.
+pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
+
+pub struct RenderOutput {
+    pub film: Film,
+    pub counts: RayCounts,
+    /// Which backend and device rendered, for the summary line.
+    pub device: String,
+    pub elapsed: Duration,
+    /// Until the first rows (CPU) or the first tile (GPU) were done: on the GPU this includes
+    /// opening the device and the driver's shader compile.
+    pub first_pixel: Duration,
+    /// GPU dispatches of pixels that ran close to lavapipe's per-invocation loop limit, where its
+    /// driver may have cut them short (always 0 elsewhere).
+    pub near_loop_limit: u64,
+    /// Sample batches that lost camera rays to lavapipe's loop limit and were rendered again
+    /// with smaller ones (time lost, not quality: 0 when the batches were sized right).
+    pub rerendered_batches: u64,
+}
