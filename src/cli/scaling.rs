@@ -191,7 +191,7 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
                 row.seconds = Some(median(&mut wall));
                 eprintln!(
                     "scaling {series} {size} | {} | {}: {:.4} s (build {:.4} s)",
-                    name(backend),
+                    backend.name(),
                     if bvh { "BVH" } else { "brute force" },
                     row.seconds.unwrap(),
                     build
@@ -221,14 +221,10 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
     )
 }
 
-fn name(b: Backend) -> &'static str {
-    b.name()
-}
-
 fn line_name(backend: Backend, bvh: bool) -> String {
     format!(
         "{}, {}",
-        name(backend),
+        backend.name(),
         if bvh { "BVH" } else { "brute force" }
     )
 }
@@ -253,7 +249,7 @@ fn markdown(rows: &[Row], caption: &str) -> String {
                 "sphere lattice (instances)"
             },
             r.size,
-            name(r.backend),
+            r.backend.name(),
             if r.bvh { "BVH" } else { "brute force" },
             r.seconds
                 .map_or(format!("not run: {}", r.note), |s| format!("{s:.4}")),
@@ -278,7 +274,7 @@ fn markdown(rows: &[Row], caption: &str) -> String {
                     / seconds(rows, "torus", fast.0, backend, fast.1)?,
             )
         };
-        let b = name(backend);
+        let b = backend.name();
         if let Some(r) = ratio((hi, true), (lo, true)) {
             let _ = writeln!(
                 t,
@@ -305,7 +301,7 @@ fn csv(rows: &[Row]) -> String {
             "{},{},{},{},{},{:.6}",
             r.series,
             r.size,
-            name(r.backend),
+            r.backend.name(),
             if r.bvh { "bvh" } else { "brute_force" },
             r.seconds.map_or(String::new(), |s| format!("{s:.6}")),
             r.build_seconds

@@ -28,7 +28,7 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Res
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let plan = plan::Plan::new(scene, options, &plan::AdapterFacts::of(&gpu))?;
     let uploaded = upload::UploadedScene::new(&gpu, &plan)?;
-    let out = tiles::render(&gpu, &uploaded, &plan, scene.render.height, start, progress)?;
+    let out = tiles::render(&gpu, &uploaded, &plan, start, progress)?;
     Ok(RenderOutput {
         film: out.film,
         counts: out.counts,

@@ -3,8 +3,8 @@
 //! Every choice here is a pure function of the scene, the options and the adapter's facts.
 
 use super::interface::{
-    ArrayBinding, BLOCKS_PER_TILE, COUNTER_WORDS, FIXED_COUNTS_LIMIT, FIXED_COUNTS_TRIANGLE_LIMIT,
-    MAX_PARTS, SCENE_ARRAYS, SCENE_ARRAY_COUNT, TILE,
+    ArrayBinding, FIXED_COUNTS_LIMIT, FIXED_COUNTS_TRIANGLE_LIMIT, MAX_PARTS, SCENE_ARRAYS,
+    SCENE_ARRAY_COUNT, TILE, TILE_COUNTER_BYTES,
 };
 use super::kernel::{FixedCounts, KernelConfig, KernelFeatures};
 use super::pack::{pack, PackedScene};
@@ -72,6 +72,7 @@ pub struct Plan {
     pub batching: Batching,
     pub samples: u32,
     pub width: u32,
+    pub height: u32,
 }
 
 /// 64 KiB is the uniform binding size every Vulkan device offers.
@@ -138,6 +139,7 @@ impl Plan {
             },
             samples: r.samples,
             width: r.width,
+            height: r.height,
         })
     }
 
@@ -148,7 +150,7 @@ impl Plan {
 }
 
 fn counter_bytes(tiles: usize) -> u64 {
-    (tiles * BLOCKS_PER_TILE as usize * COUNTER_WORDS * 4) as u64
+    tiles as u64 * TILE_COUNTER_BYTES
 }
 
 /// Whether the kernel goes through the top-level BVH: where the scene has one (the CPU's rule),
@@ -295,7 +297,7 @@ fn byte_size(bytes: u64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gpu::interface::BLOCK;
+    use crate::gpu::interface::{BLOCK, BLOCKS_PER_TILE};
 
     fn showcase() -> Scene {
         crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap()

@@ -2,7 +2,7 @@
 //! and read back into the film when the tile is done.
 
 use super::device::Gpu;
-use super::interface::{Counter, BLOCK, BLOCKS_PER_TILE, COUNTER_WORDS};
+use super::interface::{Counter, BLOCK, COUNTER_WORDS, TILE_COUNTER_BYTES};
 use super::layout::Params;
 use super::plan::{Batching, Plan, Tile};
 use super::readback::{read_back, read_back_range};
@@ -87,16 +87,15 @@ pub fn render(
     gpu: &Gpu,
     scene: &UploadedScene,
     plan: &Plan,
-    height: u32,
     start: Instant,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<TileOutput> {
-    let mut film = Film::new(plan.width, height);
+    let mut film = Film::new(plan.width, plan.height);
     let mut first_pixel = None;
     let mut dispatched = 0;
     let mut rerendered = 0;
     let samples = plan.samples;
-    let slot_bytes = (BLOCKS_PER_TILE as usize * COUNTER_WORDS * 4) as u64;
+    let slot_bytes = TILE_COUNTER_BYTES;
     for (slot, tile) in plan.tiles.iter().enumerate() {
         let tile_pixels = tile.pixels();
         let slot_offset = slot as u64 * slot_bytes;
