@@ -10,14 +10,14 @@ scripts/install-lavapipe.sh
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 export MESA_SHADER_CACHE_DIR="${MESA_SHADER_CACHE_DIR:-$PWD/target/mesa-shader-cache}"
 
-# Build the tests (and the binary they run), then say which driver the GPU tests run on.
-cargo test --release --no-run --quiet "$@"
+# Build the tests of the renderer and of its harness (and the binaries they run), then say which driver the GPU tests run on.
+cargo test --release --workspace --no-run --quiet "$@"
 target/release/traco info
 
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 status=0
-cargo test --release "$@" 2>&1 | tee "$log" || status=$?
+cargo test --release --workspace "$@" 2>&1 | tee "$log" || status=$?
 # One closing line over every test binary.
 awk '/^test result:/ { p += $4; f += $6; i += $8 } END { printf "tests: %d passed, %d failed, %d skipped\n", p, f, i }' "$log"
 exit "$status"

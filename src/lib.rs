@@ -29,6 +29,7 @@ pub mod cpu;
 pub mod film;
 pub mod geometry;
 pub mod gpu;
+pub mod measure;
 pub mod options;
 pub mod scene;
 

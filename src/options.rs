@@ -21,9 +21,20 @@ impl Backend {
     pub fn name(self) -> &'static str {
         ["cpu", "gpu", "auto"][self as usize]
     }
+}
 
-    pub fn parse(name: &str) -> Option<Backend> {
-        Backend::ALL.into_iter().find(|b| b.name() == name)
+/// For command lines: an unknown name is answered with the list of known ones.
+impl std::str::FromStr for Backend {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Backend, String> {
+        Backend::ALL
+            .into_iter()
+            .find(|b| b.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Backend::ALL.iter().map(|b| b.name()).collect();
+                format!("expected one of {}", names.join(", "))
+            })
     }
 }
 

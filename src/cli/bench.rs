@@ -4,6 +4,7 @@ use super::Failure;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use traco::backend::render;
+use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene;
 
@@ -20,7 +21,7 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,9,16")]
     pub samples: Vec<u32>,
     /// Backends to time, comma-separated (cpu, gpu).
-    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu", value_parser = super::parse_backend)]
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     pub backends: Vec<Backend>,
     /// Timed runs after one warm-up run (at least 5 for a meaningful median).
     #[arg(long, default_value_t = 5)]
@@ -28,16 +29,6 @@ pub struct BenchArgs {
     /// Also write the table to this Markdown file.
     #[arg(long)]
     pub out: Option<PathBuf>,
-}
-
-pub fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 pub fn run(args: BenchArgs) -> Result<(), Failure> {
@@ -101,20 +92,4 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Other(anyhow::anyhow!("cannot write {}: {e}", path.display())))?;
     }
     Ok(())
-}
-
-/// The CPU model and core count, for the table's caption.
-pub fn machine() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    format!(
-        "{model}, {} cores",
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    )
 }

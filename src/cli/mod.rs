@@ -1,17 +1,15 @@
-//! The `traco` command line: `render`, `check`, `info`, `bench`, `tradeoff`, `scaling` and
-//! `compare`, each in its own file. It lives in the binary; the library has no CLI.
+//! The `traco` command line: `render`, `check`, `info`, `bench` and `compare`, each in its own
+//! file. It lives in the binary; the library has no CLI. The longer measurements (run time
+//! against error, against scene size) are the `traco-harness` crate's.
 
 mod bench;
 mod check;
 mod compare;
 mod info;
-mod plot;
 mod render;
-mod scaling;
-mod tradeoff;
 
 use clap::{Parser, Subcommand};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use traco::options::Backend;
 
@@ -36,10 +34,6 @@ enum Command {
     Info,
     /// Time renders on each backend: medians of warm runs, as a Markdown table.
     Bench(bench::BenchArgs),
-    /// Run time against error: every configuration against a high-quality reference.
-    Tradeoff(tradeoff::TradeoffArgs),
-    /// Render time against scene size, with the BVHs and by brute force, on both paths.
-    Scaling(scaling::ScalingArgs),
     /// Compare two images (PNG or EXR) as the CPU-versus-GPU tests do.
     Compare(compare::CompareArgs),
 }
@@ -72,7 +66,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// cpu, gpu or auto (a hardware GPU when there is one, else the CPU path).
-    #[arg(long, default_value = "auto", value_parser = parse_backend)]
+    #[arg(long, default_value = "auto")]
     pub backend: Backend,
     /// Use the GPU adapter whose name contains this text (case-insensitive).
     #[arg(long)]
@@ -123,8 +117,6 @@ pub fn main() -> ExitCode {
         Command::Check { scene } => check::run(&scene),
         Command::Info => info::run(),
         Command::Bench(args) => bench::run(args),
-        Command::Tradeoff(args) => tradeoff::run(args),
-        Command::Scaling(args) => scaling::run(args),
         Command::Compare(args) => compare::run(args),
     };
     match result {
@@ -143,43 +135,6 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
-}
-
-/// `--backend` and `--backends`: the library's backend names.
-fn parse_backend(name: &str) -> Result<Backend, String> {
-    Backend::parse(name).ok_or_else(|| {
-        let names: Vec<&str> = Backend::ALL.iter().map(|b| b.name()).collect();
-        format!("expected one of {}", names.join(", "))
-    })
-}
-
-fn other(e: impl std::fmt::Display) -> Failure {
-    Failure::Other(anyhow::anyhow!("{e}"))
-}
-
-/// A benchmark's report: DIR/STEM.md, .csv, .svg and .png, then one line saying so.
-fn write_report(
-    dir: &Path,
-    stem: &str,
-    markdown: String,
-    csv: String,
-    plot: &plot::Plot,
-) -> Result<(), Failure> {
-    let cannot = |file: &Path, e: &dyn std::fmt::Display| {
-        other(format!("cannot write {}: {e}", file.display()))
-    };
-    std::fs::create_dir_all(dir).map_err(|e| cannot(dir, &e))?;
-    for (ext, text) in [("md", markdown), ("csv", csv), ("svg", plot.svg())] {
-        let file = dir.join(format!("{stem}.{ext}"));
-        std::fs::write(&file, text).map_err(|e| cannot(&file, &e))?;
-    }
-    let png = dir.join(format!("{stem}.png"));
-    plot.png().save(&png).map_err(|e| cannot(&png, &e))?;
-    print_out(&format!(
-        "{stem}: wrote {}/{stem}.{{md,csv,svg,png}}",
-        dir.display()
-    ));
-    Ok(())
 }
 
 /// One line of output on stdout. A reader that went away (`traco check … | head`) is not an

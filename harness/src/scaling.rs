@@ -1,14 +1,14 @@
-//! `traco scaling`: render time against scene size, with the BVHs and by brute force, on both
+//! `traco-harness scaling`: render time against scene size, with the BVHs and by brute force, on both
 //! paths. A torus from 1,000 to 1,000,000 triangles at the same screen coverage, and a lattice
 //! of 1 to 100,000 spheres filling the same volume. Writes Markdown, CSV and a plot (SVG, PNG).
 
-use super::bench::median;
-use super::plot::{Panel, Plot, Series};
-use super::Failure;
+use crate::input;
+use crate::plot::{Panel, Plot, Series};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use traco::backend::render;
+use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene::{self, Scene};
 
@@ -39,7 +39,7 @@ pub struct ScalingArgs {
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
     /// Backends to time, comma-separated (cpu, gpu).
-    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu", value_parser = super::parse_backend)]
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     pub backends: Vec<Backend>,
     /// Directory for scaling.md, scaling.csv, scaling.svg and scaling.png.
     #[arg(long, default_value = "docs/scaling")]
@@ -129,9 +129,9 @@ fn build_seconds(scene: &Scene, runs: usize) -> f64 {
     }
 }
 
-pub fn run(args: ScalingArgs) -> Result<(), Failure> {
+pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
-        return Err(Failure::Input("--runs must be at least 1".into()));
+        return Err(input("--runs must be at least 1"));
     }
     let lavapipe = args.backends.contains(&Backend::Gpu)
         && traco::gpu::Gpu::get(None).is_ok_and(|g| g.info.device_type == wgpu::DeviceType::Cpu);
@@ -148,7 +148,7 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
             _ => lattice(n, args.width),
         };
         let base = scene::load_str(&text, Path::new("scaling.toml"), Path::new("."))
-            .map_err(|e| Failure::Input(format!("--triangles or --instances {n}: {e}")))?;
+            .map_err(|e| input(format!("--triangles or --instances {n}: {e}")))?;
         let size = match series {
             "torus" => base.triangle_count() as u64,
             _ => base.instances.len() as u64,
@@ -203,7 +203,7 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
     let caption = format!(
         "{w}x{w} px, 1 spp, median of {} warm runs; CPU: {}; GPU: {}",
         args.runs,
-        super::bench::machine(),
+        machine(),
         if device.is_empty() {
             "not measured".into()
         } else {
@@ -212,7 +212,7 @@ pub fn run(args: ScalingArgs) -> Result<(), Failure> {
         w = args.width
     );
     let plot = plot(&rows, &args.backends, &caption);
-    super::write_report(
+    crate::report::write(
         &args.out,
         "scaling",
         markdown(&rows, &caption),

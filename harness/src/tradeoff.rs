@@ -1,16 +1,17 @@
-//! `traco tradeoff`: run time against error. For each scene and configuration (backend,
+//! `traco-harness tradeoff`: run time against error. For each scene and configuration (backend,
 //! sampler, samples per pixel, kernel specialisation, pruning), the median wall time of warm runs
 //! and the error against a high-quality reference: RMSE and PSNR of the linear values and mean
 //! FLIP of the sRGB images. Writes a Markdown table, a CSV file and a plot of error against time
 //! (log-log, SVG and PNG).
 
-use super::bench::median;
-use super::{other, Failure};
+use crate::input;
+use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use traco::backend::render;
 use traco::compare::{flip_mean, psnr, rmse};
 use traco::film::Film;
+use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene::{self, SamplerKind, Scene};
 
@@ -147,8 +148,8 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 /// The reference image: cached under a hash of the scene file, the settings and traco's version.
-fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> Result<Film, Failure> {
-    let text = std::fs::read(path).map_err(|e| other(format!("{}: {e}", path.display())))?;
+fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> anyhow::Result<Film> {
+    let text = std::fs::read(path).with_context(|| path.display().to_string())?;
     let mut key = text;
     key.extend(
         format!(
@@ -168,27 +169,27 @@ fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> Result<Film, Fai
     s.render.samples = args.reference_samples;
     s.render.sampler = SamplerKind::Grid;
     s.render.min_weight = 0.0;
-    scene::check_settings(&s.render)
-        .map_err(|e| Failure::Input(format!("--reference-samples: {e}")))?;
+    scene::check_settings(&s.render).map_err(|e| input(format!("--reference-samples: {e}")))?;
     eprintln!(
         "tradeoff: rendering the reference of {} ({} spp)",
         path.display(),
         args.reference_samples
     );
     let film = render(&s, Backend::Cpu, &RenderOptions::default(), &|_| {})?.film;
-    std::fs::create_dir_all(&args.cache).map_err(other)?;
-    film.write(&file).map_err(other)?;
+    std::fs::create_dir_all(&args.cache)
+        .with_context(|| format!("cannot write {}", args.cache.display()))?;
+    film.write(&file)?;
     Ok(film)
 }
 
-pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
+pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
-        return Err(Failure::Input("--runs must be at least 1".into()));
+        return Err(input("--runs must be at least 1"));
     }
     let mut points = Vec::new();
     let mut device = String::new();
     for path in &args.scenes {
-        let mut base = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
+        let mut base = scene::load_file(path).map_err(|e| input(e.to_string()))?;
         let aspect = base.render.height as f64 / base.render.width as f64;
         base.render.width = args.width;
         base.render.height = ((args.width as f64 * aspect).round() as u32).max(1);
@@ -208,8 +209,7 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
                 if config.sampler == SamplerKind::Adaptive && samples < 4 {
                     continue; // its first pass alone takes 4
                 }
-                scene::check_settings(&s.render)
-                    .map_err(|e| Failure::Input(format!("--samples: {e}")))?;
+                scene::check_settings(&s.render).map_err(|e| input(format!("--samples: {e}")))?;
                 let options = RenderOptions {
                     specialize: config.specialize,
                     ..RenderOptions::default()
@@ -248,7 +248,7 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
         args.width,
         args.runs,
         args.reference_samples,
-        super::bench::machine(),
+        machine(),
         if device.is_empty() {
             "not measured".into()
         } else {
@@ -256,7 +256,7 @@ pub fn run(args: TradeoffArgs) -> Result<(), Failure> {
         }
     );
     let plot = plot(&points, &caption);
-    super::write_report(
+    crate::report::write(
         &args.out,
         "tradeoff",
         markdown(&points, &caption),
@@ -294,7 +294,7 @@ fn csv(points: &[Point]) -> String {
 
 /// One log-log panel per scene (RMSE against seconds), a line per configuration.
 fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
-    use super::plot::{Panel, Plot, Series};
+    use crate::plot::{Panel, Plot, Series};
     let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
     scenes.dedup();
     let panels = scenes

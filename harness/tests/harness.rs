@@ -1,0 +1,139 @@
+//! `traco-harness`: each measurement writes its table, CSV and plot, and bad input is exit 2.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn harness(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_traco-harness"))
+        .args(args)
+        .output()
+        .expect("run traco-harness")
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("traco-harness-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `traco-harness tradeoff` writes its table, CSV and plot, and caches the reference.
+#[test]
+fn tradeoff_writes_a_table_a_csv_and_a_plot() {
+    let dir = temp_dir("tradeoff");
+    let scene = repo().join("scenes/showcase.toml");
+    let cache = dir.join("cache");
+    let args = [
+        "tradeoff",
+        "--scenes",
+        scene.to_str().unwrap(),
+        "--width",
+        "16",
+        "--samples",
+        "1,4",
+        "--runs",
+        "1",
+        "--reference-samples",
+        "16",
+        "--out",
+        dir.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+    ];
+    let o = harness(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
+    // A header and two sample counts for each of the nine configurations, but the adaptive
+    // sampler's first, which takes 4 samples.
+    assert_eq!(csv.lines().count(), 1 + 9 * 2 - 1, "{csv}");
+    // Every row has the header's seven fields, however many commas a name holds.
+    let fields = |l: &str| {
+        l.split('"')
+            .nth(2)
+            .is_none_or(|rest| rest.split(',').count() == 6)
+    };
+    assert!(csv.lines().all(fields), "{csv}");
+    assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
+        .unwrap()
+        .contains("| showcase | cpu stratified | 4 |"));
+    assert!(std::fs::read_to_string(dir.join("tradeoff.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+    let png = image::open(dir.join("tradeoff.png")).expect("tradeoff.png");
+    assert!(png.width() > 400 && png.height() > 300);
+    assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1);
+    // More samples, less error.
+    let rmse = |config: &str, spp: &str| -> f64 {
+        let row = csv
+            .lines()
+            .find(|l| l.contains(&format!(",\"{config}\",{spp},")))
+            .unwrap();
+        row.split(',').nth(4).unwrap().parse().unwrap()
+    };
+    assert!(rmse("cpu stratified", "4") < rmse("cpu stratified", "1"));
+}
+
+#[test]
+fn scaling_writes_a_table_a_csv_and_a_plot() {
+    let dir = temp_dir("scaling");
+    let args = [
+        "scaling",
+        "--triangles",
+        "1000",
+        "--instances",
+        "1,20",
+        "--width",
+        "8",
+        "--runs",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let o = harness(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
+    // Three sizes, two backends, BVH and brute force.
+    assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2, "{csv}");
+    assert!(csv.contains("torus,992,cpu,bvh,") && csv.contains("lattice,20,gpu,brute_force,"));
+    let md = std::fs::read_to_string(dir.join("scaling.md")).unwrap();
+    assert!(
+        md.contains("| sphere lattice (instances) | 20 | cpu | BVH |"),
+        "{md}"
+    );
+    assert!(std::fs::read_to_string(dir.join("scaling.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+    assert!(image::open(dir.join("scaling.png")).is_ok());
+}
+
+/// Bad input is one line and exit 2, with nothing written; a missing scene names its file.
+#[test]
+fn bad_input_is_exit_2_with_nothing_written() {
+    let dir = temp_dir("bad");
+    let out = dir.join("report");
+    let cases: [&[&str]; 3] = [
+        &["scaling", "--runs", "0"],
+        &["scaling", "--backends", "tpu"],
+        &["tradeoff", "--scenes", "no/such/scene.toml"],
+    ];
+    for args in cases {
+        let mut args = args.to_vec();
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = harness(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    assert!(
+        stderr(&harness(&["tradeoff", "--scenes", "no/such/scene.toml"]))
+            .contains("no/such/scene.toml")
+    );
+}
