@@ -48,7 +48,7 @@ fn sah_cost(nodes: &[BvhNode]) -> f64 {
 /// obvhs's tree in traco's layout: the same node order (children at `first_index` and the next),
 /// triangles stored in its leaf order. Its f32 boxes are grown by a few ulps to hold the f64
 /// triangles.
-fn from_obvhs(bvh: &obvhs::bvh2::Bvh2, mesh: &Mesh) -> Mesh {
+fn from_obvhs(bvh: &obvhs::bvh2::Bvh2, positions: &[DVec3], triangles: &[[u32; 3]]) -> Mesh {
     let grow = |v: glam_obvhs::Vec3A, s: f64| {
         let d = DVec3::new(v.x as f64, v.y as f64, v.z as f64);
         d + s * (d.abs() * 1e-6 + 1e-9)
@@ -63,15 +63,13 @@ fn from_obvhs(bvh: &obvhs::bvh2::Bvh2, mesh: &Mesh) -> Mesh {
             count: n.prim_count,
         })
         .collect();
-    Mesh {
-        triangles: bvh
-            .primitive_indices
-            .iter()
-            .map(|&i| mesh.triangles[i as usize])
-            .collect(),
-        bvh: nodes,
-        ..mesh.clone()
-    }
+    let stored = bvh
+        .primitive_indices
+        .iter()
+        .map(|&i| triangles[i as usize])
+        .collect();
+    Mesh::with_bvh("torus", positions.to_vec(), stored, nodes)
+        .unwrap_or_else(|e| panic!("obvhs's tree does not hold the torus: {e}"))
 }
 
 /// Seconds for `rays` rays from a sphere around the torus towards points near it.
@@ -114,19 +112,15 @@ fn main() {
             .map(|t| Aabb::of_points(t.map(|v| data.positions[v as usize])))
             .collect();
         let (build, (nodes, order)) = timed(runs, || traco::bvh::build(&bounds));
-        let mesh = Mesh {
-            name: "torus".into(),
-            positions: data.positions.clone(),
-            normals: None,
-            triangles: order.iter().map(|&i| data.triangles[i as usize]).collect(),
-            bvh: nodes,
-        };
-        let n = mesh.triangles.len();
+        let stored = order.iter().map(|&i| data.triangles[i as usize]).collect();
+        let mesh = Mesh::with_bvh("torus", data.positions.clone(), stored, nodes)
+            .expect("traco's own tree holds the torus");
+        let n = mesh.triangles().len();
         let (trace, hits) = trace_seconds(&mesh, rays);
         println!(
             "| {n} | traco binned SAH | {build:.4} | {:.1} | {} | {trace:.3} | {hits} |",
-            sah_cost(&mesh.bvh),
-            mesh.bvh.len()
+            sah_cost(mesh.bvh()),
+            mesh.bvh().len()
         );
         let tris: Vec<obvhs::triangle::Triangle> = data
             .triangles
@@ -160,23 +154,13 @@ fn main() {
                 let mut core_time = Duration::ZERO;
                 obvhs::bvh2::builder::build_bvh2_from_tris(&tris, params, &mut core_time)
             });
-            let theirs = from_obvhs(&bvh, &mesh_in_input_order(&data.positions, &data.triangles));
+            let theirs = from_obvhs(&bvh, &data.positions, &data.triangles);
             let (trace, hits) = trace_seconds(&theirs, rays);
             println!(
                 "| {n} | {name} | {build:.4} | {:.1} | {} | {trace:.3} | {hits} |",
-                sah_cost(&theirs.bvh),
-                theirs.bvh.len()
+                sah_cost(theirs.bvh()),
+                theirs.bvh().len()
             );
         }
-    }
-}
-
-fn mesh_in_input_order(positions: &[DVec3], triangles: &[[u32; 3]]) -> Mesh {
-    Mesh {
-        name: "torus".into(),
-        positions: positions.to_vec(),
-        normals: None,
-        triangles: triangles.to_vec(),
-        bvh: Vec::new(),
     }
 }

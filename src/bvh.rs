@@ -15,8 +15,8 @@ pub struct BvhNode {
 }
 
 /// Deep enough for any SAH tree of a mesh that fits a GPU buffer; traversal stacks are this big.
-pub const MAX_DEPTH: usize = 48;
-pub const STACK_SIZE: usize = MAX_DEPTH + 2;
+pub const MAX_TREE_DEPTH: usize = 48;
+pub const STACK_SIZE: usize = MAX_TREE_DEPTH + 2;
 const LEAF_SIZE: usize = 4;
 const BINS: usize = 16;
 
@@ -37,7 +37,7 @@ pub fn build(bounds: &[Aabb]) -> (Vec<BvhNode>, Vec<u32>) {
         let b = union(order[start..end].iter().map(|&i| bounds[i as usize]));
         nodes[node].min = b.min;
         nodes[node].max = b.max;
-        let split = if end - start <= LEAF_SIZE || depth >= MAX_DEPTH {
+        let split = if end - start <= LEAF_SIZE || depth >= MAX_TREE_DEPTH {
             None
         } else {
             sah_split(&mut order[start..end], bounds, &centroids)
@@ -65,6 +65,59 @@ pub fn build(bounds: &[Aabb]) -> (Vec<BvhNode>, Vec<u32>) {
         }
     }
     (nodes, order)
+}
+
+/// Checks a BVH over primitives stored in leaf order (`bounds[i]` is the i-th stored): a tree
+/// from node 0 no deeper than `MAX_TREE_DEPTH`, every primitive in exactly one leaf, and every
+/// node inside its parent with its primitives inside it. For trees built elsewhere.
+pub fn validate(nodes: &[BvhNode], bounds: &[Aabb]) -> Result<(), String> {
+    let inside = |inner: (DVec3, DVec3), outer: &BvhNode| {
+        inner.0.cmpge(outer.min).all() && inner.1.cmple(outer.max).all()
+    };
+    if nodes.is_empty() {
+        return Err("a BVH needs a root node".into());
+    }
+    let mut seen = vec![0u32; bounds.len()];
+    let mut visited = 0usize;
+    let mut stack = vec![(0usize, 0usize)];
+    while let Some((i, depth)) = stack.pop() {
+        visited += 1;
+        if depth > MAX_TREE_DEPTH || visited > nodes.len() {
+            return Err(format!(
+                "node {i}: deeper than {MAX_TREE_DEPTH} or not a tree"
+            ));
+        }
+        let n = nodes[i];
+        let (start, end) = (n.start as usize, n.start as usize + n.count as usize);
+        if n.count > 0 {
+            if end > bounds.len() {
+                return Err(format!(
+                    "leaf {i}: primitives {start}..{end} of {}",
+                    bounds.len()
+                ));
+            }
+            for (p, b) in bounds.iter().enumerate().take(end).skip(start) {
+                seen[p] += 1;
+                if !inside((b.min, b.max), &n) {
+                    return Err(format!("leaf {i}: primitive {p} outside its bounds"));
+                }
+            }
+        } else {
+            for c in [start, start + 1] {
+                if c >= nodes.len() || c <= i {
+                    return Err(format!("node {i}: child {c} is not a later node"));
+                }
+                if !inside((nodes[c].min, nodes[c].max), &n) {
+                    return Err(format!("node {i}: child {c} outside its bounds"));
+                }
+                stack.push((c, depth + 1));
+            }
+        }
+    }
+    match seen.iter().position(|&s| s != 1) {
+        Some(p) => Err(format!("primitive {p} is in {} leaves", seen[p])),
+        None => Ok(()),
+    }
 }
 
 fn union(boxes: impl Iterator<Item = Aabb>) -> Aabb {
@@ -171,33 +224,36 @@ mod tests {
     fn every_primitive_is_in_exactly_one_leaf_inside_its_node() {
         let b = boxes(5000);
         let (nodes, order) = build(&b);
-        let mut seen = vec![0; b.len()];
-        let mut stack = vec![(0usize, 0usize)];
-        while let Some((i, depth)) = stack.pop() {
-            assert!(depth <= MAX_DEPTH);
-            let n = nodes[i];
-            if n.count > 0 {
-                for &p in &order[n.start as usize..(n.start + n.count) as usize] {
-                    seen[p as usize] += 1;
-                    assert!(
-                        b[p as usize].min.cmpge(n.min).all()
-                            && b[p as usize].max.cmple(n.max).all()
-                    );
-                }
-            } else {
-                for c in [n.start as usize, n.start as usize + 1] {
-                    assert!(nodes[c].min.cmpge(n.min).all() && nodes[c].max.cmple(n.max).all());
-                    stack.push((c, depth + 1));
-                }
-            }
-        }
-        assert!(seen.iter().all(|&s| s == 1));
+        let stored: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
+        assert_eq!(validate(&nodes, &stored), Ok(()));
         assert!(
             nodes.len() < b.len(),
             "{} nodes for {} primitives",
             nodes.len(),
             b.len()
         );
+    }
+
+    /// The check fails on each kind of broken tree.
+    #[test]
+    fn validate_finds_broken_trees() {
+        let b = boxes(200);
+        let (nodes, order) = build(&b);
+        let stored: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
+        // Primitives out of leaf order: some fall outside their leaf's bounds.
+        assert!(validate(&nodes, &b).is_err());
+        let mut shrunk = nodes.clone();
+        shrunk[0].max -= DVec3::splat(1.0);
+        assert!(validate(&shrunk, &stored).is_err());
+        let mut cycle = nodes.clone();
+        let interior = cycle
+            .iter()
+            .position(|n| n.count == 0 && n.start > 0)
+            .unwrap();
+        cycle[interior].start = 0;
+        assert!(validate(&cycle, &stored).is_err());
+        assert!(validate(&nodes, &stored[..199]).is_err());
+        assert!(validate(&[], &stored).is_err());
     }
 
     #[test]

@@ -12,8 +12,9 @@ use traco::scene::Scene;
 
 fn icosphere() -> traco::scene::Mesh {
     let s = common::scene(
-        "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n[meshes.ball]\nfile = \"meshes/icosphere.obj\"\n\
-         [[objects]]\ntype = \"mesh\"\nmesh = \"ball\"\n",
+        &(common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]")
+            + "[meshes.ball]\nfile = \"meshes/icosphere.obj\"\n\
+               [[objects]]\ntype = \"mesh\"\nmesh = \"ball\"\n"),
     );
     s.meshes[0].clone()
 }

@@ -28,13 +28,18 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-const SMALL: &str = "[render]\nwidth = 16\nheight = 12\n[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\n\
-[[lights]]\nposition = [1.0, 2.0, 3.0]\n[[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n";
+/// A 16×12 render of the unit sphere, lit from the front right.
+fn small() -> String {
+    "[render]\nwidth = 16\nheight = 12\n".to_string()
+        + &common::camera("[0.0, 0.0, 3.0]", "[0.0, 0.0, 0.0]")
+        + &common::light("[1.0, 2.0, 3.0]")
+        + &common::sphere("[0.0, 0.0, 0.0]", "1.0")
+}
 
 #[test]
 fn renders_png_and_exr_and_prints_a_summary() {
     let dir = temp_dir("ok");
-    let scene = write(&dir, "s.toml", SMALL);
+    let scene = write(&dir, "s.toml", &small());
     for ext in ["png", "exr"] {
         let out = dir.join(format!("s.{ext}"));
         let o = traco(&[
@@ -75,7 +80,7 @@ fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
     let scene = write(
         &dir,
         "bad.toml",
-        &SMALL.replace("radius = 1.0", "radius = -1.0"),
+        &small().replace("radius = 1.0", "radius = -1.0"),
     );
     let out = dir.join("bad.png");
     let o = traco(&[
@@ -105,7 +110,7 @@ fn an_unknown_output_extension_is_refused_before_rendering() {
     let scene = write(
         &dir,
         "s.toml",
-        &SMALL
+        &small()
             .replace("width = 16", "width = 16000")
             .replace("height = 12", "height = 16000"),
     );
@@ -128,7 +133,7 @@ fn an_unknown_output_extension_is_refused_before_rendering() {
 #[test]
 fn bad_overrides_and_usage_exit_2() {
     let dir = temp_dir("usage");
-    let scene = write(&dir, "s.toml", SMALL);
+    let scene = write(&dir, "s.toml", &small());
     let s = scene.to_str().unwrap();
     for args in [
         vec!["render", s, "--sampler", "grid", "--samples", "5"],
@@ -147,7 +152,7 @@ fn bad_overrides_and_usage_exit_2() {
 #[test]
 fn an_unwritable_output_exits_1_and_leaves_no_file() {
     let dir = temp_dir("unwritable");
-    let scene = write(&dir, "s.toml", SMALL);
+    let scene = write(&dir, "s.toml", &small());
     let out = dir.join("missing-dir").join("s.png");
     let o = traco(&[
         "render",
@@ -182,11 +187,11 @@ fn check_summarises_the_showcase() {
 #[test]
 fn compare_accepts_the_same_image_and_rejects_a_different_one() {
     let dir = temp_dir("compare");
-    let scene = write(&dir, "s.toml", SMALL);
+    let scene = write(&dir, "s.toml", &small());
     let moved = write(
         &dir,
         "m.toml",
-        &SMALL.replace("position = [1.0, 2.0, 3.0]", "position = [-2.0, 2.0, 3.0]"),
+        &small().replace("position = [1.0, 2.0, 3.0]", "position = [-2.0, 2.0, 3.0]"),
     );
     let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
     for (s, out) in [(&scene, &a), (&moved, &b)] {
@@ -218,7 +223,7 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
 #[test]
 fn a_closed_stdout_is_not_a_panic() {
     let dir = temp_dir("pipe");
-    let scene = write(&dir, "s.toml", SMALL);
+    let scene = write(&dir, "s.toml", &small());
     let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
         .args(["check", scene.to_str().unwrap()])
         .stdout(std::process::Stdio::piped())

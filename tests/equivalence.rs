@@ -68,24 +68,6 @@ fn a_transformed_sphere_equals_the_sphere_with_transformed_centre_and_radius() {
     assert_same(&cpu(&a), &cpu(&b), "sphere");
 }
 
-fn box_mesh(min: DVec3, max: DVec3) -> String {
-    let mut positions = Vec::new();
-    for i in 0..8 {
-        let p = DVec3::new(
-            if i & 1 == 0 { min.x } else { max.x },
-            if i & 2 == 0 { min.y } else { max.y },
-            if i & 4 == 0 { min.z } else { max.z },
-        );
-        positions.push(format!("[{}, {}, {}]", p.x, p.y, p.z));
-    }
-    // Two triangles per face, wound counter-clockwise from outside.
-    let tris = "[0,2,3],[0,3,1],[4,5,7],[4,7,6],[0,1,5],[0,5,4],[2,6,7],[2,7,3],[0,4,6],[0,6,2],[1,3,7],[1,7,5]";
-    format!(
-        "[meshes.cube]\npositions = [{}]\ntriangles = [{tris}]\n",
-        positions.join(", ")
-    )
-}
-
 #[test]
 fn a_box_equals_the_twelve_triangle_mesh_of_the_same_box() {
     let (min, max) = (DVec3::new(-0.8, -1.0, -0.6), DVec3::new(0.7, 0.4, 0.9));
@@ -95,8 +77,8 @@ fn a_box_equals_the_twelve_triangle_mesh_of_the_same_box() {
         min.x, min.y, min.z, max.x, max.y, max.z
     ));
     let b = scene(&format!(
-        "{HEADER}{}[[objects]]\ntype = \"mesh\"\nmesh = \"cube\"\nmaterial = \"paint\"\n{transform}\n",
-        box_mesh(min, max)
+        "{HEADER}[meshes.cube]\n{}\n[[objects]]\ntype = \"mesh\"\nmesh = \"cube\"\nmaterial = \"paint\"\n{transform}\n",
+        common::box_mesh(min, max)
     ));
     assert_same(&cpu(&a), &cpu(&b), "box");
 }

@@ -171,7 +171,7 @@ fn large_buffers_render_the_same_on_both_paths() {
     }
     let s = scene(&text);
     assert_eq!(s.instances.len(), 10_003);
-    assert!(s.meshes[0].triangles.len() >= 100_000);
+    assert!(s.meshes[0].triangles().len() >= 100_000);
     let c = compare(&cpu(&s), &gpu(&s));
     eprintln!("stress: {c}");
     c.check(Tolerance::CROSS_PRECISION).unwrap();
@@ -200,8 +200,10 @@ fn every_specialised_kernel_renders_what_the_generic_kernel_renders() {
 fn an_image_beyond_one_storage_buffer_renders() {
     let limit = device().limits.max_storage_buffer_binding_size / 16;
     let mut s = scene(
-        "[render]\nsampler = \"grid\"\n[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\n\
-         [[lights]]\nposition = [2.0, 3.0, 4.0]\n[[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n",
+        &("[render]\nsampler = \"grid\"\n".to_string()
+            + &common::camera("[0.0, 0.0, 4.0]", "[0.0, 0.0, 0.0]")
+            + &common::light("[2.0, 3.0, 4.0]")
+            + &common::sphere("[0.0, 0.0, 0.0]", "1.0")),
     );
     s.render.width = 4200;
     s.render.height = (limit / 4200 + 1).min(16384) as u32;

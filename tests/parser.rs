@@ -203,8 +203,41 @@ fn stratified_and_grid_need_a_perfect_square() {
         "sampler = \"grid\"",
         "sampler = \"halton\"",
         5,
-        "unknown sampler \"halton\"",
+        "unknown variant `halton`, expected one of `uniform`, `stratified`, `grid`, `adaptive`",
     );
+}
+
+/// Every kind is an enum of the format: an unknown name is refused at its place, naming the
+/// names it could have been; a known one loads as that kind.
+#[test]
+fn kinds_are_enums_with_their_names_listed() {
+    rejects(
+        "type = \"sphere\"",
+        "type = \"cylinder\"",
+        23,
+        "unknown variant `cylinder`, expected one of `sphere`, `box`, `plane`, `mesh`",
+    );
+    rejects(
+        "fov = 50.0",
+        "fov = 50.0\nfov_axis = \"diagonal\"",
+        11,
+        "expected `vertical` or `horizontal`",
+    );
+    rejects(
+        "position = [1.0, 4.0, 2.0]",
+        "position = [1.0, 4.0, 2.0]\nfalloff = \"linear\"",
+        17,
+        "expected `none` or `inverse_square`",
+    );
+    let s = try_scene(&VALID.replacen(
+        "position = [1.0, 4.0, 2.0]",
+        "position = [1.0, 4.0, 2.0]\nfalloff = \"inverse_square\"",
+        1,
+    ))
+    .unwrap();
+    assert_eq!(s.lights[0].falloff, traco::scene::Falloff::InverseSquare);
+    let s = try_scene(&VALID.replacen("fov = 50.0", "fov_axis = \"horizontal\"", 1)).unwrap();
+    assert_eq!(s.camera.fov_axis, traco::scene::FovAxis::Horizontal);
 }
 
 #[test]
@@ -248,10 +281,10 @@ fn an_icosphere_mesh_has_its_subdivisions_in_range_and_nothing_else() {
     let ico =
         "positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]";
     let s = try_scene(&VALID.replacen(ico, "icosphere = 2\nsmooth = true", 1)).unwrap();
-    assert_eq!(s.meshes[0].triangles.len(), 320);
-    assert!(s.meshes[0].normals.is_some());
+    assert_eq!(s.meshes[0].triangles().len(), 320);
+    assert!(s.meshes[0].normals().is_some());
     let flat = try_scene(&VALID.replacen(ico, "icosphere = 1", 1)).unwrap();
-    assert!(flat.meshes[0].normals.is_none());
+    assert!(flat.meshes[0].normals().is_none());
     rejects(ico, "icosphere = 9", 19, "icosphere subdivisions must be");
     rejects(ico, "icosphere = -1", 19, "icosphere subdivisions must be");
     rejects(
@@ -261,7 +294,7 @@ fn an_icosphere_mesh_has_its_subdivisions_in_range_and_nothing_else() {
         "a mesh is either `icosphere`, `torus`, `file` or",
     );
     let torus = try_scene(&VALID.replacen(ico, "torus = [25, 20]", 1)).unwrap();
-    assert_eq!(torus.meshes[0].triangles.len(), 1000);
+    assert_eq!(torus.meshes[0].triangles().len(), 1000);
     rejects(ico, "torus = [2, 20]", 19, "torus = [ring, tube] needs");
     rejects(
         ico,
@@ -362,7 +395,7 @@ fn zero_area_triangles_are_dropped_with_a_counting_warning() {
         1,
     );
     let s = try_scene(&text).unwrap();
-    assert_eq!(s.meshes[0].triangles.len(), 1);
+    assert_eq!(s.meshes[0].triangles().len(), 1);
     assert_eq!(
         s.warnings,
         vec!["mesh \"tri\": dropped 2 zero-area triangle(s)".to_string()]

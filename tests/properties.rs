@@ -95,7 +95,7 @@ proptest! {
             }
             traco::scene::Shape::Mesh { mesh } => {
                 let m = &scene.meshes[mesh as usize];
-                let [a, b, d] = m.triangles[0].map(|i| m.positions[i as usize]);
+                let [a, b, d] = m.triangles()[0].map(|i| m.positions()[i as usize]);
                 let err = (p - a).dot((b - a).cross(d - a).normalize()).abs();
                 prop_assert!(err <= 16.0 * EPS * (p.length() + a.length()), "triangle: off by {err:e}");
             }

@@ -2,6 +2,7 @@
 //! as the original.
 
 mod common;
+use common::sphere;
 use glam::{DAffine3, DVec3};
 use traco::compare::{compare, speckles, Tolerance};
 use traco::film::Film;
@@ -13,7 +14,7 @@ fn moved(scene: &Scene, s: f64, t: DVec3) -> Scene {
     let w = DAffine3::from_translation(t) * DAffine3::from_scale(DVec3::splat(s));
     let mut out = scene.clone();
     for inst in &mut out.instances {
-        inst.transform = Transform::new(w * inst.transform.object_to_world).expect("invertible");
+        inst.transform = Transform::new(w * inst.transform.object_to_world()).expect("invertible");
     }
     out.camera.position = w.transform_point3(out.camera.position);
     out.camera.look_at = w.transform_point3(out.camera.look_at);
@@ -204,8 +205,6 @@ fn every_max_depth_from_0_to_64_renders_alike_on_both_paths() {
 /// both paths with finite pixels; the GPU path may refuse with a one-line error. Never a panic.
 #[test]
 fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
-    let sphere =
-        |c: &str, r: &str| format!("[[objects]]\ntype = \"sphere\"\ncenter = {c}\nradius = {r}\n");
     let cases: Vec<(&str, String, String)> = vec![
         ("radius 1e300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e300")),
         ("radius 1e-300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-300")),
@@ -261,8 +260,9 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
     ];
     for (what, render, objects) in cases {
         let text = format!(
-            "[render]\nwidth = 8\nheight = 6\n{render}\n[camera]\nposition = [0.0, 1.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
-             [[lights]]\nposition = [2.0, 5.0, 3.0]\n{objects}"
+            "[render]\nwidth = 8\nheight = 6\n{render}\n{}{}{objects}",
+            common::camera("[0.0, 1.0, 5.0]", "[0.0, 0.0, 0.0]"),
+            common::light("[2.0, 5.0, 3.0]")
         );
         let scene = match common::try_scene(&text) {
             Err(e) => {

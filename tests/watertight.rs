@@ -28,52 +28,17 @@ impl Rng {
     }
 }
 
-fn list(items: impl Iterator<Item = String>) -> String {
-    format!("[{}]", items.collect::<Vec<_>>().join(", "))
-}
-
 /// A scene holding one mesh, seen from a camera at the origin (so the GPU's camera-relative frame
 /// is the world frame).
 fn mesh_scene(mesh: &str, transform: &str) -> Scene {
     common::scene(&format!(
-        "[camera]\nposition = [0.0, 0.0, 0.0]\nlook_at = [0.0, 0.0, -1.0]\n\
-         [meshes.m]\n{mesh}\n[[objects]]\ntype = \"mesh\"\nmesh = \"m\"\ntransform = {transform}\n"
+        "{}[meshes.m]\n{mesh}\n[[objects]]\ntype = \"mesh\"\nmesh = \"m\"\ntransform = {transform}\n",
+        common::camera("[0.0, 0.0, 0.0]", "[0.0, 0.0, -1.0]")
     ))
 }
 
-fn inline_mesh(positions: &[DVec3], triangles: &[[u32; 3]]) -> String {
-    format!(
-        "positions = {}\ntriangles = {}",
-        list(
-            positions
-                .iter()
-                .map(|p| format!("[{:?}, {:?}, {:?}]", p.x, p.y, p.z))
-        ),
-        list(
-            triangles
-                .iter()
-                .map(|t| format!("[{}, {}, {}]", t[0], t[1], t[2]))
-        )
-    )
-}
-
 fn cube() -> String {
-    let p: Vec<DVec3> = (0..8)
-        .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64) * 2.0 - 1.0)
-        .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let t: Vec<[u32; 3]> = quads
-        .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-        .collect();
-    inline_mesh(&p, &t)
+    common::box_mesh(DVec3::splat(-1.0), DVec3::ONE)
 }
 
 /// A closed cylinder of 1,000 sides: slivers 0.006 wide and 2 long on the side, and fans of
@@ -97,7 +62,7 @@ fn thin_cylinder() -> String {
         t.push([2 * n, j, i]);
         t.push([2 * n + 1, n + i, n + j]);
     }
-    inline_mesh(&p, &t)
+    common::inline_mesh(&p, &t)
 }
 
 /// The closed meshes, with a radius inside which every origin lies.
@@ -121,9 +86,9 @@ fn cases() -> Vec<(&'static str, Scene, f64)> {
 /// aim exactly at a vertex, a third at a point of an edge, a third in a random direction.
 fn rays(scene: &Scene, inside: f64, seed: u64, count: usize) -> Vec<(DVec3, DVec3)> {
     let mesh = &scene.meshes[0];
-    let to_world: DAffine3 = scene.instances[0].transform.object_to_world;
+    let to_world: DAffine3 = scene.instances[0].transform.object_to_world();
     let world: Vec<DVec3> = mesh
-        .positions
+        .positions()
         .iter()
         .map(|&p| to_world.transform_point3(p))
         .collect();
@@ -137,7 +102,7 @@ fn rays(scene: &Scene, inside: f64, seed: u64, count: usize) -> Vec<(DVec3, DVec
                 }
             };
             let o = to_world.transform_point3(ball);
-            let tri = mesh.triangles[rng.below(mesh.triangles.len())];
+            let tri = mesh.triangles()[rng.below(mesh.triangles().len())];
             let k = rng.below(3);
             let target = match i % 3 {
                 0 => world[tri[k] as usize],

@@ -116,9 +116,9 @@ fn build_seconds(scene: &Scene, runs: usize) -> f64 {
     match scene.meshes.first() {
         Some(mesh) => {
             let bounds: Vec<traco::geometry::Aabb> = mesh
-                .triangles
+                .triangles()
                 .iter()
-                .map(|t| traco::geometry::Aabb::of_points(t.map(|v| mesh.positions[v as usize])))
+                .map(|t| traco::geometry::Aabb::of_points(t.map(|v| mesh.positions()[v as usize])))
                 .collect();
             timed(runs, || drop(traco::bvh::build(&bounds)))
         }

@@ -44,7 +44,7 @@ pub fn summary(scene: &scene::Scene) -> String {
             scene.instances.len(),
             kinds.join(", "),
             if scene.uses_tlas() {
-                format!("top-level BVH of {} nodes", scene.tlas.len())
+                format!("top-level BVH of {} nodes", scene.tlas().len())
             } else if !r.bvh {
                 "BVHs off".to_string()
             } else {
@@ -59,7 +59,7 @@ pub fn summary(scene: &scene::Scene) -> String {
                 .instances
                 .iter()
                 .map(|i| match i.shape {
-                    scene::Shape::Mesh { mesh } => scene.meshes[mesh as usize].triangles.len(),
+                    scene::Shape::Mesh { mesh } => scene.meshes[mesh as usize].triangles().len(),
                     _ => 0,
                 })
                 .sum::<usize>()

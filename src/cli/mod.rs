@@ -54,7 +54,7 @@ pub struct RenderArgs {
     pub samples: Option<u32>,
     /// uniform, stratified, grid or adaptive (CPU path only).
     #[arg(long)]
-    pub sampler: Option<String>,
+    pub sampler: Option<traco::scene::SamplerKind>,
     #[arg(long)]
     pub max_depth: Option<u32>,
     #[arg(long)]

@@ -6,7 +6,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use traco::film::OutputFormat;
 use traco::options::{Backend, RenderOptions, RenderOutput};
-use traco::scene::{self, SamplerKind, Scene};
+use traco::scene::{self, Scene};
 
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let output = args
@@ -51,14 +51,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.seed = args.seed.unwrap_or(r.seed);
     r.min_weight = args.min_weight.unwrap_or(r.min_weight);
     r.bvh &= !args.no_bvh;
-    if let Some(name) = &args.sampler {
-        r.sampler = SamplerKind::parse(name).ok_or_else(|| {
-            Failure::Input(format!(
-                "unknown sampler \"{name}\" (expected one of {})",
-                SamplerKind::NAMES.join(", ")
-            ))
-        })?;
-    }
+    r.sampler = args.sampler.unwrap_or(r.sampler);
     if args.threads == Some(0) {
         return Err(Failure::Input("--threads must be at least 1".into()));
     }

@@ -31,11 +31,11 @@ pub fn mesh_crossings(
         let node = if index == 0 {
             &root
         } else {
-            &mesh.bvh[index as usize]
+            &mesh.bvh()[index as usize]
         };
         if node.count > 0 {
-            for tri in &mesh.triangles[node.start as usize..(node.start + node.count) as usize] {
-                let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+            for tri in &mesh.triangles()[node.start as usize..(node.start + node.count) as usize] {
+                let [v0, v1, v2] = tri.map(|v| mesh.positions()[v as usize]);
                 if triangle_watertight(o, &sh, v0, v1, v2)
                     .is_some_and(|(t, _, _)| t > 0.0 && t < 1.0)
                 {
@@ -48,7 +48,7 @@ pub fn mesh_crossings(
             continue;
         }
         for child in [node.start, node.start + 1] {
-            if node_entry(&mesh.bvh[child as usize], o, d, 1.0).is_some() {
+            if node_entry(&mesh.bvh()[child as usize], o, d, 1.0).is_some() {
                 stack[sp] = (child, 0.0);
                 sp += 1;
             }
@@ -72,7 +72,7 @@ pub fn shadow_transmittance(
         dir: target - origin,
     };
     let direct = if scene.uses_tlas() {
-        scene.unbounded
+        scene.unbounded()
     } else {
         scene.instances.len() as u32
     };
@@ -83,14 +83,14 @@ pub fn shadow_transmittance(
             return 0.0;
         }
     }
-    if !scene.uses_tlas() || node_entry(&scene.tlas[0], origin, ray.dir, 1.0).is_none() {
+    if !scene.uses_tlas() || node_entry(&scene.tlas()[0], origin, ray.dir, 1.0).is_none() {
         return s;
     }
     stack.top[0] = (0, 0.0);
     let mut sp = 1;
     while sp > 0 {
         sp -= 1;
-        let node = &scene.tlas[stack.top[sp].0 as usize];
+        let node = &scene.tlas()[stack.top[sp].0 as usize];
         if node.count > 0 {
             for index in node.start..node.start + node.count {
                 s *= instance_transmittance(scene, index, &ray, stack);
@@ -102,7 +102,7 @@ pub fn shadow_transmittance(
         }
         // Right pushed first, so that the left child is walked first.
         for child in [node.start + 1, node.start] {
-            if node_entry(&scene.tlas[child as usize], origin, ray.dir, 1.0).is_some() {
+            if node_entry(&scene.tlas()[child as usize], origin, ray.dir, 1.0).is_some() {
                 stack.top[sp] = (child, 0.0);
                 sp += 1;
             }

@@ -49,18 +49,18 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
         }
         Shape::Mesh { mesh } => {
             let mesh = &scene.meshes[mesh as usize];
-            let tri = mesh.triangles[hit.primitive as usize];
-            let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+            let tri = mesh.triangles()[hit.primitive as usize];
+            let [v0, v1, v2] = tri.map(|v| mesh.positions()[v as usize]);
             let b0 = 1.0 - hit.b1 - hit.b2;
             let ng = (v1 - v0).cross(v2 - v0);
-            let ns = match &mesh.normals {
+            let ns = match mesh.normals() {
                 Some(n) => {
                     let [n0, n1, n2] = tri.map(|v| n[v as usize]);
                     b0 * n0 + hit.b1 * n1 + hit.b2 * n2
                 }
                 None => ng,
             };
-            let root = &mesh.bvh[0];
+            let root = &mesh.bvh()[0];
             let size = power_of_two_near((root.max - root.min).max_element());
             (
                 b0 * v0 + hit.b1 * v1 + hit.b2 * v2,
@@ -73,7 +73,7 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
     };
     let geometric_normal = inst.transform.normal_to_world(ng).normalize();
     let ns = inst.transform.normal_to_world(ns).normalize_or_zero();
-    let to_world = &inst.transform.object_to_world;
+    let to_world = &inst.transform.object_to_world();
     // The point errs by its world coordinates' rounding and by its shape's: a point of a sphere of
     // radius 1e6 errs by 1e6 × ε however near the origin it lies. Where the shape's frame needs
     // the larger step, it is taken first (in object space), then the world one; else the world

@@ -37,7 +37,7 @@ pub struct HitRecord {
 
 /// The ray in an instance's object space.
 pub fn object_ray(inst: &Instance, ray: &Ray) -> (DVec3, DVec3) {
-    let w2o = &inst.transform.world_to_object;
+    let w2o = &inst.transform.world_to_object();
     (
         w2o.transform_point3(ray.origin),
         w2o.transform_vector3(ray.dir),
@@ -59,11 +59,11 @@ pub fn closest_hit(
         }
         return best;
     }
-    for index in 0..scene.unbounded {
+    for index in 0..scene.unbounded() {
         take_instance(scene, index, ray, t_max, &mut best, stack);
     }
     let (o, d) = (ray.origin, ray.dir);
-    let Some(entry) = node_entry(&scene.tlas[0], o, d, t_max) else {
+    let Some(entry) = node_entry(&scene.tlas()[0], o, d, t_max) else {
         return best;
     };
     stack.top[0] = (0, entry);
@@ -76,7 +76,7 @@ pub fn closest_hit(
         if entry >= limit {
             continue;
         }
-        let node = &scene.tlas[index as usize];
+        let node = &scene.tlas()[index as usize];
         if node.count > 0 {
             for i in node.start..node.start + node.count {
                 take_instance(scene, i, ray, t_max, &mut best, stack);
@@ -84,8 +84,8 @@ pub fn closest_hit(
             continue;
         }
         let (l, r) = (node.start, node.start + 1);
-        let el = node_entry(&scene.tlas[l as usize], o, d, limit);
-        let er = node_entry(&scene.tlas[r as usize], o, d, limit);
+        let el = node_entry(&scene.tlas()[l as usize], o, d, limit);
+        let er = node_entry(&scene.tlas()[r as usize], o, d, limit);
         push_ordered(&mut stack.top, &mut sp, (l, el), (r, er));
     }
     best
@@ -186,13 +186,13 @@ pub fn intersect_instance(
 /// The node a mesh's traversal starts from: its BVH's root, or without the BVH one leaf holding
 /// every triangle (brute force behind one bounding-box test).
 pub fn mesh_root(mesh: &Mesh, bvh: bool) -> BvhNode {
-    let root = mesh.bvh[0];
+    let root = mesh.bvh()[0];
     if bvh {
         return root;
     }
     BvhNode {
         start: 0,
-        count: mesh.triangles.len() as u32,
+        count: mesh.triangles().len() as u32,
         ..root
     }
 }
@@ -223,11 +223,12 @@ pub fn intersect_mesh(
         let node = if index == 0 {
             &root
         } else {
-            &mesh.bvh[index as usize]
+            &mesh.bvh()[index as usize]
         };
         if node.count > 0 {
             for k in node.start..node.start + node.count {
-                let [v0, v1, v2] = mesh.triangles[k as usize].map(|v| mesh.positions[v as usize]);
+                let [v0, v1, v2] =
+                    mesh.triangles()[k as usize].map(|v| mesh.positions()[v as usize]);
                 if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
                     let beats = match best {
                         Some(b) => t < b.t || (t == b.t && k < b.primitive),
@@ -247,8 +248,8 @@ pub fn intersect_mesh(
             continue;
         }
         let (l, r) = (node.start, node.start + 1);
-        let el = node_entry(&mesh.bvh[l as usize], o, d, limit);
-        let er = node_entry(&mesh.bvh[r as usize], o, d, limit);
+        let el = node_entry(&mesh.bvh()[l as usize], o, d, limit);
+        let er = node_entry(&mesh.bvh()[r as usize], o, d, limit);
         push_ordered(stack, &mut sp, (l, el), (r, er));
     }
     best
@@ -270,8 +271,8 @@ pub fn intersect_mesh_brute_force(
     let sh = ray_shear(d);
     let mut best: Option<HitRecord> = None;
     let mut t_best = t_max;
-    for (k, tri) in mesh.triangles.iter().enumerate() {
-        let [v0, v1, v2] = tri.map(|v| mesh.positions[v as usize]);
+    for (k, tri) in mesh.triangles().iter().enumerate() {
+        let [v0, v1, v2] = tri.map(|v| mesh.positions()[v as usize]);
         if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
             if t > 0.0 && t < t_best {
                 t_best = t;

@@ -200,6 +200,7 @@ pub fn source(config: &KernelConfig) -> String {
 }
 
 /// The render kernel with the test entry points of probe.wgsl.
+#[cfg(any(test, feature = "probe"))]
 pub fn probe_source(config: &KernelConfig) -> String {
     compose(config, true)
 }

@@ -10,6 +10,7 @@ pub mod layout;
 pub mod pack;
 pub mod pipeline;
 pub mod plan;
+#[cfg(any(test, feature = "probe"))]
 pub mod probe;
 pub mod readback;
 pub mod tiles;

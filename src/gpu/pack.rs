@@ -41,24 +41,24 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     let mut triangles = Vec::new();
     for mesh in &scene.meshes {
         let first_vertex = geometry.len() as u32;
-        geometry.extend(mesh.positions.iter().map(|&p| v4(p, 1.0)));
+        geometry.extend(mesh.positions().iter().map(|&p| v4(p, 1.0)));
         let mut normal_offset = 0;
-        if let Some(normals) = &mesh.normals {
+        if let Some(normals) = mesh.normals() {
             normal_offset = geometry.len() as u32 - first_vertex;
             geometry.extend(normals.iter().map(|&n| v4(n, 0.0)));
         }
         let first_node = geometry.len() as u32;
-        for node in &mesh.bvh {
+        for node in mesh.bvh() {
             geometry.push(node_half(node.min, f32_below, node.start));
             geometry.push(node_half(node.max, f32_above, node.count));
         }
         meshes.push(layout::Mesh {
             first_triangle: triangles.len() as u32,
-            triangle_count: mesh.triangles.len() as u32,
+            triangle_count: mesh.triangles().len() as u32,
             first_node,
             normal_offset,
         });
-        triangles.extend(mesh.triangles.iter().map(|t| {
+        triangles.extend(mesh.triangles().iter().map(|t| {
             [
                 first_vertex + t[0],
                 first_vertex + t[1],
@@ -75,7 +75,7 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     }
     let tlas_first_node = geometry.len() as u32;
     if tlas {
-        for node in &scene.tlas {
+        for node in scene.tlas() {
             let (min, max) = view_box(&view, node.min, node.max);
             geometry.push(node_half(min, f32_below, node.start));
             geometry.push(node_half(max, f32_above, node.count));
@@ -93,7 +93,7 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
         .map(|inst| {
             let (shape, mesh) = match inst.shape {
                 Shape::Mesh { mesh } => {
-                    let root = &scene.meshes[mesh as usize].bvh[0];
+                    let root = &scene.meshes[mesh as usize].bvh()[0];
                     (
                         [
                             node_half(root.min, f32_below, root.start),
@@ -107,8 +107,8 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
                 Shape::Plane { point, normal } => ([v4(point, 0.0), v4(normal, 0.0)], 0),
             };
             layout::Instance {
-                object_to_world: rows(&(view * inst.transform.object_to_world)),
-                world_to_object: rows(&(inst.transform.world_to_object * view.inverse())),
+                object_to_world: rows(&(view * inst.transform.object_to_world())),
+                world_to_object: rows(&(inst.transform.world_to_object() * view.inverse())),
                 shape,
                 kind: inst.shape.kind() as u32,
                 mesh,
@@ -318,7 +318,7 @@ fn params(
         min_weight: r.min_weight as f32,
         use_bvh,
         tlas_first_node,
-        unbounded_count: scene.unbounded,
+        unbounded_count: scene.unbounded(),
     }
 }
 

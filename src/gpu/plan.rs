@@ -114,7 +114,7 @@ impl Plan {
             && scene
                 .meshes
                 .iter()
-                .all(|m| (m.triangles.len() as u64) < FIXED_COUNTS_TRIANGLE_LIMIT as u64);
+                .all(|m| (m.triangles().len() as u64) < FIXED_COUNTS_TRIANGLE_LIMIT as u64);
         let config = KernelConfig {
             stack_size: crate::cpu::trace::stack_size(depth) as u32,
             arrays: arrays.each_ref().map(|a| a.binding),

@@ -14,7 +14,7 @@ impl Scene {
             Shape::Box { min, max } => Some(Aabb { min, max }),
             Shape::Plane { .. } => None,
             Shape::Mesh { mesh } => {
-                let root = &self.meshes[mesh as usize].bvh[0];
+                let root = &self.meshes[mesh as usize].bvh()[0];
                 Some(Aabb {
                     min: root.min,
                     max: root.max,
@@ -26,7 +26,7 @@ impl Scene {
     /// An instance's world bounds: its object bounds' corners, transformed.
     pub fn world_bounds(&self, inst: &Instance) -> Option<Aabb> {
         let b = self.object_bounds(&inst.shape)?;
-        let m = &inst.transform.object_to_world;
+        let m = &inst.transform.object_to_world();
         Some(Aabb::of_points(b.corners().map(|c| m.transform_point3(c))))
     }
 

@@ -3,7 +3,8 @@
 
 use glam::DVec3;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum FovAxis {
     Vertical,
     Horizontal,

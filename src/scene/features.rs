@@ -40,7 +40,7 @@ impl Features {
         for inst in &scene.instances {
             f.shapes.insert(inst.shape.kind());
             if let crate::scene::Shape::Mesh { mesh } = inst.shape {
-                f.smooth_normals |= scene.meshes[mesh as usize].normals.is_some();
+                f.smooth_normals |= scene.meshes[mesh as usize].normals().is_some();
             }
             let m = used(inst.material);
             f.reflection |= m.reflection > 0.0;

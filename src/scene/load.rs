@@ -4,12 +4,13 @@ use super::raw::*;
 use super::transform::{self, Transform};
 use super::{
     check_settings, mesh, procedural, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh,
-    RenderSettings, SamplerKind, Scene, SceneError, Shape, MAX_DEPTH, MAX_IMAGE_SIDE, MAX_RADIANCE,
-    MAX_SAMPLES,
+    RenderSettings, Scene, SceneError, Shape, ShapeKind, MAX_IMAGE_SIDE, MAX_RADIANCE,
+    MAX_RAY_DEPTH, MAX_SAMPLES,
 };
 use glam::DVec3;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use toml::Spanned;
 
 pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
     let text = std::fs::read_to_string(path)
@@ -40,14 +41,18 @@ struct Loader<'a> {
     warnings: Vec<String>,
 }
 
-type R<T> = Result<T, SceneError>;
+/// A mesh's positions, optional normals and triangles, from whichever source it names.
+type MeshData = (Vec<DVec3>, Option<Vec<DVec3>>, Vec<[u32; 3]>);
+
+/// Every step of loading fails with the one error that names the place in the file.
+type LoadResult<T> = Result<T, SceneError>;
 
 impl Loader<'_> {
-    fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> R<T> {
+    fn err<T>(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> LoadResult<T> {
         Err(SceneError::at(self.file, self.text, span, message))
     }
 
-    fn finite(&self, v: &S<f64>, what: &str) -> R<f64> {
+    fn finite(&self, v: &Spanned<f64>, what: &str) -> LoadResult<f64> {
         if v.get_ref().is_finite() {
             Ok(*v.get_ref())
         } else {
@@ -55,7 +60,7 @@ impl Loader<'_> {
         }
     }
 
-    fn vec3(&self, v: &S<Vec3>, what: &str) -> R<DVec3> {
+    fn vec3(&self, v: &Spanned<Vec3>, what: &str) -> LoadResult<DVec3> {
         let a = v.get_ref();
         if a.iter().all(|x| x.is_finite()) {
             Ok(DVec3::from_array(*a))
@@ -64,11 +69,11 @@ impl Loader<'_> {
         }
     }
 
-    fn opt_vec3(&self, v: &Option<S<Vec3>>, what: &str, default: DVec3) -> R<DVec3> {
+    fn opt_vec3(&self, v: &Option<Spanned<Vec3>>, what: &str, default: DVec3) -> LoadResult<DVec3> {
         v.as_ref().map_or(Ok(default), |v| self.vec3(v, what))
     }
 
-    fn non_negative(&self, v: &Option<S<f64>>, what: &str, default: f64) -> R<f64> {
+    fn non_negative(&self, v: &Option<Spanned<f64>>, what: &str, default: f64) -> LoadResult<f64> {
         let Some(v) = v else { return Ok(default) };
         let x = self.finite(v, what)?;
         if x < 0.0 {
@@ -77,7 +82,7 @@ impl Loader<'_> {
         Ok(x)
     }
 
-    fn color(&self, v: &Option<S<Vec3>>, what: &str, default: DVec3) -> R<DVec3> {
+    fn color(&self, v: &Option<Spanned<Vec3>>, what: &str, default: DVec3) -> LoadResult<DVec3> {
         let c = self.opt_vec3(v, what, default)?;
         if c.min_element() < 0.0 {
             return self.err(
@@ -94,7 +99,14 @@ impl Loader<'_> {
         Ok(c)
     }
 
-    fn int_in(&self, v: &Option<S<i64>>, what: &str, lo: i64, hi: i64, default: u32) -> R<u32> {
+    fn int_in(
+        &self,
+        v: &Option<Spanned<i64>>,
+        what: &str,
+        lo: i64,
+        hi: i64,
+        default: u32,
+    ) -> LoadResult<u32> {
         let Some(v) = v else { return Ok(default) };
         let x = *v.get_ref();
         if x < lo || x > hi {
@@ -103,7 +115,7 @@ impl Loader<'_> {
         Ok(x as u32)
     }
 
-    fn scene(mut self, raw: RawScene) -> R<Scene> {
+    fn scene(mut self, raw: RawScene) -> LoadResult<Scene> {
         let render = self.render(raw.render)?;
         let Some(camera) = raw.camera else {
             return Err(SceneError::new(self.file, "missing [camera] table"));
@@ -123,7 +135,7 @@ impl Loader<'_> {
             .lights
             .iter()
             .map(|l| self.light(l))
-            .collect::<R<Vec<_>>>()?;
+            .collect::<LoadResult<Vec<_>>>()?;
 
         let mut meshes = Vec::new();
         let mut mesh_index = HashMap::new();
@@ -152,7 +164,7 @@ impl Loader<'_> {
                     materials.len() as u32 - 1
                 }),
             };
-            instances.push(self.object(object, material, &mesh_index, &meshes)?);
+            instances.push(self.object(object, material, &mesh_index)?);
         }
         let mut scene = Scene {
             source: self.file.to_path_buf(),
@@ -171,32 +183,22 @@ impl Loader<'_> {
         Ok(scene)
     }
 
-    fn render(&self, raw: Option<RawRender>) -> R<RenderSettings> {
+    fn render(&self, raw: Option<RawRender>) -> LoadResult<RenderSettings> {
         let d = RenderSettings::default();
         let Some(r) = raw else { return Ok(d) };
         let side = MAX_IMAGE_SIDE as i64;
-        let sampler = match &r.sampler {
-            None => d.sampler,
-            Some(s) => match SamplerKind::parse(s.get_ref()) {
-                Some(k) => k,
-                None => {
-                    return self.err(
-                        s.span(),
-                        format!(
-                            "unknown sampler \"{}\" (expected one of {})",
-                            s.get_ref(),
-                            SamplerKind::NAMES.join(", ")
-                        ),
-                    )
-                }
-            },
-        };
         let settings = RenderSettings {
             width: self.int_in(&r.width, "width", 1, side, d.width)?,
             height: self.int_in(&r.height, "height", 1, side, d.height)?,
             samples: self.int_in(&r.samples, "samples", 1, MAX_SAMPLES as i64, d.samples)?,
-            sampler,
-            max_depth: self.int_in(&r.max_depth, "max_depth", 0, MAX_DEPTH as i64, d.max_depth)?,
+            sampler: r.sampler.as_ref().map_or(d.sampler, |s| *s.get_ref()),
+            max_depth: self.int_in(
+                &r.max_depth,
+                "max_depth",
+                0,
+                MAX_RAY_DEPTH as i64,
+                d.max_depth,
+            )?,
             seed: self.int_in(&r.seed, "seed", 0, u32::MAX as i64, d.seed)?,
             background: self.color(&r.background, "background", d.background)?,
             ambient_light: self.color(&r.ambient_light, "ambient_light", d.ambient_light)?,
@@ -227,7 +229,7 @@ impl Loader<'_> {
         Ok(settings)
     }
 
-    fn camera(&self, c: &S<RawCamera>) -> R<Camera> {
+    fn camera(&self, c: &Spanned<RawCamera>) -> LoadResult<Camera> {
         let raw = c.get_ref();
         let position = self.vec3(&raw.position, "camera position")?;
         let look_at = self.vec3(&raw.look_at, "camera look_at")?;
@@ -260,19 +262,10 @@ impl Loader<'_> {
                 v
             }
         };
-        let fov_axis = match raw.fov_axis.as_ref() {
-            None => FovAxis::Vertical,
-            Some(a) => match a.get_ref().as_str() {
-                "vertical" => FovAxis::Vertical,
-                "horizontal" => FovAxis::Horizontal,
-                other => {
-                    return self.err(
-                        a.span(),
-                        format!("unknown fov_axis \"{other}\" (expected vertical or horizontal)"),
-                    )
-                }
-            },
-        };
+        let fov_axis = raw
+            .fov_axis
+            .as_ref()
+            .map_or(FovAxis::Vertical, |a| *a.get_ref());
         Ok(Camera {
             position,
             look_at,
@@ -282,7 +275,11 @@ impl Loader<'_> {
         })
     }
 
-    fn material(&mut self, name: &S<String>, m: &S<RawMaterial>) -> R<Material> {
+    fn material(
+        &mut self,
+        name: &Spanned<String>,
+        m: &Spanned<RawMaterial>,
+    ) -> LoadResult<Material> {
         let d = Material::default();
         let raw = m.get_ref();
         let ior = match &raw.ior {
@@ -319,24 +316,12 @@ impl Loader<'_> {
         Ok(material)
     }
 
-    fn light(&self, l: &S<RawLight>) -> R<Light> {
+    fn light(&self, l: &Spanned<RawLight>) -> LoadResult<Light> {
         let raw = l.get_ref();
         let position = self.vec3(&raw.position, "light position")?;
         let color = self.color(&raw.color, "light color", DVec3::ONE)?;
         let intensity = self.non_negative(&raw.intensity, "light intensity", 1.0)?;
-        let falloff = match raw.falloff.as_ref() {
-            None => Falloff::None,
-            Some(f) => match f.get_ref().as_str() {
-                "none" => Falloff::None,
-                "inverse_square" => Falloff::InverseSquare,
-                other => {
-                    return self.err(
-                        f.span(),
-                        format!("unknown falloff \"{other}\" (expected none or inverse_square)"),
-                    )
-                }
-            },
-        };
+        let falloff = raw.falloff.as_ref().map_or(Falloff::None, |f| *f.get_ref());
         let emission = color * intensity;
         if emission.max_element() > MAX_RADIANCE {
             return self.err(
@@ -351,111 +336,18 @@ impl Loader<'_> {
         })
     }
 
-    fn mesh(&mut self, name: &S<String>, m: &S<RawMesh>) -> R<Mesh> {
+    fn mesh(&mut self, name: &Spanned<String>, m: &Spanned<RawMesh>) -> LoadResult<Mesh> {
         let raw = m.get_ref();
         if let Some(smooth) = &raw.smooth {
             if raw.icosphere.is_none() && raw.torus.is_none() {
                 return self.err(smooth.span(), "`smooth` belongs to `icosphere` or `torus`");
             }
         }
-        if raw.icosphere.is_some() || raw.torus.is_some() {
-            // A procedural mesh takes no other source: the second key given is the error.
-            let sources = [
-                raw.icosphere.as_ref().map(|v| v.span()),
-                raw.torus.as_ref().map(|v| v.span()),
-                raw.file.as_ref().map(|v| v.span()),
-                raw.positions.as_ref().map(|v| v.span()),
-                raw.triangles.as_ref().map(|v| v.span()),
-                raw.normals.as_ref().map(|v| v.span()),
-            ];
-            let mut given: Vec<_> = sources.into_iter().flatten().collect();
-            given.sort_by_key(|span| span.start);
-            if let Some(span) = given.into_iter().nth(1) {
-                return self.err(
-                    span,
-                    "a mesh is either `icosphere`, `torus`, `file` or `positions` and `triangles`",
-                );
-            }
-            let smooth = raw.smooth.as_ref().is_some_and(|v| *v.get_ref());
-            let data = match &raw.torus {
-                Some(t) => {
-                    let [ring, tube] = *t.get_ref();
-                    let max = procedural::MAX_TORUS_TRIANGLES as i64;
-                    if ring < 3 || tube < 3 || ring.saturating_mul(tube) > max / 2 {
-                        return self.err(
-                            t.span(),
-                            format!(
-                                "torus = [ring, tube] needs both at least 3 and 2·ring·tube at most {max}"
-                            ),
-                        );
-                    }
-                    procedural::torus(ring as u32, tube as u32, smooth)
-                }
-                None => {
-                    let max = procedural::MAX_ICOSPHERE_SUBDIVISIONS as i64;
-                    let n = self.int_in(&raw.icosphere, "icosphere subdivisions", 0, max, 0)?;
-                    procedural::icosphere(n, smooth)
-                }
-            };
-            return self.finish_mesh(name, data.positions, data.normals, data.triangles);
-        }
         let (positions, normals, triangles) = match (&raw.file, &raw.positions, &raw.triangles) {
-            (Some(file), None, None) => {
-                if let Some(n) = &raw.normals {
-                    return self.err(
-                        n.span(),
-                        "normals come from the OBJ file when `file` is given",
-                    );
-                }
-                let path: PathBuf = self.base_dir.join(file.get_ref());
-                let data = mesh::read_obj(&path).or_else(|e| self.err(file.span(), e))?;
-                (data.positions, data.normals, data.triangles)
-            }
+            _ if raw.icosphere.is_some() || raw.torus.is_some() => self.procedural_mesh(raw)?,
+            (Some(file), None, None) => self.obj_mesh(file, raw)?,
             (None, Some(positions), Some(triangles)) => {
-                let p = positions
-                    .get_ref()
-                    .iter()
-                    .map(|p| self.vec3(p, "mesh position"))
-                    .collect::<R<Vec<_>>>()?;
-                let mut t = Vec::with_capacity(triangles.get_ref().len());
-                for tri in triangles.get_ref() {
-                    let idx = tri.get_ref();
-                    if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= p.len()) {
-                        return self.err(
-                            tri.span(),
-                            format!(
-                                "triangle index {bad} out of range (the mesh has {} positions)",
-                                p.len()
-                            ),
-                        );
-                    }
-                    t.push(idx.map(|i| i as u32));
-                }
-                let n = match &raw.normals {
-                    None => None,
-                    Some(normals) => {
-                        if normals.get_ref().len() != p.len() {
-                            return self.err(
-                                normals.span(),
-                                format!(
-                                    "mesh has {} positions but {} normals",
-                                    p.len(),
-                                    normals.get_ref().len()
-                                ),
-                            );
-                        }
-                        let mut n = Vec::with_capacity(p.len());
-                        for v in normals.get_ref() {
-                            let x = self.vec3(v, "mesh normal")?;
-                            if x.length_squared() == 0.0 {
-                                return self.err(v.span(), "mesh normal must be non-zero");
-                            }
-                            n.push(x);
-                        }
-                        Some(n)
-                    }
-                };
-                (p, n, t)
+                self.inline_mesh(positions, triangles, raw)?
             }
             _ => {
                 return self.err(
@@ -470,13 +362,119 @@ impl Loader<'_> {
         self.finish_mesh(name, positions, normals, triangles)
     }
 
+    /// `icosphere = N` or `torus = [ring, tube]`, with `smooth`, and no other source.
+    fn procedural_mesh(&self, raw: &RawMesh) -> LoadResult<MeshData> {
+        // The second source given is the error.
+        let sources = [
+            raw.icosphere.as_ref().map(|v| v.span()),
+            raw.torus.as_ref().map(|v| v.span()),
+            raw.file.as_ref().map(|v| v.span()),
+            raw.positions.as_ref().map(|v| v.span()),
+            raw.triangles.as_ref().map(|v| v.span()),
+            raw.normals.as_ref().map(|v| v.span()),
+        ];
+        let mut given: Vec<_> = sources.into_iter().flatten().collect();
+        given.sort_by_key(|span| span.start);
+        if let Some(span) = given.into_iter().nth(1) {
+            return self.err(
+                span,
+                "a mesh is either `icosphere`, `torus`, `file` or `positions` and `triangles`",
+            );
+        }
+        let smooth = raw.smooth.as_ref().is_some_and(|v| *v.get_ref());
+        let data = match &raw.torus {
+            Some(t) => {
+                let [ring, tube] = *t.get_ref();
+                let max = procedural::MAX_TORUS_TRIANGLES as i64;
+                if ring < 3 || tube < 3 || ring.saturating_mul(tube) > max / 2 {
+                    return self.err(
+                        t.span(),
+                        format!(
+                            "torus = [ring, tube] needs both at least 3 and 2·ring·tube at most {max}"
+                        ),
+                    );
+                }
+                procedural::torus(ring as u32, tube as u32, smooth)
+            }
+            None => {
+                let max = procedural::MAX_ICOSPHERE_SUBDIVISIONS as i64;
+                let n = self.int_in(&raw.icosphere, "icosphere subdivisions", 0, max, 0)?;
+                procedural::icosphere(n, smooth)
+            }
+        };
+        Ok((data.positions, data.normals, data.triangles))
+    }
+
+    /// `file = "x.obj"`, relative to the scene's directory; its normals come from the file.
+    fn obj_mesh(&self, file: &Spanned<String>, raw: &RawMesh) -> LoadResult<MeshData> {
+        if let Some(n) = &raw.normals {
+            return self.err(
+                n.span(),
+                "normals come from the OBJ file when `file` is given",
+            );
+        }
+        let path: PathBuf = self.base_dir.join(file.get_ref());
+        let data = mesh::read_obj(&path).or_else(|e| self.err(file.span(), e))?;
+        Ok((data.positions, data.normals, data.triangles))
+    }
+
+    /// `positions`, `triangles` and optional `normals` written in the scene file.
+    fn inline_mesh(
+        &self,
+        positions: &Spanned<Vec<Spanned<Vec3>>>,
+        triangles: &Spanned<Vec<Spanned<[i64; 3]>>>,
+        raw: &RawMesh,
+    ) -> LoadResult<MeshData> {
+        let p = positions
+            .get_ref()
+            .iter()
+            .map(|p| self.vec3(p, "mesh position"))
+            .collect::<LoadResult<Vec<_>>>()?;
+        let mut t = Vec::with_capacity(triangles.get_ref().len());
+        for tri in triangles.get_ref() {
+            let idx = tri.get_ref();
+            if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= p.len()) {
+                return self.err(
+                    tri.span(),
+                    format!(
+                        "triangle index {bad} out of range (the mesh has {} positions)",
+                        p.len()
+                    ),
+                );
+            }
+            t.push(idx.map(|i| i as u32));
+        }
+        let Some(normals) = &raw.normals else {
+            return Ok((p, None, t));
+        };
+        if normals.get_ref().len() != p.len() {
+            return self.err(
+                normals.span(),
+                format!(
+                    "mesh has {} positions but {} normals",
+                    p.len(),
+                    normals.get_ref().len()
+                ),
+            );
+        }
+        let mut n = Vec::with_capacity(p.len());
+        for v in normals.get_ref() {
+            let x = self.vec3(v, "mesh normal")?;
+            if x.length_squared() == 0.0 {
+                return self.err(v.span(), "mesh normal must be non-zero");
+            }
+            n.push(x);
+        }
+        Ok((p, Some(n), t))
+    }
+
     fn finish_mesh(
         &mut self,
-        name: &S<String>,
+        name: &Spanned<String>,
         positions: Vec<DVec3>,
         normals: Option<Vec<DVec3>>,
         triangles: Vec<[u32; 3]>,
-    ) -> R<Mesh> {
+    ) -> LoadResult<Mesh> {
         let (mesh, dropped) = mesh::build(name.get_ref(), positions, normals, triangles);
         if dropped > 0 {
             self.warnings.push(format!(
@@ -484,7 +482,7 @@ impl Loader<'_> {
                 name.get_ref()
             ));
         }
-        if mesh.triangles.is_empty() {
+        if mesh.triangles().is_empty() {
             return self.err(
                 name.span(),
                 format!(
@@ -498,26 +496,34 @@ impl Loader<'_> {
 
     fn object(
         &self,
-        o: &S<RawObject>,
+        o: &Spanned<RawObject>,
         material: u32,
         mesh_index: &HashMap<String, u32>,
-        meshes: &[Mesh],
-    ) -> R<Instance> {
+    ) -> LoadResult<Instance> {
         let raw = o.get_ref();
-        let kind = raw.kind.get_ref().as_str();
+        let kind = *raw.kind.get_ref();
+        self.only_keys_of(kind, raw)?;
+        let shape = match kind {
+            ShapeKind::Sphere => self.sphere(o)?,
+            ShapeKind::Box => self.cuboid(o)?,
+            ShapeKind::Plane => self.plane(o)?,
+            ShapeKind::Mesh => self.mesh_object(o, mesh_index)?,
+        };
+        let transform = self.transform(&raw.transform)?;
+        Ok(Instance {
+            shape,
+            material,
+            transform,
+        })
+    }
+
+    /// The shape keys of the flat object table: those of another type are errors.
+    fn only_keys_of(&self, kind: ShapeKind, raw: &RawObject) -> LoadResult<()> {
         let allowed: &[&str] = match kind {
-            "sphere" => &["center", "radius"],
-            "box" => &["min", "max"],
-            "plane" => &["point", "normal"],
-            "mesh" => &["mesh"],
-            other => {
-                return self.err(
-                    raw.kind.span(),
-                    format!(
-                        "unknown object type \"{other}\" (expected sphere, box, plane or mesh)"
-                    ),
-                )
-            }
+            ShapeKind::Sphere => &["center", "radius"],
+            ShapeKind::Box => &["min", "max"],
+            ShapeKind::Plane => &["point", "normal"],
+            ShapeKind::Mesh => &["mesh"],
         };
         let present = [
             ("center", raw.center.as_ref().map(|v| v.span())),
@@ -528,85 +534,83 @@ impl Loader<'_> {
             ("normal", raw.normal.as_ref().map(|v| v.span())),
             ("mesh", raw.mesh.as_ref().map(|v| v.span())),
         ];
-        for (key, span) in &present {
-            if let Some(span) = span {
-                if !allowed.contains(key) {
-                    return self.err(
-                        span.clone(),
-                        format!("key `{key}` does not belong to a {kind}"),
-                    );
-                }
+        for (key, span) in present {
+            if let Some(span) = span.filter(|_| !allowed.contains(&key)) {
+                return self.err(
+                    span,
+                    format!("key `{key}` does not belong to a {}", kind.name()),
+                );
             }
         }
-        let missing = |key: &str| self.err(o.span(), format!("{kind} needs `{key}`"));
-        let shape = match kind {
-            "sphere" => {
-                let center = match &raw.center {
-                    Some(c) => self.vec3(c, "center")?,
-                    None => return missing("center"),
-                };
-                let Some(r) = &raw.radius else {
-                    return missing("radius");
-                };
-                let radius = self.finite(r, "radius")?;
-                if radius <= 0.0 {
-                    return self.err(r.span(), "radius must be positive");
-                }
-                Shape::Sphere { center, radius }
-            }
-            "box" => {
-                let (Some(lo), Some(hi)) = (&raw.min, &raw.max) else {
-                    return missing(if raw.min.is_none() { "min" } else { "max" });
-                };
-                let (min, max) = (self.vec3(lo, "min")?, self.vec3(hi, "max")?);
-                if !min.cmplt(max).all() {
-                    return self.err(lo.span(), "box min must be less than max on every axis");
-                }
-                Shape::Box { min, max }
-            }
-            "plane" => {
-                let (Some(p), Some(n)) = (&raw.point, &raw.normal) else {
-                    return missing(if raw.point.is_none() {
-                        "point"
-                    } else {
-                        "normal"
-                    });
-                };
-                let point = self.vec3(p, "point")?;
-                let normal = self.vec3(n, "normal")?;
-                if normal.length_squared() == 0.0 || !normal.length_squared().is_finite() {
-                    return self.err(n.span(), "plane normal must be non-zero");
-                }
-                Shape::Plane {
-                    point,
-                    normal: normal.normalize(),
-                }
-            }
-            _ => {
-                let Some(name) = &raw.mesh else {
-                    return missing("mesh");
-                };
-                match mesh_index.get(name.get_ref()) {
-                    Some(&i) => {
-                        debug_assert!((i as usize) < meshes.len());
-                        Shape::Mesh { mesh: i }
-                    }
-                    None => {
-                        return self
-                            .err(name.span(), format!("unknown mesh \"{}\"", name.get_ref()))
-                    }
-                }
-            }
-        };
-        let transform = self.transform(&raw.transform)?;
-        Ok(Instance {
-            shape,
-            material,
-            transform,
+        Ok(())
+    }
+
+    /// The object's required key, or the error that names it.
+    fn required<'r, T>(
+        &self,
+        o: &Spanned<RawObject>,
+        value: &'r Option<Spanned<T>>,
+        key: &str,
+    ) -> LoadResult<&'r Spanned<T>> {
+        value.as_ref().map_or_else(
+            || {
+                let kind = o.get_ref().kind.get_ref().name();
+                self.err(o.span(), format!("{kind} needs `{key}`"))
+            },
+            Ok,
+        )
+    }
+
+    fn sphere(&self, o: &Spanned<RawObject>) -> LoadResult<Shape> {
+        let raw = o.get_ref();
+        let center = self.vec3(self.required(o, &raw.center, "center")?, "center")?;
+        let r = self.required(o, &raw.radius, "radius")?;
+        let radius = self.finite(r, "radius")?;
+        if radius <= 0.0 {
+            return self.err(r.span(), "radius must be positive");
+        }
+        Ok(Shape::Sphere { center, radius })
+    }
+
+    /// A `box` (named so because `box` is a Rust keyword).
+    fn cuboid(&self, o: &Spanned<RawObject>) -> LoadResult<Shape> {
+        let raw = o.get_ref();
+        let lo = self.required(o, &raw.min, "min")?;
+        let hi = self.required(o, &raw.max, "max")?;
+        let (min, max) = (self.vec3(lo, "min")?, self.vec3(hi, "max")?);
+        if !min.cmplt(max).all() {
+            return self.err(lo.span(), "box min must be less than max on every axis");
+        }
+        Ok(Shape::Box { min, max })
+    }
+
+    fn plane(&self, o: &Spanned<RawObject>) -> LoadResult<Shape> {
+        let raw = o.get_ref();
+        let point = self.vec3(self.required(o, &raw.point, "point")?, "point")?;
+        let n = self.required(o, &raw.normal, "normal")?;
+        let normal = self.vec3(n, "normal")?;
+        if normal.length_squared() == 0.0 || !normal.length_squared().is_finite() {
+            return self.err(n.span(), "plane normal must be non-zero");
+        }
+        Ok(Shape::Plane {
+            point,
+            normal: normal.normalize(),
         })
     }
 
-    fn transform(&self, steps: &[S<RawTransformStep>]) -> R<Transform> {
+    fn mesh_object(
+        &self,
+        o: &Spanned<RawObject>,
+        mesh_index: &HashMap<String, u32>,
+    ) -> LoadResult<Shape> {
+        let name = self.required(o, &o.get_ref().mesh, "mesh")?;
+        match mesh_index.get(name.get_ref()) {
+            Some(&mesh) => Ok(Shape::Mesh { mesh }),
+            None => self.err(name.span(), format!("unknown mesh \"{}\"", name.get_ref())),
+        }
+    }
+
+    fn transform(&self, steps: &[Spanned<RawTransformStep>]) -> LoadResult<Transform> {
         let mut t = Transform::IDENTITY;
         for step in steps {
             let s = step.get_ref();

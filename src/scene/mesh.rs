@@ -40,6 +40,37 @@ pub fn build(
     (mesh, dropped)
 }
 
+impl Mesh {
+    /// A mesh with a BVH built elsewhere (to compare builders): the triangles in its leaf order,
+    /// checked by `bvh::validate`, and indices checked against the positions.
+    pub fn with_bvh(
+        name: &str,
+        positions: Vec<DVec3>,
+        triangles: Vec<[u32; 3]>,
+        bvh: Vec<crate::bvh::BvhNode>,
+    ) -> Result<Mesh, String> {
+        if let Some(t) = triangles
+            .iter()
+            .flatten()
+            .find(|&&i| i as usize >= positions.len())
+        {
+            return Err(format!("triangle index {t} out of range"));
+        }
+        let bounds: Vec<Aabb> = triangles
+            .iter()
+            .map(|t| Aabb::of_points(t.iter().map(|&i| positions[i as usize])))
+            .collect();
+        crate::bvh::validate(&bvh, &bounds)?;
+        Ok(Mesh {
+            name: name.to_string(),
+            positions,
+            normals: None,
+            triangles,
+            bvh,
+        })
+    }
+}
+
 /// Raw arrays read from an OBJ file: every model of the file merged into one mesh.
 pub struct ObjData {
     pub positions: Vec<DVec3>,

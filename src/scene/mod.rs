@@ -36,9 +36,10 @@ pub struct Scene {
     /// Unbounded instances (planes) first, then the bounded ones in the leaf order of `tlas`.
     pub instances: Vec<Instance>,
     /// The top-level BVH over `instances[unbounded..]` (world space); empty when the scene has
-    /// too few bounded instances for one to pay (`TLAS_MIN_INSTANCES`).
-    pub tlas: Vec<crate::bvh::BvhNode>,
-    pub unbounded: u32,
+    /// too few bounded instances for one to pay (`TLAS_MIN_INSTANCES`). Only `build_tlas` sets
+    /// it and `unbounded`, together with the order of `instances`.
+    tlas: Vec<crate::bvh::BvhNode>,
+    unbounded: u32,
     /// Non-fatal findings of validation (dropped triangles, energy-adding materials).
     pub warnings: Vec<String>,
 }
@@ -85,7 +86,8 @@ impl Default for RenderSettings {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SamplerKind {
     Uniform,
     Stratified,
@@ -97,16 +99,6 @@ pub enum SamplerKind {
 impl SamplerKind {
     pub const NAMES: [&'static str; 4] = ["uniform", "stratified", "grid", "adaptive"];
 
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "uniform" => Some(SamplerKind::Uniform),
-            "stratified" => Some(SamplerKind::Stratified),
-            "grid" => Some(SamplerKind::Grid),
-            "adaptive" => Some(SamplerKind::Adaptive),
-            _ => None,
-        }
-    }
-
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
     }
@@ -114,6 +106,26 @@ impl SamplerKind {
     /// Stratified, grid and adaptive sampling lay samples on a k×k grid.
     pub fn needs_square(self) -> bool {
         !matches!(self, SamplerKind::Uniform)
+    }
+}
+
+/// For `--sampler`: the names of the scene format, an unknown one answered with the list.
+impl std::str::FromStr for SamplerKind {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Self, String> {
+        const ALL: [SamplerKind; 4] = [
+            SamplerKind::Uniform,
+            SamplerKind::Stratified,
+            SamplerKind::Grid,
+            SamplerKind::Adaptive,
+        ];
+        ALL.into_iter().find(|k| k.name() == name).ok_or_else(|| {
+            format!(
+                "unknown sampler \"{name}\" (expected one of {})",
+                SamplerKind::NAMES.join(", ")
+            )
+        })
     }
 }
 
@@ -148,8 +160,8 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
             render.adaptive_threshold
         ));
     }
-    if render.max_depth > MAX_DEPTH {
-        return Err(format!("max_depth must be at most {MAX_DEPTH}"));
+    if render.max_depth > MAX_RAY_DEPTH {
+        return Err(format!("max_depth must be at most {MAX_RAY_DEPTH}"));
     }
     if !(0.0..=1.0).contains(&render.min_weight) {
         return Err(format!(
@@ -163,7 +175,7 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// 256×256: enough for any reference image, and it keeps sample indices far from overflow.
 pub const MAX_SAMPLES: u32 = 65536;
-pub const MAX_DEPTH: u32 = 64;
+pub const MAX_RAY_DEPTH: u32 = 64;
 /// The largest colour, emission, background or ambient light: any sum of such terms over lights
 /// and ray depths stays far inside the f32 range of images and of the GPU path.
 pub const MAX_RADIANCE: f64 = 1e18;
@@ -211,7 +223,8 @@ impl Default for Material {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Falloff {
     None,
     InverseSquare,
@@ -225,17 +238,40 @@ pub struct Light {
     pub falloff: Falloff,
 }
 
-/// A triangle mesh in its own object space, stored once however often it is instanced.
+/// A triangle mesh in its own object space, stored once however often it is instanced. Built
+/// only by the loader (`mesh::build`): the triangles are in the order of the BVH's leaves, so
+/// its parts are read, never set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
     pub name: String,
-    pub positions: Vec<DVec3>,
+    positions: Vec<DVec3>,
     /// Per-vertex normals for smooth shading, parallel to `positions`.
-    pub normals: Option<Vec<DVec3>>,
+    normals: Option<Vec<DVec3>>,
     /// In the order of `bvh`'s leaves.
-    pub triangles: Vec<[u32; 3]>,
+    triangles: Vec<[u32; 3]>,
     /// Node 0 bounds the whole mesh.
-    pub bvh: Vec<crate::bvh::BvhNode>,
+    bvh: Vec<crate::bvh::BvhNode>,
+}
+
+impl Mesh {
+    pub fn positions(&self) -> &[DVec3] {
+        &self.positions
+    }
+
+    /// Per-vertex normals for smooth shading, parallel to `positions`.
+    pub fn normals(&self) -> Option<&[DVec3]> {
+        self.normals.as_deref()
+    }
+
+    /// Vertex indices, in the order of the BVH's leaves.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Node 0 bounds the whole mesh.
+    pub fn bvh(&self) -> &[crate::bvh::BvhNode] {
+        &self.bvh
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -257,7 +293,9 @@ impl Shape {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+/// The object types of the scene format (`type = "sphere"`), and the kernel's kind ids.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ShapeKind {
     Sphere = 0,
     Box = 1,
@@ -293,6 +331,16 @@ impl Scene {
 
     pub fn features(&self) -> Features {
         Features::of(self)
+    }
+
+    /// The top-level BVH over `instances[unbounded()..]`; empty when the scene has none.
+    pub fn tlas(&self) -> &[crate::bvh::BvhNode] {
+        &self.tlas
+    }
+
+    /// How many unbounded instances (planes) lead `instances`.
+    pub fn unbounded(&self) -> u32 {
+        self.unbounded
     }
 
     /// Whether closest-hit and shadow queries go through the top-level BVH.

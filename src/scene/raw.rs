@@ -1,121 +1,122 @@
 //! The scene file as written: TOML tables deserialised with their source spans.
 //!
-//! Nothing is checked here beyond types and unknown keys; `load` validates and converts.
+//! Nothing is checked here beyond types, names of kinds and unknown keys; `load` validates and
+//! converts.
 
+use super::{Falloff, FovAxis, SamplerKind, ShapeKind};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use toml::Spanned;
 
-pub type S<T> = Spanned<T>;
 pub type Vec3 = [f64; 3];
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawScene {
     pub render: Option<RawRender>,
-    pub camera: Option<S<RawCamera>>,
+    pub camera: Option<Spanned<RawCamera>>,
     #[serde(default)]
-    pub materials: BTreeMap<S<String>, S<RawMaterial>>,
+    pub materials: BTreeMap<Spanned<String>, Spanned<RawMaterial>>,
     #[serde(default)]
-    pub lights: Vec<S<RawLight>>,
+    pub lights: Vec<Spanned<RawLight>>,
     #[serde(default)]
-    pub meshes: BTreeMap<S<String>, S<RawMesh>>,
+    pub meshes: BTreeMap<Spanned<String>, Spanned<RawMesh>>,
     #[serde(default)]
-    pub objects: Vec<S<RawObject>>,
+    pub objects: Vec<Spanned<RawObject>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawRender {
-    pub width: Option<S<i64>>,
-    pub height: Option<S<i64>>,
-    pub samples: Option<S<i64>>,
-    pub sampler: Option<S<String>>,
-    pub max_depth: Option<S<i64>>,
-    pub seed: Option<S<i64>>,
-    pub background: Option<S<Vec3>>,
-    pub ambient_light: Option<S<Vec3>>,
-    pub shadows: Option<S<bool>>,
-    pub min_weight: Option<S<f64>>,
-    pub bvh: Option<S<bool>>,
-    pub adaptive_threshold: Option<S<f64>>,
+    pub width: Option<Spanned<i64>>,
+    pub height: Option<Spanned<i64>>,
+    pub samples: Option<Spanned<i64>>,
+    pub sampler: Option<Spanned<SamplerKind>>,
+    pub max_depth: Option<Spanned<i64>>,
+    pub seed: Option<Spanned<i64>>,
+    pub background: Option<Spanned<Vec3>>,
+    pub ambient_light: Option<Spanned<Vec3>>,
+    pub shadows: Option<Spanned<bool>>,
+    pub min_weight: Option<Spanned<f64>>,
+    pub bvh: Option<Spanned<bool>>,
+    pub adaptive_threshold: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawCamera {
-    pub position: S<Vec3>,
-    pub look_at: S<Vec3>,
-    pub up: Option<S<Vec3>>,
-    pub fov: Option<S<f64>>,
-    pub fov_axis: Option<S<String>>,
+    pub position: Spanned<Vec3>,
+    pub look_at: Spanned<Vec3>,
+    pub up: Option<Spanned<Vec3>>,
+    pub fov: Option<Spanned<f64>>,
+    pub fov_axis: Option<Spanned<FovAxis>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawMaterial {
-    pub color: Option<S<Vec3>>,
-    pub ambient: Option<S<f64>>,
-    pub diffuse: Option<S<f64>>,
-    pub specular: Option<S<f64>>,
-    pub specular_color: Option<S<Vec3>>,
-    pub shininess: Option<S<f64>>,
-    pub reflection: Option<S<f64>>,
-    pub transmission: Option<S<f64>>,
-    pub ior: Option<S<f64>>,
+    pub color: Option<Spanned<Vec3>>,
+    pub ambient: Option<Spanned<f64>>,
+    pub diffuse: Option<Spanned<f64>>,
+    pub specular: Option<Spanned<f64>>,
+    pub specular_color: Option<Spanned<Vec3>>,
+    pub shininess: Option<Spanned<f64>>,
+    pub reflection: Option<Spanned<f64>>,
+    pub transmission: Option<Spanned<f64>>,
+    pub ior: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawLight {
-    pub position: S<Vec3>,
-    pub color: Option<S<Vec3>>,
-    pub intensity: Option<S<f64>>,
-    pub falloff: Option<S<String>>,
+    pub position: Spanned<Vec3>,
+    pub color: Option<Spanned<Vec3>>,
+    pub intensity: Option<Spanned<f64>>,
+    pub falloff: Option<Spanned<Falloff>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawMesh {
-    pub file: Option<S<String>>,
-    pub positions: Option<S<Vec<S<Vec3>>>>,
-    pub triangles: Option<S<Vec<S<[i64; 3]>>>>,
-    pub normals: Option<S<Vec<S<Vec3>>>>,
-    pub icosphere: Option<S<i64>>,
-    pub torus: Option<S<[i64; 2]>>,
-    pub smooth: Option<S<bool>>,
+    pub file: Option<Spanned<String>>,
+    pub positions: Option<Spanned<Vec<Spanned<Vec3>>>>,
+    pub triangles: Option<Spanned<Vec<Spanned<[i64; 3]>>>>,
+    pub normals: Option<Spanned<Vec<Spanned<Vec3>>>>,
+    pub icosphere: Option<Spanned<i64>>,
+    pub torus: Option<Spanned<[i64; 2]>>,
+    pub smooth: Option<Spanned<bool>>,
 }
 
-/// One flat table for every object type: `load` rejects the keys that do not belong to its type.
-/// (Serde's tagged enums buffer their content and would lose the spans.)
+/// One flat table for every object type, the type itself an enum: `load` rejects the keys that
+/// do not belong to it. (Serde's tagged enums buffer their content and would lose the spans.)
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawObject {
     #[serde(rename = "type")]
-    pub kind: S<String>,
-    pub center: Option<S<Vec3>>,
-    pub radius: Option<S<f64>>,
-    pub min: Option<S<Vec3>>,
-    pub max: Option<S<Vec3>>,
-    pub point: Option<S<Vec3>>,
-    pub normal: Option<S<Vec3>>,
-    pub mesh: Option<S<String>>,
-    pub material: Option<S<String>>,
+    pub kind: Spanned<ShapeKind>,
+    pub center: Option<Spanned<Vec3>>,
+    pub radius: Option<Spanned<f64>>,
+    pub min: Option<Spanned<Vec3>>,
+    pub max: Option<Spanned<Vec3>>,
+    pub point: Option<Spanned<Vec3>>,
+    pub normal: Option<Spanned<Vec3>>,
+    pub mesh: Option<Spanned<String>>,
+    pub material: Option<Spanned<String>>,
     #[serde(default)]
-    pub transform: Vec<S<RawTransformStep>>,
+    pub transform: Vec<Spanned<RawTransformStep>>,
 }
 
 /// One step of a transform list; exactly one key must be present.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTransformStep {
-    pub translate: Option<S<Vec3>>,
-    pub scale: Option<S<RawScale>>,
-    pub rotate_x: Option<S<f64>>,
-    pub rotate_y: Option<S<f64>>,
-    pub rotate_z: Option<S<f64>>,
-    pub rotate: Option<S<RawRotate>>,
-    pub matrix: Option<S<[[f64; 4]; 4]>>,
+    pub translate: Option<Spanned<Vec3>>,
+    pub scale: Option<Spanned<RawScale>>,
+    pub rotate_x: Option<Spanned<f64>>,
+    pub rotate_y: Option<Spanned<f64>>,
+    pub rotate_z: Option<Spanned<f64>>,
+    pub rotate: Option<Spanned<RawRotate>>,
+    pub matrix: Option<Spanned<[[f64; 4]; 4]>>,
 }
 
 #[derive(Deserialize)]

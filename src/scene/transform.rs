@@ -2,11 +2,12 @@
 
 use glam::{DAffine3, DMat3, DVec3};
 
-/// An invertible affine placement of an object, with both directions precomputed.
+/// An invertible affine placement of an object, with both directions precomputed: made only
+/// by `new`, so the two are always each other's inverse.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transform {
-    pub object_to_world: DAffine3,
-    pub world_to_object: DAffine3,
+    object_to_world: DAffine3,
+    world_to_object: DAffine3,
 }
 
 impl Transform {
@@ -50,6 +51,14 @@ impl Transform {
             object_to_world,
             world_to_object,
         })
+    }
+
+    pub fn object_to_world(&self) -> DAffine3 {
+        self.object_to_world
+    }
+
+    pub fn world_to_object(&self) -> DAffine3 {
+        self.world_to_object
     }
 
     /// Applies `step` after the transforms already in `self`.

@@ -79,17 +79,79 @@ pub const HARD: [(&str, Tolerance); 9] = [
     ("mirrors", Tolerance::CROSS_PRECISION),
 ];
 
+// The scene snippets the tests repeat (TOML text; vectors as TOML arrays).
+
+/// `[camera]` at `position`, looking at `look_at`.
+pub fn camera(position: &str, look_at: &str) -> String {
+    format!("[camera]\nposition = {position}\nlook_at = {look_at}\n")
+}
+
+/// A `[[lights]]` entry at `position`, white, of intensity 1.
+pub fn light(position: &str) -> String {
+    format!("[[lights]]\nposition = {position}\n")
+}
+
+/// An `[[objects]]` sphere with the default material.
+pub fn sphere(center: &str, radius: &str) -> String {
+    format!("[[objects]]\ntype = \"sphere\"\ncenter = {center}\nradius = {radius}\n")
+}
+
+/// A mesh table's `positions` and `triangles` keys, every digit kept.
+pub fn inline_mesh(positions: &[glam::DVec3], triangles: &[[u32; 3]]) -> String {
+    let list = |items: Vec<String>| format!("[{}]", items.join(", "));
+    format!(
+        "positions = {}\ntriangles = {}",
+        list(
+            positions
+                .iter()
+                .map(|p| format!("[{:?}, {:?}, {:?}]", p.x, p.y, p.z))
+                .collect()
+        ),
+        list(
+            triangles
+                .iter()
+                .map(|t| format!("[{}, {}, {}]", t[0], t[1], t[2]))
+                .collect()
+        )
+    )
+}
+
+/// The twelve triangles of the box from `min` to `max`, wound counter-clockwise from outside:
+/// a mesh table's `positions` and `triangles`.
+pub fn box_mesh(min: glam::DVec3, max: glam::DVec3) -> String {
+    let positions: Vec<glam::DVec3> = (0..8)
+        .map(|i| {
+            glam::DVec3::new(
+                if i & 1 == 0 { min.x } else { max.x },
+                if i & 2 == 0 { min.y } else { max.y },
+                if i & 4 == 0 { min.z } else { max.z },
+            )
+        })
+        .collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let triangles: Vec<[u32; 3]> = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    inline_mesh(&positions, &triangles)
+}
+
 /// 200 instances of every kind, rotated and scaled, some of them glass, overlapping in places,
 /// with two planes and a light.
 pub fn crowd() -> Scene {
-    let mut text = String::from(
-        "[camera]\nposition = [0.0, 0.0, 30.0]\nlook_at = [0.0, 0.0, 0.0]\n\
-         [[lights]]\nposition = [5.0, 20.0, 20.0]\n\
-         [materials.glass]\ntransmission = 0.7\n[materials.tinted]\ntransmission = 0.3\n[materials.matte]\n\
+    let mut text = camera("[0.0, 0.0, 30.0]", "[0.0, 0.0, 0.0]")
+            + &light("[5.0, 20.0, 20.0]")
+            + "[materials.glass]\ntransmission = 0.7\n[materials.tinted]\ntransmission = 0.3\n[materials.matte]\n\
          [meshes.ball]\nicosphere = 2\n\
          [[objects]]\ntype = \"plane\"\npoint = [0.0, -6.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nmaterial = \"matte\"\n\
-         [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, -8.0]\nnormal = [0.0, 0.0, 1.0]\nmaterial = \"tinted\"\n",
-    );
+         [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, -8.0]\nnormal = [0.0, 0.0, 1.0]\nmaterial = \"tinted\"\n";
     for i in 0..200u32 {
         let h = |k: u32| {
             traco::cpu::sampler::unit_f32(traco::cpu::sampler::random_u32(i, k, 9, 0)) as f64
