@@ -18,7 +18,11 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         return;
     }
     let index = y * params.width + x;
-    var sum = vec3<f32>(0.0);
+    // The accumulator holds one tile, so that no image is too large for a storage buffer. The
+    // sum goes on from it, a sample at a time: the pixel's bits are those of one sum over all its
+    // samples in order, however the samples are batched and the image tiled or cropped.
+    let pixel = (y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x);
+    var sum = accum[pixel].xyz;
     shadow_rays = 0u;
     secondary_rays = 0u;
     loop_iterations = 0u;
@@ -49,8 +53,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         // apart here (one may be on its third sample while another is on its first).
         loop_iterations = group_iterations(loop_iterations);
     }
-    // The accumulator holds one tile, so that no image is too large for a storage buffer.
-    accum[(y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x)] += vec4<f32>(sum, 0.0);
+    accum[pixel] = vec4<f32>(sum, 0.0);
     add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x) * COUNTER_WORDS, traced);
 }
 

@@ -4,7 +4,8 @@
 mod common;
 use common::{cpu, gpu, load_small, scene, shipped_scenes};
 use traco::compare::{compare, Tolerance};
-use traco::gpu::{probe, Gpu};
+use traco::gpu::plan::{AdapterFacts, Batching, Plan};
+use traco::gpu::{probe, tiles, upload::UploadedScene, Gpu};
 
 fn device() -> std::sync::Arc<Gpu> {
     Gpu::get(None).unwrap_or_else(|e| panic!("{e}"))
@@ -279,7 +280,7 @@ fn the_top_level_bvh_renders_what_brute_force_renders() {
     let instancing = load_small(&common::repo().join("scenes/instancing.toml"), 96);
     for (name, scene) in [("crowd", crowd), ("instancing", instancing)] {
         assert!(
-            traco::gpu::plan::uses_tlas(&scene),
+            traco::gpu::plan::uses_tlas(&scene, &AdapterFacts::of(&device())),
             "{name} must use the top-level BVH"
         );
         let mut brute = scene.clone();
@@ -302,7 +303,10 @@ fn vertex_and_triangle_arrays_split_across_bindings_render_the_same() {
     let size = |a: &[[f32; 4]]| std::mem::size_of_val(a);
     for (name, part) in [("showcase", 4096), ("instancing", 1024)] {
         let s = load_small(&common::repo().join(format!("scenes/{name}.toml")), 64);
-        let packed = traco::gpu::pack::pack(&s, traco::gpu::plan::uses_tlas(&s));
+        let packed = traco::gpu::pack::pack(
+            &s,
+            traco::gpu::plan::uses_tlas(&s, &AdapterFacts::of(&device())),
+        );
         assert!(
             size(&packed.arrays.geometry) > 2 * part,
             "{name}: geometry in 3 or more parts"
@@ -318,4 +322,64 @@ fn vertex_and_triangle_arrays_split_across_bindings_render_the_same() {
         let differ = common::differing_pixels(&gpu(&s), &parts);
         assert_eq!(differ, 0, "{name}: {differ} pixels differ when split");
     }
+}
+
+/// What follows the adapter must change speed only: the same frame through the top-level BVH
+/// and through the unrolled per-kind loops, its samples batched as for lavapipe's loop budget
+/// (one, then as many as fit) and as elsewhere (all in one dispatch), gives the same bits.
+#[test]
+fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
+    let gpu = device();
+    // 20 spheres and boxes, some of them glass, in front of a wall.
+    let mut text = "[render]\nwidth = 48\nheight = 36\nsamples = 16\n".to_string()
+        + &common::camera("[0.0, 0.0, 9.0]", "[0.0, 0.0, 0.0]")
+        + &common::light("[3.0, 4.0, 8.0]")
+        + "[materials.glass]\ntransmission = 0.8\n[materials.mirror]\nreflection = 0.5\n\
+           [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, -3.0]\nnormal = [0.0, 0.0, 1.0]\n";
+    for i in 0..20 {
+        let (x, y) = ((i % 5) as f64 - 2.0, (i / 5) as f64 - 1.5);
+        let material = ["glass", "mirror"][i % 2];
+        text += &if i % 3 == 0 {
+            format!("[[objects]]\ntype = \"box\"\nmin = [{x:?}, {y:?}, -0.4]\nmax = [{:?}, {:?}, 0.4]\nmaterial = \"{material}\"\n", x + 0.7, y + 0.7)
+        } else {
+            format!("[[objects]]\ntype = \"sphere\"\ncenter = [{x:?}, {y:?}, 0.0]\nradius = 0.45\nmaterial = \"{material}\"\n")
+        };
+    }
+    let scene = scene(&text);
+    let render = |scene: &traco::Scene, tlas_above: u32, loop_budget: bool| {
+        let facts = AdapterFacts {
+            tlas_above,
+            loop_budget,
+            ..AdapterFacts::of(&gpu)
+        };
+        let plan = Plan::new(scene, &Default::default(), &facts).unwrap();
+        let batching = if loop_budget {
+            Batching::Lavapipe
+        } else {
+            Batching::Fixed
+        };
+        assert_eq!(plan.batching, batching);
+        assert_eq!(
+            traco::gpu::plan::uses_tlas(scene, &facts),
+            tlas_above < 20,
+            "tlas_above {tlas_above}"
+        );
+        let uploaded = UploadedScene::new(&gpu, &plan).unwrap();
+        tiles::render(&gpu, &uploaded, &plan, std::time::Instant::now(), &|_| {})
+            .unwrap()
+            .film
+    };
+    let loops = render(&scene, 32, true);
+    for (tlas_above, loop_budget) in [(32, false), (12, true), (12, false)] {
+        let other = render(&scene, tlas_above, loop_budget);
+        let differ = common::differing_pixels(&loops, &other);
+        assert_eq!(
+            differ, 0,
+            "tlas_above {tlas_above}, loop budget {loop_budget}: {differ} pixels differ"
+        );
+    }
+    // Negative control: the comparison sees a change of the sample positions.
+    let mut reseeded = scene.clone();
+    reseeded.render.seed += 1;
+    assert!(common::differing_pixels(&loops, &render(&reseeded, 32, true)) > 100);
 }

@@ -1,8 +1,10 @@
 //! `traco-harness`: the measurements behind docs/BENCHMARKS.md that take minutes, in a crate of
 //! their own so the renderer carries none of them. `tradeoff`: run time against error, every
 //! configuration against a high-quality reference. `scaling`: run time against scene size, with
-//! the BVHs and by brute force. Each writes DIR/NAME.{md,csv,svg,png}.
+//! the BVHs and by brute force. Each writes DIR/NAME.{md,csv,svg,png}. `adapter-facts`: what the
+//! kernel's design assumes of a Vulkan adapter, measured.
 
+mod adapter_facts;
 mod plot;
 mod report;
 mod scaling;
@@ -24,6 +26,8 @@ enum Command {
     Tradeoff(tradeoff::TradeoffArgs),
     /// Render time against scene size, with the BVHs and by brute force, on both paths.
     Scaling(scaling::ScalingArgs),
+    /// What the kernel's design assumes of an adapter, each measured by a small shader.
+    AdapterFacts(adapter_facts::AdapterFactsArgs),
 }
 
 /// Bad arguments or a bad scene: exit status 2, as with `traco` itself; anything else is 1.
@@ -62,6 +66,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Tradeoff(args) => tradeoff::run(args),
         Command::Scaling(args) => scaling::run(args),
+        Command::AdapterFacts(args) => adapter_facts::run_all(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

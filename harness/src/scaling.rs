@@ -46,9 +46,9 @@ pub struct ScalingArgs {
     pub out: PathBuf,
 }
 
-/// lavapipe ends every loop of an invocation after 65,535 iterations in all: brute force over
-/// more than this many triangles or instances per ray (a camera and a shadow ray per pixel)
-/// cannot finish there, so it is not run.
+/// lavapipe before Mesa 25 ends every loop of an invocation after 65,535 iterations in all:
+/// brute force over more than this many triangles or instances per ray (a camera and a shadow
+/// ray per pixel) cannot finish there, so it is not run.
 const LAVAPIPE_BRUTE_FORCE_LIMIT: u64 = 25_000;
 
 struct Row {
@@ -134,7 +134,7 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
         return Err(input("--runs must be at least 1"));
     }
     let lavapipe = args.backends.contains(&Backend::Gpu)
-        && traco::gpu::Gpu::get(None).is_ok_and(|g| g.info.device_type == wgpu::DeviceType::Cpu);
+        && traco::gpu::Gpu::get(None).is_ok_and(|g| traco::gpu::plan::has_loop_budget(&g.info));
     let mut device = String::new();
     let mut rows = Vec::new();
     let cases = args
@@ -172,7 +172,7 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
                 }
                 if backend == Backend::Gpu && !bvh && lavapipe && size > LAVAPIPE_BRUTE_FORCE_LIMIT
                 {
-                    row.note = "beyond lavapipe's loop limit";
+                    row.note = "beyond the loop limit of lavapipe before Mesa 25";
                     rows.push(row);
                     continue;
                 }

@@ -26,6 +26,9 @@ pub struct BenchArgs {
     /// Timed runs after one warm-up run (at least 5 for a meaningful median).
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
+    /// Time the generic GPU kernel instead of the one specialised to the scene.
+    #[arg(long)]
+    pub no_specialize: bool,
     /// Also write the table to this Markdown file.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -56,7 +59,10 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             if scene::check_settings(&s.render).is_err() {
                 s.render.sampler = scene::SamplerKind::Uniform;
             }
-            let options = RenderOptions::default();
+            let options = RenderOptions {
+                specialize: !args.no_specialize,
+                ..RenderOptions::default()
+            };
             let cold = render(&s, backend, &options, &|_| {})?;
             let (mut wall, mut first, mut rays) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..args.runs {

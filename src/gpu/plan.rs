@@ -17,10 +17,15 @@ use anyhow::{bail, Result};
 pub struct AdapterFacts {
     pub name: String,
     pub limits: wgpu::Limits,
-    /// A CPU-based device (lavapipe): its loop limit decides the batching.
-    pub cpu_based: bool,
+    /// lavapipe before Mesa 25 ends every loop of an invocation after 65,535 iterations in all:
+    /// that budget then decides the batching. Measured with `traco-harness adapter-facts`: 22.3.6
+    /// has it, 25.0.7 runs every loop to its end (docs/ARCHITECTURE.md, "lavapipe").
+    pub loop_budget: bool,
     /// Opened with subgroup operations.
     pub subgroups: bool,
+    /// The kernel goes through the scene's top-level BVH only above this many instances;
+    /// below, its unrolled per-kind loops are faster (`tlas_threshold`).
+    pub tlas_above: u32,
 }
 
 impl AdapterFacts {
@@ -28,10 +33,42 @@ impl AdapterFacts {
         AdapterFacts {
             name: gpu.info.name.clone(),
             limits: gpu.limits.clone(),
-            cpu_based: gpu.info.device_type == wgpu::DeviceType::Cpu,
+            loop_budget: has_loop_budget(&gpu.info),
+            tlas_above: tlas_threshold(&gpu.info),
             subgroups: gpu.subgroups,
         }
     }
+}
+
+/// Whether the adapter is a lavapipe older than Mesa 25 (or of a version it does not say).
+pub fn has_loop_budget(info: &wgpu::AdapterInfo) -> bool {
+    loop_budget_of(info.device_type, &info.driver, &info.driver_info)
+}
+
+fn loop_budget_of(device_type: wgpu::DeviceType, driver: &str, driver_info: &str) -> bool {
+    device_type == wgpu::DeviceType::Cpu
+        && driver == "llvmpipe"
+        && mesa_major(driver_info).is_none_or(|major| major < 25)
+}
+
+/// Instances above which the top-level BVH beats the kernel's unrolled per-kind loops. Measured
+/// on lattices of spheres and on the shipped scenes (docs/ARCHITECTURE.md, "lavapipe"): on Mesa
+/// 22.3.6's lavapipe the loops win up to about 32 instances; on 25.0.7 the tree is 2× faster
+/// from 12 spheres up, while the showcase (9 objects) and the refraction scene (11) are 14 % and
+/// 40 % faster with the loops. Adapters not measured keep the older rule.
+pub fn tlas_threshold(info: &wgpu::AdapterInfo) -> u32 {
+    let lavapipe = info.device_type == wgpu::DeviceType::Cpu && info.driver == "llvmpipe";
+    if lavapipe && mesa_major(&info.driver_info).is_some_and(|major| major >= 25) {
+        12
+    } else {
+        FIXED_COUNTS_LIMIT
+    }
+}
+
+/// The major version in a driver string such as `Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)`.
+pub fn mesa_major(driver_info: &str) -> Option<u32> {
+    let version = driver_info.split("Mesa ").nth(1)?;
+    version.split('.').next()?.parse().ok()
 }
 
 /// A scene array as the kernel binds it, with the bytes of each of its bindings.
@@ -58,9 +95,11 @@ impl Tile {
 /// How a tile's samples are split into dispatches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Batching {
-    /// lavapipe: one sample first, then as many as fit its loop budget (`tiles::LavapipeBatches`).
+    /// lavapipe before Mesa 25: one sample first, then as many as fit its loop budget
+    /// (`tiles::LavapipeBatches`).
     Lavapipe,
-    /// Real GPUs: as many samples per dispatch as keep it near `RAYS_PER_DISPATCH` camera rays.
+    /// Every other adapter: as many samples per dispatch as keep it near `RAYS_PER_DISPATCH`
+    /// camera rays.
     Fixed,
 }
 
@@ -84,7 +123,7 @@ impl Plan {
         if r.sampler == SamplerKind::Adaptive {
             bail!("the adaptive sampler runs on the CPU path only: use --backend cpu");
         }
-        let tlas = uses_tlas(scene);
+        let tlas = uses_tlas(scene, adapter);
         let packed = pack(scene, tlas);
         packed.check_f32_range().map_err(anyhow::Error::msg)?;
         let tiles = tiles(r.width, r.height);
@@ -132,7 +171,7 @@ impl Plan {
             arrays,
             config,
             tiles,
-            batching: if adapter.cpu_based {
+            batching: if adapter.loop_budget {
                 Batching::Lavapipe
             } else {
                 Batching::Fixed
@@ -154,11 +193,10 @@ fn counter_bytes(tiles: usize) -> u64 {
 }
 
 /// Whether the kernel goes through the top-level BVH: where the scene has one (the CPU's rule),
-/// but not for scenes of up to `FIXED_COUNTS_LIMIT` instances: lavapipe unrolls their per-kind
-/// loops, which beats a tree whose leaves branch on the shape kind (measured:
-/// docs/BENCHMARKS.md, "Scaling").
-pub fn uses_tlas(scene: &Scene) -> bool {
-    scene.uses_tlas() && scene.instances.len() as u32 > FIXED_COUNTS_LIMIT
+/// but not for scenes of up to the adapter's `tlas_above` instances, whose unrolled per-kind
+/// loops beat a tree whose leaves branch on the shape kind.
+pub fn uses_tlas(scene: &Scene, adapter: &AdapterFacts) -> bool {
+    scene.uses_tlas() && scene.instances.len() as u32 > adapter.tlas_above.min(FIXED_COUNTS_LIMIT)
 }
 
 /// The tiles of at most TILE×TILE pixels covering the image.
@@ -303,13 +341,44 @@ mod tests {
         crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap()
     }
 
-    fn facts(limits: wgpu::Limits, cpu_based: bool) -> AdapterFacts {
+    fn facts(limits: wgpu::Limits, loop_budget: bool) -> AdapterFacts {
         AdapterFacts {
             name: "test".into(),
             limits,
-            cpu_based,
+            loop_budget,
             subgroups: true,
+            tlas_above: FIXED_COUNTS_LIMIT,
         }
+    }
+
+    /// The loop budget is lavapipe's before Mesa 25, read from the adapter's driver string.
+    #[test]
+    fn the_loop_budget_follows_the_mesa_version() {
+        let cpu = wgpu::DeviceType::Cpu;
+        assert!(loop_budget_of(cpu, "llvmpipe", "Mesa 22.3.6 (LLVM 15.0.6)"));
+        assert!(loop_budget_of(
+            cpu,
+            "llvmpipe",
+            "Mesa 24.2.8-1 (LLVM 17.0.6)"
+        ));
+        assert!(loop_budget_of(cpu, "llvmpipe", "unknown"));
+        assert!(!loop_budget_of(
+            cpu,
+            "llvmpipe",
+            "Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)"
+        ));
+        assert!(!loop_budget_of(
+            cpu,
+            "llvmpipe",
+            "Mesa 26.1.0 (LLVM 19.1.7)"
+        ));
+        assert!(!loop_budget_of(
+            wgpu::DeviceType::DiscreteGpu,
+            "NVIDIA",
+            "580.95.05"
+        ));
+        assert_eq!(mesa_major("Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)"), Some(25));
+        assert_eq!(mesa_major("580.95.05"), None);
     }
 
     #[test]

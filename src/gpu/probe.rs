@@ -133,7 +133,10 @@ pub fn closest_hits(
     scene: &Scene,
     rays: &[([f32; 3], [f32; 3])],
 ) -> Result<Vec<Option<f32>>> {
-    let packed = pack(scene, super::plan::uses_tlas(scene));
+    let packed = pack(
+        scene,
+        super::plan::uses_tlas(scene, &super::plan::AdapterFacts::of(gpu)),
+    );
     let view = view_transform(scene);
     let (eye, scale) = (
         scene.camera.position.as_vec3(),
