@@ -35,9 +35,17 @@ pub fn render_cpu(
     })
 }
 
-/// Renders with the chosen backend. `auto` takes a hardware GPU when there is one and otherwise
-/// the CPU path, which beats a CPU-based Vulkan device such as lavapipe on the same cores; it
-/// says on stderr which one it used.
+/// From this many pixel samples (width × height × samples) `auto` takes Mesa 25's lavapipe over
+/// the CPU path when there is no hardware GPU. Measured on 2 cores (docs/BENCHMARKS.md, "Which
+/// backend `auto` takes"): warm, lavapipe 25 renders every shipped scene 1.2–2.4× faster than the
+/// CPU path, but a process pays 1–3.4 s to compile its kernel where Mesa's shader cache is cold
+/// and 0.1–0.5 s where it is warm; from the showcase's 8.3 M pixel samples lavapipe wins or ties
+/// either way, below 1.7 M the CPU path wins or ties with a cold cache.
+pub const AUTO_LAVAPIPE_PIXEL_SAMPLES: u64 = 4_000_000;
+
+/// Renders with the chosen backend. `auto` takes a hardware GPU when there is one; without one,
+/// lavapipe from Mesa 25 on for renders of `AUTO_LAVAPIPE_PIXEL_SAMPLES` or more, and otherwise
+/// the CPU path. It says on stderr which one it used.
 pub fn render(
     scene: &Scene,
     backend: Backend,
@@ -52,25 +60,106 @@ pub fn render(
             render_cpu(scene, options, progress)
         }
         Backend::Auto => match crate::gpu::device::select_adapter(options.adapter.as_deref()) {
-            Ok(a)
-                if a.get_info().device_type != wgpu::DeviceType::Cpu
-                    || options.adapter.is_some() =>
-            {
-                eprintln!("notice: rendering on the GPU ({})", a.get_info().name);
-                drop(a);
-                crate::gpu::render(scene, options, progress)
-            }
             Ok(a) => {
-                eprintln!(
-                    "notice: no hardware GPU (only {}, which runs on the CPU); rendering on the CPU path",
-                    a.get_info().name
-                );
-                render_cpu(scene, options, progress)
+                let info = a.get_info();
+                drop(a);
+                let adapter = AdapterKind {
+                    name: &info.name,
+                    cpu_based: info.device_type == wgpu::DeviceType::Cpu,
+                    recent_lavapipe: info.driver == "llvmpipe"
+                        && !crate::gpu::plan::has_loop_budget(&info),
+                    named: options.adapter.is_some(),
+                };
+                match auto_choice(&adapter, pixel_samples(scene)) {
+                    Choice::Gpu(why) => {
+                        eprintln!("notice: rendering on the GPU ({}){why}", info.name);
+                        crate::gpu::render(scene, options, progress)
+                    }
+                    Choice::Cpu(why) => {
+                        eprintln!("notice: {why}; rendering on the CPU path");
+                        render_cpu(scene, options, progress)
+                    }
+                }
             }
             Err(e) => {
                 eprintln!("notice: no GPU ({e}); rendering on the CPU path");
                 render_cpu(scene, options, progress)
             }
         },
+    }
+}
+
+fn pixel_samples(scene: &Scene) -> u64 {
+    let r = &scene.render;
+    r.width as u64 * r.height as u64 * r.samples as u64
+}
+
+/// What `auto` takes, and the words that say why.
+#[derive(Debug, PartialEq)]
+enum Choice {
+    Gpu(String),
+    Cpu(String),
+}
+
+/// What `auto` needs to know of the best adapter.
+struct AdapterKind<'a> {
+    name: &'a str,
+    cpu_based: bool,
+    /// lavapipe from Mesa 25 on.
+    recent_lavapipe: bool,
+    /// Named by `--adapter`: the user chose it.
+    named: bool,
+}
+
+fn auto_choice(adapter: &AdapterKind, pixel_samples: u64) -> Choice {
+    if !adapter.cpu_based || adapter.named {
+        return Choice::Gpu(String::new());
+    }
+    let recent_lavapipe = adapter.recent_lavapipe;
+    if recent_lavapipe && pixel_samples >= AUTO_LAVAPIPE_PIXEL_SAMPLES {
+        return Choice::Gpu(format!(
+            ", which runs on the CPU but beats the CPU path from {} M pixel samples",
+            AUTO_LAVAPIPE_PIXEL_SAMPLES / 1_000_000
+        ));
+    }
+    Choice::Cpu(format!(
+        "no hardware GPU (only {}, which runs on the CPU{})",
+        adapter.name,
+        if recent_lavapipe {
+            format!(
+                " and pays only from {} M pixel samples",
+                AUTO_LAVAPIPE_PIXEL_SAMPLES / 1_000_000
+            )
+        } else {
+            String::new()
+        }
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_takes_hardware_then_recent_lavapipe_for_large_renders_then_the_cpu() {
+        let adapter = |cpu_based, recent_lavapipe, named| AdapterKind {
+            name: "x",
+            cpu_based,
+            recent_lavapipe,
+            named,
+        };
+        let big = AUTO_LAVAPIPE_PIXEL_SAMPLES;
+        let is_gpu = |a: &AdapterKind, n| matches!(auto_choice(a, n), Choice::Gpu(_));
+        assert!(is_gpu(&adapter(false, false, false), 1));
+        assert!(
+            is_gpu(&adapter(true, false, true), 1),
+            "--adapter is the user's choice"
+        );
+        assert!(is_gpu(&adapter(true, true, false), big));
+        assert!(!is_gpu(&adapter(true, true, false), big - 1));
+        assert!(
+            !is_gpu(&adapter(true, false, false), 100 * big),
+            "old lavapipe"
+        );
     }
 }

@@ -259,3 +259,49 @@ fn info_lists_the_lavapipe_adapter() {
         "{out}"
     );
 }
+
+/// `--backend auto` without a hardware GPU: the CPU path for small renders, and Mesa 25's
+/// lavapipe from `AUTO_LAVAPIPE_PIXEL_SAMPLES` on (older lavapipe: the CPU path always). The
+/// notice says which.
+#[test]
+fn auto_takes_recent_lavapipe_only_for_large_renders() {
+    let gpu = traco::gpu::Gpu::get(None).expect("an adapter");
+    assert_eq!(
+        gpu.info.device_type,
+        wgpu::DeviceType::Cpu,
+        "CI runs on lavapipe"
+    );
+    let recent = !traco::gpu::plan::has_loop_budget(&gpu.info);
+    let dir = temp_dir("auto");
+    let scene = write(&dir, "s.toml", &small());
+    let notice = |size: &str| {
+        let out = dir.join(format!("{size}.png"));
+        let o = traco(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--width",
+            size,
+            "--height",
+            size,
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o).lines().next().unwrap_or("").to_string()
+    };
+    let small_render = notice("64");
+    assert!(
+        small_render.contains("rendering on the CPU path"),
+        "{small_render}"
+    );
+    // 2000 × 2000 × 1 sample: at the threshold.
+    assert_eq!(traco::backend::AUTO_LAVAPIPE_PIXEL_SAMPLES, 4_000_000);
+    let large = notice("2000");
+    let want = if recent {
+        "rendering on the GPU"
+    } else {
+        "rendering on the CPU path"
+    };
+    assert!(large.contains(want), "{large}");
+}

@@ -65,7 +65,8 @@ pub struct RenderArgs {
     /// CPU worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// cpu, gpu or auto (a hardware GPU when there is one, else the CPU path).
+    /// cpu, gpu or auto (a hardware GPU when there is one; else Mesa 25's lavapipe from 4 M pixel
+    /// samples on, and the CPU path below).
     #[arg(long, default_value = "auto")]
     pub backend: Backend,
     /// Use the GPU adapter whose name contains this text (case-insensitive).
