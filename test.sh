@@ -18,6 +18,16 @@ log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 status=0
 cargo test --release --workspace "$@" 2>&1 | tee "$log" || status=$?
+# A render farm for real: the showcase as a Slurm job array on a one-node cluster, merged and
+# compared with the whole render byte for byte (only for the whole suite, not a filtered run).
+if [ "$#" -eq 0 ]; then
+  if scripts/slurm-test.sh 8 2>&1 | tee -a "$log"; then
+    echo "test result: ok. 1 passed; 0 failed; 0 ignored; slurm" >> "$log"
+  else
+    echo "test result: FAILED. 0 passed; 1 failed; 0 ignored; slurm" >> "$log"
+    status=1
+  fi
+fi
 # One closing line over every test binary.
 awk '/^test result:/ { p += $4; f += $6; i += $8 } END { printf "tests: %d passed, %d failed, %d skipped\n", p, f, i }' "$log"
 exit "$status"

@@ -1,6 +1,7 @@
 //! One entry point for every backend: choose, render, time.
 
 use crate::options::{Backend, Progress, RenderOptions, RenderOutput};
+use crate::piece::Crop;
 use crate::scene::{SamplerKind, Scene};
 use anyhow::Result;
 use std::time::Instant;
@@ -12,6 +13,7 @@ pub fn render_cpu(
     progress: Progress,
 ) -> Result<RenderOutput> {
     let start = Instant::now();
+    let crop = check_crop(scene, options)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         builder = builder.num_threads(n);
@@ -23,16 +25,28 @@ pub fn render_cpu(
         first.get_or_init(|| start.elapsed());
         progress(n)
     };
-    let (film, counts) = pool.install(|| crate::cpu::render(scene, &report));
+    let (film, counts) = pool.install(|| crate::cpu::render(scene, &crop, &report));
     Ok(RenderOutput {
         film,
+        crop,
         counts,
         device: format!("cpu ({threads} threads)"),
+        renderer: "cpu".into(),
         elapsed: start.elapsed(),
         first_pixel: first.get().copied().unwrap_or_default(),
         near_loop_limit: 0,
         rerendered_batches: 0,
     })
+}
+
+/// The crop asked for, or the whole image; one outside the image is an error.
+pub fn check_crop(scene: &Scene, options: &RenderOptions) -> Result<Crop> {
+    let (w, h) = (scene.render.width, scene.render.height);
+    let crop = options.crop.unwrap_or(Crop::whole(w, h));
+    if crop.x0 >= crop.x1 || crop.y0 >= crop.y1 || crop.x1 > w || crop.y1 > h {
+        anyhow::bail!("crop {crop} is empty or outside the {w}x{h} image");
+    }
+    Ok(crop)
 }
 
 /// From this many pixel samples (width × height × samples) `auto` takes Mesa 25's lavapipe over
@@ -70,7 +84,7 @@ pub fn render(
                         && !crate::gpu::plan::has_loop_budget(&info),
                     named: options.adapter.is_some(),
                 };
-                match auto_choice(&adapter, pixel_samples(scene)) {
+                match auto_choice(&adapter, pixel_samples(scene, options)) {
                     Choice::Gpu(why) => {
                         eprintln!("notice: rendering on the GPU ({}){why}", info.name);
                         crate::gpu::render(scene, options, progress)
@@ -89,9 +103,10 @@ pub fn render(
     }
 }
 
-fn pixel_samples(scene: &Scene) -> u64 {
+fn pixel_samples(scene: &Scene, options: &RenderOptions) -> u64 {
     let r = &scene.render;
-    r.width as u64 * r.height as u64 * r.samples as u64
+    let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
+    crop.pixels() * r.samples as u64
 }
 
 /// What `auto` takes, and the words that say why.

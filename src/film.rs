@@ -1,5 +1,6 @@
 //! The rendered image in linear f32 RGB, and its output files (the same code for every backend).
 
+use crate::piece::Crop;
 use anyhow::{bail, Context, Result};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -40,6 +41,13 @@ impl Film {
     /// Writes by extension, through a temporary file renamed into place, so that a failure never
     /// leaves a partial image behind.
     pub fn write(&self, path: &Path) -> Result<()> {
+        self.write_framed(path, &Framing::whole(self))
+    }
+
+    /// Writes the film as the `crop` of a frame: a PNG holds the film as it is; an EXR's display
+    /// window is the frame, its data window the crop, and its `traco` attribute says what
+    /// rendered it.
+    pub fn write_framed(&self, path: &Path, framing: &Framing) -> Result<()> {
         let format = OutputFormat::of(path)?;
         let tmp = temporary_path(path);
         let result = (|| -> Result<()> {
@@ -52,13 +60,8 @@ impl Film {
                         .expect("buffer size");
                     img.write_to(&mut out, image::ImageFormat::Png)?;
                 }
-                OutputFormat::Exr => {
-                    let data = self.pixels.iter().flatten().copied().collect();
-                    let img = image::Rgb32FImage::from_raw(self.width, self.height, data)
-                        .expect("buffer size");
-                    // EXR needs a seekable writer: the BufWriter over a file is one.
-                    img.write_to(&mut out, image::ImageFormat::OpenExr)?;
-                }
+                // EXR needs a seekable writer: the BufWriter over a file is one.
+                OutputFormat::Exr => self.write_exr(&mut out, framing)?,
             }
             out.flush()?;
             Ok(())
@@ -71,6 +74,40 @@ impl Film {
                 Err(e.context(format!("cannot write {}", path.display())))
             }
         }
+    }
+
+    fn write_exr(&self, out: &mut (impl Write + std::io::Seek), framing: &Framing) -> Result<()> {
+        use exr::prelude::*;
+        let crop = framing.crop;
+        let mut attributes = LayerAttributes {
+            layer_position: Vec2(crop.x0 as i32, crop.y0 as i32),
+            ..Default::default()
+        };
+        if let Some(text) = &framing.provenance {
+            attributes.other.insert(
+                Text::from(PROVENANCE_ATTRIBUTE),
+                AttributeValue::Text(Text::from(text.as_str())),
+            );
+        }
+        let width = self.width as usize;
+        let layer = Layer::new(
+            (width, self.height as usize),
+            attributes,
+            Encoding::FAST_LOSSLESS,
+            SpecificChannels::rgb(|p: Vec2<usize>| {
+                let [r, g, b] = self.pixels[p.y() * width + p.x()];
+                (r, g, b)
+            }),
+        );
+        let mut image = Image::from_layer(layer);
+        image.attributes.display_window =
+            IntegerBounds::new((0, 0), (framing.frame.0 as usize, framing.frame.1 as usize));
+        // One thread: the blocks in order, so the same film always gives the same bytes.
+        image
+            .write()
+            .non_parallel()
+            .to_buffered(out)
+            .map_err(|e| anyhow::anyhow!("{e}"))
     }
 
     /// Reads a PNG (sRGB, decoded to linear) or EXR (linear) image.
@@ -88,6 +125,31 @@ impl Film {
             height,
             pixels,
         })
+    }
+}
+
+/// The EXR header attribute that holds a film's provenance (`Framing::provenance`).
+pub const PROVENANCE_ATTRIBUTE: &str = "traco";
+
+/// Where a film lies in its frame, and what rendered it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Framing {
+    /// The frame's width and height.
+    pub frame: (u32, u32),
+    /// The film's pixels in the frame.
+    pub crop: Crop,
+    /// Lines of `key: value`, written into EXR headers.
+    pub provenance: Option<String>,
+}
+
+impl Framing {
+    /// The film as a whole frame, of unstated origin.
+    pub fn whole(film: &Film) -> Framing {
+        Framing {
+            frame: (film.width, film.height),
+            crop: Crop::whole(film.width, film.height),
+            provenance: None,
+        }
     }
 }
 

@@ -30,7 +30,9 @@ pub mod film;
 pub mod geometry;
 pub mod gpu;
 pub mod measure;
+pub mod merge;
 pub mod options;
+pub mod piece;
 pub mod scene;
 
 pub use backend::{render, render_cpu};

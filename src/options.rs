@@ -2,6 +2,7 @@
 
 use crate::film::Film;
 use crate::geometry::RayCounts;
+use crate::piece::Crop;
 use std::time::Duration;
 
 /// Which renderer traces the image.
@@ -53,6 +54,8 @@ pub struct RenderOptions {
     /// Sum the GPU's ray counts over subgroups where the adapter can (off: one atomic per
     /// invocation, as on adapters without subgroup operations).
     pub subgroups: bool,
+    /// Render only these pixels of the full image (None: all of them); each keeps its bits.
+    pub crop: Option<Crop>,
 }
 
 impl Default for RenderOptions {
@@ -63,19 +66,26 @@ impl Default for RenderOptions {
             specialize: true,
             part_limit: None,
             subgroups: true,
+            crop: None,
         }
     }
 }
 
-/// Told the pixel samples finished since the last call; a render's total is
-/// width × height × samples.
+/// Told the pixel samples finished since the last call; a render's total is the pixels of its
+/// crop × samples.
 pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
 
 pub struct RenderOutput {
+    /// The pixels of `crop`.
     pub film: Film,
+    /// Where the film lies in the full image (the whole image unless a crop was asked for).
+    pub crop: Crop,
     pub counts: RayCounts,
     /// Which backend and device rendered, for the summary line.
     pub device: String,
+    /// What the pixels' bits depend on: `cpu`, or the GPU adapter with its driver. Pieces of a
+    /// frame are merged only when theirs agree.
+    pub renderer: String,
     pub elapsed: Duration,
     /// Until the first rows (CPU) or the first tile (GPU) were done: on the GPU this includes
     /// opening the device and the driver's shader compile.

@@ -140,13 +140,6 @@ struct Point {
     flip: f32,
 }
 
-/// FNV-1a: a hash that stays the same across builds, for cache file names.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 /// The reference image: cached under a hash of the scene file, the settings and traco's version.
 fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> anyhow::Result<Film> {
     let text = std::fs::read(path).with_context(|| path.display().to_string())?;
@@ -161,7 +154,10 @@ fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> anyhow::Result<F
         )
         .bytes(),
     );
-    let file = args.cache.join(format!("{:016x}.exr", fnv1a(&key)));
+    let file = args.cache.join(format!(
+        "{:016x}.exr",
+        traco::scene::fnv1a(traco::scene::FNV_OFFSET, &key)
+    ));
     if let Ok(film) = Film::read(&file) {
         return Ok(film);
     }

@@ -1,11 +1,13 @@
-//! The `traco` command line: `render`, `check`, `info`, `bench` and `compare`, each in its own
-//! file. It lives in the binary; the library has no CLI. The longer measurements (run time
+//! The `traco` command line: `render`, `check`, `info`, `bench`, `compare` and `merge`, each in
+//! its own file. It lives in the binary; the library has no CLI. The longer measurements (run time
 //! against error, against scene size) are the `traco-harness` crate's.
 
 mod bench;
 mod check;
 mod compare;
 mod info;
+mod merge;
+mod progress;
 mod render;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +38,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Compare two images (PNG or EXR) as the CPU-versus-GPU tests do.
     Compare(compare::CompareArgs),
+    /// Merge the EXR pieces of a frame (`render --tile` or `--crop`) into the frame.
+    Merge(merge::MergeArgs),
 }
 
 #[derive(clap::Args)]
@@ -78,7 +82,16 @@ pub struct RenderArgs {
     /// Test every triangle and instance instead of traversing the BVHs (the brute-force baseline).
     #[arg(long)]
     pub no_bvh: bool,
-    /// Never show the progress bar.
+    /// Render only the pixels X0..X1, Y0..Y1 of the full image (half-open); each keeps its bits.
+    #[arg(long, value_name = "X0,Y0,X1,Y1", conflicts_with = "tile")]
+    pub crop: Option<String>,
+    /// Render the I-th (0-based) of N pieces of about equal cost: bands of whole rows.
+    #[arg(long, value_name = "I/N")]
+    pub tile: Option<String>,
+    /// auto (a bar on a terminal, else a line every 5 s), plain, json or none.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub progress: progress::Mode,
+    /// No progress at all (`--progress none`).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -119,6 +132,7 @@ pub fn main() -> ExitCode {
         Command::Info => info::run(),
         Command::Bench(args) => bench::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Merge(args) => merge::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

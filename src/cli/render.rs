@@ -1,11 +1,12 @@
 //! `traco render`: load, override, render, write, summarise.
 
+use super::progress::{Mode, Reporter};
 use super::{Failure, RenderArgs};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
-use std::path::PathBuf;
-use traco::film::OutputFormat;
-use traco::options::{Backend, RenderOptions, RenderOutput};
+use std::path::{Path, PathBuf};
+use traco::film::{Framing, OutputFormat};
+use traco::merge;
+use traco::options::{RenderOptions, RenderOutput};
+use traco::piece::{self, Crop};
 use traco::scene::{self, Scene};
 
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
@@ -13,20 +14,33 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         .output
         .clone()
         .unwrap_or_else(|| args.scene.with_extension("png"));
-    // Before any work: an output we cannot write is a usage error.
-    OutputFormat::of(&output).map_err(|e| Failure::Input(e.to_string()))?;
+    // Before any work: an output we cannot write is a usage error, not the end of a long render.
+    check_writable(&output)?;
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
     apply_overrides(&mut scene, &args)?;
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", args.scene.display());
     }
+    let crop = piece_of(&scene, &args)?;
     let options = RenderOptions {
         threads: args.threads,
         adapter: args.adapter.clone(),
         specialize: !args.no_specialize,
+        crop,
         ..Default::default()
     };
-    let out = render_with_progress(&scene, args.backend, &options, !args.quiet)?;
+    let r = &scene.render;
+    let pixels = crop.map_or(r.width as u64 * r.height as u64, |c| c.pixels());
+    let mode = if args.quiet {
+        Mode::None
+    } else {
+        args.progress
+    };
+    let reporter = Reporter::new(mode, pixels * r.samples as u64);
+    let out = traco::backend::render(&scene, args.backend, &options, &|n| reporter.advance(n))
+        .map_err(Failure::Other);
+    reporter.finish();
+    let out = out?;
     if out.near_loop_limit > 0 {
         eprintln!(
             "warning: {} pixel dispatch(es) came near lavapipe's limit of 65535 loop iterations and may be incomplete",
@@ -37,9 +51,65 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if bad > 0 {
         eprintln!("warning: {bad} pixel(s) are not finite");
     }
-    out.film.write(&output)?;
-    eprintln!("{}", summary_line(&scene, &out, &output));
+    let framing = Framing {
+        frame: (r.width, r.height),
+        crop: out.crop,
+        provenance: Some(merge::provenance(&scene, &out.renderer, &out.crop)),
+    };
+    out.film.write_framed(&output, &framing)?;
+    if reporter.is_json() {
+        eprintln!("{}", summary_json(&scene, &out, &output));
+    } else {
+        eprintln!("{}", summary_line(&scene, &out, &output));
+    }
     Ok(())
+}
+
+/// The output's format is known, its directory exists, and a file can be made there.
+fn check_writable(output: &Path) -> Result<(), Failure> {
+    OutputFormat::of(output).map_err(|e| Failure::Input(e.to_string()))?;
+    let dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "{}: cannot write: the directory {} does not exist",
+            output.display(),
+            dir.display()
+        )));
+    }
+    let probe = dir.join(format!(".traco-write-test.{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(Failure::Input(format!(
+            "{}: cannot write in {}: {e}",
+            output.display(),
+            dir.display()
+        ))),
+    }
+}
+
+/// `--crop` or `--tile`, and a line saying which piece.
+fn piece_of(scene: &Scene, args: &RenderArgs) -> Result<Option<Crop>, Failure> {
+    let (w, h) = (scene.render.width, scene.render.height);
+    let crop = match (&args.crop, &args.tile) {
+        (Some(text), _) => Crop::parse(text, w, h).map_err(Failure::Input)?,
+        (None, Some(text)) => {
+            let (i, n) = piece::parse_tile(text).map_err(Failure::Input)?;
+            let crop = piece::tile(scene, i, n).map_err(Failure::Input)?;
+            eprintln!(
+                "piece: tile {i}/{n} is rows {}..{} of {h}, bands of whole rows split where a coarse render's rays reach each {n}th",
+                crop.y0, crop.y1
+            );
+            crop
+        }
+        (None, None) => return Ok(None),
+    };
+    Ok(Some(crop))
 }
 
 fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
@@ -56,29 +126,6 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
         return Err(Failure::Input("--threads must be at least 1".into()));
     }
     scene::check_settings(r).map_err(|e| Failure::Input(format!("{}: {e}", args.scene.display())))
-}
-
-fn render_with_progress(
-    scene: &Scene,
-    backend: Backend,
-    options: &RenderOptions,
-    show: bool,
-) -> Result<RenderOutput, Failure> {
-    let r = &scene.render;
-    let work = r.width as u64 * r.height as u64 * r.samples as u64;
-    let bar = if show && std::io::stderr().is_terminal() && work > 1 << 20 {
-        ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% eta {eta}")
-            .expect("template"),
-    );
-    let out =
-        traco::backend::render(scene, backend, options, &|n| bar.inc(n)).map_err(Failure::Other);
-    bar.finish_and_clear();
-    out
 }
 
 fn summary_line(scene: &Scene, out: &RenderOutput, path: &std::path::Path) -> String {
@@ -100,4 +147,25 @@ fn summary_line(scene: &Scene, out: &RenderOutput, path: &std::path::Path) -> St
         c.secondary,
         c.total() as f64 / secs.max(1e-9) / 1e6
     )
+}
+
+/// The summary as one JSON object, the last line of `--progress json`.
+fn summary_json(scene: &Scene, out: &RenderOutput, path: &Path) -> String {
+    let r = &scene.render;
+    let c = &out.counts;
+    let secs = out.elapsed.as_secs_f64();
+    serde_json::json!({
+        "event": "done",
+        "file": path.display().to_string(),
+        "width": r.width,
+        "height": r.height,
+        "crop": [out.crop.x0, out.crop.y0, out.crop.x1, out.crop.y1],
+        "samples": r.samples,
+        "sampler": r.sampler.name(),
+        "device": out.device,
+        "seconds": secs,
+        "rays": { "camera": c.camera, "shadow": c.shadow, "secondary": c.secondary },
+        "mrays_per_s": c.total() as f64 / secs.max(1e-9) / 1e6,
+    })
+    .to_string()
 }

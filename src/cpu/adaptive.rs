@@ -10,6 +10,7 @@ use super::sampler::{random_u32, sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use crate::film::{linear_to_srgb, Film};
 use crate::geometry::RayCounts;
+use crate::piece::Crop;
 use crate::scene::Scene;
 use glam::DVec3;
 
@@ -59,8 +60,10 @@ fn refine(base: &[Base], w: usize, threshold: f32) -> Vec<bool> {
     flags
 }
 
-/// Renders with the adaptive sampler; `progress` is told each row's share of the most samples.
-pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
+/// Renders the pixels of `crop` with the adaptive sampler; `progress` is told each row's share
+/// of the most samples. The first pass also covers a one-pixel halo around the crop, so that
+/// every decision sees the same neighbours as in the whole image.
+pub fn render(scene: &Scene, crop: &Crop, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
     let (w, h) = (scene.render.width, scene.render.height);
     let frame = scene.camera.frame(w, h);
     let sampler = SamplerSettings::of(&scene.render);
@@ -76,14 +79,15 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
         lo: [0.0; 3],
         hi: [0.0; 3],
     };
-    let mut base = vec![empty; (w * h) as usize];
-    let mut counts = for_each_row(scene, &mut base, |ws, y, row, counts| {
-        for (x, out) in row.iter_mut().enumerate() {
-            let index = y * w + x as u32;
+    let halo = crop.grown(1, w, h);
+    let mut base = vec![empty; halo.pixels() as usize];
+    let mut counts = for_each_row(scene, &halo, &mut base, |ws, y, row, counts| {
+        for (x, out) in (halo.x0..).zip(row.iter_mut()) {
+            let index = y * w + x;
             let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
             let mut sum = DVec3::ZERO;
             for s in base_samples(index, sampler.seed, k) {
-                let c = trace(index, x as u32, y, s, ws, counts);
+                let c = trace(index, x, y, s, ws, counts);
                 sum += c;
                 let e = encoded(c);
                 for i in 0..3 {
@@ -93,19 +97,26 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
             }
             *out = Base { sum, lo, hi };
         }
-        progress(w as u64 * 4);
+        if (crop.y0..crop.y1).contains(&y) {
+            progress(crop.width() as u64 * 4);
+        }
     });
-    let flags = refine(&base, w as usize, scene.render.adaptive_threshold as f32);
-    let mut film = Film::new(w, h);
-    let refined = for_each_row(scene, &mut film.pixels, |ws, y, row, counts| {
-        for (x, out) in row.iter_mut().enumerate() {
-            let index = y * w + x as u32;
-            let b = &base[index as usize];
-            let value = if flags[index as usize] && all > 4 {
+    let flags = refine(
+        &base,
+        halo.width() as usize,
+        scene.render.adaptive_threshold as f32,
+    );
+    let at = |x: u32, y: u32| ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize;
+    let mut film = Film::new(crop.width(), crop.height());
+    let refined = for_each_row(scene, crop, &mut film.pixels, |ws, y, row, counts| {
+        for (x, out) in (crop.x0..).zip(row.iter_mut()) {
+            let index = y * w + x;
+            let b = &base[at(x, y)];
+            let value = if flags[at(x, y)] && all > 4 {
                 let first = base_samples(index, sampler.seed, k);
                 let mut sum = b.sum;
                 for s in (0..all).filter(|s| !first.contains(s)) {
-                    sum += trace(index, x as u32, y, s, ws, counts);
+                    sum += trace(index, x, y, s, ws, counts);
                 }
                 sum / all as f64
             } else {
@@ -113,7 +124,7 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCount
             };
             *out = value.as_vec3().to_array();
         }
-        progress(w as u64 * (all as u64 - 4));
+        progress(crop.width() as u64 * (all as u64 - 4));
     });
     counts.add(&refined);
     (film, counts)

@@ -3,6 +3,7 @@
 
 pub mod adaptive;
 pub mod camera;
+pub mod cost;
 pub mod offset;
 pub mod render;
 pub mod rows;

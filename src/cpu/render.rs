@@ -6,6 +6,7 @@ use super::sampler::{sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use crate::film::Film;
 use crate::geometry::RayCounts;
+use crate::piece::Crop;
 use crate::scene::CameraFrame;
 use crate::scene::Scene;
 use glam::DVec3;
@@ -45,21 +46,21 @@ fn pixel(
     sum / samples as f64
 }
 
-/// Renders every pixel on the current rayon pool; `progress` is told each finished row's pixel samples.
-pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
+/// Renders the pixels of `crop` on the current rayon pool, each with its coordinates in the full
+/// image; `progress` is told each finished row's pixel samples.
+pub fn render(scene: &Scene, crop: &Crop, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
     if scene.render.sampler == crate::scene::SamplerKind::Adaptive {
-        return super::adaptive::render(scene, progress);
+        return super::adaptive::render(scene, crop, progress);
     }
-    let (w, h) = (scene.render.width, scene.render.height);
-    let frame = scene.camera.frame(w, h);
+    let frame = scene.camera.frame(scene.render.width, scene.render.height);
     let sampler = SamplerSettings::of(&scene.render);
-    let mut film = Film::new(w, h);
-    let counts = for_each_row(scene, &mut film.pixels, |ws, y, row, counts| {
-        for (x, out) in row.iter_mut().enumerate() {
-            let c = pixel(scene, &frame, &sampler, x as u32, y, ws, counts);
+    let mut film = Film::new(crop.width(), crop.height());
+    let counts = for_each_row(scene, crop, &mut film.pixels, |ws, y, row, counts| {
+        for (x, out) in (crop.x0..).zip(row.iter_mut()) {
+            let c = pixel(scene, &frame, &sampler, x, y, ws, counts);
             *out = c.as_vec3().to_array();
         }
-        progress(w as u64 * scene.render.samples as u64);
+        progress(crop.width() as u64 * scene.render.samples as u64);
     });
     (film, counts)
 }

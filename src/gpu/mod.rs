@@ -26,14 +26,20 @@ use std::time::Instant;
 /// Renders `scene` with the WGSL kernel.
 pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Result<RenderOutput> {
     let start = Instant::now();
+    crate::backend::check_crop(scene, options)?;
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let plan = plan::Plan::new(scene, options, &plan::AdapterFacts::of(&gpu))?;
     let uploaded = upload::UploadedScene::new(&gpu, &plan)?;
     let out = tiles::render(&gpu, &uploaded, &plan, start, progress)?;
     Ok(RenderOutput {
         film: out.film,
+        crop: plan.crop,
         counts: out.counts,
         device: format!("gpu ({})", gpu.info.name),
+        renderer: format!(
+            "gpu {} ({} {})",
+            gpu.info.name, gpu.info.driver, gpu.info.driver_info
+        ),
         elapsed: start.elapsed(),
         first_pixel: out.first_pixel,
         near_loop_limit: out.near_loop_limit,

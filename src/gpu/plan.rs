@@ -9,6 +9,7 @@ use super::interface::{
 use super::kernel::{FixedCounts, KernelConfig, KernelFeatures};
 use super::pack::{pack, PackedScene};
 use crate::options::RenderOptions;
+use crate::piece::Crop;
 use crate::scene::{SamplerKind, Scene};
 use anyhow::{bail, Result};
 
@@ -110,8 +111,8 @@ pub struct Plan {
     pub tiles: Vec<Tile>,
     pub batching: Batching,
     pub samples: u32,
-    pub width: u32,
-    pub height: u32,
+    /// The pixels rendered, in full-image coordinates: the film is this big.
+    pub crop: Crop,
 }
 
 /// 64 KiB is the uniform binding size every Vulkan device offers.
@@ -126,7 +127,8 @@ impl Plan {
         let tlas = uses_tlas(scene, adapter);
         let packed = pack(scene, tlas);
         packed.check_f32_range().map_err(anyhow::Error::msg)?;
-        let tiles = tiles(r.width, r.height);
+        let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
+        let tiles = tiles(&crop);
         let uniform_limit = adapter
             .limits
             .max_uniform_buffer_binding_size
@@ -177,8 +179,7 @@ impl Plan {
                 Batching::Fixed
             },
             samples: r.samples,
-            width: r.width,
-            height: r.height,
+            crop,
         })
     }
 
@@ -200,13 +201,13 @@ pub fn uses_tlas(scene: &Scene, adapter: &AdapterFacts) -> bool {
 }
 
 /// The tiles of at most TILE×TILE pixels covering the image.
-pub fn tiles(width: u32, height: u32) -> Vec<Tile> {
+pub fn tiles(crop: &Crop) -> Vec<Tile> {
     let mut out = Vec::new();
-    for y in (0..height).step_by(TILE as usize) {
-        for x in (0..width).step_by(TILE as usize) {
+    for y in (crop.y0..crop.y1).step_by(TILE as usize) {
+        for x in (crop.x0..crop.x1).step_by(TILE as usize) {
             out.push(Tile {
                 origin: [x, y],
-                size: [TILE.min(width - x), TILE.min(height - y)],
+                size: [TILE.min(crop.x1 - x), TILE.min(crop.y1 - y)],
             });
         }
     }
@@ -464,18 +465,31 @@ mod tests {
     }
 
     #[test]
-    fn tiles_cover_every_pixel_once_in_few_enough_blocks() {
+    fn tiles_cover_every_pixel_of_the_crop_once_in_few_enough_blocks() {
         let (w, h) = (600, 300);
-        let mut seen = vec![0u32; (w * h) as usize];
-        for t in tiles(w, h) {
-            assert!(t.size[0].div_ceil(BLOCK) * t.size[1].div_ceil(BLOCK) <= BLOCKS_PER_TILE);
-            for y in t.origin[1]..t.origin[1] + t.size[1] {
-                for x in t.origin[0]..t.origin[0] + t.size[0] {
-                    seen[(y * w + x) as usize] += 1;
+        let crop = Crop {
+            x0: 37,
+            y0: 5,
+            x1: 600,
+            y1: 299,
+        };
+        for crop in [Crop::whole(w, h), crop] {
+            let mut seen = vec![0u32; (w * h) as usize];
+            for t in tiles(&crop) {
+                assert!(t.size[0].div_ceil(BLOCK) * t.size[1].div_ceil(BLOCK) <= BLOCKS_PER_TILE);
+                for y in t.origin[1]..t.origin[1] + t.size[1] {
+                    for x in t.origin[0]..t.origin[0] + t.size[0] {
+                        seen[(y * w + x) as usize] += 1;
+                    }
+                }
+            }
+            for y in 0..h {
+                for x in 0..w {
+                    let inside = (crop.x0..crop.x1).contains(&x) && (crop.y0..crop.y1).contains(&y);
+                    assert_eq!(seen[(y * w + x) as usize], inside as u32, "({x}, {y})");
                 }
             }
         }
-        assert!(seen.iter().all(|&n| n == 1));
     }
 
     #[test]

@@ -90,7 +90,8 @@ pub fn render(
     start: Instant,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<TileOutput> {
-    let mut film = Film::new(plan.width, plan.height);
+    let crop = plan.crop;
+    let mut film = Film::new(crop.width(), crop.height());
     let mut first_pixel = None;
     let mut dispatched = 0;
     let mut rerendered = 0;
@@ -103,6 +104,8 @@ pub fn render(
         let fixed = (RAYS_PER_DISPATCH / tile_pixels).clamp(1, samples as u64) as u32;
         clear(gpu, scene, None);
         let mut begin = 0;
+        // Samples of this tile already reported: a tile rendered again reports none twice.
+        let mut reported = 0;
         while begin < samples {
             let batch = match plan.batching {
                 Batching::Lavapipe => lavapipe.batch(),
@@ -114,7 +117,10 @@ pub fn render(
             })?;
             dispatched += 1;
             first_pixel.get_or_insert_with(|| start.elapsed());
-            progress(tile_pixels * (end - begin) as u64);
+            if end > reported {
+                progress(tile_pixels * (end - reported) as u64);
+                reported = end;
+            }
             if plan.batching == Batching::Lavapipe {
                 // lavapipe's loop budget is only estimated from the kernel's own count, which
                 // misses the loops the compiler unrolls: a batch that lost camera rays is
@@ -140,8 +146,9 @@ pub fn render(
         let sums: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile_pixels * 16)?;
         let inv = 1.0 / samples as f32;
         for (row, line) in sums.chunks_exact(tile.size[0] as usize).enumerate() {
-            let first =
-                (tile.origin[1] as usize + row) * plan.width as usize + tile.origin[0] as usize;
+            let first = (tile.origin[1] - crop.y0) as usize * crop.width() as usize
+                + row * crop.width() as usize
+                + (tile.origin[0] - crop.x0) as usize;
             for (p, s) in film.pixels[first..first + line.len()].iter_mut().zip(line) {
                 *p = [s[0] * inv, s[1] * inv, s[2] * inv];
             }

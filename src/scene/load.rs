@@ -30,6 +30,7 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
         text,
         base_dir,
         warnings: Vec::new(),
+        fingerprint: super::fnv1a(super::FNV_OFFSET, text.as_bytes()),
     }
     .scene(raw)
 }
@@ -39,6 +40,7 @@ struct Loader<'a> {
     text: &'a str,
     base_dir: &'a Path,
     warnings: Vec<String>,
+    fingerprint: u64,
 }
 
 /// A mesh's positions, optional normals and triangles, from whichever source it names.
@@ -178,6 +180,7 @@ impl Loader<'_> {
             tlas: Vec::new(),
             unbounded: 0,
             warnings: self.warnings,
+            fingerprint: self.fingerprint,
         };
         scene.build_tlas();
         Ok(scene)
@@ -406,7 +409,7 @@ impl Loader<'_> {
     }
 
     /// `file = "x.obj"`, relative to the scene's directory; its normals come from the file.
-    fn obj_mesh(&self, file: &Spanned<String>, raw: &RawMesh) -> LoadResult<MeshData> {
+    fn obj_mesh(&mut self, file: &Spanned<String>, raw: &RawMesh) -> LoadResult<MeshData> {
         if let Some(n) = &raw.normals {
             return self.err(
                 n.span(),
@@ -415,6 +418,10 @@ impl Loader<'_> {
         }
         let path: PathBuf = self.base_dir.join(file.get_ref());
         let data = mesh::read_obj(&path).or_else(|e| self.err(file.span(), e))?;
+        // Read again for the fingerprint: the OBJ reader takes a path.
+        let bytes = std::fs::read(&path)
+            .or_else(|e| self.err(file.span(), format!("{}: {e}", path.display())))?;
+        self.fingerprint = super::fnv1a(self.fingerprint, &bytes);
         Ok((data.positions, data.normals, data.triangles))
     }
 

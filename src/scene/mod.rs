@@ -42,7 +42,20 @@ pub struct Scene {
     unbounded: u32,
     /// Non-fatal findings of validation (dropped triangles, energy-adding materials).
     pub warnings: Vec<String>,
+    /// FNV-1a of the scene text and of every file it loads, in order: pieces of a frame are
+    /// merged only when theirs agree.
+    pub fingerprint: u64,
 }
+
+/// FNV-1a, 64 bits, continuing from `hash` (start from `FNV_OFFSET`): stable across builds and
+/// machines, for file fingerprints and cache names.
+pub fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(hash, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderSettings {

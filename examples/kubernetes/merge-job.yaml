@@ -1,0 +1,24 @@
+# Merges the pieces of render-job.yaml once it is complete. traco refuses (exit 2, nothing
+# written) unless the pieces are one frame, all of one render, without overlap or gap.
+apiVersion: batch/v1
+kind: Job
+metadata:
+  name: traco-merge
+spec:
+  backoffLimit: 0
+  template:
+    spec:
+      restartPolicy: Never
+      containers:
+        - name: traco
+          image: traco:latest
+          command: ["sh", "-c"]
+          args:
+            - traco merge /frames/showcase/piece-*.exr -o /frames/showcase/frame.png
+          volumeMounts:
+            - name: frames
+              mountPath: /frames
+      volumes:
+        - name: frames
+          persistentVolumeClaim:
+            claimName: traco-frames

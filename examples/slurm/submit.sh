@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Renders SCENE as N pieces on a Slurm cluster and merges them into OUTPUT:
+#   examples/slurm/submit.sh SCENE N OUTDIR OUTPUT [traco render options...]
+# Prints the array job's id and the merge job's, on one line; `squeue` follows them. OUTDIR must be on a
+# disk every node sees (the pieces and their logs go there). TRACO names the binary (default:
+# traco on PATH).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+scene="$1"
+pieces="$2"
+outdir="$3"
+output="$4"
+shift 4
+mkdir -p "$outdir"
+array=$(sbatch --parsable --array=0-$((pieces - 1)) --chdir="$outdir" \
+  "$here/render.sbatch" "$scene" "$pieces" "$outdir" "$@")
+merge=$(sbatch --parsable --dependency=afterok:"${array%%;*}" --chdir="$outdir" \
+  "$here/merge.sbatch" "$outdir" "$output")
+echo "${array%%;*} ${merge%%;*}"

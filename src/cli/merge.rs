@@ -1,0 +1,36 @@
+//! `traco merge`: the EXR pieces of a frame into the frame, refused unless they are all of one
+//! render, do not overlap and cover it.
+
+use super::Failure;
+use std::path::PathBuf;
+use traco::merge::{merge, read_piece};
+
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// The pieces: EXR files written by `traco render --tile` or `--crop`.
+    #[arg(required = true)]
+    pub pieces: Vec<PathBuf>,
+    /// The frame, .png or .exr.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+pub fn run(args: MergeArgs) -> Result<(), Failure> {
+    traco::film::OutputFormat::of(&args.output).map_err(|e| Failure::Input(e.to_string()))?;
+    let pieces = args
+        .pieces
+        .iter()
+        .map(|p| read_piece(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(Failure::Input)?;
+    let (film, framing) = merge(&pieces).map_err(Failure::Input)?;
+    film.write_framed(&args.output, &framing)?;
+    super::print_out(&format!(
+        "{}: {}x{} from {} pieces",
+        args.output.display(),
+        film.width,
+        film.height,
+        pieces.len()
+    ));
+    Ok(())
+}

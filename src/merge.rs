@@ -1,0 +1,183 @@
+//! Pieces of a frame back into the frame (`traco merge`), and the provenance that says which
+//! pieces belong together: the scene's fingerprint, the resolved settings, the renderer and the
+//! piece, written into each EXR piece's header.
+
+use crate::film::{Film, Framing, PROVENANCE_ATTRIBUTE};
+use crate::piece::Crop;
+use crate::scene::Scene;
+use std::path::{Path, PathBuf};
+
+/// The provenance of a render of `crop`: `key: value` lines, the piece last.
+pub fn provenance(scene: &Scene, renderer: &str, crop: &Crop) -> String {
+    format!(
+        "traco: {}\nscene: {:016x}\nsettings: {:?}\nrenderer: {renderer}\npiece: {crop}",
+        env!("CARGO_PKG_VERSION"),
+        scene.fingerprint,
+        scene.render
+    )
+}
+
+/// The provenance without its `piece` line: what every piece of one frame shares.
+fn shared(provenance: &str) -> Vec<&str> {
+    provenance
+        .lines()
+        .filter(|l| !l.starts_with("piece: "))
+        .collect()
+}
+
+/// One piece read back: its pixels, where they lie, and what rendered them.
+pub struct Piece {
+    pub path: PathBuf,
+    pub film: Film,
+    pub framing: Framing,
+}
+
+/// Reads an EXR piece written by `traco render`.
+pub fn read_piece(path: &Path) -> Result<Piece, String> {
+    use exr::prelude::*;
+    let name = path.display();
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgb_channels(
+            |size, _| (size.width(), vec![[0f32; 3]; size.area()]),
+            |(width, pixels): &mut (usize, Vec<[f32; 3]>),
+             p: Vec2<usize>,
+             (r, g, b): (f32, f32, f32)| {
+                pixels[p.y() * *width + p.x()] = [r, g, b];
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| format!("{name}: not a readable EXR piece ({e})"))?;
+    let layer = &image.layer_data;
+    let provenance = match layer
+        .attributes
+        .other
+        .get(&Text::from(PROVENANCE_ATTRIBUTE))
+    {
+        Some(AttributeValue::Text(t)) => t.to_string(),
+        _ => {
+            return Err(format!(
+                "{name}: no `{PROVENANCE_ATTRIBUTE}` attribute: not a piece rendered by traco"
+            ))
+        }
+    };
+    let display = image.attributes.display_window;
+    let position = layer.attributes.layer_position;
+    let (w, h) = (layer.size.width() as u32, layer.size.height() as u32);
+    if display.position != Vec2(0, 0) || position.x() < 0 || position.y() < 0 {
+        return Err(format!(
+            "{name}: a display window or data window traco does not write"
+        ));
+    }
+    let frame = (display.size.width() as u32, display.size.height() as u32);
+    let crop = crate::piece::Crop {
+        x0: position.x() as u32,
+        y0: position.y() as u32,
+        x1: position.x() as u32 + w,
+        y1: position.y() as u32 + h,
+    };
+    if crop.x1 > frame.0 || crop.y1 > frame.1 {
+        return Err(format!(
+            "{name}: its data window {crop} leaves its {}x{} frame",
+            frame.0, frame.1
+        ));
+    }
+    if !provenance.lines().any(|l| l == format!("piece: {crop}")) {
+        return Err(format!(
+            "{name}: its data window {crop} is not the piece its header names"
+        ));
+    }
+    let film = Film {
+        width: w,
+        height: h,
+        pixels: layer.channel_data.pixels.1.clone(),
+    };
+    Ok(Piece {
+        path: path.to_path_buf(),
+        film,
+        framing: Framing {
+            frame,
+            crop,
+            provenance: Some(provenance),
+        },
+    })
+}
+
+/// The frame the pieces make, with its provenance, or why they do not make one: pieces of
+/// another scene, settings or renderer, pieces that overlap, or pixels no piece covers.
+pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
+    let Some(first) = pieces.first() else {
+        return Err("no pieces to merge".into());
+    };
+    let text = |p: &Piece| p.framing.provenance.clone().unwrap_or_default();
+    let frame = first.framing.frame;
+    for p in &pieces[1..] {
+        let (a, b) = (text(first), text(p));
+        if let Some((x, y)) = shared(&a).into_iter().zip(shared(&b)).find(|(x, y)| x != y) {
+            return Err(format!(
+                "{} and {} are pieces of different renders: `{x}` against `{y}`",
+                first.path.display(),
+                p.path.display()
+            ));
+        }
+        if p.framing.frame != frame {
+            return Err(format!(
+                "{} and {} are pieces of frames of different sizes",
+                first.path.display(),
+                p.path.display()
+            ));
+        }
+    }
+    for (i, a) in pieces.iter().enumerate() {
+        for b in &pieces[i + 1..] {
+            if a.framing.crop.overlaps(&b.framing.crop) {
+                return Err(format!(
+                    "{} ({}) and {} ({}) overlap",
+                    a.path.display(),
+                    a.framing.crop,
+                    b.path.display(),
+                    b.framing.crop
+                ));
+            }
+        }
+    }
+    let mut film = Film::new(frame.0, frame.1);
+    let mut covered = vec![false; film.pixels.len()];
+    for p in pieces {
+        let c = p.framing.crop;
+        for y in c.y0..c.y1 {
+            let row = (y * frame.0 + c.x0) as usize;
+            let from = ((y - c.y0) * c.width()) as usize;
+            film.pixels[row..row + c.width() as usize]
+                .copy_from_slice(&p.film.pixels[from..from + c.width() as usize]);
+            covered[row..row + c.width() as usize].fill(true);
+        }
+    }
+    let missing = covered.iter().filter(|&&c| !c).count();
+    if missing > 0 {
+        let first = covered.iter().position(|&c| !c).unwrap() as u32;
+        let last = covered.iter().rposition(|&c| !c).unwrap() as u32;
+        return Err(format!(
+            "{missing} pixel(s) of the {}x{} frame are in no piece, from ({}, {}) to ({}, {})",
+            frame.0,
+            frame.1,
+            first % frame.0,
+            first / frame.0,
+            last % frame.0,
+            last / frame.0
+        ));
+    }
+    let whole = Crop::whole(frame.0, frame.1);
+    let provenance = shared(&text(first)).join("\n") + &format!("\npiece: {whole}");
+    Ok((
+        film,
+        Framing {
+            frame,
+            crop: whole,
+            provenance: Some(provenance),
+        },
+    ))
+}

@@ -1,0 +1,199 @@
+//! Pieces of a frame for render farms: a crop of the full image, and the split of a frame into
+//! N tiles of about equal cost. Every pixel of a piece keeps its coordinates in the full image,
+//! so its samples, and its bits, are those of the whole render.
+
+use crate::scene::Scene;
+
+/// A rectangle of the full image, half-open: columns `x0..x1`, rows `y0..y1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Crop {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl Crop {
+    pub fn whole(width: u32, height: u32) -> Crop {
+        Crop {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+
+    pub fn pixels(&self) -> u64 {
+        self.width() as u64 * self.height() as u64
+    }
+
+    pub fn is_whole(&self, width: u32, height: u32) -> bool {
+        *self == Crop::whole(width, height)
+    }
+
+    /// `X0,Y0,X1,Y1` inside a `width` × `height` image, not empty.
+    pub fn parse(text: &str, width: u32, height: u32) -> Result<Crop, String> {
+        let numbers: Vec<u32> = text
+            .split(',')
+            .map(|v| v.trim().parse::<u32>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| format!("--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"))?;
+        let [x0, y0, x1, y1] = numbers[..] else {
+            return Err(format!(
+                "--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"
+            ));
+        };
+        if x0 >= x1 || y0 >= y1 || x1 > width || y1 > height {
+            return Err(format!(
+                "--crop {text}: needs X0 < X1 <= {width} and Y0 < Y1 <= {height} (the image is {width}x{height})"
+            ));
+        }
+        Ok(Crop { x0, y0, x1, y1 })
+    }
+
+    /// The crop grown by `margin` pixels on every side, within the image.
+    pub fn grown(&self, margin: u32, width: u32, height: u32) -> Crop {
+        Crop {
+            x0: self.x0.saturating_sub(margin),
+            y0: self.y0.saturating_sub(margin),
+            x1: (self.x1 + margin).min(width),
+            y1: (self.y1 + margin).min(height),
+        }
+    }
+
+    pub fn overlaps(&self, other: &Crop) -> bool {
+        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
+    }
+}
+
+impl std::fmt::Display for Crop {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "{},{},{},{}", self.x0, self.y0, self.x1, self.y1)
+    }
+}
+
+/// `I/N`: the I-th (0-based) of N pieces.
+pub fn parse_tile(text: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("--tile {text}: expected I/N with 0 <= I < N");
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u32, u32) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// The rows of the coarse estimate per coarse row: the cost of each full row is read from a
+/// render at 1/8 of the resolution.
+const COARSE: u32 = 8;
+
+/// The `i`-th of `n` bands of whole rows covering the image, split where the rays traced so far
+/// reach k/n of the frame's, as a coarse CPU render at 1/8 of the resolution and one sample
+/// counts them (deterministic: every task of a farm computes the same split).
+pub fn tile(scene: &Scene, i: u32, n: u32) -> Result<Crop, String> {
+    let bands = bands(scene, n)?;
+    Ok(bands[i as usize])
+}
+
+/// Every band of the split `tile` takes one of.
+pub fn bands(scene: &Scene, n: u32) -> Result<Vec<Crop>, String> {
+    let (w, h) = (scene.render.width, scene.render.height);
+    if n == 0 || n > h {
+        return Err(format!(
+            "--tile: {n} pieces of a {h}-row image (bands of whole rows: at most {h})"
+        ));
+    }
+    let coarse = crate::cpu::cost::row_costs(scene, w.div_ceil(COARSE), h.div_ceil(COARSE));
+    // Each full row costs what its coarse row does: COARSE times the pixels, over COARSE rows.
+    let row_cost: Vec<f64> = (0..h)
+        .map(|y| coarse[(y / COARSE) as usize] as f64)
+        .collect();
+    let total: f64 = row_cost.iter().sum();
+    // Cut before row y when the rows above reach the next band's share of the cost, or when
+    // every row left must start a band of its own.
+    let mut cuts = vec![0u32];
+    let mut above = 0.0;
+    for (y, cost) in (0u32..).zip(&row_cost) {
+        let next = cuts.len() as u32;
+        let share = next as f64 * total / n as f64;
+        if next < n && y > cuts[cuts.len() - 1] && (above >= share || h - y == n - next) {
+            cuts.push(y);
+        }
+        above += cost;
+    }
+    cuts.push(h);
+    Ok(cuts
+        .windows(2)
+        .map(|b| Crop {
+            x0: 0,
+            y0: b[0],
+            x1: w,
+            y1: b[1],
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crops_parse_and_refuse_what_is_outside_or_empty() {
+        assert_eq!(
+            Crop::parse("1,2,30,40", 64, 48),
+            Ok(Crop {
+                x0: 1,
+                y0: 2,
+                x1: 30,
+                y1: 40
+            })
+        );
+        for bad in [
+            "1,2,3",
+            "a,b,c,d",
+            "5,0,5,10",
+            "0,0,65,10",
+            "0,0,10,49",
+            "1,2,3,4,5",
+        ] {
+            assert!(Crop::parse(bad, 64, 48).is_err(), "{bad}");
+        }
+        assert_eq!(parse_tile("3/8"), Ok((3, 8)));
+        for bad in ["8/8", "1", "a/2", "-1/2"] {
+            assert!(parse_tile(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_bands_cover_every_row_once_and_balance_the_rays() {
+        let mut scene =
+            crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
+        scene.render.width = 320;
+        scene.render.height = 180;
+        for n in [1, 2, 3, 8, 180] {
+            let bands = bands(&scene, n).unwrap();
+            assert_eq!(bands.len(), n as usize);
+            assert_eq!(bands[0].y0, 0);
+            assert_eq!(bands.last().unwrap().y1, 180);
+            for pair in bands.windows(2) {
+                assert_eq!(pair[0].y1, pair[1].y0);
+                assert!(pair[0].height() >= 1);
+            }
+        }
+        assert!(bands(&scene, 181).is_err() && bands(&scene, 0).is_err());
+        // The showcase's sky is cheap: equal-cost bands are not equal-height bands.
+        let four = bands(&scene, 4).unwrap();
+        assert!(four.iter().any(|b| b.height() != 45), "{four:?}");
+    }
+}

@@ -1,0 +1,376 @@
+//! Pieces of a frame: a crop, and every tile of a split, hold the whole render's bits, on both
+//! paths and with every sampler (the adaptive one looks at neighbours: a halo keeps its
+//! decisions).
+
+mod common;
+use common::load_small;
+use traco::film::Film;
+use traco::piece::{self, Crop};
+use traco::scene::SamplerKind;
+use traco::{Backend, RenderOptions, Scene};
+
+fn render(scene: &Scene, backend: Backend, crop: Option<Crop>) -> Film {
+    let options = RenderOptions {
+        crop,
+        ..Default::default()
+    };
+    let out = traco::render(scene, backend, &options, &|_| {}).expect("render");
+    assert_eq!(
+        out.crop,
+        crop.unwrap_or(Crop::whole(scene.render.width, scene.render.height))
+    );
+    out.film
+}
+
+/// The pixels of `crop` cut out of `whole`.
+fn cut(whole: &Film, crop: &Crop) -> Vec<[u32; 3]> {
+    (crop.y0..crop.y1)
+        .flat_map(|y| (crop.x0..crop.x1).map(move |x| (x, y)))
+        .map(|(x, y)| whole.get(x, y).map(f32::to_bits))
+        .collect()
+}
+
+fn bits(film: &Film) -> Vec<[u32; 3]> {
+    film.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
+}
+
+#[test]
+fn crops_and_tiles_hold_the_whole_renders_bits_on_both_paths_with_every_sampler() {
+    let base = load_small(&common::repo().join("scenes/showcase.toml"), 96);
+    let cases = [
+        (SamplerKind::Uniform, 3),
+        (SamplerKind::Stratified, 4),
+        (SamplerKind::Grid, 9),
+        (SamplerKind::Adaptive, 16),
+    ];
+    let odd = Crop {
+        x0: 13,
+        y0: 7,
+        x1: 61,
+        y1: 40,
+    };
+    for (sampler, samples) in cases {
+        let mut scene = base.clone();
+        scene.render.sampler = sampler;
+        scene.render.samples = samples;
+        let backends: &[Backend] = if sampler == SamplerKind::Adaptive {
+            &[Backend::Cpu]
+        } else {
+            &[Backend::Cpu, Backend::Gpu]
+        };
+        for &backend in backends {
+            let whole = render(&scene, backend, None);
+            let mut pieces = piece::bands(&scene, 3).unwrap();
+            pieces.push(odd);
+            for crop in pieces {
+                let part = render(&scene, backend, Some(crop));
+                assert_eq!((part.width, part.height), (crop.width(), crop.height()));
+                assert!(
+                    bits(&part) == cut(&whole, &crop),
+                    "{sampler:?} on {backend:?}: crop {crop} differs from the whole render"
+                );
+            }
+            // Negative control: the same comparison sees a crop one pixel off.
+            let shifted = Crop {
+                x0: odd.x0 + 1,
+                x1: odd.x1 + 1,
+                ..odd
+            };
+            assert!(bits(&render(&scene, backend, Some(odd))) != cut(&whole, &shifted));
+        }
+    }
+}
+
+#[test]
+fn a_crop_outside_the_image_is_an_error() {
+    let scene = load_small(&common::repo().join("scenes/showcase.toml"), 32);
+    for backend in [Backend::Cpu, Backend::Gpu] {
+        let options = RenderOptions {
+            crop: Some(Crop {
+                x0: 0,
+                y0: 0,
+                x1: 33,
+                y1: 5,
+            }),
+            ..Default::default()
+        };
+        let e = traco::render(&scene, backend, &options, &|_| {})
+            .err()
+            .expect("refused");
+        assert!(e.to_string().contains("outside"), "{e}");
+    }
+}
+
+fn traco(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args(args)
+        .output()
+        .expect("run traco")
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("traco-farm-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `traco render --tile I/N` for every I, then `traco merge`: the bytes of the whole render, in
+/// PNG and EXR. Pieces of another render, overlapping pieces, a missing piece, a file that is
+/// not a piece: exit 2, one line saying why, and nothing written.
+#[test]
+fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
+    let dir = temp_dir("merge");
+    let scene = common::repo().join("scenes/showcase.toml");
+    let scene = scene.to_str().unwrap();
+    let size = [
+        "--width",
+        "96",
+        "--height",
+        "54",
+        "--samples",
+        "4",
+        "--quiet",
+    ];
+    let path = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let render = |extra: &[&str], out: &str| {
+        let mut args = vec!["render", scene, "--backend", "cpu", "-o"];
+        let out = path(out);
+        args.push(&out);
+        args.extend(size);
+        args.extend(extra);
+        let o = traco(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    render(&[], "whole.exr");
+    render(&[], "whole.png");
+    let pieces: Vec<String> = (0..3)
+        .map(|i| {
+            let name = format!("t{i}.exr");
+            render(&["--tile", &format!("{i}/3")], &name);
+            path(&name)
+        })
+        .collect();
+    for ext in ["exr", "png"] {
+        let out = path(&format!("merged.{ext}"));
+        let mut args = vec!["merge", "-o", &out];
+        args.extend(pieces.iter().map(String::as_str));
+        let o = traco(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            std::fs::read(path(&format!("whole.{ext}"))).unwrap(),
+            std::fs::read(&out).unwrap(),
+            "merged.{ext} differs from whole.{ext}"
+        );
+    }
+
+    // A crop to PNG is the crop as a small image, for previews.
+    render(&["--crop", "10,5,40,25"], "preview.png");
+    let preview = image::open(path("preview.png")).unwrap();
+    assert_eq!((preview.width(), preview.height()), (30, 20));
+
+    // Bad sets of pieces.
+    render(&["--tile", "1/3", "--seed", "7"], "other-seed.exr");
+    // The same piece from the GPU path: bits of another renderer.
+    let gpu_piece = path("gpu-t1.exr");
+    let mut args = vec![
+        "render",
+        scene,
+        "--backend",
+        "gpu",
+        "--tile",
+        "1/3",
+        "-o",
+        &gpu_piece,
+    ];
+    args.extend(size);
+    assert!(traco(&args).status.success());
+    render(&["--crop", "0,10,96,30"], "overlap.exr");
+    std::fs::write(path("corrupt.exr"), b"not an exr").unwrap();
+    let png_piece = path("whole.png");
+    let (overlap, other_seed, corrupt) = (
+        path("overlap.exr"),
+        path("other-seed.exr"),
+        path("corrupt.exr"),
+    );
+    let cases: [(&str, Vec<&str>, &str); 6] = [
+        (
+            "another renderer",
+            vec![&pieces[0], &gpu_piece, &pieces[2]],
+            "renderer: cpu",
+        ),
+        ("missing", vec![&pieces[0], &pieces[2]], "in no piece"),
+        (
+            "overlap",
+            vec![&pieces[0], &pieces[1], &pieces[2], &overlap],
+            "overlap",
+        ),
+        (
+            "other settings",
+            vec![&pieces[0], &other_seed, &pieces[2]],
+            "different renders",
+        ),
+        (
+            "corrupt",
+            vec![&pieces[0], &corrupt],
+            "not a readable EXR piece",
+        ),
+        ("not a piece", vec![&png_piece], "not a readable EXR piece"),
+    ];
+    for (what, files, why) in cases {
+        let out = path("bad.png");
+        let mut args = vec!["merge", "-o", out.as_str()];
+        args.extend(files);
+        let o = traco(&args);
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", stderr(&o));
+        assert!(stderr(&o).contains(why), "{what}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{what}: {}", stderr(&o));
+        assert!(!dir.join("bad.png").exists(), "{what} wrote a file");
+    }
+}
+
+/// Pieces of another scene are refused: the fingerprint covers the scene file and its meshes.
+#[test]
+fn pieces_of_another_scene_are_refused() {
+    let dir = temp_dir("scenes");
+    let text = std::fs::read_to_string(common::repo().join("scenes/showcase.toml")).unwrap();
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    for entry in std::fs::read_dir(common::repo().join("scenes/meshes")).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), dir.join("meshes").join(entry.file_name())).unwrap();
+    }
+    let a = dir.join("a.toml");
+    let b = dir.join("b.toml");
+    std::fs::write(&a, &text).unwrap();
+    // The same scene but one number: a different fingerprint.
+    std::fs::write(&b, text.replacen("fov = ", "fov = 1", 1)).unwrap();
+    let fingerprint = |p: &std::path::Path| traco::load_file(p).unwrap().fingerprint;
+    let before = fingerprint(&a);
+    assert_ne!(before, fingerprint(&b));
+    // A mesh file it loads changed: another fingerprint too.
+    let obj = dir.join("meshes/icosahedron.obj");
+    let mut mesh = std::fs::read_to_string(&obj).unwrap();
+    mesh.push_str("# edited\n");
+    std::fs::write(&obj, mesh).unwrap();
+    assert_ne!(before, fingerprint(&a));
+    let piece = |scene: &std::path::Path, tile: &str, out: &str| {
+        let out = dir.join(out);
+        let o = traco(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--tile",
+            tile,
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let (p0, p1) = (piece(&a, "0/2", "a0.exr"), piece(&b, "1/2", "b1.exr"));
+    let out = dir.join("ab.exr");
+    let o = traco(&[
+        "merge",
+        p0.to_str().unwrap(),
+        p1.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("scene: "), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+/// `--progress json`: every line of stderr is a JSON object; the fractions rise to 1, and a
+/// summary object ends it.
+#[test]
+fn json_progress_lines_parse_and_reach_one() {
+    let dir = temp_dir("json");
+    let out = dir.join("p.png");
+    let o = traco(&[
+        "render",
+        common::repo()
+            .join("scenes/showcase.toml")
+            .to_str()
+            .unwrap(),
+        "--backend",
+        "cpu",
+        "--width",
+        "320",
+        "--height",
+        "180",
+        "--progress",
+        "json",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = stderr(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
+        .collect();
+    let fractions: Vec<f64> = lines
+        .iter()
+        .filter(|l| l["event"] == "progress")
+        .map(|l| l["fraction"].as_f64().unwrap())
+        .collect();
+    assert!(fractions.windows(2).all(|f| f[0] <= f[1]), "{fractions:?}");
+    assert_eq!(fractions.last(), Some(&1.0));
+    let done = lines.last().unwrap();
+    assert_eq!(done["event"], "done");
+    assert_eq!(done["rays"]["camera"], 320 * 180 * 9);
+}
+
+/// An output that cannot be written is refused before anything renders: exit 2.
+#[test]
+fn an_unwritable_output_is_refused_before_rendering() {
+    let dir = temp_dir("unwritable");
+    let scene = common::repo().join("scenes/showcase.toml");
+    let missing = dir.join("no/such/dir/x.png");
+    let o = traco(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        missing.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("rays"), "it rendered: {}", stderr(&o));
+}
+
+/// One machine, several processes: the pieces with `xargs -P` as docs/FARM.md shows, merged,
+/// equal to the whole render byte for byte.
+#[test]
+fn pieces_rendered_by_xargs_in_parallel_merge_to_the_whole_render() {
+    let dir = temp_dir("xargs");
+    let scene = common::repo().join("scenes/instancing.toml");
+    let traco_bin = env!("CARGO_BIN_EXE_traco");
+    let settings = "--width 120 --height 68 --backend cpu --threads 1 --quiet";
+    let script = format!(
+        "set -e; cd '{dir}'; \
+         seq 0 3 | xargs -P 4 -I{{}} '{traco_bin}' render '{scene}' --tile {{}}/4 {settings} -o piece-{{}}.exr; \
+         '{traco_bin}' merge piece-*.exr -o frame.png; \
+         '{traco_bin}' render '{scene}' {settings} -o whole.png",
+        dir = dir.display(),
+        scene = scene.display(),
+    );
+    let o = std::process::Command::new("sh")
+        .args(["-c", &script])
+        .output()
+        .expect("sh");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(dir.join("frame.png")).unwrap(),
+        std::fs::read(dir.join("whole.png")).unwrap()
+    );
+}
