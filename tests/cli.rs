@@ -149,8 +149,10 @@ fn bad_overrides_and_usage_exit_2() {
     }
 }
 
+/// An output that cannot be written is refused before anything renders (a long render must
+/// never end in "cannot write"): exit 2, no file, no summary.
 #[test]
-fn an_unwritable_output_exits_1_and_leaves_no_file() {
+fn an_unwritable_output_is_refused_before_rendering() {
     let dir = temp_dir("unwritable");
     let scene = write(&dir, "s.toml", &small());
     let out = dir.join("missing-dir").join("s.png");
@@ -162,7 +164,9 @@ fn an_unwritable_output_exits_1_and_leaves_no_file() {
         "--backend",
         "cpu",
     ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("rays"), "it rendered: {}", stderr(&o));
     assert!(!out.exists());
 }
 
@@ -304,4 +308,85 @@ fn auto_takes_recent_lavapipe_only_for_large_renders() {
         "rendering on the CPU path"
     };
     assert!(large.contains(want), "{large}");
+}
+
+/// A render whose ray tree has no bound (nested glass, depth 64, no pruning: up to 2⁶⁵ rays per
+/// sample) is warned of before it starts; the warning names what bounds it. The render itself
+/// is stopped as soon as the warning is read.
+#[test]
+fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
+    use std::io::{BufRead, BufReader};
+    let scene = common::repo().join("scenes/stress/nested-glass.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args([
+            "render",
+            scene.to_str().unwrap(),
+            "--max-depth",
+            "64",
+            "--min-weight",
+            "0",
+            "--backend",
+            "cpu",
+            "-o",
+            std::env::temp_dir().join("traco-never.png").to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("run traco");
+    let first = BufReader::new(child.stderr.take().unwrap())
+        .lines()
+        .next()
+        .and_then(Result::ok)
+        .unwrap_or_default();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        first.starts_with("warning: ") && first.contains("may not finish"),
+        "{first}"
+    );
+    assert!(first.contains("--max-depth") && first.contains("years"), "{first}");
+    // `check` says it too, and the shipped scene as it is gets no warning.
+    let o = traco(&["check", scene.to_str().unwrap()]);
+    assert!(o.status.success() && !stderr(&o).contains("may not finish"), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("rays per sample"));
+}
+
+/// The eta of `--progress json` is honest: elapsed + eta at each line lands near the render's
+/// real time (within a factor of two, on a machine shared with others).
+#[test]
+fn the_progress_eta_predicts_the_end() {
+    let dir = temp_dir("eta");
+    let out = dir.join("eta.png");
+    let o = traco(&[
+        "render",
+        common::repo().join("scenes/showcase.toml").to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--width",
+        "640",
+        "--height",
+        "360",
+        "--samples",
+        "16",
+        "--progress",
+        "json",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = stderr(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let total = lines.last().unwrap()["seconds"].as_f64().unwrap();
+    let predictions: Vec<f64> = lines
+        .iter()
+        .filter(|l| l["event"] == "progress" && l["fraction"].as_f64() < Some(1.0))
+        .map(|l| l["elapsed_s"].as_f64().unwrap() + l["eta_s"].as_f64().unwrap())
+        .collect();
+    assert!(!predictions.is_empty(), "a render of {total:.1} s wrote no progress line");
+    for p in predictions {
+        assert!(p > total / 2.0 && p < total * 2.0, "predicted {p:.2} s, took {total:.2} s");
+    }
 }

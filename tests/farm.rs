@@ -331,23 +331,6 @@ fn json_progress_lines_parse_and_reach_one() {
     assert_eq!(done["rays"]["camera"], 320 * 180 * 9);
 }
 
-/// An output that cannot be written is refused before anything renders: exit 2.
-#[test]
-fn an_unwritable_output_is_refused_before_rendering() {
-    let dir = temp_dir("unwritable");
-    let scene = common::repo().join("scenes/showcase.toml");
-    let missing = dir.join("no/such/dir/x.png");
-    let o = traco(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        missing.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
-    assert!(!stderr(&o).contains("rays"), "it rendered: {}", stderr(&o));
-}
-
 /// One machine, several processes: the pieces with `xargs -P` as docs/FARM.md shows, merged,
 /// equal to the whole render byte for byte.
 #[test]

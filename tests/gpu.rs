@@ -356,7 +356,7 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
         let batching = if loop_budget {
             Batching::Lavapipe
         } else {
-            Batching::Fixed
+            Batching::Timed
         };
         assert_eq!(plan.batching, batching);
         assert_eq!(

@@ -10,6 +10,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         eprintln!("warning: {}: {w}", path.display());
     }
     super::print_out(&summary(&scene));
+    warn_of_unbounded_work(&scene);
     Ok(())
 }
 
@@ -67,6 +68,21 @@ pub fn summary(scene: &scene::Scene) -> String {
         format!("  lights     {}", scene.lights.len()),
         format!("  materials  {}", scene.materials.len()),
         format!("  features   {}", scene.features()),
+        {
+            let w = scene::WorstCase::of(scene);
+            format!(
+                "  work       at most {:.3e} rays per sample, {:.3e} in all",
+                w.rays_per_sample, w.rays
+            )
+        },
     ]
     .join("\n")
+}
+
+/// `check` and `render` say before any work when a render cannot finish in reasonable time.
+pub fn warn_of_unbounded_work(scene: &scene::Scene) {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(w) = scene::WorstCase::of(scene).warning(cores) {
+        eprintln!("warning: {}: {w}", scene.source.display());
+    }
 }

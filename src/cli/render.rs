@@ -21,6 +21,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", args.scene.display());
     }
+    super::check::warn_of_unbounded_work(&scene);
     let crop = piece_of(&scene, &args)?;
     let options = RenderOptions {
         threads: args.threads,

@@ -10,7 +10,7 @@ use crate::piece::Crop;
 use crate::scene::{SamplerKind, Scene};
 
 /// The cost of each row of a `width` × `height` render of `scene` at one sample per pixel, in
-/// units of a camera ray that meets nothing: each shadow or secondary ray counts 4 (measured on
+/// units of a camera ray that meets nothing: each shadow or secondary ray counts 8 (measured on
 /// the showcase: docs/FARM.md).
 pub fn row_costs(scene: &Scene, width: u32, height: u32) -> Vec<u64> {
     let mut coarse = scene.clone();

@@ -99,9 +99,9 @@ pub enum Batching {
     /// lavapipe before Mesa 25: one sample first, then as many as fit its loop budget
     /// (`tiles::LavapipeBatches`).
     Lavapipe,
-    /// Every other adapter: as many samples per dispatch as keep it near `RAYS_PER_DISPATCH`
-    /// camera rays.
-    Fixed,
+    /// Every other adapter: as many samples per dispatch as keep it near `DISPATCH_SECONDS`, by
+    /// the time the last dispatch took (`tiles::timed_batch`).
+    Timed,
 }
 
 pub struct Plan {
@@ -176,7 +176,7 @@ impl Plan {
             batching: if adapter.loop_budget {
                 Batching::Lavapipe
             } else {
-                Batching::Fixed
+                Batching::Timed
             },
             samples: r.samples,
             crop,
@@ -502,7 +502,7 @@ mod tests {
         assert!(plan.config.fixed_counts.is_some());
         assert_eq!(plan.tiles.len(), 5 * 3);
         let real = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), false)).unwrap();
-        assert_eq!(real.batching, Batching::Fixed);
+        assert_eq!(real.batching, Batching::Timed);
         let generic = RenderOptions {
             specialize: false,
             subgroups: false,

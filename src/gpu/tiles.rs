@@ -12,9 +12,17 @@ use crate::geometry::RayCounts;
 use anyhow::{Context, Result};
 use std::time::{Duration, Instant};
 
-/// Camera rays per dispatch on real GPUs: small enough that no dispatch nears an OS watchdog
-/// (about 2 s).
-const RAYS_PER_DISPATCH: u64 = 1 << 20;
+/// What a dispatch should take on adapters without a loop budget: far from an OS watchdog
+/// (about 2 s on Windows, and a desktop stays responsive), long enough that the cost of a
+/// dispatch (a few milliseconds) does not show.
+const DISPATCH_SECONDS: f64 = 0.25;
+
+/// The next batch from the last: scaled by how far its `seconds` were from DISPATCH_SECONDS, at
+/// most doubled (the scene's cost per sample varies over the image) and at least one sample.
+pub fn timed_batch(batch: u32, seconds: f64, samples: u32) -> u32 {
+    let scale = (DISPATCH_SECONDS / seconds.max(1e-6)).clamp(0.0, 2.0);
+    ((batch as f64 * scale) as u32).clamp(1, samples.max(1))
+}
 
 /// An eighth of lavapipe's 65535: it counts the loops of a whole SIMD group, which the kernel's
 /// count falls short of (it misses unrolled loops and passes that no lane needs; the instancing
@@ -97,11 +105,14 @@ pub fn render(
     let mut rerendered = 0;
     let samples = plan.samples;
     let slot_bytes = TILE_COUNTER_BYTES;
+    // Batches sized by measured time start from one sample per pixel, and carry on from tile
+    // to tile; a pixel's bits do not depend on them.
+    let mut timed = 1;
+    let full_tile_pixels = plan.tiles.first().map_or(1, Tile::pixels) as f64;
     for (slot, tile) in plan.tiles.iter().enumerate() {
         let tile_pixels = tile.pixels();
         let slot_offset = slot as u64 * slot_bytes;
         let mut lavapipe = LavapipeBatches::new(samples);
-        let fixed = (RAYS_PER_DISPATCH / tile_pixels).clamp(1, samples as u64) as u32;
         clear(gpu, scene, None);
         let mut begin = 0;
         // Samples of this tile already reported: a tile rendered again reports none twice.
@@ -109,12 +120,20 @@ pub fn render(
         while begin < samples {
             let batch = match plan.batching {
                 Batching::Lavapipe => lavapipe.batch(),
-                Batching::Fixed => fixed,
+                Batching::Timed => timed,
             };
             let end = (begin + batch).min(samples);
+            let dispatch_start = Instant::now();
             dispatch(gpu, scene, plan, slot, tile, begin, end).with_context(|| {
                 format!("dispatch {dispatched} (tile {slot}, samples {begin}..{end})")
             })?;
+            // Per pixel sample: a smaller tile at the edge of the image takes less.
+            let seconds = dispatch_start.elapsed().as_secs_f64();
+            timed = timed_batch(
+                end - begin,
+                seconds * full_tile_pixels / tile_pixels as f64,
+                samples,
+            );
             dispatched += 1;
             first_pixel.get_or_insert_with(|| start.elapsed());
             if end > reported {
@@ -227,6 +246,16 @@ fn dispatch(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn timed_batches_aim_at_the_dispatch_time_and_grow_at_most_twofold() {
+        assert_eq!(timed_batch(1, 0.001, 64), 2);
+        assert_eq!(timed_batch(8, DISPATCH_SECONDS, 64), 8);
+        assert_eq!(timed_batch(8, 4.0 * DISPATCH_SECONDS, 64), 2);
+        // A dispatch far past the watchdog's time: one sample next.
+        assert_eq!(timed_batch(16, 100.0, 64), 1);
+        assert_eq!(timed_batch(48, 0.001, 64), 64);
+    }
 
     #[test]
     fn lavapipe_batches_stay_within_the_loop_budget() {

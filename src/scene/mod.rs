@@ -12,6 +12,7 @@ pub mod procedural;
 mod raw;
 mod tlas;
 mod transform;
+mod work;
 
 pub use camera::{Camera, CameraFrame, FovAxis};
 pub use error::{line_column, SceneError};
@@ -19,6 +20,7 @@ pub use features::Features;
 pub use load::{load_file, load_str};
 pub use tlas::TLAS_MIN_INSTANCES;
 pub use transform::Transform;
+pub use work::WorstCase;
 
 use glam::DVec3;
 use std::path::PathBuf;

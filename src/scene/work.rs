@@ -1,0 +1,143 @@
+//! How much work a render can be, worst case, from the scene's features alone: so that a render
+//! that cannot finish in reasonable time is said to be one before it starts.
+
+use super::Scene;
+
+/// The rays one camera ray can become, worst case, and the render's total.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorstCase {
+    /// Surface hits a camera ray's tree can hold: every reflected and transmitted ray down to
+    /// the depth that can matter, pruned by `min_weight`, as if every surface were the scene's
+    /// most branching material.
+    pub hits_per_sample: f64,
+    /// Camera, shadow and secondary rays per sample: each hit also sends a shadow ray to each
+    /// light.
+    pub rays_per_sample: f64,
+    /// `rays_per_sample` × pixels × samples.
+    pub rays: f64,
+}
+
+/// Rays per second that a warning's time estimate assumes: the CPU path's rate on the showcase
+/// on one core of the development machine (docs/BENCHMARKS.md), times the cores here.
+pub const RAYS_PER_SECOND_PER_CORE: f64 = 4e6;
+
+/// A render whose worst case takes longer than this (at `RAYS_PER_SECOND_PER_CORE`) is warned of.
+pub const WARN_SECONDS: f64 = 3600.0;
+
+impl WorstCase {
+    pub fn of(scene: &Scene) -> WorstCase {
+        let r = &scene.render;
+        let depth = scene.features().depth;
+        let lights = if r.shadows { scene.lights.len() } else { 0 } as f64;
+        let hits = scene
+            .instances
+            .iter()
+            .map(|i| &scene.materials[i.material as usize])
+            .map(|m| tree_hits(m.reflection, m.transmission, depth, r.min_weight))
+            .fold(1.0, f64::max);
+        let rays_per_sample = hits * (1.0 + lights);
+        WorstCase {
+            hits_per_sample: hits,
+            rays_per_sample,
+            rays: rays_per_sample * r.width as f64 * r.height as f64 * r.samples as f64,
+        }
+    }
+
+    /// Seconds the worst case takes at `RAYS_PER_SECOND_PER_CORE` on `cores`.
+    pub fn seconds(&self, cores: usize) -> f64 {
+        self.rays / (RAYS_PER_SECOND_PER_CORE * cores.max(1) as f64)
+    }
+
+    /// A warning when the worst case takes longer than `WARN_SECONDS` on `cores`.
+    pub fn warning(&self, cores: usize) -> Option<String> {
+        let seconds = self.seconds(cores);
+        (seconds > WARN_SECONDS).then(|| {
+            format!(
+                "this render may not finish in reasonable time: every reflection and refraction \
+                 kept, a sample can become {:.3e} rays ({:.3e} in all, {} at {} M rays/s on {cores} \
+                 core(s)); a lower --max-depth or a higher --min-weight bounds it",
+                self.rays_per_sample,
+                self.rays,
+                duration(seconds),
+                RAYS_PER_SECOND_PER_CORE / 1e6 * cores.max(1) as f64
+            )
+        })
+    }
+}
+
+/// Hits in the ray tree of one camera ray when every hit reflects with weight `kr` and
+/// transmits with weight `kt`: the paths of i reflections and j transmissions, C(i + j, i) of
+/// them, that are within `depth` and weigh at least `min_weight`.
+fn tree_hits(kr: f64, kt: f64, depth: u32, min_weight: f64) -> f64 {
+    let depth = depth.min(1023) as usize;
+    let factor = |k: f64, n: usize| if n == 0 { 1.0 } else { k.powi(n as i32) };
+    let mut total = 0.0;
+    // binomial[j] = C(i + j, i), row by row in i.
+    let mut binomial = vec![1.0f64; depth + 1];
+    for i in 0..=depth {
+        if i > 0 && kr <= 0.0 {
+            break;
+        }
+        for j in 0..=depth - i {
+            if j > 0 && kt <= 0.0 {
+                break;
+            }
+            if i + j > 0 && factor(kr, i) * factor(kt, j) < min_weight {
+                continue;
+            }
+            total += binomial[j];
+        }
+        // C(i + 1 + j, i + 1) = C(i + j, i) · (i + 1 + j) / (i + 1)
+        for (j, b) in binomial.iter_mut().enumerate() {
+            *b *= (i + 1 + j) as f64 / (i + 1) as f64;
+        }
+    }
+    total
+}
+
+/// 42 s, 3.5 h, 12 days, 4e9 years.
+fn duration(seconds: f64) -> String {
+    match seconds {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 2.0 * 86400.0 => format!("{:.1} h", s / 3600.0),
+        s if s < 2.0 * 365.0 * 86400.0 => format!("{:.0} days", s / 86400.0),
+        s => format!("{:.1e} years", s / (365.0 * 86400.0)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tree_counts_every_path_within_depth_and_weight() {
+        // No secondary rays: the camera ray's hit alone.
+        assert_eq!(tree_hits(0.0, 0.0, 10, 0.0), 1.0);
+        // A mirror: one ray per level.
+        assert_eq!(tree_hits(0.5, 0.0, 10, 0.0), 11.0);
+        // Glass that splits every ray: a full binary tree, 2^(d+1) − 1.
+        assert_eq!(tree_hits(0.5, 0.5, 10, 0.0), 2047.0);
+        assert_eq!(tree_hits(0.5, 0.5, 64, 0.0), 2f64.powi(65) - 1.0);
+        // Pruning at 1/4: weights 1, 1/2 (two), 1/4 (four) are kept.
+        assert_eq!(tree_hits(0.5, 0.5, 10, 0.25), 7.0);
+    }
+
+    #[test]
+    fn deep_glass_without_pruning_is_warned_of_and_the_showcase_is_not() {
+        let nested = crate::scene::load_file(std::path::Path::new(
+            "scenes/stress/nested-glass.toml",
+        ))
+        .unwrap();
+        let mut deep = nested.clone();
+        deep.render.max_depth = 64;
+        deep.render.min_weight = 0.0;
+        let w = WorstCase::of(&deep);
+        assert!(w.rays_per_sample > 1e18, "{w:?}");
+        assert!(w.warning(2).unwrap().contains("years"));
+        assert!(WorstCase::of(&nested).warning(2).is_none());
+        let showcase =
+            crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
+        assert!(WorstCase::of(&showcase).warning(2).is_none());
+    }
+}
