@@ -17,7 +17,7 @@ target/release/traco info
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 status=0
-cargo test --release --workspace "$@" 2>&1 | tee "$log" || status=$?
+cargo test --release --workspace --no-fail-fast "$@" 2>&1 | tee "$log" || status=$?
 # A render farm for real: the showcase as a Slurm job array on a one-node cluster, merged and
 # compared with the whole render byte for byte (only for the whole suite, not a filtered run).
 if [ "$#" -eq 0 ]; then

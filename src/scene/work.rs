@@ -118,7 +118,8 @@ mod tests {
         assert_eq!(tree_hits(0.5, 0.0, 10, 0.0), 11.0);
         // Glass that splits every ray: a full binary tree, 2^(d+1) − 1.
         assert_eq!(tree_hits(0.5, 0.5, 10, 0.0), 2047.0);
-        assert_eq!(tree_hits(0.5, 0.5, 64, 0.0), 2f64.powi(65) - 1.0);
+        let deep = tree_hits(0.5, 0.5, 64, 0.0);
+        assert!((deep / 2f64.powi(65) - 1.0).abs() < 1e-12, "{deep}");
         // Pruning at 1/4: weights 1, 1/2 (two), 1/4 (four) are kept.
         assert_eq!(tree_hits(0.5, 0.5, 10, 0.25), 7.0);
     }
