@@ -77,8 +77,9 @@ pub fn icosphere(subdivisions: u32, smooth: bool) -> super::mesh::ObjData {
     }
 }
 
-/// The most triangles a torus may have: 2·ring·tube ≤ 2,097,152.
-pub const MAX_TORUS_TRIANGLES: u64 = 1 << 21;
+/// The most triangles a torus may have: 2·ring·tube ≤ 16,777,216 (the 10-million-triangle scale
+/// scene fits).
+pub const MAX_TORUS_TRIANGLES: u64 = 1 << 24;
 /// The tube's radius; the ring's is 1.
 pub const TORUS_TUBE_RADIUS: f64 = 0.4;
 
