@@ -20,51 +20,127 @@ pub const STACK_SIZE: usize = MAX_TREE_DEPTH + 2;
 const LEAF_SIZE: usize = 4;
 const BINS: usize = 16;
 
+/// Subtrees over at least this many primitives are built in parallel with their siblings.
+const PARALLEL_MIN: usize = 1 << 15;
+
 /// Builds over primitives given by their bounds; returns the nodes and the order in which the
-/// primitives must be stored so that every leaf covers a contiguous range.
+/// primitives must be stored so that every leaf covers a contiguous range. Large subtrees are
+/// built in parallel: the same splits, so the same tree, whatever the number of threads.
 pub fn build(bounds: &[Aabb]) -> (Vec<BvhNode>, Vec<u32>) {
     let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
     let centroids: Vec<DVec3> = bounds.iter().map(|b| 0.5 * (b.min + b.max)).collect();
-    let mut nodes = vec![BvhNode {
+    let nodes = subtree(&mut order, 0, 0, bounds, &centroids);
+    (nodes, order)
+}
+
+/// Where a node's primitives are split, if they are: None makes a leaf.
+fn split_of(
+    order: &mut [u32],
+    depth: usize,
+    bounds: &[Aabb],
+    centroids: &[DVec3],
+) -> Option<usize> {
+    if order.len() <= LEAF_SIZE || depth >= MAX_TREE_DEPTH {
+        None
+    } else {
+        sah_split(order, bounds, centroids)
+    }
+}
+
+/// The subtree over `order`, the primitives from `offset` on of the whole, at `depth`: its root
+/// first, its nodes numbered within it.
+fn subtree(
+    order: &mut [u32],
+    offset: usize,
+    depth: usize,
+    bounds: &[Aabb],
+    centroids: &[DVec3],
+) -> Vec<BvhNode> {
+    if order.len() < PARALLEL_MIN {
+        return sequential(order, offset, depth, bounds, centroids);
+    }
+    let b = union(order.iter().map(|&i| bounds[i as usize]));
+    let Some(mid) = split_of(order, depth, bounds, centroids) else {
+        return vec![BvhNode {
+            min: b.min,
+            max: b.max,
+            start: offset as u32,
+            count: order.len() as u32,
+        }];
+    };
+    let (lo, hi) = order.split_at_mut(mid);
+    let (left, right) = rayon::join(
+        || subtree(lo, offset, depth + 1, bounds, centroids),
+        || subtree(hi, offset + mid, depth + 1, bounds, centroids),
+    );
+    // [root, left root, right root, the rest of left, the rest of right]: children in pairs.
+    let (left_base, right_base) = (3, 3 + left.len() - 1);
+    let place = |local: u32, root: u32, base: usize| {
+        if local == 0 {
+            root
+        } else {
+            (base + local as usize - 1) as u32
+        }
+    };
+    let moved = |n: &BvhNode, root: u32, base: usize| BvhNode {
+        start: if n.count == 0 {
+            place(n.start, root, base)
+        } else {
+            n.start
+        },
+        ..*n
+    };
+    let mut nodes = Vec::with_capacity(1 + left.len() + right.len());
+    nodes.push(BvhNode {
+        min: b.min,
+        max: b.max,
+        start: 1,
+        count: 0,
+    });
+    nodes.push(moved(&left[0], 1, left_base));
+    nodes.push(moved(&right[0], 2, right_base));
+    nodes.extend(left[1..].iter().map(|n| moved(n, 1, left_base)));
+    nodes.extend(right[1..].iter().map(|n| moved(n, 2, right_base)));
+    nodes
+}
+
+/// A subtree built on this thread, depth first.
+fn sequential(
+    order: &mut [u32],
+    offset: usize,
+    depth: usize,
+    bounds: &[Aabb],
+    centroids: &[DVec3],
+) -> Vec<BvhNode> {
+    let empty = BvhNode {
         min: DVec3::ZERO,
         max: DVec3::ZERO,
         start: 0,
-        count: bounds.len() as u32,
-    }];
-    // (node, start, end, depth) still to split.
-    let mut todo = vec![(0usize, 0usize, bounds.len(), 0usize)];
+        count: 0,
+    };
+    let mut nodes = vec![empty];
+    // (node, start, end, depth) still to split, within `order`.
+    let mut todo = vec![(0usize, 0usize, order.len(), depth)];
     while let Some((node, start, end, depth)) = todo.pop() {
         let b = union(order[start..end].iter().map(|&i| bounds[i as usize]));
         nodes[node].min = b.min;
         nodes[node].max = b.max;
-        let split = if end - start <= LEAF_SIZE || depth >= MAX_TREE_DEPTH {
-            None
-        } else {
-            sah_split(&mut order[start..end], bounds, &centroids)
-        };
-        match split {
+        match split_of(&mut order[start..end], depth, bounds, centroids) {
             None => {
-                nodes[node].start = start as u32;
+                nodes[node].start = (offset + start) as u32;
                 nodes[node].count = (end - start) as u32;
             }
             Some(mid) => {
                 let left = nodes.len();
                 nodes[node].start = left as u32;
                 nodes[node].count = 0;
-                for _ in 0..2 {
-                    nodes.push(BvhNode {
-                        min: DVec3::ZERO,
-                        max: DVec3::ZERO,
-                        start: 0,
-                        count: 0,
-                    });
-                }
+                nodes.extend([empty, empty]);
                 todo.push((left, start, start + mid, depth + 1));
                 todo.push((left + 1, start + mid, end, depth + 1));
             }
         }
     }
-    (nodes, order)
+    nodes
 }
 
 /// Checks a BVH over primitives stored in leaf order (`bounds[i]` is the i-th stored): a tree
@@ -254,6 +330,33 @@ mod tests {
         assert!(validate(&cycle, &stored).is_err());
         assert!(validate(&nodes, &stored[..199]).is_err());
         assert!(validate(&[], &stored).is_err());
+    }
+
+    /// The parallel build makes the tree the sequential one makes: the same leaves, in the same
+    /// order, under the same boxes.
+    #[test]
+    fn the_parallel_build_makes_the_sequential_tree() {
+        let b = boxes(3 * PARALLEL_MIN);
+        let centroids: Vec<DVec3> = b.iter().map(|x| 0.5 * (x.min + x.max)).collect();
+        let mut order: Vec<u32> = (0..b.len() as u32).collect();
+        let one = sequential(&mut order, 0, 0, &b, &centroids);
+        let (parallel, parallel_order) = build(&b);
+        assert_eq!(order, parallel_order);
+        let stored: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
+        assert_eq!(validate(&parallel, &stored), Ok(()));
+        // Walk both trees side by side, left child first.
+        let (mut x, mut y) = (vec![0usize], vec![0usize]);
+        while let (Some(i), Some(j)) = (x.pop(), y.pop()) {
+            let (p, q) = (one[i], parallel[j]);
+            assert_eq!((p.min, p.max, p.count), (q.min, q.max, q.count));
+            if p.count > 0 {
+                assert_eq!(p.start, q.start);
+            } else {
+                x.extend([p.start as usize + 1, p.start as usize]);
+                y.extend([q.start as usize + 1, q.start as usize]);
+            }
+        }
+        assert!(x.is_empty() && y.is_empty() && one.len() == parallel.len());
     }
 
     #[test]

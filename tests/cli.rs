@@ -328,7 +328,10 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
             "--backend",
             "cpu",
             "-o",
-            std::env::temp_dir().join("traco-never.png").to_str().unwrap(),
+            std::env::temp_dir()
+                .join("traco-never.png")
+                .to_str()
+                .unwrap(),
         ])
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::null())
@@ -345,10 +348,17 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
         first.starts_with("warning: ") && first.contains("may not finish"),
         "{first}"
     );
-    assert!(first.contains("--max-depth") && first.contains("years"), "{first}");
+    assert!(
+        first.contains("--max-depth") && first.contains("years"),
+        "{first}"
+    );
     // `check` says it too, and the shipped scene as it is gets no warning.
     let o = traco(&["check", scene.to_str().unwrap()]);
-    assert!(o.status.success() && !stderr(&o).contains("may not finish"), "{}", stderr(&o));
+    assert!(
+        o.status.success() && !stderr(&o).contains("may not finish"),
+        "{}",
+        stderr(&o)
+    );
     assert!(String::from_utf8_lossy(&o.stdout).contains("rays per sample"));
 }
 
@@ -360,7 +370,10 @@ fn the_progress_eta_predicts_the_end() {
     let out = dir.join("eta.png");
     let o = traco(&[
         "render",
-        common::repo().join("scenes/showcase.toml").to_str().unwrap(),
+        common::repo()
+            .join("scenes/showcase.toml")
+            .to_str()
+            .unwrap(),
         "--backend",
         "cpu",
         "--width",
@@ -385,8 +398,14 @@ fn the_progress_eta_predicts_the_end() {
         .filter(|l| l["event"] == "progress" && l["fraction"].as_f64() < Some(1.0))
         .map(|l| l["elapsed_s"].as_f64().unwrap() + l["eta_s"].as_f64().unwrap())
         .collect();
-    assert!(!predictions.is_empty(), "a render of {total:.1} s wrote no progress line");
+    assert!(
+        !predictions.is_empty(),
+        "a render of {total:.1} s wrote no progress line"
+    );
     for p in predictions {
-        assert!(p > total / 2.0 && p < total * 2.0, "predicted {p:.2} s, took {total:.2} s");
+        assert!(
+            p > total / 2.0 && p < total * 2.0,
+            "predicted {p:.2} s, took {total:.2} s"
+        );
     }
 }

@@ -78,14 +78,14 @@ fn tree_hits(kr: f64, kt: f64, depth: u32, min_weight: f64) -> f64 {
         if i > 0 && kr <= 0.0 {
             break;
         }
-        for j in 0..=depth - i {
+        for (j, paths) in binomial.iter().enumerate().take(depth - i + 1) {
             if j > 0 && kt <= 0.0 {
                 break;
             }
             if i + j > 0 && factor(kr, i) * factor(kt, j) < min_weight {
                 continue;
             }
-            total += binomial[j];
+            total += paths;
         }
         // C(i + 1 + j, i + 1) = C(i + j, i) · (i + 1 + j) / (i + 1)
         for (j, b) in binomial.iter_mut().enumerate() {
@@ -126,10 +126,9 @@ mod tests {
 
     #[test]
     fn deep_glass_without_pruning_is_warned_of_and_the_showcase_is_not() {
-        let nested = crate::scene::load_file(std::path::Path::new(
-            "scenes/stress/nested-glass.toml",
-        ))
-        .unwrap();
+        let nested =
+            crate::scene::load_file(std::path::Path::new("scenes/stress/nested-glass.toml"))
+                .unwrap();
         let mut deep = nested.clone();
         deep.render.max_depth = 64;
         deep.render.min_weight = 0.0;
