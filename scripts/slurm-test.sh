@@ -32,6 +32,11 @@ stop() {
   for f in "$dir/slurmd.pid" "$dir/slurmctld.pid" "$dir/munge/munged.pid"; do
     [ -s "$f" ] && pids+=("$(cat "$f")")
   done
+  # Jobs still queued or running first (their steps end with them), then the daemons.
+  if [ -n "${SLURM_CONF:-}" ]; then
+    scancel --quiet --full -u "$(id -un)" 2> /dev/null || true
+    sleep 1
+  fi
   pkill -f "$dir" 2> /dev/null || true
   for p in "${pids[@]}"; do kill "$p" 2> /dev/null || true; done
   for p in "${pids[@]}"; do
@@ -73,6 +78,8 @@ ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
 MpiDefault=none
 SchedulerType=sched/builtin
+# A merge whose pieces failed is cancelled instead of waiting forever.
+SchedulerParameters=kill_invalid_depend
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
@@ -84,11 +91,12 @@ EOF
 export SLURM_CONF="$dir/slurm.conf"
 slurmctld
 slurmd
+node_state() { sinfo -h -o %t 2> /dev/null || true; }
 for _ in $(seq 100); do
-  sinfo -h -o %t 2> /dev/null | grep -q idle && break
+  [[ "$(node_state)" == *idle* ]] && break
   sleep 0.2
 done
-sinfo -h -o %t | grep -q idle || { echo "slurm-test: the node never came up" >&2; cat "$dir/log/"*; exit 1; }
+[[ "$(node_state)" == *idle* ]] || { echo "slurm-test: the node never came up" >&2; cat "$dir/log/"* >&2; exit 1; }
 echo "slurm-test: a one-node cluster ($(sinfo -h -o '%c CPUs, %P')) is up, Slurm $(sinfo -V | cut -d' ' -f2)"
 
 # The reference: the whole frame in one process, on the CPU path like the pieces.
@@ -101,10 +109,15 @@ status=0
 for n in "${counts[@]}"; do
   out="$dir/out/$n"
   start=$(date +%s.%N)
-  read -r array_job merge_job < <(TRACO="$traco" examples/slurm/submit.sh "$scene" "$n" "$out" "$out/frame.png" --backend cpu)
+  ids=$(TRACO="$traco" examples/slurm/submit.sh "$scene" "$n" "$out" "$out/frame.png" --backend cpu) || {
+    echo "slurm-test: $n pieces: submission failed" >&2
+    status=1
+    continue
+  }
+  read -r array_job merge_job <<< "$ids"
   # Wait for the merge job, which waits for every piece.
   for _ in $(seq 3000); do
-    state=$(scontrol show job "$merge_job" 2> /dev/null | grep -o 'JobState=[A-Z_]*' | cut -d= -f2)
+    state=$( (scontrol show job "$merge_job" 2> /dev/null || true) | grep -o 'JobState=[A-Z_]*' | cut -d= -f2 || true)
     case "$state" in COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) break ;; esac
     sleep 0.2
   done

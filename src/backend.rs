@@ -49,7 +49,7 @@ pub fn check_crop(scene: &Scene, options: &RenderOptions) -> Result<Crop> {
     Ok(crop)
 }
 
-/// From this many pixel samples (width × height × samples) `auto` takes Mesa 25's lavapipe over
+/// From this many pixel samples (width × height × samples of the whole frame) `auto` takes Mesa 25's lavapipe over
 /// the CPU path when there is no hardware GPU. Measured on 2 cores (docs/BENCHMARKS.md, "Which
 /// backend `auto` takes"): warm, lavapipe 25 renders every shipped scene 1.2–2.4× faster than the
 /// CPU path, but a process pays 1–3.4 s to compile its kernel where Mesa's shader cache is cold
@@ -84,7 +84,7 @@ pub fn render(
                         && !crate::gpu::plan::has_loop_budget(&info),
                     named: options.adapter.is_some(),
                 };
-                match auto_choice(&adapter, pixel_samples(scene, options)) {
+                match auto_choice(&adapter, pixel_samples(scene)) {
                     Choice::Gpu(why) => {
                         eprintln!("notice: rendering on the GPU ({}){why}", info.name);
                         crate::gpu::render(scene, options, progress)
@@ -103,10 +103,11 @@ pub fn render(
     }
 }
 
-fn pixel_samples(scene: &Scene, options: &RenderOptions) -> u64 {
+/// The whole frame's, even for a piece: every piece of a frame must choose the same renderer,
+/// or their bits (and `traco merge`) would not agree.
+fn pixel_samples(scene: &Scene) -> u64 {
     let r = &scene.render;
-    let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
-    crop.pixels() * r.samples as u64
+    r.width as u64 * r.height as u64 * r.samples as u64
 }
 
 /// What `auto` takes, and the words that say why.

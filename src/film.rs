@@ -67,8 +67,10 @@ impl Film {
             Ok(())
         })();
         match result {
-            Ok(()) => std::fs::rename(&tmp, path)
-                .with_context(|| format!("cannot write {}", path.display())),
+            Ok(()) => std::fs::rename(&tmp, path).or_else(|e| {
+                let _ = std::fs::remove_file(&tmp);
+                Err(e).with_context(|| format!("cannot write {}", path.display()))
+            }),
             Err(e) => {
                 let _ = std::fs::remove_file(&tmp);
                 Err(e.context(format!("cannot write {}", path.display())))

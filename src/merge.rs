@@ -72,6 +72,10 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
             "{name}: a display window or data window traco does not write"
         ));
     }
+    let side = crate::scene::MAX_IMAGE_SIDE as usize;
+    if display.size.width() > side || display.size.height() > side {
+        return Err(format!("{name}: a frame beyond {side} pixels a side"));
+    }
     let frame = (display.size.width() as u32, display.size.height() as u32);
     let crop = crate::piece::Crop {
         x0: position.x() as u32,
@@ -116,7 +120,13 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
     let frame = first.framing.frame;
     for p in &pieces[1..] {
         let (a, b) = (text(first), text(p));
-        if let Some((x, y)) = shared(&a).into_iter().zip(shared(&b)).find(|(x, y)| x != y) {
+        let (x, y) = (shared(&a), shared(&b));
+        if x != y {
+            let (x, y) = x
+                .iter()
+                .zip(&y)
+                .find(|(l, r)| l != r)
+                .map_or(("(its lines)", "(other lines)"), |(l, r)| (*l, *r));
             return Err(format!(
                 "{} and {} are pieces of different renders: `{x}` against `{y}`",
                 first.path.display(),
@@ -148,26 +158,27 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
     let mut covered = vec![false; film.pixels.len()];
     for p in pieces {
         let c = p.framing.crop;
+        let width = c.width() as usize;
         for y in c.y0..c.y1 {
-            let row = (y * frame.0 + c.x0) as usize;
-            let from = ((y - c.y0) * c.width()) as usize;
-            film.pixels[row..row + c.width() as usize]
-                .copy_from_slice(&p.film.pixels[from..from + c.width() as usize]);
-            covered[row..row + c.width() as usize].fill(true);
+            let row = y as usize * frame.0 as usize + c.x0 as usize;
+            let from = (y - c.y0) as usize * width;
+            film.pixels[row..row + width].copy_from_slice(&p.film.pixels[from..from + width]);
+            covered[row..row + width].fill(true);
         }
     }
     let missing = covered.iter().filter(|&&c| !c).count();
     if missing > 0 {
-        let first = covered.iter().position(|&c| !c).unwrap() as u32;
-        let last = covered.iter().rposition(|&c| !c).unwrap() as u32;
+        let w = frame.0 as usize;
+        let first = covered.iter().position(|&c| !c).unwrap_or(0);
+        let last = covered.iter().rposition(|&c| !c).unwrap_or(0);
         return Err(format!(
             "{missing} pixel(s) of the {}x{} frame are in no piece, from ({}, {}) to ({}, {})",
             frame.0,
             frame.1,
-            first % frame.0,
-            first / frame.0,
-            last % frame.0,
-            last / frame.0
+            first % w,
+            first / w,
+            last % w,
+            last / w
         ));
     }
     let whole = Crop::whole(frame.0, frame.1);

@@ -168,6 +168,17 @@ fn an_unwritable_output_is_refused_before_rendering() {
     assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("rays"), "it rendered: {}", stderr(&o));
     assert!(!out.exists());
+    // An output path that is a directory: refused the same way.
+    let taken = dir.join("taken.png");
+    std::fs::create_dir_all(&taken).unwrap();
+    let o = traco(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        taken.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is a directory"), "{}", stderr(&o));
 }
 
 #[test]

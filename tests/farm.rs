@@ -357,3 +357,56 @@ fn pieces_rendered_by_xargs_in_parallel_merge_to_the_whole_render() {
         std::fs::read(dir.join("whole.png")).unwrap()
     );
 }
+
+/// Provenance is compared line for line, all of it: a piece that says less than another is of
+/// another render. A frame larger than traco renders is refused, not allocated.
+#[test]
+fn merge_compares_the_whole_provenance_and_bounds_the_frame() {
+    use traco::film::Framing;
+    use traco::merge::{merge, read_piece};
+    let dir = temp_dir("provenance");
+    let film = Film::new(4, 2);
+    let piece = |name: &str, crop: Crop, provenance: String, frame: (u32, u32)| {
+        let path = dir.join(name);
+        film.write_framed(
+            &path,
+            &Framing {
+                frame,
+                crop,
+                provenance: Some(provenance),
+            },
+        )
+        .unwrap();
+        path
+    };
+    let top = Crop {
+        x0: 0,
+        y0: 0,
+        x1: 4,
+        y1: 2,
+    };
+    let bottom = Crop {
+        x0: 0,
+        y0: 2,
+        x1: 4,
+        y1: 4,
+    };
+    let full = "traco: 0.1.0\nscene: 1\nsettings: s\nrenderer: cpu\n";
+    let a = piece("a.exr", top, format!("{full}piece: {top}"), (4, 4));
+    let b = piece("b.exr", bottom, format!("{full}piece: {bottom}"), (4, 4));
+    let bare = piece("bare.exr", bottom, format!("piece: {bottom}"), (4, 4));
+    let read = |p: &std::path::Path| read_piece(p).unwrap();
+    assert!(merge(&[read(&a), read(&b)]).is_ok());
+    let e = merge(&[read(&a), read(&bare)]).err().unwrap();
+    assert!(e.contains("different renders"), "{e}");
+    let e = merge(&[read(&bare), read(&a)]).err().unwrap();
+    assert!(e.contains("different renders"), "{e}");
+    let huge = piece(
+        "huge.exr",
+        top,
+        format!("{full}piece: {top}"),
+        (1_000_000, 4),
+    );
+    let e = read_piece(&huge).err().unwrap();
+    assert!(e.contains("beyond"), "{e}");
+}

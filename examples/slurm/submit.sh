@@ -6,12 +6,16 @@
 # traco on PATH).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-scene="$1"
 pieces="$2"
-outdir="$3"
-output="$4"
+mkdir -p "$3"
+# The jobs run in OUTDIR: every path they are given is absolute.
+scene="$(realpath "$1")"
+outdir="$(realpath "$3")"
+output="$(realpath -m "$4")"
 shift 4
-mkdir -p "$outdir"
+if [ -n "${TRACO:-}" ] && [ -x "$TRACO" ]; then
+  export TRACO="$(realpath "$TRACO")"
+fi
 array=$(sbatch --parsable --array=0-$((pieces - 1)) --chdir="$outdir" \
   "$here/render.sbatch" "$scene" "$pieces" "$outdir" "$@")
 merge=$(sbatch --parsable --dependency=afterok:"${array%%;*}" --chdir="$outdir" \

@@ -10,7 +10,8 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         eprintln!("warning: {}: {w}", path.display());
     }
     super::print_out(&summary(&scene));
-    warn_of_unbounded_work(&scene);
+    let r = &scene.render;
+    warn_of_unbounded_work(&scene, r.width as u64 * r.height as u64, None);
     Ok(())
 }
 
@@ -79,10 +80,15 @@ pub fn summary(scene: &scene::Scene) -> String {
     .join("\n")
 }
 
-/// `check` and `render` say before any work when a render cannot finish in reasonable time.
-pub fn warn_of_unbounded_work(scene: &scene::Scene) {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if let Some(w) = scene::WorstCase::of(scene).warning(cores) {
+/// `check` and `render` say before any work when a render of `pixels` (the frame's, or a
+/// piece's) on `threads` (default: every core) cannot finish in reasonable time.
+pub fn warn_of_unbounded_work(scene: &scene::Scene, pixels: u64, threads: Option<usize>) {
+    let cores =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if let Some(w) = scene::WorstCase::of(scene)
+        .for_pixels(pixels)
+        .warning(cores)
+    {
         eprintln!("warning: {}: {w}", scene.source.display());
     }
 }

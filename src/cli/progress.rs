@@ -77,12 +77,19 @@ impl Reporter {
         }
     }
 
-    /// The render is done: the bar goes, and a last progress line says 100 %.
+    /// The render is done: the bar goes, and in JSON a last progress line says 100 %.
     pub fn finish(&self) {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         } else if self.mode == Mode::Json {
             self.line(self.total);
+        }
+    }
+
+    /// The render failed: the bar goes, and no line claims it finished.
+    pub fn abandon(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
         }
     }
 

@@ -21,8 +21,18 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", args.scene.display());
     }
-    super::check::warn_of_unbounded_work(&scene);
-    let crop = piece_of(&scene, &args)?;
+    let crop = match args.threads {
+        // The split's estimate runs on the cores the render may use.
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| Failure::Other(e.into()))?
+            .install(|| piece_of(&scene, &args))?,
+        None => piece_of(&scene, &args)?,
+    };
+    let r = &scene.render;
+    let pixels = crop.map_or(r.width as u64 * r.height as u64, |c| c.pixels());
+    super::check::warn_of_unbounded_work(&scene, pixels, args.threads);
     let options = RenderOptions {
         threads: args.threads,
         adapter: args.adapter.clone(),
@@ -30,18 +40,23 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         crop,
         ..Default::default()
     };
-    let r = &scene.render;
-    let pixels = crop.map_or(r.width as u64 * r.height as u64, |c| c.pixels());
     let mode = if args.quiet {
         Mode::None
     } else {
         args.progress
     };
     let reporter = Reporter::new(mode, pixels * r.samples as u64);
-    let out = traco::backend::render(&scene, args.backend, &options, &|n| reporter.advance(n))
-        .map_err(Failure::Other);
-    reporter.finish();
-    let out = out?;
+    let out = traco::backend::render(&scene, args.backend, &options, &|n| reporter.advance(n));
+    let out = match out {
+        Ok(out) => {
+            reporter.finish();
+            out
+        }
+        Err(e) => {
+            reporter.abandon();
+            return Err(Failure::Other(e));
+        }
+    };
     if out.near_loop_limit > 0 {
         eprintln!(
             "warning: {} pixel dispatch(es) came near lavapipe's limit of 65535 loop iterations and may be incomplete",
@@ -69,6 +84,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
 /// The output's format is known, its directory exists, and a file can be made there.
 fn check_writable(output: &Path) -> Result<(), Failure> {
     OutputFormat::of(output).map_err(|e| Failure::Input(e.to_string()))?;
+    if output.is_dir() {
+        return Err(Failure::Input(format!(
+            "{}: cannot write: it is a directory",
+            output.display()
+        )));
+    }
     let dir = match output.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),

@@ -113,6 +113,9 @@ pub fn render(
         let tile_pixels = tile.pixels();
         let slot_offset = slot as u64 * slot_bytes;
         let mut lavapipe = LavapipeBatches::new(samples);
+        // A tile may cost far more per sample than the last: it starts at an eighth of the
+        // last tile's batch and grows from there.
+        timed = (timed / 8).max(1);
         clear(gpu, scene, None);
         let mut begin = 0;
         // Samples of this tile already reported: a tile rendered again reports none twice.

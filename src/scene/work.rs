@@ -15,6 +15,8 @@ pub struct WorstCase {
     pub rays_per_sample: f64,
     /// `rays_per_sample` × pixels × samples.
     pub rays: f64,
+    /// Samples per pixel.
+    pub samples: f64,
 }
 
 /// Rays per second that a warning's time estimate assumes: the CPU path's rate on the showcase
@@ -40,6 +42,15 @@ impl WorstCase {
             hits_per_sample: hits,
             rays_per_sample,
             rays: rays_per_sample * r.width as f64 * r.height as f64 * r.samples as f64,
+            samples: r.samples as f64,
+        }
+    }
+
+    /// The same worst case for a render of `pixels` (a piece of the frame).
+    pub fn for_pixels(self, pixels: u64) -> WorstCase {
+        WorstCase {
+            rays: self.rays_per_sample * pixels as f64 * self.samples,
+            ..self
         }
     }
 
@@ -65,34 +76,54 @@ impl WorstCase {
     }
 }
 
-/// Hits in the ray tree of one camera ray when every hit reflects with weight `kr` and
-/// transmits with weight `kt`: the paths of i reflections and j transmissions, C(i + j, i) of
-/// them, that are within `depth` and weigh at least `min_weight`.
+/// Hits in the ray tree of one camera ray, at most, when every hit reflects with weight `kr`
+/// and transmits with weight `kt`, within `depth` and `min_weight`: each hit either splits in
+/// two (kr, kt) or, under total internal reflection, reflects alone with kr + kt (at most 1),
+/// whichever makes the larger tree below it.
 fn tree_hits(kr: f64, kt: f64, depth: u32, min_weight: f64) -> f64 {
-    let depth = depth.min(1023) as usize;
-    let factor = |k: f64, n: usize| if n == 0 { 1.0 } else { k.powi(n as i32) };
-    let mut total = 0.0;
-    // binomial[j] = C(i + j, i), row by row in i.
-    let mut binomial = vec![1.0f64; depth + 1];
-    for i in 0..=depth {
-        if i > 0 && kr <= 0.0 {
-            break;
+    let d = depth.min(crate::scene::MAX_RAY_DEPTH) as usize;
+    // A ray's weight is kr^a · kt^b · (kr + kt)^c after a reflections, b transmissions and c
+    // total internal reflections: the most hits below it depend on (a, b, c) alone.
+    let n = d + 2;
+    let mut memo = vec![f64::NAN; n * n * n];
+    fn below(
+        abc: [usize; 3],
+        k: [f64; 3],
+        d: usize,
+        min_weight: f64,
+        memo: &mut [f64],
+        n: usize,
+    ) -> f64 {
+        let [a, b, c] = abc;
+        let at = (a * n + b) * n + c;
+        if !memo[at].is_nan() {
+            return memo[at];
         }
-        for (j, paths) in binomial.iter().enumerate().take(depth - i + 1) {
-            if j > 0 && kt <= 0.0 {
-                break;
-            }
-            if i + j > 0 && factor(kr, i) * factor(kt, j) < min_weight {
-                continue;
-            }
-            total += paths;
+        let mut most = 1.0;
+        if a + b + c < d {
+            let mut child = |step: usize, exists: bool| {
+                let mut next = abc;
+                next[step] += 1;
+                let weight = k[0].powi(next[0] as i32)
+                    * k[1].powi(next[1] as i32)
+                    * k[2].powi(next[2] as i32);
+                if exists && weight >= min_weight && weight > 0.0 {
+                    below(next, k, d, min_weight, memo, n)
+                } else {
+                    0.0
+                }
+            };
+            let split = child(0, k[0] > 0.0) + child(1, k[1] > 0.0);
+            let total_internal = child(2, k[1] > 0.0);
+            most += split.max(total_internal);
         }
-        // C(i + 1 + j, i + 1) = C(i + j, i) · (i + 1 + j) / (i + 1)
-        for (j, b) in binomial.iter_mut().enumerate() {
-            *b *= (i + 1 + j) as f64 / (i + 1) as f64;
-        }
+        memo[at] = most;
+        most
     }
-    total
+    // An energy-adding material (kr + kt > 1) would let a totally reflected ray grow without
+    // bound; its weight is counted as at most 1, as any ray's that reflects or transmits alone.
+    let total = (kr + kt).min(1.0).max(kr).max(kt);
+    below([0, 0, 0], [kr, kt, total], d, min_weight, &mut memo, n)
 }
 
 /// 42 s, 3.5 h, 12 days, 4e9 years.
@@ -120,8 +151,13 @@ mod tests {
         assert_eq!(tree_hits(0.5, 0.5, 10, 0.0), 2047.0);
         let deep = tree_hits(0.5, 0.5, 64, 0.0);
         assert!((deep / 2f64.powi(65) - 1.0).abs() < 1e-12, "{deep}");
-        // Pruning at 1/4: weights 1, 1/2 (two), 1/4 (four) are kept.
-        assert_eq!(tree_hits(0.5, 0.5, 10, 0.25), 7.0);
+        // Pruning at 1/4 with kr = kt = 1/4: the camera hit and its two children (1/4 each), or
+        // a totally reflected ray (1/2) and its own (1/4): three hits either way.
+        assert_eq!(tree_hits(0.25, 0.25, 10, 0.25), 3.0);
+        // Total internal reflection keeps a ray at kr + kt: a chain deeper than the split tree.
+        let split = 57.0; // the paths of weight ≥ 0.05 from kr = 0.1, kt = 0.9
+        assert!(tree_hits(0.1, 0.9, 64, 0.05) > split);
+        assert!(tree_hits(0.1, 0.9, 64, 0.05) >= 64.0);
     }
 
     #[test]
