@@ -42,7 +42,10 @@ material = "m"
 fn rejects(from: &str, to: &str, line: usize, message: &str) {
     assert!(VALID.contains(from), "{from:?} is not in the valid scene");
     let text = VALID.replacen(from, to, 1);
-    let e = try_scene(&text).expect_err("the scene should be rejected");
+    // Not expect_err: a scene that loads would be printed whole.
+    let Err(e) = try_scene(&text) else {
+        panic!("the scene should be rejected: {to:?}");
+    };
     assert!(
         e.to_string().contains(message),
         "message {:?} lacks {message:?}",
@@ -298,7 +301,7 @@ fn an_icosphere_mesh_has_its_subdivisions_in_range_and_nothing_else() {
     rejects(ico, "torus = [2, 20]", 19, "torus = [ring, tube] needs");
     rejects(
         ico,
-        "torus = [2000, 1000]",
+        "torus = [5000, 2000]",
         19,
         "torus = [ring, tube] needs",
     );
