@@ -252,9 +252,11 @@ fn a_closed_stdout_is_not_a_panic() {
 }
 
 /// `traco info` lists every adapter with the limits that matter, and the one `--backend gpu`
-/// takes: in CI that is lavapipe, with its subgroups of 8.
+/// takes: in CI that is lavapipe, with its subgroups of 8 and, from Mesa 25 on, ray queries.
 #[test]
 fn info_lists_the_lavapipe_adapter() {
+    let gpu = traco::gpu::Gpu::get(None).expect("an adapter");
+    let recent = !traco::gpu::plan::has_loop_budget(&gpu.info);
     let o = traco(&["info"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
@@ -266,6 +268,12 @@ fn info_lists_the_lavapipe_adapter() {
         "| Vulkan | Cpu |",
         "max storage binding",
         "subgroups of 8..8",
+        // Mesa 25's lavapipe implements VK_KHR_ray_query in software; 22.3.6 does not.
+        if recent {
+            "ray queries yes"
+        } else {
+            "ray queries no"
+        },
     ] {
         assert!(lavapipe.contains(field), "{field} missing: {lavapipe}");
     }

@@ -159,7 +159,7 @@ pub fn describe(adapter: &wgpu::Adapter) -> String {
     let i = adapter.get_info();
     let l = adapter.limits();
     format!(
-        "{} | {:?} | {:?} | driver {} {} | max storage binding {} MiB, max buffer {} MiB, storage buffers/stage {}, workgroup invocations {}, subgroups {}",
+        "{} | {:?} | {:?} | driver {} {} | max storage binding {} MiB, max buffer {} MiB, storage buffers/stage {}, workgroup invocations {}, subgroups {}, ray queries {}",
         i.name,
         i.backend,
         i.device_type,
@@ -172,6 +172,15 @@ pub fn describe(adapter: &wgpu::Adapter) -> String {
         match adapter.features().contains(wgpu::Features::SUBGROUP) {
             true => format!("of {}..{}", i.subgroup_min_size, i.subgroup_max_size),
             false => "no".to_string(),
+        },
+        // Hardware ray tracing through inline ray queries (VK_KHR_ray_query on Vulkan).
+        if adapter
+            .features()
+            .contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY)
+        {
+            "yes"
+        } else {
+            "no"
         }
     )
 }

@@ -224,17 +224,18 @@ fn bind_array(
     part_limit: Option<u64>,
 ) -> BoundArray {
     // An empty array is bound as one zeroed element.
-    let count = (bytes.len() / element).max(1);
-    let mut bytes = bytes.to_vec();
-    bytes.resize(count * element, 0);
-    let length = count.next_power_of_two();
+    let zero = vec![0u8; element];
+    let bytes = if bytes.is_empty() { &zero[..] } else { bytes };
+    let length = (bytes.len() / element).next_power_of_two();
     if (length * element) as u64 <= uniform_limit {
-        bytes.resize(length * element, 0);
+        let mut padded = bytes.to_vec();
+        padded.resize(length * element, 0);
         return BoundArray {
             binding: ArrayBinding::Uniform(length as u32),
-            parts: vec![bytes],
+            parts: vec![padded],
         };
     }
+    // One copy of the bytes, however many parts: ten million triangles are hundreds of MiB.
     let chunk = part_limit.map_or(usize::MAX, |l| (l as usize / element).max(1));
     let parts: Vec<Vec<u8>> = bytes
         .chunks(chunk.saturating_mul(element))
