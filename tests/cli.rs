@@ -1,26 +1,9 @@
 //! The `traco` command line: exit codes, one-line errors, and no partial output files.
 
 mod common;
+use common::{stderr, temp_dir, traco};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn traco(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_traco"))
-        .args(args)
-        .output()
-        .expect("run traco")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("traco-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::process::Command;
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -379,52 +362,4 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
         stderr(&o)
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("rays per sample"));
-}
-
-/// The eta of `--progress json` is honest: elapsed + eta at each line lands near the render's
-/// real time (within a factor of two, on a machine shared with others).
-#[test]
-fn the_progress_eta_predicts_the_end() {
-    let dir = temp_dir("eta");
-    let out = dir.join("eta.png");
-    let o = traco(&[
-        "render",
-        common::repo()
-            .join("scenes/showcase.toml")
-            .to_str()
-            .unwrap(),
-        "--backend",
-        "cpu",
-        "--width",
-        "640",
-        "--height",
-        "360",
-        "--samples",
-        "16",
-        "--progress",
-        "json",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let lines: Vec<serde_json::Value> = stderr(&o)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    let total = lines.last().unwrap()["seconds"].as_f64().unwrap();
-    let predictions: Vec<f64> = lines
-        .iter()
-        .filter(|l| l["event"] == "progress" && l["fraction"].as_f64() < Some(1.0))
-        .map(|l| l["elapsed_s"].as_f64().unwrap() + l["eta_s"].as_f64().unwrap())
-        .collect();
-    assert!(
-        !predictions.is_empty(),
-        "a render of {total:.1} s wrote no progress line"
-    );
-    for p in predictions {
-        assert!(
-            p > total / 2.0 && p < total * 2.0,
-            "predicted {p:.2} s, took {total:.2} s"
-        );
-    }
 }

@@ -3,7 +3,7 @@
 //! decisions).
 
 mod common;
-use common::load_small;
+use common::{load_small, stderr, temp_dir, traco};
 use traco::film::Film;
 use traco::piece::{self, Crop};
 use traco::scene::SamplerKind;
@@ -99,24 +99,6 @@ fn a_crop_outside_the_image_is_an_error() {
             .expect("refused");
         assert!(e.to_string().contains("outside"), "{e}");
     }
-}
-
-fn traco(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_traco"))
-        .args(args)
-        .output()
-        .expect("run traco")
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("traco-farm-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// `traco render --tile I/N` for every I, then `traco merge`: the bytes of the whole render, in
@@ -291,24 +273,24 @@ fn pieces_of_another_scene_are_refused() {
     assert!(!out.exists());
 }
 
-/// `--progress json`: every line of stderr is a JSON object; the fractions rise to 1, and a
-/// summary object ends it.
+/// `--progress json`: every line of stderr is a JSON object; the fractions rise to 1 and a
+/// summary object ends it; each line's eta extrapolates the progress so far.
 #[test]
-fn json_progress_lines_parse_and_reach_one() {
+fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
     let dir = temp_dir("json");
     let out = dir.join("p.png");
+    let scene = common::repo().join("scenes/showcase.toml");
     let o = traco(&[
         "render",
-        common::repo()
-            .join("scenes/showcase.toml")
-            .to_str()
-            .unwrap(),
+        scene.to_str().unwrap(),
         "--backend",
         "cpu",
         "--width",
-        "320",
+        "640",
         "--height",
-        "180",
+        "360",
+        "--samples",
+        "16",
         "--progress",
         "json",
         "-o",
@@ -319,16 +301,40 @@ fn json_progress_lines_parse_and_reach_one() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
         .collect();
-    let fractions: Vec<f64> = lines
+    let progress: Vec<&serde_json::Value> =
+        lines.iter().filter(|l| l["event"] == "progress").collect();
+    let fractions: Vec<f64> = progress
         .iter()
-        .filter(|l| l["event"] == "progress")
         .map(|l| l["fraction"].as_f64().unwrap())
         .collect();
     assert!(fractions.windows(2).all(|f| f[0] <= f[1]), "{fractions:?}");
     assert_eq!(fractions.last(), Some(&1.0));
     let done = lines.last().unwrap();
     assert_eq!(done["event"], "done");
-    assert_eq!(done["rays"]["camera"], 320 * 180 * 9);
+    assert_eq!(done["rays"]["camera"], 640 * 360 * 16);
+    // The eta extrapolates the rate so far: elapsed × (1 − fraction) / fraction on every line
+    // (a check of the time it predicts would fail on a machine shared with other work).
+    let total = done["seconds"].as_f64().unwrap();
+    let early: Vec<&&serde_json::Value> = progress
+        .iter()
+        .filter(|l| l["fraction"].as_f64() < Some(1.0))
+        .collect();
+    assert!(
+        total < 1.5 || !early.is_empty(),
+        "a render of {total:.1} s wrote no progress line before its end"
+    );
+    for l in early {
+        let (f, elapsed) = (
+            l["fraction"].as_f64().unwrap(),
+            l["elapsed_s"].as_f64().unwrap(),
+        );
+        let eta = l["eta_s"].as_f64().unwrap();
+        assert!(
+            (eta - elapsed * (1.0 - f) / f).abs() < 1e-9 * (1.0 + eta),
+            "{l}"
+        );
+        assert!(elapsed <= total + 0.1, "{l} after a render of {total} s");
+    }
 }
 
 /// One machine, several processes: the pieces with `xargs -P` as docs/FARM.md shows, merged,

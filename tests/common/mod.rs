@@ -79,6 +79,28 @@ pub const HARD: [(&str, Tolerance); 9] = [
     ("mirrors", Tolerance::CROSS_PRECISION),
 ];
 
+// The command line, as the CLI tests run it.
+
+/// Runs the traco binary with `args` and waits for it.
+pub fn traco(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args(args)
+        .output()
+        .expect("run traco")
+}
+
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// An empty directory of this test's own under the system's temporary directory.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("traco-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
 // The scene snippets the tests repeat (TOML text; vectors as TOML arrays).
 
 /// `[camera]` at `position`, looking at `look_at`.
