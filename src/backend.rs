@@ -1,7 +1,6 @@
 //! One entry point for every backend: choose, render, time.
 
 use crate::options::{Backend, Progress, RenderOptions, RenderOutput};
-use crate::piece::Crop;
 use crate::scene::{SamplerKind, Scene};
 use anyhow::Result;
 use std::time::Instant;
@@ -13,7 +12,7 @@ pub fn render_cpu(
     progress: Progress,
 ) -> Result<RenderOutput> {
     let start = Instant::now();
-    let crop = check_crop(scene, options)?;
+    let crop = options.checked_crop(scene)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         builder = builder.num_threads(n);
@@ -21,7 +20,7 @@ pub fn render_cpu(
     let pool = builder.build()?;
     let threads = pool.current_num_threads();
     let first = std::sync::OnceLock::new();
-    let report = |n: u64| {
+    let report = |n: crate::options::Done| {
         first.get_or_init(|| start.elapsed());
         progress(n)
     };
@@ -37,16 +36,6 @@ pub fn render_cpu(
         near_loop_limit: 0,
         rerendered_batches: 0,
     })
-}
-
-/// The crop asked for, or the whole image; one outside the image is an error.
-pub fn check_crop(scene: &Scene, options: &RenderOptions) -> Result<Crop> {
-    let (w, h) = (scene.render.width, scene.render.height);
-    let crop = options.crop.unwrap_or(Crop::whole(w, h));
-    if crop.x0 >= crop.x1 || crop.y0 >= crop.y1 || crop.x1 > w || crop.y1 > h {
-        anyhow::bail!("crop {crop} is empty or outside the {w}x{h} image");
-    }
-    Ok(crop)
 }
 
 /// From this many pixel samples (width × height × samples of the whole frame) `auto` takes Mesa 25's lavapipe over

@@ -1,6 +1,6 @@
 //! The rendered image in linear f32 RGB, and its output files (the same code for every backend).
 
-use crate::piece::Crop;
+use crate::geometry::Crop;
 use anyhow::{bail, Context, Result};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

@@ -88,3 +88,79 @@ impl RayCounts {
         self.secondary += other.secondary;
     }
 }
+
+/// A rectangle of the full image, half-open: columns `x0..x1`, rows `y0..y1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Crop {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl Crop {
+    pub fn whole(width: u32, height: u32) -> Crop {
+        Crop {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+
+    pub fn pixels(&self) -> u64 {
+        self.width() as u64 * self.height() as u64
+    }
+
+    pub fn is_whole(&self, width: u32, height: u32) -> bool {
+        *self == Crop::whole(width, height)
+    }
+
+    /// `X0,Y0,X1,Y1` inside a `width` × `height` image, not empty.
+    pub fn parse(text: &str, width: u32, height: u32) -> Result<Crop, String> {
+        let numbers: Vec<u32> = text
+            .split(',')
+            .map(|v| v.trim().parse::<u32>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| format!("--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"))?;
+        let [x0, y0, x1, y1] = numbers[..] else {
+            return Err(format!(
+                "--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"
+            ));
+        };
+        if x0 >= x1 || y0 >= y1 || x1 > width || y1 > height {
+            return Err(format!(
+                "--crop {text}: needs X0 < X1 <= {width} and Y0 < Y1 <= {height} (the image is {width}x{height})"
+            ));
+        }
+        Ok(Crop { x0, y0, x1, y1 })
+    }
+
+    /// The crop grown by `margin` pixels on every side, within the image.
+    pub fn grown(&self, margin: u32, width: u32, height: u32) -> Crop {
+        Crop {
+            x0: self.x0.saturating_sub(margin),
+            y0: self.y0.saturating_sub(margin),
+            x1: (self.x1 + margin).min(width),
+            y1: (self.y1 + margin).min(height),
+        }
+    }
+
+    pub fn overlaps(&self, other: &Crop) -> bool {
+        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
+    }
+}
+
+impl std::fmt::Display for Crop {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "{},{},{},{}", self.x0, self.y0, self.x1, self.y1)
+    }
+}

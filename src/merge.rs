@@ -3,7 +3,7 @@
 //! piece, written into each EXR piece's header.
 
 use crate::film::{Film, Framing, PROVENANCE_ATTRIBUTE};
-use crate::piece::Crop;
+use crate::geometry::Crop;
 use crate::scene::Scene;
 use std::path::{Path, PathBuf};
 
@@ -77,7 +77,7 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
         return Err(format!("{name}: a frame beyond {side} pixels a side"));
     }
     let frame = (display.size.width() as u32, display.size.height() as u32);
-    let crop = crate::piece::Crop {
+    let crop = crate::geometry::Crop {
         x0: position.x() as u32,
         y0: position.y() as u32,
         x1: position.x() as u32 + w,

@@ -1,8 +1,8 @@
 //! What a render is asked to do and what it gives back, below both backends.
 
 use crate::film::Film;
+use crate::geometry::Crop;
 use crate::geometry::RayCounts;
-use crate::piece::Crop;
 use std::time::Duration;
 
 /// Which renderer traces the image.
@@ -58,6 +58,18 @@ pub struct RenderOptions {
     pub crop: Option<Crop>,
 }
 
+impl RenderOptions {
+    /// The crop asked for, or the whole image; one outside the image is an error.
+    pub fn checked_crop(&self, scene: &crate::scene::Scene) -> anyhow::Result<Crop> {
+        let (w, h) = (scene.render.width, scene.render.height);
+        let crop = self.crop.unwrap_or(Crop::whole(w, h));
+        if crop.x0 >= crop.x1 || crop.y0 >= crop.y1 || crop.x1 > w || crop.y1 > h {
+            anyhow::bail!("crop {crop} is empty or outside the {w}x{h} image");
+        }
+        Ok(crop)
+    }
+}
+
 impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
@@ -71,9 +83,33 @@ impl Default for RenderOptions {
     }
 }
 
-/// Told the pixel samples finished since the last call; a render's total is the pixels of its
-/// crop × samples.
-pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
+/// Told each piece of work as it is finished; a render's pieces add up to its crop × samples.
+pub type Progress<'a> = &'a (dyn Fn(Done) + Sync);
+
+/// `samples` more samples of every pixel of `region` (full-image coordinates) are done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Done {
+    pub region: Crop,
+    pub samples: u32,
+}
+
+impl Done {
+    /// Row `y` of `crop`.
+    pub fn row(crop: &Crop, y: u32, samples: u32) -> Done {
+        Done {
+            region: Crop {
+                y0: y,
+                y1: y + 1,
+                ..*crop
+            },
+            samples,
+        }
+    }
+
+    pub fn pixel_samples(&self) -> u64 {
+        self.region.pixels() * self.samples as u64
+    }
+}
 
 pub struct RenderOutput {
     /// The pixels of `crop`.

@@ -2,83 +2,8 @@
 //! N tiles of about equal cost. Every pixel of a piece keeps its coordinates in the full image,
 //! so its samples, and its bits, are those of the whole render.
 
+pub use crate::geometry::Crop;
 use crate::scene::Scene;
-
-/// A rectangle of the full image, half-open: columns `x0..x1`, rows `y0..y1`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Crop {
-    pub x0: u32,
-    pub y0: u32,
-    pub x1: u32,
-    pub y1: u32,
-}
-
-impl Crop {
-    pub fn whole(width: u32, height: u32) -> Crop {
-        Crop {
-            x0: 0,
-            y0: 0,
-            x1: width,
-            y1: height,
-        }
-    }
-
-    pub fn width(&self) -> u32 {
-        self.x1 - self.x0
-    }
-
-    pub fn height(&self) -> u32 {
-        self.y1 - self.y0
-    }
-
-    pub fn pixels(&self) -> u64 {
-        self.width() as u64 * self.height() as u64
-    }
-
-    pub fn is_whole(&self, width: u32, height: u32) -> bool {
-        *self == Crop::whole(width, height)
-    }
-
-    /// `X0,Y0,X1,Y1` inside a `width` × `height` image, not empty.
-    pub fn parse(text: &str, width: u32, height: u32) -> Result<Crop, String> {
-        let numbers: Vec<u32> = text
-            .split(',')
-            .map(|v| v.trim().parse::<u32>())
-            .collect::<Result<_, _>>()
-            .map_err(|_| format!("--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"))?;
-        let [x0, y0, x1, y1] = numbers[..] else {
-            return Err(format!(
-                "--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"
-            ));
-        };
-        if x0 >= x1 || y0 >= y1 || x1 > width || y1 > height {
-            return Err(format!(
-                "--crop {text}: needs X0 < X1 <= {width} and Y0 < Y1 <= {height} (the image is {width}x{height})"
-            ));
-        }
-        Ok(Crop { x0, y0, x1, y1 })
-    }
-
-    /// The crop grown by `margin` pixels on every side, within the image.
-    pub fn grown(&self, margin: u32, width: u32, height: u32) -> Crop {
-        Crop {
-            x0: self.x0.saturating_sub(margin),
-            y0: self.y0.saturating_sub(margin),
-            x1: (self.x1 + margin).min(width),
-            y1: (self.y1 + margin).min(height),
-        }
-    }
-
-    pub fn overlaps(&self, other: &Crop) -> bool {
-        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
-    }
-}
-
-impl std::fmt::Display for Crop {
-    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        write!(f, "{},{},{},{}", self.x0, self.y0, self.x1, self.y1)
-    }
-}
 
 /// `I/N`: the I-th (0-based) of N pieces.
 pub fn parse_tile(text: &str) -> Result<(u32, u32), String> {
@@ -114,11 +39,7 @@ pub fn bands(scene: &Scene, n: u32) -> Result<Vec<Crop>, String> {
             "--tile: {n} pieces of a {h}-row image (bands of whole rows: at most {h})"
         ));
     }
-    let coarse = crate::cpu::cost::row_costs(scene, w.div_ceil(COARSE), h.div_ceil(COARSE));
-    // Each full row costs what its coarse row does: COARSE times the pixels, over COARSE rows.
-    let row_cost: Vec<f64> = (0..h)
-        .map(|y| coarse[(y / COARSE) as usize] as f64)
-        .collect();
+    let row_cost = row_weights(scene);
     let total: f64 = row_cost.iter().sum();
     // Cut before row y when the rows above reach the next band's share of the cost, or when
     // every row left must start a band of its own.
@@ -142,6 +63,19 @@ pub fn bands(scene: &Scene, n: u32) -> Result<Vec<Crop>, String> {
             y1: b[1],
         })
         .collect())
+}
+
+/// What one sample of one pixel costs in each row of the image, in the units of
+/// `cpu::cost::row_costs`: read from a render at 1/8 of the resolution and one sample, so the
+/// same on every machine. For splitting a frame into pieces of equal cost, and for progress
+/// that weighs each finished row by what it cost.
+pub fn row_weights(scene: &Scene) -> Vec<f64> {
+    let (w, h) = (scene.render.width, scene.render.height);
+    let (cw, ch) = (w.div_ceil(COARSE), h.div_ceil(COARSE));
+    let coarse = crate::cpu::cost::row_costs(scene, cw, ch);
+    (0..h)
+        .map(|y| coarse[(y / COARSE) as usize] as f64 / cw as f64)
+        .collect()
 }
 
 #[cfg(test)]

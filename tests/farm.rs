@@ -333,7 +333,8 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
             (eta - elapsed * (1.0 - f) / f).abs() < 1e-9 * (1.0 + eta),
             "{l}"
         );
-        assert!(elapsed <= total + 0.1, "{l} after a render of {total} s");
+        // elapsed counts from before the render (the rows' cost estimate comes first).
+        assert!(elapsed <= total + 1.0, "{l} after a render of {total} s");
     }
 }
 

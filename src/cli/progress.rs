@@ -6,6 +6,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use traco::options::Done;
+use traco::piece::Crop;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mode {
@@ -26,22 +28,33 @@ const JSON_EVERY: Duration = Duration::from_secs(1);
 pub struct Reporter {
     mode: Mode,
     bar: Option<ProgressBar>,
+    /// Pixel samples of the whole render.
     total: u64,
+    /// What a pixel sample costs in each row (`piece::row_weights`), and the render's total.
+    weights: Vec<f64>,
+    total_cost: f64,
     start: Instant,
-    /// Pixel samples done, and when the last line was written.
-    state: Mutex<(u64, Instant)>,
+    /// Pixel samples and cost done, and when the last line was written.
+    state: Mutex<(u64, f64, Instant)>,
 }
 
+/// The bar's length: it shows the fraction of the cost done.
+const BAR_STEPS: u64 = 10_000;
+
 impl Reporter {
-    /// For a render of `total` pixel samples.
-    pub fn new(mode: Mode, total: u64) -> Reporter {
+    /// For a render of `crop` × `samples` pixel samples, whose pixel samples cost `weights`
+    /// row by row: the fraction done, and so the eta, is of the cost, not of the pixels (a row of
+    /// sky is done in a fraction of the time of a row of glass).
+    pub fn new(mode: Mode, crop: Crop, samples: u32, weights: Vec<f64>) -> Reporter {
+        let total = crop.pixels() * samples as u64;
+        let total_cost = cost(&weights, &crop, samples).max(f64::MIN_POSITIVE);
         let start = Instant::now();
         let mode = match mode {
             Mode::Auto if !std::io::stderr().is_terminal() => Mode::Plain,
             m => m,
         };
         let bar = (mode == Mode::Auto && total > 1 << 20).then(|| {
-            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+            let bar = ProgressBar::with_draw_target(Some(BAR_STEPS), ProgressDrawTarget::stderr());
             bar.set_style(
                 ProgressStyle::with_template("{spinner} [{bar:40}] {percent}% eta {eta}")
                     .expect("template"),
@@ -52,28 +65,35 @@ impl Reporter {
             mode,
             bar,
             total: total.max(1),
+            weights,
+            total_cost,
             start,
-            state: Mutex::new((0, start)),
+            state: Mutex::new((0, 0.0, start)),
         }
     }
 
-    /// `n` more pixel samples are done.
-    pub fn advance(&self, n: u64) {
-        if let Some(bar) = &self.bar {
-            bar.inc(n);
+    /// A piece of the work is done.
+    pub fn advance(&self, done: Done) {
+        if self.mode == Mode::None {
             return;
         }
-        let every = match self.mode {
-            Mode::Plain => PLAIN_EVERY,
-            Mode::Json => JSON_EVERY,
-            _ => return,
-        };
         let mut state = self.state.lock().unwrap();
-        state.0 += n;
+        state.0 += done.pixel_samples();
+        state.1 += cost(&self.weights, &done.region, done.samples);
+        let fraction = (state.1 / self.total_cost).min(1.0);
+        if let Some(bar) = &self.bar {
+            bar.set_position((fraction * BAR_STEPS as f64) as u64);
+            return;
+        }
+        let every = if self.mode == Mode::Json {
+            JSON_EVERY
+        } else {
+            PLAIN_EVERY
+        };
         let now = Instant::now();
-        if now - state.1 >= every && state.0 < self.total {
-            state.1 = now;
-            self.line(state.0);
+        if now - state.2 >= every && state.0 < self.total {
+            state.2 = now;
+            self.line(state.0, fraction);
         }
     }
 
@@ -82,7 +102,7 @@ impl Reporter {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         } else if self.mode == Mode::Json {
-            self.line(self.total);
+            self.line(self.total, 1.0);
         }
     }
 
@@ -97,8 +117,7 @@ impl Reporter {
         self.mode == Mode::Json
     }
 
-    fn line(&self, done: u64) {
-        let fraction = done as f64 / self.total as f64;
+    fn line(&self, done: u64, fraction: f64) {
         let elapsed = self.start.elapsed().as_secs_f64();
         let eta = if fraction > 0.0 {
             elapsed * (1.0 - fraction) / fraction
@@ -123,4 +142,10 @@ impl Reporter {
             );
         }
     }
+}
+
+/// The cost of `samples` samples of every pixel of `region`, by the rows' weights.
+fn cost(weights: &[f64], region: &Crop, samples: u32) -> f64 {
+    let rows = &weights[region.y0 as usize..(region.y1 as usize).min(weights.len())];
+    rows.iter().sum::<f64>() * region.width() as f64 * samples as f64
 }

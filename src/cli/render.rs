@@ -45,7 +45,14 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     } else {
         args.progress
     };
-    let reporter = Reporter::new(mode, pixels * r.samples as u64);
+    // The rows' costs weigh the progress (a coarse pass, 1/64 of the pixels at one sample).
+    let weights = if mode == Mode::None {
+        vec![1.0; r.height as usize]
+    } else {
+        piece::row_weights(&scene)
+    };
+    let frame = Crop::whole(r.width, r.height);
+    let reporter = Reporter::new(mode, crop.unwrap_or(frame), r.samples, weights);
     let out = traco::backend::render(&scene, args.backend, &options, &|n| reporter.advance(n));
     let out = match out {
         Ok(out) => {

@@ -9,8 +9,9 @@ use super::rows::for_each_row;
 use super::sampler::{random_u32, sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use crate::film::{linear_to_srgb, Film};
+use crate::geometry::Crop;
 use crate::geometry::RayCounts;
-use crate::piece::Crop;
+use crate::options::{Done, Progress};
 use crate::scene::Scene;
 use glam::DVec3;
 
@@ -63,7 +64,7 @@ fn refine(base: &[Base], w: usize, threshold: f32) -> Vec<bool> {
 /// Renders the pixels of `crop` with the adaptive sampler; `progress` is told each row's share
 /// of the most samples. The first pass also covers a one-pixel halo around the crop, so that
 /// every decision sees the same neighbours as in the whole image.
-pub fn render(scene: &Scene, crop: &Crop, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
+pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCounts) {
     let (w, h) = (scene.render.width, scene.render.height);
     let frame = scene.camera.frame(w, h);
     let sampler = SamplerSettings::of(&scene.render);
@@ -98,7 +99,7 @@ pub fn render(scene: &Scene, crop: &Crop, progress: &(dyn Fn(u64) + Sync)) -> (F
             *out = Base { sum, lo, hi };
         }
         if (crop.y0..crop.y1).contains(&y) {
-            progress(crop.width() as u64 * 4);
+            progress(Done::row(crop, y, 4));
         }
     });
     let flags = refine(
@@ -124,7 +125,7 @@ pub fn render(scene: &Scene, crop: &Crop, progress: &(dyn Fn(u64) + Sync)) -> (F
             };
             *out = value.as_vec3().to_array();
         }
-        progress(crop.width() as u64 * (all as u64 - 4));
+        progress(Done::row(crop, y, all - 4));
     });
     counts.add(&refined);
     (film, counts)

@@ -5,8 +5,8 @@ use super::camera::camera_ray;
 use super::rows::for_each_row;
 use super::sampler::{sample_offset, SamplerSettings};
 use super::trace::trace_ray;
+use crate::geometry::Crop;
 use crate::geometry::RayCounts;
-use crate::piece::Crop;
 use crate::scene::{SamplerKind, Scene};
 
 /// The cost of each row of a `width` × `height` render of `scene` at one sample per pixel, in

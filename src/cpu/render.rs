@@ -5,8 +5,9 @@ use super::rows::for_each_row;
 use super::sampler::{sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use crate::film::Film;
+use crate::geometry::Crop;
 use crate::geometry::RayCounts;
-use crate::piece::Crop;
+use crate::options::{Done, Progress};
 use crate::scene::CameraFrame;
 use crate::scene::Scene;
 use glam::DVec3;
@@ -48,7 +49,7 @@ fn pixel(
 
 /// Renders the pixels of `crop` on the current rayon pool, each with its coordinates in the full
 /// image; `progress` is told each finished row's pixel samples.
-pub fn render(scene: &Scene, crop: &Crop, progress: &(dyn Fn(u64) + Sync)) -> (Film, RayCounts) {
+pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCounts) {
     if scene.render.sampler == crate::scene::SamplerKind::Adaptive {
         return super::adaptive::render(scene, crop, progress);
     }
@@ -60,7 +61,7 @@ pub fn render(scene: &Scene, crop: &Crop, progress: &(dyn Fn(u64) + Sync)) -> (F
             let c = pixel(scene, &frame, &sampler, x, y, ws, counts);
             *out = c.as_vec3().to_array();
         }
-        progress(crop.width() as u64 * scene.render.samples as u64);
+        progress(Done::row(crop, y, scene.render.samples));
     });
     (film, counts)
 }

@@ -1,8 +1,8 @@
 //! The CPU path's parallel loop over image rows, shared by its samplers and its cost estimate.
 
 use super::trace::Workspace;
+use crate::geometry::Crop;
 use crate::geometry::RayCounts;
-use crate::piece::Crop;
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::Mutex;

@@ -26,7 +26,7 @@ use std::time::Instant;
 /// Renders `scene` with the WGSL kernel.
 pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Result<RenderOutput> {
     let start = Instant::now();
-    crate::backend::check_crop(scene, options)?;
+    options.checked_crop(scene)?;
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let plan = plan::Plan::new(scene, options, &plan::AdapterFacts::of(&gpu))?;
     let uploaded = upload::UploadedScene::new(&gpu, &plan)?;

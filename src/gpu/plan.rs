@@ -8,8 +8,8 @@ use super::interface::{
 };
 use super::kernel::{FixedCounts, KernelConfig, KernelFeatures};
 use super::pack::{pack, PackedScene};
+use crate::geometry::Crop;
 use crate::options::RenderOptions;
-use crate::piece::Crop;
 use crate::scene::{SamplerKind, Scene};
 use anyhow::{bail, Result};
 

@@ -8,7 +8,8 @@ use super::plan::{Batching, Plan, Tile};
 use super::readback::{read_back, read_back_range};
 use super::upload::UploadedScene;
 use crate::film::Film;
-use crate::geometry::RayCounts;
+use crate::geometry::{Crop, RayCounts};
+use crate::options::Done;
 use anyhow::{Context, Result};
 use std::time::{Duration, Instant};
 
@@ -96,7 +97,7 @@ pub fn render(
     scene: &UploadedScene,
     plan: &Plan,
     start: Instant,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: crate::options::Progress,
 ) -> Result<TileOutput> {
     let crop = plan.crop;
     let mut film = Film::new(crop.width(), crop.height());
@@ -140,7 +141,15 @@ pub fn render(
             dispatched += 1;
             first_pixel.get_or_insert_with(|| start.elapsed());
             if end > reported {
-                progress(tile_pixels * (end - reported) as u64);
+                progress(Done {
+                    region: Crop {
+                        x0: tile.origin[0],
+                        y0: tile.origin[1],
+                        x1: tile.origin[0] + tile.size[0],
+                        y1: tile.origin[1] + tile.size[1],
+                    },
+                    samples: end - reported,
+                });
                 reported = end;
             }
             if plan.batching == Batching::Lavapipe {
