@@ -69,8 +69,7 @@ pub fn render(
                 let adapter = AdapterKind {
                     name: &info.name,
                     cpu_based: info.device_type == wgpu::DeviceType::Cpu,
-                    recent_lavapipe: info.driver == "llvmpipe"
-                        && !crate::gpu::plan::has_loop_budget(&info),
+                    recent_lavapipe: crate::gpu::plan::is_recent_lavapipe(&info),
                     named: options.adapter.is_some(),
                 };
                 match auto_choice(&adapter, pixel_samples(scene)) {

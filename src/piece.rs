@@ -23,29 +23,27 @@ pub fn parse_tile(text: &str) -> Result<(u32, u32), String> {
 /// render at 1/8 of the resolution.
 const COARSE: u32 = 8;
 
-/// The `i`-th of `n` bands of whole rows covering the image, split where the rays traced so far
-/// reach k/n of the frame's, as a coarse CPU render at 1/8 of the resolution and one sample
-/// counts them (deterministic: every task of a farm computes the same split).
-pub fn tile(scene: &Scene, i: u32, n: u32) -> Result<Crop, String> {
-    let bands = bands(scene, n)?;
-    Ok(bands[i as usize])
+/// The `n` bands of whole rows covering the image that `--tile I/N` takes one of (see `split`).
+pub fn bands(scene: &Scene, n: u32) -> Result<Vec<Crop>, String> {
+    split(&row_weights(scene), scene.render.width, n)
 }
 
-/// Every band of the split `tile` takes one of.
-pub fn bands(scene: &Scene, n: u32) -> Result<Vec<Crop>, String> {
-    let (w, h) = (scene.render.width, scene.render.height);
+/// `n` bands of whole rows of an image `width` wide whose rows cost `row_cost` (one entry per
+/// row, `row_weights`), cut where the cost of the rows above reaches k/n of the whole:
+/// deterministic, so every task of a farm computes the same split.
+pub fn split(row_cost: &[f64], width: u32, n: u32) -> Result<Vec<Crop>, String> {
+    let (w, h) = (width, row_cost.len() as u32);
     if n == 0 || n > h {
         return Err(format!(
             "--tile: {n} pieces of a {h}-row image (bands of whole rows: at most {h})"
         ));
     }
-    let row_cost = row_weights(scene);
     let total: f64 = row_cost.iter().sum();
     // Cut before row y when the rows above reach the next band's share of the cost, or when
     // every row left must start a band of its own.
     let mut cuts = vec![0u32];
     let mut above = 0.0;
-    for (y, cost) in (0u32..).zip(&row_cost) {
+    for (y, cost) in (0u32..).zip(row_cost) {
         let next = cuts.len() as u32;
         let share = next as f64 * total / n as f64;
         if next < n && y > cuts[cuts.len() - 1] && (above >= share || h - y == n - next) {

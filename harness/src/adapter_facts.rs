@@ -52,6 +52,15 @@ struct Shader {
 }
 
 impl Shader {
+    /// A shader with no table and no functions of its own.
+    fn plain(body: &'static str) -> Shader {
+        Shader {
+            body,
+            table: None,
+            functions: "",
+        }
+    }
+
     fn source(&self) -> String {
         let table = match self.table {
             Some(space) => format!(
@@ -174,16 +183,8 @@ pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
     let mut rows = Vec::new();
 
     // The loop budget: one loop asked for 100,000 iterations, and two loops of 40,000 each.
-    let one = Shader {
-        body: "    loop { if r >= p.x { break; } r += 1u; }",
-        table: None,
-        functions: "",
-    };
-    let two = Shader {
-        body: "    var a = 0u;\n    loop { if a >= p.x { break; } a += 1u; }\n    var b = 0u;\n    loop { if b >= p.x { break; } b += 1u; }\n    r = a + b;",
-        table: None,
-        functions: "",
-    };
+    let one = Shader::plain("    loop { if r >= p.x { break; } r += 1u; }");
+    let two = Shader::plain("    var a = 0u;\n    loop { if a >= p.x { break; } a += 1u; }\n    var b = 0u;\n    loop { if b >= p.x { break; } b += 1u; }\n    r = a + b;");
     let (words, _) = run(&gpu, &one, [100_000, 0, 0, 0], 64, 1)?;
     let (both, _) = run(&gpu, &two, [40_000, 0, 0, 0], 64, 1)?;
     let (lo, lo2) = (words.iter().min().copied(), both.iter().min().copied());
@@ -205,11 +206,9 @@ pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
     });
 
     // NaN: a quiet NaN read from a buffer, compared with itself.
-    let nan = Shader {
-        body: "    let x = bitcast<f32>(p.y);\n    r = select(0u, 1u, x != x) + select(0u, 2u, x == x);",
-        table: None,
-        functions: "",
-    };
+    let nan = Shader::plain(
+        "    let x = bitcast<f32>(p.y);\n    r = select(0u, 1u, x != x) + select(0u, 2u, x == x);",
+    );
     let (words, _) = run(&gpu, &nan, [0, 0x7fc0_0000, 0, 0], 64, 1)?;
     rows.push(Row {
         fact: "NaN in WGSL",
@@ -227,11 +226,7 @@ pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
 
     // Branches: the same work taken by no lane, by every other lane (each side of the branch
     // doing it), and by every lane.
-    let branch = Shader {
-        body: "    let odd = (id & 1u) == 1u;\n    if (p.z == 2u) || (p.z == 1u && !odd) { r = work(id, p.x); } else if p.z == 1u { r = work(id + 7u, p.x); }",
-        table: None,
-        functions: "",
-    };
+    let branch = Shader::plain("    let odd = (id & 1u) == 1u;\n    if (p.z == 2u) || (p.z == 1u && !odd) { r = work(id, p.x); } else if p.z == 1u { r = work(id + 7u, p.x); }");
     let iters = 2000;
     let (_, none) = run(&gpu, &branch, [iters, 0, 0, 0], n, runs)?;
     let (_, half) = run(&gpu, &branch, [iters, 0, 1, 0], n, runs)?;
@@ -265,11 +260,7 @@ pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
     });
 
     // The same, decided per lane: no lane's index passes `p.y`, but the compiler cannot know.
-    let lane_branch = Shader {
-        body: "    if id >= p.y { r = work(id, p.x); }",
-        table: None,
-        functions: "",
-    };
+    let lane_branch = Shader::plain("    if id >= p.y { r = work(id, p.x); }");
     let (_, lane_none) = run(&gpu, &lane_branch, [iters, u32::MAX, 0, 0], n, runs)?;
     let (_, lane_all) = run(&gpu, &lane_branch, [iters, 0, 0, 0], n, runs)?;
     rows.push(Row {
@@ -287,16 +278,9 @@ pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
     });
 
     // A loop that no lane enters, around the same work: its trip count uniform, then per lane.
-    let empty_loop = Shader {
-        body: "    for (var i = 0u; i < p.w; i += 1u) { r += work(id + i, p.x); }",
-        table: None,
-        functions: "",
-    };
-    let lane_loop = Shader {
-        body: "    let trips = select(0u, p.w, id >= p.y);\n    for (var i = 0u; i < trips; i += 1u) { r += work(id + i, p.x); }",
-        table: None,
-        functions: "",
-    };
+    let empty_loop =
+        Shader::plain("    for (var i = 0u; i < p.w; i += 1u) { r += work(id + i, p.x); }");
+    let lane_loop = Shader::plain("    let trips = select(0u, p.w, id >= p.y);\n    for (var i = 0u; i < trips; i += 1u) { r += work(id + i, p.x); }");
     let (_, zero) = run(&gpu, &empty_loop, [iters, 0, 0, 0], n, runs)?;
     let (_, once) = run(&gpu, &empty_loop, [iters, 0, 0, 1], n, runs)?;
     let (_, lane_zero) = run(&gpu, &lane_loop, [iters, u32::MAX, 0, 1], n, runs)?;

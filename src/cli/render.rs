@@ -21,35 +21,61 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", args.scene.display());
     }
-    let crop = match args.threads {
-        // The split's estimate runs on the cores the render may use.
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| Failure::Other(e.into()))?
-            .install(|| piece_of(&scene, &args))?,
-        None => piece_of(&scene, &args)?,
+    let mode = if args.quiet {
+        Mode::None
+    } else {
+        args.progress
     };
     let r = &scene.render;
-    let pixels = crop.map_or(r.width as u64 * r.height as u64, |c| c.pixels());
+    let (w, h) = (r.width, r.height);
+    let piece = match (&args.crop, &args.tile) {
+        (Some(text), _) => Piece::Crop(Crop::parse(text, w, h).map_err(Failure::Input)?),
+        (None, Some(text)) => {
+            let (i, n) = piece::parse_tile(text).map_err(Failure::Input)?;
+            Piece::Tile(i, n)
+        }
+        (None, None) => Piece::Whole,
+    };
+    // Before any work, the coarse pass below included: a render that cannot finish is said to
+    // be one (for a tile, its share of the frame).
+    let pixels = match piece {
+        Piece::Crop(c) => c.pixels(),
+        Piece::Tile(_, n) => (w as u64 * h as u64).div_ceil(n as u64),
+        Piece::Whole => w as u64 * h as u64,
+    };
     super::check::warn_of_unbounded_work(&scene, pixels, args.threads);
+    // What each row costs (a coarse pass, 1/64 of the pixels at one sample), once: `--tile`
+    // splits by it and the progress weighs finished rows by it. On the cores the render may use.
+    let weights = if mode == Mode::None && args.tile.is_none() {
+        vec![1.0; h as usize]
+    } else {
+        match args.threads {
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Failure::Other(e.into()))?
+                .install(|| piece::row_weights(&scene)),
+            None => piece::row_weights(&scene),
+        }
+    };
+    let crop = match piece {
+        Piece::Crop(c) => Some(c),
+        Piece::Tile(i, n) => {
+            let crop = piece::split(&weights, w, n).map_err(Failure::Input)?[i as usize];
+            eprintln!(
+                "piece: tile {i}/{n} is rows {}..{} of {h}, bands of whole rows split where a coarse render's rays reach each {n}th",
+                crop.y0, crop.y1
+            );
+            Some(crop)
+        }
+        Piece::Whole => None,
+    };
     let options = RenderOptions {
         threads: args.threads,
         adapter: args.adapter.clone(),
         specialize: !args.no_specialize,
         crop,
         ..Default::default()
-    };
-    let mode = if args.quiet {
-        Mode::None
-    } else {
-        args.progress
-    };
-    // The rows' costs weigh the progress (a coarse pass, 1/64 of the pixels at one sample).
-    let weights = if mode == Mode::None {
-        vec![1.0; r.height as usize]
-    } else {
-        piece::row_weights(&scene)
     };
     let frame = Crop::whole(r.width, r.height);
     let reporter = Reporter::new(mode, crop.unwrap_or(frame), r.samples, weights);
@@ -122,23 +148,13 @@ fn check_writable(output: &Path) -> Result<(), Failure> {
     }
 }
 
-/// `--crop` or `--tile`, and a line saying which piece.
-fn piece_of(scene: &Scene, args: &RenderArgs) -> Result<Option<Crop>, Failure> {
-    let (w, h) = (scene.render.width, scene.render.height);
-    let crop = match (&args.crop, &args.tile) {
-        (Some(text), _) => Crop::parse(text, w, h).map_err(Failure::Input)?,
-        (None, Some(text)) => {
-            let (i, n) = piece::parse_tile(text).map_err(Failure::Input)?;
-            let crop = piece::tile(scene, i, n).map_err(Failure::Input)?;
-            eprintln!(
-                "piece: tile {i}/{n} is rows {}..{} of {h}, bands of whole rows split where a coarse render's rays reach each {n}th",
-                crop.y0, crop.y1
-            );
-            crop
-        }
-        (None, None) => return Ok(None),
-    };
-    Ok(Some(crop))
+/// What `--crop` and `--tile` ask for.
+#[derive(Clone, Copy)]
+enum Piece {
+    Crop(Crop),
+    /// The I-th of N bands.
+    Tile(u32, u32),
+    Whole,
 }
 
 fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {

@@ -43,13 +43,27 @@ impl AdapterFacts {
 
 /// Whether the adapter is a lavapipe older than Mesa 25 (or of a version it does not say).
 pub fn has_loop_budget(info: &wgpu::AdapterInfo) -> bool {
-    loop_budget_of(info.device_type, &info.driver, &info.driver_info)
+    lavapipe_mesa(info).is_some_and(|major| major < NO_LOOP_BUDGET_FROM)
 }
 
-fn loop_budget_of(device_type: wgpu::DeviceType, driver: &str, driver_info: &str) -> bool {
-    device_type == wgpu::DeviceType::Cpu
-        && driver == "llvmpipe"
-        && mesa_major(driver_info).is_none_or(|major| major < 25)
+/// The first Mesa whose lavapipe has no loop budget (measured: 22.3.6 has one, 25.0.7 not).
+pub const NO_LOOP_BUDGET_FROM: u32 = 25;
+
+/// lavapipe from the Mesa that has no loop budget on: it takes the top-level BVH sooner, and
+/// `--backend auto` takes it for large renders.
+pub fn is_recent_lavapipe(info: &wgpu::AdapterInfo) -> bool {
+    lavapipe_mesa(info).is_some_and(|major| major >= NO_LOOP_BUDGET_FROM)
+}
+
+/// The Mesa major version of a lavapipe adapter, 0 where its driver string does not say; None
+/// for any other adapter.
+pub fn lavapipe_mesa(info: &wgpu::AdapterInfo) -> Option<u32> {
+    lavapipe_of(info.device_type, &info.driver, &info.driver_info)
+}
+
+fn lavapipe_of(device_type: wgpu::DeviceType, driver: &str, driver_info: &str) -> Option<u32> {
+    (device_type == wgpu::DeviceType::Cpu && driver == "llvmpipe")
+        .then(|| mesa_major(driver_info).unwrap_or(0))
 }
 
 /// Instances above which the top-level BVH beats the kernel's unrolled per-kind loops. Measured
@@ -58,8 +72,7 @@ fn loop_budget_of(device_type: wgpu::DeviceType, driver: &str, driver_info: &str
 /// from 12 spheres up, while the showcase (9 objects) and the refraction scene (11) are 14 % and
 /// 40 % faster with the loops. Adapters not measured keep the older rule.
 pub fn tlas_threshold(info: &wgpu::AdapterInfo) -> u32 {
-    let lavapipe = info.device_type == wgpu::DeviceType::Cpu && info.driver == "llvmpipe";
-    if lavapipe && mesa_major(&info.driver_info).is_some_and(|major| major >= 25) {
+    if is_recent_lavapipe(info) {
         12
     } else {
         FIXED_COUNTS_LIMIT
@@ -356,6 +369,10 @@ mod tests {
     /// The loop budget is lavapipe's before Mesa 25, read from the adapter's driver string.
     #[test]
     fn the_loop_budget_follows_the_mesa_version() {
+        let loop_budget_of = |device_type, driver, driver_info| {
+            lavapipe_of(device_type, driver, driver_info)
+                .is_some_and(|major| major < NO_LOOP_BUDGET_FROM)
+        };
         let cpu = wgpu::DeviceType::Cpu;
         assert!(loop_budget_of(cpu, "llvmpipe", "Mesa 22.3.6 (LLVM 15.0.6)"));
         assert!(loop_budget_of(
