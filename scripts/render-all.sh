@@ -8,8 +8,9 @@ bin="$1"
 out="$2"
 cd "$(dirname "$0")/.."
 mkdir -p "$out"
-for scene in scenes/*.toml scenes/stress/*.toml; do
-  name="$(basename "$(dirname "$scene")")-$(basename "$scene" .toml)"
+for scene in scenes/*.toml scenes/*.glb scenes/stress/*.toml; do
+  file="$(basename "$scene")"
+  name="$(basename "$(dirname "$scene")")-${file%.*}"
   for backend in cpu gpu; do
     "$bin" render "$scene" --backend "$backend" --quiet -o "$out/$name-$backend.exr" 2>/dev/null
   done

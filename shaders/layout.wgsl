@@ -62,6 +62,11 @@ struct Mesh {
     first_node: u32,
     // Vertex i's normal is geometry[i + normal_offset]; 0 when the mesh has no normals.
     normal_offset: u32,
+    // Vertex i's texture coordinates are geometry[i + uv_offset].xy; 0 when it has none.
+    uv_offset: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 struct Material {
@@ -74,9 +79,28 @@ struct Material {
     reflection: f32,
     transmission: f32,
     ior: f32,
-    pad0: f32,
+    // 1 + the index into `textures` of the colour texture; 0: none.
+    color_texture: u32,
     pad1: f32,
     pad2: f32,
+}
+
+struct Texture {
+    // Object space to texture space (the inverse of the texture's transform).
+    to_texture: array<vec4<f32>, 3>,
+    // A checker's two colours.
+    color0: vec3<f32>,
+    // TEXTURE_CHECKER or TEXTURE_IMAGE.
+    kind: u32,
+    color1: vec3<f32>,
+    // MAPPING_PLANAR, MAPPING_SPHERICAL or MAPPING_UV.
+    mapping: u32,
+    // An image's size and its first texel in `texels` (row 0 the top).
+    width: u32,
+    height: u32,
+    first_texel: u32,
+    // Bits: SAMPLING_BILINEAR (else nearest), SAMPLING_CLAMP (else repeat).
+    sampling: u32,
 }
 
 struct Light {

@@ -5,6 +5,10 @@ struct Surface {
     point: vec3<f32>,
     geometric_normal: vec3<f32>,
     shading_normal: vec3<f32>,
+    // The point in its object's space, where textures are looked up, and the mesh's
+    // interpolated texture coordinates there (zero without them).
+    local: vec3<f32>,
+    uv: vec2<f32>,
     // Moved off the surface to the side the geometric normal points to, and to the other side.
     above: vec3<f32>,
     below: vec3<f32>,
@@ -20,6 +24,7 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     // The frame the point's error follows: (anchor, power-of-two size).
     var anchor = vec3<f32>(0.0);
     var size = 1.0;
+    var uv = vec2<f32>(0.0);
     // The point is rebuilt from the surface itself: o + t·d errs relative to the ray origin.
     if HAS_MESHES && kind == KIND_MESH {
         let mesh = meshes[instances[i].mesh];
@@ -33,6 +38,10 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
         if SMOOTH_NORMALS && mesh.normal_offset != 0u {
             let off = mesh.normal_offset;
             ns = b0 * geometry_at(tri.x + off).xyz + hit.b1 * geometry_at(tri.y + off).xyz + hit.b2 * geometry_at(tri.z + off).xyz;
+        }
+        if HAS_IMAGE_TEXTURES && mesh.uv_offset != 0u {
+            let off = mesh.uv_offset;
+            uv = b0 * geometry_at(tri.x + off).xy + hit.b1 * geometry_at(tri.y + off).xy + hit.b2 * geometry_at(tri.z + off).xy;
         }
         p = b0 * v0 + hit.b1 * v1 + hit.b2 * v2;
         let root = mesh_root(i);
@@ -78,7 +87,7 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     let n = safe_normalize(ng);
     let above = spawn_point(point, geometric_normal, transform_point(to_world, offset_in_frame(p, n, anchor, size)));
     let below = spawn_point(point, -geometric_normal, transform_point(to_world, offset_in_frame(p, -n, anchor, size)));
-    return Surface(point, geometric_normal, shading_normal, above, below);
+    return Surface(point, geometric_normal, shading_normal, p, uv, above, below);
 }
 
 // `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)

@@ -22,7 +22,10 @@ fn trace_task(task: RayTask) -> vec3<f32> {
     var color = task.weight * params.background;
     if hit.hit {
         let surface = surface_at(task.ray, hit);
-        let m = materials[instances[hit.instance].material];
+        var m = materials[instances[hit.instance].material];
+        if HAS_TEXTURES && m.color_texture != 0u {
+            m.color = m.color * texture_value(m.color_texture - 1u, surface.local, surface.uv);
+        }
         color = task.weight * shade_direct(surface, m, task.ray.dir);
         if HAS_SECONDARY && task.depth < params.max_depth {
             let d = task.ray.dir;

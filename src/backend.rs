@@ -24,7 +24,8 @@ pub fn render_cpu(
         first.get_or_init(|| start.elapsed());
         progress(n)
     };
-    let (film, counts) = pool.install(|| crate::cpu::render(scene, &crop, &report));
+    let (mut film, counts) = pool.install(|| crate::cpu::render(scene, &crop, &report));
+    film.expose(scene.render.exposure);
     Ok(RenderOutput {
         film,
         crop,

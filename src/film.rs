@@ -26,6 +26,16 @@ impl Film {
         self.pixels[(y * self.width + x) as usize]
     }
 
+    /// Every pixel times `exposure` (in f32, as both paths' films are); 1 changes no bit.
+    pub fn expose(&mut self, exposure: f64) {
+        if exposure != 1.0 {
+            let k = exposure as f32;
+            for p in &mut self.pixels {
+                *p = p.map(|c| c * k);
+            }
+        }
+    }
+
     /// Pixels with a NaN or infinite channel: the kernel must never make any.
     pub fn non_finite_count(&self) -> usize {
         self.pixels

@@ -9,6 +9,9 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
+    for n in &scene.notices {
+        eprintln!("notice: {}: {n}", path.display());
+    }
     super::print_out(&summary(&scene));
     let r = &scene.render;
     warn_of_unbounded_work(&scene, r.width as u64 * r.height as u64, None);
@@ -31,7 +34,7 @@ pub fn summary(scene: &scene::Scene) -> String {
     [
         format!("{}: ok", scene.source.display()),
         format!(
-            "  image      {}x{}, {} samples ({}), max depth {}, min weight {}, seed {}{}",
+            "  image      {}x{}, {} samples ({}), max depth {}, min weight {}, seed {}{}{}",
             r.width,
             r.height,
             r.samples,
@@ -39,7 +42,12 @@ pub fn summary(scene: &scene::Scene) -> String {
             r.max_depth,
             r.min_weight,
             r.seed,
-            if r.shadows { "" } else { ", no shadows" }
+            if r.shadows { "" } else { ", no shadows" },
+            if r.exposure == 1.0 {
+                String::new()
+            } else {
+                format!(", exposure {}", r.exposure)
+            }
         ),
         format!(
             "  objects    {} instances: {}; {}",
@@ -68,6 +76,12 @@ pub fn summary(scene: &scene::Scene) -> String {
         ),
         format!("  lights     {}", scene.lights.len()),
         format!("  materials  {}", scene.materials.len()),
+        format!(
+            "  textures   {} ({} images, {} texels)",
+            scene.textures.len(),
+            scene.images.len(),
+            scene.images.iter().map(|i| i.texels.len()).sum::<usize>()
+        ),
         format!("  features   {}", scene.features()),
         {
             let w = scene::WorstCase::of(scene);

@@ -44,7 +44,7 @@ enum Command {
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// The scene file (TOML); see docs/scene-format.md.
+    /// The scene file (TOML; see docs/scene-format.md), or a glTF file (.glb, .gltf).
     pub scene: PathBuf,
     /// Output image, .png or .exr (default: next to the scene, with its name and .png).
     #[arg(short, long)]
@@ -66,6 +66,9 @@ pub struct RenderArgs {
     /// Secondary rays lighter than this are not traced (0: trace every ray to max depth).
     #[arg(long)]
     pub min_weight: Option<f64>,
+    /// A linear factor on every pixel (for photometric lights, as glTF files have).
+    #[arg(long)]
+    pub exposure: Option<f64>,
     /// CPU worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,

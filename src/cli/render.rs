@@ -21,6 +21,9 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     for w in &scene.warnings {
         eprintln!("warning: {}: {w}", args.scene.display());
     }
+    for n in &scene.notices {
+        eprintln!("notice: {}: {n}", args.scene.display());
+    }
     let mode = if args.quiet {
         Mode::None
     } else {
@@ -87,6 +90,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
         Err(e) => {
             reporter.abandon();
+            // A scene too large for the adapter is the input's fault.
+            if let Some(limit) = e.downcast_ref::<traco::gpu::plan::BeyondLimits>() {
+                return Err(Failure::Input(format!("{}: {limit}", args.scene.display())));
+            }
             return Err(Failure::Other(e));
         }
     };
@@ -165,6 +172,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.max_depth = args.max_depth.unwrap_or(r.max_depth);
     r.seed = args.seed.unwrap_or(r.seed);
     r.min_weight = args.min_weight.unwrap_or(r.min_weight);
+    r.exposure = args.exposure.unwrap_or(r.exposure);
     r.bvh &= !args.no_bvh;
     r.sampler = args.sampler.unwrap_or(r.sampler);
     if args.threads == Some(0) {

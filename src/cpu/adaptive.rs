@@ -36,8 +36,9 @@ struct Base {
     hi: [f32; 3],
 }
 
-fn encoded(c: DVec3) -> [f32; 3] {
-    c.as_vec3().to_array().map(linear_to_srgb)
+/// As the image will show it: after the exposure, sRGB-encoded.
+fn encoded(c: DVec3, exposure: f64) -> [f32; 3] {
+    (c * exposure).as_vec3().to_array().map(linear_to_srgb)
 }
 
 fn differ(a: [f32; 3], b: [f32; 3], threshold: f32) -> bool {
@@ -46,8 +47,8 @@ fn differ(a: [f32; 3], b: [f32; 3], threshold: f32) -> bool {
 
 /// Which pixels get the rest of their strata: those whose own samples disagree, and both
 /// pixels of every horizontally or vertically adjacent pair whose means disagree.
-fn refine(base: &[Base], w: usize, threshold: f32) -> Vec<bool> {
-    let mean = |b: &Base| encoded(b.sum / 4.0);
+fn refine(base: &[Base], w: usize, threshold: f32, exposure: f64) -> Vec<bool> {
+    let mean = |b: &Base| encoded(b.sum / 4.0, exposure);
     let mut flags: Vec<bool> = base.iter().map(|b| differ(b.lo, b.hi, threshold)).collect();
     for p in 0..base.len() {
         for q in [p + 1, p + w] {
@@ -90,7 +91,7 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
             for s in base_samples(index, sampler.seed, k) {
                 let c = trace(index, x, y, s, ws, counts);
                 sum += c;
-                let e = encoded(c);
+                let e = encoded(c, scene.render.exposure);
                 for i in 0..3 {
                     lo[i] = lo[i].min(e[i]);
                     hi[i] = hi[i].max(e[i]);
@@ -106,6 +107,7 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
         &base,
         halo.width() as usize,
         scene.render.adaptive_threshold as f32,
+        scene.render.exposure,
     );
     let at = |x: u32, y: u32| ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize;
     let mut film = Film::new(crop.width(), crop.height());
@@ -159,12 +161,12 @@ mod tests {
         };
         // A 3×2 image: one bright pixel at (2, 0).
         let base = [flat, flat, bright, flat, flat, flat];
-        let flags = refine(&base, 3, 0.02);
+        let flags = refine(&base, 3, 0.02, 1.0);
         assert_eq!(flags, [false, true, true, false, false, true]);
         // The end of a row is not the start of the next one's neighbour.
         let base = [flat, flat, flat, bright, flat, flat];
         assert_eq!(
-            refine(&base, 3, 0.02),
+            refine(&base, 3, 0.02, 1.0),
             [true, false, false, true, true, false]
         );
     }

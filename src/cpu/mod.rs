@@ -12,6 +12,7 @@ pub mod shade;
 pub mod shadows;
 pub mod shapes;
 pub mod surface;
+pub mod texture;
 pub mod trace;
 pub mod traverse;
 

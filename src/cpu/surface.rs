@@ -6,7 +6,7 @@ use super::shapes::box_normal;
 use super::traverse::{object_ray, HitRecord};
 use crate::geometry::{max_axis, power_of_two_near, Ray};
 use crate::scene::{Scene, Shape};
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 /// The surface at a hit: world point, outward geometric normal and shading normal, both unit,
 /// and the origins for new rays leaving it on either side.
@@ -15,6 +15,10 @@ pub struct Surface {
     pub point: DVec3,
     pub geometric_normal: DVec3,
     pub shading_normal: DVec3,
+    /// The point in its object's space, where textures are looked up, and the mesh's
+    /// interpolated texture coordinates there (zero without them).
+    pub local: DVec3,
+    pub uv: DVec2,
     /// Moved off the surface to the side the geometric normal points to, and to the other side.
     pub above: DVec3,
     pub below: DVec3,
@@ -27,6 +31,7 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
     // The point is rebuilt from the surface itself (Wächter & Binder): o + t·d carries an error
     // relative to the ray origin, which the ULP offset, relative to the point, cannot cover.
     // Each shape also gives the frame its point's error follows: (anchor, power-of-two size).
+    let mut uv = DVec2::ZERO;
     let (p, ng, ns, anchor, size) = match inst.shape {
         Shape::Sphere { center, radius } => {
             let r = p - center;
@@ -60,6 +65,10 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
                 }
                 None => ng,
             };
+            if let Some(t) = mesh.uvs() {
+                let [t0, t1, t2] = tri.map(|v| t[v as usize]);
+                uv = b0 * t0 + hit.b1 * t1 + hit.b2 * t2;
+            }
             let root = &mesh.bvh()[0];
             let size = power_of_two_near((root.max - root.min).max_element());
             (
@@ -86,6 +95,8 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
     };
     Surface {
         point,
+        local: p,
+        uv,
         above: off(1.0),
         below: off(-1.0),
         geometric_normal,

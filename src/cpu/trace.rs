@@ -3,9 +3,10 @@
 
 use super::shade::{face_forward, reflect_dir, refract_dir, shade_direct, spawn_origin};
 use super::surface::{surface_at, Surface};
+use super::texture::texture_value;
 use super::traverse::{closest_hit, new_bvh_stack, BvhStack};
 use crate::geometry::{Ray, RayCounts};
-use crate::scene::Scene;
+use crate::scene::{Material, Scene};
 use glam::DVec3;
 
 /// A ray waiting to be traced, with the weight its colour is added with.
@@ -63,6 +64,18 @@ pub fn trace_task(
     };
     let surface = surface_at(scene, &task.ray, &hit);
     let m = &scene.materials[scene.instances[hit.instance as usize].material as usize];
+    let textured;
+    let m = match m.color_texture {
+        None => m,
+        Some(t) => {
+            let t = &scene.textures[t as usize];
+            textured = Material {
+                color: m.color * texture_value(scene, t, surface.local, surface.uv),
+                ..*m
+            };
+            &textured
+        }
+    };
     let color = task.weight * shade_direct(scene, &surface, m, task.ray.dir, counts, &mut ws.bvh);
     if task.depth >= scene.render.max_depth {
         return color;

@@ -101,7 +101,7 @@ macro_rules! scene_arrays {
     };
 }
 
-pub const SCENE_ARRAY_COUNT: usize = 6;
+pub const SCENE_ARRAY_COUNT: usize = 8;
 
 scene_arrays! {
     /// Sorted by shape kind, or in the top-level BVH's leaf order (`gpu::plan`).
@@ -113,6 +113,9 @@ scene_arrays! {
     triangles: [u32; 4] => "vec4<u32>", "triangles", Some("triangle_at");
     materials: layout::Material => "Material", "materials", None;
     lights: layout::Light => "Light", "lights", None;
+    textures: layout::Texture => "Texture", "textures", None;
+    /// Every image's texels, linear RGB, one after another.
+    texels: [f32; 4] => "vec4<f32>", "texture texels", Some("texel_at");
 }
 
 /// Most parts of one split array (each part takes one storage binding).
@@ -270,6 +273,17 @@ pub const USE_TLAS: u32 = 2;
 pub const FALLOFF_NONE: u32 = 0;
 pub const FALLOFF_INVERSE_SQUARE: u32 = 1;
 
+/// `Texture::kind`.
+pub const TEXTURE_CHECKER: u32 = 0;
+pub const TEXTURE_IMAGE: u32 = 1;
+/// `Texture::mapping`.
+pub const MAPPING_PLANAR: u32 = 0;
+pub const MAPPING_SPHERICAL: u32 = 1;
+pub const MAPPING_UV: u32 = 2;
+/// Bits of `Texture::sampling`.
+pub const SAMPLING_BILINEAR: u32 = 1;
+pub const SAMPLING_CLAMP: u32 = 2;
+
 /// The sample patterns the kernel implements; `SAMPLER` picks one at compile time.
 pub const KERNEL_SAMPLERS: [SamplerKind; 3] = [
     SamplerKind::Uniform,
@@ -312,6 +326,17 @@ pub fn constants() -> Vec<(String, Value)> {
         ("OFFSET_FLOAT_SCALE", F32(crate::cpu::offset::FLOAT_SCALE)),
         ("OFFSET_INT_SCALE", F32(crate::cpu::offset::INT_SCALE)),
         ("COUNTER_WORDS", U32(COUNTER_WORDS as u32)),
+        ("TEXTURE_CHECKER", U32(TEXTURE_CHECKER)),
+        ("TEXTURE_IMAGE", U32(TEXTURE_IMAGE)),
+        ("MAPPING_PLANAR", U32(MAPPING_PLANAR)),
+        ("MAPPING_SPHERICAL", U32(MAPPING_SPHERICAL)),
+        ("MAPPING_UV", U32(MAPPING_UV)),
+        ("SAMPLING_BILINEAR", U32(SAMPLING_BILINEAR)),
+        ("SAMPLING_CLAMP", U32(SAMPLING_CLAMP)),
+        (
+            "CHECKER_NUDGE",
+            F32(crate::cpu::texture::CHECKER_NUDGE as f32),
+        ),
     ]
     .map(|(name, v)| (name.to_string(), v))
     .into();

@@ -31,7 +31,7 @@ macro_rules! module {
 
 /// Every kernel is the generated prelude (`prelude`), then these modules in order, each where
 /// its `when` holds: the kernel reads top to bottom like the CPU path.
-const MODULES: [Module; 15] = [
+const MODULES: [Module; 16] = [
     module!("layout.wgsl", When::Always),
     module!("sampler.wgsl", When::Always),
     module!("camera.wgsl", When::Always),
@@ -41,6 +41,7 @@ const MODULES: [Module; 15] = [
     module!("mesh_walks.wgsl", When::Always),
     module!("shadows.wgsl", When::Always),
     module!("surface.wgsl", When::Always),
+    module!("texture.wgsl", When::Always),
     module!("shade.wgsl", When::Always),
     module!("trace.wgsl", When::Always),
     // How invocations add their ray counts: summed over the subgroup first where the adapter
@@ -98,6 +99,10 @@ kernel_features! {
     shadows => "HAS_SHADOWS",
     reflection => "HAS_REFLECTION",
     transmission => "HAS_TRANSMISSION",
+    /// Materials with a colour texture.
+    textures => "HAS_TEXTURES",
+    /// Among them image textures (else checkers only).
+    image_textures => "HAS_IMAGE_TEXTURES",
 }
 
 impl KernelFeatures {
@@ -118,6 +123,8 @@ impl KernelFeatures {
             shadows: f.shadows,
             reflection: f.reflection,
             transmission: f.transmission,
+            textures: f.textures,
+            image_textures: f.image_textures,
         }
     }
 
@@ -337,7 +344,7 @@ mod tests {
     }
 
     /// Each WGSL file and its CPU port, and the GPU-only files.
-    const PORTS: [(&str, Option<&str>); 15] = [
+    const PORTS: [(&str, Option<&str>); 16] = [
         ("layout.wgsl", None),
         ("sampler.wgsl", Some(include_str!("../cpu/sampler.rs"))),
         ("camera.wgsl", Some(include_str!("../cpu/camera.rs"))),
@@ -347,6 +354,7 @@ mod tests {
         ("mesh_walks.wgsl", None),
         ("shadows.wgsl", Some(include_str!("../cpu/shadows.rs"))),
         ("surface.wgsl", Some(include_str!("../cpu/surface.rs"))),
+        ("texture.wgsl", Some(include_str!("../cpu/texture.rs"))),
         ("shade.wgsl", Some(include_str!("../cpu/shade.rs"))),
         ("trace.wgsl", Some(include_str!("../cpu/trace.rs"))),
         ("counters.wgsl", None),
@@ -356,7 +364,7 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 31] = [
+    const UNPAIRED: [(&str, &str); 32] = [
         (
             "of",
             "SamplerSettings::of: the kernel reads the same settings from params",
@@ -424,6 +432,7 @@ mod tests {
             "a pixel's samples: the kernel's invocation (render)",
         ),
         ("push_camera_ray", "inline in the CPU's pixel loop"),
+        ("texel", "Image::texel in src/scene/texture.rs"),
     ];
 
     /// The functions a file declares, in order, outside its tests.

@@ -54,6 +54,10 @@ pub struct Mesh {
     pub triangle_count: u32,
     pub first_node: u32,
     pub normal_offset: u32,
+    pub uv_offset: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 
 #[repr(C)]
@@ -68,9 +72,23 @@ pub struct Material {
     pub reflection: f32,
     pub transmission: f32,
     pub ior: f32,
-    pub pad0: f32,
+    pub color_texture: u32,
     pub pad1: f32,
     pub pad2: f32,
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct Texture {
+    pub to_texture: [[f32; 4]; 3],
+    pub color0: [f32; 3],
+    pub kind: u32,
+    pub color1: [f32; 3],
+    pub mapping: u32,
+    pub width: u32,
+    pub height: u32,
+    pub first_texel: u32,
+    pub sampling: u32,
 }
 
 #[repr(C)]
@@ -135,7 +153,11 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
             first_triangle,
             triangle_count,
             first_node,
-            normal_offset
+            normal_offset,
+            uv_offset,
+            pad0,
+            pad1,
+            pad2
         }),
         layout!(Material {
             color,
@@ -147,9 +169,20 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
             reflection,
             transmission,
             ior,
-            pad0,
+            color_texture,
             pad1,
             pad2
+        }),
+        layout!(Texture {
+            to_texture,
+            color0,
+            kind,
+            color1,
+            mapping,
+            width,
+            height,
+            first_texel,
+            sampling
         }),
         layout!(Light {
             position,

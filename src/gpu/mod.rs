@@ -30,7 +30,8 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Res
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let plan = plan::Plan::new(scene, options, &plan::AdapterFacts::of(&gpu))?;
     let uploaded = upload::UploadedScene::new(&gpu, &plan)?;
-    let out = tiles::render(&gpu, &uploaded, &plan, start, progress)?;
+    let mut out = tiles::render(&gpu, &uploaded, &plan, start, progress)?;
+    out.film.expose(scene.render.exposure);
     Ok(RenderOutput {
         film: out.film,
         crop: plan.crop,

@@ -1,9 +1,13 @@
 //! Packs the validated scene into the flat arrays of `layout`, in f32.
 
-use super::interface::{SceneArrays, FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, USE_MESH_BVH, USE_TLAS};
+use super::interface::{
+    SceneArrays, FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, MAPPING_PLANAR, MAPPING_SPHERICAL,
+    MAPPING_UV, SAMPLING_BILINEAR, SAMPLING_CLAMP, TEXTURE_CHECKER, TEXTURE_IMAGE, USE_MESH_BVH,
+    USE_TLAS,
+};
 use super::layout;
 use crate::geometry::power_of_two_near;
-use crate::scene::{Falloff, Scene, Shape, ShapeKind};
+use crate::scene::{Falloff, Filter, Mapping, Scene, Shape, ShapeKind, TextureKind, Wrap};
 use glam::{DAffine3, DVec3};
 
 /// Everything the kernel reads, ready for upload: the uniform block (its per-dispatch fields
@@ -47,6 +51,11 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
             normal_offset = geometry.len() as u32 - first_vertex;
             geometry.extend(normals.iter().map(|&n| v4(n, 0.0)));
         }
+        let mut uv_offset = 0;
+        if let Some(uvs) = mesh.uvs() {
+            uv_offset = geometry.len() as u32 - first_vertex;
+            geometry.extend(uvs.iter().map(|t| [t.x as f32, t.y as f32, 0.0, 0.0]));
+        }
         let first_node = geometry.len() as u32;
         for node in mesh.bvh() {
             geometry.push(node_half(node.min, f32_below, node.start));
@@ -57,6 +66,10 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
             triangle_count: mesh.triangles().len() as u32,
             first_node,
             normal_offset,
+            uv_offset,
+            pad0: 0,
+            pad1: 0,
+            pad2: 0,
         });
         triangles.extend(mesh.triangles().iter().map(|t| {
             [
@@ -130,7 +143,7 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
             reflection: m.reflection as f32,
             transmission: m.transmission as f32,
             ior: m.ior as f32,
-            pad0: 0.0,
+            color_texture: m.color_texture.map_or(0, |t| t + 1),
             pad1: 0.0,
             pad2: 0.0,
         })
@@ -151,6 +164,7 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
             pad: 0,
         })
         .collect();
+    let (textures, texels) = pack_textures(scene);
     let mut use_bvh = 0;
     if scene.render.bvh {
         use_bvh |= USE_MESH_BVH;
@@ -167,8 +181,67 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
             triangles,
             materials,
             lights,
+            textures,
+            texels,
         },
     }
+}
+
+/// Each texture with its object-to-texture map, and every image's texels once, in order.
+fn pack_textures(scene: &Scene) -> (Vec<layout::Texture>, Vec<[f32; 4]>) {
+    let mut texels = Vec::new();
+    let mut first = Vec::new();
+    for img in &scene.images {
+        first.push(texels.len() as u32);
+        texels.extend(img.texels.iter().map(|t| [t[0], t[1], t[2], 0.0]));
+    }
+    let textures = scene
+        .textures
+        .iter()
+        .map(|t| {
+            let mut out = layout::Texture {
+                to_texture: rows(&t.transform.world_to_object()),
+                color0: [0.0; 3],
+                kind: TEXTURE_CHECKER,
+                color1: [0.0; 3],
+                mapping: MAPPING_PLANAR,
+                width: 0,
+                height: 0,
+                first_texel: 0,
+                sampling: 0,
+            };
+            match t.kind {
+                TextureKind::Checker { colors } => {
+                    out.color0 = v3(colors[0]);
+                    out.color1 = v3(colors[1]);
+                }
+                TextureKind::Image {
+                    image,
+                    mapping,
+                    filter,
+                    wrap,
+                } => {
+                    let img = &scene.images[image as usize];
+                    out.kind = TEXTURE_IMAGE;
+                    out.mapping = match mapping {
+                        Mapping::Planar => MAPPING_PLANAR,
+                        Mapping::Spherical => MAPPING_SPHERICAL,
+                        Mapping::Uv => MAPPING_UV,
+                    };
+                    (out.width, out.height) = (img.width, img.height);
+                    out.first_texel = first[image as usize];
+                    if filter == Filter::Bilinear {
+                        out.sampling |= SAMPLING_BILINEAR;
+                    }
+                    if wrap == Wrap::Clamp {
+                        out.sampling |= SAMPLING_CLAMP;
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    (textures, texels)
 }
 
 /// The largest magnitude the kernel is given: its square stays inside f32's range (3.4e38).

@@ -139,7 +139,7 @@ impl Plan {
         }
         let tlas = uses_tlas(scene, adapter);
         let packed = pack(scene, tlas);
-        packed.check_f32_range().map_err(anyhow::Error::msg)?;
+        packed.check_f32_range().map_err(BeyondLimits)?;
         let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
         let tiles = tiles(&crop);
         let uniform_limit = adapter
@@ -289,6 +289,17 @@ fn binding_limit(limits: &wgpu::Limits) -> u64 {
         .min(limits.max_buffer_size)
 }
 
+/// A scene that does not fit the adapter: bad input (exit status 2), not a failure of traco's.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BeyondLimits(pub String);
+
+macro_rules! beyond {
+    ($($arg:tt)*) => {
+        return Err(BeyondLimits(format!($($arg)*)).into())
+    };
+}
+
 /// A clear error, before any GPU allocation, for a scene that does not fit the adapter's limits.
 fn check_limits(
     limits: &wgpu::Limits,
@@ -307,14 +318,14 @@ fn check_limits(
         let what = decl.what;
         let size: u64 = array.parts.iter().map(|p| p.len() as u64).sum();
         if array.parts.len() as u32 > MAX_PARTS {
-            bail!(
+            beyond!(
                 "the {what} would take {}: more than {MAX_PARTS} storage buffers of {}",
                 byte_size(size),
                 byte_size(part_limit)
             );
         }
         if array.parts.iter().any(|p| p.len() as u64 > limit) {
-            bail!(
+            beyond!(
                 "the {what} would take {}, but {device} allows {} per storage buffer",
                 byte_size(size),
                 byte_size(limit)
@@ -324,14 +335,14 @@ fn check_limits(
     }
     let counters = counter_bytes(tiles);
     if counters > limit {
-        bail!(
+        beyond!(
             "the ray counters would take {}, but {device} allows {} per storage buffer",
             byte_size(counters),
             byte_size(limit)
         );
     }
     if bindings > limits.max_storage_buffers_per_shader_stage {
-        bail!(
+        beyond!(
             "the scene needs {bindings} storage buffers, but {device} allows {} per shader",
             limits.max_storage_buffers_per_shader_stage
         );

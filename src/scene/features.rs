@@ -15,6 +15,9 @@ pub struct Features {
     pub reflection: bool,
     pub transmission: bool,
     pub highlight: bool,
+    /// A material some object uses has a colour texture; `image_textures`: an image one.
+    pub textures: bool,
+    pub image_textures: bool,
     pub lights: usize,
     /// Lights are tested for occlusion (`[render] shadows`).
     pub shadows: bool,
@@ -33,6 +36,8 @@ impl Features {
             reflection: false,
             transmission: false,
             highlight: false,
+            textures: false,
+            image_textures: false,
             lights: scene.lights.len(),
             shadows: scene.render.shadows && !scene.lights.is_empty(),
             depth: 0,
@@ -46,6 +51,13 @@ impl Features {
             f.reflection |= m.reflection > 0.0;
             f.transmission |= m.transmission > 0.0;
             f.highlight |= m.specular > 0.0;
+            if let Some(t) = m.color_texture {
+                f.textures = true;
+                f.image_textures |= matches!(
+                    scene.textures[t as usize].kind,
+                    crate::scene::TextureKind::Image { .. }
+                );
+            }
         }
         if f.reflection || f.transmission {
             f.depth = scene.render.max_depth.min(pruned_depth(scene));
@@ -91,6 +103,8 @@ impl fmt::Display for Features {
             (!self.bvh, "BVHs off"),
             (self.smooth_normals, "smooth normals"),
             (self.highlight, "highlights"),
+            (self.textures && !self.image_textures, "checker textures"),
+            (self.image_textures, "image textures"),
             (self.shadows, "shadows"),
             (self.reflection, "reflection"),
             (self.transmission, "refraction"),

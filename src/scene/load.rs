@@ -1,18 +1,24 @@
 //! Reads a scene file, validates every rule of the format, and builds the scene model.
 
+use super::gltf::Parts;
 use super::raw::*;
+use super::texture::{self, Filter, Image, Mapping, Texture, TextureKind, TextureType, Wrap};
 use super::transform::{self, Transform};
 use super::{
     check_settings, mesh, procedural, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh,
     RenderSettings, Scene, SceneError, Shape, ShapeKind, MAX_IMAGE_SIDE, MAX_RADIANCE,
     MAX_RAY_DEPTH, MAX_SAMPLES,
 };
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
+/// A scene file, or a glTF file (`.glb`, `.gltf`) as a scene of its own.
 pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
+    if super::gltf::is_gltf(path) {
+        return super::gltf::load(path);
+    }
     let text = std::fs::read_to_string(path)
         .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -43,8 +49,21 @@ struct Loader<'a> {
     fingerprint: u64,
 }
 
-/// A mesh's positions, optional normals and triangles, from whichever source it names.
-type MeshData = (Vec<DVec3>, Option<Vec<DVec3>>, Vec<[u32; 3]>);
+/// A mesh's positions, optional normals and texture coordinates, and triangles, from whichever
+/// source it names.
+type MeshData = (
+    Vec<DVec3>,
+    Option<Vec<DVec3>>,
+    Option<Vec<DVec2>>,
+    Vec<[u32; 3]>,
+);
+
+/// The textures and the images they read, with the index of each texture's name.
+struct Textures {
+    textures: Vec<Texture>,
+    images: Vec<Image>,
+    index: HashMap<String, u32>,
+}
 
 /// Every step of loading fails with the one error that names the place in the file.
 type LoadResult<T> = Result<T, SceneError>;
@@ -123,13 +142,14 @@ impl Loader<'_> {
             return Err(SceneError::new(self.file, "missing [camera] table"));
         };
         let camera = self.camera(&camera)?;
+        let textures = self.textures(&raw.textures)?;
 
         let mut materials = Vec::new();
         let mut material_names = Vec::new();
         let mut material_index = HashMap::new();
         for (name, m) in &raw.materials {
             material_index.insert(name.get_ref().clone(), materials.len() as u32);
-            materials.push(self.material(name, m)?);
+            materials.push(self.material(name, m, &textures.index)?);
             material_names.push(name.get_ref().clone());
         }
 
@@ -166,20 +186,44 @@ impl Loader<'_> {
                     materials.len() as u32 - 1
                 }),
             };
-            instances.push(self.object(object, material, &mesh_index)?);
+            let instance = self.object(object, material, &mesh_index)?;
+            self.texture_coordinates(
+                object,
+                &instance,
+                &materials[material as usize],
+                &textures,
+                &meshes,
+            )?;
+            instances.push(instance);
+        }
+        self.warn_of_unused_textures(&textures, &materials, &instances, &material_names);
+        let mut parts = Parts {
+            materials,
+            material_names,
+            textures: textures.textures,
+            images: textures.images,
+            meshes,
+            instances,
+            lights,
+        };
+        for import in &raw.imports {
+            self.import(import, &mut parts)?;
         }
         let mut scene = Scene {
             source: self.file.to_path_buf(),
             render,
             camera,
-            materials,
-            material_names,
-            lights,
-            meshes,
-            instances,
+            materials: parts.materials,
+            material_names: parts.material_names,
+            textures: parts.textures,
+            images: parts.images,
+            lights: parts.lights,
+            meshes: parts.meshes,
+            instances: parts.instances,
             tlas: Vec::new(),
             unbounded: 0,
             warnings: self.warnings,
+            notices: Vec::new(),
             fingerprint: self.fingerprint,
         };
         scene.build_tlas();
@@ -213,6 +257,19 @@ impl Loader<'_> {
                 "adaptive_threshold",
                 d.adaptive_threshold,
             )?,
+            exposure: match &r.exposure {
+                None => d.exposure,
+                Some(e) => {
+                    let x = self.finite(e, "exposure")?;
+                    if x <= 0.0 || x > MAX_RADIANCE {
+                        return self.err(
+                            e.span(),
+                            format!("exposure must be positive and at most {MAX_RADIANCE:e}"),
+                        );
+                    }
+                    x
+                }
+            },
         };
         if let Err(message) = check_settings(&settings) {
             // Ranges were checked above but the tops of min_weight and adaptive_threshold: what
@@ -282,6 +339,7 @@ impl Loader<'_> {
         &mut self,
         name: &Spanned<String>,
         m: &Spanned<RawMaterial>,
+        textures: &HashMap<String, u32>,
     ) -> LoadResult<Material> {
         let d = Material::default();
         let raw = m.get_ref();
@@ -305,6 +363,15 @@ impl Loader<'_> {
             reflection: self.non_negative(&raw.reflection, "reflection", d.reflection)?,
             transmission: self.non_negative(&raw.transmission, "transmission", d.transmission)?,
             ior,
+            color_texture: match &raw.color_texture {
+                None => None,
+                Some(t) => match textures.get(t.get_ref()) {
+                    Some(&i) => Some(i),
+                    None => {
+                        return self.err(t.span(), format!("unknown texture \"{}\"", t.get_ref()))
+                    }
+                },
+            },
         };
         if material.reflection + material.transmission > 1.0 {
             self.warnings.push(format!(
@@ -346,7 +413,13 @@ impl Loader<'_> {
                 return self.err(smooth.span(), "`smooth` belongs to `icosphere` or `torus`");
             }
         }
-        let (positions, normals, triangles) = match (&raw.file, &raw.positions, &raw.triangles) {
+        if let Some(uvs) = &raw.uvs {
+            if raw.positions.is_none() {
+                return self.err(uvs.span(), "`uvs` belongs to `positions` and `triangles`");
+            }
+        }
+        let (positions, normals, uvs, triangles) = match (&raw.file, &raw.positions, &raw.triangles)
+        {
             _ if raw.icosphere.is_some() || raw.torus.is_some() => self.procedural_mesh(raw)?,
             (Some(file), None, None) => self.obj_mesh(file, raw)?,
             (None, Some(positions), Some(triangles)) => {
@@ -362,7 +435,7 @@ impl Loader<'_> {
                 )
             }
         };
-        self.finish_mesh(name, positions, normals, triangles)
+        self.finish_mesh(name, positions, normals, uvs, triangles)
     }
 
     /// `icosphere = N` or `torus = [ring, tube]`, with `smooth`, and no other source.
@@ -405,7 +478,7 @@ impl Loader<'_> {
                 procedural::icosphere(n, smooth)
             }
         };
-        Ok((data.positions, data.normals, data.triangles))
+        Ok((data.positions, data.normals, None, data.triangles))
     }
 
     /// `file = "x.obj"`, relative to the scene's directory; its normals come from the file.
@@ -422,7 +495,7 @@ impl Loader<'_> {
         let bytes = std::fs::read(&path)
             .or_else(|e| self.err(file.span(), format!("{}: {e}", path.display())))?;
         self.fingerprint = super::fnv1a(self.fingerprint, &bytes);
-        Ok((data.positions, data.normals, data.triangles))
+        Ok((data.positions, data.normals, data.uvs, data.triangles))
     }
 
     /// `positions`, `triangles` and optional `normals` written in the scene file.
@@ -451,8 +524,32 @@ impl Loader<'_> {
             }
             t.push(idx.map(|i| i as u32));
         }
+        let uvs = match &raw.uvs {
+            None => None,
+            Some(uvs) => {
+                if uvs.get_ref().len() != p.len() {
+                    return self.err(
+                        uvs.span(),
+                        format!(
+                            "mesh has {} positions but {} uvs",
+                            p.len(),
+                            uvs.get_ref().len()
+                        ),
+                    );
+                }
+                let mut out = Vec::with_capacity(p.len());
+                for uv in uvs.get_ref() {
+                    let [u, v] = *uv.get_ref();
+                    if !(u.is_finite() && v.is_finite()) {
+                        return self.err(uv.span(), "mesh uv must be two finite numbers");
+                    }
+                    out.push(DVec2::new(u, v));
+                }
+                Some(out)
+            }
+        };
         let Some(normals) = &raw.normals else {
-            return Ok((p, None, t));
+            return Ok((p, None, uvs, t));
         };
         if normals.get_ref().len() != p.len() {
             return self.err(
@@ -472,7 +569,7 @@ impl Loader<'_> {
             }
             n.push(x);
         }
-        Ok((p, Some(n), t))
+        Ok((p, Some(n), uvs, t))
     }
 
     fn finish_mesh(
@@ -480,9 +577,10 @@ impl Loader<'_> {
         name: &Spanned<String>,
         positions: Vec<DVec3>,
         normals: Option<Vec<DVec3>>,
+        uvs: Option<Vec<DVec2>>,
         triangles: Vec<[u32; 3]>,
     ) -> LoadResult<Mesh> {
-        let (mesh, dropped) = mesh::build(name.get_ref(), positions, normals, triangles);
+        let (mesh, dropped) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
         if dropped > 0 {
             self.warnings.push(format!(
                 "mesh \"{}\": dropped {dropped} zero-area triangle(s)",
@@ -614,6 +712,202 @@ impl Loader<'_> {
         match mesh_index.get(name.get_ref()) {
             Some(&mesh) => Ok(Shape::Mesh { mesh }),
             None => self.err(name.span(), format!("unknown mesh \"{}\"", name.get_ref())),
+        }
+    }
+
+    /// `[[imports]]`: a glTF file's meshes, materials and lights appended, placed by `transform`
+    /// (its cameras are not used: the scene file has its own).
+    fn import(&mut self, import: &Spanned<RawImport>, parts: &mut Parts) -> LoadResult<()> {
+        let raw = import.get_ref();
+        let placement = self.transform(&raw.transform)?;
+        let path = self.base_dir.join(raw.file.get_ref());
+        super::gltf::import(
+            &path,
+            &placement.object_to_world(),
+            parts,
+            &mut self.warnings,
+            &mut self.fingerprint,
+        )
+        .map(|_camera| ())
+        .or_else(|e| {
+            let at = e
+                .location
+                .map_or_else(String::new, |(l, c)| format!(" (at {l}:{c} of its JSON)"));
+            self.err(raw.file.span(), format!("{}{at}", e.message))
+        })
+    }
+
+    /// `[textures.NAME]`, each image file read once however many textures name it.
+    fn textures(
+        &mut self,
+        raw: &std::collections::BTreeMap<Spanned<String>, Spanned<RawTexture>>,
+    ) -> LoadResult<Textures> {
+        let mut out = Textures {
+            textures: Vec::new(),
+            images: Vec::new(),
+            index: HashMap::new(),
+        };
+        let mut files: HashMap<PathBuf, u32> = HashMap::new();
+        for (name, t) in raw {
+            let r = t.get_ref();
+            let kind = *r.kind.get_ref();
+            let foreign = match kind {
+                TextureType::Checker => [
+                    ("file", r.file.as_ref().map(|v| v.span())),
+                    ("mapping", r.mapping.as_ref().map(|v| v.span())),
+                    ("filter", r.filter.as_ref().map(|v| v.span())),
+                    ("wrap", r.wrap.as_ref().map(|v| v.span())),
+                ],
+                TextureType::Image => [
+                    ("colors", r.colors.as_ref().map(|v| v.span())),
+                    ("", None),
+                    ("", None),
+                    ("", None),
+                ],
+            };
+            for (key, span) in foreign {
+                if let Some(span) = span {
+                    let kind = ["a checker", "an image"][kind as usize];
+                    return self.err(
+                        span,
+                        format!("key `{key}` does not belong to {kind} texture"),
+                    );
+                }
+            }
+            let kind = match kind {
+                TextureType::Checker => {
+                    let colors = match &r.colors {
+                        None => [DVec3::ONE, DVec3::ZERO],
+                        Some(c) => {
+                            let [a, b] = *c.get_ref();
+                            let check = |v: [f64; 3]| {
+                                let v = DVec3::from_array(v);
+                                v.is_finite()
+                                    && v.min_element() >= 0.0
+                                    && v.max_element() <= MAX_RADIANCE
+                            };
+                            if !(check(a) && check(b)) {
+                                return self.err(
+                                    c.span(),
+                                    format!("checker colors must be two finite colours in 0..={MAX_RADIANCE:e}"),
+                                );
+                            }
+                            [DVec3::from_array(a), DVec3::from_array(b)]
+                        }
+                    };
+                    TextureKind::Checker { colors }
+                }
+                TextureType::Image => {
+                    let Some(file) = &r.file else {
+                        return self.err(
+                            t.span(),
+                            format!("image texture \"{}\" needs `file`", name.get_ref()),
+                        );
+                    };
+                    let path = self.base_dir.join(file.get_ref());
+                    let image = match files.get(&path) {
+                        Some(&i) => i,
+                        None => {
+                            let img =
+                                texture::read_image(&path).or_else(|e| self.err(file.span(), e))?;
+                            let bytes = std::fs::read(&path).or_else(|e| {
+                                self.err(file.span(), format!("{}: {e}", path.display()))
+                            })?;
+                            self.fingerprint = super::fnv1a(self.fingerprint, &bytes);
+                            out.images.push(img);
+                            let i = out.images.len() as u32 - 1;
+                            files.insert(path, i);
+                            i
+                        }
+                    };
+                    TextureKind::Image {
+                        image,
+                        mapping: r.mapping.as_ref().map_or(Mapping::Planar, |v| *v.get_ref()),
+                        filter: r.filter.as_ref().map_or(Filter::Bilinear, |v| *v.get_ref()),
+                        wrap: r.wrap.as_ref().map_or(Wrap::Repeat, |v| *v.get_ref()),
+                    }
+                }
+            };
+            out.index
+                .insert(name.get_ref().clone(), out.textures.len() as u32);
+            out.textures.push(Texture {
+                name: name.get_ref().clone(),
+                kind,
+                transform: self.transform(&r.transform)?,
+            });
+        }
+        Ok(out)
+    }
+
+    /// An object whose texture maps by `uv` must be a mesh with texture coordinates.
+    fn texture_coordinates(
+        &self,
+        o: &Spanned<RawObject>,
+        instance: &Instance,
+        material: &Material,
+        textures: &Textures,
+        meshes: &[Mesh],
+    ) -> LoadResult<()> {
+        let Some(t) = material.color_texture else {
+            return Ok(());
+        };
+        let texture = &textures.textures[t as usize];
+        let TextureKind::Image {
+            mapping: Mapping::Uv,
+            ..
+        } = texture.kind
+        else {
+            return Ok(());
+        };
+        let what = match instance.shape {
+            Shape::Mesh { mesh } if meshes[mesh as usize].uvs().is_some() => return Ok(()),
+            Shape::Mesh { mesh } => format!(
+                "mesh \"{}\", which has no texture coordinates",
+                meshes[mesh as usize].name
+            ),
+            other => format!(
+                "a {}, which has no texture coordinates",
+                other.kind().name()
+            ),
+        };
+        self.err(
+            o.span(),
+            format!(
+                "texture \"{}\" has mapping = \"uv\" but is on {what} (give it `mapping = \"planar\"` or \"spherical\", or a mesh with uvs)",
+                texture.name
+            ),
+        )
+    }
+
+    /// Textures that cannot show: on no material, or only on materials no object uses.
+    fn warn_of_unused_textures(
+        &mut self,
+        textures: &Textures,
+        materials: &[Material],
+        instances: &[Instance],
+        material_names: &[String],
+    ) {
+        for (i, t) in textures.textures.iter().enumerate() {
+            let on: Vec<usize> = (0..materials.len())
+                .filter(|&m| materials[m].color_texture == Some(i as u32))
+                .collect();
+            if on.is_empty() {
+                self.warnings
+                    .push(format!("texture \"{}\" is on no material", t.name));
+            } else if !on
+                .iter()
+                .any(|&m| instances.iter().any(|inst| inst.material as usize == m))
+            {
+                let names: Vec<String> = on
+                    .iter()
+                    .map(|&m| format!("\"{}\"", material_names[m]))
+                    .collect();
+                self.warnings.push(format!(
+                    "texture \"{}\" is on material {}, which no object uses",
+                    t.name,
+                    names.join(", ")
+                ));
+            }
         }
     }
 

@@ -2,7 +2,7 @@
 
 use super::Mesh;
 use crate::geometry::Aabb;
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use std::path::Path;
 
 /// Builds a mesh from validated arrays; returns it with the number of zero-area triangles dropped.
@@ -11,6 +11,7 @@ pub fn build(
     name: &str,
     positions: Vec<DVec3>,
     normals: Option<Vec<DVec3>>,
+    uvs: Option<Vec<DVec2>>,
     triangles: Vec<[u32; 3]>,
 ) -> (Mesh, usize) {
     let before = triangles.len();
@@ -34,6 +35,7 @@ pub fn build(
         name: name.to_string(),
         positions,
         normals,
+        uvs,
         triangles,
         bvh,
     };
@@ -65,6 +67,7 @@ impl Mesh {
             name: name.to_string(),
             positions,
             normals: None,
+            uvs: None,
             triangles,
             bvh,
         })
@@ -75,6 +78,7 @@ impl Mesh {
 pub struct ObjData {
     pub positions: Vec<DVec3>,
     pub normals: Option<Vec<DVec3>>,
+    pub uvs: Option<Vec<DVec2>>,
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -89,6 +93,7 @@ pub fn read_obj(path: &Path) -> Result<ObjData, String> {
     let mut data = ObjData {
         positions: Vec::new(),
         normals: Some(Vec::new()),
+        uvs: Some(Vec::new()),
         triangles: Vec::new(),
     };
     for model in &models {
@@ -107,6 +112,18 @@ pub fn read_obj(path: &Path) -> Result<ObjData, String> {
                     .map(|n| DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64)),
             ),
             _ => data.normals = None,
+        }
+        // Texture coordinates likewise: only when every model has one per vertex.
+        match (
+            &mut data.uvs,
+            3 * m.texcoords.len() == 2 * m.positions.len(),
+        ) {
+            (Some(uvs), true) if !m.texcoords.is_empty() => uvs.extend(
+                m.texcoords
+                    .chunks_exact(2)
+                    .map(|t| DVec2::new(t[0] as f64, t[1] as f64)),
+            ),
+            _ => data.uvs = None,
         }
         data.triangles.extend(
             m.indices
@@ -135,6 +152,16 @@ pub fn read_obj(path: &Path) -> Result<ObjData, String> {
             path.display()
         ));
     }
+    if data
+        .uvs
+        .as_ref()
+        .is_some_and(|t| !t.iter().all(|t| t.is_finite()))
+    {
+        return Err(format!(
+            "OBJ file {} has a non-finite texture coordinate",
+            path.display()
+        ));
+    }
     if let Some(normals) = &data.normals {
         if !normals
             .iter()
@@ -153,7 +180,7 @@ mod tests {
     #[test]
     fn zero_area_triangles_are_dropped_and_counted() {
         let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X * 2.0];
-        let (mesh, dropped) = build("m", p, None, vec![[0, 1, 2], [0, 1, 3], [2, 2, 1]]);
+        let (mesh, dropped) = build("m", p, None, None, vec![[0, 1, 2], [0, 1, 3], [2, 2, 1]]);
         assert_eq!(dropped, 2);
         assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
         assert_eq!(mesh.bvh.len(), 1);

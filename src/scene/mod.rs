@@ -6,10 +6,12 @@ mod bounds;
 mod camera;
 mod error;
 mod features;
+pub mod gltf;
 mod load;
 mod mesh;
 pub mod procedural;
 mod raw;
+pub mod texture;
 mod tlas;
 mod transform;
 mod work;
@@ -18,11 +20,12 @@ pub use camera::{Camera, CameraFrame, FovAxis};
 pub use error::{line_column, SceneError};
 pub use features::Features;
 pub use load::{load_file, load_str};
+pub use texture::{Filter, Image, Mapping, Texture, TextureKind, Wrap};
 pub use tlas::TLAS_MIN_INSTANCES;
 pub use transform::Transform;
 pub use work::WorstCase;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use std::path::PathBuf;
 
 #[derive(Debug, Clone)]
@@ -33,6 +36,10 @@ pub struct Scene {
     pub camera: Camera,
     pub materials: Vec<Material>,
     pub material_names: Vec<String>,
+    /// What materials' `color_texture` index.
+    pub textures: Vec<Texture>,
+    /// The decoded images that image textures index, each file once.
+    pub images: Vec<Image>,
     pub lights: Vec<Light>,
     pub meshes: Vec<Mesh>,
     /// Unbounded instances (planes) first, then the bounded ones in the leaf order of `tlas`.
@@ -44,6 +51,8 @@ pub struct Scene {
     unbounded: u32,
     /// Non-fatal findings of validation (dropped triangles, energy-adding materials).
     pub warnings: Vec<String>,
+    /// What traco chose where the input left it open (a glTF file's missing camera or light).
+    pub notices: Vec<String>,
     /// FNV-1a of the scene text and of every file it loads, in order: pieces of a frame are
     /// merged only when theirs agree.
     pub fingerprint: u64,
@@ -80,6 +89,8 @@ pub struct RenderSettings {
     /// Whether rays are traced through the BVHs; off, every triangle and instance is tested
     /// (the brute-force reference and the benchmark's baseline).
     pub bvh: bool,
+    /// A linear factor on every pixel (for photometric lights, as glTF files have).
+    pub exposure: f64,
 }
 
 impl Default for RenderSettings {
@@ -97,6 +108,7 @@ impl Default for RenderSettings {
             min_weight: DEFAULT_MIN_WEIGHT,
             adaptive_threshold: DEFAULT_ADAPTIVE_THRESHOLD,
             bvh: true,
+            exposure: 1.0,
         }
     }
 }
@@ -175,6 +187,12 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
             render.adaptive_threshold
         ));
     }
+    if !(render.exposure > 0.0 && render.exposure <= MAX_RADIANCE) {
+        return Err(format!(
+            "exposure must be positive and at most {MAX_RADIANCE:e}, not {}",
+            render.exposure
+        ));
+    }
     if render.max_depth > MAX_RAY_DEPTH {
         return Err(format!("max_depth must be at most {MAX_RAY_DEPTH}"));
     }
@@ -220,6 +238,8 @@ pub struct Material {
     pub reflection: f64,
     pub transmission: f64,
     pub ior: f64,
+    /// Index into `Scene::textures`: Cd at a point is `color` × the texture's value there.
+    pub color_texture: Option<u32>,
 }
 
 impl Default for Material {
@@ -234,6 +254,7 @@ impl Default for Material {
             reflection: 0.0,
             transmission: 0.0,
             ior: 1.5,
+            color_texture: None,
         }
     }
 }
@@ -262,6 +283,8 @@ pub struct Mesh {
     positions: Vec<DVec3>,
     /// Per-vertex normals for smooth shading, parallel to `positions`.
     normals: Option<Vec<DVec3>>,
+    /// Per-vertex texture coordinates, parallel to `positions`.
+    uvs: Option<Vec<DVec2>>,
     /// In the order of `bvh`'s leaves.
     triangles: Vec<[u32; 3]>,
     /// Node 0 bounds the whole mesh.
@@ -276,6 +299,11 @@ impl Mesh {
     /// Per-vertex normals for smooth shading, parallel to `positions`.
     pub fn normals(&self) -> Option<&[DVec3]> {
         self.normals.as_deref()
+    }
+
+    /// Per-vertex texture coordinates (OBJ `vt`, glTF `TEXCOORD_0`), parallel to `positions`.
+    pub fn uvs(&self) -> Option<&[DVec2]> {
+        self.uvs.as_deref()
     }
 
     /// Vertex indices, in the order of the BVH's leaves.

@@ -73,6 +73,7 @@ pub fn icosphere(subdivisions: u32, smooth: bool) -> super::mesh::ObjData {
     super::mesh::ObjData {
         normals: smooth.then(|| positions.clone()),
         positions,
+        uvs: None,
         triangles,
     }
 }
@@ -117,6 +118,7 @@ pub fn torus(ring: u32, tube: u32, smooth: bool) -> super::mesh::ObjData {
     super::mesh::ObjData {
         normals: smooth.then_some(normals),
         positions,
+        uvs: None,
         triangles,
     }
 }

@@ -3,6 +3,7 @@
 //! Nothing is checked here beyond types, names of kinds and unknown keys; `load` validates and
 //! converts.
 
+use super::texture::{Filter, Mapping, TextureType, Wrap};
 use super::{Falloff, FovAxis, SamplerKind, ShapeKind};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -16,6 +17,8 @@ pub struct RawScene {
     pub render: Option<RawRender>,
     pub camera: Option<Spanned<RawCamera>>,
     #[serde(default)]
+    pub textures: BTreeMap<Spanned<String>, Spanned<RawTexture>>,
+    #[serde(default)]
     pub materials: BTreeMap<Spanned<String>, Spanned<RawMaterial>>,
     #[serde(default)]
     pub lights: Vec<Spanned<RawLight>>,
@@ -23,6 +26,17 @@ pub struct RawScene {
     pub meshes: BTreeMap<Spanned<String>, Spanned<RawMesh>>,
     #[serde(default)]
     pub objects: Vec<Spanned<RawObject>>,
+    #[serde(default)]
+    pub imports: Vec<Spanned<RawImport>>,
+}
+
+/// `[[imports]]`: a glTF file's meshes, materials and lights, placed by `transform`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawImport {
+    pub file: Spanned<String>,
+    #[serde(default)]
+    pub transform: Vec<Spanned<RawTransformStep>>,
 }
 
 #[derive(Deserialize)]
@@ -40,6 +54,7 @@ pub struct RawRender {
     pub min_weight: Option<Spanned<f64>>,
     pub bvh: Option<Spanned<bool>>,
     pub adaptive_threshold: Option<Spanned<f64>>,
+    pub exposure: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -64,6 +79,22 @@ pub struct RawMaterial {
     pub reflection: Option<Spanned<f64>>,
     pub transmission: Option<Spanned<f64>>,
     pub ior: Option<Spanned<f64>>,
+    pub color_texture: Option<Spanned<String>>,
+}
+
+/// One flat table for both texture types, as for objects: `load` rejects the other type's keys.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTexture {
+    #[serde(rename = "type")]
+    pub kind: Spanned<TextureType>,
+    pub colors: Option<Spanned<[Vec3; 2]>>,
+    pub file: Option<Spanned<String>>,
+    pub mapping: Option<Spanned<Mapping>>,
+    pub filter: Option<Spanned<Filter>>,
+    pub wrap: Option<Spanned<Wrap>>,
+    #[serde(default)]
+    pub transform: Vec<Spanned<RawTransformStep>>,
 }
 
 #[derive(Deserialize)]
@@ -82,6 +113,7 @@ pub struct RawMesh {
     pub positions: Option<Spanned<Vec<Spanned<Vec3>>>>,
     pub triangles: Option<Spanned<Vec<Spanned<[i64; 3]>>>>,
     pub normals: Option<Spanned<Vec<Spanned<Vec3>>>>,
+    pub uvs: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
     pub icosphere: Option<Spanned<i64>>,
     pub torus: Option<Spanned<[i64; 2]>>,
     pub smooth: Option<Spanned<bool>>,

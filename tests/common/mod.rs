@@ -193,7 +193,7 @@ pub fn crowd() -> Scene {
     scene(&text)
 }
 
-/// Every scene shipped in `scenes/` and `scenes/stress/`.
+/// Every scene shipped in `scenes/` and `scenes/stress/`: scene files and glTF files.
 pub fn shipped_scenes() -> Vec<PathBuf> {
     let mut out = Vec::new();
     for dir in ["scenes", "scenes/stress"] {
@@ -201,7 +201,7 @@ pub fn shipped_scenes() -> Vec<PathBuf> {
             continue;
         };
         for e in entries.flatten() {
-            if e.path().extension().is_some_and(|x| x == "toml") {
+            if e.path().extension().is_some_and(|x| x == "toml" || x == "glb") {
                 out.push(e.path());
             }
         }

@@ -1,0 +1,640 @@
+//! glTF 2.0 (`.glb`, or `.gltf` with its buffers and images): imported into a scene file by
+//! `[[imports]]`, or rendered directly. The mapping of every glTF concept to traco's is the
+//! table in docs/scene-format.md.
+
+use super::texture::{self, Filter, Image, Mapping, Texture, TextureKind, Wrap};
+use super::{
+    mesh, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh, RenderSettings, Scene,
+    SceneError, Shape, Transform, MAX_RADIANCE,
+};
+use glam::{DAffine3, DMat4, DVec2, DVec3};
+use gltf::khr_lights_punctual::Kind as LightKind;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// What scenes are made of, as the loader gathers them: a scene file's own parts, then each
+/// import's appended.
+#[derive(Default)]
+pub struct Parts {
+    pub materials: Vec<Material>,
+    pub material_names: Vec<String>,
+    pub textures: Vec<Texture>,
+    pub images: Vec<Image>,
+    pub meshes: Vec<Mesh>,
+    pub instances: Vec<Instance>,
+    pub lights: Vec<Light>,
+}
+
+/// A failed import: the message, and the place in the glTF's JSON where it has one.
+#[derive(Debug)]
+pub struct ImportError {
+    pub message: String,
+    pub location: Option<(usize, usize)>,
+}
+
+impl ImportError {
+    fn new(message: impl Into<String>) -> Self {
+        ImportError {
+            message: message.into(),
+            location: None,
+        }
+    }
+}
+
+/// The largest specular exponent an imported material gets (roughness near 0).
+pub const MAX_SHININESS: f64 = 10_000.0;
+
+/// Whether `path` names a glTF file (by its extension).
+pub fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
+}
+
+/// Imports the default scene of `path` into `parts`, every node placed by `placement` first.
+/// Returns the first perspective camera met (depth first, in node order), if any.
+pub fn import(
+    path: &Path,
+    placement: &DAffine3,
+    parts: &mut Parts,
+    warnings: &mut Vec<String>,
+    fingerprint: &mut u64,
+) -> Result<Option<Camera>, ImportError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
+    *fingerprint = super::fnv1a(*fingerprint, &bytes);
+    let (doc, buffers, images) = gltf::import(path).map_err(|e| match e {
+        gltf::Error::Deserialize(j) => ImportError {
+            message: format!("invalid glTF JSON: {j}"),
+            location: Some((j.line(), j.column())),
+        },
+        e => ImportError::new(format!("cannot import {}: {e}", path.display())),
+    })?;
+    for b in &buffers {
+        *fingerprint = super::fnv1a(*fingerprint, &b.0);
+    }
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let mut import = Importer {
+        name: &name,
+        buffers: &buffers,
+        images: &images,
+        parts,
+        warnings: Vec::new(),
+        materials: HashMap::new(),
+        meshes: HashMap::new(),
+        images_done: HashMap::new(),
+        skipped_primitives: 0,
+        camera: None,
+    };
+    let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
+        return Err(ImportError::new(format!("{name} has no scene")));
+    };
+    for node in scene.nodes() {
+        import.node(&node, DMat4::from(*placement))?;
+    }
+    if import.skipped_primitives > 0 {
+        import.warnings.push(format!(
+            "{name}: skipped {} primitive(s) of points or lines",
+            import.skipped_primitives
+        ));
+    }
+    let camera = import.camera;
+    warnings.extend(import.warnings);
+    Ok(camera)
+}
+
+struct Importer<'a> {
+    name: &'a str,
+    buffers: &'a [gltf::buffer::Data],
+    images: &'a [gltf::image::Data],
+    parts: &'a mut Parts,
+    warnings: Vec<String>,
+    /// glTF material index (None: the default material) → traco material.
+    materials: HashMap<Option<usize>, u32>,
+    /// (glTF mesh, primitive) → traco mesh: each stored once however many nodes use it.
+    meshes: HashMap<(usize, usize), Option<u32>>,
+    /// glTF image index → traco image.
+    images_done: HashMap<usize, u32>,
+    skipped_primitives: usize,
+    camera: Option<Camera>,
+}
+
+impl Importer<'_> {
+    fn warn(&mut self, message: String) {
+        let message = format!("{}: {message}", self.name);
+        if !self.warnings.contains(&message) {
+            self.warnings.push(message);
+        }
+    }
+
+    fn node(&mut self, node: &gltf::Node, parent: DMat4) -> Result<(), ImportError> {
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let world = parent * local;
+        let affine = DAffine3::from_mat4(world);
+        if let Some(mesh) = node.mesh() {
+            match Transform::new(affine) {
+                Some(transform) => self.mesh_instances(&mesh, transform)?,
+                None => self.warn(format!(
+                    "node {} has a singular transform: its mesh is skipped",
+                    node_name(node)
+                )),
+            }
+        }
+        if let Some(light) = node.light() {
+            self.light(&light, &affine, node);
+        }
+        if let Some(camera) = node.camera() {
+            self.camera(&camera, &affine, node);
+        }
+        for child in node.children() {
+            self.node(&child, world)?;
+        }
+        Ok(())
+    }
+
+    fn mesh_instances(
+        &mut self,
+        mesh: &gltf::Mesh,
+        transform: Transform,
+    ) -> Result<(), ImportError> {
+        for primitive in mesh.primitives() {
+            let key = (mesh.index(), primitive.index());
+            let index = match self.meshes.get(&key) {
+                Some(&i) => i,
+                None => {
+                    let i = self.primitive(mesh, &primitive)?;
+                    self.meshes.insert(key, i);
+                    i
+                }
+            };
+            let Some(mesh_index) = index else { continue };
+            let material = self.material(&primitive.material())?;
+            let m = &self.parts.materials[material as usize];
+            if m.color_texture.is_some() && self.parts.meshes[mesh_index as usize].uvs().is_none() {
+                return Err(ImportError::new(format!(
+                    "{}: mesh {} has a base colour texture but no TEXCOORD_0",
+                    self.name,
+                    mesh.name()
+                        .map_or_else(|| mesh.index().to_string(), str::to_string)
+                )));
+            }
+            self.parts.instances.push(Instance {
+                shape: Shape::Mesh { mesh: mesh_index },
+                material,
+                transform,
+            });
+        }
+        Ok(())
+    }
+
+    /// One primitive's triangles as a traco mesh; None for points and lines (counted).
+    fn primitive(
+        &mut self,
+        mesh: &gltf::Mesh,
+        p: &gltf::Primitive,
+    ) -> Result<Option<u32>, ImportError> {
+        use gltf::mesh::Mode;
+        let label = mesh
+            .name()
+            .map_or_else(|| mesh.index().to_string(), str::to_string);
+        let name = format!("{}#{label}.{}", self.name, p.index());
+        let mode = p.mode();
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            self.skipped_primitives += 1;
+            return Ok(None);
+        }
+        let buffers = self.buffers;
+        let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let bad = |what: &str| {
+            ImportError::new(format!(
+                "{}: mesh {label}, primitive {}: {what}",
+                self.name,
+                p.index()
+            ))
+        };
+        let positions: Vec<DVec3> = reader
+            .read_positions()
+            .ok_or_else(|| bad("no POSITION"))?
+            .map(|p| DVec3::from_array(p.map(f64::from)))
+            .collect();
+        if !positions.iter().all(|p| p.is_finite()) {
+            return Err(bad("a non-finite position"));
+        }
+        let count = positions.len();
+        let normals: Option<Vec<DVec3>> = reader
+            .read_normals()
+            .map(|n| {
+                n.map(|n| DVec3::from_array(n.map(f64::from)))
+                    .collect::<Vec<_>>()
+            })
+            .filter(|n: &Vec<DVec3>| {
+                n.len() == count && n.iter().all(|n| n.is_finite() && n.length_squared() > 0.0)
+            });
+        let uvs: Option<Vec<DVec2>> = match reader.read_tex_coords(0) {
+            None => None,
+            Some(t) => {
+                // glTF's v runs down the image, traco's up (v = 1 is the top row).
+                let t: Vec<DVec2> = t
+                    .into_f32()
+                    .map(|[u, v]| DVec2::new(u as f64, 1.0 - v as f64))
+                    .collect();
+                if t.len() != count || !t.iter().all(|t| t.is_finite()) {
+                    return Err(bad("TEXCOORD_0 is not one finite pair per vertex"));
+                }
+                Some(t)
+            }
+        };
+        let indices: Vec<u32> = match reader.read_indices() {
+            Some(i) => i.into_u32().collect(),
+            None => (0..count as u32).collect(),
+        };
+        if let Some(i) = indices.iter().find(|&&i| i as usize >= count) {
+            return Err(bad(&format!("index {i} out of range ({count} vertices)")));
+        }
+        let triangles: Vec<[u32; 3]> = match mode {
+            Mode::TriangleStrip => (0..indices.len().saturating_sub(2))
+                .map(|k| {
+                    let (a, b, c) = (indices[k], indices[k + 1], indices[k + 2]);
+                    // Every other triangle of a strip is wound the other way.
+                    if k % 2 == 0 {
+                        [a, b, c]
+                    } else {
+                        [b, a, c]
+                    }
+                })
+                .collect(),
+            Mode::TriangleFan => (1..indices.len().saturating_sub(1))
+                .map(|k| [indices[0], indices[k], indices[k + 1]])
+                .collect(),
+            _ => indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect(),
+        };
+        let (built, dropped) = mesh::build(&name, positions, normals, uvs, triangles);
+        if dropped > 0 {
+            self.warn(format!(
+                "mesh \"{name}\": dropped {dropped} zero-area triangle(s)"
+            ));
+        }
+        if built.triangles().is_empty() {
+            self.warn(format!(
+                "mesh \"{name}\" has no triangle of non-zero area: skipped"
+            ));
+            return Ok(None);
+        }
+        self.parts.meshes.push(built);
+        Ok(Some(self.parts.meshes.len() as u32 - 1))
+    }
+
+    /// Metallic-roughness to the Phong contract (the table in docs/scene-format.md).
+    fn material(&mut self, m: &gltf::Material) -> Result<u32, ImportError> {
+        if let Some(&i) = self.materials.get(&m.index()) {
+            return Ok(i);
+        }
+        let pbr = m.pbr_metallic_roughness();
+        let [r, g, b, _alpha] = pbr.base_color_factor().map(f64::from);
+        let cd = DVec3::new(r, g, b).clamp(DVec3::ZERO, DVec3::ONE);
+        let metallic = (pbr.metallic_factor() as f64).clamp(0.0, 1.0);
+        let roughness = (pbr.roughness_factor() as f64).clamp(0.0, 1.0);
+        let transmission = m
+            .transmission()
+            .map_or(0.0, |t| t.transmission_factor() as f64)
+            .clamp(0.0, 1.0);
+        let ior = m.ior().map_or(1.5, f64::from);
+        let alpha = (roughness * roughness).max(1e-3);
+        let label = m.name().map_or_else(
+            || m.index().map_or("default".into(), |i| i.to_string()),
+            str::to_string,
+        );
+        let ignored = [
+            (
+                m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3],
+                "emission",
+            ),
+            (m.normal_texture().is_some(), "a normal map"),
+            (m.occlusion_texture().is_some(), "an occlusion map"),
+            (
+                pbr.metallic_roughness_texture().is_some(),
+                "a metallic-roughness texture",
+            ),
+            (
+                m.transmission()
+                    .is_some_and(|t| t.transmission_texture().is_some()),
+                "a transmission texture",
+            ),
+        ];
+        for (present, what) in ignored {
+            if present {
+                self.warn(format!(
+                    "material \"{label}\" has {what}, which traco ignores"
+                ));
+            }
+        }
+        let color_texture = match pbr.base_color_texture() {
+            None => None,
+            Some(info) => {
+                if info.tex_coord() != 0 {
+                    self.warn(format!(
+                        "material \"{label}\": its base colour texture reads TEXCOORD_{}; traco reads TEXCOORD_0",
+                        info.tex_coord()
+                    ));
+                }
+                Some(self.texture(&info.texture(), &label)?)
+            }
+        };
+        let material = Material {
+            color: cd,
+            ambient: 1.0,
+            diffuse: (1.0 - metallic) * (1.0 - transmission),
+            specular: 1.0 - roughness,
+            specular_color: DVec3::ONE.lerp(cd, metallic),
+            shininess: (2.0 / (alpha * alpha) - 2.0).min(MAX_SHININESS),
+            reflection: metallic * (1.0 - roughness),
+            transmission,
+            ior: if ior > 0.0 && ior.is_finite() {
+                ior
+            } else {
+                1.5
+            },
+            color_texture,
+        };
+        self.parts.materials.push(material);
+        self.parts
+            .material_names
+            .push(format!("{}#{label}", self.name));
+        let i = self.parts.materials.len() as u32 - 1;
+        self.materials.insert(m.index(), i);
+        Ok(i)
+    }
+
+    fn texture(&mut self, t: &gltf::Texture, label: &str) -> Result<u32, ImportError> {
+        let source = t.source().index();
+        let image = match self.images_done.get(&source) {
+            Some(&i) => i,
+            None => {
+                let data = self.images.get(source).ok_or_else(|| {
+                    ImportError::new(format!("{}: image {source} is missing", self.name))
+                })?;
+                let img = image_of(data)
+                    .map_err(|e| ImportError::new(format!("{}: image {source}: {e}", self.name)))?;
+                self.parts.images.push(img);
+                let i = self.parts.images.len() as u32 - 1;
+                self.images_done.insert(source, i);
+                i
+            }
+        };
+        let sampler = t.sampler();
+        use gltf::texture::{MagFilter, WrappingMode};
+        let filter = match sampler.mag_filter() {
+            Some(MagFilter::Nearest) => Filter::Nearest,
+            _ => Filter::Bilinear,
+        };
+        let (s, tw) = (sampler.wrap_s(), sampler.wrap_t());
+        if s != tw || s == WrappingMode::MirroredRepeat {
+            self.warn(format!(
+                "material \"{label}\": its texture wraps {s:?} by {tw:?}; traco wraps both the same, {}",
+                if s == WrappingMode::ClampToEdge { "clamped" } else { "repeated" }
+            ));
+        }
+        let wrap = match s {
+            WrappingMode::ClampToEdge => Wrap::Clamp,
+            _ => Wrap::Repeat,
+        };
+        self.parts.textures.push(Texture {
+            name: format!("{}#{label}", self.name),
+            kind: TextureKind::Image {
+                image,
+                mapping: Mapping::Uv,
+                filter,
+                wrap,
+            },
+            transform: Transform::IDENTITY,
+        });
+        Ok(self.parts.textures.len() as u32 - 1)
+    }
+
+    fn light(
+        &mut self,
+        light: &gltf::khr_lights_punctual::Light,
+        to_world: &DAffine3,
+        node: &gltf::Node,
+    ) {
+        let kind = match light.kind() {
+            LightKind::Point => None,
+            LightKind::Spot { .. } => Some("spot"),
+            LightKind::Directional => Some("directional"),
+        };
+        if let Some(kind) = kind {
+            self.warn(format!(
+                "node {}: a {kind} light, which traco does not have: skipped",
+                node_name(node)
+            ));
+            return;
+        }
+        let emission = DVec3::from_array(light.color().map(f64::from)) * light.intensity() as f64;
+        if !emission.is_finite()
+            || emission.min_element() < 0.0
+            || emission.max_element() > MAX_RADIANCE
+        {
+            self.warn(format!(
+                "node {}: a light of colour × intensity outside 0..={MAX_RADIANCE:e}: skipped",
+                node_name(node)
+            ));
+            return;
+        }
+        self.parts.lights.push(Light {
+            position: to_world.transform_point3(DVec3::ZERO),
+            emission,
+            falloff: Falloff::InverseSquare,
+        });
+    }
+
+    fn camera(&mut self, camera: &gltf::Camera, to_world: &DAffine3, node: &gltf::Node) {
+        if self.camera.is_some() {
+            return;
+        }
+        let gltf::camera::Projection::Perspective(p) = camera.projection() else {
+            self.warn(format!(
+                "node {}: an orthographic camera, which traco does not have: not used",
+                node_name(node)
+            ));
+            return;
+        };
+        let position = to_world.transform_point3(DVec3::ZERO);
+        let forward = to_world.transform_vector3(DVec3::NEG_Z);
+        let up = to_world.transform_vector3(DVec3::Y);
+        let fov = (p.yfov() as f64).to_degrees();
+        let ok = position.is_finite()
+            && forward.length_squared() > 0.0
+            && forward.cross(up).length_squared() > 0.0
+            && fov > 0.0
+            && fov < 180.0;
+        if !ok {
+            self.warn(format!(
+                "node {}: a degenerate camera: not used",
+                node_name(node)
+            ));
+            return;
+        }
+        self.camera = Some(Camera {
+            position,
+            look_at: position + forward.normalize(),
+            up: up.normalize(),
+            fov,
+            fov_axis: FovAxis::Vertical,
+        });
+    }
+}
+
+fn node_name(node: &gltf::Node) -> String {
+    match node.name() {
+        Some(n) => format!("\"{n}\""),
+        None => node.index().to_string(),
+    }
+}
+
+/// A decoded glTF image to linear RGB: 8- and 16-bit channels are sRGB, floats linear.
+fn image_of(data: &gltf::image::Data) -> Result<Image, String> {
+    use gltf::image::Format::*;
+    let (channels, bytes) = match data.format {
+        R8 => (1, 1),
+        R8G8 => (2, 1),
+        R8G8B8 => (3, 1),
+        R8G8B8A8 => (4, 1),
+        R16 => (1, 2),
+        R16G16 => (2, 2),
+        R16G16B16 => (3, 2),
+        R16G16B16A16 => (4, 2),
+        R32G32B32FLOAT => (3, 4),
+        R32G32B32A32FLOAT => (4, 4),
+    };
+    let (w, h) = (data.width, data.height);
+    if w == 0 || h == 0 || w > texture::MAX_TEXTURE_SIDE || h > texture::MAX_TEXTURE_SIDE {
+        return Err(format!(
+            "{w}×{h} is outside 1..={} a side",
+            texture::MAX_TEXTURE_SIDE
+        ));
+    }
+    if data.pixels.len() != w as usize * h as usize * channels * bytes {
+        return Err("its pixel data has the wrong length".into());
+    }
+    let value = |i: usize| -> f32 {
+        let b = &data.pixels[i * bytes..(i + 1) * bytes];
+        match bytes {
+            1 => b[0] as f32 / 255.0,
+            2 => u16::from_ne_bytes([b[0], b[1]]) as f32 / 65535.0,
+            _ => f32::from_ne_bytes([b[0], b[1], b[2], b[3]]),
+        }
+    };
+    let rgb = image::Rgb32FImage::from_fn(w, h, |x, y| {
+        let base = (y as usize * w as usize + x as usize) * channels;
+        // Grey is grey in every channel; grey-alpha's second channel is alpha.
+        let c = |k: usize| value(base + if channels < 3 { 0 } else { k });
+        image::Rgb([c(0), c(1), c(2)])
+    });
+    let img = texture::from_rgb32f(&rgb, bytes < 4);
+    if !img
+        .texels
+        .iter()
+        .flatten()
+        .all(|x| x.is_finite() && *x >= 0.0 && *x as f64 <= MAX_RADIANCE)
+    {
+        return Err("a texel is negative, not finite or too large".into());
+    }
+    Ok(img)
+}
+
+/// A glTF file as a whole scene: its first camera (or one framing the scene's bounds) and its
+/// point lights (or one at the camera), each fallback said in a notice.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let mut parts = Parts::default();
+    let mut warnings = Vec::new();
+    let mut fingerprint = super::FNV_OFFSET;
+    let camera = import(
+        path,
+        &DAffine3::IDENTITY,
+        &mut parts,
+        &mut warnings,
+        &mut fingerprint,
+    )
+    .map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        location: e.location,
+        message: e.message,
+    })?;
+    if parts.instances.is_empty() {
+        return Err(SceneError::new(
+            path,
+            "the glTF scene has no triangles to render",
+        ));
+    }
+    let mut notices = Vec::new();
+    let mut scene = Scene {
+        source: path.to_path_buf(),
+        render: RenderSettings::default(),
+        camera: camera.clone().unwrap_or(Camera {
+            position: DVec3::Z,
+            look_at: DVec3::ZERO,
+            up: DVec3::Y,
+            fov: 45.0,
+            fov_axis: FovAxis::Vertical,
+        }),
+        materials: parts.materials,
+        material_names: parts.material_names,
+        textures: parts.textures,
+        images: parts.images,
+        lights: parts.lights,
+        meshes: parts.meshes,
+        instances: parts.instances,
+        tlas: Vec::new(),
+        unbounded: 0,
+        warnings,
+        notices: Vec::new(),
+        fingerprint,
+    };
+    if camera.is_none() {
+        scene.camera = framing_camera(&scene);
+        notices.push(format!(
+            "the file has no perspective camera: one at {} looks at the middle of the scene's bounds",
+            fmt3(scene.camera.position)
+        ));
+    }
+    if scene.lights.is_empty() {
+        scene.lights.push(Light {
+            position: scene.camera.position,
+            emission: DVec3::ONE,
+            falloff: Falloff::None,
+        });
+        notices
+            .push("the file has no point light: one of intensity 1 shines from the camera".into());
+    }
+    scene.notices = notices;
+    scene.build_tlas();
+    Ok(scene)
+}
+
+/// From above and in front (+z), far enough that the bounding sphere fills most of a 45° view.
+fn framing_camera(scene: &Scene) -> Camera {
+    let b = scene.finite_bounds().expect("a scene of meshes is bounded");
+    let center = (b.min + b.max) * 0.5;
+    let radius = ((b.max - b.min).length() * 0.5).max(1e-9);
+    let fov: f64 = 45.0;
+    let distance = radius / (fov.to_radians() * 0.5).sin() * 1.1;
+    Camera {
+        position: center + DVec3::new(0.0, 0.5, 1.0).normalize() * distance,
+        look_at: center,
+        up: DVec3::Y,
+        fov,
+        fov_axis: FovAxis::Vertical,
+    }
+}
+
+fn fmt3(v: DVec3) -> String {
+    format!("[{:.3}, {:.3}, {:.3}]", v.x, v.y, v.z)
+}

@@ -1,0 +1,157 @@
+//! Textures: a colour at each surface point, from a solid checker or an image. The lookup
+//! itself is `cpu/texture.rs` (and `shaders/texture.wgsl`); this file holds what the loader
+//! builds and the decoding of image files to linear RGB.
+
+use super::Transform;
+use crate::film::srgb_to_linear;
+use glam::DVec3;
+use std::path::Path;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    pub name: String,
+    pub kind: TextureKind,
+    /// Texture space to the object's space: the lookup point is taken through its inverse.
+    pub transform: Transform,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TextureKind {
+    /// Colour index (⌊q.x + 1e-6⌋ + ⌊q.y + 1e-6⌋ + ⌊q.z + 1e-6⌋) mod 2.
+    Checker { colors: [DVec3; 2] },
+    Image {
+        /// Index into `Scene::images`.
+        image: u32,
+        mapping: Mapping,
+        filter: Filter,
+        wrap: Wrap,
+    },
+}
+
+/// How a point becomes image coordinates (u, v).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mapping {
+    /// (q.x, q.y).
+    Planar,
+    /// Longitude and latitude of q / |q| about the y axis.
+    Spherical,
+    /// The mesh's interpolated per-vertex texture coordinates.
+    Uv,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Filter {
+    Bilinear,
+    Nearest,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Wrap {
+    Repeat,
+    Clamp,
+}
+
+/// The kinds of the scene format (`type = "checker"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureType {
+    Checker,
+    Image,
+}
+
+/// An image in linear RGB, row 0 at the top (v = 1). Texels are f32 on both paths, so the two
+/// filter the same values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    /// Row by row from the top, `width × height` of them.
+    pub texels: Vec<[f32; 3]>,
+}
+
+impl Image {
+    pub fn texel(&self, x: u32, y: u32) -> DVec3 {
+        let t = self.texels[(y * self.width + x) as usize];
+        DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64)
+    }
+}
+
+/// The largest image side accepted: as for renders.
+pub const MAX_TEXTURE_SIDE: u32 = super::MAX_IMAGE_SIDE;
+
+/// Reads a PNG, JPEG or EXR file. 8- and 16-bit images are sRGB-encoded and decoded here; EXR is
+/// linear already. Alpha is ignored; grey images become grey RGB.
+pub fn read_image(path: &Path) -> Result<Image, String> {
+    let what = |e: &dyn std::fmt::Display| format!("cannot read image {}: {e}", path.display());
+    let mut reader = image::ImageReader::open(path)
+        .map_err(|e| what(&e))?
+        .with_guessed_format()
+        .map_err(|e| what(&e))?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+    limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+    reader.limits(limits);
+    let linear = reader.format() == Some(image::ImageFormat::OpenExr);
+    let decoded = reader.decode().map_err(|e| what(&e))?;
+    let image = from_rgb32f(&decoded.to_rgb32f(), !linear);
+    if !image
+        .texels
+        .iter()
+        .flatten()
+        .all(|&x| x.is_finite() && (0.0..=super::MAX_RADIANCE as f32).contains(&x))
+    {
+        return Err(format!(
+            "image {} has a texel that is negative, not finite or above {:e}",
+            path.display(),
+            super::MAX_RADIANCE
+        ));
+    }
+    Ok(image)
+}
+
+/// From RGB in 0..=1 (`srgb`: encoded, decoded here) or linear.
+pub fn from_rgb32f(rgb: &image::Rgb32FImage, srgb: bool) -> Image {
+    let decode = |x: f32| if srgb { srgb_to_linear(x) } else { x };
+    Image {
+        width: rgb.width(),
+        height: rgb.height(),
+        texels: rgb.pixels().map(|p| p.0.map(decode)).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eight_bit_pngs_are_decoded_from_srgb_and_exr_is_linear() {
+        let dir = std::env::temp_dir().join(format!("traco-texture-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let png = dir.join("t.png");
+        let mut img = image::RgbaImage::new(2, 1);
+        img.put_pixel(0, 0, image::Rgba([188, 0, 255, 7]));
+        img.put_pixel(1, 0, image::Rgba([10, 20, 30, 255]));
+        img.save(&png).unwrap();
+        let read = read_image(&png).unwrap();
+        assert_eq!((read.width, read.height), (2, 1));
+        let t = read.texel(0, 0);
+        assert_eq!(t.x, srgb_to_linear(188.0 / 255.0) as f64);
+        assert!((t.x - 0.5029).abs() < 1e-4);
+        assert_eq!((t.y, t.z), (0.0, 1.0));
+        let exr = dir.join("t.exr");
+        let mut lin = image::Rgb32FImage::new(1, 1);
+        lin.put_pixel(0, 0, image::Rgb([0.25, 2.0, 0.5]));
+        lin.save(&exr).unwrap();
+        assert_eq!(
+            read_image(&exr).unwrap().texel(0, 0),
+            DVec3::new(0.25, 2.0, 0.5)
+        );
+        let bad = dir.join("bad.png");
+        std::fs::write(&bad, b"not a png").unwrap();
+        assert!(read_image(&bad).unwrap_err().contains("cannot read image"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

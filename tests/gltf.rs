@@ -1,0 +1,752 @@
+//! glTF 2.0 import: hand-built files, each checked against the TOML scene that says the same
+//! thing, rendered by traco: the same image.
+
+mod common;
+use common::{cpu, gpu, stderr, temp_dir, traco};
+use glam::DVec3;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use traco::compare::{compare, Tolerance};
+use traco::film::Film;
+use traco::scene::{self, Scene};
+
+/// A glTF document under construction: its JSON and one binary buffer.
+struct Gltf {
+    json: Value,
+    bin: Vec<u8>,
+}
+
+impl Gltf {
+    fn new() -> Gltf {
+        Gltf {
+            json: json!({
+                "asset": { "version": "2.0" },
+                "scene": 0,
+                "scenes": [{ "nodes": [] }],
+                "nodes": [], "meshes": [], "accessors": [], "bufferViews": [],
+                "materials": [],
+            }),
+            bin: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, key: &str, v: Value) -> usize {
+        if self.json.get(key).is_none() {
+            self.json[key] = json!([]);
+        }
+        let a = self.json[key].as_array_mut().unwrap();
+        a.push(v);
+        a.len() - 1
+    }
+
+    /// Bytes as a buffer view of their own, 4-aligned.
+    fn view(&mut self, bytes: &[u8], stride: Option<usize>) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        let mut v = json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() });
+        if let Some(s) = stride {
+            v["byteStride"] = json!(s);
+        }
+        self.push("bufferViews", v)
+    }
+
+    fn floats(&mut self, data: &[f32], kind: &str, minmax: bool) -> usize {
+        let n = data.len() / components(kind);
+        let view = self.view(bytemuck::cast_slice(data), None);
+        let mut a = json!({ "bufferView": view, "componentType": 5126, "count": n, "type": kind });
+        if minmax {
+            let (lo, hi) = bounds(data, components(kind));
+            a["min"] = json!(lo);
+            a["max"] = json!(hi);
+        }
+        self.push("accessors", a)
+    }
+
+    fn indices(&mut self, data: &[u16]) -> usize {
+        let view = self.view(bytemuck::cast_slice(data), None);
+        self.push(
+            "accessors",
+            json!({ "bufferView": view, "componentType": 5123, "count": data.len(), "type": "SCALAR" }),
+        )
+    }
+
+    /// A mesh of one primitive: positions, optional normals and uvs, optional indices.
+    fn mesh(
+        &mut self,
+        positions: &[f32],
+        normals: Option<&[f32]>,
+        uvs: Option<&[f32]>,
+        indices: Option<&[u16]>,
+        material: Option<usize>,
+        mode: u32,
+    ) -> usize {
+        let mut attributes = json!({ "POSITION": self.floats(positions, "VEC3", true) });
+        if let Some(n) = normals {
+            attributes["NORMAL"] = json!(self.floats(n, "VEC3", false));
+        }
+        if let Some(t) = uvs {
+            attributes["TEXCOORD_0"] = json!(self.floats(t, "VEC2", false));
+        }
+        let mut p = json!({ "attributes": attributes, "mode": mode });
+        if let Some(i) = indices {
+            p["indices"] = json!(self.indices(i));
+        }
+        if let Some(m) = material {
+            p["material"] = json!(m);
+        }
+        self.push("meshes", json!({ "primitives": [p] }))
+    }
+
+    fn root(&mut self, node: Value) -> usize {
+        let i = self.push("nodes", node);
+        self.json["scenes"][0]["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!(i));
+        i
+    }
+
+    /// As `name.gltf` beside `name.bin` (and any images already in `dir`).
+    fn write_gltf(&mut self, dir: &Path, name: &str) -> PathBuf {
+        let bin = format!("{name}.bin");
+        std::fs::write(dir.join(&bin), &self.bin).unwrap();
+        self.json["buffers"] = json!([{ "uri": bin, "byteLength": self.bin.len() }]);
+        let path = dir.join(format!("{name}.gltf"));
+        std::fs::write(&path, serde_json::to_string_pretty(&self.json).unwrap()).unwrap();
+        path
+    }
+
+    /// As one binary `name.glb`: header, JSON chunk, BIN chunk.
+    fn write_glb(&mut self, dir: &Path, name: &str) -> PathBuf {
+        let mut bin = self.bin.clone();
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        self.json["buffers"] = json!([{ "byteLength": bin.len() }]);
+        let mut text = serde_json::to_vec(&self.json).unwrap();
+        while !text.len().is_multiple_of(4) {
+            text.push(b' ');
+        }
+        let total = 12 + 8 + text.len() + 8 + bin.len();
+        let mut out = Vec::new();
+        out.extend_from_slice(b"glTF");
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&(total as u32).to_le_bytes());
+        out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"JSON");
+        out.extend_from_slice(&text);
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+        let path = dir.join(format!("{name}.glb"));
+        std::fs::write(&path, out).unwrap();
+        path
+    }
+}
+
+fn components(kind: &str) -> usize {
+    match kind {
+        "VEC2" => 2,
+        "VEC3" => 3,
+        _ => 1,
+    }
+}
+
+fn bounds(data: &[f32], n: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut lo = vec![f32::INFINITY; n];
+    let mut hi = vec![f32::NEG_INFINITY; n];
+    for v in data.chunks_exact(n) {
+        for k in 0..n {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    (lo, hi)
+}
+
+/// A tetrahedron-like wedge: four vertices, four faces, no two faces coplanar.
+const WEDGE: [f32; 12] = [
+    -0.6, 0.0, -0.4, 0.7, 0.0, -0.3, 0.0, 0.0, 0.7, 0.1, 0.9, 0.0,
+];
+const WEDGE_FACES: [u16; 12] = [0, 2, 1, 0, 1, 3, 1, 2, 3, 2, 0, 3];
+
+/// The same positions and triangles as TOML text.
+fn toml_mesh(name: &str, positions: &[f32], faces: &[u16], uvs: Option<&[f32]>) -> String {
+    let p: Vec<String> = positions
+        .chunks_exact(3)
+        .map(|v| format!("[{:?}, {:?}, {:?}]", v[0] as f64, v[1] as f64, v[2] as f64))
+        .collect();
+    let t: Vec<String> = faces
+        .chunks_exact(3)
+        .map(|f| format!("[{}, {}, {}]", f[0], f[1], f[2]))
+        .collect();
+    let mut s = format!(
+        "[meshes.{name}]\npositions = [{}]\ntriangles = [{}]\n",
+        p.join(", "),
+        t.join(", ")
+    );
+    if let Some(uvs) = uvs {
+        // glTF's v runs down the image; traco's up.
+        let t: Vec<String> = uvs
+            .chunks_exact(2)
+            .map(|t| format!("[{:?}, {:?}]", t[0] as f64, 1.0 - t[1] as f64))
+            .collect();
+        s += &format!("uvs = [{}]\n", t.join(", "));
+    }
+    s
+}
+
+const HEADER: &str = "[render]\nwidth = 80\nheight = 60\nsamples = 4\nsampler = \"grid\"\n\
+                      ambient_light = [0.1, 0.1, 0.1]\nbackground = [0.05, 0.05, 0.1]\n\
+                      [camera]\nposition = [0.5, 1.5, 4.0]\nlook_at = [0.0, 0.4, 0.0]\n\
+                      [[lights]]\nposition = [2.0, 4.0, 3.0]\nintensity = 0.8\n";
+
+fn load(dir: &Path, text: &str) -> Scene {
+    scene::load_str(text, &dir.join("t.toml"), dir).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The two scenes say the same: within f64's last bits, on the CPU, and the GPU agrees.
+fn assert_same_image(a: &Scene, b: &Scene, what: &str) {
+    let (fa, fb) = (cpu(a), cpu(b));
+    let c = compare(&fa, &fb);
+    assert!(c.max_linear < 1e-6, "{what}: {c}");
+    c.check(Tolerance::CROSS_PRECISION).unwrap();
+    let g = compare(&fa, &gpu(a));
+    g.check(Tolerance::CROSS_PRECISION)
+        .unwrap_or_else(|e| panic!("{what}, gpu: {e}"));
+    assert!(fa.pixels.iter().any(|p| p[0] > 0.1), "{what}: a dark image");
+}
+
+fn matte() -> Value {
+    json!({ "pbrMetallicRoughness": { "baseColorFactor": [0.8, 0.5, 0.3, 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 1.0 } })
+}
+
+/// The TOML material that the glTF `matte()` maps to.
+const MATTE: &str = "[materials.m]\ncolor = [0.800000011920929, 0.5, 0.30000001192092896]\n\
+                     ambient = 1.0\ndiffuse = 1.0\nspecular = 0.0\nshininess = 0.0\n";
+
+#[test]
+fn a_node_hierarchy_becomes_instances_of_a_mesh_stored_once() {
+    let dir = temp_dir("gltf-nodes");
+    let mut g = Gltf::new();
+    let m = g.push("materials", matte());
+    let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(m), 4);
+    // A parent scaled and moved, two children: one turned about y, one moved.
+    let a = g.push(
+        "nodes",
+        json!({ "mesh": mesh, "rotation": [0.0, 0.258819, 0.0, 0.9659258] }),
+    );
+    let b = g.push(
+        "nodes",
+        json!({ "mesh": mesh, "translation": [1.2, 0.0, -0.5] }),
+    );
+    g.root(
+        json!({ "children": [a, b], "scale": [0.9, 0.9, 0.9], "translation": [-0.4, 0.0, 0.0] }),
+    );
+    let path = g.write_gltf(&dir, "nodes");
+    let imported = load(
+        &dir,
+        &format!("{HEADER}[[imports]]\nfile = \"nodes.gltf\"\n"),
+    );
+    assert_eq!(imported.meshes.len(), 1, "the mesh is stored once");
+    assert_eq!(imported.instances.len(), 2);
+    // The same through TOML: the node's rotation is 30° about y (its quaternion, in f32).
+    let q = glam::DQuat::from_xyzw(0.0, 0.258819f32 as f64, 0.0, 0.9659258f32 as f64);
+    let (axis, angle) = q.to_axis_angle();
+    let toml = format!(
+        "{HEADER}{MATTE}{}\
+         [[objects]]\ntype = \"mesh\"\nmesh = \"w\"\nmaterial = \"m\"\n\
+         transform = [{{ rotate = {{ axis = [{:?}, {:?}, {:?}], degrees = {:?} }} }}, {{ scale = 0.8999999761581421 }}, {{ translate = [-0.4000000059604645, 0.0, 0.0] }}]\n\
+         [[objects]]\ntype = \"mesh\"\nmesh = \"w\"\nmaterial = \"m\"\n\
+         transform = [{{ translate = [1.2000000476837158, 0.0, -0.5] }}, {{ scale = 0.8999999761581421 }}, {{ translate = [-0.4000000059604645, 0.0, 0.0] }}]\n",
+        toml_mesh("w", &WEDGE, &WEDGE_FACES, None),
+        axis.x, axis.y, axis.z, angle.to_degrees()
+    );
+    assert_same_image(&imported, &load(&dir, &toml), "hierarchy");
+    // The import's own transform goes on top of the file's.
+    let moved = load(
+        &dir,
+        &format!("{HEADER}[[imports]]\nfile = \"nodes.gltf\"\ntransform = [{{ translate = [0.0, 0.3, 0.0] }}]\n"),
+    );
+    assert_ne!(cpu(&moved).pixels, cpu(&imported).pixels);
+    assert!(path.exists());
+}
+
+#[test]
+fn interleaved_sparse_and_unindexed_data_and_strips_and_fans_read_as_plain_triangles() {
+    let dir = temp_dir("gltf-layouts");
+    // The reference: the wedge, indexed, plain.
+    let mut plain = Gltf::new();
+    let m = plain.push("materials", matte());
+    let mesh = plain.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(m), 4);
+    plain.root(json!({ "mesh": mesh }));
+    plain.write_gltf(&dir, "plain");
+    let reference = cpu(&load(
+        &dir,
+        &format!("{HEADER}[[imports]]\nfile = \"plain.gltf\"\n"),
+    ));
+    assert!(
+        reference.pixels.iter().any(|p| p[0] > 0.1),
+        "a dark reference"
+    );
+    let same = |name: &str, what: &str| {
+        let s = load(&dir, &format!("{HEADER}[[imports]]\nfile = \"{name}\"\n"));
+        let c = compare(&reference, &cpu(&s));
+        assert!(c.max_linear < 1e-6, "{what}: {c}");
+        s
+    };
+    // Unindexed: the faces' vertices written out one by one.
+    let flat: Vec<f32> = WEDGE_FACES
+        .iter()
+        .flat_map(|&i| WEDGE[3 * i as usize..3 * i as usize + 3].to_vec())
+        .collect();
+    let mut g = Gltf::new();
+    let m = g.push("materials", matte());
+    let mesh = g.mesh(&flat, None, None, None, Some(m), 4);
+    g.root(json!({ "mesh": mesh }));
+    g.write_gltf(&dir, "unindexed");
+    same("unindexed.gltf", "unindexed");
+    // Interleaved: position and a dummy normal in one strided view.
+    let mut g = Gltf::new();
+    let m = g.push("materials", matte());
+    let mut inter = Vec::new();
+    for v in WEDGE.chunks_exact(3) {
+        inter.extend_from_slice(v);
+        inter.extend_from_slice(&[9.0, 9.0, 9.0]);
+    }
+    let view = g.view(bytemuck::cast_slice(&inter), Some(24));
+    let (lo, hi) = bounds(&WEDGE, 3);
+    let pos = g.push(
+        "accessors",
+        json!({ "bufferView": view, "byteOffset": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": lo, "max": hi }),
+    );
+    let idx = g.indices(&WEDGE_FACES);
+    let mesh = g.push(
+        "meshes",
+        json!({ "primitives": [{ "attributes": { "POSITION": pos }, "indices": idx, "material": m }] }),
+    );
+    g.root(json!({ "mesh": mesh }));
+    g.write_gltf(&dir, "interleaved");
+    same("interleaved.gltf", "interleaved");
+    // Sparse: a base of zeros with every vertex substituted.
+    let mut g = Gltf::new();
+    let m = g.push("materials", matte());
+    let zeros = g.view(bytemuck::cast_slice(&[0f32; 12]), None);
+    let which = g.view(bytemuck::cast_slice(&[0u16, 1, 2, 3]), None);
+    let values = g.view(bytemuck::cast_slice(&WEDGE), None);
+    let pos = g.push(
+        "accessors",
+        json!({ "bufferView": zeros, "componentType": 5126, "count": 4, "type": "VEC3", "min": lo, "max": hi,
+                "sparse": { "count": 4, "indices": { "bufferView": which, "componentType": 5123 },
+                            "values": { "bufferView": values } } }),
+    );
+    let idx = g.indices(&WEDGE_FACES);
+    let mesh = g.push(
+        "meshes",
+        json!({ "primitives": [{ "attributes": { "POSITION": pos }, "indices": idx, "material": m }] }),
+    );
+    g.root(json!({ "mesh": mesh }));
+    g.write_gltf(&dir, "sparse");
+    same("sparse.gltf", "sparse");
+    // A fan about vertex 3 makes three of the faces, a strip over 0 1 2 the fourth.
+    let mut g = Gltf::new();
+    let m = g.push("materials", matte());
+    let fan = g.mesh(&WEDGE, None, None, Some(&[3, 0, 1, 2, 0]), Some(m), 6);
+    let strip = g.mesh(&WEDGE, None, None, Some(&[0, 2, 1]), Some(m), 5);
+    let lines = g.mesh(&WEDGE, None, None, Some(&[0, 1, 1, 2]), Some(m), 1);
+    for mesh in [fan, strip, lines] {
+        g.root(json!({ "mesh": mesh }));
+    }
+    g.write_gltf(&dir, "fan");
+    let s = same("fan.gltf", "fan and strip");
+    assert!(
+        s.warnings
+            .contains(&"fan.gltf: skipped 1 primitive(s) of points or lines".to_string()),
+        "{:?}",
+        s.warnings
+    );
+}
+
+#[test]
+fn metallic_roughness_maps_to_the_phong_contract() {
+    let dir = temp_dir("gltf-materials");
+    let mut g = Gltf::new();
+    let gold = g.push(
+        "materials",
+        json!({ "pbrMetallicRoughness": { "baseColorFactor": [1.0, 0.8, 0.3, 1.0],
+                "metallicFactor": 0.75, "roughnessFactor": 0.5 } }),
+    );
+    let glass = g.push(
+        "materials",
+        json!({ "pbrMetallicRoughness": { "baseColorFactor": [0.9, 1.0, 0.95, 1.0],
+                "metallicFactor": 0.0, "roughnessFactor": 0.0 },
+                "extensions": { "KHR_materials_transmission": { "transmissionFactor": 0.9 },
+                                "KHR_materials_ior": { "ior": 1.45 } },
+                "emissiveFactor": [1.0, 0.0, 0.0] }),
+    );
+    g.json["extensionsUsed"] = json!(["KHR_materials_transmission", "KHR_materials_ior"]);
+    let a = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(gold), 4);
+    let b = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(glass), 4);
+    let c = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    g.root(json!({ "mesh": a, "translation": [-0.9, 0.0, 0.0] }));
+    g.root(json!({ "mesh": b, "translation": [0.5, 0.0, 0.5] }));
+    g.root(json!({ "mesh": c, "translation": [0.9, 0.0, -1.0] }));
+    g.write_gltf(&dir, "materials");
+    let s = load(
+        &dir,
+        &format!("{HEADER}[[imports]]\nfile = \"materials.gltf\"\n"),
+    );
+    let by_name = |n: &str| {
+        let i = s
+            .material_names
+            .iter()
+            .position(|m| m == n)
+            .unwrap_or_else(|| panic!("{n}: {:?}", s.material_names));
+        s.materials[i]
+    };
+    let m = by_name("materials.gltf#0");
+    let cd = DVec3::new(1.0, 0.8f32 as f64, 0.3f32 as f64);
+    assert_eq!(m.color, cd);
+    assert_eq!(m.ambient, 1.0);
+    assert_eq!(m.diffuse, 0.25);
+    assert_eq!(m.specular, 0.5);
+    assert_eq!(m.specular_color, DVec3::ONE.lerp(cd, 0.75));
+    // α = roughness² = 0.25: n = 2/α² − 2 = 30.
+    assert_eq!(m.shininess, 30.0);
+    assert_eq!(m.reflection, 0.375);
+    assert_eq!((m.transmission, m.ior), (0.0, 1.5));
+    let glass = by_name("materials.gltf#1");
+    assert_eq!(glass.diffuse, 1.0 * (1.0 - 0.9f32 as f64));
+    assert_eq!(glass.transmission, 0.9f32 as f64);
+    assert_eq!(glass.ior, 1.45f32 as f64);
+    // Roughness 0: α = 1e-3, n capped at 10,000.
+    assert_eq!(glass.shininess, 10_000.0);
+    assert_eq!(glass.specular, 1.0);
+    // No material: glTF's default (white, metallic 1, roughness 1).
+    let default = by_name("materials.gltf#default");
+    assert_eq!(
+        (default.diffuse, default.specular, default.reflection),
+        (0.0, 0.0, 0.0)
+    );
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("has emission, which traco ignores")),
+        "{:?}",
+        s.warnings
+    );
+    // The render is the TOML scene with those materials.
+    let mat = |name: &str, m: &traco::scene::Material| {
+        format!(
+            "[materials.{name}]\ncolor = [{:?}, {:?}, {:?}]\nambient = {:?}\ndiffuse = {:?}\nspecular = {:?}\n\
+             specular_color = [{:?}, {:?}, {:?}]\nshininess = {:?}\nreflection = {:?}\ntransmission = {:?}\nior = {:?}\n",
+            m.color.x, m.color.y, m.color.z, m.ambient, m.diffuse, m.specular,
+            m.specular_color.x, m.specular_color.y, m.specular_color.z, m.shininess, m.reflection,
+            m.transmission, m.ior
+        )
+    };
+    let object = |material: &str, t: &str| {
+        format!("[[objects]]\ntype = \"mesh\"\nmesh = \"w\"\nmaterial = \"{material}\"\ntransform = [{{ translate = {t} }}]\n")
+    };
+    let toml = format!(
+        "{HEADER}{}{}{}{}{}{}{}",
+        toml_mesh("w", &WEDGE, &WEDGE_FACES, None),
+        mat("gold", &m),
+        mat("glass", &glass),
+        mat("plain", &default),
+        object("gold", "[-0.8999999761581421, 0.0, 0.0]"),
+        object("glass", "[0.5, 0.0, 0.5]"),
+        object("plain", "[0.8999999761581421, 0.0, -1.0]"),
+    );
+    assert_same_image(&s, &load(&dir, &toml), "materials");
+}
+
+fn checker_png(path: &Path) {
+    image::RgbImage::from_fn(4, 4, |x, y| {
+        if (x + y) % 2 == 0 {
+            image::Rgb([230, 200, 40])
+        } else {
+            image::Rgb([20, 60, 200])
+        }
+    })
+    .save(path)
+    .unwrap();
+}
+
+#[test]
+fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
+    let dir = temp_dir("gltf-texture");
+    checker_png(&dir.join("tex.png"));
+    let quad = [
+        -1.0, 0.0, -1.0, 1.0, 0.0, -1.0, 1.0, 0.0, 1.0, -1.0, 0.0, 1.0f32,
+    ];
+    let uvs = [0.0, 0.0, 2.0, 0.0, 2.0, 2.0, 0.0, 2.0f32];
+    let faces = [0u16, 2, 1, 0, 3, 2];
+    for (filter, wrap, mag, mode) in [
+        ("nearest", "repeat", 9728, 10497),
+        ("bilinear", "clamp", 9729, 33071),
+    ] {
+        let mut g = Gltf::new();
+        g.push("images", json!({ "uri": "tex.png" }));
+        g.push(
+            "samplers",
+            json!({ "magFilter": mag, "wrapS": mode, "wrapT": mode }),
+        );
+        g.push("textures", json!({ "source": 0, "sampler": 0 }));
+        let m = g.push(
+            "materials",
+            json!({ "pbrMetallicRoughness": { "baseColorFactor": [1.0, 0.9, 0.8, 1.0],
+                    "baseColorTexture": { "index": 0 }, "metallicFactor": 0.0, "roughnessFactor": 1.0 } }),
+        );
+        let mesh = g.mesh(&quad, None, Some(&uvs), Some(&faces), Some(m), 4);
+        g.root(json!({ "mesh": mesh, "translation": [0.0, 0.2, 0.0] }));
+        g.write_glb(&dir, "textured");
+        let s = load(
+            &dir,
+            &format!("{HEADER}[[imports]]\nfile = \"textured.glb\"\n"),
+        );
+        assert_eq!(s.images.len(), 1);
+        let toml = format!(
+            "{HEADER}[textures.t]\ntype = \"image\"\nfile = \"tex.png\"\nmapping = \"uv\"\nfilter = \"{filter}\"\nwrap = \"{wrap}\"\n\
+             [materials.m]\ncolor = [1.0, 0.8999999761581421, 0.800000011920929]\nambient = 1.0\ndiffuse = 1.0\n\
+             specular = 0.0\nshininess = 0.0\ncolor_texture = \"t\"\n{}\
+             [[objects]]\ntype = \"mesh\"\nmesh = \"q\"\nmaterial = \"m\"\ntransform = [{{ translate = [0.0, 0.2, 0.0] }}]\n",
+            toml_mesh("q", &quad, &faces, Some(&uvs))
+        );
+        assert_same_image(&s, &load(&dir, &toml), filter);
+    }
+    // A texture on a primitive without TEXCOORD_0 is refused.
+    let mut g = Gltf::new();
+    g.push("images", json!({ "uri": "tex.png" }));
+    g.push("textures", json!({ "source": 0 }));
+    let m = g.push(
+        "materials",
+        json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }),
+    );
+    let mesh = g.mesh(&quad, None, None, Some(&faces), Some(m), 4);
+    g.root(json!({ "mesh": mesh }));
+    g.write_gltf(&dir, "no-uv");
+    let e = scene::load_str(
+        &format!("{HEADER}[[imports]]\nfile = \"no-uv.gltf\"\n"),
+        &dir.join("t.toml"),
+        &dir,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("t.toml:15:8") && e.contains("has a base colour texture but no TEXCOORD_0"),
+        "{e}"
+    );
+}
+
+/// A file with a camera and a point light, rendered on its own.
+fn lit_file(dir: &Path, with_camera: bool, with_light: bool) -> PathBuf {
+    let mut g = Gltf::new();
+    let m = g.push("materials", matte());
+    let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(m), 4);
+    g.root(json!({ "mesh": mesh }));
+    if with_camera {
+        g.push("cameras", json!({ "type": "perspective", "perspective": { "yfov": 0.8, "znear": 0.1, "aspectRatio": 3.0 } }));
+        // At (0, 1, 3), turned down by 20° about x.
+        g.root(json!({ "camera": 0, "translation": [0.0, 1.0, 3.0], "rotation": [-0.17364818, 0.0, 0.0, 0.98480775] }));
+    }
+    if with_light {
+        g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        g.json["extensions"] = json!({ "KHR_lights_punctual": { "lights": [
+            { "type": "point", "color": [1.0, 0.9, 0.8], "intensity": 12.0 },
+            { "type": "spot", "intensity": 5.0, "spot": {} },
+            { "type": "directional", "intensity": 5.0 } ] } });
+        for l in 0..3 {
+            g.root(json!({ "extensions": { "KHR_lights_punctual": { "light": l } }, "translation": [1.5, 2.0, 1.0] }));
+        }
+    }
+    g.write_gltf(dir, &format!("lit-{with_camera}-{with_light}"))
+}
+
+#[test]
+fn a_gltf_file_renders_on_its_own_with_its_camera_and_point_lights() {
+    let dir = temp_dir("gltf-direct");
+    let path = lit_file(&dir, true, true);
+    let mut direct = scene::load_file(&path).unwrap();
+    assert!(direct.notices.is_empty(), "{:?}", direct.notices);
+    assert_eq!(
+        direct.lights.len(),
+        1,
+        "spot and directional lights are skipped"
+    );
+    assert!(direct
+        .warnings
+        .iter()
+        .any(|w| w.contains("a spot light, which traco does not have")));
+    assert!(direct
+        .warnings
+        .iter()
+        .any(|w| w.contains("a directional light")));
+    direct.render.width = 90;
+    direct.render.height = 60;
+    // The quaternion as the file holds it, read as f32.
+    let f32_of = |t: &str| t.parse::<f32>().unwrap() as f64;
+    let q = glam::DQuat::from_xyzw(f32_of("-0.17364818"), 0.0, 0.0, f32_of("0.98480775"));
+    let forward = q * DVec3::NEG_Z;
+    let up = q * DVec3::Y;
+    let toml = format!(
+        "[render]\nwidth = 90\nheight = 60\n\
+         [camera]\nposition = [0.0, 1.0, 3.0]\nlook_at = [{:?}, {:?}, {:?}]\nup = [{:?}, {:?}, {:?}]\nfov = {:?}\n\
+         [[lights]]\nposition = [1.5, 2.0, 1.0]\ncolor = [1.0, 0.8999999761581421, 0.800000011920929]\nintensity = 12.0\nfalloff = \"inverse_square\"\n\
+         {MATTE}{}[[objects]]\ntype = \"mesh\"\nmesh = \"w\"\nmaterial = \"m\"\n",
+        forward.x, 1.0 + forward.y, 3.0 + forward.z, up.x, up.y, up.z,
+        (0.8f32 as f64).to_degrees(),
+        toml_mesh("w", &WEDGE, &WEDGE_FACES, None)
+    );
+    let c = compare(&cpu(&direct), &cpu(&load(&dir, &toml)));
+    // The camera's frame is rebuilt from a look-at point: equal to f64's rounding.
+    assert!(c.max_linear < 1e-5, "{c}");
+    c.check(Tolerance::CROSS_PRECISION).unwrap();
+    // Negative control: a brighter light is another image.
+    let mut brighter = direct.clone();
+    brighter.lights[0].emission *= 1.3;
+    assert!(compare(&cpu(&direct), &cpu(&brighter))
+        .check(Tolerance::CROSS_PRECISION)
+        .is_err());
+}
+
+#[test]
+fn without_a_camera_or_a_light_traco_frames_the_scene_and_lights_it_from_the_camera() {
+    let dir = temp_dir("gltf-fallbacks");
+    let path = lit_file(&dir, false, false);
+    let mut s = scene::load_file(&path).unwrap();
+    assert_eq!(s.notices.len(), 2, "{:?}", s.notices);
+    assert!(s.notices[0].contains("no perspective camera"));
+    assert!(s.notices[1].contains("no point light"));
+    assert_eq!(s.lights[0].position, s.camera.position);
+    // Framed: the whole wedge is in view, in the middle of the image.
+    s.render.width = 64;
+    s.render.height = 48;
+    let film = cpu(&s);
+    let lit = |x: u32, y: u32| film.get(x, y)[0] > 0.0;
+    assert!(lit(32, 24));
+    assert!((0..64).all(|x| !lit(x, 0) && !lit(x, 47)));
+    assert!((0..48).all(|y| !lit(0, y) && !lit(63, y)));
+    // The CLI says so on stderr, as notices.
+    let out = dir.join("out.png");
+    let o = traco(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--quiet",
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o).matches("notice: ").count(), 2, "{}", stderr(&o));
+}
+
+#[test]
+fn exposure_scales_every_pixel_on_both_paths() {
+    let dir = temp_dir("gltf-exposure");
+    let path = lit_file(&dir, true, true);
+    let mut s = scene::load_file(&path).unwrap();
+    s.render.width = 40;
+    s.render.height = 30;
+    let base = (cpu(&s), gpu(&s));
+    s.render.exposure = 0.5;
+    let half = (cpu(&s), gpu(&s));
+    let halved = |f: &Film| Film {
+        pixels: f.pixels.iter().map(|p| p.map(|c| c * 0.5)).collect(),
+        ..f.clone()
+    };
+    assert_eq!(half.0, halved(&base.0));
+    assert_eq!(half.1, halved(&base.1));
+    // From the command line and from the file.
+    let out = dir.join("e.exr");
+    let o = traco(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "40",
+        "--height",
+        "30",
+        "--exposure",
+        "0.5",
+        "--quiet",
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(Film::read(&out).unwrap().pixels, half.0.pixels);
+    let e = scene::load_str(
+        "[render]\nexposure = 0.0\n[camera]\nposition = [0.0, 0.0, 1.0]\nlook_at = [0.0, 0.0, 0.0]\n",
+        Path::new("x.toml"),
+        &dir,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("x.toml:2:12: exposure must be positive"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_gltf_input_is_one_clear_error() {
+    let dir = temp_dir("gltf-bad");
+    std::fs::write(
+        dir.join("broken.gltf"),
+        "{\n  \"asset\": {\"version\": \"2.0\"},\n  \"nodes\": [ { \"mesh\": } ]\n}\n",
+    )
+    .unwrap();
+    let e = scene::load_file(&dir.join("broken.gltf")).unwrap_err();
+    assert_eq!(e.line(), Some(3), "{e}");
+    assert!(e.to_string().contains("invalid glTF JSON"), "{e}");
+    let e = scene::load_file(&dir.join("absent.glb"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot read") && e.contains("absent.glb"), "{e}");
+    std::fs::write(dir.join("short.glb"), b"glTF\x02\0\0\0").unwrap();
+    let e = scene::load_file(&dir.join("short.glb"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot import"), "{e}");
+    // An index beyond the vertices.
+    let mut g = Gltf::new();
+    let mesh = g.mesh(&WEDGE, None, None, Some(&[0, 1, 7]), None, 4);
+    g.root(json!({ "mesh": mesh }));
+    let path = g.write_gltf(&dir, "index");
+    let e = scene::load_file(&path).unwrap_err().to_string();
+    assert!(e.contains("index 7 out of range (4 vertices)"), "{e}");
+    // In a scene file the error points at the import.
+    let e = scene::load_str(
+        &format!("{HEADER}[[imports]]\nfile = \"index.gltf\"\n"),
+        &dir.join("t.toml"),
+        &dir,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("t.toml:15:8:") && e.contains("out of range"),
+        "{e}"
+    );
+    // From the command line: exit 2, one line, nothing written.
+    let out = dir.join("out.png");
+    let o = traco(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    assert!(!out.exists());
+}
