@@ -258,6 +258,24 @@ def box(sx, sy, sz):
     return p, n, t, idx
 
 
+def smooth(profile, steps):
+    """The profile through its points as a Catmull-Rom curve, `steps` points per span."""
+    out = []
+    for i in range(len(profile) - 1):
+        p0 = profile[max(0, i - 1)]
+        p1, p2 = profile[i], profile[i + 1]
+        p3 = profile[min(len(profile) - 1, i + 2)]
+        for k in range(steps):
+            t = k / steps
+            out.append(tuple(
+                0.5 * (2 * p1[c] + (p2[c] - p0[c]) * t
+                       + (2 * p0[c] - 5 * p1[c] + 4 * p2[c] - p3[c]) * t * t
+                       + (3 * p1[c] - p0[c] - 3 * p2[c] + p3[c]) * t * t * t)
+                for c in range(2)))
+    out.append(profile[-1])
+    return out
+
+
 def lathe(profile, segments):
     """A surface of revolution about y: profile [(radius, y)], smooth normals."""
     p, n, idx = [], [], []
@@ -365,7 +383,7 @@ def still_life(path, parquet_png):
                  m["glass"])
     profile = [(0.22, 0.0), (0.3, 0.12), (0.32, 0.28), (0.22, 0.5), (0.12, 0.62),
                (0.14, 0.72), (0.18, 0.78)]
-    vp, vn, vi = lathe(profile, 40)
+    vp, vn, vi = lathe(smooth(profile, 4), 48)
     vase = g.mesh("vase", vp, vn, None, vi, m["ceramic"])
 
     g.root({"name": "floor", "mesh": floor})
