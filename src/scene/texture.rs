@@ -127,7 +127,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn eight_bit_pngs_are_decoded_from_srgb_and_exr_is_linear() {
+    fn png_and_jpeg_are_decoded_from_srgb_and_exr_is_linear() {
         let dir = std::env::temp_dir().join(format!("traco-texture-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let png = dir.join("t.png");
@@ -149,6 +149,21 @@ mod tests {
             read_image(&exr).unwrap().texel(0, 0),
             DVec3::new(0.25, 2.0, 0.5)
         );
+        // 16-bit PNG: sRGB too, at 16-bit resolution.
+        let png16 = dir.join("t16.png");
+        let mut deep = image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::new(1, 1);
+        deep.put_pixel(0, 0, image::Rgb([32768, 0, 65535]));
+        deep.save(&png16).unwrap();
+        let t = read_image(&png16).unwrap().texel(0, 0);
+        assert_eq!(t.x, srgb_to_linear(32768.0 / 65535.0) as f64);
+        assert_eq!((t.y, t.z), (0.0, 1.0));
+        // JPEG: sRGB, lossy; a flat grey stays near its value.
+        let jpg = dir.join("t.jpg");
+        image::RgbImage::from_pixel(8, 8, image::Rgb([188, 188, 188]))
+            .save(&jpg)
+            .unwrap();
+        let t = read_image(&jpg).unwrap().texel(3, 3);
+        assert!((t.x - 0.5029).abs() < 0.02 && t.x == t.y, "{t}");
         let bad = dir.join("bad.png");
         std::fs::write(&bad, b"not a png").unwrap();
         assert!(read_image(&bad).unwrap_err().contains("cannot read image"));
