@@ -22,7 +22,15 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     // sum goes on from it, a sample at a time: the pixel's bits are those of one sum over all its
     // samples in order, however the samples are batched and the image tiled or cropped.
     let pixel = (y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x);
-    var sum = accum[pixel].xyz;
+    // The adaptive sampler's first pass (samples 0..4) keeps each sample's colour, for the host's
+    // decision; its second pass continues the sum of those four in pixels whose accumulator's w
+    // says so (the host seeds it), and no others.
+    let adaptive_base = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin < 4u;
+    let start = accum[pixel];
+    if SAMPLER == SAMPLER_ADAPTIVE && !adaptive_base && start.w == 0.0 {
+        return;
+    }
+    var sum = start.xyz;
     shadow_rays = 0u;
     secondary_rays = 0u;
     loop_iterations = 0u;
@@ -40,7 +48,11 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         stack_len -= 1u;
         color += trace_task(stack[stack_len]);
         if stack_len == 0u {
-            sum += color;
+            if adaptive_base {
+                accum[4u * pixel + next - 1u] = vec4<f32>(color, 0.0);
+            } else {
+                sum += color;
+            }
             color = vec3<f32>(0.0);
             traced += 1u;
             if next >= params.sample_end {
@@ -53,12 +65,18 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         // apart here (one may be on its third sample while another is on its first).
         loop_iterations = group_iterations(loop_iterations);
     }
-    accum[pixel] = vec4<f32>(sum, 0.0);
+    if !adaptive_base {
+        accum[pixel] = vec4<f32>(sum, start.w);
+    }
     add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x) * COUNTER_WORDS, traced);
 }
 
 // Sample `n`'s camera ray as the only task on the stack.
 fn push_camera_ray(x: u32, y: u32, index: u32, n: u32) {
-    stack[0] = RayTask(camera_ray(x, y, sample_offset(index, n)), 1.0, 0u);
+    var s = n;
+    if SAMPLER == SAMPLER_ADAPTIVE {
+        s = adaptive_stratum(index, n);
+    }
+    stack[0] = RayTask(camera_ray(x, y, sample_offset(index, s)), 1.0, 0u);
     stack_len = 1u;
 }

@@ -1,7 +1,7 @@
 //! One entry point for every backend: choose, render, time.
 
 use crate::options::{Backend, Progress, RenderOptions, RenderOutput};
-use crate::scene::{SamplerKind, Scene};
+use crate::scene::Scene;
 use anyhow::Result;
 use std::time::Instant;
 
@@ -59,10 +59,6 @@ pub fn render(
     match backend {
         Backend::Cpu => render_cpu(scene, options, progress),
         Backend::Gpu => crate::gpu::render(scene, options, progress),
-        Backend::Auto if scene.render.sampler == SamplerKind::Adaptive => {
-            eprintln!("notice: the adaptive sampler runs on the CPU path only; rendering there");
-            render_cpu(scene, options, progress)
-        }
         Backend::Auto => match crate::gpu::device::select_adapter(options.adapter.as_deref()) {
             Ok(a) => {
                 let info = a.get_info();

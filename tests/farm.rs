@@ -53,11 +53,7 @@ fn crops_and_tiles_hold_the_whole_renders_bits_on_both_paths_with_every_sampler(
         let mut scene = base.clone();
         scene.render.sampler = sampler;
         scene.render.samples = samples;
-        let backends: &[Backend] = if sampler == SamplerKind::Adaptive {
-            &[Backend::Cpu]
-        } else {
-            &[Backend::Cpu, Backend::Gpu]
-        };
+        let backends: &[Backend] = &[Backend::Cpu, Backend::Gpu];
         for &backend in backends {
             let whole = render(&scene, backend, None);
             let mut pieces = piece::bands(&scene, 3).unwrap();

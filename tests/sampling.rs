@@ -140,15 +140,84 @@ fn c_share(a: &traco::RenderOutput, b: &traco::RenderOutput) -> f64 {
 }
 
 #[test]
-fn the_adaptive_sampler_needs_an_even_grid_and_stays_off_the_gpu() {
+fn the_adaptive_sampler_needs_an_even_grid() {
     let mut s = edges(16, "adaptive", 0);
     s.render.samples = 9;
     let e = traco::scene::check_settings(&s.render).unwrap_err();
     assert!(e.contains("(2m)²"), "{e}");
-    s.render.samples = 16;
-    let e = traco::gpu::render(&s, &Default::default(), &|_| {})
-        .err()
-        .expect("the GPU path must refuse the adaptive sampler")
-        .to_string();
-    assert!(e.contains("CPU path only"), "{e}");
+}
+
+/// The GPU's adaptive sampler against the CPU's: the same strata in the same order and the
+/// same rule, so the images agree as every other pair does; its crops keep their bits.
+#[test]
+fn the_gpu_adaptive_sampler_matches_the_cpu_one_and_its_crops_keep_their_bits() {
+    let gpu = |s: &traco::scene::Scene, crop| {
+        let options = traco::RenderOptions {
+            crop,
+            ..Default::default()
+        };
+        traco::gpu::render(s, &options, &|_| {}).expect("gpu render")
+    };
+    for (name, samples) in [("showcase", 16), ("instancing", 16), ("refraction", 64)] {
+        let mut s = common::load_small(&common::repo().join(format!("scenes/{name}.toml")), 160);
+        s.render.sampler = traco::scene::SamplerKind::Stratified;
+        s.render.samples = samples;
+        // How well the two paths agree on this scene at this many stratified samples: the
+        // instancing scene's small instances part f32 from f64 on 0.17 % of its pixels.
+        let stratified = traco::compare::compare(&rendered(&s).film, &gpu(&s, None).film);
+        s.render.sampler = traco::scene::SamplerKind::Adaptive;
+        let (cpu, g) = (rendered(&s), gpu(&s, None));
+        let c = traco::compare::compare(&cpu.film, &g.film);
+        eprintln!(
+            "{name} adaptive {samples}: {c}; camera rays cpu {} gpu {}; stratified: {stratified}",
+            cpu.counts.camera, g.counts.camera
+        );
+        // Like every other pair: within 1/255 on 99.9 % of pixels, or where the scene's
+        // stratified pair is below that, as close as it (a decision flipped by f32's rounding
+        // of a colour near the threshold moves a pixel by its noise).
+        let bar = traco::compare::Tolerance {
+            min_share_within: (stratified.share_within() - 0.0005).min(0.999),
+            ..traco::compare::Tolerance::CROSS_PRECISION
+        };
+        c.check(bar).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // The same decisions up to f32's rounding of a few colours near the threshold.
+        let (a, b) = (cpu.counts.camera as f64, g.counts.camera as f64);
+        assert!(
+            (a - b).abs() / a < 0.01,
+            "{name}: camera rays {a} against {b}"
+        );
+        let pixels = (s.render.width * s.render.height) as f64;
+        assert!(
+            b > 4.5 * pixels && b < samples as f64 * pixels * 0.8,
+            "{name}: {b} rays: refined nothing or everything"
+        );
+        // Negative control: the GPU's stratified render of as many samples per pixel as the
+        // adaptive one traced on average is told apart... at the flat share of four samples.
+        let mut coarse = s.clone();
+        coarse.render.adaptive_threshold = 1.0;
+        let c = traco::compare::compare(&cpu.film, &gpu(&coarse, None).film);
+        assert!(
+            c.check(traco::compare::Tolerance::CROSS_PRECISION).is_err(),
+            "{name}: four samples passed: {c}"
+        );
+        if name == "showcase" {
+            // A crop holds the whole render's bits: its halo sees the same neighbours.
+            let crop = traco::piece::Crop {
+                x0: 37,
+                y0: 20,
+                x1: 101,
+                y1: 71,
+            };
+            let part = gpu(&s, Some(crop)).film;
+            for y in crop.y0..crop.y1 {
+                for x in crop.x0..crop.x1 {
+                    assert_eq!(
+                        part.get(x - crop.x0, y - crop.y0).map(f32::to_bits),
+                        g.film.get(x, y).map(f32::to_bits),
+                        "pixel ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -56,7 +56,7 @@ pub struct RenderArgs {
     /// Samples per pixel.
     #[arg(long)]
     pub samples: Option<u32>,
-    /// uniform, stratified, grid or adaptive (CPU path only).
+    /// uniform, stratified, grid or adaptive.
     #[arg(long)]
     pub sampler: Option<traco::scene::SamplerKind>,
     #[arg(long)]

@@ -6,7 +6,7 @@
 
 use super::camera::camera_ray;
 use super::rows::for_each_row;
-use super::sampler::{random_u32, sample_offset, SamplerSettings};
+use super::sampler::{adaptive_stratum, base_sample, sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use crate::film::{linear_to_srgb, Film};
 use crate::geometry::Crop;
@@ -15,25 +15,35 @@ use crate::options::{Done, Progress};
 use crate::scene::Scene;
 use glam::DVec3;
 
-/// The strata traced first: one in each quadrant of the k×k pattern (k even), picked by hash,
-/// so that the four are a 2×2 stratification whose jitter covers each quadrant uniformly.
+/// The strata traced first: one in each quadrant of the k×k pattern (`sampler::base_sample`).
 pub fn base_samples(pixel: u32, seed: u32, k: u32) -> [u32; 4] {
-    let half = k / 2;
-    std::array::from_fn(|q| {
-        let (qx, qy) = (q as u32 % 2, q as u32 / 2);
-        let r = random_u32(pixel, q as u32, seed, 2);
-        let (i, j) = (r % half, r / half % half);
-        (qy * half + j) * k + qx * half + i
-    })
+    std::array::from_fn(|q| base_sample(pixel, seed, k, q as u32))
 }
 
 /// A pixel after the first pass: the sum of its four samples and the range of their encoded
 /// values per channel.
 #[derive(Clone, Copy)]
-struct Base {
+pub struct Base {
     sum: DVec3,
     lo: [f32; 3],
     hi: [f32; 3],
+}
+
+impl Base {
+    /// Of the four base samples' colours, in order.
+    pub fn of(colors: [DVec3; 4], exposure: f64) -> Base {
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        let mut sum = DVec3::ZERO;
+        for c in colors {
+            sum += c;
+            let e = encoded(c, exposure);
+            for i in 0..3 {
+                lo[i] = lo[i].min(e[i]);
+                hi[i] = hi[i].max(e[i]);
+            }
+        }
+        Base { sum, lo, hi }
+    }
 }
 
 /// As the image will show it: after the exposure, sRGB-encoded.
@@ -47,7 +57,7 @@ fn differ(a: [f32; 3], b: [f32; 3], threshold: f32) -> bool {
 
 /// Which pixels get the rest of their strata: those whose own samples disagree, and both
 /// pixels of every horizontally or vertically adjacent pair whose means disagree.
-fn refine(base: &[Base], w: usize, threshold: f32, exposure: f64) -> Vec<bool> {
+pub fn refine(base: &[Base], w: usize, threshold: f32, exposure: f64) -> Vec<bool> {
     let mean = |b: &Base| encoded(b.sum / 4.0, exposure);
     let mut flags: Vec<bool> = base.iter().map(|b| differ(b.lo, b.hi, threshold)).collect();
     for p in 0..base.len() {
@@ -76,28 +86,15 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
         let ray = camera_ray(&frame, x, y, sample_offset(index, s, &sampler));
         trace_ray(scene, ray, ws, counts)
     };
-    let empty = Base {
-        sum: DVec3::ZERO,
-        lo: [0.0; 3],
-        hi: [0.0; 3],
-    };
+    let empty = Base::of([DVec3::ZERO; 4], 1.0);
     let halo = crop.grown(1, w, h);
     let mut base = vec![empty; halo.pixels() as usize];
     let mut counts = for_each_row(scene, &halo, &mut base, |ws, y, row, counts| {
         for (x, out) in (halo.x0..).zip(row.iter_mut()) {
             let index = y * w + x;
-            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-            let mut sum = DVec3::ZERO;
-            for s in base_samples(index, sampler.seed, k) {
-                let c = trace(index, x, y, s, ws, counts);
-                sum += c;
-                let e = encoded(c, scene.render.exposure);
-                for i in 0..3 {
-                    lo[i] = lo[i].min(e[i]);
-                    hi[i] = hi[i].max(e[i]);
-                }
-            }
-            *out = Base { sum, lo, hi };
+            let colors =
+                base_samples(index, sampler.seed, k).map(|s| trace(index, x, y, s, ws, counts));
+            *out = Base::of(colors, scene.render.exposure);
         }
         if (crop.y0..crop.y1).contains(&y) {
             progress(Done::row(crop, y, 4));
@@ -116,10 +113,16 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
             let index = y * w + x;
             let b = &base[at(x, y)];
             let value = if flags[at(x, y)] && all > 4 {
-                let first = base_samples(index, sampler.seed, k);
                 let mut sum = b.sum;
-                for s in (0..all).filter(|s| !first.contains(s)) {
-                    sum += trace(index, x, y, s, ws, counts);
+                for n in 4..all {
+                    sum += trace(
+                        index,
+                        x,
+                        y,
+                        adaptive_stratum(index, n, &sampler),
+                        ws,
+                        counts,
+                    );
                 }
                 sum / all as f64
             } else {

@@ -52,6 +52,34 @@ pub fn sample_offset(pixel: u32, sample: u32, settings: &SamplerSettings) -> [f3
     }
 }
 
+/// The adaptive sampler's base stratum in quadrant `q` of the k×k pattern (k even), picked by
+/// hash: the four are a 2×2 stratification whose jitter covers each quadrant uniformly.
+pub fn base_sample(pixel: u32, seed: u32, k: u32, q: u32) -> u32 {
+    let half = k / 2;
+    let r = random_u32(pixel, q, seed, 2);
+    let (i, j) = (r % half, r / half % half);
+    (q / 2 * half + j) * k + q % 2 * half + i
+}
+
+/// The stratum of the adaptive sampler's `n`-th sample of a pixel: the four base strata first,
+/// then the others in ascending order.
+pub fn adaptive_stratum(pixel: u32, n: u32, settings: &SamplerSettings) -> u32 {
+    let (k, seed) = (settings.grid_side, settings.seed);
+    if n < 4 {
+        return base_sample(pixel, seed, k, n);
+    }
+    let mut b: [u32; 4] = std::array::from_fn(|q| base_sample(pixel, seed, k, q as u32));
+    // Sorted, so that each base stratum at or below the running index pushes it one further.
+    b.sort_unstable();
+    let mut s = n - 4;
+    for q in b {
+        if q <= s {
+            s += 1;
+        }
+    }
+    s
+}
+
 /// What the sampler needs of the render settings.
 #[derive(Debug, Clone, Copy)]
 pub struct SamplerSettings {
@@ -96,6 +124,35 @@ mod tests {
             let [u, v] = sample_offset(11, sample, &s);
             assert_eq!((u * 4.0) as u32, sample % 4);
             assert_eq!((v * 4.0) as u32, sample / 4);
+        }
+    }
+
+    #[test]
+    fn the_adaptive_order_is_the_base_strata_then_every_other_once_ascending() {
+        for k in [2, 4, 8] {
+            let s = SamplerSettings {
+                kind: SamplerKind::Adaptive,
+                seed: 5,
+                grid_side: k,
+            };
+            for pixel in 0..50 {
+                let order: Vec<u32> = (0..k * k).map(|n| adaptive_stratum(pixel, n, &s)).collect();
+                let mut sorted = order.clone();
+                sorted.sort_unstable();
+                assert_eq!(sorted, (0..k * k).collect::<Vec<_>>(), "a permutation");
+                assert!(
+                    order[4..].windows(2).all(|w| w[0] < w[1]),
+                    "ascending after the base"
+                );
+                // One base stratum in each quadrant.
+                let half = k / 2;
+                let mut quadrants: Vec<u32> = order[..4]
+                    .iter()
+                    .map(|&t| (t / k / half) * 2 + t % k / half)
+                    .collect();
+                quadrants.sort_unstable();
+                assert_eq!(quadrants, [0, 1, 2, 3]);
+            }
         }
     }
 

@@ -285,10 +285,11 @@ pub const SAMPLING_BILINEAR: u32 = 1;
 pub const SAMPLING_CLAMP: u32 = 2;
 
 /// The sample patterns the kernel implements; `SAMPLER` picks one at compile time.
-pub const KERNEL_SAMPLERS: [SamplerKind; 3] = [
+pub const KERNEL_SAMPLERS: [SamplerKind; 4] = [
     SamplerKind::Uniform,
     SamplerKind::Stratified,
     SamplerKind::Grid,
+    SamplerKind::Adaptive,
 ];
 
 /// A constant of the prelude.

@@ -11,7 +11,7 @@ use super::pack::{pack, PackedScene};
 use crate::geometry::Crop;
 use crate::options::RenderOptions;
 use crate::scene::{SamplerKind, Scene};
-use anyhow::{bail, Result};
+use anyhow::Result;
 
 /// What the plan needs to know of the adapter.
 #[derive(Debug, Clone)]
@@ -126,6 +126,13 @@ pub struct Plan {
     pub samples: u32,
     /// The pixels rendered, in full-image coordinates: the film is this big.
     pub crop: Crop,
+    /// The adaptive sampler's first pass covers the crop and a one-pixel halo, in these tiles
+    /// (none for the other samplers); their counter slots follow the crop's.
+    pub halo: Crop,
+    pub halo_tiles: Vec<Tile>,
+    /// What the adaptive sampler decides by (`[render] adaptive_threshold`, `exposure`).
+    pub adaptive_threshold: f32,
+    pub exposure: f64,
 }
 
 /// 64 KiB is the uniform binding size every Vulkan device offers.
@@ -134,14 +141,18 @@ const UNIFORM_LIMIT: u64 = 64 << 10;
 impl Plan {
     pub fn new(scene: &Scene, options: &RenderOptions, adapter: &AdapterFacts) -> Result<Plan> {
         let r = &scene.render;
-        if r.sampler == SamplerKind::Adaptive {
-            bail!("the adaptive sampler runs on the CPU path only: use --backend cpu");
-        }
         let tlas = uses_tlas(scene, adapter);
         let packed = pack(scene, tlas);
         packed.check_f32_range().map_err(BeyondLimits)?;
         let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
         let tiles = tiles(&crop);
+        let adaptive = r.sampler == SamplerKind::Adaptive;
+        let halo = crop.grown(1, r.width, r.height);
+        let halo_tiles = if adaptive {
+            self::tiles(&halo)
+        } else {
+            Vec::new()
+        };
         let uniform_limit = adapter
             .limits
             .max_uniform_buffer_binding_size
@@ -153,7 +164,7 @@ impl Plan {
             &adapter.limits,
             &adapter.name,
             &arrays,
-            tiles.len(),
+            tiles.len() + halo_tiles.len(),
             part_limit,
         )?;
         let (features, depth) = if options.specialize {
@@ -193,12 +204,23 @@ impl Plan {
             },
             samples: r.samples,
             crop,
+            halo,
+            halo_tiles,
+            adaptive_threshold: r.adaptive_threshold as f32,
+            exposure: r.exposure,
         })
     }
 
     /// Bytes of the counters buffer: one slot per workgroup of every tile.
     pub fn counter_bytes(&self) -> u64 {
-        counter_bytes(self.tiles.len())
+        counter_bytes(self.tiles.len() + self.halo_tiles.len())
+    }
+
+    /// Bytes of the accumulator: a sum per pixel of a tile, or, for the adaptive sampler's first
+    /// pass, each of its four samples.
+    pub fn accum_bytes(&self) -> u64 {
+        let per_pixel = if self.halo_tiles.is_empty() { 16 } else { 64 };
+        TILE as u64 * TILE as u64 * per_pixel
     }
 }
 

@@ -11,6 +11,7 @@ use crate::film::Film;
 use crate::geometry::{Crop, RayCounts};
 use crate::options::Done;
 use anyhow::{Context, Result};
+use std::ops::Range;
 use std::time::{Duration, Instant};
 
 /// What a dispatch should take on adapters without a loop budget: far from an OS watchdog
@@ -76,80 +77,106 @@ impl LavapipeBatches {
         self.batch
     }
 
-    /// After the dispatch of samples `begin..end`: `traced` camera rays of the `expected`, and
-    /// the most loop iterations one sample took.
-    pub fn after(&mut self, begin: u32, traced: u64, expected: u64, most: u32) -> Step {
+    /// After a dispatch (`first`: the tile's first): `traced` camera rays of the `expected`,
+    /// and the most loop iterations one sample took.
+    pub fn after(&mut self, first: bool, traced: u64, expected: u64, most: u32) -> Step {
         if traced < expected && self.batch > 1 {
             self.cap = (self.batch / 4).max(1);
             self.batch = 1;
             return Step::Restart;
         }
-        if begin == 0 {
+        if first {
             self.batch = lavapipe_batch(most, self.samples).min(self.cap);
         }
         Step::Next
     }
 }
 
-/// Renders every tile of `plan`; `progress` is told each dispatch's pixel samples.
-pub fn render(
-    gpu: &Gpu,
-    scene: &UploadedScene,
-    plan: &Plan,
+/// The batch loop's state across tiles: what it has dispatched, and the timed batch size.
+pub struct Batches<'a> {
+    pub gpu: &'a Gpu,
+    pub scene: &'a UploadedScene,
+    pub plan: &'a Plan,
     start: Instant,
-    progress: crate::options::Progress,
-) -> Result<TileOutput> {
-    let crop = plan.crop;
-    let mut film = Film::new(crop.width(), crop.height());
-    let mut first_pixel = None;
-    let mut dispatched = 0;
-    let mut rerendered = 0;
-    let samples = plan.samples;
-    let slot_bytes = TILE_COUNTER_BYTES;
-    // Batches sized by measured time start from one sample per pixel, and carry on from tile
-    // to tile; a pixel's bits do not depend on them.
-    let mut timed = 1;
-    let full_tile_pixels = plan.tiles.first().map_or(1, Tile::pixels) as f64;
-    for (slot, tile) in plan.tiles.iter().enumerate() {
-        let tile_pixels = tile.pixels();
+    progress: crate::options::Progress<'a>,
+    first_pixel: Option<Duration>,
+    dispatched: u64,
+    rerendered: u64,
+    /// Batches sized by measured time start from one sample per pixel, and carry on from tile
+    /// to tile; a pixel's bits do not depend on them.
+    timed: u32,
+}
+
+impl<'a> Batches<'a> {
+    pub fn new(
+        gpu: &'a Gpu,
+        scene: &'a UploadedScene,
+        plan: &'a Plan,
+        start: Instant,
+        progress: crate::options::Progress<'a>,
+    ) -> Self {
+        Batches {
+            gpu,
+            scene,
+            plan,
+            start,
+            progress,
+            first_pixel: None,
+            dispatched: 0,
+            rerendered: 0,
+            timed: 1,
+        }
+    }
+
+    /// Samples `samples` of every pixel of `tile` (counter slot `slot`), in batches, the
+    /// accumulator starting from `seed` (zeros without one). `traced_per_sample`: the pixels
+    /// that trace each sample (lavapipe's check that none was cut short); `report`: the pixels
+    /// whose progress the samples advance.
+    pub fn tile(
+        &mut self,
+        slot: usize,
+        tile: &Tile,
+        samples: Range<u32>,
+        seed: Option<&[[f32; 4]]>,
+        traced_per_sample: u64,
+        report: Option<Crop>,
+    ) -> Result<()> {
+        let (gpu, scene, plan) = (self.gpu, self.scene, self.plan);
+        let slot_bytes = TILE_COUNTER_BYTES;
         let slot_offset = slot as u64 * slot_bytes;
-        let mut lavapipe = LavapipeBatches::new(samples);
+        let full_tile_pixels = plan.tiles.first().map_or(1, Tile::pixels) as f64;
+        let mut lavapipe = LavapipeBatches::new(samples.len() as u32);
         // A tile may cost far more per sample than the last: it starts at an eighth of the
         // last tile's batch and grows from there.
-        timed = (timed / 8).max(1);
-        clear(gpu, scene, None);
-        let mut begin = 0;
+        self.timed = (self.timed / 8).max(1);
+        seed_accum(gpu, scene, seed, None);
+        let mut begin = samples.start;
         // Samples of this tile already reported: a tile rendered again reports none twice.
-        let mut reported = 0;
-        while begin < samples {
+        let mut reported = begin;
+        while begin < samples.end {
             let batch = match plan.batching {
                 Batching::Lavapipe => lavapipe.batch(),
-                Batching::Timed => timed,
+                Batching::Timed => self.timed,
             };
-            let end = (begin + batch).min(samples);
+            let end = (begin + batch).min(samples.end);
             let dispatch_start = Instant::now();
             dispatch(gpu, scene, plan, slot, tile, begin, end).with_context(|| {
-                format!("dispatch {dispatched} (tile {slot}, samples {begin}..{end})")
+                format!(
+                    "dispatch {} (tile {slot}, samples {begin}..{end})",
+                    self.dispatched
+                )
             })?;
             // Per pixel sample: a smaller tile at the edge of the image takes less.
             let seconds = dispatch_start.elapsed().as_secs_f64();
-            timed = timed_batch(
+            self.timed = timed_batch(
                 end - begin,
-                seconds * full_tile_pixels / tile_pixels as f64,
-                samples,
+                seconds * full_tile_pixels / tile.pixels() as f64,
+                samples.end,
             );
-            dispatched += 1;
-            first_pixel.get_or_insert_with(|| start.elapsed());
+            self.dispatched += 1;
+            self.first_pixel.get_or_insert_with(|| self.start.elapsed());
             if end > reported {
-                progress(Done {
-                    region: Crop {
-                        x0: tile.origin[0],
-                        y0: tile.origin[1],
-                        x1: tile.origin[0] + tile.size[0],
-                        y1: tile.origin[1] + tile.size[1],
-                    },
-                    samples: end - reported,
-                });
+                self.report(report, end - reported);
                 reported = end;
             }
             if plan.batching == Batching::Lavapipe {
@@ -164,49 +191,127 @@ pub fn render(
                     .map(|c| Counter::MostIterations.of(c))
                     .max()
                     .unwrap_or(0);
-                let expected = tile_pixels * end as u64;
-                if lavapipe.after(begin, traced, expected, most) == Step::Restart {
-                    rerendered += 1;
-                    begin = 0;
-                    clear(gpu, scene, Some((slot_offset, slot_bytes)));
+                let expected = traced_per_sample * (end - samples.start) as u64;
+                let first = begin == samples.start;
+                if lavapipe.after(first, traced, expected, most) == Step::Restart {
+                    self.rerendered += 1;
+                    begin = samples.start;
+                    seed_accum(gpu, scene, seed, Some((slot_offset, slot_bytes)));
                     continue;
                 }
             }
             begin = end;
         }
-        let sums: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile_pixels * 16)?;
-        let inv = 1.0 / samples as f32;
-        for (row, line) in sums.chunks_exact(tile.size[0] as usize).enumerate() {
-            let first = (tile.origin[1] - crop.y0) as usize * crop.width() as usize
-                + row * crop.width() as usize
-                + (tile.origin[0] - crop.x0) as usize;
-            for (p, s) in film.pixels[first..first + line.len()].iter_mut().zip(line) {
-                *p = [s[0] * inv, s[1] * inv, s[2] * inv];
-            }
+        Ok(())
+    }
+
+    /// `samples` more of every pixel of `region`, told to the progress callback.
+    pub fn report(&self, region: Option<Crop>, samples: u32) {
+        if let Some(region) = region.filter(|r| r.pixels() > 0) {
+            (self.progress)(Done { region, samples });
         }
     }
-    let words: Vec<u32> = read_back(gpu, &scene.counters)?;
-    let mut counts = RayCounts::default();
-    let mut near_loop_limit = 0u64;
-    for c in words.chunks_exact(COUNTER_WORDS) {
-        counts.add(&RayCounts {
-            camera: Counter::Camera.of(c) as u64,
-            shadow: Counter::Shadow.of(c) as u64,
-            secondary: Counter::Secondary.of(c) as u64,
+
+    /// The ray counts of every slot, with what the loop found on the way.
+    pub fn finish(self, film: Film) -> Result<TileOutput> {
+        let words: Vec<u32> = read_back(self.gpu, &self.scene.counters)?;
+        let mut counts = RayCounts::default();
+        let mut near_loop_limit = 0u64;
+        for c in words.chunks_exact(COUNTER_WORDS) {
+            counts.add(&RayCounts {
+                camera: Counter::Camera.of(c) as u64,
+                shadow: Counter::Shadow.of(c) as u64,
+                secondary: Counter::Secondary.of(c) as u64,
+            });
+            near_loop_limit += Counter::NearLoopLimit.of(c) as u64;
+        }
+        // Only lavapipe cuts loops short; elsewhere the count means nothing.
+        if self.plan.batching != Batching::Lavapipe {
+            near_loop_limit = 0;
+        }
+        Ok(TileOutput {
+            film,
+            counts,
+            first_pixel: self.first_pixel.unwrap_or_default(),
+            near_loop_limit,
+            rerendered_batches: self.rerendered,
+        })
+    }
+}
+
+/// A tile's pixels as a crop of the image.
+pub fn region(tile: &Tile) -> Crop {
+    Crop {
+        x0: tile.origin[0],
+        y0: tile.origin[1],
+        x1: tile.origin[0] + tile.size[0],
+        y1: tile.origin[1] + tile.size[1],
+    }
+}
+
+/// Renders every tile of `plan`; `progress` is told each dispatch's pixel samples.
+pub fn render(
+    gpu: &Gpu,
+    scene: &UploadedScene,
+    plan: &Plan,
+    start: Instant,
+    progress: crate::options::Progress,
+) -> Result<TileOutput> {
+    if plan.config.sampler == crate::scene::SamplerKind::Adaptive {
+        return super::adaptive::render(Batches::new(gpu, scene, plan, start, progress));
+    }
+    let crop = plan.crop;
+    let mut film = Film::new(crop.width(), crop.height());
+    let mut batches = Batches::new(gpu, scene, plan, start, progress);
+    for (slot, tile) in plan.tiles.iter().enumerate() {
+        let all = 0..plan.samples;
+        batches.tile(slot, tile, all, None, tile.pixels(), Some(region(tile)))?;
+        let sums: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 16)?;
+        let inv = 1.0 / plan.samples as f32;
+        put_tile(&mut film, &crop, tile, &sums, |_, s| {
+            [s[0] * inv, s[1] * inv, s[2] * inv]
         });
-        near_loop_limit += Counter::NearLoopLimit.of(c) as u64;
     }
-    // Only lavapipe cuts loops short; elsewhere the count means nothing.
-    if plan.batching != Batching::Lavapipe {
-        near_loop_limit = 0;
+    batches.finish(film)
+}
+
+/// A tile's sums into the film, each pixel's through `value(index in the tile, sum)`.
+pub fn put_tile(
+    film: &mut Film,
+    crop: &Crop,
+    tile: &Tile,
+    sums: &[[f32; 4]],
+    value: impl Fn(usize, &[f32; 4]) -> [f32; 3],
+) {
+    for (row, line) in sums.chunks_exact(tile.size[0] as usize).enumerate() {
+        let first = (tile.origin[1] - crop.y0) as usize * crop.width() as usize
+            + row * crop.width() as usize
+            + (tile.origin[0] - crop.x0) as usize;
+        let pixels = &mut film.pixels[first..first + line.len()];
+        for (i, (p, s)) in pixels.iter_mut().zip(line).enumerate() {
+            *p = value(row * tile.size[0] as usize + i, s);
+        }
     }
-    Ok(TileOutput {
-        film,
-        counts,
-        first_pixel: first_pixel.unwrap_or_default(),
-        near_loop_limit,
-        rerendered_batches: rerendered,
-    })
+}
+
+/// The accumulator set to `seed` (zeros without one), and the counter range given zeroed.
+fn seed_accum(
+    gpu: &Gpu,
+    scene: &UploadedScene,
+    seed: Option<&[[f32; 4]]>,
+    counters: Option<(u64, u64)>,
+) {
+    match seed {
+        Some(sums) => gpu
+            .queue
+            .write_buffer(&scene.accum, 0, bytemuck::cast_slice(sums)),
+        None => clear(gpu, scene, None),
+    }
+    if let Some((offset, size)) = counters {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        encoder.clear_buffer(&scene.counters, offset, Some(size));
+        gpu.queue.submit([encoder.finish()]);
+    }
 }
 
 /// Zeroes the accumulator, and the counter range given.
@@ -283,16 +388,16 @@ mod tests {
         let mut b = LavapipeBatches::new(64);
         assert_eq!(b.batch(), 1);
         // One sample took 100 iterations: 80 fit the budget, capped at 64.
-        assert_eq!(b.after(0, 256, 256, 100), Step::Next);
+        assert_eq!(b.after(true, 256, 256, 100), Step::Next);
         assert_eq!(b.batch(), 64);
         // That batch lost camera rays: start again, one sample, then at most 16.
-        assert_eq!(b.after(1, 1000, 256 * 64, 100), Step::Restart);
+        assert_eq!(b.after(false, 1000, 256 * 64, 100), Step::Restart);
         assert_eq!(b.batch(), 1);
-        assert_eq!(b.after(0, 256, 256, 100), Step::Next);
+        assert_eq!(b.after(true, 256, 256, 100), Step::Next);
         assert_eq!(b.batch(), 16);
         // A single-sample batch that lost rays is not retried (it cannot get smaller).
         let mut one = LavapipeBatches::new(4);
-        assert_eq!(one.after(0, 10, 256, 70_000), Step::Next);
+        assert_eq!(one.after(true, 10, 256, 70_000), Step::Next);
         assert_eq!(one.batch(), 1);
     }
 }

@@ -4,7 +4,6 @@
 use super::device::Gpu;
 use super::interface::{
     array_binding, part_binding, ArrayBinding, ACCUM_BINDING, COUNTERS_BINDING, PARAMS_BINDING,
-    TILE,
 };
 use super::kernel::{self, ENTRY_POINT};
 use super::layout::Params;
@@ -46,7 +45,7 @@ impl UploadedScene {
                 std::mem::size_of::<Params>() as u64,
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             );
-            let accum = buffer("accum", TILE as u64 * TILE as u64 * 16, storage);
+            let accum = buffer("accum", plan.accum_bytes(), storage);
             let counters = buffer("counters", plan.counter_bytes(), storage);
             let mut arrays = Vec::new();
             for (i, a) in plan.arrays.iter().enumerate() {

@@ -201,7 +201,10 @@ pub fn shipped_scenes() -> Vec<PathBuf> {
             continue;
         };
         for e in entries.flatten() {
-            if e.path().extension().is_some_and(|x| x == "toml" || x == "glb") {
+            if e.path()
+                .extension()
+                .is_some_and(|x| x == "toml" || x == "glb")
+            {
                 out.push(e.path());
             }
         }
