@@ -55,7 +55,7 @@ struct Config {
     bvh: bool,
 }
 
-const CONFIGS: [Config; 9] = [
+const CONFIGS: [Config; 10] = [
     Config {
         name: "cpu stratified",
         backend: Backend::Cpu,
@@ -116,6 +116,14 @@ const CONFIGS: [Config; 9] = [
         name: "gpu uniform",
         backend: Backend::Gpu,
         sampler: SamplerKind::Uniform,
+        specialize: true,
+        min_weight: scene::DEFAULT_MIN_WEIGHT,
+        bvh: true,
+    },
+    Config {
+        name: "gpu adaptive",
+        backend: Backend::Gpu,
+        sampler: SamplerKind::Adaptive,
         specialize: true,
         min_weight: scene::DEFAULT_MIN_WEIGHT,
         bvh: true,
