@@ -51,9 +51,9 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     let o = harness(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
-    // A header and two sample counts for each of the nine configurations, but the adaptive
-    // sampler's first, which takes 4 samples.
-    assert_eq!(csv.lines().count(), 1 + 9 * 2 - 1, "{csv}");
+    // A header and two sample counts for each of the ten configurations, but the adaptive
+    // samplers' first (CPU and GPU), which take 4 samples.
+    assert_eq!(csv.lines().count(), 1 + 10 * 2 - 2, "{csv}");
     // Every row has the header's seven fields, however many commas a name holds.
     let fields = |l: &str| {
         l.split('"')

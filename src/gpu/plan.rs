@@ -562,8 +562,26 @@ mod tests {
         let plan = Plan::new(&scene, &generic, &facts(wgpu::Limits::default(), true)).unwrap();
         assert_eq!(plan.config.features, KernelFeatures::ALL);
         assert!(!plan.config.subgroups && plan.config.fixed_counts.is_none());
+        // The adaptive sampler: its first pass covers a one-pixel halo, in tiles of their own
+        // with counter slots of their own, and keeps four samples per pixel of a tile.
         let mut adaptive = scene.clone();
         adaptive.render.sampler = SamplerKind::Adaptive;
-        assert!(Plan::new(&adaptive, &options, &facts(wgpu::Limits::default(), true)).is_err());
+        adaptive.render.samples = 16;
+        let crop = Crop {
+            x0: 10,
+            y0: 20,
+            x1: 300,
+            y1: 40,
+        };
+        let cropped = RenderOptions {
+            crop: Some(crop),
+            ..options.clone()
+        };
+        let a = Plan::new(&adaptive, &cropped, &facts(wgpu::Limits::default(), true)).unwrap();
+        assert_eq!(a.config.sampler, SamplerKind::Adaptive);
+        assert_eq!(a.halo, crop.grown(1, scene.render.width, scene.render.height));
+        assert_eq!(a.halo_tiles, tiles(&a.halo));
+        assert_eq!(a.counter_bytes(), counter_bytes(a.tiles.len() + a.halo_tiles.len()));
+        assert_eq!(a.accum_bytes(), 4 * plan.accum_bytes());
     }
 }
