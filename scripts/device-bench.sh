@@ -52,11 +52,11 @@ for scene in showcase instancing; do
         echo "| $scene | $size | $spp | not run: past the time budget | |" | tee -a "$report"
         continue
       fi
-      # `bench` prints | backend | device | spp | median | min / max | Mrays/s | …
+      # `bench` prints | backend | device | traversal | spp | median | min / max | Mrays/s | …
       row=$(timeout 120 "$traco" bench "scenes/$scene.toml" --width "$w" --height "$h" \
         --samples "$spp" --backends gpu --runs 3 2> /dev/null | grep '^| gpu')
-      median=$(echo "$row" | cut -d'|' -f5 | tr -d ' ')
-      mrays=$(echo "$row" | cut -d'|' -f7 | tr -d ' ')
+      median=$(echo "$row" | cut -d'|' -f6 | tr -d ' ')
+      mrays=$(echo "$row" | cut -d'|' -f8 | tr -d ' ')
       echo "| $scene | $size | $spp | ${median:-failed} | ${mrays:-} |" | tee -a "$report"
     done
   done

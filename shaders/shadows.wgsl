@@ -127,7 +127,9 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     if s == 0.0 {
         return 0.0;
     }
-    if HAS_MESHES && FIXED_COUNTS {
+    if HAS_RAY_QUERY {
+        return s * query_mesh_transmittance(ray);
+    } else if HAS_MESHES && FIXED_COUNTS {
         return s * meshes_transmittance(ray);
     } else if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {

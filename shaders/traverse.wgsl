@@ -115,7 +115,9 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
             take_nearest(&best, plane_t(local.origin, local.dir, g[0].xyz, g[1].xyz), i);
         }
     }
-    if HAS_MESHES && FIXED_COUNTS {
+    if HAS_RAY_QUERY {
+        query_closest_mesh(&best, ray);
+    } else if HAS_MESHES && FIXED_COUNTS {
         intersect_meshes(&best, ray);
     } else if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {

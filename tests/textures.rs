@@ -262,7 +262,7 @@ fn scenes_without_textures_compile_no_texture_code() {
     let plain = scene::load_file(&common::repo().join("scenes/showcase.toml")).unwrap();
     let f = plain.features();
     assert!(!f.textures && !f.image_textures);
-    let k = traco::gpu::kernel::KernelFeatures::of(&f, false);
+    let k = traco::gpu::kernel::KernelFeatures::of(&f, false, false);
     assert!(!k.textures && !k.image_textures);
     let textured = combination_scene(&dir, "planar", "nearest", "clamp").features();
     assert!(textured.textures && textured.image_textures);

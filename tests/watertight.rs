@@ -128,6 +128,11 @@ fn cpu_escapes(scene: &Scene, rays: &[(DVec3, DVec3)]) -> usize {
 }
 
 fn gpu_escapes(scene: &Scene, rays: &[(DVec3, DVec3)]) -> usize {
+    escapes_on_the_gpu(scene, rays, false)
+}
+
+/// `hardware`: the meshes through the adapter's ray queries (`--traversal hardware`).
+fn escapes_on_the_gpu(scene: &Scene, rays: &[(DVec3, DVec3)], hardware: bool) -> usize {
     let gpu = traco::gpu::Gpu::get(None).expect("a GPU adapter (lavapipe in CI)");
     // In f32, aimed from the rounded origin at the rounded target: the aim stays exact.
     let rays: Vec<([f32; 3], [f32; 3])> = rays
@@ -137,7 +142,7 @@ fn gpu_escapes(scene: &Scene, rays: &[(DVec3, DVec3)]) -> usize {
             (o.to_array(), (t - o).to_array())
         })
         .collect();
-    let hits = traco::gpu::probe::closest_hits(&gpu, scene, &rays).expect("probe");
+    let hits = traco::gpu::probe::closest_hits(&gpu, scene, &rays, hardware).expect("probe");
     hits.iter()
         .filter(|h| !h.is_some_and(|t| t > 0.0 && t.is_finite()))
         .count()
@@ -161,6 +166,28 @@ fn no_ray_escapes_a_closed_mesh_on_the_gpu_path() {
     }
 }
 
+/// The adapter's ray queries: their watertightness is the driver's, so the escapes are counted
+/// by kind of ray and compared with the kernel's own walk (none). Measured on Mesa 25.0.7's
+/// lavapipe: rays aimed exactly at a vertex or an edge escape (2 % of them on the cube), rays in
+/// random directions never (docs/ARCHITECTURE.md, "Hardware traversal").
+#[test]
+fn escapes_through_ray_queries_are_counted_against_the_software_walk() {
+    for (i, (name, scene, inside)) in cases().into_iter().enumerate() {
+        let rays = rays(&scene, inside, i as u64, RAYS);
+        assert_eq!(escapes_on_the_gpu(&scene, &rays, false), 0, "{name}");
+        // Every third ray is aimed at a vertex, an edge, anywhere (see `rays`).
+        let class =
+            |k: usize| -> Vec<(DVec3, DVec3)> { rays.iter().skip(k).step_by(3).copied().collect() };
+        let [vertex, edge, random] = [0, 1, 2].map(|k| escapes_on_the_gpu(&scene, &class(k), true));
+        eprintln!(
+            "watertight ray queries {name}: {vertex} of the rays at vertices, {edge} at edges, {random} of the random ones escape ({} each)",
+            RAYS / 3
+        );
+        assert_eq!(random, 0, "{name}: random rays escaped");
+        assert!(vertex + edge < RAYS / 10, "{name}: {vertex} + {edge}");
+    }
+}
+
 /// The count sees a hole: the cube without one of its twelve triangles lets rays out.
 #[test]
 fn rays_escape_through_a_missing_triangle_on_both_paths() {
@@ -170,6 +197,13 @@ fn rays_escape_through_a_missing_triangle_on_both_paths() {
     let scene = mesh_scene(&open, "[]");
     let rays = rays(&scene, 0.9, 7, 30_000);
     let (cpu, gpu) = (cpu_escapes(&scene, &rays), gpu_escapes(&scene, &rays));
-    eprintln!("open cube: cpu {cpu}, gpu {gpu} escapes of {}", rays.len());
-    assert!(cpu > 300 && gpu > 300, "cpu {cpu}, gpu {gpu}");
+    let hardware = escapes_on_the_gpu(&scene, &rays, true);
+    eprintln!(
+        "open cube: cpu {cpu}, gpu {gpu}, ray queries {hardware} escapes of {}",
+        rays.len()
+    );
+    assert!(
+        cpu > 300 && gpu > 300 && hardware > 300,
+        "cpu {cpu}, gpu {gpu}, ray queries {hardware}"
+    );
 }

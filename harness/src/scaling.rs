@@ -51,11 +51,30 @@ pub struct ScalingArgs {
 /// ray per pixel) cannot finish there, so it is not run.
 const LAVAPIPE_BRUTE_FORCE_LIMIT: u64 = 25_000;
 
+/// How rays find what they hit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Way {
+    Bvh,
+    BruteForce,
+    /// The GPU's meshes through the adapter's ray queries (`--traversal hardware`).
+    RayQueries,
+}
+
+impl Way {
+    fn name(self) -> &'static str {
+        ["BVH", "brute force", "ray queries"][self as usize]
+    }
+
+    fn csv_name(self) -> &'static str {
+        ["bvh", "brute_force", "ray_queries"][self as usize]
+    }
+}
+
 struct Row {
     series: &'static str,
     size: u64,
     backend: Backend,
-    bvh: bool,
+    way: Way,
     /// None: not run, for the reason in `note`.
     seconds: Option<f64>,
     build_seconds: f64,
@@ -133,8 +152,15 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
         return Err(input("--runs must be at least 1"));
     }
-    let lavapipe = args.backends.contains(&Backend::Gpu)
-        && traco::gpu::Gpu::get(None).is_ok_and(|g| traco::gpu::plan::has_loop_budget(&g.info));
+    let gpu = args
+        .backends
+        .contains(&Backend::Gpu)
+        .then(|| traco::gpu::Gpu::get(None).ok())
+        .flatten();
+    let lavapipe = gpu
+        .as_ref()
+        .is_some_and(|g| traco::gpu::plan::has_loop_budget(&g.info));
+    let ray_queries = gpu.as_ref().is_some_and(|g| g.ray_query);
     let mut device = String::new();
     let mut rows = Vec::new();
     let cases = args
@@ -155,12 +181,20 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
         };
         let build = build_seconds(&base, args.runs);
         for &backend in &args.backends {
-            for bvh in [true, false] {
+            // Ray queries where the GPU has them, for the torus (the lattice has no mesh).
+            let hardware = backend == Backend::Gpu && ray_queries && series == "torus";
+            let ways: &[Way] = if hardware {
+                &[Way::Bvh, Way::BruteForce, Way::RayQueries]
+            } else {
+                &[Way::Bvh, Way::BruteForce]
+            };
+            for &way in ways {
+                let bvh = way != Way::BruteForce;
                 let mut row = Row {
                     series,
                     size,
                     backend,
-                    bvh,
+                    way,
                     seconds: None,
                     build_seconds: build,
                     note: "",
@@ -178,6 +212,10 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
                 }
                 let mut s = base.clone();
                 s.render.bvh = bvh;
+                s.render.traversal = match way {
+                    Way::RayQueries => scene::Traversal::Hardware,
+                    _ => scene::Traversal::Software,
+                };
                 let options = RenderOptions::default();
                 let cold = render(&s, backend, &options, &|_| {})?;
                 if backend == Backend::Gpu {
@@ -192,7 +230,7 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
                 eprintln!(
                     "scaling {series} {size} | {} | {}: {:.4} s (build {:.4} s)",
                     backend.name(),
-                    if bvh { "BVH" } else { "brute force" },
+                    way.name(),
                     row.seconds.unwrap(),
                     build
                 );
@@ -221,17 +259,13 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
     )
 }
 
-fn line_name(backend: Backend, bvh: bool) -> String {
-    format!(
-        "{}, {}",
-        backend.name(),
-        if bvh { "BVH" } else { "brute force" }
-    )
+fn line_name(backend: Backend, way: Way) -> String {
+    format!("{}, {}", backend.name(), way.name())
 }
 
-fn seconds(rows: &[Row], series: &str, size: u64, backend: Backend, bvh: bool) -> Option<f64> {
+fn seconds(rows: &[Row], series: &str, size: u64, backend: Backend, way: Way) -> Option<f64> {
     rows.iter()
-        .find(|r| r.series == series && r.size == size && r.backend == backend && r.bvh == bvh)
+        .find(|r| r.series == series && r.size == size && r.backend == backend && r.way == way)
         .and_then(|r| r.seconds)
 }
 
@@ -250,7 +284,7 @@ fn markdown(rows: &[Row], caption: &str) -> String {
             },
             r.size,
             r.backend.name(),
-            if r.bvh { "BVH" } else { "brute force" },
+            r.way.name(),
             r.seconds
                 .map_or(format!("not run: {}", r.note), |s| format!("{s:.4}")),
             r.build_seconds
@@ -267,25 +301,33 @@ fn markdown(rows: &[Row], caption: &str) -> String {
         let (Some(&lo), Some(&hi)) = (sizes.iter().min(), sizes.iter().max()) else {
             continue;
         };
-        // Time of (size, bvh) `slow` over `fast`, where both were run.
-        let ratio = |slow: (u64, bool), fast: (u64, bool)| {
+        // Time of (size, way) `slow` over `fast`, where both were run.
+        let ratio = |slow: (u64, Way), fast: (u64, Way)| {
             Some(
                 seconds(rows, "torus", slow.0, backend, slow.1)?
                     / seconds(rows, "torus", fast.0, backend, fast.1)?,
             )
         };
         let b = backend.name();
-        if let Some(r) = ratio((hi, true), (lo, true)) {
+        if let Some(r) = ratio((hi, Way::Bvh), (lo, Way::Bvh)) {
             let _ = writeln!(
                 t,
                 "\n{b}: {hi} triangles take {r:.2}× the time of {lo} (BVH)."
             );
         }
         for &size in sizes.iter().filter(|&&s| (50_000..=200_000).contains(&s)) {
-            if let Some(r) = ratio((size, false), (size, true)) {
+            if let Some(r) = ratio((size, Way::BruteForce), (size, Way::Bvh)) {
                 let _ = writeln!(
                     t,
                     "\n{b}: at {size} triangles the BVH is {r:.0}× faster than brute force."
+                );
+            }
+        }
+        for &size in &sizes {
+            if let Some(r) = ratio((size, Way::RayQueries), (size, Way::Bvh)) {
+                let _ = writeln!(
+                    t,
+                    "\n{b}: at {size} triangles ray queries take {r:.2}× the time of the kernel's BVH walk."
                 );
             }
         }
@@ -302,7 +344,7 @@ fn csv(rows: &[Row]) -> String {
             r.series,
             r.size,
             r.backend.name(),
-            if r.bvh { "bvh" } else { "brute_force" },
+            r.way.csv_name(),
             r.seconds.map_or(String::new(), |s| format!("{s:.6}")),
             r.build_seconds
         );
@@ -311,21 +353,24 @@ fn csv(rows: &[Row]) -> String {
 }
 
 fn plot(rows: &[Row], backends: &[Backend], caption: &str) -> Plot {
-    let lines: Vec<(Backend, bool)> = backends
+    let mut lines: Vec<(Backend, Way)> = backends
         .iter()
-        .flat_map(|&b| [(b, true), (b, false)])
+        .flat_map(|&b| [(b, Way::Bvh), (b, Way::BruteForce)])
         .collect();
+    if rows.iter().any(|r| r.way == Way::RayQueries) {
+        lines.push((Backend::Gpu, Way::RayQueries));
+    }
     let panel = |series: &str, title: &str, x_label: &str| Panel {
         title: title.into(),
         x_label: x_label.into(),
         y_label: "median wall time (s)".into(),
         series: lines
             .iter()
-            .map(|&(backend, bvh)| Series {
-                name: line_name(backend, bvh),
+            .map(|&(backend, way)| Series {
+                name: line_name(backend, way),
                 points: rows
                     .iter()
-                    .filter(|r| r.series == series && r.backend == backend && r.bvh == bvh)
+                    .filter(|r| r.series == series && r.backend == backend && r.way == way)
                     .filter_map(|r| r.seconds.map(|s| (r.size as f64, s)))
                     .collect(),
             })
@@ -340,7 +385,7 @@ fn plot(rows: &[Row], backends: &[Backend], caption: &str) -> Plot {
                 "instances",
             ),
         ],
-        legend: lines.iter().map(|&(b, bvh)| line_name(b, bvh)).collect(),
+        legend: lines.iter().map(|&(b, way)| line_name(b, way)).collect(),
         caption: caption.into(),
     }
 }

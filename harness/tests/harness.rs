@@ -100,9 +100,11 @@ fn scaling_writes_a_table_a_csv_and_a_plot() {
     let o = harness(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
-    // Three sizes, two backends, BVH and brute force.
-    assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2, "{csv}");
+    // Three sizes, two backends, BVH and brute force; and the torus through the adapter's
+    // ray queries (lavapipe 25 has them).
+    assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2 + 1, "{csv}");
     assert!(csv.contains("torus,992,cpu,bvh,") && csv.contains("lattice,20,gpu,brute_force,"));
+    assert!(csv.contains("torus,992,gpu,ray_queries,"), "{csv}");
     let md = std::fs::read_to_string(dir.join("scaling.md")).unwrap();
     assert!(
         md.contains("| sphere lattice (instances) | 20 | cpu | BVH |"),

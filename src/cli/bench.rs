@@ -26,6 +26,10 @@ pub struct BenchArgs {
     /// Timed runs after one warm-up run (at least 5 for a meaningful median).
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
+    /// How the GPU path traces meshes, each timed on its own row, comma-separated (auto,
+    /// software, hardware).
+    #[arg(long, value_delimiter = ',', default_value = "auto")]
+    pub traversal: Vec<scene::Traversal>,
     /// Time the generic GPU kernel instead of the one specialised to the scene.
     #[arg(long)]
     pub no_specialize: bool,
@@ -43,8 +47,8 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     base.render.height = args.height;
     let mut table = format!(
         "Scene `{}` at {}x{}, {} ({}); median of {} warm runs after one cold run.\n\n\
-         | backend | device | spp | median wall (s) | min / max (s) | Mrays/s | first pixel, cold (s) | first pixel, warm (s) |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|\n",
+         | backend | device | traversal | spp | median wall (s) | min / max (s) | Mrays/s | first pixel, cold (s) | first pixel, warm (s) |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|\n",
         args.scene.display(),
         args.width,
         args.height,
@@ -52,10 +56,20 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         machine(),
         args.runs
     );
-    for &backend in &args.backends {
+    // The CPU path has one traversal: its row is timed once.
+    let runs: Vec<(Backend, scene::Traversal)> = args
+        .backends
+        .iter()
+        .flat_map(|&b| match b {
+            Backend::Cpu => vec![(b, scene::Traversal::Software)],
+            _ => args.traversal.iter().map(|&t| (b, t)).collect(),
+        })
+        .collect();
+    for &(backend, traversal) in &runs {
         for &samples in &args.samples {
             let mut s = base.clone();
             s.render.samples = samples;
+            s.render.traversal = traversal;
             if scene::check_settings(&s.render).is_err() {
                 s.render.sampler = scene::SamplerKind::Uniform;
             }
@@ -76,9 +90,10 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 wall.iter().cloned().fold(0.0, f64::max),
             );
             let row = format!(
-                "| {:?} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
+                "| {:?} | {} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
                 backend,
                 cold.device,
+                traversal.name(),
                 samples,
                 median(&mut wall),
                 lo,

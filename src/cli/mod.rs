@@ -79,6 +79,10 @@ pub struct RenderArgs {
     /// Use the GPU adapter whose name contains this text (case-insensitive).
     #[arg(long)]
     pub adapter: Option<String>,
+    /// How the GPU path traces meshes: auto, software (its own BVH walks) or hardware (the
+    /// adapter's ray queries).
+    #[arg(long)]
+    pub traversal: Option<traco::scene::Traversal>,
     /// Use the generic GPU kernel instead of one specialised to the scene's features.
     #[arg(long)]
     pub no_specialize: bool,

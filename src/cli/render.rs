@@ -173,6 +173,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.seed = args.seed.unwrap_or(r.seed);
     r.min_weight = args.min_weight.unwrap_or(r.min_weight);
     r.exposure = args.exposure.unwrap_or(r.exposure);
+    r.traversal = args.traversal.unwrap_or(r.traversal);
     r.bvh &= !args.no_bvh;
     r.sampler = args.sampler.unwrap_or(r.sampler);
     if args.threads == Some(0) {

@@ -60,6 +60,8 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     /// Whether the device was opened with subgroup operations (`Features::SUBGROUP`).
     pub subgroups: bool,
+    /// Whether it was opened with ray queries (`Features::EXPERIMENTAL_RAY_QUERY`).
+    pub ray_query: bool,
     /// The first error wgpu reported outside an error scope, or a lost device.
     failure: Arc<Mutex<Option<String>>>,
     /// Tells devices apart, for the kernels compiled for each (`pipeline`).
@@ -72,10 +74,15 @@ impl Gpu {
         let adapter = select_adapter(name)?;
         let info = adapter.get_info();
         let limits = adapter.limits();
+        let wanted = wgpu::Features::SUBGROUP | wgpu::Features::EXPERIMENTAL_RAY_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("traco"),
             required_limits: limits.clone(),
-            required_features: adapter.features() & wgpu::Features::SUBGROUP,
+            required_features: adapter.features() & wanted,
+            // SAFETY: wgpu asks its user to accept that experimental features (here ray queries)
+            // may misbehave; every kernel that uses them is checked against the CPU path in the
+            // tests, and `--traversal software` avoids them.
+            experimental_features: unsafe { wgpu::ExperimentalFeatures::enabled() },
             ..Default::default()
         }))
         .with_context(|| format!("cannot open {}", info.name))?;
@@ -96,6 +103,9 @@ impl Gpu {
             info,
             limits,
             subgroups: device.features().contains(wgpu::Features::SUBGROUP),
+            ray_query: device
+                .features()
+                .contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY),
             device,
             queue,
             failure,

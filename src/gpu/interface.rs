@@ -14,7 +14,11 @@ use crate::scene::{SamplerKind, ShapeKind};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Space {
     Uniform,
-    Storage { read_write: bool },
+    Storage {
+        read_write: bool,
+    },
+    /// A top-level acceleration structure for ray queries.
+    AccelerationStructure,
 }
 
 /// A binding of the kernel's one bind group: the WGSL variable, its number, space and type.
@@ -29,29 +33,34 @@ pub struct BindingDecl {
 impl BindingDecl {
     fn wgsl(&self) -> String {
         let space = match self.space {
-            Space::Uniform => "uniform",
-            Space::Storage { read_write: false } => "storage, read",
-            Space::Storage { read_write: true } => "storage, read_write",
+            Space::Uniform => "<uniform>",
+            Space::Storage { read_write: false } => "<storage, read>",
+            Space::Storage { read_write: true } => "<storage, read_write>",
+            Space::AccelerationStructure => "",
         };
         format!(
-            "@group(0) @binding({}) var<{space}> {}: {};\n",
+            "@group(0) @binding({}) var{space} {}: {};\n",
             self.binding, self.name, self.wgsl_type
         )
     }
 
     pub fn layout_entry(&self) -> wgpu::BindGroupLayoutEntry {
+        let buffer = |ty| wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        };
         wgpu::BindGroupLayoutEntry {
             binding: self.binding,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: match self.space {
-                    Space::Uniform => wgpu::BufferBindingType::Uniform,
-                    Space::Storage { read_write } => wgpu::BufferBindingType::Storage {
-                        read_only: !read_write,
-                    },
+            ty: match self.space {
+                Space::Uniform => buffer(wgpu::BufferBindingType::Uniform),
+                Space::Storage { read_write } => buffer(wgpu::BufferBindingType::Storage {
+                    read_only: !read_write,
+                }),
+                Space::AccelerationStructure => wgpu::BindingType::AccelerationStructure {
+                    vertex_return: false,
                 },
-                has_dynamic_offset: false,
-                min_binding_size: None,
             },
             count: None,
         }
@@ -133,6 +142,9 @@ pub const fn array_binding(index: usize) -> u32 {
 pub const ACCUM_BINDING: u32 = array_binding(SCENE_ARRAY_COUNT);
 /// The ray counters, `COUNTER_WORDS` per workgroup of a tile.
 pub const COUNTERS_BINDING: u32 = ACCUM_BINDING + 1;
+/// The mesh instances' top-level acceleration structure, in kernels that trace meshes with ray
+/// queries (`KernelFeatures::ray_query`).
+pub const MESH_TLAS_BINDING: u32 = COUNTERS_BINDING + 1;
 
 /// Part `part` ≥ 1 of scene array `index`: each array has its own range of 16 numbers above
 /// the fixed bindings.
@@ -140,7 +152,7 @@ pub const fn part_binding(index: usize, part: u32) -> u32 {
     16 * (index as u32 + 1) + part
 }
 
-const _: () = assert!(MAX_PARTS < 16 && COUNTERS_BINDING < part_binding(0, 1));
+const _: () = assert!(MAX_PARTS < 16 && MESH_TLAS_BINDING < part_binding(0, 1));
 
 /// How a kernel binds one scene array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -154,8 +166,9 @@ pub enum ArrayBinding {
     Split { chunk: u32, parts: u32 },
 }
 
-/// Every binding of a kernel whose scene arrays are bound as `arrays` says.
-pub fn bindings(arrays: &[ArrayBinding; SCENE_ARRAY_COUNT]) -> Vec<BindingDecl> {
+/// Every binding of a kernel whose scene arrays are bound as `arrays` says; `ray_query`: with
+/// the mesh instances' acceleration structure.
+pub fn bindings(arrays: &[ArrayBinding; SCENE_ARRAY_COUNT], ray_query: bool) -> Vec<BindingDecl> {
     let decl = |name: &str, binding, space, ty: &str| BindingDecl {
         name: name.to_string(),
         binding,
@@ -186,14 +199,23 @@ pub fn bindings(arrays: &[ArrayBinding; SCENE_ARRAY_COUNT]) -> Vec<BindingDecl> 
     let rw = Space::Storage { read_write: true };
     out.push(decl("accum", ACCUM_BINDING, rw, "array<vec4<f32>>"));
     out.push(decl("counters", COUNTERS_BINDING, rw, "array<atomic<u32>>"));
+    if ray_query {
+        out.push(decl(
+            "mesh_tlas",
+            MESH_TLAS_BINDING,
+            Space::AccelerationStructure,
+            "acceleration_structure",
+        ));
+    }
     out
 }
 
 /// The bind-group layout of a kernel: one entry per binding, as `bindings` declares them.
 pub fn layout_entries(
     arrays: &[ArrayBinding; SCENE_ARRAY_COUNT],
+    ray_query: bool,
 ) -> Vec<wgpu::BindGroupLayoutEntry> {
-    bindings(arrays)
+    bindings(arrays, ray_query)
         .iter()
         .map(BindingDecl::layout_entry)
         .collect()
@@ -358,12 +380,12 @@ pub fn constants() -> Vec<(String, Value)> {
 
 /// The shared part of every kernel's prelude: the constants and the bindings, with the
 /// functions that read split arrays.
-pub fn prelude(arrays: &[ArrayBinding; SCENE_ARRAY_COUNT]) -> String {
+pub fn prelude(arrays: &[ArrayBinding; SCENE_ARRAY_COUNT], ray_query: bool) -> String {
     let mut s = String::new();
     for (name, value) in constants() {
         s += &format!("const {name}: {};\n", value.wgsl());
     }
-    for b in bindings(arrays) {
+    for b in bindings(arrays, ray_query) {
         s += &b.wgsl();
     }
     for (a, how) in SCENE_ARRAYS.iter().zip(arrays) {
@@ -408,6 +430,7 @@ mod tests {
                     naga::AddressSpace::Storage { access } => Space::Storage {
                         read_write: access.contains(naga::StorageAccess::STORE),
                     },
+                    naga::AddressSpace::Handle => Space::AccelerationStructure,
                     other => panic!("{:?}: unexpected space {other:?}", v.name),
                 };
                 Some(BindingDecl {
@@ -431,6 +454,7 @@ mod tests {
         match &t.inner {
             naga::TypeInner::Scalar(s) => scalar(*s),
             naga::TypeInner::Atomic(s) => format!("atomic<{}>", scalar(*s)),
+            naga::TypeInner::AccelerationStructure { .. } => "acceleration_structure".into(),
             naga::TypeInner::Vector { size, scalar: s } => {
                 format!("vec{}<{}>", *size as u32, scalar(*s))
             }
@@ -464,14 +488,16 @@ mod tests {
             chunk: 7,
             parts: 15,
         };
-        vec![generic, uniform, split]
+        let mut hardware = generic;
+        hardware.features.ray_query = true;
+        vec![generic, uniform, split, hardware]
     }
 
     #[test]
     fn the_composed_kernel_has_exactly_the_declared_bindings() {
         for config in configs() {
             let module = parse_module(&source(&config)).unwrap();
-            let mut want = bindings(&config.arrays);
+            let mut want = bindings(&config.arrays, config.features.ray_query);
             want.sort_by_key(|b| b.binding);
             assert_eq!(naga_bindings(&module), want, "{:?}", config.arrays);
         }
@@ -529,7 +555,7 @@ mod tests {
             source(&config) + "@group(0) @binding(40) var<storage, read> stray: array<u32>;\n";
         let module = parse_module(&text).unwrap();
         assert_ne!(naga_bindings(&module), {
-            let mut want = bindings(&config.arrays);
+            let mut want = bindings(&config.arrays, false);
             want.sort_by_key(|b| b.binding);
             want
         });

@@ -11,6 +11,8 @@ enum When {
     Subgroups(bool),
     /// Only the test kernels (`probe_source`).
     Probe,
+    /// Kernels that trace meshes with ray queries (true) or not (`KernelFeatures::ray_query`).
+    RayQuery(bool),
 }
 
 struct Module {
@@ -31,7 +33,7 @@ macro_rules! module {
 
 /// Every kernel is the generated prelude (`prelude`), then these modules in order, each where
 /// its `when` holds: the kernel reads top to bottom like the CPU path.
-const MODULES: [Module; 16] = [
+const MODULES: [Module; 18] = [
     module!("layout.wgsl", When::Always),
     module!("sampler.wgsl", When::Always),
     module!("camera.wgsl", When::Always),
@@ -39,6 +41,9 @@ const MODULES: [Module; 16] = [
     module!("shapes.wgsl", When::Always),
     module!("traverse.wgsl", When::Always),
     module!("mesh_walks.wgsl", When::Always),
+    // Meshes through the adapter's ray queries, where the kernel has them.
+    module!("ray_query.wgsl", When::RayQuery(true)),
+    module!("no_ray_query.wgsl", When::RayQuery(false)),
     module!("shadows.wgsl", When::Always),
     module!("surface.wgsl", When::Always),
     module!("texture.wgsl", When::Always),
@@ -66,7 +71,8 @@ macro_rules! kernel_features {
         }
 
         impl KernelFeatures {
-            /// The generic kernel: every path compiled in (`--no-specialize`).
+            /// Every path compiled in; the generic kernel (`--no-specialize`) takes ray queries
+            /// only where the plan traces with them.
             pub const ALL: KernelFeatures = KernelFeatures { $( $field: true, )* };
 
             /// Each switch under its WGSL name.
@@ -103,12 +109,14 @@ kernel_features! {
     textures => "HAS_TEXTURES",
     /// Among them image textures (else checkers only).
     image_textures => "HAS_IMAGE_TEXTURES",
+    /// Meshes traced through ray queries (`--traversal hardware`), not the kernel's BVH walks.
+    ray_query => "HAS_RAY_QUERY",
 }
 
 impl KernelFeatures {
     /// `tlas`: whether the kernel goes through the top-level BVH, which is the GPU's own
     /// choice (`plan::uses_tlas`), not the CPU's `f.tlas`.
-    pub fn of(f: &crate::scene::Features, tlas: bool) -> KernelFeatures {
+    pub fn of(f: &crate::scene::Features, tlas: bool, ray_query: bool) -> KernelFeatures {
         use crate::scene::ShapeKind;
         KernelFeatures {
             spheres: f.shapes.contains(&ShapeKind::Sphere),
@@ -125,6 +133,7 @@ impl KernelFeatures {
             transmission: f.transmission,
             textures: f.textures,
             image_textures: f.image_textures,
+            ray_query,
         }
     }
 
@@ -169,7 +178,10 @@ impl KernelConfig {
         KernelConfig {
             stack_size,
             arrays: [ArrayBinding::Storage; SCENE_ARRAY_COUNT],
-            features: KernelFeatures::ALL,
+            features: KernelFeatures {
+                ray_query: false,
+                ..KernelFeatures::ALL
+            },
             sampler,
             fixed_counts: None,
             subgroups: false,
@@ -196,7 +208,7 @@ impl KernelConfig {
             k[3],
             f.instances,
             f.lights,
-            interface::prelude(&self.arrays),
+            interface::prelude(&self.arrays, self.features.ray_query),
         )
     }
 }
@@ -213,12 +225,19 @@ pub fn probe_source(config: &KernelConfig) -> String {
 }
 
 fn compose(config: &KernelConfig, probe: bool) -> String {
-    let mut s = config.prelude();
+    // An enable directive must come before any declaration.
+    let mut s = if config.features.ray_query {
+        "enable wgpu_ray_query;\n".to_string()
+    } else {
+        String::new()
+    };
+    s += &config.prelude();
     for m in &MODULES {
         let included = match m.when {
             When::Always => true,
             When::Subgroups(on) => on == config.subgroups,
             When::Probe => probe,
+            When::RayQuery(on) => on == config.features.ray_query,
         };
         if included {
             s += &format!("\n// ---- {} ----\n{}", m.name, m.text);
@@ -232,10 +251,11 @@ pub fn parse_module(source: &str) -> Result<naga::Module, String> {
 }
 
 /// Parses and validates, as wgpu would, but without a device: a broken kernel is caught early and
-/// reported with its WGSL line. `subgroups`: whether the device offers subgroup operations.
-pub fn validate(source: &str, subgroups: bool) -> Result<(), String> {
+/// reported with its WGSL line. `subgroups`, `ray_query`: whether the device offers subgroup
+/// operations and ray queries.
+pub fn validate(source: &str, subgroups: bool, ray_query: bool) -> Result<(), String> {
     let module = parse_module(source)?;
-    let (capabilities, operations) = if subgroups {
+    let (mut capabilities, operations) = if subgroups {
         (
             naga::valid::Capabilities::SUBGROUP,
             naga::valid::SubgroupOperationSet::ARITHMETIC,
@@ -243,6 +263,9 @@ pub fn validate(source: &str, subgroups: bool) -> Result<(), String> {
     } else {
         Default::default()
     };
+    if ray_query {
+        capabilities |= naga::valid::Capabilities::RAY_QUERY;
+    }
     naga::valid::Validator::new(naga::valid::ValidationFlags::all(), capabilities)
         .subgroup_stages(naga::valid::ShaderStages::COMPUTE)
         .subgroup_operations(operations)
@@ -256,7 +279,7 @@ mod tests {
     use super::*;
 
     fn valid(config: &KernelConfig) -> Result<(), String> {
-        validate(&source(config), config.subgroups)
+        validate(&source(config), config.subgroups, config.features.ray_query)
     }
 
     #[test]
@@ -289,7 +312,7 @@ mod tests {
             };
             valid(&subgroups).unwrap_or_else(|e| panic!("stack {stack}, subgroups: {e}"));
             assert!(
-                validate(&source(&subgroups), false).is_err(),
+                validate(&source(&subgroups), false, false).is_err(),
                 "the subgroup counters must need the subgroup capability"
             );
         }
@@ -313,7 +336,12 @@ mod tests {
         };
         valid(&config).unwrap_or_else(|e| panic!("no features: {e}"));
         for sampler in interface::KERNEL_SAMPLERS {
-            validate(&probe_source(&KernelConfig::generic(1, sampler)), false).unwrap();
+            validate(
+                &probe_source(&KernelConfig::generic(1, sampler)),
+                false,
+                false,
+            )
+            .unwrap();
         }
     }
 
@@ -321,7 +349,7 @@ mod tests {
     fn a_broken_kernel_is_rejected() {
         let broken = source(&KernelConfig::generic(2, SamplerKind::Stratified))
             .replace("fn trace_task(", "fn trace_task_renamed(");
-        assert!(validate(&broken, false).is_err());
+        assert!(validate(&broken, false, false).is_err());
     }
 
     #[test]
@@ -344,7 +372,7 @@ mod tests {
     }
 
     /// Each WGSL file and its CPU port, and the GPU-only files.
-    const PORTS: [(&str, Option<&str>); 16] = [
+    const PORTS: [(&str, Option<&str>); 18] = [
         ("layout.wgsl", None),
         ("sampler.wgsl", Some(include_str!("../cpu/sampler.rs"))),
         ("camera.wgsl", Some(include_str!("../cpu/camera.rs"))),
@@ -352,6 +380,8 @@ mod tests {
         ("shapes.wgsl", Some(include_str!("../cpu/shapes.rs"))),
         ("traverse.wgsl", Some(include_str!("../cpu/traverse.rs"))),
         ("mesh_walks.wgsl", None),
+        ("ray_query.wgsl", None),
+        ("no_ray_query.wgsl", None),
         ("shadows.wgsl", Some(include_str!("../cpu/shadows.rs"))),
         ("surface.wgsl", Some(include_str!("../cpu/surface.rs"))),
         ("texture.wgsl", Some(include_str!("../cpu/texture.rs"))),

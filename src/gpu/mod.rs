@@ -3,6 +3,7 @@
 //! A render is a `plan` (pure: what to bind and compile, how to tile and batch), an uploaded
 //! scene (`upload`), the tile and batch loop (`tiles`) and the readback into the film.
 
+pub mod accel;
 pub mod adaptive;
 pub mod device;
 pub mod interface;

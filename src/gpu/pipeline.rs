@@ -35,14 +35,14 @@ pub fn kernel(
         return Ok(k.clone());
     }
     let source = source();
-    kernel::validate(&source, config.subgroups)
+    kernel::validate(&source, config.subgroups, config.features.ray_query)
         .map_err(|e| anyhow::anyhow!("the WGSL kernel does not validate: {e}"))?;
     let compiled = gpu.scoped("compiling the kernel", || {
         let layout = gpu
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("traco bindings"),
-                entries: &interface::layout_entries(&config.arrays),
+                entries: &interface::layout_entries(&config.arrays, config.features.ray_query),
             });
         let pipeline_layout = gpu
             .device
@@ -83,14 +83,21 @@ pub fn bind_group(
     gpu: &Gpu,
     kernel: &Kernel,
     buffers: &[(u32, &wgpu::Buffer)],
+    tlas: Option<(u32, &wgpu::Tlas)>,
 ) -> Result<wgpu::BindGroup> {
-    let entries: Vec<wgpu::BindGroupEntry> = buffers
+    let mut entries: Vec<wgpu::BindGroupEntry> = buffers
         .iter()
         .map(|(binding, buffer)| wgpu::BindGroupEntry {
             binding: *binding,
             resource: buffer.as_entire_binding(),
         })
         .collect();
+    if let Some((binding, tlas)) = tlas {
+        entries.push(wgpu::BindGroupEntry {
+            binding,
+            resource: tlas.as_binding(),
+        });
+    }
     gpu.scoped("binding the scene", || {
         gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("traco scene"),

@@ -10,7 +10,7 @@ use super::kernel::{FixedCounts, KernelConfig, KernelFeatures};
 use super::pack::{pack, PackedScene};
 use crate::geometry::Crop;
 use crate::options::RenderOptions;
-use crate::scene::{SamplerKind, Scene};
+use crate::scene::{SamplerKind, Scene, Traversal};
 use anyhow::Result;
 
 /// What the plan needs to know of the adapter.
@@ -24,6 +24,11 @@ pub struct AdapterFacts {
     pub loop_budget: bool,
     /// Opened with subgroup operations.
     pub subgroups: bool,
+    /// Opened with ray queries.
+    pub ray_query: bool,
+    /// A CPU-based adapter (lavapipe), whose ray queries are software too: `--traversal auto`
+    /// takes them there only for scenes of several mesh instances (`AUTO_RAY_QUERY_MESHES`).
+    pub cpu_based: bool,
     /// The kernel goes through the scene's top-level BVH only above this many instances;
     /// below, its unrolled per-kind loops are faster (`tlas_threshold`).
     pub tlas_above: u32,
@@ -37,6 +42,8 @@ impl AdapterFacts {
             loop_budget: has_loop_budget(&gpu.info),
             tlas_above: tlas_threshold(&gpu.info),
             subgroups: gpu.subgroups,
+            ray_query: gpu.ray_query,
+            cpu_based: gpu.info.device_type == wgpu::DeviceType::Cpu,
         }
     }
 }
@@ -141,7 +148,10 @@ const UNIFORM_LIMIT: u64 = 64 << 10;
 impl Plan {
     pub fn new(scene: &Scene, options: &RenderOptions, adapter: &AdapterFacts) -> Result<Plan> {
         let r = &scene.render;
-        let tlas = uses_tlas(scene, adapter);
+        let hardware = hardware_traversal(scene, adapter)?;
+        // The kernel's own top-level BVH holds meshes too: with ray queries the analytic shapes
+        // go through the per-kind loops.
+        let tlas = uses_tlas(scene, adapter) && !hardware;
         let packed = pack(scene, tlas);
         packed.check_f32_range().map_err(BeyondLimits)?;
         let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
@@ -169,9 +179,13 @@ impl Plan {
         )?;
         let (features, depth) = if options.specialize {
             let f = scene.features();
-            (KernelFeatures::of(&f, tlas), f.depth)
+            (KernelFeatures::of(&f, tlas, hardware), f.depth)
         } else {
-            (KernelFeatures::ALL, r.max_depth)
+            let all = KernelFeatures {
+                ray_query: hardware,
+                ..KernelFeatures::ALL
+            };
+            (all, r.max_depth)
         };
         let fixed = options.specialize
             && scene.instances.len() as u32 <= FIXED_COUNTS_LIMIT
@@ -233,6 +247,41 @@ fn counter_bytes(tiles: usize) -> u64 {
 /// loops beat a tree whose leaves branch on the shape kind.
 pub fn uses_tlas(scene: &Scene, adapter: &AdapterFacts) -> bool {
     scene.uses_tlas() && scene.instances.len() as u32 > adapter.tlas_above.min(FIXED_COUNTS_LIMIT)
+}
+
+/// Mesh instances from which `--traversal auto` takes lavapipe's ray queries. Measured on Mesa
+/// 25.0.7 (docs/BENCHMARKS.md, "Hardware traversal"): 1.3–1.4× faster on every scene of 3 to
+/// 120 mesh instances and on the seed room (5 instances of 14 triangles in all); with one
+/// instance, slower twice in three (a 12-triangle crate among analytic shapes 0.68×, a mesh of
+/// 1.3 million triangles 0.90×, its acceleration structure built anew each render).
+pub const AUTO_RAY_QUERY_MESHES: usize = 2;
+
+/// Whether the kernel traces meshes with the adapter's ray queries: `traversal = "hardware"`
+/// (an error where the adapter has none), or `"auto"` where they are measured to pay (on a
+/// hardware GPU, fixed-function units: wherever it has them); never for a scene without meshes.
+pub fn hardware_traversal(scene: &Scene, adapter: &AdapterFacts) -> Result<bool> {
+    let mesh_instances = scene
+        .instances
+        .iter()
+        .filter(|i| matches!(i.shape, crate::scene::Shape::Mesh { .. }))
+        .count();
+    let meshes = mesh_instances > 0;
+    Ok(match scene.render.traversal {
+        Traversal::Software => false,
+        Traversal::Auto => {
+            meshes
+                && adapter.ray_query
+                && (!adapter.cpu_based || mesh_instances >= AUTO_RAY_QUERY_MESHES)
+        }
+        Traversal::Hardware if !adapter.ray_query => {
+            return Err(BeyondLimits(format!(
+                "traversal \"hardware\" needs ray queries, which {} does not offer (`traco info` says which adapters do)",
+                adapter.name
+            ))
+            .into())
+        }
+        Traversal::Hardware => meshes,
+    })
 }
 
 /// The tiles of at most TILE×TILE pixels covering the image.
@@ -396,6 +445,8 @@ mod tests {
             loop_budget,
             subgroups: true,
             tlas_above: FIXED_COUNTS_LIMIT,
+            ray_query: false,
+            cpu_based: true,
         }
     }
 
@@ -560,7 +611,14 @@ mod tests {
             ..Default::default()
         };
         let plan = Plan::new(&scene, &generic, &facts(wgpu::Limits::default(), true)).unwrap();
-        assert_eq!(plan.config.features, KernelFeatures::ALL);
+        // Every path but ray queries, which the adapter has not.
+        assert_eq!(
+            plan.config.features,
+            KernelFeatures {
+                ray_query: false,
+                ..KernelFeatures::ALL
+            }
+        );
         assert!(!plan.config.subgroups && plan.config.fixed_counts.is_none());
         // The adaptive sampler: its first pass covers a one-pixel halo, in tiles of their own
         // with counter slots of their own, and keeps four samples per pixel of a tile.
@@ -579,9 +637,15 @@ mod tests {
         };
         let a = Plan::new(&adaptive, &cropped, &facts(wgpu::Limits::default(), true)).unwrap();
         assert_eq!(a.config.sampler, SamplerKind::Adaptive);
-        assert_eq!(a.halo, crop.grown(1, scene.render.width, scene.render.height));
+        assert_eq!(
+            a.halo,
+            crop.grown(1, scene.render.width, scene.render.height)
+        );
         assert_eq!(a.halo_tiles, tiles(&a.halo));
-        assert_eq!(a.counter_bytes(), counter_bytes(a.tiles.len() + a.halo_tiles.len()));
+        assert_eq!(
+            a.counter_bytes(),
+            counter_bytes(a.tiles.len() + a.halo_tiles.len())
+        );
         assert_eq!(a.accum_bytes(), 4 * plan.accum_bytes());
     }
 }

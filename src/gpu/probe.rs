@@ -2,7 +2,7 @@
 
 use super::device::Gpu;
 use super::interface::{
-    array_binding, ACCUM_BINDING, COUNTERS_BINDING, PARAMS_BINDING, SCENE_ARRAYS,
+    array_binding, ACCUM_BINDING, COUNTERS_BINDING, MESH_TLAS_BINDING, PARAMS_BINDING, SCENE_ARRAYS,
 };
 use super::kernel;
 use super::layout::Params;
@@ -23,10 +23,13 @@ struct Probe<'a> {
     arrays: Vec<(&'static str, &'a [u8])>,
     io: Vec<[f32; 4]>,
     invocations: u32,
+    /// Meshes through ray queries, in these acceleration structures.
+    accel: Option<&'a super::accel::MeshAccel>,
 }
 
 fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
-    let config = kernel::KernelConfig::generic(1, probe.sampler);
+    let mut config = kernel::KernelConfig::generic(1, probe.sampler);
+    config.features.ray_query = probe.accel.is_some();
     let kernel = pipeline::kernel(gpu, config, probe.entry, || kernel::probe_source(&config))?;
     let init = |label, bytes: &[u8], usage| {
         gpu.device
@@ -67,7 +70,8 @@ fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
         (COUNTERS_BINDING, &counters),
     ];
     buffers.extend(arrays.iter().map(|(b, buf)| (*b, buf)));
-    let bind_group = pipeline::bind_group(gpu, &kernel, &buffers)?;
+    let tlas = probe.accel.map(|a| (MESH_TLAS_BINDING, &a.tlas));
+    let bind_group = pipeline::bind_group(gpu, &kernel, &buffers, tlas)?;
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     {
         let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -97,6 +101,7 @@ pub fn sample_offsets(gpu: &Gpu, render: &RenderSettings, pixels: u32) -> Result
         arrays: Vec::new(),
         io: vec![[0.0; 4]; n as usize],
         invocations: n,
+        accel: None,
     };
     Ok(run(gpu, probe)?.iter().map(|v| [v[0], v[1]]).collect())
 }
@@ -118,6 +123,7 @@ pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]
         arrays: vec![("geometry", bytemuck::cast_slice(&geometry))],
         io: vec![[0.0; 4]; cases.len()],
         invocations: cases.len() as u32,
+        accel: None,
     };
     Ok(run(gpu, probe)?
         .iter()
@@ -128,15 +134,19 @@ pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]
 /// The kernel's `closest_hit` for each world-space ray (origin, direction) of the scene packed
 /// as for a render. Rays are moved to the view frame in f32 (exactly, when the camera is at the
 /// origin: the view scale is a power of two). The hit's t along the given direction, or None.
+/// `hardware`: meshes through the adapter's ray queries.
 pub fn closest_hits(
     gpu: &Gpu,
     scene: &Scene,
     rays: &[([f32; 3], [f32; 3])],
+    hardware: bool,
 ) -> Result<Vec<Option<f32>>> {
-    let packed = pack(
-        scene,
-        super::plan::uses_tlas(scene, &super::plan::AdapterFacts::of(gpu)),
-    );
+    let tlas = super::plan::uses_tlas(scene, &super::plan::AdapterFacts::of(gpu)) && !hardware;
+    let packed = pack(scene, tlas);
+    let accel = match hardware {
+        true => Some(super::accel::build(gpu, &packed.arrays)?),
+        false => None,
+    };
     let view = view_transform(scene);
     let (eye, scale) = (
         scene.camera.position.as_vec3(),
@@ -165,6 +175,7 @@ pub fn closest_hits(
             .collect(),
         io,
         invocations: rays.len() as u32,
+        accel: accel.as_ref(),
     };
     Ok(run(gpu, probe)?
         .chunks_exact(2)

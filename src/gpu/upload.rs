@@ -3,7 +3,8 @@
 
 use super::device::Gpu;
 use super::interface::{
-    array_binding, part_binding, ArrayBinding, ACCUM_BINDING, COUNTERS_BINDING, PARAMS_BINDING,
+    array_binding, part_binding, ArrayBinding, ACCUM_BINDING, COUNTERS_BINDING, MESH_TLAS_BINDING,
+    PARAMS_BINDING,
 };
 use super::kernel::{self, ENTRY_POINT};
 use super::layout::Params;
@@ -22,6 +23,7 @@ pub struct UploadedScene {
     pub counters: wgpu::Buffer,
     /// Kept alive for the bind group.
     _arrays: Vec<wgpu::Buffer>,
+    _accel: Option<super::accel::MeshAccel>,
 }
 
 impl UploadedScene {
@@ -76,7 +78,12 @@ impl UploadedScene {
             (COUNTERS_BINDING, &counters),
         ];
         buffers.extend(arrays.iter().map(|(b, buf)| (*b, buf)));
-        let bind_group = pipeline::bind_group(gpu, &kernel, &buffers)?;
+        let accel = match config.features.ray_query {
+            true => Some(super::accel::build(gpu, &plan.packed.arrays)?),
+            false => None,
+        };
+        let tlas = accel.as_ref().map(|a| (MESH_TLAS_BINDING, &a.tlas));
+        let bind_group = pipeline::bind_group(gpu, &kernel, &buffers, tlas)?;
         Ok(UploadedScene {
             kernel,
             bind_group,
@@ -84,6 +91,7 @@ impl UploadedScene {
             accum,
             counters,
             _arrays: arrays.into_iter().map(|(_, b)| b).collect(),
+            _accel: accel,
         })
     }
 }

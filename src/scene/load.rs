@@ -257,6 +257,7 @@ impl Loader<'_> {
                 "adaptive_threshold",
                 d.adaptive_threshold,
             )?,
+            traversal: r.traversal.as_ref().map_or(d.traversal, |t| *t.get_ref()),
             exposure: match &r.exposure {
                 None => d.exposure,
                 Some(e) => {

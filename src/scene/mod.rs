@@ -91,6 +91,45 @@ pub struct RenderSettings {
     pub bvh: bool,
     /// A linear factor on every pixel (for photometric lights, as glTF files have).
     pub exposure: f64,
+    /// How the GPU path finds mesh hits: its own BVH walks, or the adapter's ray queries.
+    pub traversal: Traversal,
+}
+
+/// `[render] traversal` and `--traversal`: how the GPU path traces meshes. The CPU path always
+/// walks its own BVHs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Traversal {
+    /// Ray queries where the adapter has them and they are measured to pay (`gpu::plan`).
+    Auto,
+    /// The kernel's BVH walks.
+    Software,
+    /// The adapter's ray queries (an error where it has none).
+    Hardware,
+}
+
+impl Traversal {
+    pub const NAMES: [&'static str; 3] = ["auto", "software", "hardware"];
+
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
+impl std::str::FromStr for Traversal {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Self, String> {
+        [Traversal::Auto, Traversal::Software, Traversal::Hardware]
+            .into_iter()
+            .find(|t| t.name() == name)
+            .ok_or_else(|| {
+                format!(
+                    "unknown traversal \"{name}\" (expected one of {})",
+                    Traversal::NAMES.join(", ")
+                )
+            })
+    }
 }
 
 impl Default for RenderSettings {
@@ -109,6 +148,7 @@ impl Default for RenderSettings {
             adaptive_threshold: DEFAULT_ADAPTIVE_THRESHOLD,
             bvh: true,
             exposure: 1.0,
+            traversal: Traversal::Auto,
         }
     }
 }

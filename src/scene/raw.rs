@@ -55,6 +55,7 @@ pub struct RawRender {
     pub bvh: Option<Spanned<bool>>,
     pub adaptive_threshold: Option<Spanned<f64>>,
     pub exposure: Option<Spanned<f64>>,
+    pub traversal: Option<Spanned<super::Traversal>>,
 }
 
 #[derive(Deserialize)]

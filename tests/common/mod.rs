@@ -11,13 +11,19 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// A scene from TOML text; OBJ paths resolve against `scenes/`.
+/// A scene from TOML text; OBJ paths resolve against `scenes/`. Its GPU renders walk the
+/// kernel's own BVHs, as every scene these helpers load (`tests/ray_queries.rs` checks the
+/// adapter's ray queries); a `traversal` key in the text still decides.
 pub fn scene(text: &str) -> Scene {
     try_scene(text).unwrap_or_else(|e| panic!("test scene does not load: {e}"))
 }
 
 pub fn try_scene(text: &str) -> Result<Scene, scene::SceneError> {
-    scene::load_str(text, Path::new("test.toml"), &repo().join("scenes"))
+    let mut s = scene::load_str(text, Path::new("test.toml"), &repo().join("scenes"))?;
+    if !text.contains("traversal") {
+        s.render.traversal = scene::Traversal::Software;
+    }
+    Ok(s)
 }
 
 pub fn cpu(scene: &Scene) -> Film {
@@ -214,9 +220,11 @@ pub fn shipped_scenes() -> Vec<PathBuf> {
     out
 }
 
-/// The scene at `width` pixels wide, keeping its aspect ratio and every other setting.
+/// The scene at `width` pixels wide, keeping its aspect ratio and every other setting but the
+/// GPU traversal: the kernel's own walks (see `scene`).
 pub fn load_small(path: &Path, width: u32) -> Scene {
     let mut s = scene::load_file(path).unwrap_or_else(|e| panic!("{e}"));
+    s.render.traversal = scene::Traversal::Software;
     let aspect = s.render.height as f64 / s.render.width as f64;
     s.render.width = width;
     s.render.height = ((width as f64 * aspect).round() as u32).max(1);
