@@ -1,7 +1,8 @@
 //! The GPU path: the scene packed into storage buffers and traced by the WGSL kernel in `shaders/`.
 //!
 //! A render is a `plan` (pure: what to bind and compile, how to tile and batch), an uploaded
-//! scene (`upload`), the tile and batch loop (`tiles`) and the readback into the film.
+//! scene (`upload`, with `accel` for ray queries), the tile and batch loop (`tiles`, or
+//! `adaptive` for the adaptive sampler's two passes) and the readback into the film.
 
 pub mod accel;
 pub mod adaptive;
@@ -32,7 +33,11 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Res
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let plan = plan::Plan::new(scene, options, &plan::AdapterFacts::of(&gpu))?;
     let uploaded = upload::UploadedScene::new(&gpu, &plan)?;
-    let mut out = tiles::render(&gpu, &uploaded, &plan, start, progress)?;
+    let mut out = if plan.config.sampler == crate::scene::SamplerKind::Adaptive {
+        adaptive::render(tiles::Batches::new(&gpu, &uploaded, &plan, start, progress))?
+    } else {
+        tiles::render(&gpu, &uploaded, &plan, start, progress)?
+    };
     out.film.expose(scene.render.exposure);
     Ok(RenderOutput {
         film: out.film,

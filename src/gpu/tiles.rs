@@ -257,9 +257,6 @@ pub fn render(
     start: Instant,
     progress: crate::options::Progress,
 ) -> Result<TileOutput> {
-    if plan.config.sampler == crate::scene::SamplerKind::Adaptive {
-        return super::adaptive::render(Batches::new(gpu, scene, plan, start, progress));
-    }
     let crop = plan.crop;
     let mut film = Film::new(crop.width(), crop.height());
     let mut batches = Batches::new(gpu, scene, plan, start, progress);
