@@ -276,6 +276,16 @@ fn a_node_hierarchy_becomes_instances_of_a_mesh_stored_once() {
     assert!(path.exists());
 }
 
+/// A node of the wedge's faces over the positions accessor `pos`, in material `m`.
+fn wedge_of(g: &mut Gltf, pos: usize, m: usize) {
+    let idx = g.indices(&WEDGE_FACES);
+    let mesh = g.push(
+        "meshes",
+        json!({ "primitives": [{ "attributes": { "POSITION": pos }, "indices": idx, "material": m }] }),
+    );
+    g.root(json!({ "mesh": mesh }));
+}
+
 #[test]
 fn interleaved_sparse_and_unindexed_data_and_strips_and_fans_read_as_plain_triangles() {
     let dir = temp_dir("gltf-layouts");
@@ -324,12 +334,7 @@ fn interleaved_sparse_and_unindexed_data_and_strips_and_fans_read_as_plain_trian
         "accessors",
         json!({ "bufferView": view, "byteOffset": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": lo, "max": hi }),
     );
-    let idx = g.indices(&WEDGE_FACES);
-    let mesh = g.push(
-        "meshes",
-        json!({ "primitives": [{ "attributes": { "POSITION": pos }, "indices": idx, "material": m }] }),
-    );
-    g.root(json!({ "mesh": mesh }));
+    wedge_of(&mut g, pos, m);
     g.write_gltf(&dir, "interleaved");
     same("interleaved.gltf", "interleaved");
     // Sparse: a base of zeros with every vertex substituted.
@@ -344,12 +349,7 @@ fn interleaved_sparse_and_unindexed_data_and_strips_and_fans_read_as_plain_trian
                 "sparse": { "count": 4, "indices": { "bufferView": which, "componentType": 5123 },
                             "values": { "bufferView": values } } }),
     );
-    let idx = g.indices(&WEDGE_FACES);
-    let mesh = g.push(
-        "meshes",
-        json!({ "primitives": [{ "attributes": { "POSITION": pos }, "indices": idx, "material": m }] }),
-    );
-    g.root(json!({ "mesh": mesh }));
+    wedge_of(&mut g, pos, m);
     g.write_gltf(&dir, "sparse");
     same("sparse.gltf", "sparse");
     // A fan about vertex 3 makes three of the faces, a strip over 0 1 2 the fourth.

@@ -25,6 +25,38 @@ pub struct Parts {
     pub lights: Vec<Light>,
 }
 
+impl Parts {
+    /// The scene of these parts, its top-level BVH built.
+    pub fn into_scene(
+        self,
+        source: &Path,
+        render: RenderSettings,
+        camera: Camera,
+        warnings: Vec<String>,
+        fingerprint: u64,
+    ) -> Scene {
+        let mut scene = Scene {
+            source: source.to_path_buf(),
+            render,
+            camera,
+            materials: self.materials,
+            material_names: self.material_names,
+            textures: self.textures,
+            images: self.images,
+            lights: self.lights,
+            meshes: self.meshes,
+            instances: self.instances,
+            tlas: Vec::new(),
+            unbounded: 0,
+            warnings,
+            notices: Vec::new(),
+            fingerprint,
+        };
+        scene.build_tlas();
+        scene
+    }
+}
+
 /// A failed import: the message, and the place in the glTF's JSON where it has one.
 #[derive(Debug)]
 pub struct ImportError {
@@ -575,29 +607,22 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         ));
     }
     let mut notices = Vec::new();
-    let mut scene = Scene {
-        source: path.to_path_buf(),
-        render: RenderSettings::default(),
-        camera: camera.clone().unwrap_or(Camera {
-            position: DVec3::Z,
-            look_at: DVec3::ZERO,
-            up: DVec3::Y,
-            fov: 45.0,
-            fov_axis: FovAxis::Vertical,
-        }),
-        materials: parts.materials,
-        material_names: parts.material_names,
-        textures: parts.textures,
-        images: parts.images,
-        lights: parts.lights,
-        meshes: parts.meshes,
-        instances: parts.instances,
-        tlas: Vec::new(),
-        unbounded: 0,
-        warnings,
-        notices: Vec::new(),
-        fingerprint,
+    let found = camera.clone();
+    // A placeholder until the scene's bounds are known.
+    let placeholder = Camera {
+        position: DVec3::Z,
+        look_at: DVec3::ZERO,
+        up: DVec3::Y,
+        fov: 45.0,
+        fov_axis: FovAxis::Vertical,
     };
+    let mut scene = parts.into_scene(
+        path,
+        RenderSettings::default(),
+        found.unwrap_or(placeholder),
+        warnings,
+        fingerprint,
+    );
     if camera.is_none() {
         scene.camera = framing_camera(&scene);
         notices.push(format!(
@@ -615,7 +640,6 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             .push("the file has no point light: one of intensity 1 shines from the camera".into());
     }
     scene.notices = notices;
-    scene.build_tlas();
     Ok(scene)
 }
 

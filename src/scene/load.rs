@@ -209,25 +209,7 @@ impl Loader<'_> {
         for import in &raw.imports {
             self.import(import, &mut parts)?;
         }
-        let mut scene = Scene {
-            source: self.file.to_path_buf(),
-            render,
-            camera,
-            materials: parts.materials,
-            material_names: parts.material_names,
-            textures: parts.textures,
-            images: parts.images,
-            lights: parts.lights,
-            meshes: parts.meshes,
-            instances: parts.instances,
-            tlas: Vec::new(),
-            unbounded: 0,
-            warnings: self.warnings,
-            notices: Vec::new(),
-            fingerprint: self.fingerprint,
-        };
-        scene.build_tlas();
-        Ok(scene)
+        Ok(parts.into_scene(self.file, render, camera, self.warnings, self.fingerprint))
     }
 
     fn render(&self, raw: Option<RawRender>) -> LoadResult<RenderSettings> {
