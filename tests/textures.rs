@@ -398,3 +398,27 @@ fn an_image_beyond_the_gpu_limits_is_refused_before_rendering() {
         "{e}"
     );
 }
+
+#[test]
+fn a_texture_transform_beyond_f32_is_refused_by_the_gpu_path_only() {
+    let dir = temp_dir("texture-f32");
+    let s = load(
+        &format!(
+            "{}[textures.c]\ntype = \"checker\"\ntransform = [{{ scale = 1e-20 }}]\n\
+             [materials.m]\ncolor_texture = \"c\"\nambient = 1.0\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n",
+            common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]")
+        ),
+        &dir,
+    );
+    assert_eq!(cpu(&s).non_finite_count(), 0);
+    let Err(e) = traco::gpu::render(&s, &Default::default(), &|_| {}) else {
+        panic!("the GPU rendered a texture it cannot hold");
+    };
+    assert!(e.downcast_ref::<traco::gpu::plan::BeyondLimits>().is_some());
+    assert!(
+        e.to_string()
+            .starts_with("a texture's transform has a value beyond"),
+        "{e}"
+    );
+}

@@ -286,6 +286,12 @@ impl PackedScene {
             .all(|m| finite(bytemuck::cast_slice(&[*m])))
         {
             Some("a material")
+        } else if !a
+            .textures
+            .iter()
+            .all(|t| t.to_texture.iter().all(|r| finite(r)))
+        {
+            Some("a texture's transform")
         } else {
             None
         };
