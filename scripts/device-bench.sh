@@ -31,7 +31,7 @@ deadline=$((SECONDS + 480))
 # The GPU tests on this adapter, where the tests can be built here.
 if command -v cargo > /dev/null; then
   echo "## GPU tests" | tee -a "$report"
-  if timeout 240 cargo test --release --test gpu --test farm 2>&1 | tee "$out/gpu-tests.log" | grep -E '^test result|FAILED|panicked'; then
+  if timeout 240 cargo test --release --test gpu --test farm --test ray_queries 2>&1 | tee "$out/gpu-tests.log" | grep -E '^test result|FAILED|panicked'; then
     grep -E '^test result' "$out/gpu-tests.log" | tee -a "$report" > /dev/null
   else
     echo "GPU tests: failed or timed out (log: $out/gpu-tests.log)" | tee -a "$report"
@@ -40,24 +40,32 @@ else
   echo "GPU tests: not run (no cargo on this machine)" | tee -a "$report"
 fi
 
+# The kernel's own BVH walks, and the adapter's ray queries where it has them (`traco info`
+# says: "ray queries yes").
+traversals="software"
+if "$traco" info 2> /dev/null | grep -q "ray queries yes"; then
+  traversals="software hardware"
+fi
 echo | tee -a "$report"
-echo "| scene | size | spp | median wall (s) | Mrays/s |" | tee -a "$report"
-echo "|---|---|---:|---:|---:|" | tee -a "$report"
+echo "| scene | size | spp | traversal | median wall (s) | Mrays/s |" | tee -a "$report"
+echo "|---|---|---:|---|---:|---:|" | tee -a "$report"
 for scene in showcase instancing; do
   for size in "${sizes[@]}"; do
     w="${size%x*}"
     h="${size#*x}"
     for spp in 1 16; do
-      if [ "$SECONDS" -gt "$deadline" ]; then
-        echo "| $scene | $size | $spp | not run: past the time budget | |" | tee -a "$report"
-        continue
-      fi
-      # `bench` prints | backend | device | traversal | spp | median | min / max | Mrays/s | …
-      row=$(timeout 120 "$traco" bench "scenes/$scene.toml" --width "$w" --height "$h" \
-        --samples "$spp" --backends gpu --runs 3 2> /dev/null | grep '^| gpu')
-      median=$(echo "$row" | cut -d'|' -f6 | tr -d ' ')
-      mrays=$(echo "$row" | cut -d'|' -f8 | tr -d ' ')
-      echo "| $scene | $size | $spp | ${median:-failed} | ${mrays:-} |" | tee -a "$report"
+      for traversal in $traversals; do
+        if [ "$SECONDS" -gt "$deadline" ]; then
+          echo "| $scene | $size | $spp | $traversal | not run: past the time budget | |" | tee -a "$report"
+          continue
+        fi
+        # `bench` prints | backend | device | traversal | spp | median | min / max | Mrays/s | …
+        row=$(timeout 120 "$traco" bench "scenes/$scene.toml" --width "$w" --height "$h" \
+          --samples "$spp" --backends gpu --traversal "$traversal" --runs 3 2> /dev/null | grep '^| gpu')
+        median=$(echo "$row" | cut -d'|' -f6 | tr -d ' ')
+        mrays=$(echo "$row" | cut -d'|' -f8 | tr -d ' ')
+        echo "| $scene | $size | $spp | $traversal | ${median:-failed} | ${mrays:-} |" | tee -a "$report"
+      done
     done
   done
 done
