@@ -43,6 +43,9 @@ fn work(seed: u32, n: u32) -> u32 {
 
 const TABLE_WORDS: u32 = 1024;
 
+/// `Shader::table` for the table as a texture array's layer instead of a buffer.
+const TEXTURE: &str = "texture";
+
 /// One shader: its body (`id` is the invocation index; it sets `r`, stored in `out[id]`), and how
 /// `table` is declared, if it reads one.
 struct Shader {
@@ -63,6 +66,10 @@ impl Shader {
 
     fn source(&self) -> String {
         let table = match self.table {
+            // The same words as a 32 × 32 texel layer of a 2D texture array, read by textureLoad.
+            Some(TEXTURE) => {
+                "@group(0) @binding(2) var table: texture_2d_array<u32>;\n".to_string()
+            }
             Some(space) => format!(
                 "@group(0) @binding(2) var<{space}> table: array<vec4<u32>, {TABLE_WORDS}>;\n"
             ),
@@ -114,7 +121,7 @@ fn run(
     let words: Vec<u32> = (0..TABLE_WORDS * 4)
         .map(|i| i.wrapping_mul(2654435761))
         .collect();
-    let table = shader.table.map(|space| {
+    let table = shader.table.filter(|&t| t != TEXTURE).map(|space| {
         device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("table"),
             contents: bytemuck::cast_slice(&words),
@@ -124,6 +131,32 @@ fn run(
                 wgpu::BufferUsages::STORAGE
             },
         })
+    });
+    let texture = (shader.table == Some(TEXTURE)).then(|| {
+        device
+            .create_texture_with_data(
+                &gpu.queue,
+                &wgpu::TextureDescriptor {
+                    label: Some("table"),
+                    size: wgpu::Extent3d {
+                        width: 32,
+                        height: TABLE_WORDS / 32,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba32Uint,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                },
+                wgpu::util::TextureDataOrder::LayerMajor,
+                bytemuck::cast_slice(&words),
+            )
+            .create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..Default::default()
+            })
     });
     let mut entries = vec![
         wgpu::BindGroupEntry {
@@ -139,6 +172,12 @@ fn run(
         entries.push(wgpu::BindGroupEntry {
             binding: 2,
             resource: t.as_entire_binding(),
+        });
+    }
+    if let Some(view) = &texture {
+        entries.push(wgpu::BindGroupEntry {
+            binding: 2,
+            resource: wgpu::BindingResource::TextureView(view),
         });
     }
     let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -366,6 +405,40 @@ pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
         ),
         verdict: if t_s > 1.03 * t_u {
             format!("uniform is {:.0} % faster", (t_s / t_u - 1.0) * 100.0)
+        } else {
+            "the same".into()
+        },
+    });
+
+    // Texels: the same gathers from a storage array (how the kernel holds them) and from a
+    // texture array's layer by textureLoad (the alternative with one layer size for all images).
+    let texel_gathers = "    for (var k = 0u; k < p.x; k += 1u) { let i = (id * 7u + k * 13u + r) & 1023u; r += table[i].x; }";
+    let texture_gathers = "    for (var k = 0u; k < p.x; k += 1u) { let i = (id * 7u + k * 13u + r) & 1023u; r += textureLoad(table, vec2<u32>(i % 32u, i / 32u), 0u, 0).x; }";
+    let in_storage = Shader {
+        body: texel_gathers,
+        table: Some("storage, read"),
+        functions: "",
+    };
+    let in_texture = Shader {
+        body: texture_gathers,
+        table: Some(TEXTURE),
+        functions: "",
+    };
+    let (w_s, t_s) = run(&gpu, &in_storage, [500, 0, 0, 0], n, runs)?;
+    let (w_t, t_t) = run(&gpu, &in_texture, [500, 0, 0, 0], n, runs)?;
+    anyhow::ensure!(w_s == w_t, "the storage and texture shaders disagree");
+    rows.push(Row {
+        fact: "texels: storage array against texture array",
+        measured: format!(
+            "500 dependent texel loads per invocation: storage {:.2} ms, textureLoad {:.2} ms ({:.2}×)",
+            t_s * 1e3,
+            t_t * 1e3,
+            t_t / t_s
+        ),
+        verdict: if t_t > 1.03 * t_s {
+            format!("storage is {:.0} % faster", (t_t / t_s - 1.0) * 100.0)
+        } else if t_s > 1.03 * t_t {
+            format!("the texture is {:.0} % faster", (t_s / t_t - 1.0) * 100.0)
         } else {
             "the same".into()
         },
