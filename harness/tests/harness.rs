@@ -139,3 +139,36 @@ fn bad_input_is_exit_2_with_nothing_written() {
             .contains("no/such/scene.toml")
     );
 }
+
+/// `traco-harness adapter-facts` measures every fact on the adapter; each shader pair's results
+/// agree, or it fails.
+#[test]
+fn adapter_facts_measure_each_fact() {
+    let dir = temp_dir("facts");
+    let out = dir.join("facts.md");
+    let o = harness(&[
+        "adapter-facts",
+        "--runs",
+        "1",
+        "--invocations",
+        "256",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(&out).unwrap();
+    for fact in [
+        "| loop budget per invocation |",
+        "| NaN in WGSL |",
+        "| uniform against storage arrays |",
+        "| texels: storage array against texture array |",
+    ] {
+        assert!(table.contains(fact), "{fact} missing:\n{table}");
+    }
+    // A verdict, whichever the adapter's.
+    assert!(
+        table.contains("no budget: every loop runs to its end")
+            || table.contains("loops end after"),
+        "{table}"
+    );
+}
