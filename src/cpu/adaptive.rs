@@ -1,8 +1,9 @@
 //! The adaptive sampler (`sampler = "adaptive"`): four stratified samples in every pixel, then
 //! the rest of its k×k strata only where samples disagree, within the pixel or with a
 //! neighbour, by more than `adaptive_threshold` after sRGB encoding. Deterministic: the decision
-//! depends only on the first pass, which depends only on the scene. CPU path only: the kernel
-//! traces one sample range for every pixel of a dispatch.
+//! depends only on the first pass, which depends only on the scene. The GPU path runs the same
+//! sampler in two passes of the kernel around the same decision (`gpu/adaptive.rs`, which reads
+//! `Base` and `refine` from here).
 
 use super::camera::camera_ray;
 use super::rows::for_each_row;
