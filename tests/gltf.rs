@@ -204,6 +204,18 @@ const HEADER: &str = "[render]\nwidth = 80\nheight = 60\nsamples = 4\nsampler = 
                       [camera]\nposition = [0.5, 1.5, 4.0]\nlook_at = [0.0, 0.4, 0.0]\n\
                       [[lights]]\nposition = [2.0, 4.0, 3.0]\nintensity = 0.8\n";
 
+/// The error of a scene file that imports `file` (its line 15 holds the import's `file`).
+fn import_error(dir: &Path, file: &str) -> String {
+    scene::load_str(
+        &format!("{HEADER}[[imports]]\nfile = \"{file}\"\n"),
+        &dir.join("t.toml"),
+        dir,
+    )
+    .map(|_| ())
+    .unwrap_err()
+    .to_string()
+}
+
 fn load(dir: &Path, text: &str) -> Scene {
     scene::load_str(text, &dir.join("t.toml"), dir).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -530,13 +542,7 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
     let mesh = g.mesh(&quad, None, None, Some(&faces), Some(m), 4);
     g.root(json!({ "mesh": mesh }));
     g.write_gltf(&dir, "no-uv");
-    let e = scene::load_str(
-        &format!("{HEADER}[[imports]]\nfile = \"no-uv.gltf\"\n"),
-        &dir.join("t.toml"),
-        &dir,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = import_error(&dir, "no-uv.gltf");
     assert!(
         e.contains("t.toml:15:8") && e.contains("has a base colour texture but no TEXCOORD_0"),
         "{e}"
@@ -726,13 +732,7 @@ fn bad_gltf_input_is_one_clear_error() {
     let e = scene::load_file(&path).unwrap_err().to_string();
     assert!(e.contains("index 7 out of range (4 vertices)"), "{e}");
     // In a scene file the error points at the import.
-    let e = scene::load_str(
-        &format!("{HEADER}[[imports]]\nfile = \"index.gltf\"\n"),
-        &dir.join("t.toml"),
-        &dir,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = import_error(&dir, "index.gltf");
     assert!(
         e.contains("t.toml:15:8:") && e.contains("out of range"),
         "{e}"
