@@ -750,3 +750,67 @@ fn bad_gltf_input_is_one_clear_error() {
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// Files the `gltf` crate reads on trust: a cycle of nodes, accessors of the wrong type or
+/// beyond their buffer. Each is one line and exit 2, never a panic or an endless walk.
+#[test]
+fn malformed_files_are_refused_without_a_panic() {
+    let dir = temp_dir("gltf-malformed");
+    let wedge = || {
+        let mut g = Gltf::new();
+        let mesh = g.mesh(&WEDGE, None, Some(&[0.0; 8]), Some(&WEDGE_FACES), None, 4);
+        g.root(json!({ "mesh": mesh }));
+        g
+    };
+    // A case's name, how it breaks the file, and what the error must say.
+    type Case = (&'static str, fn(&mut Value), &'static str);
+    let cases: [Case; 5] = [
+        (
+            "cycle",
+            |j| j["nodes"][0]["children"] = json!([0]),
+            "node 0 is reached twice",
+        ),
+        (
+            "float-indices",
+            |j| j["meshes"][0]["primitives"][0]["indices"] = json!(0),
+            "the indices accessor is F32 Vec3",
+        ),
+        (
+            "uv-type",
+            |j| j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(0),
+            "TEXCOORD_0 is F32 Vec3",
+        ),
+        (
+            "beyond",
+            |j| j["accessors"][0]["count"] = json!(400),
+            "no POSITION, or its accessor lies outside its buffer",
+        ),
+        (
+            "too-many-sparse",
+            |j| {
+                j["accessors"][0]["sparse"] = json!({ "count": 9,
+                    "indices": { "bufferView": 0, "componentType": 5125 },
+                    "values": { "bufferView": 0 } })
+            },
+            "sparse substitutes more elements than it has",
+        ),
+    ];
+    for (name, break_it, want) in cases {
+        let mut g = wedge();
+        break_it(&mut g.json);
+        let path = g.write_gltf(&dir, name);
+        let out = dir.join(format!("{name}.png"));
+        let o = traco(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert_eq!(e.lines().count(), 1, "{name}: {e}");
+        assert!(e.contains(want), "{name}: {e}");
+        assert!(!out.exists(), "{name}");
+    }
+}

@@ -123,9 +123,7 @@ pub fn import(
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
         return Err(ImportError::new(format!("{name} has no scene")));
     };
-    for node in scene.nodes() {
-        import.node(&node, DMat4::from(*placement))?;
-    }
+    import.nodes(scene.nodes(), DMat4::from(*placement))?;
     if import.skipped_primitives > 0 {
         import.warnings.push(format!(
             "{name}: skipped {} primitive(s) of points or lines",
@@ -161,7 +159,36 @@ impl Importer<'_> {
         }
     }
 
-    fn node(&mut self, node: &gltf::Node, parent: DMat4) -> Result<(), ImportError> {
+    /// The hierarchy under `roots`, depth first in node order, without recursion (a file's
+    /// hierarchy may be as deep as it likes). glTF nodes have one parent and no cycles: a node
+    /// met twice is an error, so no file makes the walk endless or exponential.
+    fn nodes<'n>(
+        &mut self,
+        roots: impl Iterator<Item = gltf::Node<'n>>,
+        placement: DMat4,
+    ) -> Result<(), ImportError> {
+        let mut seen = std::collections::HashSet::new();
+        // Reversed onto the stack, so that nodes are met in their order.
+        let mut pending: Vec<(gltf::Node, DMat4)> = roots.map(|n| (n, placement)).collect();
+        pending.reverse();
+        while let Some((node, parent)) = pending.pop() {
+            if !seen.insert(node.index()) {
+                return Err(ImportError::new(format!(
+                    "{}: node {} is reached twice (a glTF node has one parent and no cycle leads back to it)",
+                    self.name,
+                    node_name(&node)
+                )));
+            }
+            let world = self.node(&node, parent)?;
+            let first = pending.len();
+            pending.extend(node.children().map(|c| (c, world)));
+            pending[first..].reverse();
+        }
+        Ok(())
+    }
+
+    /// One node's mesh, light and camera; returns its world transform for its children.
+    fn node(&mut self, node: &gltf::Node, parent: DMat4) -> Result<DMat4, ImportError> {
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
         let affine = DAffine3::from_mat4(world);
@@ -180,10 +207,7 @@ impl Importer<'_> {
         if let Some(camera) = node.camera() {
             self.camera(&camera, &affine, node);
         }
-        for child in node.children() {
-            self.node(&child, world)?;
-        }
-        Ok(())
+        Ok(world)
     }
 
     fn mesh_instances(
@@ -240,6 +264,13 @@ impl Importer<'_> {
             self.skipped_primitives += 1;
             return Ok(None);
         }
+        check_accessors(p).map_err(|what| {
+            ImportError::new(format!(
+                "{}: mesh {label}, primitive {}: {what}",
+                self.name,
+                p.index()
+            ))
+        })?;
         let buffers = self.buffers;
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
         let bad = |what: &str| {
@@ -251,7 +282,7 @@ impl Importer<'_> {
         };
         let positions: Vec<DVec3> = reader
             .read_positions()
-            .ok_or_else(|| bad("no POSITION"))?
+            .ok_or_else(|| bad("no POSITION, or its accessor lies outside its buffer"))?
             .map(|p| DVec3::from_array(p.map(f64::from)))
             .collect();
         if !positions.iter().all(|p| p.is_finite()) {
@@ -524,6 +555,53 @@ impl Importer<'_> {
     }
 }
 
+/// The accessors a primitive's reader would take on trust: each of the type the reader
+/// expects (the `gltf` crate panics on others) and, when sparse, substituting only elements it
+/// has.
+fn check_accessors(p: &gltf::Primitive) -> Result<(), String> {
+    use gltf::accessor::{DataType, Dimensions};
+    use gltf::mesh::Semantic;
+    let check = |what: &str, a: &gltf::Accessor, types: &[DataType], dims: Dimensions| {
+        if !types.contains(&a.data_type()) || a.dimensions() != dims {
+            return Err(format!(
+                "{what} is {:?} {:?}, not one of {types:?} {dims:?}",
+                a.data_type(),
+                a.dimensions()
+            ));
+        }
+        if let Some(sparse) = a.sparse() {
+            if sparse.count() > a.count() {
+                return Err(format!(
+                    "{what}'s sparse substitutes more elements than it has"
+                ));
+            }
+        }
+        Ok(())
+    };
+    for (semantic, a) in p.attributes() {
+        match semantic {
+            Semantic::Positions => check("POSITION", &a, &[DataType::F32], Dimensions::Vec3)?,
+            Semantic::Normals => check("NORMAL", &a, &[DataType::F32], Dimensions::Vec3)?,
+            Semantic::TexCoords(0) => check(
+                "TEXCOORD_0",
+                &a,
+                &[DataType::F32, DataType::U8, DataType::U16],
+                Dimensions::Vec2,
+            )?,
+            _ => {}
+        }
+    }
+    if let Some(a) = p.indices() {
+        check(
+            "the indices accessor",
+            &a,
+            &[DataType::U8, DataType::U16, DataType::U32],
+            Dimensions::Scalar,
+        )?;
+    }
+    Ok(())
+}
+
 fn node_name(node: &gltf::Node) -> String {
     match node.name() {
         Some(n) => format!("\"{n}\""),
@@ -595,10 +673,20 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         &mut warnings,
         &mut fingerprint,
     )
-    .map_err(|e| SceneError {
-        file: path.to_path_buf(),
-        location: e.location,
-        message: e.message,
+    .map_err(|e| {
+        // The error names the file already: its message need not start with it again.
+        let name = path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let message = match e.message.strip_prefix(&format!("{name}: ")) {
+            Some(rest) => rest.to_string(),
+            None => e.message.clone(),
+        };
+        SceneError {
+            file: path.to_path_buf(),
+            location: e.location,
+            message,
+        }
     })?;
     if parts.instances.is_empty() {
         return Err(SceneError::new(
