@@ -157,6 +157,16 @@ impl Crop {
     pub fn overlaps(&self, other: &Crop) -> bool {
         self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
     }
+
+    /// The pixels both crops hold; None when they share none.
+    pub fn intersection(&self, other: &Crop) -> Option<Crop> {
+        self.overlaps(other).then(|| Crop {
+            x0: self.x0.max(other.x0),
+            y0: self.y0.max(other.y0),
+            x1: self.x1.min(other.x1),
+            y1: self.y1.min(other.y1),
+        })
+    }
 }
 
 impl std::fmt::Display for Crop {

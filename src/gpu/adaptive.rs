@@ -21,18 +21,22 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
     let exposure = plan.exposure;
     // Each halo pixel's four colours, in its row-major place in the halo.
     let mut colors = vec![[[0f32; 3]; 4]; halo.pixels() as usize];
+    // Pixel p of a tile, as its index in the halo.
+    let at = |tile: &super::plan::Tile, p: u32| {
+        let (x, y) = (
+            tile.origin[0] + p % tile.size[0],
+            tile.origin[1] + p / tile.size[0],
+        );
+        ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize
+    };
     for (i, tile) in plan.halo_tiles.iter().enumerate() {
         let slot = plan.tiles.len() + i;
-        let shown = intersection(&region(tile), &crop);
+        let shown = region(tile).intersection(&crop);
         batches.tile(slot, tile, 0..4, None, tile.pixels(), shown)?;
         let samples: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 4 * 16)?;
         for (p, four) in samples.chunks_exact(4).enumerate() {
-            let (x, y) = (
-                tile.origin[0] + p as u32 % tile.size[0],
-                tile.origin[1] + p as u32 / tile.size[0],
-            );
-            let at = ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize;
-            colors[at] = std::array::from_fn(|n| [four[n][0], four[n][1], four[n][2]]);
+            colors[at(tile, p as u32)] =
+                std::array::from_fn(|n| [four[n][0], four[n][1], four[n][2]]);
         }
     }
     let base: Vec<Base> = colors
@@ -51,11 +55,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         // in order, in f32, with the decision in w.
         let seed: Vec<[f32; 4]> = (0..tile.pixels() as u32)
             .map(|p| {
-                let (x, y) = (
-                    tile.origin[0] + p % tile.size[0],
-                    tile.origin[1] + p / tile.size[0],
-                );
-                let at = ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize;
+                let at = at(tile, p);
                 let mut sum = [0f32; 3];
                 for c in &colors[at] {
                     for i in 0..3 {
@@ -81,18 +81,4 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         });
     }
     batches.finish(film)
-}
-
-/// The pixels two crops share; None when they share none.
-fn intersection(
-    a: &crate::geometry::Crop,
-    b: &crate::geometry::Crop,
-) -> Option<crate::geometry::Crop> {
-    let c = crate::geometry::Crop {
-        x0: a.x0.max(b.x0),
-        y0: a.y0.max(b.y0),
-        x1: a.x1.min(b.x1),
-        y1: a.y1.min(b.y1),
-    };
-    (c.x0 < c.x1 && c.y0 < c.y1).then_some(c)
 }

@@ -75,6 +75,10 @@ macro_rules! kernel_features {
             /// only where the plan traces with them.
             pub const ALL: KernelFeatures = KernelFeatures { $( $field: true, )* };
 
+            /// The generic kernel's: every path but ray queries, which only adapters that
+            /// have them take (`plan` adds them where it traces with them).
+            pub const GENERIC: KernelFeatures = KernelFeatures { ray_query: false, ..Self::ALL };
+
             /// Each switch under its WGSL name.
             pub fn switches(&self) -> Vec<(&'static str, bool)> {
                 vec![ $( ($wgsl, self.$field), )* ]
@@ -178,10 +182,7 @@ impl KernelConfig {
         KernelConfig {
             stack_size,
             arrays: [ArrayBinding::Storage; SCENE_ARRAY_COUNT],
-            features: KernelFeatures {
-                ray_query: false,
-                ..KernelFeatures::ALL
-            },
+            features: KernelFeatures::GENERIC,
             sampler,
             fixed_counts: None,
             subgroups: false,

@@ -183,7 +183,7 @@ impl Plan {
         } else {
             let all = KernelFeatures {
                 ray_query: hardware,
-                ..KernelFeatures::ALL
+                ..KernelFeatures::GENERIC
             };
             (all, r.max_depth)
         };

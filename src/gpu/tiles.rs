@@ -298,23 +298,13 @@ fn seed_accum(
     seed: Option<&[[f32; 4]]>,
     counters: Option<(u64, u64)>,
 ) {
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
     match seed {
         Some(sums) => gpu
             .queue
             .write_buffer(&scene.accum, 0, bytemuck::cast_slice(sums)),
-        None => clear(gpu, scene, None),
+        None => encoder.clear_buffer(&scene.accum, 0, None),
     }
-    if let Some((offset, size)) = counters {
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        encoder.clear_buffer(&scene.counters, offset, Some(size));
-        gpu.queue.submit([encoder.finish()]);
-    }
-}
-
-/// Zeroes the accumulator, and the counter range given.
-fn clear(gpu: &Gpu, scene: &UploadedScene, counters: Option<(u64, u64)>) {
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    encoder.clear_buffer(&scene.accum, 0, None);
     if let Some((offset, size)) = counters {
         encoder.clear_buffer(&scene.counters, offset, Some(size));
     }

@@ -695,7 +695,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         ));
     }
     let mut notices = Vec::new();
-    let found = camera.clone();
+    let framed = camera.is_none();
     // A placeholder until the scene's bounds are known.
     let placeholder = Camera {
         position: DVec3::Z,
@@ -707,11 +707,11 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let mut scene = parts.into_scene(
         path,
         RenderSettings::default(),
-        found.unwrap_or(placeholder),
+        camera.unwrap_or(placeholder),
         warnings,
         fingerprint,
     );
-    if camera.is_none() {
+    if framed {
         scene.camera = framing_camera(&scene);
         notices.push(format!(
             "the file has no perspective camera: one at {} looks at the middle of the scene's bounds",
