@@ -34,6 +34,8 @@ struct Params {
     // instances from unbounded_count on; the unbounded ones come first.
     tlas_first_node: u32,
     unbounded_count: u32,
+    // The adaptive sampler's refining passes: how many entries the compacted accumulator holds.
+    entries: u32,
 }
 
 // Affine maps as three rows of (linear part | translation).

@@ -1,12 +1,18 @@
 // Test entry points: single kernel functions, so that tests compare their bits with the CPU port's.
 
-// Sample offsets for pixel i / samples, sample i % samples, for `sample_end` invocations.
+// Sample offsets for pixel i / samples, sample i % samples, for `sample_end` invocations (the
+// adaptive sampler's n-th sample in its stratum, as the kernel places it).
 @compute @workgroup_size(64, 1, 1)
 fn probe_samples(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.sample_end {
         return;
     }
-    let o = sample_offset(id.x / params.samples, id.x % params.samples);
+    let pixel = id.x / params.samples;
+    var s = id.x % params.samples;
+    if SAMPLER == SAMPLER_ADAPTIVE {
+        s = adaptive_stratum(pixel, s);
+    }
+    let o = sample_offset(pixel, s);
     accum[id.x] = vec4<f32>(o, 0.0, 0.0);
 }
 

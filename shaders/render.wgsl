@@ -1,5 +1,5 @@
-// One invocation per pixel of the tile, over the dispatch's range of samples: ported to the CPU as
-// src/cpu/render.rs. The CPU renders rows; here BLOCK×BLOCK blocks (one workgroup each: large,
+// One invocation per pixel of the tile (or per entry of the adaptive sampler's compacted list),
+// over the dispatch's range of samples: ported to the CPU as src/cpu/render.rs. The CPU renders rows; here BLOCK×BLOCK blocks (one workgroup each: large,
 // since lavapipe pays a fixed cost per workgroup) are scattered over the dispatch so that each
 // lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
 
@@ -8,28 +8,40 @@
 
 @compute @workgroup_size(BLOCK, BLOCK, 1)
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
-    let block = (wg.x * BLOCK_SCATTER) % params.block_count;
     let local = lid.y * BLOCK + lid.x;
-    let lane = local % 8u;
-    let group = local / 8u;
-    let x = params.tile_origin.x + (block % params.blocks_x) * BLOCK + 2u * (group % 8u) + lane % 2u;
-    let y = params.tile_origin.y + (block / params.blocks_x) * BLOCK + 4u * (group / 8u) + lane / 2u;
-    if x >= params.tile_origin.x + params.tile_size.x || y >= params.tile_origin.y + params.tile_size.y {
-        return;
-    }
-    let index = y * params.width + x;
+    // The adaptive sampler's first pass (samples 0..4) keeps each sample's colour, for the host's
+    // decision. Its later passes run over a compacted accumulator: entry i holds a refined
+    // pixel's sum and, in w, the bits of its index in the region the params name (the crop), so
+    // that no invocation idles beside the few refined pixels of a SIMD group.
+    let adaptive_base = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin < 4u;
+    let compact = SAMPLER == SAMPLER_ADAPTIVE && !adaptive_base;
+    var x: u32;
+    var y: u32;
     // The accumulator holds one tile, so that no image is too large for a storage buffer. The
     // sum goes on from it, a sample at a time: the pixel's bits are those of one sum over all its
     // samples in order, however the samples are batched and the image tiled or cropped.
-    let pixel = (y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x);
-    // The adaptive sampler's first pass (samples 0..4) keeps each sample's colour, for the host's
-    // decision; its second pass continues the sum of those four in pixels whose accumulator's w
-    // says so (the host seeds it), and no others.
-    let adaptive_base = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin < 4u;
-    let start = accum[pixel];
-    if SAMPLER == SAMPLER_ADAPTIVE && !adaptive_base && start.w == 0.0 {
-        return;
+    var pixel: u32;
+    if compact {
+        pixel = wg.x * BLOCK * BLOCK + local;
+        if pixel >= params.entries {
+            return;
+        }
+        let p = bitcast<u32>(accum[pixel].w);
+        x = params.tile_origin.x + p % params.tile_size.x;
+        y = params.tile_origin.y + p / params.tile_size.x;
+    } else {
+        let block = (wg.x * BLOCK_SCATTER) % params.block_count;
+        let lane = local % 8u;
+        let group = local / 8u;
+        x = params.tile_origin.x + (block % params.blocks_x) * BLOCK + 2u * (group % 8u) + lane % 2u;
+        y = params.tile_origin.y + (block / params.blocks_x) * BLOCK + 4u * (group / 8u) + lane / 2u;
+        if x >= params.tile_origin.x + params.tile_size.x || y >= params.tile_origin.y + params.tile_size.y {
+            return;
+        }
+        pixel = (y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x);
     }
+    let index = y * params.width + x;
+    let start = accum[pixel];
     var sum = start.xyz;
     shadow_rays = 0u;
     secondary_rays = 0u;

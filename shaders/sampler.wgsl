@@ -38,37 +38,70 @@ fn sample_offset(pixel: u32, sample: u32) -> vec2<f32> {
     return vec2<f32>((f32(i) + 0.5) / f32(k), (f32(j) + 0.5) / f32(k));
 }
 
-// The adaptive sampler's base stratum in quadrant q of the k×k pattern (k even), picked by hash.
-fn base_sample(pixel: u32, seed: u32, k: u32, q: u32) -> u32 {
-    let half = k / 2u;
-    let r = random_u32(pixel, q, seed, 2u);
-    let i = r % half;
-    let j = (r / half) % half;
-    return ((q / 2u) * half + j) * k + (q % 2u) * half + i;
+// The side after m of the adaptive sampler's levels on a k×k grid (k even): 2, then each double
+// that still divides k, then k.
+fn next_side(m: u32, k: u32) -> u32 {
+    if k % (2u * m) == 0u {
+        return 2u * m;
+    }
+    return k;
 }
 
-// The stratum of the adaptive sampler's n-th sample of a pixel: the four base strata first, then
-// the others in ascending order.
+// A cell picked by hash in block `block` of level `level`, whose blocks are b×b cells.
+fn hashed_cell(pixel: u32, seed: u32, level: u32, side: u32, b: u32, block: vec2<u32>) -> vec2<u32> {
+    let r = random_u32(pixel, block.y * side + block.x, seed, 1u + level);
+    return vec2<u32>(block.x * b + r % b, block.y * b + (r / b) % b);
+}
+
+// The cell traced in block `block` of the level of side `side`: the previous level's cell where
+// it lies in this block, else one by hash.
+fn chosen_cell(pixel: u32, seed: u32, k: u32, side: u32, block: vec2<u32>) -> vec2<u32> {
+    var m = 2u;
+    var l = 1u;
+    var cell = hashed_cell(pixel, seed, 1u, 2u, k / 2u, block / (side / 2u));
+    while m < side {
+        m = next_side(m, k);
+        l += 1u;
+        let b = k / m;
+        let ancestor = block / (side / m);
+        if any(cell / b != ancestor) {
+            cell = hashed_cell(pixel, seed, l, m, b, ancestor);
+        }
+    }
+    return cell;
+}
+
+// The stratum of the adaptive sampler's n-th sample of a pixel: level by level, the quadrants'
+// strata first, then at each level the new blocks' strata, parent block by parent block.
 fn adaptive_stratum(pixel: u32, n: u32) -> u32 {
     let k = params.grid_side;
     let seed = params.seed;
     if n < 4u {
-        return base_sample(pixel, seed, k, n);
+        let c = chosen_cell(pixel, seed, k, 2u, vec2<u32>(n % 2u, n / 2u));
+        return c.y * k + c.x;
     }
-    var b = array<u32, 4>(base_sample(pixel, seed, k, 0u), base_sample(pixel, seed, k, 1u), base_sample(pixel, seed, k, 2u), base_sample(pixel, seed, k, 3u));
-    // Sorted, so that each base stratum at or below the running index pushes it one further.
-    for (var i = 1u; i < 4u; i++) {
-        for (var j = i; j > 0u && b[j - 1u] > b[j]; j--) {
-            let t = b[j];
-            b[j] = b[j - 1u];
-            b[j - 1u] = t;
+    var prev = 2u;
+    var level = 1u;
+    loop {
+        let side = next_side(prev, k);
+        level += 1u;
+        if n < side * side {
+            let r = side / prev;
+            let t = n - prev * prev;
+            let p = t / (r * r - 1u);
+            var child = t % (r * r - 1u);
+            let parent = vec2<u32>(p % prev, p / prev);
+            // The child block that holds the parent's cell is skipped: it has its stratum.
+            let b = k / side;
+            let c = chosen_cell(pixel, seed, k, prev, parent);
+            let own = (c.y / b - parent.y * r) * r + (c.x / b - parent.x * r);
+            if child >= own {
+                child += 1u;
+            }
+            let cell = hashed_cell(pixel, seed, level, side, b, parent * r + vec2<u32>(child % r, child / r));
+            return cell.y * k + cell.x;
         }
+        prev = side;
     }
-    var s = n - 4u;
-    for (var q = 0u; q < 4u; q++) {
-        if b[q] <= s {
-            s += 1u;
-        }
-    }
-    return s;
+    return 0u;
 }

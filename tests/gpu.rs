@@ -67,6 +67,9 @@ fn sample_positions_match_the_cpu_bit_for_bit() {
         ("stratified", 16, 11),
         ("grid", 9, 0),
         ("grid", 1, 0),
+        ("adaptive", 16, 4),
+        ("adaptive", 64, 5),
+        ("adaptive", 144, 2),
     ] {
         let mut s = scene(&format!(
             "[render]\nsamples = {samples}\nsampler = \"{sampler}\"\nseed = {seed}\n[camera]\nposition = [0.0, 0.0, 1.0]\nlook_at = [0.0, 0.0, 0.0]\n"
@@ -77,7 +80,13 @@ fn sample_positions_match_the_cpu_bit_for_bit() {
         let settings = traco::cpu::sampler::SamplerSettings::of(&s.render);
         for (i, g) in got.iter().enumerate() {
             let (p, k) = (i as u32 / samples, i as u32 % samples);
-            let want = traco::cpu::sampler::sample_offset(p, k, &settings);
+            let stratum = match settings.kind {
+                traco::scene::SamplerKind::Adaptive => {
+                    traco::cpu::sampler::adaptive_stratum(p, k, &settings)
+                }
+                _ => k,
+            };
+            let want = traco::cpu::sampler::sample_offset(p, stratum, &settings);
             assert_eq!(
                 g.map(f32::to_bits),
                 want.map(f32::to_bits),

@@ -135,6 +135,59 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
     );
 }
 
+/// At 64 samples the sampler refines in levels: 4, then 16 where the first rule says so, then
+/// 64 only where the 16 moved the pixel's mean by more than the threshold.
+#[test]
+fn the_adaptive_sampler_goes_on_to_64_only_where_16_moved_the_mean() {
+    let reference = cpu(&edges(256, "grid", 0));
+    let with = |samples, threshold: f64| {
+        let mut s = edges(samples, "adaptive", 5);
+        s.render.adaptive_threshold = threshold;
+        rendered(&s)
+    };
+    let pixels = 40 * 30;
+    let (a16, a64) = (with(16, 1.0 / 16.0), with(64, 1.0 / 16.0));
+    // Which level each pixel reached, by its value: a pixel that went on to 64 is stratified
+    // 64's (but for the order of the sums); one that stopped earlier is neither that nor the
+    // four samples that a threshold no contrast reaches leaves.
+    let full = rendered(&edges(64, "stratified", 5));
+    let four = with(64, 1.0);
+    assert_eq!(four.counts.camera, 4 * pixels);
+    let same = |a: [f32; 3], b: [f32; 3]| (0..3).all(|c| (a[c] - b[c]).abs() < 1e-5);
+    let (mut went_on, mut stopped) = (0u64, 0u64);
+    for ((a, f), c) in a64
+        .film
+        .pixels
+        .iter()
+        .zip(&full.film.pixels)
+        .zip(&four.film.pixels)
+    {
+        if !same(*f, *c) {
+            went_on += same(*a, *f) as u64;
+            stopped += (!same(*a, *f) && !same(*a, *c)) as u64;
+        }
+    }
+    assert!(
+        went_on > 0 && stopped > 0,
+        "{went_on} pixels went on to 64, {stopped} stopped at 16"
+    );
+    // And the rays agree: 4 in every pixel, 12 more in each refined, 48 in each that went on (at
+    // least: a refined pixel whose new samples all matched its first four looks unrefined).
+    assert!(a64.counts.camera >= 4 * pixels + 12 * (went_on + stopped) + 48 * went_on);
+    let (e16, e64) = (rmse(&a16.film, &reference), rmse(&a64.film, &reference));
+    assert!(e64 < 0.9 * e16, "rmse {e64} at 64 against {e16} at 16");
+    // Threshold 0: every refined pixel whose mean moved at all goes on, which comes close to the
+    // stratified 64 (but for pixels whose 16 samples all missed what the 64 find).
+    let c = traco::compare::compare(&full.film, &with(64, 0.0).film);
+    assert!(c.share_within() >= 0.99, "{c}");
+    // Negative control: where nothing goes on past 16, the comparison with stratified 64 sees it.
+    let c16 = traco::compare::compare(&full.film, &with(16, 0.0).film);
+    assert!(
+        c16.share_within() < c.share_within(),
+        "16 passed for 64: {c16}"
+    );
+}
+
 fn c_share(a: &traco::RenderOutput, b: &traco::RenderOutput) -> f64 {
     traco::compare::compare(&a.film, &b.film).share_within()
 }

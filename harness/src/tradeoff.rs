@@ -39,6 +39,12 @@ pub struct TradeoffArgs {
     /// Where the references are cached, under a hash of the scene and settings.
     #[arg(long, default_value = "target/traco-references")]
     pub cache: PathBuf,
+    /// Only these configurations (by name, as the table gives them); all without.
+    #[arg(long, value_delimiter = ',')]
+    pub configs: Vec<String>,
+    /// The adaptive sampler's threshold (`[render] adaptive_threshold`), else each scene's own.
+    #[arg(long)]
+    pub adaptive_threshold: Option<f64>,
     /// Directory for tradeoff.md, tradeoff.csv, tradeoff.svg and tradeoff.png.
     #[arg(long, default_value = "docs/tradeoff")]
     pub out: PathBuf,
@@ -190,6 +196,27 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
         return Err(input("--runs must be at least 1"));
     }
+    if args
+        .adaptive_threshold
+        .is_some_and(|t| !(0.0..=1.0).contains(&t))
+    {
+        return Err(input("--adaptive-threshold must be in 0..=1"));
+    }
+    if let Some(unknown) = args
+        .configs
+        .iter()
+        .find(|c| !CONFIGS.iter().any(|k| k.name == c.as_str()))
+    {
+        let names: Vec<&str> = CONFIGS.iter().map(|k| k.name).collect();
+        return Err(input(format!(
+            "--configs: no configuration {unknown:?}; there are {}",
+            names.join(", ")
+        )));
+    }
+    let configs: Vec<Config> = CONFIGS
+        .into_iter()
+        .filter(|k| args.configs.is_empty() || args.configs.iter().any(|c| c == k.name))
+        .collect();
     let mut points = Vec::new();
     let mut device = String::new();
     for path in &args.scenes {
@@ -203,7 +230,10 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
             .unwrap_or_default()
             .to_string_lossy()
             .into_owned();
-        for config in CONFIGS {
+        if let Some(t) = args.adaptive_threshold {
+            base.render.adaptive_threshold = t;
+        }
+        for &config in &configs {
             for &samples in &args.samples {
                 let mut s = base.clone();
                 s.render.samples = samples;
@@ -246,12 +276,16 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
             }
         }
     }
+    let threshold = args
+        .adaptive_threshold
+        .map_or(String::new(), |t| format!("; adaptive threshold {t}"));
     let caption = format!(
-        "{} px wide; median of {} warm runs; error against the CPU path's {} spp grid render; \
+        "{} px wide; median of {} warm runs; error against the CPU path's {} spp grid render{}; \
          CPU: {}; GPU: {}",
         args.width,
         args.runs,
         args.reference_samples,
+        threshold,
         machine(),
         if device.is_empty() {
             "not measured".into()

@@ -79,6 +79,26 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
         row.split(',').nth(4).unwrap().parse().unwrap()
     };
     assert!(rmse("cpu stratified", "4") < rmse("cpu stratified", "1"));
+
+    // Some configurations only, the adaptive sampler at a threshold of its own.
+    let mut some = args.to_vec();
+    some.extend([
+        "--configs",
+        "cpu stratified,cpu adaptive",
+        "--adaptive-threshold",
+        "0.0625",
+    ]);
+    let o = harness(&some);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 + 1, "{csv}");
+    assert!(
+        csv.contains(",\"cpu adaptive\",4,") && !csv.contains("gpu"),
+        "{csv}"
+    );
+    assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
+        .unwrap()
+        .contains("adaptive threshold 0.0625"));
 }
 
 #[test]
@@ -121,10 +141,12 @@ fn scaling_writes_a_table_a_csv_and_a_plot() {
 fn bad_input_is_exit_2_with_nothing_written() {
     let dir = temp_dir("bad");
     let out = dir.join("report");
-    let cases: [&[&str]; 3] = [
+    let cases: [&[&str]; 5] = [
         &["scaling", "--runs", "0"],
         &["scaling", "--backends", "tpu"],
         &["tradeoff", "--scenes", "no/such/scene.toml"],
+        &["tradeoff", "--configs", "cpu stratified,cpu halton"],
+        &["tradeoff", "--adaptive-threshold", "2"],
     ];
     for args in cases {
         let mut args = args.to_vec();

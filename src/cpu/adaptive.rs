@@ -1,13 +1,14 @@
 //! The adaptive sampler (`sampler = "adaptive"`): four stratified samples in every pixel, then
-//! the rest of its k×k strata only where samples disagree, within the pixel or with a
-//! neighbour, by more than `adaptive_threshold` after sRGB encoding. Deterministic: the decision
-//! depends only on the first pass, which depends only on the scene. The GPU path runs the same
-//! sampler in two passes of the kernel around the same decision (`gpu/adaptive.rs`, which reads
-//! `Base` and `refine` from here).
+//! more in levels (16, 64, … up to the k×k strata, `sampler::levels`). A pixel goes to the
+//! second level where its samples, or its mean and a neighbour's, differ by more than
+//! `adaptive_threshold` after sRGB encoding; to each later one where the last level moved its
+//! mean by more than that. Deterministic: every decision depends only on samples already traced.
+//! The GPU path runs the same sampler in passes of the kernel around the same decisions
+//! (`gpu/adaptive.rs`, which reads `Base`, `refine` and `further` from here).
 
 use super::camera::camera_ray;
 use super::rows::for_each_row;
-use super::sampler::{adaptive_stratum, base_sample, sample_offset, SamplerSettings};
+use super::sampler::{adaptive_stratum, levels, sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use crate::film::{linear_to_srgb, Film};
 use crate::geometry::Crop;
@@ -15,11 +16,6 @@ use crate::geometry::RayCounts;
 use crate::options::{Done, Progress};
 use crate::scene::Scene;
 use glam::DVec3;
-
-/// The strata traced first: one in each quadrant of the k×k pattern (`sampler::base_sample`).
-pub fn base_samples(pixel: u32, seed: u32, k: u32) -> [u32; 4] {
-    std::array::from_fn(|q| base_sample(pixel, seed, k, q as u32))
-}
 
 /// A pixel after the first pass: the sum of its four samples and the range of their encoded
 /// values per channel.
@@ -59,18 +55,32 @@ fn differ(a: [f32; 3], b: [f32; 3], threshold: f32) -> bool {
 /// Which pixels get the rest of their strata: those whose own samples disagree, and both
 /// pixels of every horizontally or vertically adjacent pair whose means disagree.
 pub fn refine(base: &[Base], w: usize, threshold: f32, exposure: f64) -> Vec<bool> {
-    let mean = |b: &Base| encoded(b.sum / 4.0, exposure);
+    // Encoded once: each mean is compared with up to four neighbours.
+    let means: Vec<[f32; 3]> = base
+        .iter()
+        .map(|b| encoded(b.sum / 4.0, exposure))
+        .collect();
     let mut flags: Vec<bool> = base.iter().map(|b| differ(b.lo, b.hi, threshold)).collect();
     for p in 0..base.len() {
         for q in [p + 1, p + w] {
             let same_row = q != p + 1 || q % w != 0;
-            if q < base.len() && same_row && differ(mean(&base[p]), mean(&base[q]), threshold) {
+            if q < base.len() && same_row && differ(means[p], means[q], threshold) {
                 flags[p] = true;
                 flags[q] = true;
             }
         }
     }
     flags
+}
+
+/// Whether a refined pixel goes on to the next level: its mean moved by more than the threshold
+/// (encoded) from the previous level's, which estimates the error that level's mean had.
+pub fn further(before: DVec3, after: DVec3, threshold: f32, exposure: f64) -> bool {
+    differ(
+        encoded(before, exposure),
+        encoded(after, exposure),
+        threshold,
+    )
 }
 
 /// Renders the pixels of `crop` with the adaptive sampler; `progress` is told each row's share
@@ -80,8 +90,8 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
     let (w, h) = (scene.render.width, scene.render.height);
     let frame = scene.camera.frame(w, h);
     let sampler = SamplerSettings::of(&scene.render);
-    let k = sampler.grid_side;
-    let all = k * k;
+    let levels = levels(sampler.grid_side);
+    let all = sampler.grid_side.pow(2);
     let trace = |index: u32, x: u32, y: u32, s: u32, ws: &mut Workspace, counts: &mut RayCounts| {
         counts.camera += 1;
         let ray = camera_ray(&frame, x, y, sample_offset(index, s, &sampler));
@@ -93,18 +103,21 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
     let mut counts = for_each_row(scene, &halo, &mut base, |ws, y, row, counts| {
         for (x, out) in (halo.x0..).zip(row.iter_mut()) {
             let index = y * w + x;
-            let colors =
-                base_samples(index, sampler.seed, k).map(|s| trace(index, x, y, s, ws, counts));
+            let colors: [DVec3; 4] = std::array::from_fn(|n| {
+                let s = adaptive_stratum(index, n as u32, &sampler);
+                trace(index, x, y, s, ws, counts)
+            });
             *out = Base::of(colors, scene.render.exposure);
         }
         if (crop.y0..crop.y1).contains(&y) {
             progress(Done::row(crop, y, 4));
         }
     });
+    let threshold = scene.render.adaptive_threshold as f32;
     let flags = refine(
         &base,
         halo.width() as usize,
-        scene.render.adaptive_threshold as f32,
+        threshold,
         scene.render.exposure,
     );
     let at = |x: u32, y: u32| ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize;
@@ -113,22 +126,27 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
         for (x, out) in (crop.x0..).zip(row.iter_mut()) {
             let index = y * w + x;
             let b = &base[at(x, y)];
-            let value = if flags[at(x, y)] && all > 4 {
-                let mut sum = b.sum;
-                for n in 4..all {
+            let (mut sum, mut n) = (b.sum, 4);
+            let mut go = flags[at(x, y)];
+            for &next in &levels[1..] {
+                if !go {
+                    break;
+                }
+                let before = sum / n as f64;
+                for s in n..next {
                     sum += trace(
                         index,
                         x,
                         y,
-                        adaptive_stratum(index, n, &sampler),
+                        adaptive_stratum(index, s, &sampler),
                         ws,
                         counts,
                     );
                 }
-                sum / all as f64
-            } else {
-                b.sum / 4.0
-            };
+                n = next;
+                go = further(before, sum / n as f64, threshold, scene.render.exposure);
+            }
+            let value = sum / n as f64;
             *out = value.as_vec3().to_array();
         }
         progress(Done::row(crop, y, all - 4));
@@ -140,17 +158,6 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_base_samples_are_one_stratum_in_each_quadrant() {
-        for k in [2, 4, 8] {
-            for pixel in 0..200 {
-                let s = base_samples(pixel, 3, k);
-                let quadrant = |s: u32| ((s % k) / (k / 2), (s / k) / (k / 2));
-                assert_eq!(s.map(quadrant), [(0, 0), (1, 0), (0, 1), (1, 1)]);
-            }
-        }
-    }
 
     #[test]
     fn pixels_that_disagree_with_a_neighbour_are_refined_and_flat_ones_are_not() {

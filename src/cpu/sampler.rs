@@ -52,32 +52,78 @@ pub fn sample_offset(pixel: u32, sample: u32, settings: &SamplerSettings) -> [f3
     }
 }
 
-/// The adaptive sampler's base stratum in quadrant `q` of the k×k pattern (k even), picked by
-/// hash: the four are a 2×2 stratification whose jitter covers each quadrant uniformly.
-pub fn base_sample(pixel: u32, seed: u32, k: u32, q: u32) -> u32 {
-    let half = k / 2;
-    let r = random_u32(pixel, q, seed, 2);
-    let (i, j) = (r % half, r / half % half);
-    (q / 2 * half + j) * k + q % 2 * half + i
+/// The side after `m` of the adaptive sampler's levels on a k×k grid (k even): the levels are
+/// 2, then each double that still divides k, then k (4, 16, 64 samples for k = 8). A level of
+/// side m traces one stratum in each of its m×m blocks of cells, keeping the previous level's.
+pub fn next_side(m: u32, k: u32) -> u32 {
+    if k.is_multiple_of(2 * m) {
+        2 * m
+    } else {
+        k
+    }
 }
 
-/// The stratum of the adaptive sampler's `n`-th sample of a pixel: the four base strata first,
-/// then the others in ascending order.
+/// The samples a pixel has after each of the adaptive sampler's levels on a k×k grid: 4, 16, 64
+/// for k = 8; 4, 36 for k = 6.
+pub fn levels(k: u32) -> Vec<u32> {
+    let mut sides = vec![2];
+    while let Some(&m) = sides.last().filter(|&&m| m < k) {
+        sides.push(next_side(m, k));
+    }
+    sides.iter().map(|m| m * m).collect()
+}
+
+/// A cell picked by hash in block (bx, by) of level `level` (1 for the 2×2 quadrants), whose
+/// blocks are b×b cells: a stratification whose jitter covers each block uniformly.
+fn hashed_cell(pixel: u32, seed: u32, level: u32, side: u32, b: u32, block: [u32; 2]) -> [u32; 2] {
+    let r = random_u32(pixel, block[1] * side + block[0], seed, 1 + level);
+    [block[0] * b + r % b, block[1] * b + r / b % b]
+}
+
+/// The cell the adaptive sampler traces in block `block` of the level of side `side`: the
+/// previous level's cell where it lies in this block, else one by hash.
+fn chosen_cell(pixel: u32, seed: u32, k: u32, side: u32, block: [u32; 2]) -> [u32; 2] {
+    let (mut m, mut level) = (2, 1);
+    let mut cell = hashed_cell(pixel, seed, 1, 2, k / 2, block.map(|c| c / (side / 2)));
+    while m < side {
+        m = next_side(m, k);
+        level += 1;
+        let (b, ancestor) = (k / m, block.map(|c| c / (side / m)));
+        if cell[0] / b != ancestor[0] || cell[1] / b != ancestor[1] {
+            cell = hashed_cell(pixel, seed, level, m, b, ancestor);
+        }
+    }
+    cell
+}
+
+/// The stratum of the adaptive sampler's `n`-th sample of a pixel: level by level, the four
+/// quadrants' strata first, then at each level the new blocks' strata, parent block by parent
+/// block, so that the first side² samples are a stratification at every level's side.
 pub fn adaptive_stratum(pixel: u32, n: u32, settings: &SamplerSettings) -> u32 {
     let (k, seed) = (settings.grid_side, settings.seed);
     if n < 4 {
-        return base_sample(pixel, seed, k, n);
+        let [x, y] = chosen_cell(pixel, seed, k, 2, [n % 2, n / 2]);
+        return y * k + x;
     }
-    let mut b: [u32; 4] = std::array::from_fn(|q| base_sample(pixel, seed, k, q as u32));
-    // Sorted, so that each base stratum at or below the running index pushes it one further.
-    b.sort_unstable();
-    let mut s = n - 4;
-    for q in b {
-        if q <= s {
-            s += 1;
+    let (mut prev, mut level) = (2, 1);
+    loop {
+        let side = next_side(prev, k);
+        level += 1;
+        if n < side * side {
+            let (r, t) = (side / prev, n - prev * prev);
+            let (parent, mut child) = (t / (r * r - 1), t % (r * r - 1));
+            let parent = [parent % prev, parent / prev];
+            // The child block that holds the parent's cell is skipped: it has its stratum.
+            let b = k / side;
+            let [x, y] = chosen_cell(pixel, seed, k, prev, parent);
+            let own = (y / b - parent[1] * r) * r + (x / b - parent[0] * r);
+            child += (child >= own) as u32;
+            let block = [parent[0] * r + child % r, parent[1] * r + child / r];
+            let [x, y] = hashed_cell(pixel, seed, level, side, b, block);
+            return y * k + x;
         }
+        prev = side;
     }
-    s
 }
 
 /// What the sampler needs of the render settings.
@@ -128,8 +174,8 @@ mod tests {
     }
 
     #[test]
-    fn the_adaptive_order_is_the_base_strata_then_every_other_once_ascending() {
-        for k in [2, 4, 8] {
+    fn the_adaptive_order_is_a_permutation_stratified_at_every_level() {
+        for k in [2, 4, 6, 8, 12, 16] {
             let s = SamplerSettings {
                 kind: SamplerKind::Adaptive,
                 seed: 5,
@@ -139,21 +185,40 @@ mod tests {
                 let order: Vec<u32> = (0..k * k).map(|n| adaptive_stratum(pixel, n, &s)).collect();
                 let mut sorted = order.clone();
                 sorted.sort_unstable();
-                assert_eq!(sorted, (0..k * k).collect::<Vec<_>>(), "a permutation");
-                assert!(
-                    order[4..].windows(2).all(|w| w[0] < w[1]),
-                    "ascending after the base"
+                assert_eq!(
+                    sorted,
+                    (0..k * k).collect::<Vec<_>>(),
+                    "k {k}: a permutation"
                 );
-                // One base stratum in each quadrant.
-                let half = k / 2;
-                let mut quadrants: Vec<u32> = order[..4]
-                    .iter()
-                    .map(|&t| (t / k / half) * 2 + t % k / half)
-                    .collect();
-                quadrants.sort_unstable();
-                assert_eq!(quadrants, [0, 1, 2, 3]);
+                let mut side = 2;
+                loop {
+                    // The first side² samples: one in each block of side × side.
+                    let b = k / side;
+                    let mut blocks: Vec<u32> = order[..(side * side) as usize]
+                        .iter()
+                        .map(|&t| (t / k / b) * side + t % k / b)
+                        .collect();
+                    blocks.sort_unstable();
+                    assert_eq!(
+                        blocks,
+                        (0..side * side).collect::<Vec<_>>(),
+                        "k {k} side {side}"
+                    );
+                    if side == k {
+                        break;
+                    }
+                    side = next_side(side, k);
+                }
             }
         }
+    }
+
+    #[test]
+    fn the_levels_double_while_they_divide_the_grid() {
+        assert_eq!(levels(2), [4]);
+        assert_eq!(levels(8), [4, 16, 64]);
+        assert_eq!(levels(6), [4, 36]);
+        assert_eq!(levels(12), [4, 16, 144]);
     }
 
     #[test]

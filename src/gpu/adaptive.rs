@@ -1,28 +1,30 @@
-//! The adaptive sampler on the GPU: the CPU path's sampler (`cpu/adaptive.rs`) in two passes of
-//! the kernel with the host's decision between them. The first pass traces the four base
-//! samples of every pixel of the crop and a one-pixel halo, keeping each sample's colour; the
-//! host decides which pixels to refine by the CPU path's own rule (`cpu::adaptive::refine`);
-//! the second pass continues those pixels' sums with the rest of their strata, in the same
-//! order as the CPU path.
+//! The adaptive sampler on the GPU: the CPU path's sampler (`cpu/adaptive.rs`) in passes of the
+//! kernel with the host's decisions between them. The first pass traces the four base samples
+//! of every pixel of the crop and a one-pixel halo, keeping each sample's colour; the host
+//! decides which pixels to refine by the CPU path's own rule (`cpu::adaptive::refine`); each
+//! later pass continues the chosen pixels' sums with the next level's strata, in the same order
+//! as the CPU path, and the host decides again (`cpu::adaptive::further`).
 
+use super::interface::TILE;
+use super::plan::Tile;
 use super::readback::read_back_range;
-use super::tiles::{put_tile, region, Batches, TileOutput};
-use crate::cpu::adaptive::{refine, Base};
+use super::tiles::{region, Batches, TileOutput};
+use crate::cpu::adaptive::{further, refine, Base};
 use crate::film::Film;
 use anyhow::Result;
 use glam::DVec3;
 
-/// Both passes, tile by tile: the halo's tiles (counter slots after the crop's), then the crop's.
+/// The first pass tile by tile over the halo's tiles (counter slots after the crop's), then each
+/// later level's pass over the crop's pixels that go on.
 pub fn render(mut batches: Batches) -> Result<TileOutput> {
     let (gpu, scene, plan) = (batches.gpu, batches.scene, batches.plan);
     let crop = plan.crop;
     let halo = plan.halo;
-    let all = plan.samples;
     let exposure = plan.exposure;
     // Each halo pixel's four colours, in its row-major place in the halo.
     let mut colors = vec![[[0f32; 3]; 4]; halo.pixels() as usize];
     // Pixel p of a tile, as its index in the halo.
-    let at = |tile: &super::plan::Tile, p: u32| {
+    let at = |tile: &Tile, p: u32| {
         let (x, y) = (
             tile.origin[0] + p % tile.size[0],
             tile.origin[1] + p / tile.size[0],
@@ -32,7 +34,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
     for (i, tile) in plan.halo_tiles.iter().enumerate() {
         let slot = plan.tiles.len() + i;
         let shown = region(tile).intersection(&crop);
-        batches.tile(slot, tile, 0..4, None, tile.pixels(), shown)?;
+        batches.tile(slot, tile, 0..4, None, shown)?;
         let samples: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 4 * 16)?;
         for (p, four) in samples.chunks_exact(4).enumerate() {
             colors[at(tile, p as u32)] =
@@ -49,36 +51,69 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         plan.adaptive_threshold,
         exposure,
     );
-    let mut film = Film::new(crop.width(), crop.height());
-    for (slot, tile) in plan.tiles.iter().enumerate() {
-        // The accumulator seeded as the first pass would have left it: the four colours summed
-        // in order, in f32, with the decision in w.
-        let seed: Vec<[f32; 4]> = (0..tile.pixels() as u32)
-            .map(|p| {
-                let at = at(tile, p);
-                let mut sum = [0f32; 3];
-                for c in &colors[at] {
-                    for i in 0..3 {
-                        sum[i] += c[i];
-                    }
+    // Each crop pixel's sum as the first pass would have left it (the four colours summed in
+    // order, in f32), and its samples so far.
+    let width = crop.width();
+    let in_halo = |p: u32| {
+        let (x, y) = (crop.x0 + p % width, crop.y0 + p / width);
+        ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize
+    };
+    let mut sums: Vec<[f32; 4]> = (0..crop.pixels() as u32)
+        .map(|p| {
+            let mut sum = [0f32; 4];
+            for c in &colors[in_halo(p)] {
+                for i in 0..3 {
+                    sum[i] += c[i];
                 }
-                let refined = flags[at] && all > 4;
-                [sum[0], sum[1], sum[2], if refined { 1.0 } else { 0.0 }]
-            })
-            .collect();
-        let refined = seed.iter().filter(|s| s[3] != 0.0).count() as u64;
-        let sums = if refined > 0 {
-            batches.tile(slot, tile, 4..all, Some(&seed), refined, Some(region(tile)))?;
-            read_back_range(gpu, &scene.accum, 0, tile.pixels() * 16)?
-        } else {
-            batches.report(Some(region(tile)), all - 4);
-            seed
-        };
-        let (inv_all, inv_base) = (1.0 / all as f32, 0.25f32);
-        put_tile(&mut film, &crop, tile, &sums, |_, s| {
-            let inv = if s[3] != 0.0 { inv_all } else { inv_base };
-            [s[0] * inv, s[1] * inv, s[2] * inv]
-        });
+            }
+            sum
+        })
+        .collect();
+    let mut counts = vec![4u32; sums.len()];
+    // The crop pixels that go on, in row-major order.
+    let mut go: Vec<u32> = (0..crop.pixels() as u32)
+        .filter(|&p| flags[in_halo(p)])
+        .collect();
+    // Later passes run over the whole crop at once, in chunks of a tile's pixels: few pixels go
+    // on, and a dispatch per tile would leave most of the device idle.
+    let whole = Tile {
+        origin: [crop.x0, crop.y0],
+        size: [crop.width(), crop.height()],
+    };
+    let mean = |s: &[f32; 4], n: u32| DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) / n as f64;
+    for (pass, level) in plan.levels.windows(2).enumerate() {
+        let (n, next) = (level[0], level[1]);
+        let mut still = Vec::new();
+        for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
+            // The compacted accumulator: each entry a pixel's sum and, in w, its index's bits.
+            let entries: Vec<[f32; 4]> = pixels
+                .iter()
+                .map(|&p| {
+                    let s = sums[p as usize];
+                    [s[0], s[1], s[2], f32::from_bits(p)]
+                })
+                .collect();
+            let slot = plan.refine_slot(pass + 1, chunk);
+            batches.tile(slot, &whole, n..next, Some(&entries), None)?;
+            let after: Vec<[f32; 4]> =
+                read_back_range(gpu, &scene.accum, 0, entries.len() as u64 * 16)?;
+            for (&p, a) in pixels.iter().zip(&after) {
+                let p = p as usize;
+                let before = mean(&sums[p], n);
+                sums[p] = *a;
+                counts[p] = next;
+                if further(before, mean(a, next), plan.adaptive_threshold, exposure) {
+                    still.push(p as u32);
+                }
+            }
+        }
+        batches.report(Some(crop), next - n);
+        go = still;
+    }
+    let mut film = Film::new(crop.width(), crop.height());
+    for ((out, s), n) in film.pixels.iter_mut().zip(&sums).zip(&counts) {
+        let inv = 1.0 / *n as f32;
+        *out = [s[0] * inv, s[1] * inv, s[2] * inv];
     }
     batches.finish(film)
 }

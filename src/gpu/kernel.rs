@@ -395,7 +395,11 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 32] = [
+    const UNPAIRED: [(&str, &str); 33] = [
+        (
+            "levels",
+            "the adaptive sampler's levels, for the host's passes (gpu/plan.rs)",
+        ),
         (
             "of",
             "SamplerSettings::of: the kernel reads the same settings from params",

@@ -33,6 +33,8 @@ pub struct Params {
     pub use_bvh: u32,
     pub tlas_first_node: u32,
     pub unbounded_count: u32,
+    pub entries: u32,
+    pub pad: [u32; 3],
 }
 
 #[repr(C)]
@@ -138,7 +140,8 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
             min_weight,
             use_bvh,
             tlas_first_node,
-            unbounded_count
+            unbounded_count,
+            entries
         }),
         layout!(Instance {
             object_to_world,

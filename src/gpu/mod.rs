@@ -2,7 +2,7 @@
 //!
 //! A render is a `plan` (pure: what to bind and compile, how to tile and batch), an uploaded
 //! scene (`upload`, with `accel` for ray queries), the tile and batch loop (`tiles`, or
-//! `adaptive` for the adaptive sampler's two passes) and the readback into the film.
+//! `adaptive` for the adaptive sampler's passes) and the readback into the film.
 
 pub mod accel;
 pub mod adaptive;

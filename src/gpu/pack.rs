@@ -398,6 +398,8 @@ fn params(
         use_bvh,
         tlas_first_node,
         unbounded_count: scene.unbounded(),
+        entries: 0,
+        pad: [0; 3],
     }
 }
 

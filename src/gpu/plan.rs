@@ -137,6 +137,9 @@ pub struct Plan {
     /// (none for the other samplers); their counter slots follow the crop's.
     pub halo: Crop,
     pub halo_tiles: Vec<Tile>,
+    /// The adaptive sampler's levels (`cpu::sampler::levels`); each after the first is a pass
+    /// over the crop's tiles with counter slots of its own. Empty for the other samplers.
+    pub levels: Vec<u32>,
     /// What the adaptive sampler decides by (`[render] adaptive_threshold`, `exposure`).
     pub adaptive_threshold: f32,
     pub exposure: f64,
@@ -158,10 +161,11 @@ impl Plan {
         let tiles = tiles(&crop);
         let adaptive = r.sampler == SamplerKind::Adaptive;
         let halo = crop.grown(1, r.width, r.height);
-        let halo_tiles = if adaptive {
-            self::tiles(&halo)
+        let (halo_tiles, levels) = if adaptive {
+            let k = crate::scene::grid_side(r.samples).unwrap_or(2);
+            (self::tiles(&halo), crate::cpu::sampler::levels(k))
         } else {
-            Vec::new()
+            (Vec::new(), Vec::new())
         };
         let uniform_limit = adapter
             .limits
@@ -174,7 +178,7 @@ impl Plan {
             &adapter.limits,
             &adapter.name,
             &arrays,
-            tiles.len() + halo_tiles.len(),
+            counter_slots(tiles.len(), halo_tiles.len(), levels.len()),
             part_limit,
         )?;
         let (features, depth) = if options.specialize {
@@ -220,14 +224,29 @@ impl Plan {
             crop,
             halo,
             halo_tiles,
+            levels,
             adaptive_threshold: r.adaptive_threshold as f32,
             exposure: r.exposure,
         })
     }
 
-    /// Bytes of the counters buffer: one slot per workgroup of every tile.
+    /// Bytes of the counters buffer: one slot per workgroup of every tile of every pass.
     pub fn counter_bytes(&self) -> u64 {
-        counter_bytes(self.tiles.len() + self.halo_tiles.len())
+        counter_bytes(counter_slots(
+            self.tiles.len(),
+            self.halo_tiles.len(),
+            self.levels.len(),
+        ))
+    }
+
+    /// The counter slot of chunk `tile` (a tile's worth of the pixels that go on) in the
+    /// adaptive sampler's pass `pass` (1 for the second level): the first refining pass has the
+    /// crop's slots, the halo's follow, then each later pass's.
+    pub fn refine_slot(&self, pass: usize, tile: usize) -> usize {
+        match pass {
+            1 => tile,
+            _ => self.tiles.len() * (pass - 1) + self.halo_tiles.len() + tile,
+        }
     }
 
     /// Bytes of the accumulator: a sum per pixel of a tile, or, for the adaptive sampler's first
@@ -236,6 +255,12 @@ impl Plan {
         let per_pixel = if self.halo_tiles.is_empty() { 16 } else { 64 };
         TILE as u64 * TILE as u64 * per_pixel
     }
+}
+
+/// Counter slots: the crop's tiles once per pass after the adaptive sampler's first (once for
+/// the other samplers), and the halo's tiles.
+fn counter_slots(tiles: usize, halo_tiles: usize, levels: usize) -> usize {
+    tiles * levels.saturating_sub(1).max(1) + halo_tiles
 }
 
 fn counter_bytes(tiles: usize) -> u64 {
@@ -253,7 +278,9 @@ pub fn uses_tlas(scene: &Scene, adapter: &AdapterFacts) -> bool {
 /// 25.0.7 (docs/BENCHMARKS.md, "Hardware traversal"): 1.3–1.4× faster on every scene of 3 to
 /// 120 mesh instances and on the seed room (5 instances of 14 triangles in all); with one
 /// instance, slower twice in three (a 12-triangle crate among analytic shapes 0.68×, a mesh of
-/// 1.3 million triangles 0.90×, its acceleration structure built anew each render).
+/// 1.3 million triangles 0.90×, its acceleration structure built anew each render). That was
+/// on an Intel Xeon; on an AMD EPYC of the same size the queries lose by 1.1–1.4× (the CPU
+/// under lavapipe decides, and the adapter does not report it): `--traversal software` there.
 pub const AUTO_RAY_QUERY_MESHES: usize = 2;
 
 /// Whether the kernel traces meshes with the adapter's ray queries: `traversal = "hardware"`
@@ -642,10 +669,25 @@ mod tests {
             crop.grown(1, scene.render.width, scene.render.height)
         );
         assert_eq!(a.halo_tiles, tiles(&a.halo));
+        assert_eq!(a.levels, [4, 16]);
         assert_eq!(
             a.counter_bytes(),
             counter_bytes(a.tiles.len() + a.halo_tiles.len())
         );
+        // At 64 samples, a pass to 16 and one to 64: the second with slots after the halo's.
+        adaptive.render.samples = 64;
+        let a = Plan::new(&adaptive, &cropped, &facts(wgpu::Limits::default(), true)).unwrap();
+        assert_eq!(a.levels, [4, 16, 64]);
+        let (t, h) = (a.tiles.len(), a.halo_tiles.len());
+        assert_eq!(a.counter_bytes(), counter_bytes(2 * t + h));
+        let slots: Vec<usize> = (1..3)
+            .flat_map(|pass| (0..t).map(move |i| (pass, i)))
+            .map(|(pass, i)| a.refine_slot(pass, i))
+            .chain(t..t + h)
+            .collect();
+        let mut sorted = slots.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..2 * t + h).collect::<Vec<_>>(), "each slot once");
         assert_eq!(a.accum_bytes(), 4 * plan.accum_bytes());
     }
 }

@@ -26,6 +26,16 @@ pub fn timed_batch(batch: u32, seconds: f64, samples: u32) -> u32 {
     ((batch as f64 * scale) as u32).clamp(1, samples.max(1))
 }
 
+/// The first timed batch of a tile of `pixels`, from the seconds per pixel sample the last
+/// dispatch took: an eighth of what would fill DISPATCH_SECONDS (a tile may cost far more per
+/// sample than the last), one sample before anything was measured.
+pub fn first_timed_batch(seconds_per_pixel_sample: Option<f64>, pixels: u64, samples: u32) -> u32 {
+    seconds_per_pixel_sample.map_or(1, |rate| {
+        let fill = DISPATCH_SECONDS / (rate * pixels.max(1) as f64).max(1e-12);
+        ((fill / 8.0) as u32).clamp(1, samples.max(1))
+    })
+}
+
 /// An eighth of lavapipe's 65535: it counts the loops of a whole SIMD group, which the kernel's
 /// count falls short of (it misses unrolled loops and passes that no lane needs; the instancing
 /// scene at 64 samples measured 5.5× its count). A batch that still loses samples is rendered
@@ -92,7 +102,7 @@ impl LavapipeBatches {
     }
 }
 
-/// The batch loop's state across tiles: what it has dispatched, and the timed batch size.
+/// The batch loop's state across tiles: what it has dispatched, and what a timed dispatch took.
 pub struct Batches<'a> {
     pub gpu: &'a Gpu,
     pub scene: &'a UploadedScene,
@@ -103,8 +113,8 @@ pub struct Batches<'a> {
     dispatched: u64,
     rerendered: u64,
     /// Batches sized by measured time start from one sample per pixel, and carry on from tile
-    /// to tile; a pixel's bits do not depend on them.
-    timed: u32,
+    /// to tile as the seconds one pixel sample took; a pixel's bits do not depend on them.
+    seconds_per_pixel_sample: Option<f64>,
 }
 
 impl<'a> Batches<'a> {
@@ -124,55 +134,55 @@ impl<'a> Batches<'a> {
             first_pixel: None,
             dispatched: 0,
             rerendered: 0,
-            timed: 1,
+            seconds_per_pixel_sample: None,
         }
     }
 
     /// Samples `samples` of every pixel of `tile` (counter slot `slot`), in batches, the
-    /// accumulator starting from `seed` (zeros without one). `traced_per_sample`: the pixels
-    /// that trace each sample (lavapipe's check that none was cut short); `report`: the pixels
-    /// whose progress the samples advance.
+    /// accumulator zeroed first; or, with `entries` (the adaptive sampler's refining passes),
+    /// of the pixels those entries name, the accumulator seeded with them (`shaders/render.wgsl`).
+    /// `report`: the pixels whose progress the samples advance.
     pub fn tile(
         &mut self,
         slot: usize,
         tile: &Tile,
         samples: Range<u32>,
-        seed: Option<&[[f32; 4]]>,
-        traced_per_sample: u64,
+        entries: Option<&[[f32; 4]]>,
         report: Option<Crop>,
     ) -> Result<()> {
         let (gpu, scene, plan) = (self.gpu, self.scene, self.plan);
         let slot_bytes = TILE_COUNTER_BYTES;
         let slot_offset = slot as u64 * slot_bytes;
-        let full_tile_pixels = plan.tiles.first().map_or(1, Tile::pixels) as f64;
+        // The pixels that trace each sample: lavapipe's check that none was cut short.
+        let traced_per_sample = entries.map_or(tile.pixels(), |e| e.len() as u64);
         let mut lavapipe = LavapipeBatches::new(samples.len() as u32);
-        // A tile may cost far more per sample than the last: it starts at an eighth of the
-        // last tile's batch and grows from there.
-        self.timed = (self.timed / 8).max(1);
-        seed_accum(gpu, scene, seed, None);
+        let mut timed = first_timed_batch(
+            self.seconds_per_pixel_sample,
+            traced_per_sample,
+            samples.len() as u32,
+        );
+        seed_accum(gpu, scene, entries, None);
         let mut begin = samples.start;
         // Samples of this tile already reported: a tile rendered again reports none twice.
         let mut reported = begin;
         while begin < samples.end {
             let batch = match plan.batching {
                 Batching::Lavapipe => lavapipe.batch(),
-                Batching::Timed => self.timed,
+                Batching::Timed => timed,
             };
             let end = (begin + batch).min(samples.end);
             let dispatch_start = Instant::now();
-            dispatch(gpu, scene, plan, slot, tile, begin, end).with_context(|| {
+            let count = entries.map(|e| e.len() as u32);
+            dispatch(gpu, scene, plan, slot, tile, count, begin..end).with_context(|| {
                 format!(
                     "dispatch {} (tile {slot}, samples {begin}..{end})",
                     self.dispatched
                 )
             })?;
-            // Per pixel sample: a smaller tile at the edge of the image takes less.
             let seconds = dispatch_start.elapsed().as_secs_f64();
-            self.timed = timed_batch(
-                end - begin,
-                seconds * full_tile_pixels / tile.pixels() as f64,
-                samples.end,
-            );
+            timed = timed_batch(end - begin, seconds, samples.end);
+            let pixel_samples = traced_per_sample.max(1) as f64 * (end - begin) as f64;
+            self.seconds_per_pixel_sample = Some(seconds / pixel_samples);
             self.dispatched += 1;
             self.first_pixel.get_or_insert_with(|| self.start.elapsed());
             if end > reported {
@@ -196,7 +206,7 @@ impl<'a> Batches<'a> {
                 if lavapipe.after(first, traced, expected, most) == Step::Restart {
                     self.rerendered += 1;
                     begin = samples.start;
-                    seed_accum(gpu, scene, seed, Some((slot_offset, slot_bytes)));
+                    seed_accum(gpu, scene, entries, Some((slot_offset, slot_bytes)));
                     continue;
                 }
             }
@@ -262,7 +272,7 @@ pub fn render(
     let mut batches = Batches::new(gpu, scene, plan, start, progress);
     for (slot, tile) in plan.tiles.iter().enumerate() {
         let all = 0..plan.samples;
-        batches.tile(slot, tile, all, None, tile.pixels(), Some(region(tile)))?;
+        batches.tile(slot, tile, all, None, Some(region(tile)))?;
         let sums: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 16)?;
         let inv = 1.0 / plan.samples as f32;
         put_tile(&mut film, &crop, tile, &sums, |_, s| {
@@ -311,25 +321,28 @@ fn seed_accum(
     gpu.queue.submit([encoder.finish()]);
 }
 
-/// One dispatch: samples `begin..end` of every pixel of `tile`, waited for, so that progress
-/// advances per dispatch and a fault surfaces at once.
+/// One dispatch: `samples` of every pixel of `tile` (or of the first `entries` of a
+/// compacted accumulator), waited for, so that progress advances per dispatch and a fault
+/// surfaces at once.
 fn dispatch(
     gpu: &Gpu,
     scene: &UploadedScene,
     plan: &Plan,
     slot: usize,
     tile: &Tile,
-    begin: u32,
-    end: u32,
+    entries: Option<u32>,
+    samples: Range<u32>,
 ) -> Result<()> {
     let blocks_x = tile.size[0].div_ceil(BLOCK);
     let blocks = blocks_x * tile.size[1].div_ceil(BLOCK);
+    let workgroups = entries.map_or(blocks, |n| n.div_ceil(BLOCK * BLOCK));
     let p = Params {
+        entries: entries.unwrap_or(0),
         block_count: blocks,
         tile_origin: tile.origin,
         tile_size: tile.size,
-        sample_begin: begin,
-        sample_end: end,
+        sample_begin: samples.start,
+        sample_end: samples.end,
         counter_slot: slot as u32,
         blocks_x,
         ..plan.packed.params
@@ -341,7 +354,7 @@ fn dispatch(
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_pipeline(&scene.kernel.pipeline);
         pass.set_bind_group(0, &scene.bind_group, &[]);
-        pass.dispatch_workgroups(blocks, 1, 1);
+        pass.dispatch_workgroups(workgroups, 1, 1);
     }
     gpu.queue.submit([encoder.finish()]);
     gpu.wait()
@@ -359,6 +372,16 @@ mod tests {
         // A dispatch far past the watchdog's time: one sample next.
         assert_eq!(timed_batch(16, 100.0, 64), 1);
         assert_eq!(timed_batch(48, 0.001, 64), 64);
+    }
+
+    #[test]
+    fn a_tile_starts_at_an_eighth_of_what_the_last_rate_fills() {
+        assert_eq!(first_timed_batch(None, 65536, 64), 1);
+        // 1 µs per pixel sample: 65536 pixels fill DISPATCH_SECONDS with 3.8 samples.
+        assert_eq!(first_timed_batch(Some(1e-6), 65536, 64), 1);
+        // A chunk of a few pixels starts where its own size says, not a full tile's.
+        assert_eq!(first_timed_batch(Some(1e-6), 2048, 64), 15);
+        assert_eq!(first_timed_batch(Some(1e-9), 16, 64), 64);
     }
 
     #[test]
