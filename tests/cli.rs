@@ -87,6 +87,43 @@ fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
     );
 }
 
+/// What the GPU path cannot hold (a value beyond its f32 range) is the user's input too: exit 2,
+/// one line that names the file and the way out, nothing written; the CPU path renders it.
+#[test]
+fn a_scene_beyond_the_gpu_paths_limits_exits_2_on_the_gpu_only() {
+    let dir = temp_dir("beyond");
+    let scene = write(
+        &dir,
+        "far.toml",
+        &small().replace("center = [0.0, 0.0, 0.0]", "center = [1e39, 0.0, 0.0]"),
+    );
+    let render = |backend: &str, out: &Path| {
+        traco(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--backend",
+            backend,
+            "-o",
+            out.to_str().unwrap(),
+        ])
+    };
+    let gpu_out = dir.join("gpu.png");
+    let o = render("gpu", &gpu_out);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("far.toml") && err.contains("f32") && err.contains("--backend cpu"),
+        "{err}"
+    );
+    assert!(!gpu_out.exists());
+    // Negative control: the same scene is fine for the f64 path.
+    let cpu_out = dir.join("cpu.png");
+    let o = render("cpu", &cpu_out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(cpu_out.exists());
+}
+
 #[test]
 fn an_unknown_output_extension_is_refused_before_rendering() {
     let dir = temp_dir("ext");

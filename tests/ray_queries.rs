@@ -157,7 +157,9 @@ fn hardware_traversal_where_the_adapter_has_none_is_an_input_error() {
     let mut s = scene.clone();
     s.render.traversal = Traversal::Hardware;
     let e = traco::gpu::plan::hardware_traversal(&s, &facts).unwrap_err();
-    assert!(e.downcast_ref::<traco::gpu::plan::BeyondLimits>().is_some());
+    assert!(e
+        .downcast_ref::<traco::gpu::plan::BeyondAdapter>()
+        .is_some());
     assert!(
         e.to_string()
             .contains("needs ray queries, which a GPU without them does not offer"),

@@ -391,7 +391,9 @@ fn an_image_beyond_the_gpu_limits_is_refused_before_rendering() {
     let Err(e) = traco::gpu::render(&s, &options, &|_| {}) else {
         panic!("rendered beyond the limits");
     };
-    assert!(e.downcast_ref::<traco::gpu::plan::BeyondLimits>().is_some());
+    assert!(e
+        .downcast_ref::<traco::gpu::plan::BeyondAdapter>()
+        .is_some());
     assert!(
         e.to_string()
             == "the texture texels would take 13.3 KiB: more than 15 storage buffers of 512 bytes",
@@ -415,7 +417,9 @@ fn a_texture_transform_beyond_f32_is_refused_by_the_gpu_path_only() {
     let Err(e) = traco::gpu::render(&s, &Default::default(), &|_| {}) else {
         panic!("the GPU rendered a texture it cannot hold");
     };
-    assert!(e.downcast_ref::<traco::gpu::plan::BeyondLimits>().is_some());
+    assert!(e
+        .downcast_ref::<traco::gpu::plan::BeyondAdapter>()
+        .is_some());
     assert!(
         e.to_string()
             .starts_with("a texture's transform has a value beyond"),

@@ -90,8 +90,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
         Err(e) => {
             reporter.abandon();
-            // A scene too large for the adapter is the input's fault.
-            if let Some(limit) = e.downcast_ref::<traco::gpu::plan::BeyondLimits>() {
+            // A scene or setting beyond the adapter is the input's fault.
+            if let Some(limit) = e.downcast_ref::<traco::gpu::plan::BeyondAdapter>() {
                 return Err(Failure::Input(format!("{}: {limit}", args.scene.display())));
             }
             return Err(Failure::Other(e));

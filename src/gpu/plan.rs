@@ -156,7 +156,7 @@ impl Plan {
         // go through the per-kind loops.
         let tlas = uses_tlas(scene, adapter) && !hardware;
         let packed = pack(scene, tlas);
-        packed.check_f32_range().map_err(BeyondLimits)?;
+        packed.check_f32_range().map_err(BeyondAdapter)?;
         let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
         let tiles = tiles(&crop);
         let adaptive = r.sampler == SamplerKind::Adaptive;
@@ -301,7 +301,7 @@ pub fn hardware_traversal(scene: &Scene, adapter: &AdapterFacts) -> Result<bool>
                 && (!adapter.cpu_based || mesh_instances >= AUTO_RAY_QUERY_MESHES)
         }
         Traversal::Hardware if !adapter.ray_query => {
-            return Err(BeyondLimits(format!(
+            return Err(BeyondAdapter(format!(
                 "traversal \"hardware\" needs ray queries, which {} does not offer (`traco info` says which adapters do)",
                 adapter.name
             ))
@@ -387,14 +387,15 @@ fn binding_limit(limits: &wgpu::Limits) -> u64 {
         .min(limits.max_buffer_size)
 }
 
-/// A scene that does not fit the adapter: bad input (exit status 2), not a failure of traco's.
+/// A scene or setting beyond what the adapter offers (its limits, f32, ray queries): bad input
+/// (exit status 2), not a failure of traco's.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
-pub struct BeyondLimits(pub String);
+pub struct BeyondAdapter(pub String);
 
 macro_rules! beyond {
     ($($arg:tt)*) => {
-        return Err(BeyondLimits(format!($($arg)*)).into())
+        return Err(BeyondAdapter(format!($($arg)*)).into())
     };
 }
 
