@@ -1,7 +1,8 @@
 // One invocation per pixel of the tile (or per entry of the adaptive sampler's compacted list),
-// over the dispatch's range of samples: ported to the CPU as src/cpu/render.rs. The CPU renders rows; here BLOCK×BLOCK blocks (one workgroup each: large,
-// since lavapipe pays a fixed cost per workgroup) are scattered over the dispatch so that each
-// lavapipe thread, which takes a contiguous run of workgroups, gets a fair mix.
+// over the dispatch's range of samples: ported to the CPU as src/cpu/render.rs. The CPU renders
+// rows; here BLOCK×BLOCK blocks (one workgroup each: large, since lavapipe pays a fixed cost per
+// workgroup) are scattered over the dispatch so that each lavapipe thread, which takes a
+// contiguous run of workgroups, gets a fair mix.
 
 // BLOCK, BLOCKS_PER_TILE, BLOCK_SCATTER (a prime above the most blocks a tile has, so that the
 // scatter is a permutation) and LOOP_GUARD are declared in src/gpu/interface.rs.

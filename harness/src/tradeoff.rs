@@ -196,11 +196,12 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
         return Err(input("--runs must be at least 1"));
     }
-    if args
-        .adaptive_threshold
-        .is_some_and(|t| !(0.0..=1.0).contains(&t))
-    {
-        return Err(input("--adaptive-threshold must be in 0..=1"));
+    if let Some(t) = args.adaptive_threshold {
+        let render = scene::RenderSettings {
+            adaptive_threshold: t,
+            ..Default::default()
+        };
+        scene::check_settings(&render).map_err(|e| input(format!("--adaptive-threshold: {e}")))?;
     }
     if let Some(unknown) = args
         .configs

@@ -144,7 +144,8 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
                     );
                 }
                 n = next;
-                go = further(before, sum / n as f64, threshold, scene.render.exposure);
+                // After the last level there is nothing to decide.
+                go = n < all && further(before, sum / n as f64, threshold, scene.render.exposure);
             }
             let value = sum / n as f64;
             *out = value.as_vec3().to_array();

@@ -21,14 +21,12 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
     let crop = plan.crop;
     let halo = plan.halo;
     let exposure = plan.exposure;
+    let all = plan.samples;
     // Each halo pixel's four colours, in its row-major place in the halo.
     let mut colors = vec![[[0f32; 3]; 4]; halo.pixels() as usize];
-    // Pixel p of a tile, as its index in the halo.
-    let at = |tile: &Tile, p: u32| {
-        let (x, y) = (
-            tile.origin[0] + p % tile.size[0],
-            tile.origin[1] + p / tile.size[0],
-        );
+    // Pixel p, row-major in a region of `width` from `origin`, as its index in the halo.
+    let in_halo = |origin: [u32; 2], width: u32, p: u32| {
+        let (x, y) = (origin[0] + p % width, origin[1] + p / width);
         ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize
     };
     for (i, tile) in plan.halo_tiles.iter().enumerate() {
@@ -37,7 +35,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         batches.tile(slot, tile, 0..4, None, shown)?;
         let samples: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 4 * 16)?;
         for (p, four) in samples.chunks_exact(4).enumerate() {
-            colors[at(tile, p as u32)] =
+            colors[in_halo(tile.origin, tile.size[0], p as u32)] =
                 std::array::from_fn(|n| [four[n][0], four[n][1], four[n][2]]);
         }
     }
@@ -53,15 +51,11 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
     );
     // Each crop pixel's sum as the first pass would have left it (the four colours summed in
     // order, in f32), and its samples so far.
-    let width = crop.width();
-    let in_halo = |p: u32| {
-        let (x, y) = (crop.x0 + p % width, crop.y0 + p / width);
-        ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize
-    };
+    let in_crop = |p: u32| in_halo([crop.x0, crop.y0], crop.width(), p);
     let mut sums: Vec<[f32; 4]> = (0..crop.pixels() as u32)
         .map(|p| {
             let mut sum = [0f32; 4];
-            for c in &colors[in_halo(p)] {
+            for c in &colors[in_crop(p)] {
                 for i in 0..3 {
                     sum[i] += c[i];
                 }
@@ -72,7 +66,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
     let mut counts = vec![4u32; sums.len()];
     // The crop pixels that go on, in row-major order.
     let mut go: Vec<u32> = (0..crop.pixels() as u32)
-        .filter(|&p| flags[in_halo(p)])
+        .filter(|&p| flags[in_crop(p)])
         .collect();
     // Later passes run over the whole crop at once, in chunks of a tile's pixels: few pixels go
     // on, and a dispatch per tile would leave most of the device idle.
@@ -102,7 +96,8 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
                 let before = mean(&sums[p], n);
                 sums[p] = *a;
                 counts[p] = next;
-                if further(before, mean(a, next), plan.adaptive_threshold, exposure) {
+                // After the last level there is nothing to decide.
+                if next < all && further(before, mean(a, next), plan.adaptive_threshold, exposure) {
                     still.push(p as u32);
                 }
             }

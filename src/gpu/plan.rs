@@ -138,7 +138,8 @@ pub struct Plan {
     pub halo: Crop,
     pub halo_tiles: Vec<Tile>,
     /// The adaptive sampler's levels (`cpu::sampler::levels`); each after the first is a pass
-    /// over the crop's tiles with counter slots of its own. Empty for the other samplers.
+    /// over the crop's pixels that go on, in chunks of a tile's pixels with counter slots of
+    /// their own (`refine_slot`). Empty for the other samplers.
     pub levels: Vec<u32>,
     /// What the adaptive sampler decides by (`[render] adaptive_threshold`, `exposure`).
     pub adaptive_threshold: f32,
@@ -239,13 +240,13 @@ impl Plan {
         ))
     }
 
-    /// The counter slot of chunk `tile` (a tile's worth of the pixels that go on) in the
+    /// The counter slot of chunk `chunk` (a tile's worth of the pixels that go on) in the
     /// adaptive sampler's pass `pass` (1 for the second level): the first refining pass has the
     /// crop's slots, the halo's follow, then each later pass's.
-    pub fn refine_slot(&self, pass: usize, tile: usize) -> usize {
+    pub fn refine_slot(&self, pass: usize, chunk: usize) -> usize {
         match pass {
-            1 => tile,
-            _ => self.tiles.len() * (pass - 1) + self.halo_tiles.len() + tile,
+            1 => chunk,
+            _ => self.tiles.len() * (pass - 1) + self.halo_tiles.len() + chunk,
         }
     }
 
