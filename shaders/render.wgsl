@@ -11,25 +11,32 @@
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let local = lid.y * BLOCK + lid.x;
     // The adaptive sampler's first pass (samples 0..4) keeps each sample's colour, for the host's
-    // decision. Its later passes run over a compacted accumulator: entry i holds a refined
-    // pixel's sum and, in w, the bits of its index in the region the params name (the crop), so
-    // that no invocation idles beside the few refined pixels of a SIMD group.
+    // decision. Its later passes trace one sample per invocation over a compacted accumulator:
+    // slot i holds sample i % span of refined pixel i / span (span: the dispatch's samples), and
+    // in w the bits of that pixel's index in the region the params name (the crop); the host
+    // adds the colours to the pixels' sums in sample order. So no invocation idles beside the
+    // few refined pixels of a SIMD group, and the lanes of one pixel's samples take like paths.
     let adaptive_base = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin < 4u;
     let compact = SAMPLER == SAMPLER_ADAPTIVE && !adaptive_base;
     var x: u32;
     var y: u32;
+    var first = params.sample_begin;
+    var last = params.sample_end;
     // The accumulator holds one tile, so that no image is too large for a storage buffer. The
     // sum goes on from it, a sample at a time: the pixel's bits are those of one sum over all its
     // samples in order, however the samples are batched and the image tiled or cropped.
     var pixel: u32;
     if compact {
+        let span = params.sample_end - params.sample_begin;
         pixel = wg.x * BLOCK * BLOCK + local;
-        if pixel >= params.entries {
+        if pixel >= params.entries * span {
             return;
         }
         let p = bitcast<u32>(accum[pixel].w);
         x = params.tile_origin.x + p % params.tile_size.x;
         y = params.tile_origin.y + p / params.tile_size.x;
+        first = params.sample_begin + pixel % span;
+        last = first + 1u;
     } else {
         let block = (wg.x * BLOCK_SCATTER) % params.block_count;
         let lane = local % 8u;
@@ -44,6 +51,9 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     let index = y * params.width + x;
     let start = accum[pixel];
     var sum = start.xyz;
+    if compact {
+        sum = vec3<f32>(0.0);
+    }
     shadow_rays = 0u;
     secondary_rays = 0u;
     loop_iterations = 0u;
@@ -52,7 +62,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     // every level of loop nesting, and one loop over each sample's ray stack in turn is 7 %
     // faster at one sample. A sample counts as traced once its stack is empty. The loop ends
     // at the bottom of its body: a test at the top would cost a whole masked pass through it.
-    var next = params.sample_begin;
+    var next = first;
     push_camera_ray(x, y, index, next);
     next += 1u;
     var color = vec3<f32>(0.0);
@@ -68,7 +78,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
             }
             color = vec3<f32>(0.0);
             traced += 1u;
-            if next >= params.sample_end {
+            if next >= last {
                 break;
             }
             push_camera_ray(x, y, index, next);
@@ -81,7 +91,9 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     if !adaptive_base {
         accum[pixel] = vec4<f32>(sum, start.w);
     }
-    add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x) * COUNTER_WORDS, traced);
+    // A refining pass may have more workgroups than a slot has blocks: the counts are atomic
+    // sums and maxima, so workgroups may share a block's words.
+    add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x % BLOCKS_PER_TILE) * COUNTER_WORDS, traced);
 }
 
 // Sample `n`'s camera ray as the only task on the stack.

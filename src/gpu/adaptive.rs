@@ -64,10 +64,13 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         })
         .collect();
     let mut counts = vec![4u32; sums.len()];
-    // The crop pixels that go on, in row-major order.
+    // The crop pixels that go on, in Z-order: neighbouring entries share a SIMD group, and
+    // pixels near each other take like paths (row-major order cost the instancing scene's
+    // refining passes a quarter more). Each entry carries its index, so the order changes no bit.
     let mut go: Vec<u32> = (0..crop.pixels() as u32)
         .filter(|&p| flags[in_crop(p)])
         .collect();
+    go.sort_by_key(|&p| z_order(p % crop.width(), p / crop.width()));
     // Later passes run over the whole crop at once, in chunks of a tile's pixels: few pixels go
     // on, and a dispatch per tile would leave most of the device idle.
     let whole = Tile {
@@ -88,9 +91,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
                 })
                 .collect();
             let slot = plan.refine_slot(pass + 1, chunk);
-            batches.tile(slot, &whole, n..next, Some(&entries), None)?;
-            let after: Vec<[f32; 4]> =
-                read_back_range(gpu, &scene.accum, 0, entries.len() as u64 * 16)?;
+            let after = batches.tile(slot, &whole, n..next, Some(&entries), None)?;
             for (&p, a) in pixels.iter().zip(&after) {
                 let p = p as usize;
                 let before = mean(&sums[p], n);
@@ -111,4 +112,33 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         *out = [s[0] * inv, s[1] * inv, s[2] * inv];
     }
     batches.finish(film)
+}
+
+/// The bits of `x` and `y` interleaved: the place of (x, y) along a Z-order curve.
+fn z_order(x: u32, y: u32) -> u64 {
+    let spread = |v: u32| {
+        let mut v = v as u64;
+        v = (v | (v << 16)) & 0x0000_ffff_0000_ffff;
+        v = (v | (v << 8)) & 0x00ff_00ff_00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
+        v = (v | (v << 1)) & 0x5555_5555_5555_5555;
+        v
+    };
+    spread(x) | (spread(y) << 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::z_order;
+
+    #[test]
+    fn z_order_visits_each_two_by_two_square_in_turn() {
+        let mut cells: Vec<(u32, u32)> = (0..4).flat_map(|y| (0..4).map(move |x| (x, y))).collect();
+        cells.sort_by_key(|&(x, y)| z_order(x, y));
+        assert_eq!(&cells[..4], &[(0, 0), (1, 0), (0, 1), (1, 1)]);
+        assert_eq!(&cells[4..8], &[(2, 0), (3, 0), (2, 1), (3, 1)]);
+        assert_eq!(cells[15], (3, 3));
+        assert_eq!(z_order(u32::MAX, 0), 0x5555_5555_5555_5555);
+    }
 }

@@ -139,9 +139,10 @@ impl<'a> Batches<'a> {
     }
 
     /// Samples `samples` of every pixel of `tile` (counter slot `slot`), in batches, the
-    /// accumulator zeroed first; or, with `entries` (the adaptive sampler's refining passes),
-    /// of the pixels those entries name, the accumulator seeded with them (`shaders/render.wgsl`).
-    /// `report`: the pixels whose progress the samples advance.
+    /// accumulator zeroed first; or, with `entries` (the adaptive sampler's refining passes:
+    /// each a pixel's sum and, in w, its index's bits), of the pixels those entries name, one
+    /// sample per invocation (`shaders/render.wgsl`), returning the entries with their sums
+    /// carried on (nothing without entries). `report`: the pixels whose progress the samples advance.
     pub fn tile(
         &mut self,
         slot: usize,
@@ -149,19 +150,24 @@ impl<'a> Batches<'a> {
         samples: Range<u32>,
         entries: Option<&[[f32; 4]]>,
         report: Option<Crop>,
-    ) -> Result<()> {
+    ) -> Result<Vec<[f32; 4]>> {
         let (gpu, scene, plan) = (self.gpu, self.scene, self.plan);
         let slot_bytes = TILE_COUNTER_BYTES;
         let slot_offset = slot as u64 * slot_bytes;
         // The pixels that trace each sample: lavapipe's check that none was cut short.
         let traced_per_sample = entries.map_or(tile.pixels(), |e| e.len() as u64);
+        // A refining dispatch's slots (entries × its samples) fit the accumulator.
+        let most = entries.map_or(samples.len() as u32, |e| {
+            (plan.accum_bytes() / 16 / e.len().max(1) as u64).max(1) as u32
+        });
         let mut lavapipe = LavapipeBatches::new(samples.len() as u32);
         let mut timed = first_timed_batch(
             self.seconds_per_pixel_sample,
             traced_per_sample,
             samples.len() as u32,
         );
-        seed_accum(gpu, scene, entries, None);
+        let mut sums = entries.map(<[_]>::to_vec);
+        clear(gpu, scene, entries.is_none(), None);
         let mut begin = samples.start;
         // Samples of this tile already reported: a tile rendered again reports none twice.
         let mut reported = begin;
@@ -170,7 +176,10 @@ impl<'a> Batches<'a> {
                 Batching::Lavapipe => lavapipe.batch(),
                 Batching::Timed => timed,
             };
-            let end = (begin + batch).min(samples.end);
+            let end = (begin + batch.min(most)).min(samples.end);
+            if let Some(sums) = &sums {
+                seed_samples(gpu, scene, sums, end - begin);
+            }
             let dispatch_start = Instant::now();
             let count = entries.map(|e| e.len() as u32);
             dispatch(gpu, scene, plan, slot, tile, count, begin..end).with_context(|| {
@@ -206,13 +215,22 @@ impl<'a> Batches<'a> {
                 if lavapipe.after(first, traced, expected, most) == Step::Restart {
                     self.rerendered += 1;
                     begin = samples.start;
-                    seed_accum(gpu, scene, entries, Some((slot_offset, slot_bytes)));
+                    sums = entries.map(<[_]>::to_vec);
+                    clear(
+                        gpu,
+                        scene,
+                        entries.is_none(),
+                        Some((slot_offset, slot_bytes)),
+                    );
                     continue;
                 }
             }
+            if let Some(sums) = &mut sums {
+                add_samples(gpu, scene, sums, end - begin)?;
+            }
             begin = end;
         }
-        Ok(())
+        Ok(sums.unwrap_or_default())
     }
 
     /// `samples` more of every pixel of `region`, told to the progress callback.
@@ -301,19 +319,11 @@ pub fn put_tile(
     }
 }
 
-/// The accumulator set to `seed` (zeros without one), and the counter range given zeroed.
-fn seed_accum(
-    gpu: &Gpu,
-    scene: &UploadedScene,
-    seed: Option<&[[f32; 4]]>,
-    counters: Option<(u64, u64)>,
-) {
+/// Zeroes the accumulator (`accum`) and a counter slot's range (`counters`), when asked.
+fn clear(gpu: &Gpu, scene: &UploadedScene, accum: bool, counters: Option<(u64, u64)>) {
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    match seed {
-        Some(sums) => gpu
-            .queue
-            .write_buffer(&scene.accum, 0, bytemuck::cast_slice(sums)),
-        None => encoder.clear_buffer(&scene.accum, 0, None),
+    if accum {
+        encoder.clear_buffer(&scene.accum, 0, None);
     }
     if let Some((offset, size)) = counters {
         encoder.clear_buffer(&scene.counters, offset, Some(size));
@@ -321,8 +331,33 @@ fn seed_accum(
     gpu.queue.submit([encoder.finish()]);
 }
 
+/// A refining dispatch's slots: `span` per entry, each empty but for the entry's index bits.
+fn seed_samples(gpu: &Gpu, scene: &UploadedScene, entries: &[[f32; 4]], span: u32) {
+    let slots: Vec<[f32; 4]> = entries
+        .iter()
+        .flat_map(|e| std::iter::repeat_n([0.0, 0.0, 0.0, e[3]], span as usize))
+        .collect();
+    gpu.queue
+        .write_buffer(&scene.accum, 0, bytemuck::cast_slice(&slots));
+}
+
+/// A refining dispatch's colours added to the entries' sums, each pixel's in sample order: the
+/// same f32 additions, in the same order, as the kernel's own loop over samples makes.
+fn add_samples(gpu: &Gpu, scene: &UploadedScene, sums: &mut [[f32; 4]], span: u32) -> Result<()> {
+    let bytes = sums.len() as u64 * span as u64 * 16;
+    let colours: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, bytes)?;
+    for (sum, samples) in sums.iter_mut().zip(colours.chunks_exact(span as usize)) {
+        for c in samples {
+            for i in 0..3 {
+                sum[i] += c[i];
+            }
+        }
+    }
+    Ok(())
+}
+
 /// One dispatch: `samples` of every pixel of `tile` (or of the first `entries` of a
-/// compacted accumulator), waited for, so that progress advances per dispatch and a fault
+/// compacted accumulator, a sample per invocation), waited for, so that progress advances per dispatch and a fault
 /// surfaces at once.
 fn dispatch(
     gpu: &Gpu,
@@ -335,7 +370,10 @@ fn dispatch(
 ) -> Result<()> {
     let blocks_x = tile.size[0].div_ceil(BLOCK);
     let blocks = blocks_x * tile.size[1].div_ceil(BLOCK);
-    let workgroups = entries.map_or(blocks, |n| n.div_ceil(BLOCK * BLOCK));
+    // A refining pass: an invocation per entry and sample.
+    let workgroups = entries.map_or(blocks, |n| {
+        (n * samples.len() as u32).div_ceil(BLOCK * BLOCK)
+    });
     let p = Params {
         entries: entries.unwrap_or(0),
         block_count: blocks,
