@@ -95,13 +95,22 @@ pub fn import(
     let bytes = std::fs::read(path)
         .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
     *fingerprint = super::fnv1a(*fingerprint, &bytes);
-    let (doc, buffers, images) = gltf::import(path).map_err(|e| match e {
-        gltf::Error::Deserialize(j) => ImportError {
-            message: format!("invalid glTF JSON: {j}"),
-            location: Some((j.line(), j.column())),
-        },
-        e => ImportError::new(format!("cannot import {}: {e}", path.display())),
-    })?;
+    // gltf::import reads the file itself: parse the bytes already read, resolving the external
+    // buffers and images beside it as it would.
+    let base = path.parent().unwrap_or(Path::new("."));
+    let (doc, buffers, images) = gltf::Gltf::from_slice(&bytes)
+        .and_then(|g| {
+            let buffers = gltf::import_buffers(&g.document, Some(base), g.blob)?;
+            let images = gltf::import_images(&g.document, Some(base), &buffers)?;
+            Ok((g.document, buffers, images))
+        })
+        .map_err(|e| match e {
+            gltf::Error::Deserialize(j) => ImportError {
+                message: format!("invalid glTF JSON: {j}"),
+                location: Some((j.line(), j.column())),
+            },
+            e => ImportError::new(format!("cannot import {}: {e}", path.display())),
+        })?;
     for b in &buffers {
         *fingerprint = super::fnv1a(*fingerprint, &b.0);
     }

@@ -473,11 +473,14 @@ impl Loader<'_> {
             );
         }
         let path: PathBuf = self.base_dir.join(file.get_ref());
-        let data = mesh::read_obj(&path).or_else(|e| self.err(file.span(), e))?;
-        // Read again for the fingerprint: the OBJ reader takes a path.
-        let bytes = std::fs::read(&path)
-            .or_else(|e| self.err(file.span(), format!("{}: {e}", path.display())))?;
+        let bytes = std::fs::read(&path).or_else(|e| {
+            self.err(
+                file.span(),
+                format!("cannot read OBJ file {}: {e}", path.display()),
+            )
+        })?;
         self.fingerprint = super::fnv1a(self.fingerprint, &bytes);
+        let data = mesh::read_obj(&path, &bytes).or_else(|e| self.err(file.span(), e))?;
         Ok((data.positions, data.normals, data.uvs, data.triangles))
     }
 

@@ -82,13 +82,17 @@ pub struct ObjData {
     pub triangles: Vec<[u32; 3]>,
 }
 
-pub fn read_obj(path: &Path) -> Result<ObjData, String> {
+/// The OBJ file `path` whose contents are `bytes` (read once by the caller, which also
+/// fingerprints them); its material libraries are not read, since traco's materials come from
+/// the scene.
+pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options)
+    let no_materials = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+    let (models, _materials) = tobj::load_obj_buf(&mut &bytes[..], &options, no_materials)
         .map_err(|e| format!("cannot read OBJ file {}: {e}", path.display()))?;
     let mut data = ObjData {
         positions: Vec::new(),
