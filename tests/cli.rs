@@ -3,7 +3,19 @@
 mod common;
 use common::{stderr, temp_dir, traco};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// `traco render SCENE -o OUT ARGS…`.
+fn render(scene: &Path, out: &Path, args: &[&str]) -> Output {
+    let mut all = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    all.extend(args);
+    traco(&all)
+}
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -25,14 +37,7 @@ fn renders_png_and_exr_and_prints_a_summary() {
     let scene = write(&dir, "s.toml", &small());
     for ext in ["png", "exr"] {
         let out = dir.join(format!("s.{ext}"));
-        let o = traco(&[
-            "render",
-            scene.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-        ]);
+        let o = render(&scene, &out, &["--backend", "cpu"]);
         assert!(o.status.success(), "{}", stderr(&o));
         assert!(out.exists());
         let err = stderr(&o);
@@ -66,12 +71,7 @@ fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
         &small().replace("radius = 1.0", "radius = -1.0"),
     );
     let out = dir.join("bad.png");
-    let o = traco(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let o = render(&scene, &out, &[]);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
@@ -97,18 +97,8 @@ fn a_scene_beyond_the_gpu_paths_limits_exits_2_on_the_gpu_only() {
         "far.toml",
         &small().replace("center = [0.0, 0.0, 0.0]", "center = [1e39, 0.0, 0.0]"),
     );
-    let render = |backend: &str, out: &Path| {
-        traco(&[
-            "render",
-            scene.to_str().unwrap(),
-            "--backend",
-            backend,
-            "-o",
-            out.to_str().unwrap(),
-        ])
-    };
     let gpu_out = dir.join("gpu.png");
-    let o = render("gpu", &gpu_out);
+    let o = render(&scene, &gpu_out, &["--backend", "gpu"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
@@ -119,7 +109,7 @@ fn a_scene_beyond_the_gpu_paths_limits_exits_2_on_the_gpu_only() {
     assert!(!gpu_out.exists());
     // Negative control: the same scene is fine for the f64 path.
     let cpu_out = dir.join("cpu.png");
-    let o = render("cpu", &cpu_out);
+    let o = render(&scene, &cpu_out, &["--backend", "cpu"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(cpu_out.exists());
 }
@@ -135,12 +125,7 @@ fn an_unknown_output_extension_is_refused_before_rendering() {
             .replace("height = 12", "height = 16000"),
     );
     let start = std::time::Instant::now();
-    let o = traco(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        dir.join("s.jpg").to_str().unwrap(),
-    ]);
+    let o = render(&scene, &dir.join("s.jpg"), &[]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("unknown output format"),
@@ -176,14 +161,7 @@ fn an_unwritable_output_is_refused_before_rendering() {
     let dir = temp_dir("unwritable");
     let scene = write(&dir, "s.toml", &small());
     let out = dir.join("missing-dir").join("s.png");
-    let o = traco(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
+    let o = render(&scene, &out, &["--backend", "cpu"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("rays"), "it rendered: {}", stderr(&o));
@@ -191,12 +169,7 @@ fn an_unwritable_output_is_refused_before_rendering() {
     // An output path that is a directory: refused the same way.
     let taken = dir.join("taken.png");
     std::fs::create_dir_all(&taken).unwrap();
-    let o = traco(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        taken.to_str().unwrap(),
-    ]);
+    let o = render(&scene, &taken, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a directory"), "{}", stderr(&o));
 }
@@ -230,14 +203,7 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
     );
     let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
     for (s, out) in [(&scene, &a), (&moved, &b)] {
-        let o = traco(&[
-            "render",
-            s.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-        ]);
+        let o = render(s, out, &["--backend", "cpu"]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     let same = traco(&["compare", a.to_str().unwrap(), a.to_str().unwrap()]);
@@ -319,17 +285,11 @@ fn auto_takes_recent_lavapipe_only_for_large_renders() {
     let scene = write(&dir, "s.toml", &small());
     let notice = |size: &str| {
         let out = dir.join(format!("{size}.png"));
-        let o = traco(&[
-            "render",
-            scene.to_str().unwrap(),
-            "--width",
-            size,
-            "--height",
-            size,
-            "-o",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
+        let o = render(
+            &scene,
+            &out,
+            &["--width", size, "--height", size, "--quiet"],
+        );
         assert!(o.status.success(), "{}", stderr(&o));
         stderr(&o).lines().next().unwrap_or("").to_string()
     };
