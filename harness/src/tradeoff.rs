@@ -234,6 +234,10 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
         if let Some(t) = args.adaptive_threshold {
             base.render.adaptive_threshold = t;
         }
+        // Every case once cold (its error, and a warm-up), then the timed runs in rounds over
+        // all the cases: this machine's speed drifts within minutes, and interleaving keeps
+        // the drift out of the ratios between configurations.
+        let mut cases = Vec::new();
         for &config in &configs {
             for &samples in &args.samples {
                 let mut s = base.clone();
@@ -253,35 +257,44 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
                 if config.backend == Backend::Gpu {
                     device = cold.device.clone();
                 }
-                let mut wall: Vec<f64> = (0..args.runs)
-                    .map(|_| {
-                        render(&s, config.backend, &options, &|_| {})
-                            .map(|o| o.elapsed.as_secs_f64())
-                    })
-                    .collect::<Result<_, _>>()?;
                 let e = rmse(&reference, &cold.film);
-                let p = Point {
-                    scene: name.clone(),
-                    config,
-                    samples,
-                    seconds: median(&mut wall),
-                    rmse: e,
-                    psnr: psnr(e),
-                    flip: flip_mean(&reference, &cold.film),
-                };
-                eprintln!(
-                    "tradeoff {} | {} | {} spp: {:.4} s, RMSE {:.5}, PSNR {:.2} dB, FLIP {:.4}",
-                    p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
-                );
-                points.push(p);
+                let flip = flip_mean(&reference, &cold.film);
+                cases.push((
+                    s,
+                    options,
+                    Point {
+                        scene: name.clone(),
+                        config,
+                        samples,
+                        seconds: 0.0,
+                        rmse: e,
+                        psnr: psnr(e),
+                        flip,
+                    },
+                ));
             }
+        }
+        let mut walls = vec![Vec::with_capacity(args.runs); cases.len()];
+        for _ in 0..args.runs {
+            for ((s, options, p), wall) in cases.iter().zip(&mut walls) {
+                let out = render(s, p.config.backend, options, &|_| {})?;
+                wall.push(out.elapsed.as_secs_f64());
+            }
+        }
+        for ((_, _, mut p), mut wall) in cases.into_iter().zip(walls) {
+            p.seconds = median(&mut wall);
+            eprintln!(
+                "tradeoff {} | {} | {} spp: {:.4} s, RMSE {:.5}, PSNR {:.2} dB, FLIP {:.4}",
+                p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
+            );
+            points.push(p);
         }
     }
     let threshold = args
         .adaptive_threshold
         .map_or(String::new(), |t| format!("; adaptive threshold {t}"));
     let caption = format!(
-        "{} px wide; median of {} warm runs; error against the CPU path's {} spp grid render{}; \
+        "{} px wide; median of {} warm runs, in rounds over the configurations; error against the CPU path's {} spp grid render{}; \
          CPU: {}; GPU: {}",
         args.width,
         args.runs,
