@@ -34,7 +34,8 @@ struct Params {
     // instances from unbounded_count on; the unbounded ones come first.
     tlas_first_node: u32,
     unbounded_count: u32,
-    // The adaptive sampler's refining passes: how many entries the compacted accumulator holds.
+    // The adaptive sampler's refining passes: how many refined pixels the dispatch traces (the
+    // compacted accumulator holds a slot per pixel and sample).
     entries: u32,
 }
 

@@ -1,5 +1,6 @@
-// One invocation per pixel of the tile (or per entry of the adaptive sampler's compacted list),
-// over the dispatch's range of samples: ported to the CPU as src/cpu/render.rs. The CPU renders
+// One invocation per pixel of the tile, over the dispatch's range of samples (or, in the
+// adaptive sampler's refining passes, per refined pixel and sample): ported to the CPU as
+// src/cpu/render.rs. The CPU renders
 // rows; here BLOCK×BLOCK blocks (one workgroup each: large, since lavapipe pays a fixed cost per
 // workgroup) are scattered over the dispatch so that each lavapipe thread, which takes a
 // contiguous run of workgroups, gets a fair mix.
@@ -23,8 +24,9 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     var first = params.sample_begin;
     var last = params.sample_end;
     // The accumulator holds one tile, so that no image is too large for a storage buffer. The
-    // sum goes on from it, a sample at a time: the pixel's bits are those of one sum over all its
-    // samples in order, however the samples are batched and the image tiled or cropped.
+    // sum goes on from it, a sample at a time (in refining passes the host adds in the same
+    // order): the pixel's bits are those of one sum over all its samples in order, however the
+    // samples are batched and the image tiled or cropped.
     var pixel: u32;
     if compact {
         let span = params.sample_end - params.sample_begin;
@@ -93,7 +95,8 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     }
     // A refining pass may have more workgroups than a slot has blocks: the counts are atomic
     // sums and maxima, so workgroups may share a block's words.
-    add_counts((params.counter_slot * BLOCKS_PER_TILE + wg.x % BLOCKS_PER_TILE) * COUNTER_WORDS, traced);
+    let counts_block = params.counter_slot * BLOCKS_PER_TILE + wg.x % BLOCKS_PER_TILE;
+    add_counts(counts_block * COUNTER_WORDS, traced);
 }
 
 // Sample `n`'s camera ray as the only task on the stack.

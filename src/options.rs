@@ -126,10 +126,11 @@ pub struct RenderOutput {
     /// Until the first rows (CPU) or the first tile (GPU) were done: on the GPU this includes
     /// opening the device and the driver's shader compile.
     pub first_pixel: Duration,
-    /// GPU dispatches of pixels that ran close to lavapipe's per-invocation loop limit, where its
-    /// driver may have cut them short (always 0 elsewhere).
+    /// GPU invocations (each a pixel's batch of samples) that ran close to lavapipe's
+    /// per-invocation loop limit, where its driver may have cut them short (always 0 elsewhere).
     pub near_loop_limit: u64,
     /// Sample batches that lost camera rays to lavapipe's loop limit and were rendered again
-    /// with smaller ones (time lost, not quality: 0 when the batches were sized right).
+    /// with smaller ones (time lost, not quality: 0 when the batches were sized right). The
+    /// adaptive sampler's refining passes, a sample per invocation, are never rendered again.
     pub rerendered_batches: u64,
 }

@@ -531,6 +531,24 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
         );
         assert_same_image(&s, &load(&dir, &toml), filter);
     }
+    // The image the file names beside it belongs to the scene's fingerprint (which tells a
+    // farm's pieces of one frame apart from another's), through glTF and through TOML alike.
+    let imported = format!("{HEADER}[[imports]]\nfile = \"textured.glb\"\n");
+    let named = format!("{HEADER}[textures.t]\ntype = \"image\"\nfile = \"tex.png\"\n");
+    let before = [&imported, &named].map(|t| load(&dir, t).fingerprint);
+    assert_eq!(
+        before,
+        [&imported, &named].map(|t| load(&dir, t).fingerprint)
+    );
+    image::RgbImage::from_pixel(4, 4, image::Rgb([1, 2, 3]))
+        .save(dir.join("tex.png"))
+        .unwrap();
+    let after = [&imported, &named].map(|t| load(&dir, t).fingerprint);
+    assert!(
+        before[0] != after[0] && before[1] != after[1],
+        "{before:?} {after:?}"
+    );
+    checker_png(&dir.join("tex.png"));
     // A texture on a primitive without TEXCOORD_0 is refused.
     let mut g = Gltf::new();
     g.push("images", json!({ "uri": "tex.png" }));

@@ -335,7 +335,8 @@ fn vertex_and_triangle_arrays_split_across_bindings_render_the_same() {
 
 /// What follows the adapter must change speed only: the same frame through the top-level BVH
 /// and through the unrolled per-kind loops, its samples batched as for lavapipe's loop budget
-/// (one, then as many as fit) and as elsewhere (all in one dispatch), gives the same bits.
+/// (one, then as many as fit; the adaptive sampler's refining passes: all at once) and as
+/// elsewhere (one sample, then batches from the measured time), gives the same bits.
 #[test]
 fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
     let gpu = device();

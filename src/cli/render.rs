@@ -99,7 +99,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     if out.near_loop_limit > 0 {
         eprintln!(
-            "warning: {} pixel dispatch(es) came near lavapipe's limit of 65535 loop iterations and may be incomplete",
+            "warning: {} pixel batch(es) came near lavapipe's limit of 65535 loop iterations and may be incomplete",
             out.near_loop_limit
         );
     }

@@ -82,7 +82,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         let (n, next) = (level[0], level[1]);
         let mut still = Vec::new();
         for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
-            // The compacted accumulator: each entry a pixel's sum and, in w, its index's bits.
+            // Each entry a pixel's sum so far and, in w, its index's bits (`Batches::tile`).
             let entries: Vec<[f32; 4]> = pixels
                 .iter()
                 .map(|&p| {

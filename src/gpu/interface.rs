@@ -260,7 +260,7 @@ impl Counter {
 }
 
 pub const COUNTER_WORDS: usize = Counter::ALL.len();
-/// Bytes of one tile's counters: a slot per workgroup.
+/// Bytes of one tile's counters: a slot per workgroup (refining passes wrap theirs around).
 pub const TILE_COUNTER_BYTES: u64 = (BLOCKS_PER_TILE as usize * COUNTER_WORDS * 4) as u64;
 
 /// Pixels per side of a workgroup. Large, since lavapipe pays a fixed cost per workgroup.

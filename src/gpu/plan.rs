@@ -231,7 +231,8 @@ impl Plan {
         })
     }
 
-    /// Bytes of the counters buffer: one slot per workgroup of every tile of every pass.
+    /// Bytes of the counters buffer: one slot per workgroup of every tile of every pass (a
+    /// refining pass's workgroups share a chunk's).
     pub fn counter_bytes(&self) -> u64 {
         counter_bytes(counter_slots(
             self.tiles.len(),

@@ -142,7 +142,8 @@ impl<'a> Batches<'a> {
     /// accumulator zeroed first; or, with `entries` (the adaptive sampler's refining passes:
     /// each a pixel's sum and, in w, its index's bits), of the pixels those entries name, one
     /// sample per invocation (`shaders/render.wgsl`), returning the entries with their sums
-    /// carried on (nothing without entries). `report`: the pixels whose progress the samples advance.
+    /// carried on (nothing without entries). `report`: the pixels whose progress the samples
+    /// advance.
     pub fn tile(
         &mut self,
         slot: usize,
@@ -156,9 +157,12 @@ impl<'a> Batches<'a> {
         let slot_offset = slot as u64 * slot_bytes;
         // The pixels that trace each sample: lavapipe's check that none was cut short.
         let traced_per_sample = entries.map_or(tile.pixels(), |e| e.len() as u64);
-        // A refining dispatch's slots (entries × its samples) fit the accumulator.
-        let most = entries.map_or(samples.len() as u32, |e| {
-            (plan.accum_bytes() / 16 / e.len().max(1) as u64).max(1) as u32
+        // A refining dispatch's slots (entries × its samples) fit the accumulator (a chunk holds
+        // at most a tile's pixels, a quarter of its slots).
+        let slots = plan.accum_bytes() / 16;
+        let max_span = entries.map_or(samples.len() as u32, |e| {
+            debug_assert!(e.len() as u64 <= slots);
+            (slots / e.len().max(1) as u64) as u32
         });
         let mut lavapipe = LavapipeBatches::new(samples.len() as u32);
         let mut timed = first_timed_batch(
@@ -172,11 +176,14 @@ impl<'a> Batches<'a> {
         // Samples of this tile already reported: a tile rendered again reports none twice.
         let mut reported = begin;
         while begin < samples.end {
-            let batch = match plan.batching {
-                Batching::Lavapipe => lavapipe.batch(),
-                Batching::Timed => timed,
+            // A refining pass traces one sample per invocation: lavapipe's loop budget, which is
+            // per invocation, does not grow with its batch, so only the accumulator bounds it.
+            let batch = match (plan.batching, entries) {
+                (Batching::Lavapipe, Some(_)) => max_span,
+                (Batching::Lavapipe, None) => lavapipe.batch(),
+                (Batching::Timed, _) => timed,
             };
-            let end = (begin + batch.min(most)).min(samples.end);
+            let end = (begin + batch.min(max_span)).min(samples.end);
             if let Some(sums) = &sums {
                 seed_samples(gpu, scene, sums, end - begin);
             }
@@ -198,7 +205,7 @@ impl<'a> Batches<'a> {
                 self.report(report, end - reported);
                 reported = end;
             }
-            if plan.batching == Batching::Lavapipe {
+            if plan.batching == Batching::Lavapipe && entries.is_none() {
                 // lavapipe's loop budget is only estimated from the kernel's own count, which
                 // misses the loops the compiler unrolls: a batch that lost camera rays is
                 // rendered again, from the tile's start.
@@ -215,13 +222,7 @@ impl<'a> Batches<'a> {
                 if lavapipe.after(first, traced, expected, most) == Step::Restart {
                     self.rerendered += 1;
                     begin = samples.start;
-                    sums = entries.map(<[_]>::to_vec);
-                    clear(
-                        gpu,
-                        scene,
-                        entries.is_none(),
-                        Some((slot_offset, slot_bytes)),
-                    );
+                    clear(gpu, scene, true, Some((slot_offset, slot_bytes)));
                     continue;
                 }
             }
@@ -321,6 +322,9 @@ pub fn put_tile(
 
 /// Zeroes the accumulator (`accum`) and a counter slot's range (`counters`), when asked.
 fn clear(gpu: &Gpu, scene: &UploadedScene, accum: bool, counters: Option<(u64, u64)>) {
+    if !accum && counters.is_none() {
+        return;
+    }
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     if accum {
         encoder.clear_buffer(&scene.accum, 0, None);
@@ -357,8 +361,8 @@ fn add_samples(gpu: &Gpu, scene: &UploadedScene, sums: &mut [[f32; 4]], span: u3
 }
 
 /// One dispatch: `samples` of every pixel of `tile` (or of the first `entries` of a
-/// compacted accumulator, a sample per invocation), waited for, so that progress advances per dispatch and a fault
-/// surfaces at once.
+/// compacted accumulator, a sample per invocation), waited for, so that progress advances per
+/// dispatch and a fault surfaces at once.
 fn dispatch(
     gpu: &Gpu,
     scene: &UploadedScene,

@@ -114,6 +114,10 @@ pub fn import(
     for b in &buffers {
         *fingerprint = super::fnv1a(*fingerprint, &b.0);
     }
+    // Images too, by their decoded texels (the gltf crate reads external ones itself).
+    for image in &images {
+        *fingerprint = super::fnv1a(*fingerprint, &image.pixels);
+    }
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());

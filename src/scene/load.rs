@@ -794,12 +794,15 @@ impl Loader<'_> {
                     let image = match files.get(&path) {
                         Some(&i) => i,
                         None => {
-                            let img =
-                                texture::read_image(&path).or_else(|e| self.err(file.span(), e))?;
                             let bytes = std::fs::read(&path).or_else(|e| {
-                                self.err(file.span(), format!("{}: {e}", path.display()))
+                                self.err(
+                                    file.span(),
+                                    format!("cannot read image {}: {e}", path.display()),
+                                )
                             })?;
                             self.fingerprint = super::fnv1a(self.fingerprint, &bytes);
+                            let img = texture::decode_image(&path, &bytes)
+                                .or_else(|e| self.err(file.span(), e))?;
                             out.images.push(img);
                             let i = out.images.len() as u32 - 1;
                             files.insert(path, i);

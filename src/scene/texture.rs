@@ -85,9 +85,16 @@ pub const MAX_TEXTURE_SIDE: u32 = super::MAX_IMAGE_SIDE;
 /// Reads a PNG, JPEG or EXR file. 8- and 16-bit images are sRGB-encoded and decoded here; EXR is
 /// linear already. Alpha is ignored; grey images become grey RGB.
 pub fn read_image(path: &Path) -> Result<Image, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot read image {}: {e}", path.display()))?;
+    decode_image(path, &bytes)
+}
+
+/// `read_image` of the file `path` whose contents are `bytes` (read once by a caller that also
+/// fingerprints them); the format is told by the contents.
+pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
     let what = |e: &dyn std::fmt::Display| format!("cannot read image {}: {e}", path.display());
-    let mut reader = image::ImageReader::open(path)
-        .map_err(|e| what(&e))?
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| what(&e))?;
     let mut limits = image::Limits::default();
