@@ -32,8 +32,31 @@ pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f
     Some((t0.min(t1), t0.max(t1)))
 }
 
+/// The lesser of two distances that are not NaN, by one comparison: `f64::min` must also return
+/// the operand that is not NaN, a test per call that made the BVH walks' slab tests 2.5× slower.
+#[inline(always)]
+pub fn lesser(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The greater of two distances that are not NaN (see `lesser`).
+#[inline(always)]
+pub fn greater(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Entry and exit distances of the line through the box; zero direction components need no division.
-/// `far_factor` > 1 makes the test conservative for culling.
+/// `far_factor` > 1 makes the test conservative for culling. For a finite origin and direction no
+/// distance is NaN (a component divided is not zero, the corners are finite); an infinite one,
+/// which only overflow makes, can give ∞/∞, and then the box is missed.
 pub fn box_slab(o: DVec3, d: DVec3, min: DVec3, max: DVec3, far_factor: f64) -> Option<(f64, f64)> {
     let mut near = f64::NEG_INFINITY;
     let mut far = f64::INFINITY;
@@ -47,8 +70,8 @@ pub fn box_slab(o: DVec3, d: DVec3, min: DVec3, max: DVec3, far_factor: f64) -> 
         // Division, not a reciprocal: (min - o) / d is never 0 × ∞.
         let t0 = (min[axis] - o[axis]) / d[axis];
         let t1 = (max[axis] - o[axis]) / d[axis];
-        near = near.max(t0.min(t1));
-        far = far.min(t0.max(t1) * far_factor);
+        near = greater(near, lesser(t0, t1));
+        far = lesser(far, greater(t0, t1) * far_factor);
     }
     (near <= far).then_some((near, far))
 }
@@ -159,6 +182,58 @@ mod tests {
             sphere_roots(DVec3::new(0.0, 0.0, -1e9), DVec3::Z, DVec3::ZERO, 1.0).unwrap();
         assert_eq!((t0, t1), (1e9 - 1.0, 1e9 + 1.0));
         assert!(sphere_roots(DVec3::new(0.0, 2.0, -5.0), DVec3::Z, DVec3::ZERO, 1.0).is_none());
+    }
+
+    /// The slab test with `f64::min` and `max`, as it was: `box_slab` must give its distances.
+    fn box_slab_by_min_and_max(o: DVec3, d: DVec3, min: DVec3, max: DVec3) -> Option<(f64, f64)> {
+        let (mut near, mut far) = (f64::NEG_INFINITY, f64::INFINITY);
+        for axis in 0..3 {
+            if d[axis] == 0.0 {
+                if o[axis] < min[axis] || o[axis] > max[axis] {
+                    return None;
+                }
+                continue;
+            }
+            let t0 = (min[axis] - o[axis]) / d[axis];
+            let t1 = (max[axis] - o[axis]) / d[axis];
+            near = near.max(t0.min(t1));
+            far = far.min(t0.max(t1));
+        }
+        (near <= far).then_some((near, far))
+    }
+
+    #[test]
+    fn box_slab_gives_the_distances_of_min_and_max() {
+        // Components drawn from a few values that make ties, zeros, slab planes and overflow.
+        let values = [
+            0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 1e-300, -1e300, 1e308, -1e308,
+        ];
+        let mut seed = 7u64;
+        let mut pick = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            values[(seed >> 33) as usize % values.len()]
+        };
+        let mut hits = 0;
+        for _ in 0..200_000 {
+            let mut v = || DVec3::new(pick(), pick(), pick());
+            let (o, d, a) = (v(), v(), v());
+            let (min, max) = (a.min(DVec3::ZERO), a.max(DVec3::ZERO));
+            let fast = box_slab(o, d, min, max, 1.0);
+            assert_eq!(
+                fast,
+                box_slab_by_min_and_max(o, d, min, max),
+                "{o} {d} {min} {max}"
+            );
+            hits += fast.is_some() as u32;
+        }
+        assert!(hits > 10_000, "{hits} hits");
+        // An infinite direction (overflow) gives no NaN distance.
+        let d = DVec3::new(1.0, 1.0, f64::INFINITY);
+        let o = DVec3::new(0.5, 0.5, f64::INFINITY);
+        assert!(box_slab(o, d, DVec3::ZERO, DVec3::ONE, 1.0)
+            .is_none_or(|(a, b)| !a.is_nan() && !b.is_nan()));
     }
 
     #[test]

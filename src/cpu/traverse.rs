@@ -1,7 +1,7 @@
 //! Closest hits: the loops over instances, the top-level BVH and each mesh's BVH: the CPU port
 //! of `shaders/traverse.wgsl`.
 
-use super::shapes::{box_slab, plane_t, ray_shear, sphere_roots, triangle_watertight};
+use super::shapes::{box_slab, greater, plane_t, ray_shear, sphere_roots, triangle_watertight};
 use crate::bvh::{BvhNode, STACK_SIZE};
 use crate::geometry::Ray;
 use crate::scene::{Instance, Mesh, Scene, Shape};
@@ -258,7 +258,7 @@ pub fn intersect_mesh(
 /// Where the ray enters the node's box (0 if it starts inside), when that is before `t_max`.
 pub fn node_entry(node: &BvhNode, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
     let (near, far) = box_slab(o, d, node.min, node.max, FAR_FACTOR)?;
-    (far > 0.0 && near < t_max).then_some(near.max(0.0))
+    (far > 0.0 && near < t_max).then_some(greater(near, 0.0))
 }
 
 /// Every triangle tested: the reference that BVH traversal must reproduce.
