@@ -33,7 +33,7 @@ pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f
 }
 
 /// The lesser of two distances that are not NaN, by one comparison: `f64::min` must also return
-/// the operand that is not NaN, a test per call that made the BVH walks' slab tests 2.5× slower.
+/// the operand that is not NaN, a test per call that cost the showcase's CPU render 1.2×.
 #[inline(always)]
 pub fn lesser(a: f64, b: f64) -> f64 {
     if a < b {

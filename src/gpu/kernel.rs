@@ -395,7 +395,12 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 33] = [
+    const UNPAIRED: [(&str, &str); 35] = [
+        (
+            "lesser",
+            "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
+        ),
+        ("greater", "WGSL's max; see lesser"),
         (
             "levels",
             "the adaptive sampler's levels, for the host's passes (gpu/plan.rs)",
