@@ -385,34 +385,31 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
                 .film
         }
     };
+    // The loops with lavapipe's batches, then every other way: the same bits.
+    let same_every_way = |scene: &traco::Scene, what: &str| {
+        let loops = render(scene, 32, true);
+        for (tlas_above, loop_budget) in [(32, false), (12, true), (12, false)] {
+            let other = render(scene, tlas_above, loop_budget);
+            let differ = common::differing_pixels(&loops, &other);
+            assert_eq!(
+                differ, 0,
+                "{what}, tlas_above {tlas_above}, loop budget {loop_budget}: {differ} pixels differ"
+            );
+        }
+        loops
+    };
     // The adaptive sampler's refining passes too: their batches (a sample per invocation,
     // as many samples per dispatch as the batching gives) are summed in sample order.
     let mut adaptive = scene.clone();
     adaptive.render.sampler = traco::scene::SamplerKind::Adaptive;
     adaptive.render.samples = 64;
     adaptive.render.adaptive_threshold = 0.02;
-    let first = render(&adaptive, 32, true);
-    for (tlas_above, loop_budget) in [(32, false), (12, false)] {
-        let other = render(&adaptive, tlas_above, loop_budget);
-        let differ = common::differing_pixels(&first, &other);
-        assert_eq!(
-            differ, 0,
-            "adaptive, tlas_above {tlas_above}, loop budget {loop_budget}: {differ} pixels differ"
-        );
-    }
+    let first = same_every_way(&adaptive, "adaptive");
     // Negative control: the comparison sees another threshold's decisions.
     let mut coarser = adaptive.clone();
     coarser.render.adaptive_threshold = 0.1;
     assert!(common::differing_pixels(&first, &render(&coarser, 32, true)) > 10);
-    let loops = render(&scene, 32, true);
-    for (tlas_above, loop_budget) in [(32, false), (12, true), (12, false)] {
-        let other = render(&scene, tlas_above, loop_budget);
-        let differ = common::differing_pixels(&loops, &other);
-        assert_eq!(
-            differ, 0,
-            "tlas_above {tlas_above}, loop budget {loop_budget}: {differ} pixels differ"
-        );
-    }
+    let loops = same_every_way(&scene, "the scene's sampler");
     // Negative control: the comparison sees a change of the sample positions.
     let mut reseeded = scene.clone();
     reseeded.render.seed += 1;
