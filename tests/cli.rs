@@ -17,6 +17,14 @@ fn render(scene: &Path, out: &Path, args: &[&str]) -> Output {
     traco(&all)
 }
 
+/// The stderr of a run refused as bad input: exit 2 and one line.
+fn refused(o: &Output) -> String {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    err
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
@@ -71,10 +79,7 @@ fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
         &small().replace("radius = 1.0", "radius = -1.0"),
     );
     let out = dir.join("bad.png");
-    let o = render(&scene, &out, &[]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = stderr(&o);
-    assert_eq!(err.lines().count(), 1, "{err}");
+    let err = refused(&render(&scene, &out, &[]));
     assert!(
         err.contains("bad.toml:12:10: radius must be positive"),
         "{err}"
@@ -98,10 +103,7 @@ fn a_scene_beyond_the_gpu_paths_limits_exits_2_on_the_gpu_only() {
         &small().replace("center = [0.0, 0.0, 0.0]", "center = [1e39, 0.0, 0.0]"),
     );
     let gpu_out = dir.join("gpu.png");
-    let o = render(&scene, &gpu_out, &["--backend", "gpu"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    let err = stderr(&o);
-    assert_eq!(err.lines().count(), 1, "{err}");
+    let err = refused(&render(&scene, &gpu_out, &["--backend", "gpu"]));
     assert!(
         err.contains("far.toml") && err.contains("f32") && err.contains("--backend cpu"),
         "{err}"
@@ -148,9 +150,8 @@ fn bad_overrides_and_usage_exit_2() {
         vec!["render", s, "--frobnicate"],
         vec!["render", "/nonexistent/scene.toml"],
     ] {
-        let o = traco(&args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        assert_eq!(stderr(&o).lines().count(), 1, "{args:?}: {}", stderr(&o));
+        eprintln!("{args:?}");
+        refused(&traco(&args));
     }
 }
 
