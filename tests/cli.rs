@@ -70,6 +70,44 @@ fn renders_png_and_exr_and_prints_a_summary() {
     assert_eq!((img.width, img.height), (16, 12));
 }
 
+/// `--adaptive-threshold` reaches the sampler: a coarser threshold refines fewer pixels, so it
+/// traces fewer camera rays than the scene's own threshold, and a finer one more.
+#[test]
+fn the_adaptive_threshold_can_be_set_on_the_command_line() {
+    let dir = temp_dir("threshold");
+    let scene = write(&dir, "s.toml", &small());
+    let camera_rays = |threshold: Option<&str>| {
+        let out = dir.join("a.exr");
+        let mut args = vec![
+            "--backend",
+            "cpu",
+            "--sampler",
+            "adaptive",
+            "--samples",
+            "16",
+        ];
+        if let Some(t) = threshold {
+            args.extend(["--adaptive-threshold", t]);
+        }
+        let o = render(&scene, &out, &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let err = stderr(&o);
+        let rays = err.split("rays ").nth(1).and_then(|r| r.split(' ').next());
+        rays.and_then(|r| r.parse::<u64>().ok()).expect(&err)
+    };
+    let (default, coarse, fine) = (
+        camera_rays(None),
+        camera_rays(Some("1")),
+        camera_rays(Some("0")),
+    );
+    // Threshold 1 refines no pixel (four samples each); 0 refines every one that varies at all.
+    assert_eq!(coarse, 16 * 12 * 4);
+    assert!(
+        coarse < default && default < fine,
+        "{coarse} {default} {fine}"
+    );
+}
+
 #[test]
 fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
     let dir = temp_dir("bad");
@@ -147,6 +185,14 @@ fn bad_overrides_and_usage_exit_2() {
         vec!["render", s, "--width", "0"],
         vec!["render", s, "--threads", "0"],
         vec!["render", s, "--sampler", "sobol"],
+        vec![
+            "render",
+            s,
+            "--sampler",
+            "adaptive",
+            "--adaptive-threshold",
+            "1.5",
+        ],
         vec!["render", s, "--frobnicate"],
         vec!["render", "/nonexistent/scene.toml"],
     ] {

@@ -59,6 +59,10 @@ pub struct RenderArgs {
     /// uniform, stratified, grid or adaptive.
     #[arg(long)]
     pub sampler: Option<traco::scene::SamplerKind>,
+    /// The adaptive sampler's threshold, in 0..=1: how far apart (sRGB-encoded) samples or
+    /// neighbouring pixels may be before a pixel gets more samples.
+    #[arg(long)]
+    pub adaptive_threshold: Option<f64>,
     #[arg(long)]
     pub max_depth: Option<u32>,
     #[arg(long)]

@@ -176,6 +176,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.traversal = args.traversal.unwrap_or(r.traversal);
     r.bvh &= !args.no_bvh;
     r.sampler = args.sampler.unwrap_or(r.sampler);
+    r.adaptive_threshold = args.adaptive_threshold.unwrap_or(r.adaptive_threshold);
     if args.threads == Some(0) {
         return Err(Failure::Input("--threads must be at least 1".into()));
     }
