@@ -111,7 +111,9 @@ fn main() {
             .iter()
             .map(|t| Aabb::of_points(t.map(|v| data.positions[v as usize])))
             .collect();
-        let (build, (nodes, order)) = timed(runs, || traco::bvh::build(&bounds));
+        let (build, (nodes, order)) = timed(runs, || {
+            traco::bvh::build(&bounds, traco::bvh::TRIANGLE_LEAVES)
+        });
         let stored = order.iter().map(|&i| data.triangles[i as usize]).collect();
         let mesh = Mesh::with_bvh("torus", data.positions.clone(), stored, nodes)
             .expect("traco's own tree holds the torus");

@@ -17,50 +17,75 @@ pub struct BvhNode {
 /// Deep enough for any SAH tree of a mesh that fits a GPU buffer; traversal stacks are this big.
 pub const MAX_TREE_DEPTH: usize = 48;
 pub const STACK_SIZE: usize = MAX_TREE_DEPTH + 2;
-const LEAF_SIZE: usize = 4;
+/// How big a build lets its leaves grow: nodes over more than `split_above` primitives are
+/// split, and the SAH may keep up to `sah_up_to` in a leaf where no split is cheaper.
+#[derive(Debug, Clone, Copy)]
+pub struct Leaves {
+    pub split_above: usize,
+    pub sah_up_to: usize,
+}
+
+/// A mesh BVH's: a triangle test costs about a box test.
+pub const TRIANGLE_LEAVES: Leaves = Leaves {
+    split_above: 4,
+    sah_up_to: 16,
+};
+
+/// The top-level BVH's, one instance to a leaf: an instance test (its transform, then its shape
+/// or its mesh's walk) costs several box tests, so every box that can skip one pays.
+pub const INSTANCE_LEAVES: Leaves = Leaves {
+    split_above: 1,
+    sah_up_to: 1,
+};
 const BINS: usize = 16;
 
 /// Subtrees over at least this many primitives are built in parallel with their siblings.
 const PARALLEL_MIN: usize = 1 << 15;
 
-/// Builds over primitives given by their bounds; returns the nodes and the order in which the
-/// primitives must be stored so that every leaf covers a contiguous range. Large subtrees are
-/// built in parallel: the same splits, so the same tree, whatever the number of threads.
-pub fn build(bounds: &[Aabb]) -> (Vec<BvhNode>, Vec<u32>) {
+/// The primitives a build splits: their bounds and centroids, and how big its leaves grow.
+struct Prims<'a> {
+    bounds: &'a [Aabb],
+    centroids: Vec<DVec3>,
+    leaves: Leaves,
+}
+
+impl Prims<'_> {
+    fn of(bounds: &[Aabb], leaves: Leaves) -> Prims<'_> {
+        Prims {
+            bounds,
+            centroids: bounds.iter().map(|b| 0.5 * (b.min + b.max)).collect(),
+            leaves,
+        }
+    }
+}
+
+/// Builds over primitives given by their bounds, with leaves as `leaves` says
+/// (`TRIANGLE_LEAVES`, `INSTANCE_LEAVES`); returns the nodes and the order in which the primitives must be stored so
+/// that every leaf covers a contiguous range. Large subtrees are built in parallel: the same
+/// splits, so the same tree, whatever the number of threads.
+pub fn build(bounds: &[Aabb], leaves: Leaves) -> (Vec<BvhNode>, Vec<u32>) {
     let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
-    let centroids: Vec<DVec3> = bounds.iter().map(|b| 0.5 * (b.min + b.max)).collect();
-    let nodes = subtree(&mut order, 0, 0, bounds, &centroids);
+    let nodes = subtree(&mut order, 0, 0, &Prims::of(bounds, leaves));
     (nodes, order)
 }
 
 /// Where a node's primitives are split, if they are: None makes a leaf.
-fn split_of(
-    order: &mut [u32],
-    depth: usize,
-    bounds: &[Aabb],
-    centroids: &[DVec3],
-) -> Option<usize> {
-    if order.len() <= LEAF_SIZE || depth >= MAX_TREE_DEPTH {
+fn split_of(order: &mut [u32], depth: usize, p: &Prims) -> Option<usize> {
+    if order.len() <= p.leaves.split_above || depth >= MAX_TREE_DEPTH {
         None
     } else {
-        sah_split(order, bounds, centroids)
+        sah_split(order, p)
     }
 }
 
 /// The subtree over `order`, the primitives from `offset` on of the whole, at `depth`: its root
 /// first, its nodes numbered within it.
-fn subtree(
-    order: &mut [u32],
-    offset: usize,
-    depth: usize,
-    bounds: &[Aabb],
-    centroids: &[DVec3],
-) -> Vec<BvhNode> {
+fn subtree(order: &mut [u32], offset: usize, depth: usize, p: &Prims) -> Vec<BvhNode> {
     if order.len() < PARALLEL_MIN {
-        return sequential(order, offset, depth, bounds, centroids);
+        return sequential(order, offset, depth, p);
     }
-    let b = union(order.iter().map(|&i| bounds[i as usize]));
-    let Some(mid) = split_of(order, depth, bounds, centroids) else {
+    let b = union(order.iter().map(|&i| p.bounds[i as usize]));
+    let Some(mid) = split_of(order, depth, p) else {
         return vec![BvhNode {
             min: b.min,
             max: b.max,
@@ -70,8 +95,8 @@ fn subtree(
     };
     let (lo, hi) = order.split_at_mut(mid);
     let (left, right) = rayon::join(
-        || subtree(lo, offset, depth + 1, bounds, centroids),
-        || subtree(hi, offset + mid, depth + 1, bounds, centroids),
+        || subtree(lo, offset, depth + 1, p),
+        || subtree(hi, offset + mid, depth + 1, p),
     );
     // [root, left root, right root, the rest of left, the rest of right]: children in pairs.
     let (left_base, right_base) = (3, 3 + left.len() - 1);
@@ -105,13 +130,7 @@ fn subtree(
 }
 
 /// A subtree built on this thread, depth first.
-fn sequential(
-    order: &mut [u32],
-    offset: usize,
-    depth: usize,
-    bounds: &[Aabb],
-    centroids: &[DVec3],
-) -> Vec<BvhNode> {
+fn sequential(order: &mut [u32], offset: usize, depth: usize, p: &Prims) -> Vec<BvhNode> {
     let empty = BvhNode {
         min: DVec3::ZERO,
         max: DVec3::ZERO,
@@ -122,10 +141,10 @@ fn sequential(
     // (node, start, end, depth) still to split, within `order`.
     let mut todo = vec![(0usize, 0usize, order.len(), depth)];
     while let Some((node, start, end, depth)) = todo.pop() {
-        let b = union(order[start..end].iter().map(|&i| bounds[i as usize]));
+        let b = union(order[start..end].iter().map(|&i| p.bounds[i as usize]));
         nodes[node].min = b.min;
         nodes[node].max = b.max;
-        match split_of(&mut order[start..end], depth, bounds, centroids) {
+        match split_of(&mut order[start..end], depth, p) {
             None => {
                 nodes[node].start = (offset + start) as u32;
                 nodes[node].count = (end - start) as u32;
@@ -213,7 +232,8 @@ fn half_area(b: &Aabb) -> f64 {
 
 /// Partitions `items` at the cheapest of the bin boundaries along the widest centroid axis;
 /// None when no split beats a leaf.
-fn sah_split(items: &mut [u32], bounds: &[Aabb], centroids: &[DVec3]) -> Option<usize> {
+fn sah_split(items: &mut [u32], p: &Prims) -> Option<usize> {
+    let (bounds, centroids) = (p.bounds, &p.centroids);
     let c = union(items.iter().map(|&i| Aabb {
         min: centroids[i as usize],
         max: centroids[i as usize],
@@ -222,7 +242,7 @@ fn sah_split(items: &mut [u32], bounds: &[Aabb], centroids: &[DVec3]) -> Option<
     let axis = max_axis(extent);
     if extent[axis] <= 0.0 {
         // Every centroid coincides: split in the middle of the list.
-        return (items.len() > LEAF_SIZE * 4).then_some(items.len() / 2);
+        return (items.len() > p.leaves.sah_up_to).then_some(items.len() / 2);
     }
     let bin_of = |i: u32| {
         (((centroids[i as usize][axis] - c.min[axis]) / extent[axis] * BINS as f64) as usize)
@@ -259,7 +279,7 @@ fn sah_split(items: &mut [u32], bounds: &[Aabb], centroids: &[DVec3]) -> Option<
     let whole = union(items.iter().map(|&i| bounds[i as usize]));
     // A leaf costs one test per primitive; a split one traversal step plus the children's tests.
     let leaf_cost = items.len() as f64 * half_area(&whole);
-    if best.0 >= leaf_cost && items.len() <= 16 {
+    if best.0 >= leaf_cost && items.len() <= p.leaves.sah_up_to {
         return None;
     }
     if best.0 == f64::INFINITY {
@@ -299,7 +319,7 @@ mod tests {
     #[test]
     fn every_primitive_is_in_exactly_one_leaf_inside_its_node() {
         let b = boxes(5000);
-        let (nodes, order) = build(&b);
+        let (nodes, order) = build(&b, TRIANGLE_LEAVES);
         let stored: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
         assert_eq!(validate(&nodes, &stored), Ok(()));
         assert!(
@@ -314,7 +334,7 @@ mod tests {
     #[test]
     fn validate_finds_broken_trees() {
         let b = boxes(200);
-        let (nodes, order) = build(&b);
+        let (nodes, order) = build(&b, TRIANGLE_LEAVES);
         let stored: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
         // Primitives out of leaf order: some fall outside their leaf's bounds.
         assert!(validate(&nodes, &b).is_err());
@@ -337,10 +357,9 @@ mod tests {
     #[test]
     fn the_parallel_build_makes_the_sequential_tree() {
         let b = boxes(3 * PARALLEL_MIN);
-        let centroids: Vec<DVec3> = b.iter().map(|x| 0.5 * (x.min + x.max)).collect();
         let mut order: Vec<u32> = (0..b.len() as u32).collect();
-        let one = sequential(&mut order, 0, 0, &b, &centroids);
-        let (parallel, parallel_order) = build(&b);
+        let one = sequential(&mut order, 0, 0, &Prims::of(&b, TRIANGLE_LEAVES));
+        let (parallel, parallel_order) = build(&b, TRIANGLE_LEAVES);
         assert_eq!(order, parallel_order);
         let stored: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
         assert_eq!(validate(&parallel, &stored), Ok(()));
@@ -362,7 +381,7 @@ mod tests {
     #[test]
     fn identical_primitives_still_build() {
         let b = vec![boxes(1)[0]; 1000];
-        let (nodes, order) = build(&b);
+        let (nodes, order) = build(&b, TRIANGLE_LEAVES);
         assert_eq!(order.len(), 1000);
         assert!(nodes.iter().all(|n| n.count as usize <= 1000));
     }

@@ -139,7 +139,9 @@ fn build_seconds(scene: &Scene, runs: usize) -> f64 {
                 .iter()
                 .map(|t| traco::geometry::Aabb::of_points(t.map(|v| mesh.positions()[v as usize])))
                 .collect();
-            timed(runs, || drop(traco::bvh::build(&bounds)))
+            timed(runs, || {
+                drop(traco::bvh::build(&bounds, traco::bvh::TRIANGLE_LEAVES))
+            })
         }
         None => {
             let mut s = scene.clone();

@@ -28,7 +28,7 @@ pub fn build(
         .iter()
         .map(|t| Aabb::of_points(t.iter().map(|&i| positions[i as usize])))
         .collect();
-    let (bvh, order) = crate::bvh::build(&tri_bounds);
+    let (bvh, order) = crate::bvh::build(&tri_bounds, crate::bvh::TRIANGLE_LEAVES);
     // Stored in BVH order, so that each leaf is a contiguous run of triangles.
     let triangles: Vec<[u32; 3]> = order.iter().map(|&i| triangles[i as usize]).collect();
     let mesh = Mesh {

@@ -27,7 +27,7 @@ impl Scene {
             return;
         }
         let boxes: Vec<Aabb> = bounded.iter().map(|&i| bounds[i].unwrap()).collect();
-        let (mut nodes, order) = crate::bvh::build(&boxes);
+        let (mut nodes, order) = crate::bvh::build(&boxes, crate::bvh::INSTANCE_LEAVES);
         let first = unbounded.len() as u32;
         for node in nodes.iter_mut().filter(|n| n.count > 0) {
             node.start += first;
@@ -105,6 +105,8 @@ mod tests {
             let node = s.tlas[n];
             if node.count > 0 {
                 assert_eq!(node.start, next);
+                // One instance to a leaf (`INSTANCE_LEAVES`).
+                assert_eq!(node.count, 1);
                 for i in node.start..node.start + node.count {
                     let b = s.world_bounds(&s.instances[i as usize]).unwrap();
                     assert!(b.min.cmpge(node.min).all() && b.max.cmple(node.max).all());
