@@ -59,9 +59,9 @@ impl Prims<'_> {
     }
 }
 
-/// Builds over primitives given by their bounds, with leaves as `leaves` says
-/// (`TRIANGLE_LEAVES`, `INSTANCE_LEAVES`); returns the nodes and the order in which the primitives must be stored so
-/// that every leaf covers a contiguous range. Large subtrees are built in parallel: the same
+/// Builds over primitives given by their bounds, with leaves as `leaves` says (`TRIANGLE_LEAVES`,
+/// `INSTANCE_LEAVES`); returns the nodes and the order in which the primitives must be stored
+/// so that every leaf covers a contiguous range. Large subtrees are built in parallel: the same
 /// splits, so the same tree, whatever the number of threads.
 pub fn build(bounds: &[Aabb], leaves: Leaves) -> (Vec<BvhNode>, Vec<u32>) {
     let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
