@@ -153,6 +153,7 @@ fn hardware_traversal_where_the_adapter_has_none_is_an_input_error() {
         tlas_above: 32,
         ray_query: false,
         cpu_based: false,
+        host_avx512: false,
     };
     let mut s = scene.clone();
     s.render.traversal = Traversal::Hardware;
@@ -167,8 +168,8 @@ fn hardware_traversal_where_the_adapter_has_none_is_an_input_error() {
     );
     s.render.traversal = Traversal::Auto;
     assert!(!traco::gpu::plan::hardware_traversal(&s, &facts).unwrap());
-    // Auto takes them on a hardware GPU that has them, on lavapipe from two mesh instances on,
-    // and never without meshes.
+    // Auto takes them on a hardware GPU that has them, on lavapipe on a CPU with AVX-512 from
+    // two mesh instances on, and never without meshes.
     let pays = traco::gpu::plan::AdapterFacts {
         ray_query: true,
         ..facts
@@ -176,9 +177,21 @@ fn hardware_traversal_where_the_adapter_has_none_is_an_input_error() {
     assert!(traco::gpu::plan::hardware_traversal(&s, &pays).unwrap());
     let lavapipe = traco::gpu::plan::AdapterFacts {
         cpu_based: true,
+        host_avx512: true,
         ..pays.clone()
     };
     assert!(traco::gpu::plan::hardware_traversal(&s, &lavapipe).unwrap());
+    let without_avx512 = traco::gpu::plan::AdapterFacts {
+        host_avx512: false,
+        ..lavapipe.clone()
+    };
+    assert!(!traco::gpu::plan::hardware_traversal(&s, &without_avx512).unwrap());
+    // The host's AVX-512 says nothing about a hardware GPU's ray queries.
+    let gpu_without_host_avx512 = traco::gpu::plan::AdapterFacts {
+        cpu_based: false,
+        ..without_avx512
+    };
+    assert!(traco::gpu::plan::hardware_traversal(&s, &gpu_without_host_avx512).unwrap());
     let one = common::scene(&format!(
         "[render]\ntraversal = \"auto\"\n{}[meshes.box]\n{}\n[[objects]]\ntype = \"mesh\"\nmesh = \"box\"\n",
         common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]"),
@@ -226,5 +239,23 @@ fn traversal_is_a_render_setting_and_a_flag() {
         stderr(&o).contains("unknown traversal \"rtx\""),
         "{}",
         stderr(&o)
+    );
+}
+
+/// The renderer a piece records says how its meshes were traced: the two traversals agree with
+/// the CPU path, not bit for bit with each other, and `--traversal auto` may choose differently
+/// on another host's lavapipe, so `traco merge` must not join their pieces.
+#[test]
+fn the_renderer_names_the_traversal() {
+    let scene = load_small(&common::repo().join("scenes/instancing.toml"), 32);
+    let by_queries = gpu_with(&scene, Traversal::Hardware).renderer;
+    let by_walks = gpu_with(&scene, Traversal::Software).renderer;
+    assert!(
+        by_queries.ends_with(", meshes by ray queries"),
+        "{by_queries}"
+    );
+    assert!(
+        by_walks.ends_with(", meshes by the kernel's walks"),
+        "{by_walks}"
     );
 }

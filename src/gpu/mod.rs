@@ -44,9 +44,18 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Res
         crop: plan.crop,
         counts: out.counts,
         device: format!("gpu ({})", gpu.info.name),
+        // Ray queries and the kernel's walks agree with the CPU path, not with each other bit for
+        // bit, and `--traversal auto` may choose differently on another host's lavapipe.
         renderer: format!(
-            "gpu {} ({} {})",
-            gpu.info.name, gpu.info.driver, gpu.info.driver_info
+            "gpu {} ({} {}), meshes by {}",
+            gpu.info.name,
+            gpu.info.driver,
+            gpu.info.driver_info,
+            if plan.config.features.ray_query {
+                "ray queries"
+            } else {
+                "the kernel's walks"
+            }
         ),
         elapsed: start.elapsed(),
         first_pixel: out.first_pixel,

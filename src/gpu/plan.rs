@@ -27,8 +27,14 @@ pub struct AdapterFacts {
     /// Opened with ray queries.
     pub ray_query: bool,
     /// A CPU-based adapter (lavapipe), whose ray queries are software too: `--traversal auto`
-    /// takes them there only for scenes of several mesh instances (`AUTO_RAY_QUERY_MESHES`).
+    /// takes them there only on a CPU with AVX-512 and for scenes of several mesh instances
+    /// (`AUTO_RAY_QUERY_MESHES`).
     pub cpu_based: bool,
+    /// Whether the CPU this process runs on, which is a CPU-based adapter's device, has AVX-512
+    /// (`avx512f`). Of the two machines measured, lavapipe's ray queries beat the kernel's walks
+    /// on the Intel Xeon that has it and lose on the AMD EPYC that has not: the feature is what
+    /// told the two apart, not a measured cause.
+    pub host_avx512: bool,
     /// The kernel goes through the scene's top-level BVH only above this many instances;
     /// below, its unrolled per-kind loops are faster (`tlas_threshold`).
     pub tlas_above: u32,
@@ -44,8 +50,19 @@ impl AdapterFacts {
             subgroups: gpu.subgroups,
             ray_query: gpu.ray_query,
             cpu_based: gpu.info.device_type == wgpu::DeviceType::Cpu,
+            host_avx512: host_has_avx512(),
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn host_has_avx512() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn host_has_avx512() -> bool {
+    false
 }
 
 /// Whether the adapter is a lavapipe older than Mesa 25 (or of a version it does not say).
@@ -276,13 +293,14 @@ pub fn uses_tlas(scene: &Scene, adapter: &AdapterFacts) -> bool {
     scene.uses_tlas() && scene.instances.len() as u32 > adapter.tlas_above.min(FIXED_COUNTS_LIMIT)
 }
 
-/// Mesh instances from which `--traversal auto` takes lavapipe's ray queries. Measured on Mesa
-/// 25.0.7 (docs/BENCHMARKS.md, "Hardware traversal"): 1.3–1.4× faster on every scene of 3 to
-/// 120 mesh instances and on the seed room (5 instances of 14 triangles in all); with one
-/// instance, slower twice in three (a 12-triangle crate among analytic shapes 0.68×, a mesh of
-/// 1.3 million triangles 0.90×, its acceleration structure built anew each render). That was
-/// on an Intel Xeon; on an AMD EPYC of the same size the queries lose by 1.1–1.4× (the CPU
-/// under lavapipe decides, and the adapter does not report it): `--traversal software` there.
+/// Mesh instances from which `--traversal auto` takes lavapipe's ray queries, on a CPU with
+/// AVX-512. Measured on Mesa 25.0.7 (docs/BENCHMARKS.md, "Hardware traversal"): on an Intel
+/// Xeon (AVX-512) 1.3–1.4× faster on every scene of 3 to 120 mesh instances and on the seed
+/// room (5 instances of 14 triangles in all); with one instance, slower twice in three (a
+/// 12-triangle crate among analytic shapes 0.68×, a mesh of 1.3 million triangles 0.90×, its
+/// acceleration structure built anew each render). On an AMD EPYC of the same size (no
+/// AVX-512) they never win: a tie on the seed room, 1.09–1.42× slower on the showcase, the
+/// still life and the instancing scene (`AdapterFacts::host_avx512`).
 pub const AUTO_RAY_QUERY_MESHES: usize = 2;
 
 /// Whether the kernel traces meshes with the adapter's ray queries: `traversal = "hardware"`
@@ -300,7 +318,8 @@ pub fn hardware_traversal(scene: &Scene, adapter: &AdapterFacts) -> Result<bool>
         Traversal::Auto => {
             meshes
                 && adapter.ray_query
-                && (!adapter.cpu_based || mesh_instances >= AUTO_RAY_QUERY_MESHES)
+                && (!adapter.cpu_based
+                    || (adapter.host_avx512 && mesh_instances >= AUTO_RAY_QUERY_MESHES))
         }
         Traversal::Hardware if !adapter.ray_query => {
             return Err(BeyondAdapter(format!(
@@ -477,6 +496,7 @@ mod tests {
             tlas_above: FIXED_COUNTS_LIMIT,
             ray_query: false,
             cpu_based: true,
+            host_avx512: false,
         }
     }
 
