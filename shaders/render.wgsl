@@ -51,11 +51,9 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         pixel = (y - params.tile_origin.y) * params.tile_size.x + (x - params.tile_origin.x);
     }
     let index = y * params.width + x;
+    // A refining pass's slots come seeded empty (`tiles::seed_samples`), so its sum starts at 0.
     let start = accum[pixel];
     var sum = start.xyz;
-    if compact {
-        sum = vec3<f32>(0.0);
-    }
     shadow_rays = 0u;
     secondary_rays = 0u;
     loop_iterations = 0u;

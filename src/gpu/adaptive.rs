@@ -83,7 +83,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         let mut still = Vec::new();
         for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
             // Each entry a pixel's sum so far and, in w, its index's bits (`Batches::tile`).
-            let entries: Vec<[f32; 4]> = pixels
+            let mut entries: Vec<[f32; 4]> = pixels
                 .iter()
                 .map(|&p| {
                     let s = sums[p as usize];
@@ -91,8 +91,8 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
                 })
                 .collect();
             let slot = plan.refine_slot(pass + 1, chunk);
-            let after = batches.tile(slot, &whole, n..next, Some(&entries), None)?;
-            for (&p, a) in pixels.iter().zip(&after) {
+            batches.tile(slot, &whole, n..next, Some(&mut entries), None)?;
+            for (&p, a) in pixels.iter().zip(&entries) {
                 let p = p as usize;
                 let before = mean(&sums[p], n);
                 sums[p] = *a;

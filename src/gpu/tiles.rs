@@ -141,26 +141,25 @@ impl<'a> Batches<'a> {
     /// Samples `samples` of every pixel of `tile` (counter slot `slot`), in batches, the
     /// accumulator zeroed first; or, with `entries` (the adaptive sampler's refining passes:
     /// each a pixel's sum and, in w, its index's bits), of the pixels those entries name, one
-    /// sample per invocation (`shaders/render.wgsl`), returning the entries with their sums
-    /// carried on (nothing without entries). `report`: the pixels whose progress the samples
-    /// advance.
+    /// sample per invocation (`shaders/render.wgsl`), their sums carried on in place.
+    /// `report`: the pixels whose progress the samples advance.
     pub fn tile(
         &mut self,
         slot: usize,
         tile: &Tile,
         samples: Range<u32>,
-        entries: Option<&[[f32; 4]]>,
+        mut entries: Option<&mut [[f32; 4]]>,
         report: Option<Crop>,
-    ) -> Result<Vec<[f32; 4]>> {
+    ) -> Result<()> {
         let (gpu, scene, plan) = (self.gpu, self.scene, self.plan);
         let slot_bytes = TILE_COUNTER_BYTES;
         let slot_offset = slot as u64 * slot_bytes;
         // The pixels that trace each sample: lavapipe's check that none was cut short.
-        let traced_per_sample = entries.map_or(tile.pixels(), |e| e.len() as u64);
+        let traced_per_sample = entries.as_ref().map_or(tile.pixels(), |e| e.len() as u64);
         // A refining dispatch's slots (entries × its samples) fit the accumulator (a chunk holds
         // at most a tile's pixels, a quarter of its slots).
         let slots = plan.accum_bytes() / 16;
-        let max_span = entries.map_or(samples.len() as u32, |e| {
+        let max_span = entries.as_ref().map_or(samples.len() as u32, |e| {
             debug_assert!(e.len() as u64 <= slots);
             (slots / e.len().max(1) as u64) as u32
         });
@@ -170,7 +169,6 @@ impl<'a> Batches<'a> {
             traced_per_sample,
             samples.len() as u32,
         );
-        let mut sums = entries.map(<[_]>::to_vec);
         clear(gpu, scene, entries.is_none(), None);
         let mut begin = samples.start;
         // Samples of this tile already reported: a tile rendered again reports none twice.
@@ -178,17 +176,17 @@ impl<'a> Batches<'a> {
         while begin < samples.end {
             // A refining pass traces one sample per invocation: lavapipe's loop budget, which is
             // per invocation, does not grow with its batch, so only the accumulator bounds it.
-            let batch = match (plan.batching, entries) {
+            let batch = match (plan.batching, &entries) {
                 (Batching::Lavapipe, Some(_)) => max_span,
                 (Batching::Lavapipe, None) => lavapipe.batch(),
                 (Batching::Timed, _) => timed,
             };
             let end = (begin + batch.min(max_span)).min(samples.end);
-            if let Some(sums) = &sums {
+            if let Some(sums) = &entries {
                 seed_samples(gpu, scene, sums, end - begin);
             }
             let dispatch_start = Instant::now();
-            let count = entries.map(|e| e.len() as u32);
+            let count = entries.as_ref().map(|e| e.len() as u32);
             dispatch(gpu, scene, plan, slot, tile, count, begin..end).with_context(|| {
                 format!(
                     "dispatch {} (tile {slot}, samples {begin}..{end})",
@@ -226,12 +224,12 @@ impl<'a> Batches<'a> {
                     continue;
                 }
             }
-            if let Some(sums) = &mut sums {
+            if let Some(sums) = &mut entries {
                 add_samples(gpu, scene, sums, end - begin)?;
             }
             begin = end;
         }
-        Ok(sums.unwrap_or_default())
+        Ok(())
     }
 
     /// `samples` more of every pixel of `region`, told to the progress callback.

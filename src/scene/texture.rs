@@ -82,16 +82,10 @@ impl Image {
 /// The largest image side accepted: as for renders.
 pub const MAX_TEXTURE_SIDE: u32 = super::MAX_IMAGE_SIDE;
 
-/// Reads a PNG, JPEG or EXR file. 8- and 16-bit images are sRGB-encoded and decoded here; EXR is
-/// linear already. Alpha is ignored; grey images become grey RGB.
-pub fn read_image(path: &Path) -> Result<Image, String> {
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("cannot read image {}: {e}", path.display()))?;
-    decode_image(path, &bytes)
-}
-
-/// `read_image` of the file `path` whose contents are `bytes` (read once by a caller that also
-/// fingerprints them); the format is told by the contents.
+/// Decodes the PNG, JPEG or EXR file `path` whose contents are `bytes` (read once by the
+/// caller, which also fingerprints them); the format is told by the contents. 8- and 16-bit
+/// images are sRGB-encoded and decoded here; EXR is linear already. Alpha is ignored; grey
+/// images become grey RGB.
 pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
     let what = |e: &dyn std::fmt::Display| format!("cannot read image {}: {e}", path.display());
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
@@ -135,6 +129,7 @@ mod tests {
 
     #[test]
     fn png_and_jpeg_are_decoded_from_srgb_and_exr_is_linear() {
+        let read_image = |p: &Path| decode_image(p, &std::fs::read(p).unwrap());
         let dir = std::env::temp_dir().join(format!("traco-texture-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let png = dir.join("t.png");
