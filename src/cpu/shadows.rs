@@ -2,7 +2,7 @@
 //! port of `shaders/shadows.wgsl`.
 
 use super::shapes::{box_slab, plane_t, ray_shear, sphere_roots, triangle_watertight};
-use super::traverse::{mesh_root, node_entry, object_ray, BvhStack};
+use super::traverse::{mesh_root, node_entry, object_ray, sibling_entries, BvhStack};
 use crate::bvh::STACK_SIZE;
 use crate::geometry::Ray;
 use crate::scene::{Mesh, Scene, Shape};
@@ -47,8 +47,9 @@ pub fn mesh_crossings(
             }
             continue;
         }
-        for child in [node.start, node.start + 1] {
-            if node_entry(&mesh.bvh()[child as usize], o, d, 1.0).is_some() {
+        let entries = sibling_entries(mesh.bvh(), node.start, o, d, 1.0);
+        for (child, entry) in (node.start..).zip(entries) {
+            if entry.is_some() {
                 stack[sp] = (child, 0.0);
                 sp += 1;
             }
@@ -101,8 +102,9 @@ pub fn shadow_transmittance(
             continue;
         }
         // Right pushed first, so that the left child is walked first.
-        for child in [node.start + 1, node.start] {
-            if node_entry(&scene.tlas()[child as usize], origin, ray.dir, 1.0).is_some() {
+        let [l, r] = sibling_entries(scene.tlas(), node.start, origin, ray.dir, 1.0);
+        for (child, entry) in [(node.start + 1, r), (node.start, l)] {
+            if entry.is_some() {
                 stack.top[sp] = (child, 0.0);
                 sp += 1;
             }

@@ -84,8 +84,7 @@ pub fn closest_hit(
             continue;
         }
         let (l, r) = (node.start, node.start + 1);
-        let el = node_entry(&scene.tlas()[l as usize], o, d, limit);
-        let er = node_entry(&scene.tlas()[r as usize], o, d, limit);
+        let [el, er] = sibling_entries(scene.tlas(), l, o, d, limit);
         push_ordered(&mut stack.top, &mut sp, (l, el), (r, er));
     }
     best
@@ -248,8 +247,7 @@ pub fn intersect_mesh(
             continue;
         }
         let (l, r) = (node.start, node.start + 1);
-        let el = node_entry(&mesh.bvh()[l as usize], o, d, limit);
-        let er = node_entry(&mesh.bvh()[r as usize], o, d, limit);
+        let [el, er] = sibling_entries(mesh.bvh(), l, o, d, limit);
         push_ordered(stack, &mut sp, (l, el), (r, er));
     }
     best
@@ -259,6 +257,79 @@ pub fn intersect_mesh(
 pub fn node_entry(node: &BvhNode, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
     let (near, far) = box_slab(o, d, node.min, node.max, FAR_FACTOR)?;
     (far > 0.0 && near < t_max).then_some(greater(near, 0.0))
+}
+
+/// `node_entry` of the sibling nodes `nodes[first]` and `nodes[first + 1]`, both boxes tested at
+/// once (two lanes of SSE2, which every x86-64 has). Each lane makes the scalar test's operations
+/// in its order, and SSE's min and max pick as `lesser` and `greater` do, so the distances are the
+/// same bits; the two lanes share the ray, and so the branch on each zero direction component.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub fn sibling_entries(
+    nodes: &[BvhNode],
+    first: u32,
+    o: DVec3,
+    d: DVec3,
+    t_max: f64,
+) -> [Option<f64>; 2] {
+    use std::arch::x86_64::*;
+    let (a, b) = (&nodes[first as usize], &nodes[first as usize + 1]);
+    // SAFETY: SSE2 is part of x86-64 itself, and no intrinsic here touches memory.
+    unsafe {
+        let mut near = _mm_set1_pd(f64::NEG_INFINITY);
+        let mut far = _mm_set1_pd(f64::INFINITY);
+        let mut outside = _mm_setzero_pd();
+        for axis in 0..3 {
+            // _mm_set_pd takes the high lane first.
+            let lo = _mm_set_pd(b.min[axis], a.min[axis]);
+            let hi = _mm_set_pd(b.max[axis], a.max[axis]);
+            let oa = _mm_set1_pd(o[axis]);
+            if d[axis] == 0.0 {
+                let out = _mm_or_pd(_mm_cmplt_pd(oa, lo), _mm_cmpgt_pd(oa, hi));
+                outside = _mm_or_pd(outside, out);
+                continue;
+            }
+            let da = _mm_set1_pd(d[axis]);
+            let t0 = _mm_div_pd(_mm_sub_pd(lo, oa), da);
+            let t1 = _mm_div_pd(_mm_sub_pd(hi, oa), da);
+            near = _mm_max_pd(near, _mm_min_pd(t0, t1));
+            let exit = _mm_mul_pd(_mm_max_pd(t0, t1), _mm_set1_pd(FAR_FACTOR));
+            far = _mm_min_pd(far, exit);
+        }
+        let entered = _mm_andnot_pd(
+            outside,
+            _mm_and_pd(
+                _mm_cmple_pd(near, far),
+                _mm_and_pd(
+                    _mm_cmpgt_pd(far, _mm_setzero_pd()),
+                    _mm_cmplt_pd(near, _mm_set1_pd(t_max)),
+                ),
+            ),
+        );
+        let mask = _mm_movemask_pd(entered);
+        let entry = _mm_max_pd(near, _mm_setzero_pd());
+        let (e0, e1) = (
+            _mm_cvtsd_f64(entry),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(entry, entry)),
+        );
+        [(mask & 1 != 0).then_some(e0), (mask & 2 != 0).then_some(e1)]
+    }
+}
+
+/// `node_entry` of two sibling nodes, one after the other where SSE2 is not there.
+#[cfg(not(target_arch = "x86_64"))]
+pub fn sibling_entries(
+    nodes: &[BvhNode],
+    first: u32,
+    o: DVec3,
+    d: DVec3,
+    t_max: f64,
+) -> [Option<f64>; 2] {
+    let i = first as usize;
+    [
+        node_entry(&nodes[i], o, d, t_max),
+        node_entry(&nodes[i + 1], o, d, t_max),
+    ]
 }
 
 /// Every triangle tested: the reference that BVH traversal must reproduce.
@@ -287,4 +358,59 @@ pub fn intersect_mesh_brute_force(
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bits(e: [Option<f64>; 2]) -> [Option<u64>; 2] {
+        e.map(|e| e.map(f64::to_bits))
+    }
+
+    #[test]
+    fn sibling_entries_are_node_entry_of_each_bit_for_bit() {
+        // Components drawn from a few values that make ties, zeros, slab planes and overflow.
+        let values = [
+            0.0, -0.0, 1.0, -1.0, 0.5, 2.0, -3.0, 1e-300, -1e300, 1e308, -1e308,
+        ];
+        let mut seed = 11u64;
+        let mut pick = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            values[(seed >> 33) as usize % values.len()]
+        };
+        let (mut one_lane, mut both) = (0, 0);
+        for round in 0..200_000 {
+            let mut v = || DVec3::new(pick(), pick(), pick());
+            let (o, d) = (v(), v());
+            let node = |a: DVec3, b: DVec3| BvhNode {
+                min: a.min(b),
+                max: a.max(b),
+                start: 0,
+                count: 1,
+            };
+            let nodes = [node(v(), v()), node(v(), v())];
+            let t_max = [1.0, 1e300, f64::INFINITY][round % 3];
+            let pair = sibling_entries(&nodes, 0, o, d, t_max);
+            let each = [0, 1].map(|i| node_entry(&nodes[i], o, d, t_max));
+            assert_eq!(bits(pair), bits(each), "{o} {d} {nodes:?} {t_max}");
+            match pair.iter().filter(|e| e.is_some()).count() {
+                1 => one_lane += 1,
+                2 => both += 1,
+                _ => {}
+            }
+        }
+        assert!(one_lane > 10_000 && both > 1_000, "{one_lane} {both}");
+    }
+
+    #[test]
+    fn the_bitwise_comparison_sees_a_sign_and_an_ulp() {
+        // Negative control of the test above: its comparison tells apart what `==` would not.
+        let e = [Some(0.0), Some(1.0)];
+        assert_ne!(bits(e), bits([Some(-0.0), Some(1.0)]));
+        assert_ne!(bits(e), bits([Some(0.0), Some(1.0f64.next_up())]));
+        assert_ne!(bits(e), bits([Some(0.0), None]));
+    }
 }

@@ -395,12 +395,16 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 35] = [
+    const UNPAIRED: [(&str, &str); 36] = [
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
         ),
         ("greater", "WGSL's max; see lesser"),
+        (
+            "sibling_entries",
+            "node_entry of two siblings in SSE2's lanes; a GPU's lanes are pixels",
+        ),
         (
             "levels",
             "the adaptive sampler's levels, for the host's passes (gpu/plan.rs)",
