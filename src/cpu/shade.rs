@@ -19,11 +19,7 @@ pub fn face_forward(n: DVec3, d: DVec3) -> DVec3 {
 
 /// Where a new ray along `dir` starts: off the surface, on the side `dir` leaves it to.
 pub fn spawn_origin(surface: &Surface, dir: DVec3) -> DVec3 {
-    if surface.geometric_normal.dot(dir) >= 0.0 {
-        surface.above
-    } else {
-        surface.below
-    }
+    surface.leaving(surface.geometric_normal.dot(dir) >= 0.0)
 }
 
 /// Ambient plus every light's diffuse and highlight, each scaled by its shadow transmittance.

@@ -6,7 +6,7 @@ use super::shapes::box_normal;
 use super::traverse::{object_ray, HitRecord};
 use crate::geometry::{max_axis, power_of_two_near, Ray};
 use crate::scene::{Scene, Shape};
-use glam::{DVec2, DVec3};
+use glam::{DAffine3, DVec2, DVec3};
 
 /// The surface at a hit: world point, outward geometric normal and shading normal, both unit,
 /// and the origins for new rays leaving it on either side.
@@ -19,9 +19,50 @@ pub struct Surface {
     /// interpolated texture coordinates there (zero without them).
     pub local: DVec3,
     pub uv: DVec2,
-    /// Moved off the surface to the side the geometric normal points to, and to the other side.
-    pub above: DVec3,
-    pub below: DVec3,
+    /// The origin of rays leaving to the side the arriving ray came from (`Surface::leaving`).
+    facing: DVec3,
+    facing_above: bool,
+    /// What the other side's origin is made from, on demand.
+    frame: SpawnFrame,
+}
+
+/// The shape's point, normal and error frame, and the instance's transform: the origins of new
+/// rays are made from these.
+#[derive(Debug, Clone, Copy)]
+struct SpawnFrame {
+    n: DVec3,
+    anchor: DVec3,
+    size: f64,
+    to_world: DAffine3,
+}
+
+impl Surface {
+    /// The origin of a new ray leaving above the surface (the side the geometric normal points
+    /// to) or below it. Nearly every new ray (reflections, shadow rays to lights in front) leaves
+    /// to the side the arriving ray came from, made at once; the other side is made when asked,
+    /// by the same operations, so the origin is the same bits either way.
+    pub fn leaving(&self, above: bool) -> DVec3 {
+        if above == self.facing_above {
+            self.facing
+        } else {
+            origin_on_side(
+                self.point,
+                self.local,
+                self.geometric_normal,
+                &self.frame,
+                above,
+            )
+        }
+    }
+}
+
+/// The origin of rays leaving the world point `point` (the shape's point `p`) above or below.
+fn origin_on_side(point: DVec3, p: DVec3, normal: DVec3, f: &SpawnFrame, above: bool) -> DVec3 {
+    let side = if above { 1.0 } else { -1.0 };
+    let shape = f
+        .to_world
+        .transform_point3(offset_in_frame(p, side * f.n, f.anchor, f.size));
+    spawn_point(point, side * normal, shape)
 }
 
 pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
@@ -82,23 +123,26 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
     };
     let geometric_normal = inst.transform.normal_to_world(ng).normalize();
     let ns = inst.transform.normal_to_world(ns).normalize_or_zero();
-    let to_world = &inst.transform.object_to_world();
+    let to_world = inst.transform.object_to_world();
     // The point errs by its world coordinates' rounding and by its shape's: a point of a sphere of
     // radius 1e6 errs by 1e6 × ε however near the origin it lies. Where the shape's frame needs
     // the larger step, it is taken first (in object space), then the world one; else the world
     // one alone, since every extra step moves shadow edges.
     let point = to_world.transform_point3(p);
-    let n = ng.normalize_or_zero();
-    let off = |side: f64| {
-        let shape = to_world.transform_point3(offset_in_frame(p, side * n, anchor, size));
-        spawn_point(point, side * geometric_normal, shape)
+    let frame = SpawnFrame {
+        n: ng.normalize_or_zero(),
+        anchor,
+        size,
+        to_world,
     };
+    let facing_above = geometric_normal.dot(ray.dir) <= 0.0;
     Surface {
         point,
         local: p,
         uv,
-        above: off(1.0),
-        below: off(-1.0),
+        facing: origin_on_side(point, p, geometric_normal, &frame, facing_above),
+        facing_above,
+        frame,
         geometric_normal,
         shading_normal: if ns == DVec3::ZERO {
             geometric_normal

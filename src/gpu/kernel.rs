@@ -395,12 +395,20 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 36] = [
+    const UNPAIRED: [(&str, &str); 38] = [
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
         ),
         ("greater", "WGSL's max; see lesser"),
+        (
+            "leaving",
+            "Surface's above and below: the CPU makes the side not facing the ray on demand",
+        ),
+        (
+            "origin_on_side",
+            "the kernel's lines making above and below",
+        ),
         (
             "sibling_entries",
             "node_entry of two siblings in SSE2's lanes; a GPU's lanes are pixels",
