@@ -1,8 +1,8 @@
 //! Shadow rays: any-hit walks and the transmittance of every surface a segment crosses: the CPU
 //! port of `shaders/shadows.wgsl`.
 
-use super::shapes::{box_slab, plane_t, ray_shear, sphere_roots, triangle_watertight};
-use super::traverse::{mesh_root, node_entry, object_ray, sibling_entries, BvhStack};
+use super::shapes::{box_slab, plane_t, ray_shear, sphere_roots};
+use super::traverse::{leaf_hits, mesh_root, node_entry, object_ray, sibling_entries, BvhStack};
 use crate::bvh::STACK_SIZE;
 use crate::geometry::Ray;
 use crate::scene::{Mesh, Scene, Shape};
@@ -34,16 +34,14 @@ pub fn mesh_crossings(
             &mesh.bvh()[index as usize]
         };
         if node.count > 0 {
-            for tri in &mesh.triangles()[node.start as usize..(node.start + node.count) as usize] {
-                let [v0, v1, v2] = tri.map(|v| mesh.positions()[v as usize]);
-                if triangle_watertight(o, &sh, v0, v1, v2)
-                    .is_some_and(|(t, _, _)| t > 0.0 && t < 1.0)
-                {
-                    n += 1;
-                    if opaque {
-                        return n;
-                    }
-                }
+            let range = node.start..node.start + node.count;
+            let stopped = leaf_hits(mesh, o, &sh, range, |_, (t, _, _)| {
+                let inside = t > 0.0 && t < 1.0;
+                n += inside as u32;
+                inside && opaque
+            });
+            if stopped {
+                return n;
             }
             continue;
         }

@@ -132,6 +132,78 @@ pub fn triangle_watertight(
     (!(t.is_nan() || b1.is_nan() || b2.is_nan())).then_some((t, b1, b2))
 }
 
+/// `triangle_watertight` of two triangles at once, in the two lanes of SSE2 (which every x86-64
+/// has): each lane makes the scalar test's operations in its order, so the results are its bits,
+/// and the sign tests that reject most triangles become masks instead of branches.
+#[cfg(target_arch = "x86_64")]
+pub fn triangle_pair(
+    o: DVec3,
+    sh: &Shear,
+    first: [DVec3; 3],
+    second: [DVec3; 3],
+) -> [Option<(f64, f64, f64)>; 2] {
+    use std::arch::x86_64::*;
+    let [kx, ky, kz] = sh.k;
+    // SAFETY: SSE2 is part of x86-64 itself, and no intrinsic here touches memory.
+    unsafe {
+        // Component `k` of vertex `i` less the origin's, both triangles in a register.
+        let rel = |i: usize, k: usize| {
+            _mm_sub_pd(_mm_set_pd(second[i][k], first[i][k]), _mm_set1_pd(o[k]))
+        };
+        let (sx, sy, sz) = (
+            _mm_set1_pd(sh.s.x),
+            _mm_set1_pd(sh.s.y),
+            _mm_set1_pd(sh.s.z),
+        );
+        let (az, bz, cz) = (rel(0, kz), rel(1, kz), rel(2, kz));
+        let sheared = |i: usize, z: __m128d| {
+            (
+                _mm_sub_pd(rel(i, kx), _mm_mul_pd(sx, z)),
+                _mm_sub_pd(rel(i, ky), _mm_mul_pd(sy, z)),
+            )
+        };
+        let ((ax, ay), (bx, by), (cx, cy)) = (sheared(0, az), sheared(1, bz), sheared(2, cz));
+        let cross = |p: __m128d, q: __m128d, r: __m128d, s: __m128d| {
+            _mm_sub_pd(_mm_mul_pd(p, q), _mm_mul_pd(r, s))
+        };
+        let u = cross(cx, by, cy, bx);
+        let v = cross(ax, cy, ay, cx);
+        let w = cross(bx, ay, by, ax);
+        let zero = _mm_setzero_pd();
+        let any = |f: unsafe fn(__m128d, __m128d) -> __m128d| {
+            _mm_or_pd(_mm_or_pd(f(u, zero), f(v, zero)), f(w, zero))
+        };
+        let mixed = _mm_and_pd(any(_mm_cmplt_pd), any(_mm_cmpgt_pd));
+        let det = _mm_add_pd(_mm_add_pd(u, v), w);
+        let tz = |e: __m128d, z: __m128d| _mm_mul_pd(_mm_mul_pd(e, sz), z);
+        let t = _mm_div_pd(_mm_add_pd(_mm_add_pd(tz(u, az), tz(v, bz)), tz(w, cz)), det);
+        let (b1, b2) = (_mm_div_pd(v, det), _mm_div_pd(w, det));
+        let nan = _mm_or_pd(
+            _mm_cmpunord_pd(t, t),
+            _mm_or_pd(_mm_cmpunord_pd(b1, b1), _mm_cmpunord_pd(b2, b2)),
+        );
+        let missed = _mm_or_pd(_mm_or_pd(mixed, _mm_cmpeq_pd(det, zero)), nan);
+        let mask = _mm_movemask_pd(missed);
+        let lane =
+            |x: __m128d, high: bool| _mm_cvtsd_f64(if high { _mm_unpackhi_pd(x, x) } else { x });
+        [false, true].map(|high| {
+            let hit = mask & (1 << high as i32) == 0;
+            hit.then(|| (lane(t, high), lane(b1, high), lane(b2, high)))
+        })
+    }
+}
+
+/// `triangle_watertight` of two triangles, one after the other where SSE2 is not there.
+#[cfg(not(target_arch = "x86_64"))]
+pub fn triangle_pair(
+    o: DVec3,
+    sh: &Shear,
+    first: [DVec3; 3],
+    second: [DVec3; 3],
+) -> [Option<(f64, f64, f64)>; 2] {
+    [first, second].map(|[v0, v1, v2]| triangle_watertight(o, sh, v0, v1, v2))
+}
+
 /// The face normal of the box face nearest to `p` (object space).
 pub fn box_normal(p: DVec3, min: DVec3, max: DVec3) -> DVec3 {
     let q = (p - 0.5 * (min + max)) / (0.5 * (max - min));
@@ -234,6 +306,54 @@ mod tests {
         let o = DVec3::new(0.5, 0.5, f64::INFINITY);
         assert!(box_slab(o, d, DVec3::ZERO, DVec3::ONE, 1.0)
             .is_none_or(|(a, b)| !a.is_nan() && !b.is_nan()));
+    }
+
+    type Hit = Option<(f64, f64, f64)>;
+
+    fn hit_bits(h: Hit) -> Option<[u64; 3]> {
+        h.map(|(t, b1, b2)| [t, b1, b2].map(f64::to_bits))
+    }
+
+    #[test]
+    fn triangle_pair_gives_the_bits_of_triangle_watertight() {
+        // Corners on a small lattice (shared edges, degenerate and edge-on triangles) and rays
+        // through it along and off the axes, with the lattice's own values.
+        let values = [0.0, -0.0, 1.0, -1.0, 0.5, 2.0, -3.0, 1e-300, 1e300];
+        let mut seed = 5u64;
+        let mut pick = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            values[(seed >> 33) as usize % values.len()]
+        };
+        let mut hits = 0;
+        for _ in 0..100_000 {
+            let mut v = || DVec3::new(pick(), pick(), pick());
+            let (o, d) = (v(), v());
+            if d == DVec3::ZERO {
+                continue;
+            }
+            let sh = ray_shear(d);
+            let (first, second) = ([v(), v(), v()], [v(), v(), v()]);
+            let each = [first, second].map(|[a, b, c]| triangle_watertight(o, &sh, a, b, c));
+            let pair = triangle_pair(o, &sh, first, second);
+            assert_eq!(
+                pair.map(hit_bits),
+                each.map(hit_bits),
+                "{o} {d} {first:?} {second:?}"
+            );
+            hits += pair.iter().filter(|h| h.is_some()).count();
+        }
+        assert!(hits > 10_000, "{hits} hits");
+    }
+
+    #[test]
+    fn the_hit_comparison_sees_a_sign_and_an_ulp() {
+        // Negative control of the test above: its comparison tells apart what `==` would not.
+        let h = Some((1.0, 0.0, 0.5));
+        assert_ne!(hit_bits(h), hit_bits(Some((1.0, -0.0, 0.5))));
+        assert_ne!(hit_bits(h), hit_bits(Some((1.0f64.next_up(), 0.0, 0.5))));
+        assert_ne!(hit_bits(h), hit_bits(None));
     }
 
     #[test]

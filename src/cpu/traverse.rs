@@ -1,11 +1,14 @@
 //! Closest hits: the loops over instances, the top-level BVH and each mesh's BVH: the CPU port
 //! of `shaders/traverse.wgsl`.
 
-use super::shapes::{box_slab, greater, plane_t, ray_shear, sphere_roots, triangle_watertight};
+use super::shapes::{
+    box_slab, greater, plane_t, ray_shear, sphere_roots, triangle_pair, triangle_watertight, Shear,
+};
 use crate::bvh::{BvhNode, STACK_SIZE};
 use crate::geometry::Ray;
 use crate::scene::{Instance, Mesh, Scene, Shape};
 use glam::DVec3;
+use std::ops::Range;
 
 /// γ(3) of Pharr et al. for f64: bounds far distances so that round-off never loses a hit (Ize 2013).
 const FAR_FACTOR: f64 = 1.0 + 2.0 * (3.0 * f64::EPSILON * 0.5) / (1.0 - 3.0 * f64::EPSILON * 0.5);
@@ -225,10 +228,12 @@ pub fn intersect_mesh(
             &mesh.bvh()[index as usize]
         };
         if node.count > 0 {
-            for k in node.start..node.start + node.count {
-                let [v0, v1, v2] =
-                    mesh.triangles()[k as usize].map(|v| mesh.positions()[v as usize]);
-                if let Some((t, b1, b2)) = triangle_watertight(o, &sh, v0, v1, v2) {
+            leaf_hits(
+                mesh,
+                o,
+                &sh,
+                node.start..node.start + node.count,
+                |k, (t, b1, b2)| {
                     let beats = match best {
                         Some(b) => t < b.t || (t == b.t && k < b.primitive),
                         None => t < t_max,
@@ -242,8 +247,9 @@ pub fn intersect_mesh(
                             b2,
                         });
                     }
-                }
-            }
+                    false
+                },
+            );
             continue;
         }
         let (l, r) = (node.start, node.start + 1);
@@ -251,6 +257,34 @@ pub fn intersect_mesh(
         push_ordered(stack, &mut sp, (l, el), (r, er));
     }
     best
+}
+
+/// Every hit of the ray (origin `o`, shear `sh`) on the triangles `range` of `mesh`, in index
+/// order, tested two at a time: `visit` is given each hit triangle's index and hit, and stops
+/// the loop by returning true, which `leaf_hits` then returns.
+pub fn leaf_hits(
+    mesh: &Mesh,
+    o: DVec3,
+    sh: &Shear,
+    range: Range<u32>,
+    mut visit: impl FnMut(u32, (f64, f64, f64)) -> bool,
+) -> bool {
+    let corners = |k: u32| mesh.triangles()[k as usize].map(|v| mesh.positions()[v as usize]);
+    let mut k = range.start;
+    while k + 1 < range.end {
+        let pair = triangle_pair(o, sh, corners(k), corners(k + 1));
+        for (i, hit) in (k..).zip(pair) {
+            if hit.is_some_and(|h| visit(i, h)) {
+                return true;
+            }
+        }
+        k += 2;
+    }
+    if k < range.end {
+        let [v0, v1, v2] = corners(k);
+        return triangle_watertight(o, sh, v0, v1, v2).is_some_and(|h| visit(k, h));
+    }
+    false
 }
 
 /// Where the ray enters the node's box (0 if it starts inside), when that is before `t_max`.

@@ -395,7 +395,7 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 38] = [
+    const UNPAIRED: [(&str, &str); 40] = [
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
@@ -405,6 +405,11 @@ mod tests {
             "leaving",
             "Surface's above and below: the CPU makes the side not facing the ray on demand",
         ),
+        (
+            "triangle_pair",
+            "triangle_watertight of two triangles in SSE2's lanes; a GPU's lanes are pixels",
+        ),
+        ("leaf_hits", "the kernel's loops over a leaf's triangles"),
         (
             "origin_on_side",
             "the kernel's lines making above and below",
