@@ -31,7 +31,7 @@ deadline=$((SECONDS + 480))
 # The GPU tests on this adapter, where the tests can be built here.
 if command -v cargo > /dev/null; then
   echo "## GPU tests" | tee -a "$report"
-  if timeout 240 cargo test --release --test gpu --test farm --test ray_queries 2>&1 | tee "$out/gpu-tests.log" | grep -E '^test result|FAILED|panicked'; then
+  if timeout 240 cargo test --profile ci --test gpu --test farm --test ray_queries 2>&1 | tee "$out/gpu-tests.log" | grep -E '^test result|FAILED|panicked'; then
     grep -E '^test result' "$out/gpu-tests.log" | tee -a "$report" > /dev/null
   else
     echo "GPU tests: failed or timed out (log: $out/gpu-tests.log)" | tee -a "$report"
