@@ -17,3 +17,15 @@ pub mod trace;
 pub mod traverse;
 
 pub use render::{render, render_pixel};
+
+/// Test inputs drawn from a few values (ties, zeros, slab planes, overflow) by a fixed linear
+/// congruential sequence, so that a failure repeats.
+#[cfg(test)]
+pub(crate) fn drawn_from(values: &[f64], mut seed: u64) -> impl FnMut() -> f64 + '_ {
+    move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        values[(seed >> 33) as usize % values.len()]
+    }
+}

@@ -280,13 +280,7 @@ mod tests {
         let values = [
             0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 1e-300, -1e300, 1e308, -1e308,
         ];
-        let mut seed = 7u64;
-        let mut pick = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            values[(seed >> 33) as usize % values.len()]
-        };
+        let mut pick = crate::cpu::drawn_from(&values, 7);
         let mut hits = 0;
         for _ in 0..200_000 {
             let mut v = || DVec3::new(pick(), pick(), pick());
@@ -319,13 +313,7 @@ mod tests {
         // Corners on a small lattice (shared edges, degenerate and edge-on triangles) and rays
         // through it along and off the axes, with the lattice's own values.
         let values = [0.0, -0.0, 1.0, -1.0, 0.5, 2.0, -3.0, 1e-300, 1e300];
-        let mut seed = 5u64;
-        let mut pick = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            values[(seed >> 33) as usize % values.len()]
-        };
+        let mut pick = crate::cpu::drawn_from(&values, 5);
         let mut hits = 0;
         for _ in 0..100_000 {
             let mut v = || DVec3::new(pick(), pick(), pick());

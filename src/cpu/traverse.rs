@@ -408,13 +408,7 @@ mod tests {
         let values = [
             0.0, -0.0, 1.0, -1.0, 0.5, 2.0, -3.0, 1e-300, -1e300, 1e308, -1e308,
         ];
-        let mut seed = 11u64;
-        let mut pick = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            values[(seed >> 33) as usize % values.len()]
-        };
+        let mut pick = crate::cpu::drawn_from(&values, 11);
         let (mut one_lane, mut both) = (0, 0);
         for round in 0..200_000 {
             let mut v = || DVec3::new(pick(), pick(), pick());
