@@ -134,18 +134,21 @@ pub fn triangle_watertight(
 
 /// `triangle_watertight` of two triangles at once, in the two lanes of SSE2 (which every x86-64
 /// has): each lane makes the scalar test's operations in its order, so the results are its bits,
-/// and the sign tests that reject most triangles become masks instead of branches.
-#[cfg(target_arch = "x86_64")]
+/// and the sign tests that reject most triangles become masks instead of branches. Elsewhere the
+/// scalar test, one triangle after the other.
 pub fn triangle_pair(
     o: DVec3,
     sh: &Shear,
     first: [DVec3; 3],
     second: [DVec3; 3],
 ) -> [Option<(f64, f64, f64)>; 2] {
-    use std::arch::x86_64::*;
-    let [kx, ky, kz] = sh.k;
+    #[cfg(not(target_arch = "x86_64"))]
+    let hits = [first, second].map(|[v0, v1, v2]| triangle_watertight(o, sh, v0, v1, v2));
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: SSE2 is part of x86-64 itself, and no intrinsic here touches memory.
-    unsafe {
+    let hits = unsafe {
+        use std::arch::x86_64::*;
+        let [kx, ky, kz] = sh.k;
         // Component `k` of vertex `i` less the origin's, both triangles in a register.
         let rel = |i: usize, k: usize| {
             _mm_sub_pd(_mm_set_pd(second[i][k], first[i][k]), _mm_set1_pd(o[k]))
@@ -183,25 +186,19 @@ pub fn triangle_pair(
             _mm_or_pd(_mm_cmpunord_pd(b1, b1), _mm_cmpunord_pd(b2, b2)),
         );
         let missed = _mm_or_pd(_mm_or_pd(mixed, _mm_cmpeq_pd(det, zero)), nan);
-        let mask = _mm_movemask_pd(missed);
-        let lane =
-            |x: __m128d, high: bool| _mm_cvtsd_f64(if high { _mm_unpackhi_pd(x, x) } else { x });
-        [false, true].map(|high| {
-            let hit = mask & (1 << high as i32) == 0;
-            hit.then(|| (lane(t, high), lane(b1, high), lane(b2, high)))
-        })
-    }
+        let missed = _mm_movemask_pd(missed);
+        let (t, b1, b2) = (lanes(t), lanes(b1), lanes(b2));
+        [0, 1].map(|i| (missed >> i & 1 == 0).then_some((t[i], b1[i], b2[i])))
+    };
+    hits
 }
 
-/// `triangle_watertight` of two triangles, one after the other where SSE2 is not there.
-#[cfg(not(target_arch = "x86_64"))]
-pub fn triangle_pair(
-    o: DVec3,
-    sh: &Shear,
-    first: [DVec3; 3],
-    second: [DVec3; 3],
-) -> [Option<(f64, f64, f64)>; 2] {
-    [first, second].map(|[v0, v1, v2]| triangle_watertight(o, sh, v0, v1, v2))
+/// The low and the high lane of an SSE2 register.
+#[cfg(target_arch = "x86_64")]
+pub fn lanes(x: std::arch::x86_64::__m128d) -> [f64; 2] {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of x86-64 itself, and no intrinsic here touches memory.
+    unsafe { [_mm_cvtsd_f64(x), _mm_cvtsd_f64(_mm_unpackhi_pd(x, x))] }
 }
 
 /// The face normal of the box face nearest to `p` (object space).

@@ -1,6 +1,8 @@
 //! Closest hits: the loops over instances, the top-level BVH and each mesh's BVH: the CPU port
 //! of `shaders/traverse.wgsl`.
 
+#[cfg(target_arch = "x86_64")]
+use super::shapes::lanes;
 use super::shapes::{
     box_slab, greater, plane_t, ray_shear, sphere_roots, triangle_pair, triangle_watertight, Shear,
 };
@@ -294,10 +296,10 @@ pub fn node_entry(node: &BvhNode, o: DVec3, d: DVec3, t_max: f64) -> Option<f64>
 }
 
 /// `node_entry` of the sibling nodes `nodes[first]` and `nodes[first + 1]`, both boxes tested at
-/// once (two lanes of SSE2, which every x86-64 has). Each lane makes the scalar test's operations
-/// in its order, and SSE's min and max pick as `lesser` and `greater` do, so the distances are the
-/// same bits; the two lanes share the ray, and so the branch on each zero direction component.
-#[cfg(target_arch = "x86_64")]
+/// once (two lanes of SSE2, which every x86-64 has; elsewhere one after the other). Each lane
+/// makes the scalar test's operations in its order, and SSE's min and max pick as `lesser` and
+/// `greater` do, so the distances are the same bits; the two lanes share the ray, and so the
+/// branch on each zero direction component.
 #[inline(always)]
 pub fn sibling_entries(
     nodes: &[BvhNode],
@@ -306,10 +308,13 @@ pub fn sibling_entries(
     d: DVec3,
     t_max: f64,
 ) -> [Option<f64>; 2] {
-    use std::arch::x86_64::*;
     let (a, b) = (&nodes[first as usize], &nodes[first as usize + 1]);
+    #[cfg(not(target_arch = "x86_64"))]
+    let entries = [a, b].map(|n| node_entry(n, o, d, t_max));
+    #[cfg(target_arch = "x86_64")]
     // SAFETY: SSE2 is part of x86-64 itself, and no intrinsic here touches memory.
-    unsafe {
+    let entries = unsafe {
+        use std::arch::x86_64::*;
         let mut near = _mm_set1_pd(f64::NEG_INFINITY);
         let mut far = _mm_set1_pd(f64::INFINITY);
         let mut outside = _mm_setzero_pd();
@@ -340,30 +345,11 @@ pub fn sibling_entries(
                 ),
             ),
         );
-        let mask = _mm_movemask_pd(entered);
-        let entry = _mm_max_pd(near, _mm_setzero_pd());
-        let (e0, e1) = (
-            _mm_cvtsd_f64(entry),
-            _mm_cvtsd_f64(_mm_unpackhi_pd(entry, entry)),
-        );
-        [(mask & 1 != 0).then_some(e0), (mask & 2 != 0).then_some(e1)]
-    }
-}
-
-/// `node_entry` of two sibling nodes, one after the other where SSE2 is not there.
-#[cfg(not(target_arch = "x86_64"))]
-pub fn sibling_entries(
-    nodes: &[BvhNode],
-    first: u32,
-    o: DVec3,
-    d: DVec3,
-    t_max: f64,
-) -> [Option<f64>; 2] {
-    let i = first as usize;
-    [
-        node_entry(&nodes[i], o, d, t_max),
-        node_entry(&nodes[i + 1], o, d, t_max),
-    ]
+        let entered = _mm_movemask_pd(entered);
+        let entry = lanes(_mm_max_pd(near, _mm_setzero_pd()));
+        [0, 1].map(|i| (entered >> i & 1 != 0).then_some(entry[i]))
+    };
+    entries
 }
 
 /// Every triangle tested: the reference that BVH traversal must reproduce.

@@ -395,7 +395,7 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 40] = [
+    const UNPAIRED: [(&str, &str); 41] = [
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
@@ -410,6 +410,10 @@ mod tests {
             "triangle_watertight of two triangles in SSE2's lanes; a GPU's lanes are pixels",
         ),
         ("leaf_hits", "the kernel's loops over a leaf's triangles"),
+        (
+            "lanes",
+            "an SSE2 register's two f64s, for triangle_pair and sibling_entries",
+        ),
         (
             "origin_on_side",
             "the kernel's lines making above and below",
