@@ -7,10 +7,12 @@ fn add_counts(slot: u32, traced: u32) {
     atomicAdd(&counters[slot + COUNTER_CAMERA], traced);
     atomicAdd(&counters[slot + COUNTER_SHADOW], shadow_rays);
     atomicAdd(&counters[slot + COUNTER_SECONDARY], secondary_rays);
-    if loop_iterations >= LOOP_GUARD {
-        atomicAdd(&counters[slot + COUNTER_NEAR_LOOP_LIMIT], 1u);
+    if COUNT_LOOPS {
+        if loop_iterations >= LOOP_GUARD {
+            atomicAdd(&counters[slot + COUNTER_NEAR_LOOP_LIMIT], 1u);
+        }
+        atomicMax(&counters[slot + COUNTER_MOST_ITERATIONS], loop_iterations / max(traced, 1u));
     }
-    atomicMax(&counters[slot + COUNTER_MOST_ITERATIONS], loop_iterations / max(traced, 1u));
 }
 
 // What lavapipe's loop limit has counted for this invocation's SIMD group, as far as the kernel

@@ -5,15 +5,21 @@ fn add_counts(slot: u32, traced: u32) {
     let camera = subgroupAdd(traced);
     let shadow = subgroupAdd(shadow_rays);
     let secondary = subgroupAdd(secondary_rays);
-    let near_limit = subgroupAdd(u32(loop_iterations >= LOOP_GUARD));
-    let most = subgroupMax(loop_iterations / max(traced, 1u));
+    var near_limit = 0u;
+    var most = 0u;
+    if COUNT_LOOPS {
+        near_limit = subgroupAdd(u32(loop_iterations >= LOOP_GUARD));
+        most = subgroupMax(loop_iterations / max(traced, 1u));
+    }
     // The first active invocation: pixels outside the tile have returned.
     if subgroupExclusiveAdd(1u) == 0u {
         atomicAdd(&counters[slot + COUNTER_CAMERA], camera);
         atomicAdd(&counters[slot + COUNTER_SHADOW], shadow);
         atomicAdd(&counters[slot + COUNTER_SECONDARY], secondary);
-        atomicAdd(&counters[slot + COUNTER_NEAR_LOOP_LIMIT], near_limit);
-        atomicMax(&counters[slot + COUNTER_MOST_ITERATIONS], most);
+        if COUNT_LOOPS {
+            atomicAdd(&counters[slot + COUNTER_NEAR_LOOP_LIMIT], near_limit);
+            atomicMax(&counters[slot + COUNTER_MOST_ITERATIONS], most);
+        }
     }
 }
 

@@ -50,7 +50,7 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
         owned_push(i, root, node_entry(root, local.origin, local.dir, (*best).t));
     }
     while bvh_sp > 0u {
-        loop_iterations += 1u;
+        count_loop();
         bvh_sp -= 1u;
         let i = owned_instance(bvh_owned[bvh_sp]);
         // As intersect_mesh's hit_limit: ties only within the instance.
@@ -68,7 +68,7 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
         if count > 0u {
             let sh = ray_shear(d);
             for (var k = start; k < start + count; k++) {
-                loop_iterations += 1u;
+                count_loop();
                 let h = mesh_triangle(mesh, k, o, sh);
                 let b = *best;
                 let tie = b.hit && b.instance == i && h.t == b.t && k < b.primitive;
@@ -111,7 +111,7 @@ fn meshes_transmittance(ray: Ray) -> f32 {
     var kt = 1.0;
     var n = 0u;
     while bvh_sp > 0u {
-        loop_iterations += 1u;
+        count_loop();
         bvh_sp -= 1u;
         let i = owned_instance(bvh_owned[bvh_sp]);
         let start = bvh_stack[bvh_sp];
@@ -129,7 +129,7 @@ fn meshes_transmittance(ray: Ray) -> f32 {
         if count > 0u {
             let sh = ray_shear(d);
             for (var k = start; k < start + count; k++) {
-                loop_iterations += 1u;
+                count_loop();
                 let h = mesh_triangle(mesh, k, o, sh);
                 if h.hit && inside_segment(h.t) {
                     n += 1u;

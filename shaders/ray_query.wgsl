@@ -9,7 +9,7 @@ fn query_closest_mesh(best: ptr<function, HitRecord>, ray: Ray) {
     var rq: ray_query;
     rayQueryInitialize(&rq, mesh_tlas, RayDesc(RAY_FLAG_FORCE_OPAQUE, 0xFFu, 0.0, (*best).t, ray.origin, ray.dir));
     while rayQueryProceed(&rq) {
-        loop_iterations += 1u;
+        count_loop();
     }
     let hit = rayQueryGetCommittedIntersection(&rq);
     if hit.kind == RAY_QUERY_INTERSECTION_TRIANGLE && hit.t < (*best).t {
@@ -24,7 +24,7 @@ fn query_mesh_transmittance(ray: Ray) -> f32 {
     rayQueryInitialize(&rq, mesh_tlas, RayDesc(RAY_FLAG_FORCE_NO_OPAQUE, 0xFFu, 0.0, 1.0, ray.origin, ray.dir));
     var s = 1.0;
     while rayQueryProceed(&rq) {
-        loop_iterations += 1u;
+        count_loop();
         let c = rayQueryGetCandidateIntersection(&rq);
         if c.kind == RAY_QUERY_INTERSECTION_TRIANGLE && inside_segment(c.t) {
             s *= instances[c.instance_custom_data].transmission;

@@ -67,7 +67,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     next += 1u;
     var color = vec3<f32>(0.0);
     loop {
-        loop_iterations += 1u;
+        count_loop();
         stack_len -= 1u;
         color += trace_task(stack[stack_len]);
         if stack_len == 0u {
@@ -86,7 +86,9 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         }
         // lavapipe's limit counts the loops of the whole SIMD group, whose invocations drift
         // apart here (one may be on its third sample while another is on its first).
-        loop_iterations = group_iterations(loop_iterations);
+        if COUNT_LOOPS {
+            loop_iterations = group_iterations(loop_iterations);
+        }
     }
     if !adaptive_base {
         accum[pixel] = vec4<f32>(sum, start.w);

@@ -18,7 +18,7 @@ fn shade_direct(surface: Surface, m: Material, d: vec3<f32>) -> vec3<f32> {
     }
     let p = surface.point;
     for (var i = 0u; i < light_count(); i++) {
-        loop_iterations += 1u;
+        count_loop();
         let light = lights[i];
         let to_light = light.position - p;
         let dist2 = dot(to_light, to_light);

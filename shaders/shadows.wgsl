@@ -21,7 +21,7 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
     let sh = ray_shear(d);
     var n = 0u;
     while bvh_sp > 0u {
-        loop_iterations += 1u;
+        count_loop();
         bvh_sp -= 1u;
         let index = bvh_stack[bvh_sp];
         var node = load_node(mesh.first_node, index);
@@ -30,7 +30,7 @@ fn mesh_crossings(i: u32, o: vec3<f32>, d: vec3<f32>, opaque: bool) -> u32 {
         }
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
-                loop_iterations += 1u;
+                count_loop();
                 let h = mesh_triangle(mesh, k, o, sh);
                 if h.hit && inside_segment(h.t) {
                     n += 1u;
@@ -58,7 +58,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     var s = 1.0;
     if uses_tlas() {
         for (var i = 0u; i < params.unbounded_count; i++) {
-            loop_iterations += 1u;
+            count_loop();
             s *= instance_transmittance(i, ray);
             if s == 0.0 {
                 return 0.0;
@@ -70,12 +70,12 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         tlas_stack[0] = 0u;
         tlas_sp = 1u;
         while tlas_sp > 0u {
-            loop_iterations += 1u;
+            count_loop();
             tlas_sp -= 1u;
             let node = load_node(params.tlas_first_node, tlas_stack[tlas_sp]);
             if node.count > 0u {
                 for (var i = node.start; i < node.start + node.count; i++) {
-                    loop_iterations += 1u;
+                    count_loop();
                     s *= instance_transmittance(i, ray);
                     if s == 0.0 {
                         return 0.0;
@@ -98,7 +98,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     let k = kind_start();
     if HAS_SPHERES {
         for (var i = k.x; i < k.y; i++) {
-            loop_iterations += 1u;
+            count_loop();
             let local = object_ray(i, ray);
             let g = instances[i].shape[0];
             let r = sphere_roots(local.origin, local.dir, g.xyz, g.w);
@@ -107,7 +107,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     }
     if HAS_BOXES {
         for (var i = k.y; i < k.z; i++) {
-            loop_iterations += 1u;
+            count_loop();
             let local = object_ray(i, ray);
             let g = instances[i].shape;
             let r = box_slab(local.origin, local.dir, g[0].xyz, g[1].xyz, 1.0);
@@ -116,7 +116,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
     }
     if HAS_PLANES {
         for (var i = k.z; i < k.w; i++) {
-            loop_iterations += 1u;
+            count_loop();
             let local = object_ray(i, ray);
             let g = instances[i].shape;
             var r = plane_t(local.origin, local.dir, g[0].xyz, g[1].xyz);
@@ -133,7 +133,7 @@ fn shadow_transmittance(origin: vec3<f32>, target_point: vec3<f32>) -> f32 {
         return s * meshes_transmittance(ray);
     } else if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {
-            loop_iterations += 1u;
+            count_loop();
             s *= mesh_transmittance(i, ray);
             if s == 0.0 {
                 return 0.0;

@@ -4,10 +4,17 @@
 // 1 + 2γ(3) for f32 (Ize 2013): far slab distances grow by this so round-off never loses a hit.
 const FAR_FACTOR: f32 = 1.0000003576;
 
-// lavapipe stops every loop of an invocation once they have run 65535 iterations together (its
-// guard against endless shaders). The kernel counts its own iterations so that the host can tell
-// when a pixel came near that and may be cut short.
+// lavapipe before Mesa 25 stops every loop of an invocation once they have run 65535 iterations
+// together (its guard against endless shaders). There (COUNT_LOOPS) the kernel counts its own
+// iterations, so that the host can size batches and tell when a pixel came near the limit and
+// may be cut short; elsewhere the count is compiled out.
 var<private> loop_iterations: u32;
+
+fn count_loop() {
+    if COUNT_LOOPS {
+        loop_iterations += 1u;
+    }
+}
 
 // BVH traversal stacks hold BVH_STACK_SIZE entries: src/bvh.rs STACK_SIZE, through the prelude.
 // With FIXED_COUNTS every mesh instance's root may wait on it too (see intersect_meshes).
@@ -50,7 +57,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     var best = HitRecord(t_max, 0u, 0u, 0.0, 0.0, false);
     if uses_tlas() {
         for (var i = 0u; i < params.unbounded_count; i++) {
-            loop_iterations += 1u;
+            count_loop();
             take_instance(&best, i, ray);
         }
         let entry = node_entry(load_node(params.tlas_first_node, 0u), ray.origin, ray.dir, t_max);
@@ -61,7 +68,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
         tlas_entry[0] = entry;
         tlas_sp = 1u;
         while tlas_sp > 0u {
-            loop_iterations += 1u;
+            count_loop();
             tlas_sp -= 1u;
             // A box entered at the best t may still hold a tie that the lower index wins.
             let limit = hit_limit(best);
@@ -71,7 +78,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
             let node = load_node(params.tlas_first_node, tlas_stack[tlas_sp]);
             if node.count > 0u {
                 for (var i = node.start; i < node.start + node.count; i++) {
-                    loop_iterations += 1u;
+                    count_loop();
                     take_instance(&best, i, ray);
                 }
                 continue;
@@ -93,7 +100,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     let k = kind_start();
     if HAS_SPHERES {
         for (var i = k.x; i < k.y; i++) {
-            loop_iterations += 1u;
+            count_loop();
             let local = object_ray(i, ray);
             let g = instances[i].shape[0];
             take_nearest(&best, sphere_roots(local.origin, local.dir, g.xyz, g.w), i);
@@ -101,7 +108,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     }
     if HAS_BOXES {
         for (var i = k.y; i < k.z; i++) {
-            loop_iterations += 1u;
+            count_loop();
             let local = object_ray(i, ray);
             let g = instances[i].shape;
             take_nearest(&best, box_slab(local.origin, local.dir, g[0].xyz, g[1].xyz, 1.0), i);
@@ -109,7 +116,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     }
     if HAS_PLANES {
         for (var i = k.z; i < k.w; i++) {
-            loop_iterations += 1u;
+            count_loop();
             let local = object_ray(i, ray);
             let g = instances[i].shape;
             take_nearest(&best, plane_t(local.origin, local.dir, g[0].xyz, g[1].xyz), i);
@@ -121,7 +128,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
         intersect_meshes(&best, ray);
     } else if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {
-            loop_iterations += 1u;
+            count_loop();
             let hit = intersect_mesh(i, ray, best.t);
             if hit.hit {
                 best = hit;
@@ -227,7 +234,7 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
     bvh_sp = 1u;
     let sh = ray_shear(d);
     while bvh_sp > 0u {
-        loop_iterations += 1u;
+        count_loop();
         bvh_sp -= 1u;
         let limit = hit_limit(best);
         if bvh_entry[bvh_sp] >= limit {
@@ -240,7 +247,7 @@ fn intersect_mesh(i: u32, ray: Ray, t_max: f32) -> HitRecord {
         }
         if node.count > 0u {
             for (var k = node.start; k < node.start + node.count; k++) {
-                loop_iterations += 1u;
+                count_loop();
                 let h = mesh_triangle(mesh, k, o, sh);
                 let beats = h.t < best.t || (best.hit && h.t == best.t && k < best.primitive);
                 if h.hit && h.t > 0.0 && beats {

@@ -385,6 +385,23 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
                 .film
         }
     };
+    // The kernel counts its loops only where lavapipe's budget needs the count (Mesa below 25).
+    {
+        let counted = |loop_budget: bool| {
+            let facts = AdapterFacts {
+                loop_budget,
+                ..AdapterFacts::of(&gpu)
+            };
+            let plan = Plan::new(&scene, &Default::default(), &facts).unwrap();
+            let uploaded = UploadedScene::new(&gpu, &plan).unwrap();
+            let start = std::time::Instant::now();
+            let out = tiles::render(&gpu, &uploaded, &plan, start, &|_| {}).unwrap();
+            out.most_iterations
+        };
+        let (with, without) = (counted(true), counted(false));
+        assert!(with > 20, "{with} loop iterations a sample");
+        assert_eq!(without, 0, "counted without a loop budget");
+    }
     // The loops with lavapipe's batches, then every other way: the same bits.
     let same_every_way = |scene: &traco::Scene, what: &str| {
         let loops = render(scene, 32, true);

@@ -166,6 +166,9 @@ pub struct KernelConfig {
     pub fixed_counts: Option<FixedCounts>,
     /// Ray counts summed over each subgroup before the atomics (needs `Features::SUBGROUP`).
     pub subgroups: bool,
+    /// The kernel counts its loop iterations (`COUNT_LOOPS`): only for an adapter with
+    /// lavapipe's loop budget (`Batching::Lavapipe`), which its batches are sized from.
+    pub count_loops: bool,
 }
 
 /// Compile-time counts, for scenes of at most `interface::FIXED_COUNTS_LIMIT` instances and lights.
@@ -186,6 +189,7 @@ impl KernelConfig {
             sampler,
             fixed_counts: None,
             subgroups: false,
+            count_loops: true,
         }
     }
 
@@ -196,13 +200,14 @@ impl KernelConfig {
         format!(
             "// traco kernel, composed by src/gpu/kernel.rs\n\
              const STACK_SIZE: u32 = {}u;\nconst SAMPLER: u32 = {}u;\n{}\
-             const FIXED_COUNTS: bool = {};\n\
+             const FIXED_COUNTS: bool = {};\nconst COUNT_LOOPS: bool = {};\n\
              const FIXED_KIND_START: vec4<u32> = vec4<u32>({}u, {}u, {}u, {}u);\n\
              const FIXED_INSTANCE_COUNT: u32 = {}u;\nconst FIXED_LIGHT_COUNT: u32 = {}u;\n{}",
             self.stack_size,
             self.sampler as u32,
             self.features.constants(),
             self.fixed_counts.is_some(),
+            self.count_loops,
             k[0],
             k[1],
             k[2],
@@ -395,7 +400,7 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 41] = [
+    const UNPAIRED: [(&str, &str); 42] = [
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
@@ -494,6 +499,7 @@ mod tests {
         ),
         ("push_camera_ray", "inline in the CPU's pixel loop"),
         ("texel", "Image::texel in src/scene/texture.rs"),
+        ("count_loop", "lavapipe's loop budget: the CPU has none"),
     ];
 
     /// The functions a file declares, in order, outside its tests.

@@ -227,6 +227,7 @@ impl Plan {
                 lights: scene.lights.len() as u32,
             }),
             subgroups: options.subgroups && adapter.subgroups,
+            count_loops: adapter.loop_budget,
         };
         Ok(Plan {
             packed,
@@ -650,11 +651,14 @@ mod tests {
         let options = RenderOptions::default();
         let plan = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), true)).unwrap();
         assert_eq!(plan.batching, Batching::Lavapipe);
+        assert!(plan.config.count_loops);
         assert!(plan.config.subgroups);
         assert!(plan.config.fixed_counts.is_some());
         assert_eq!(plan.tiles.len(), 5 * 3);
         let real = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), false)).unwrap();
         assert_eq!(real.batching, Batching::Timed);
+        // No loop budget: the kernel counts no iterations.
+        assert!(!real.config.count_loops);
         let generic = RenderOptions {
             specialize: false,
             subgroups: false,

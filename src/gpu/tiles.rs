@@ -48,6 +48,9 @@ pub struct TileOutput {
     pub counts: RayCounts,
     pub first_pixel: Duration,
     pub near_loop_limit: u64,
+    /// The most loop iterations one sample took, as the kernel counted them: 0 where it counts
+    /// none (`KernelConfig::count_loops`).
+    pub most_iterations: u32,
     pub rerendered_batches: u64,
 }
 
@@ -244,7 +247,9 @@ impl<'a> Batches<'a> {
         let words: Vec<u32> = read_back(self.gpu, &self.scene.counters)?;
         let mut counts = RayCounts::default();
         let mut near_loop_limit = 0u64;
+        let mut most_iterations = 0;
         for c in words.chunks_exact(COUNTER_WORDS) {
+            most_iterations = most_iterations.max(Counter::MostIterations.of(c));
             counts.add(&RayCounts {
                 camera: Counter::Camera.of(c) as u64,
                 shadow: Counter::Shadow.of(c) as u64,
@@ -261,6 +266,7 @@ impl<'a> Batches<'a> {
             counts,
             first_pixel: self.first_pixel.unwrap_or_default(),
             near_loop_limit,
+            most_iterations,
             rerendered_batches: self.rerendered,
         })
     }
