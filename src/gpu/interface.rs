@@ -228,7 +228,8 @@ pub enum Counter {
     Camera,
     Shadow,
     Secondary,
-    /// Pixels that came near lavapipe's loop limit (`LOOP_GUARD`).
+    /// Pixels that came near lavapipe's loop limit (`LOOP_GUARD`). This and the next stay 0
+    /// where the kernel counts no loops (`KernelConfig::count_loops`).
     NearLoopLimit,
     /// The most loop iterations one sample took (an atomic maximum).
     MostIterations,
