@@ -4,9 +4,10 @@ use super::Scene;
 use crate::geometry::Aabb;
 use glam::DVec3;
 
-/// With fewer bounded instances than this a loop over them beats a tree: the tree's box tests
-/// cost more than the shape tests they save (docs/BENCHMARKS.md, "Scaling").
-pub const TLAS_MIN_INSTANCES: usize = 8;
+/// With fewer bounded instances than this a loop over them is as fast as a tree, whose box tests
+/// then save no shape tests; from 4 on the tree wins on the CPU path (docs/BENCHMARKS.md, "What
+/// each CPU change bought").
+pub const TLAS_MIN_INSTANCES: usize = 4;
 
 impl Scene {
     /// Builds the TLAS when it pays, reordering the instances: unbounded ones (planes, or bounds
