@@ -4,9 +4,9 @@ use super::Scene;
 use crate::geometry::Aabb;
 use glam::DVec3;
 
-/// With fewer bounded instances than this a loop over them is as fast as a tree, whose box tests
-/// then save no shape tests; from 4 on the tree wins on the CPU path (docs/BENCHMARKS.md, "What
-/// each CPU change bought").
+/// With fewer bounded instances than this a tree saves the CPU path nothing over a loop; from 4
+/// on it was as fast or up to 1.8× faster on every shipped scene (docs/BENCHMARKS.md, "What each
+/// CPU change bought").
 pub const TLAS_MIN_INSTANCES: usize = 4;
 
 impl Scene {
