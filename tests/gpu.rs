@@ -378,35 +378,23 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
         let start = std::time::Instant::now();
         if scene.render.sampler == traco::scene::SamplerKind::Adaptive {
             let batches = tiles::Batches::new(&gpu, &uploaded, &plan, start, &|_| {});
-            traco::gpu::adaptive::render(batches).unwrap().film
+            traco::gpu::adaptive::render(batches).unwrap()
         } else {
-            tiles::render(&gpu, &uploaded, &plan, start, &|_| {})
-                .unwrap()
-                .film
+            tiles::render(&gpu, &uploaded, &plan, start, &|_| {}).unwrap()
         }
     };
     // The kernel counts its loops only where lavapipe's budget needs the count (Mesa below 25).
-    {
-        let counted = |loop_budget: bool| {
-            let facts = AdapterFacts {
-                loop_budget,
-                ..AdapterFacts::of(&gpu)
-            };
-            let plan = Plan::new(&scene, &Default::default(), &facts).unwrap();
-            let uploaded = UploadedScene::new(&gpu, &plan).unwrap();
-            let start = std::time::Instant::now();
-            let out = tiles::render(&gpu, &uploaded, &plan, start, &|_| {}).unwrap();
-            out.most_iterations
-        };
-        let (with, without) = (counted(true), counted(false));
-        assert!(with > 20, "{with} loop iterations a sample");
-        assert_eq!(without, 0, "counted without a loop budget");
-    }
+    let (with, without) = (
+        render(&scene, 32, true).most_iterations,
+        render(&scene, 32, false).most_iterations,
+    );
+    assert!(with > 20, "{with} loop iterations a sample");
+    assert_eq!(without, 0, "counted without a loop budget");
     // The loops with lavapipe's batches, then every other way: the same bits.
     let same_every_way = |scene: &traco::Scene, what: &str| {
-        let loops = render(scene, 32, true);
+        let loops = render(scene, 32, true).film;
         for (tlas_above, loop_budget) in [(32, false), (12, true), (12, false)] {
-            let other = render(scene, tlas_above, loop_budget);
+            let other = render(scene, tlas_above, loop_budget).film;
             let differ = common::differing_pixels(&loops, &other);
             assert_eq!(
                 differ, 0,
@@ -425,10 +413,10 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
     // Negative control: the comparison sees another threshold's decisions.
     let mut coarser = adaptive.clone();
     coarser.render.adaptive_threshold = 0.1;
-    assert!(common::differing_pixels(&first, &render(&coarser, 32, true)) > 10);
+    assert!(common::differing_pixels(&first, &render(&coarser, 32, true).film) > 10);
     let loops = same_every_way(&scene, "the scene's sampler");
     // Negative control: the comparison sees a change of the sample positions.
     let mut reseeded = scene.clone();
     reseeded.render.seed += 1;
-    assert!(common::differing_pixels(&loops, &render(&reseeded, 32, true)) > 100);
+    assert!(common::differing_pixels(&loops, &render(&reseeded, 32, true).film) > 100);
 }

@@ -216,6 +216,11 @@ impl Plan {
                 .meshes
                 .iter()
                 .all(|m| (m.triangles().len() as u64) < FIXED_COUNTS_TRIANGLE_LIMIT as u64);
+        let batching = if adapter.loop_budget {
+            Batching::Lavapipe
+        } else {
+            Batching::Timed
+        };
         let config = KernelConfig {
             stack_size: crate::cpu::trace::stack_size(depth) as u32,
             arrays: arrays.each_ref().map(|a| a.binding),
@@ -227,18 +232,15 @@ impl Plan {
                 lights: scene.lights.len() as u32,
             }),
             subgroups: options.subgroups && adapter.subgroups,
-            count_loops: adapter.loop_budget,
+            // The count is what lavapipe's batches are sized from, and nothing else reads it.
+            count_loops: batching == Batching::Lavapipe,
         };
         Ok(Plan {
             packed,
             arrays,
             config,
             tiles,
-            batching: if adapter.loop_budget {
-                Batching::Lavapipe
-            } else {
-                Batching::Timed
-            },
+            batching,
             samples: r.samples,
             crop,
             halo,
