@@ -8,7 +8,7 @@
 
 use super::camera::camera_ray;
 use super::rows::for_each_row;
-use super::sampler::{adaptive_stratum, levels, sample_offset, SamplerSettings};
+use super::sampler::{adaptive_stratum, level_strata, levels, sample_offset, SamplerSettings};
 use super::trace::{trace_ray, Workspace};
 use crate::film::{linear_to_srgb, Film};
 use crate::geometry::Crop;
@@ -126,22 +126,15 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
         for (x, out) in (crop.x0..).zip(row.iter_mut()) {
             let index = y * w + x;
             let b = &base[at(x, y)];
-            let (mut sum, mut n) = (b.sum, 4);
+            let (mut sum, mut n) = (b.sum, 4u32);
             let mut go = flags[at(x, y)];
             for &next in &levels[1..] {
                 if !go {
                     break;
                 }
                 let before = sum / n as f64;
-                for s in n..next {
-                    sum += trace(
-                        index,
-                        x,
-                        y,
-                        adaptive_stratum(index, s, &sampler),
-                        ws,
-                        counts,
-                    );
+                for s in level_strata(index, n.isqrt(), &sampler) {
+                    sum += trace(index, x, y, s, ws, counts);
                 }
                 n = next;
                 // After the last level there is nothing to decide.

@@ -126,6 +126,36 @@ pub fn adaptive_stratum(pixel: u32, n: u32, settings: &SamplerSettings) -> u32 {
     }
 }
 
+/// The strata of the adaptive sampler's samples `prev²..side²` of a pixel, `side` the level
+/// after `prev` (`next_side`): `adaptive_stratum` of each in turn, with each parent block's
+/// cell found once for all its children rather than once a sample (a tenth of a refining
+/// pass's time on the CPU path).
+pub fn level_strata(
+    pixel: u32,
+    prev: u32,
+    settings: &SamplerSettings,
+) -> impl Iterator<Item = u32> {
+    let (k, seed) = (settings.grid_side, settings.seed);
+    let side = next_side(prev, k);
+    let (mut m, mut level) = (2, 2);
+    while m < prev {
+        m = next_side(m, k);
+        level += 1;
+    }
+    let (r, b) = (side / prev, k / side);
+    (0..prev * prev).flat_map(move |p| {
+        let parent = [p % prev, p / prev];
+        let [x, y] = chosen_cell(pixel, seed, k, prev, parent);
+        let own = (y / b - parent[1] * r) * r + (x / b - parent[0] * r);
+        (0..r * r - 1).map(move |child| {
+            let child = child + (child >= own) as u32;
+            let block = [parent[0] * r + child % r, parent[1] * r + child / r];
+            let [x, y] = hashed_cell(pixel, seed, level, side, b, block);
+            y * k + x
+        })
+    })
+}
+
 /// What the sampler needs of the render settings.
 #[derive(Debug, Clone, Copy)]
 pub struct SamplerSettings {
@@ -170,6 +200,31 @@ mod tests {
             let [u, v] = sample_offset(11, sample, &s);
             assert_eq!((u * 4.0) as u32, sample % 4);
             assert_eq!((v * 4.0) as u32, sample / 4);
+        }
+    }
+
+    #[test]
+    fn a_level_s_strata_are_the_adaptive_order_s() {
+        for k in [2, 4, 6, 8, 12, 16] {
+            let s = SamplerSettings {
+                kind: SamplerKind::Adaptive,
+                seed: 9,
+                grid_side: k,
+            };
+            let sides: Vec<u32> = levels(k).iter().map(|&n| n.isqrt()).collect();
+            for pixel in [0, 1, 77, 4_000_000] {
+                for prev in &sides[..sides.len() - 1] {
+                    let batch: Vec<u32> = level_strata(pixel, *prev, &s).collect();
+                    let side = next_side(*prev, k);
+                    let one_by_one: Vec<u32> = (prev * prev..side * side)
+                        .map(|n| adaptive_stratum(pixel, n, &s))
+                        .collect();
+                    assert_eq!(
+                        batch, one_by_one,
+                        "k {k}, pixel {pixel}, level after {prev}"
+                    );
+                }
+            }
         }
     }
 

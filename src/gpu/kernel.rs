@@ -400,7 +400,7 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 42] = [
+    const UNPAIRED: [(&str, &str); 43] = [
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
@@ -430,6 +430,10 @@ mod tests {
         (
             "levels",
             "the adaptive sampler's levels, for the host's passes (gpu/plan.rs)",
+        ),
+        (
+            "level_strata",
+            "a level's adaptive_stratum in one go: the kernel traces a sample per invocation",
         ),
         (
             "of",
