@@ -30,7 +30,9 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
     var pixel: u32;
     if compact {
         let span = params.sample_end - params.sample_begin;
-        pixel = wg.x * BLOCK * BLOCK + local;
+        // Workgroups scattered like a tile's blocks below: neighbouring slots (in Z-order) cost
+        // alike, and each lavapipe thread takes a contiguous run of workgroups.
+        pixel = (wg.x * BLOCK_SCATTER) % params.block_count * BLOCK * BLOCK + local;
         if pixel >= params.entries * span {
             return;
         }

@@ -270,10 +270,14 @@ pub const BLOCK: u32 = 16;
 pub const TILE: u32 = 256;
 /// Workgroups of a full tile.
 pub const BLOCKS_PER_TILE: u32 = (TILE / BLOCK) * (TILE / BLOCK);
-/// A prime above the most blocks a tile has, so that the scatter of blocks over a tile (each
-/// lavapipe thread takes a contiguous run of workgroups) is a permutation.
+/// The adaptive sampler's accumulator slots per tile pixel: its first pass's four samples. A
+/// refining pass fills them with entries × samples, so its dispatch has at most this many
+/// workgroups per block of a tile.
+pub const ADAPTIVE_SLOTS_PER_PIXEL: u32 = 4;
+/// A prime above the most workgroups a dispatch has, so that the scatter of workgroups over a
+/// dispatch (each lavapipe thread takes a contiguous run of them) is a permutation.
 pub const BLOCK_SCATTER: u32 = 1031;
-const _: () = assert!(BLOCKS_PER_TILE < BLOCK_SCATTER);
+const _: () = assert!(ADAPTIVE_SLOTS_PER_PIXEL * BLOCKS_PER_TILE < BLOCK_SCATTER);
 
 /// Loop iterations past which a pixel may have been cut short by lavapipe's limit of 65535,
 /// with a margin for loops that the kernel does not count (those the compiler unrolls).

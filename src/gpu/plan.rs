@@ -3,8 +3,8 @@
 //! Every choice here is a pure function of the scene, the options and the adapter's facts.
 
 use super::interface::{
-    ArrayBinding, FIXED_COUNTS_LIMIT, FIXED_COUNTS_TRIANGLE_LIMIT, MAX_PARTS, SCENE_ARRAYS,
-    SCENE_ARRAY_COUNT, TILE, TILE_COUNTER_BYTES,
+    ArrayBinding, ADAPTIVE_SLOTS_PER_PIXEL, FIXED_COUNTS_LIMIT, FIXED_COUNTS_TRIANGLE_LIMIT,
+    MAX_PARTS, SCENE_ARRAYS, SCENE_ARRAY_COUNT, TILE, TILE_COUNTER_BYTES,
 };
 use super::kernel::{FixedCounts, KernelConfig, KernelFeatures};
 use super::pack::{pack, PackedScene};
@@ -271,11 +271,15 @@ impl Plan {
         }
     }
 
-    /// Bytes of the accumulator: a sum per pixel of a tile, or, for the adaptive sampler's first
-    /// pass, each of its four samples.
+    /// Bytes of the accumulator: a sum per pixel of a tile, or, for the adaptive sampler, a slot
+    /// for each of its first pass's samples (`ADAPTIVE_SLOTS_PER_PIXEL`).
     pub fn accum_bytes(&self) -> u64 {
-        let per_pixel = if self.halo_tiles.is_empty() { 16 } else { 64 };
-        TILE as u64 * TILE as u64 * per_pixel
+        let slots = if self.halo_tiles.is_empty() {
+            1
+        } else {
+            ADAPTIVE_SLOTS_PER_PIXEL
+        };
+        TILE as u64 * TILE as u64 * 16 * slots as u64
     }
 }
 

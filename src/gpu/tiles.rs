@@ -384,7 +384,8 @@ fn dispatch(
     });
     let p = Params {
         entries: entries.unwrap_or(0),
-        block_count: blocks,
+        // What the kernel scatters: a tile's blocks, or a refining pass's workgroups.
+        block_count: workgroups,
         tile_origin: tile.origin,
         tile_size: tile.size,
         sample_begin: samples.start,
