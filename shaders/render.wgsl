@@ -11,14 +11,13 @@
 @compute @workgroup_size(BLOCK, BLOCK, 1)
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let local = lid.y * BLOCK + lid.x;
-    // The adaptive sampler's first pass (samples 0..4) keeps each sample's colour, for the host's
-    // decision. Its later passes trace one sample per invocation over a compacted accumulator:
+    // The adaptive sampler's first pass (sample 0) is a tile's pass like any other. Its later
+    // passes trace one sample per invocation over a compacted accumulator:
     // slot i holds sample i % span of refined pixel i / span (span: the dispatch's samples), and
     // in w the bits of that pixel's index in the region the params name (the crop); the host
     // adds the colours to the pixels' sums in sample order. So no invocation idles beside the
     // few refined pixels of a SIMD group, and the lanes of one pixel's samples take like paths.
-    let adaptive_base = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin < 4u;
-    let compact = SAMPLER == SAMPLER_ADAPTIVE && !adaptive_base;
+    let compact = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin > 0u;
     var x: u32;
     var y: u32;
     var first = params.sample_begin;
@@ -73,11 +72,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
         stack_len -= 1u;
         color += trace_task(stack[stack_len]);
         if stack_len == 0u {
-            if adaptive_base {
-                accum[4u * pixel + next - 1u] = vec4<f32>(color, 0.0);
-            } else {
-                sum += color;
-            }
+            sum += color;
             color = vec3<f32>(0.0);
             traced += 1u;
             if next >= last {
@@ -92,9 +87,7 @@ fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li
             loop_iterations = group_iterations(loop_iterations);
         }
     }
-    if !adaptive_base {
-        accum[pixel] = vec4<f32>(sum, start.w);
-    }
+    accum[pixel] = vec4<f32>(sum, start.w);
     // A refining pass may have more workgroups than a slot has blocks: the counts are atomic
     // sums and maxima, so workgroups may share a block's words.
     let counts_block = params.counter_slot * BLOCKS_PER_TILE + wg.x % BLOCKS_PER_TILE;

@@ -38,7 +38,7 @@ fn sample_offset(pixel: u32, sample: u32) -> vec2<f32> {
     return vec2<f32>((f32(i) + 0.5) / f32(k), (f32(j) + 0.5) / f32(k));
 }
 
-// The side after m of the adaptive sampler's levels on a k×k grid (k even): 2, then each double
+// The side after m of the adaptive sampler's levels on a k×k grid (k even): 1, then each double
 // that still divides k, then k.
 fn next_side(m: u32, k: u32) -> u32 {
     if k % (2u * m) == 0u {
@@ -56,9 +56,9 @@ fn hashed_cell(pixel: u32, seed: u32, level: u32, side: u32, b: u32, block: vec2
 // The cell traced in block `block` of the level of side `side`: the previous level's cell where
 // it lies in this block, else one by hash.
 fn chosen_cell(pixel: u32, seed: u32, k: u32, side: u32, block: vec2<u32>) -> vec2<u32> {
-    var m = 2u;
+    var m = 1u;
     var l = 1u;
-    var cell = hashed_cell(pixel, seed, 1u, 2u, k / 2u, block / (side / 2u));
+    var cell = hashed_cell(pixel, seed, 1u, 1u, k, vec2<u32>(0u));
     while m < side {
         m = next_side(m, k);
         l += 1u;
@@ -71,16 +71,16 @@ fn chosen_cell(pixel: u32, seed: u32, k: u32, side: u32, block: vec2<u32>) -> ve
     return cell;
 }
 
-// The stratum of the adaptive sampler's n-th sample of a pixel: level by level, the quadrants'
-// strata first, then at each level the new blocks' strata, parent block by parent block.
+// The stratum of the adaptive sampler's n-th sample of a pixel: level by level, one stratum of
+// the whole grid first, then at each level the new blocks' strata, parent block by parent block.
 fn adaptive_stratum(pixel: u32, n: u32) -> u32 {
     let k = params.grid_side;
     let seed = params.seed;
-    if n < 4u {
-        let c = chosen_cell(pixel, seed, k, 2u, vec2<u32>(n % 2u, n / 2u));
+    if n == 0u {
+        let c = chosen_cell(pixel, seed, k, 1u, vec2<u32>(0u));
         return c.y * k + c.x;
     }
-    var prev = 2u;
+    var prev = 1u;
     var level = 1u;
     loop {
         let side = next_side(prev, k);

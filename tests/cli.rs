@@ -100,8 +100,10 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
         camera_rays(Some("1")),
         camera_rays(Some("0")),
     );
-    // Threshold 1 refines no pixel (four samples each); 0 refines every one that varies at all.
-    assert_eq!(coarse, 16 * 12 * 4);
+    // Threshold 1 takes no pixel past four samples (encoded values differ by at most 1), and
+    // only those whose single samples differ by an eighth of it to four; 0 refines every one
+    // that varies at all.
+    assert!((16 * 12..16 * 12 * 4).contains(&coarse), "{coarse}");
     assert!(
         coarse < default && default < fine,
         "{coarse} {default} {fine}"

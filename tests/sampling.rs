@@ -96,26 +96,29 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
     let full = rendered(&edges(16, "stratified", 5));
     let mut s = edges(16, "adaptive", 5);
     let pixels = (s.render.width * s.render.height) as u64;
-    let refined = |o: &traco::RenderOutput| (o.counts.camera - 4 * pixels) / 12;
+    // The camera rays past every pixel's first sample.
+    let more = |o: &traco::RenderOutput| o.counts.camera - pixels;
     assert_eq!(full.counts.camera, 16 * pixels);
     // Threshold 0: every pixel that is not flat is refined, and a refined pixel traces exactly
-    // the stratified pattern, so the image is the stratified one but for the order of the sums.
+    // the stratified pattern, so the image is the stratified one but for the order of the sums
+    // and the few pixels whose lone first sample matched its neighbours' though an edge
+    // crossed it (2 of these 1200).
     s.render.adaptive_threshold = 0.0;
     let all = rendered(&s);
     let c = traco::compare::compare(&full.film, &all.film);
-    assert!(c.share_within() >= 0.999, "{c}");
+    assert!(c.share_within() >= 0.997, "{c}");
     assert!(
-        refined(&all) < pixels,
+        more(&all) < 15 * pixels,
         "the flat background was refined too"
     );
     // The default refines edges only: far fewer pixels, the image still close.
     s.render.adaptive_threshold = traco::scene::DEFAULT_ADAPTIVE_THRESHOLD;
     let adaptive = rendered(&s);
     assert!(
-        refined(&adaptive) > pixels / 20 && refined(&adaptive) < refined(&all) * 2 / 3,
-        "{} of {pixels} pixels refined ({} at threshold 0)",
-        refined(&adaptive),
-        refined(&all)
+        more(&adaptive) > 15 * pixels / 20 && more(&adaptive) < more(&all) * 2 / 3,
+        "{} camera rays past the first {pixels} ({} at threshold 0)",
+        more(&adaptive),
+        more(&all)
     );
     let c = traco::compare::compare(&full.film, &adaptive.film);
     assert!(c.share_within() >= 0.97, "{c}");
@@ -124,10 +127,11 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
         rendered(&s).film.pixels,
         "not deterministic"
     );
-    // Negative control: a threshold no contrast reaches refines nothing, and the comparison sees it.
+    // Negative control: a threshold no contrast reaches takes no pixel past four samples (and
+    // the flat background past one), and the comparison sees it.
     s.render.adaptive_threshold = 1.0;
     let coarse = rendered(&s);
-    assert_eq!(coarse.counts.camera, 4 * pixels);
+    assert!((pixels..4 * pixels).contains(&coarse.counts.camera));
     let c = traco::compare::compare(&full.film, &coarse.film);
     assert!(
         c.share_within() < c_share(&full, &adaptive),
@@ -135,8 +139,9 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
     );
 }
 
-/// At 64 samples the sampler refines in levels: 4, then 16 where the first rule says so, then
-/// 64 only where the 16 moved the pixel's mean by more than the threshold.
+/// At 64 samples the sampler refines in levels: 1, 4 where neighbours differ, then 16 where the
+/// four samples' rule says so, then 64 only where the 16 moved the pixel's mean by more than
+/// the threshold.
 #[test]
 fn the_adaptive_sampler_goes_on_to_64_only_where_16_moved_the_mean() {
     let reference = cpu(&edges(256, "grid", 0));
@@ -149,10 +154,10 @@ fn the_adaptive_sampler_goes_on_to_64_only_where_16_moved_the_mean() {
     let (a16, a64) = (with(16, 1.0 / 16.0), with(64, 1.0 / 16.0));
     // Which level each pixel reached, by its value: a pixel that went on to 64 is stratified
     // 64's (but for the order of the sums); one that stopped earlier is neither that nor the
-    // four samples that a threshold no contrast reaches leaves.
+    // one or four samples that a threshold no contrast reaches leaves.
     let full = rendered(&edges(64, "stratified", 5));
     let four = with(64, 1.0);
-    assert_eq!(four.counts.camera, 4 * pixels);
+    assert!(four.counts.camera < 4 * pixels);
     let same = |a: [f32; 3], b: [f32; 3]| (0..3).all(|c| (a[c] - b[c]).abs() < 1e-5);
     let (mut went_on, mut stopped) = (0u64, 0u64);
     for ((a, f), c) in a64
@@ -171,9 +176,9 @@ fn the_adaptive_sampler_goes_on_to_64_only_where_16_moved_the_mean() {
         went_on > 0 && stopped > 0,
         "{went_on} pixels went on to 64, {stopped} stopped at 16"
     );
-    // And the rays agree: 4 in every pixel, 12 more in each refined, 48 in each that went on (at
-    // least: a refined pixel whose new samples all matched its first four looks unrefined).
-    assert!(a64.counts.camera >= 4 * pixels + 12 * (went_on + stopped) + 48 * went_on);
+    // And the rays agree: 1 in every pixel, 3 more in each refined, 63 in each that went on (at
+    // least: a refined pixel whose new samples all matched its first looks unrefined).
+    assert!(a64.counts.camera >= pixels + 3 * stopped + 63 * went_on);
     let (e16, e64) = (rmse(&a16.film, &reference), rmse(&a64.film, &reference));
     assert!(e64 < 0.9 * e16, "rmse {e64} at 64 against {e16} at 16");
     // Threshold 0: every refined pixel whose mean moved at all goes on, which comes close to the
@@ -227,9 +232,11 @@ fn the_gpu_adaptive_sampler_matches_the_cpu_one_and_its_crops_keep_their_bits() 
         );
         // Like every other pair: within 1/255 on 99.9 % of pixels, or where the scene's
         // stratified pair is below that, as close as it (a decision flipped by f32's rounding
-        // of a colour near the threshold moves a pixel by its noise).
+        // of a colour near the threshold moves a pixel by its noise; the first decision, on
+        // single samples at an eighth of the threshold, flips more: 10 of the instancing
+        // scene's 14400 pixels).
         let bar = traco::compare::Tolerance {
-            min_share_within: (stratified.share_within() - 0.0005).min(0.999),
+            min_share_within: (stratified.share_within() - 0.001).min(0.999),
             ..traco::compare::Tolerance::CROSS_PRECISION
         };
         c.check(bar).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -241,17 +248,18 @@ fn the_gpu_adaptive_sampler_matches_the_cpu_one_and_its_crops_keep_their_bits() 
         );
         let pixels = (s.render.width * s.render.height) as f64;
         assert!(
-            b > 4.5 * pixels && b < samples as f64 * pixels * 0.8,
+            b > 1.5 * pixels && b < samples as f64 * pixels * 0.8,
             "{name}: {b} rays: refined nothing or everything"
         );
         // Negative control: the GPU's stratified render of as many samples per pixel as the
-        // adaptive one traced on average is told apart... at the flat share of four samples.
+        // adaptive one traced on average is told apart... at the flat share of one or four
+        // samples.
         let mut coarse = s.clone();
         coarse.render.adaptive_threshold = 1.0;
         let c = traco::compare::compare(&cpu.film, &gpu(&coarse, None).film);
         assert!(
             c.check(traco::compare::Tolerance::CROSS_PRECISION).is_err(),
-            "{name}: four samples passed: {c}"
+            "{name}: one or four samples passed: {c}"
         );
         if name == "showcase" {
             // A crop holds the whole render's bits: its halo sees the same neighbours.

@@ -53,8 +53,8 @@ pub fn sample_offset(pixel: u32, sample: u32, settings: &SamplerSettings) -> [f3
 }
 
 /// The side after `m` of the adaptive sampler's levels on a k×k grid (k even): the levels are
-/// 2, then each double that still divides k, then k (4, 16, 64 samples for k = 8). A level of
-/// side m traces one stratum in each of its m×m blocks of cells, keeping the previous level's.
+/// 1, then each double that still divides k, then k (1, 4, 16, 64 samples for k = 8). A level
+/// of side m traces one stratum in each of its m×m blocks of cells, keeping the previous level's.
 pub fn next_side(m: u32, k: u32) -> u32 {
     if k.is_multiple_of(2 * m) {
         2 * m
@@ -63,17 +63,17 @@ pub fn next_side(m: u32, k: u32) -> u32 {
     }
 }
 
-/// The samples a pixel has after each of the adaptive sampler's levels on a k×k grid: 4, 16, 64
-/// for k = 8; 4, 36 for k = 6.
+/// The samples a pixel has after each of the adaptive sampler's levels on a k×k grid: 1, 4, 16,
+/// 64 for k = 8; 1, 4, 36 for k = 6.
 pub fn levels(k: u32) -> Vec<u32> {
-    let mut sides = vec![2];
+    let mut sides = vec![1];
     while let Some(&m) = sides.last().filter(|&&m| m < k) {
         sides.push(next_side(m, k));
     }
     sides.iter().map(|m| m * m).collect()
 }
 
-/// A cell picked by hash in block (bx, by) of level `level` (1 for the 2×2 quadrants), whose
+/// A cell picked by hash in block (bx, by) of level `level` (1 for the whole pixel), whose
 /// blocks are b×b cells: a stratification whose jitter covers each block uniformly.
 fn hashed_cell(pixel: u32, seed: u32, level: u32, side: u32, b: u32, block: [u32; 2]) -> [u32; 2] {
     let r = random_u32(pixel, block[1] * side + block[0], seed, 1 + level);
@@ -83,8 +83,8 @@ fn hashed_cell(pixel: u32, seed: u32, level: u32, side: u32, b: u32, block: [u32
 /// The cell the adaptive sampler traces in block `block` of the level of side `side`: the
 /// previous level's cell where it lies in this block, else one by hash.
 fn chosen_cell(pixel: u32, seed: u32, k: u32, side: u32, block: [u32; 2]) -> [u32; 2] {
-    let (mut m, mut level) = (2, 1);
-    let mut cell = hashed_cell(pixel, seed, 1, 2, k / 2, block.map(|c| c / (side / 2)));
+    let (mut m, mut level) = (1, 1);
+    let mut cell = hashed_cell(pixel, seed, 1, 1, k, [0, 0]);
     while m < side {
         m = next_side(m, k);
         level += 1;
@@ -96,16 +96,16 @@ fn chosen_cell(pixel: u32, seed: u32, k: u32, side: u32, block: [u32; 2]) -> [u3
     cell
 }
 
-/// The stratum of the adaptive sampler's `n`-th sample of a pixel: level by level, the four
-/// quadrants' strata first, then at each level the new blocks' strata, parent block by parent
+/// The stratum of the adaptive sampler's `n`-th sample of a pixel: level by level, one stratum
+/// of the whole grid first, then at each level the new blocks' strata, parent block by parent
 /// block, so that the first side² samples are a stratification at every level's side.
 pub fn adaptive_stratum(pixel: u32, n: u32, settings: &SamplerSettings) -> u32 {
     let (k, seed) = (settings.grid_side, settings.seed);
-    if n < 4 {
-        let [x, y] = chosen_cell(pixel, seed, k, 2, [n % 2, n / 2]);
+    if n == 0 {
+        let [x, y] = chosen_cell(pixel, seed, k, 1, [0, 0]);
         return y * k + x;
     }
-    let (mut prev, mut level) = (2, 1);
+    let (mut prev, mut level) = (1, 1);
     loop {
         let side = next_side(prev, k);
         level += 1;
@@ -137,8 +137,8 @@ pub fn level_strata(
 ) -> impl Iterator<Item = u32> {
     let (k, seed) = (settings.grid_side, settings.seed);
     let side = next_side(prev, k);
-    let (mut m, mut level) = (2, 2);
-    while m < prev {
+    let (mut m, mut level) = (1, 1);
+    while m < side {
         m = next_side(m, k);
         level += 1;
     }
@@ -245,7 +245,7 @@ mod tests {
                     (0..k * k).collect::<Vec<_>>(),
                     "k {k}: a permutation"
                 );
-                let mut side = 2;
+                let mut side = 1;
                 loop {
                     // The first side² samples: one in each block of side × side.
                     let b = k / side;
@@ -270,10 +270,10 @@ mod tests {
 
     #[test]
     fn the_levels_double_while_they_divide_the_grid() {
-        assert_eq!(levels(2), [4]);
-        assert_eq!(levels(8), [4, 16, 64]);
-        assert_eq!(levels(6), [4, 36]);
-        assert_eq!(levels(12), [4, 16, 144]);
+        assert_eq!(levels(2), [1, 4]);
+        assert_eq!(levels(8), [1, 4, 16, 64]);
+        assert_eq!(levels(6), [1, 4, 36]);
+        assert_eq!(levels(12), [1, 4, 16, 144]);
     }
 
     #[test]

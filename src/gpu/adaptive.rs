@@ -1,84 +1,162 @@
 //! The adaptive sampler on the GPU: the CPU path's sampler (`cpu/adaptive.rs`) in passes of the
-//! kernel with the host's decisions between them. The first pass traces the four base samples
-//! of every pixel of the crop and a one-pixel halo, keeping each sample's colour; the host
-//! decides which pixels to refine by the CPU path's own rule (`cpu::adaptive::refine`); each
-//! later pass continues the chosen pixels' sums with the next level's strata, in the same order
-//! as the CPU path, and the host decides again (`cpu::adaptive::further`).
+//! kernel with the host's decisions between them. The first pass traces one sample of every
+//! pixel of the crop and a two-pixel halo; the host decides which pixels go on to four by the
+//! CPU path's own rule (`cpu::adaptive::refine`); the second pass traces the chosen pixels of
+//! the crop and a one-pixel halo, keeping each sample's colour, and the host decides again;
+//! each later pass continues the chosen crop pixels' sums with the next level's strata, in the
+//! same order as the CPU path, and the host decides again (`cpu::adaptive::further`).
 
 use super::interface::TILE;
 use super::plan::Tile;
 use super::readback::read_back_range;
 use super::tiles::{region, Batches, TileOutput};
-use crate::cpu::adaptive::{further, refine, Base};
+use crate::cpu::adaptive::{further, refine, Base, FIRST_SHARE};
 use crate::film::Film;
+use crate::geometry::Crop;
 use anyhow::Result;
 use glam::DVec3;
+use rayon::prelude::*;
 
-/// The first pass tile by tile over the halo's tiles (counter slots after the crop's), then each
-/// later level's pass over the crop's pixels that go on.
+/// Pixel (x, y) as its row-major index in `r`.
+fn at(r: &Crop, x: u32, y: u32) -> usize {
+    ((y - r.y0) * r.width() + (x - r.x0)) as usize
+}
+
+fn to_f64(c: [f32; 3]) -> DVec3 {
+    DVec3::from_array(c.map(f64::from))
+}
+
+/// `pixels` of `region` (row-major indices) that go on, in Z-order: neighbouring entries share a
+/// SIMD group, and pixels near each other take like paths (row-major order cost the instancing
+/// scene's refining passes a quarter more). Each entry carries its index, so the order changes
+/// no bit.
+fn in_z_order(mut pixels: Vec<u32>, region: &Crop) -> Vec<u32> {
+    pixels.sort_by_cached_key(|&p| z_order(p % region.width(), p / region.width()));
+    pixels
+}
+
+/// The first pass tile by tile over the halo's tiles, the second over the inner halo's pixels
+/// that go on, then each later level's pass over the crop's pixels that go on.
 pub fn render(mut batches: Batches) -> Result<TileOutput> {
     let (gpu, scene, plan) = (batches.gpu, batches.scene, batches.plan);
-    let crop = plan.crop;
-    let halo = plan.halo;
-    let exposure = plan.exposure;
+    let (crop, halo, inner) = (plan.crop, plan.halo, plan.inner);
+    let (threshold, exposure) = (plan.adaptive_threshold, plan.exposure);
     let all = plan.samples;
-    // Each halo pixel's four colours, in its row-major place in the halo.
-    let mut colors = vec![[[0f32; 3]; 4]; halo.pixels() as usize];
-    // Pixel p, row-major in a region of `width` from `origin`, as its index in the halo.
-    let in_halo = |origin: [u32; 2], width: u32, p: u32| {
-        let (x, y) = (origin[0] + p % width, origin[1] + p / width);
-        ((y - halo.y0) * halo.width() + (x - halo.x0)) as usize
-    };
-    for (i, tile) in plan.halo_tiles.iter().enumerate() {
-        let slot = plan.tiles.len() + i;
+    // Each halo pixel's first colour, in its row-major place in the halo.
+    let mut first = vec![[0f32; 3]; halo.pixels() as usize];
+    for (slot, tile) in plan.halo_tiles.iter().enumerate() {
         let shown = region(tile).intersection(&crop);
-        batches.tile(slot, tile, 0..4, None, shown)?;
-        let samples: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 4 * 16)?;
-        for (p, four) in samples.chunks_exact(4).enumerate() {
-            colors[in_halo(tile.origin, tile.size[0], p as u32)] =
-                std::array::from_fn(|n| [four[n][0], four[n][1], four[n][2]]);
+        batches.tile(slot, tile, 0..1, None, shown)?;
+        let colors: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 16)?;
+        for (p, c) in colors.iter().enumerate() {
+            let (x, y) = (p as u32 % tile.size[0], p as u32 / tile.size[0]);
+            first[at(&halo, tile.origin[0] + x, tile.origin[1] + y)] = [c[0], c[1], c[2]];
         }
     }
-    let base: Vec<Base> = colors
-        .iter()
-        .map(|c| Base::of(c.map(|c| DVec3::from_array(c.map(f64::from))), exposure))
+    // The host's share of the work runs on every core: the device waits on it.
+    let ones: Vec<Base> = first
+        .par_iter()
+        .map(|&c| Base::of(&[to_f64(c)], exposure))
         .collect();
-    let flags = refine(
-        &base,
-        halo.width() as usize,
-        plan.adaptive_threshold,
-        exposure,
-    );
-    // Each crop pixel's sum as the first pass would have left it (the four colours summed in
-    // order, in f32), and its samples so far.
-    let in_crop = |p: u32| in_halo([crop.x0, crop.y0], crop.width(), p);
-    let mut sums: Vec<[f32; 4]> = (0..crop.pixels() as u32)
+    let go = refine(&ones, halo.width() as usize, threshold * FIRST_SHARE);
+    // Each inner pixel's sum so far (its colours summed in order, in f32) and its samples.
+    let first_at = |r: &Crop, p: u32| first[at(&halo, r.x0 + p % r.width(), r.y0 + p / r.width())];
+    let mut sums: Vec<[f32; 4]> = (0..inner.pixels() as u32)
+        .into_par_iter()
         .map(|p| {
-            let mut sum = [0f32; 4];
-            for c in &colors[in_crop(p)] {
-                for i in 0..3 {
-                    sum[i] += c[i];
-                }
-            }
-            sum
+            let c = first_at(&inner, p);
+            [c[0], c[1], c[2], 0.0]
         })
         .collect();
-    let mut counts = vec![4u32; sums.len()];
-    // The crop pixels that go on, in Z-order: neighbouring entries share a SIMD group, and
-    // pixels near each other take like paths (row-major order cost the instancing scene's
-    // refining passes a quarter more). Each entry carries its index, so the order changes no bit.
-    let mut go: Vec<u32> = (0..crop.pixels() as u32)
-        .filter(|&p| flags[in_crop(p)])
+    let mut second: Vec<Base> = (0..inner.pixels() as u32)
+        .into_par_iter()
+        .map(|p| {
+            ones[at(
+                &halo,
+                inner.x0 + p % inner.width(),
+                inner.y0 + p / inner.width(),
+            )]
+        })
         .collect();
-    go.sort_by_key(|&p| z_order(p % crop.width(), p / crop.width()));
-    // Later passes run over the whole crop at once, in chunks of a tile's pixels: few pixels go
-    // on, and a dispatch per tile would leave most of the device idle.
-    let whole = Tile {
-        origin: [crop.x0, crop.y0],
-        size: [crop.width(), crop.height()],
+    let chosen = (0..inner.pixels() as u32).into_par_iter().filter(|&p| {
+        let (x, y) = (inner.x0 + p % inner.width(), inner.y0 + p / inner.width());
+        go[at(&halo, x, y)]
+    });
+    let whole = |r: &Crop| Tile {
+        origin: [r.x0, r.y0],
+        size: [r.width(), r.height()],
     };
+    let (n, next) = (plan.levels[0], plan.levels[1]);
+    for (chunk, pixels) in in_z_order(chosen.collect(), &inner)
+        .chunks(TILE as usize * TILE as usize)
+        .enumerate()
+    {
+        let mut entries: Vec<[f32; 4]> = pixels
+            .iter()
+            .map(|&p| {
+                let s = sums[p as usize];
+                [s[0], s[1], s[2], f32::from_bits(p)]
+            })
+            .collect();
+        batches.kept = Some(vec![Vec::new(); entries.len()]);
+        batches.tile(
+            plan.refine_slot(1, chunk),
+            &whole(&inner),
+            n..next,
+            Some(&mut entries),
+            None,
+        )?;
+        let kept = batches.kept.take().unwrap_or_default();
+        let bases: Vec<Base> = pixels
+            .par_iter()
+            .zip(kept)
+            .map(|(&p, colors)| {
+                let colors: Vec<DVec3> = [first_at(&inner, p)]
+                    .into_iter()
+                    .chain(colors)
+                    .map(to_f64)
+                    .collect();
+                Base::of(&colors, exposure)
+            })
+            .collect();
+        for ((&p, a), b) in pixels.iter().zip(&entries).zip(bases) {
+            sums[p as usize] = *a;
+            second[p as usize] = b;
+        }
+    }
+    batches.report(Some(crop), next - n);
+    let flags = refine(&second, inner.width() as usize, threshold);
+    // From here on, the crop's pixels: their sums and samples, and those that go on.
+    let in_inner = |p: u32| {
+        at(
+            &inner,
+            crop.x0 + p % crop.width(),
+            crop.y0 + p / crop.width(),
+        )
+    };
+    let mut counts: Vec<u32> = (0..crop.pixels() as u32)
+        .into_par_iter()
+        .map(|p| {
+            if second[in_inner(p)].went_on() {
+                next
+            } else {
+                n
+            }
+        })
+        .collect();
+    let mut sums: Vec<[f32; 4]> = (0..crop.pixels() as u32)
+        .into_par_iter()
+        .map(|p| sums[in_inner(p)])
+        .collect();
+    let mut go = in_z_order(
+        (0..crop.pixels() as u32)
+            .into_par_iter()
+            .filter(|&p| second[in_inner(p)].went_on() && flags[in_inner(p)])
+            .collect(),
+        &crop,
+    );
     let mean = |s: &[f32; 4], n: u32| DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) / n as f64;
-    for (pass, level) in plan.levels.windows(2).enumerate() {
+    for (pass, level) in plan.levels[1..].windows(2).enumerate() {
         let (n, next) = (level[0], level[1]);
         let mut still = Vec::new();
         for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
@@ -90,15 +168,15 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
                     [s[0], s[1], s[2], f32::from_bits(p)]
                 })
                 .collect();
-            let slot = plan.refine_slot(pass + 1, chunk);
-            batches.tile(slot, &whole, n..next, Some(&mut entries), None)?;
+            let slot = plan.refine_slot(pass + 2, chunk);
+            batches.tile(slot, &whole(&crop), n..next, Some(&mut entries), None)?;
             for (&p, a) in pixels.iter().zip(&entries) {
                 let p = p as usize;
                 let before = mean(&sums[p], n);
                 sums[p] = *a;
                 counts[p] = next;
                 // After the last level there is nothing to decide.
-                if next < all && further(before, mean(a, next), plan.adaptive_threshold, exposure) {
+                if next < all && further(before, mean(a, next), threshold, exposure) {
                     still.push(p as u32);
                 }
             }

@@ -270,9 +270,10 @@ pub const BLOCK: u32 = 16;
 pub const TILE: u32 = 256;
 /// Workgroups of a full tile.
 pub const BLOCKS_PER_TILE: u32 = (TILE / BLOCK) * (TILE / BLOCK);
-/// The adaptive sampler's accumulator slots per tile pixel: its first pass's four samples. A
-/// refining pass fills them with entries × samples, so its dispatch has at most this many
-/// workgroups per block of a tile.
+/// The adaptive sampler's accumulator slots per tile pixel. A refining pass fills them with
+/// entries (at most a tile's pixels) × samples, so its dispatch has at most this many
+/// workgroups per block of a tile; more slots, more samples of a pixel side by side in a SIMD
+/// group.
 pub const ADAPTIVE_SLOTS_PER_PIXEL: u32 = 4;
 /// A prime above the most workgroups a dispatch has, so that the scatter of workgroups over a
 /// dispatch (each lavapipe thread takes a contiguous run of them) is a permutation.

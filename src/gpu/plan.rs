@@ -150,13 +150,15 @@ pub struct Plan {
     pub samples: u32,
     /// The pixels rendered, in full-image coordinates: the film is this big.
     pub crop: Crop,
-    /// The adaptive sampler's first pass covers the crop and a one-pixel halo, in these tiles
-    /// (none for the other samplers); their counter slots follow the crop's.
+    /// The adaptive sampler's first pass covers the crop and a two-pixel halo, in these tiles
+    /// (none for the other samplers), and its second the crop and a one-pixel halo (`inner`):
+    /// each decides by the neighbours of the next one's pixels.
     pub halo: Crop,
     pub halo_tiles: Vec<Tile>,
+    pub inner: Crop,
     /// The adaptive sampler's levels (`cpu::sampler::levels`); each after the first is a pass
-    /// over the crop's pixels that go on, in chunks of a tile's pixels with counter slots of
-    /// their own (`refine_slot`). Empty for the other samplers.
+    /// over the pixels that go on (of `inner`, then of the crop), in chunks of a tile's pixels
+    /// with counter slots of their own (`refine_slot`). Empty for the other samplers.
     pub levels: Vec<u32>,
     /// What the adaptive sampler decides by (`[render] adaptive_threshold`, `exposure`).
     pub adaptive_threshold: f32,
@@ -178,7 +180,8 @@ impl Plan {
         let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
         let tiles = tiles(&crop);
         let adaptive = r.sampler == SamplerKind::Adaptive;
-        let halo = crop.grown(1, r.width, r.height);
+        let halo = crop.grown(2, r.width, r.height);
+        let inner = crop.grown(1, r.width, r.height);
         let (halo_tiles, levels) = if adaptive {
             let k = crate::scene::grid_side(r.samples).unwrap_or(2);
             (self::tiles(&halo), crate::cpu::sampler::levels(k))
@@ -245,6 +248,7 @@ impl Plan {
             crop,
             halo,
             halo_tiles,
+            inner,
             levels,
             adaptive_threshold: r.adaptive_threshold as f32,
             exposure: r.exposure,
@@ -262,17 +266,14 @@ impl Plan {
     }
 
     /// The counter slot of chunk `chunk` (a tile's worth of the pixels that go on) in the
-    /// adaptive sampler's pass `pass` (1 for the second level): the first refining pass has the
-    /// crop's slots, the halo's follow, then each later pass's.
+    /// adaptive sampler's pass `pass` (1 for the second level): the first pass has a slot per
+    /// halo tile, and each later pass as many (it has no more pixels than the halo).
     pub fn refine_slot(&self, pass: usize, chunk: usize) -> usize {
-        match pass {
-            1 => chunk,
-            _ => self.tiles.len() * (pass - 1) + self.halo_tiles.len() + chunk,
-        }
+        self.halo_tiles.len() * pass + chunk
     }
 
-    /// Bytes of the accumulator: a sum per pixel of a tile, or, for the adaptive sampler, a slot
-    /// for each of its first pass's samples (`ADAPTIVE_SLOTS_PER_PIXEL`).
+    /// Bytes of the accumulator: a sum per pixel of a tile, or, for the adaptive sampler, the
+    /// slots of its refining passes (`ADAPTIVE_SLOTS_PER_PIXEL`).
     pub fn accum_bytes(&self) -> u64 {
         let slots = if self.halo_tiles.is_empty() {
             1
@@ -283,10 +284,13 @@ impl Plan {
     }
 }
 
-/// Counter slots: the crop's tiles once per pass after the adaptive sampler's first (once for
-/// the other samplers), and the halo's tiles.
+/// Counter slots: the crop's tiles, or the halo's once per level of the adaptive sampler.
 fn counter_slots(tiles: usize, halo_tiles: usize, levels: usize) -> usize {
-    tiles * levels.saturating_sub(1).max(1) + halo_tiles
+    if halo_tiles == 0 {
+        tiles
+    } else {
+        halo_tiles * levels
+    }
 }
 
 fn counter_bytes(tiles: usize) -> u64 {
@@ -680,8 +684,8 @@ mod tests {
             }
         );
         assert!(!plan.config.subgroups && plan.config.fixed_counts.is_none());
-        // The adaptive sampler: its first pass covers a one-pixel halo, in tiles of their own
-        // with counter slots of their own, and keeps four samples per pixel of a tile.
+        // The adaptive sampler: its first pass covers a two-pixel halo, in tiles of their own
+        // with counter slots of their own, and its second a one-pixel halo.
         let mut adaptive = scene.clone();
         adaptive.render.sampler = SamplerKind::Adaptive;
         adaptive.render.samples = 16;
@@ -697,30 +701,26 @@ mod tests {
         };
         let a = Plan::new(&adaptive, &cropped, &facts(wgpu::Limits::default(), true)).unwrap();
         assert_eq!(a.config.sampler, SamplerKind::Adaptive);
-        assert_eq!(
-            a.halo,
-            crop.grown(1, scene.render.width, scene.render.height)
-        );
+        let (w, h) = (scene.render.width, scene.render.height);
+        assert_eq!(a.halo, crop.grown(2, w, h));
+        assert_eq!(a.inner, crop.grown(1, w, h));
         assert_eq!(a.halo_tiles, tiles(&a.halo));
-        assert_eq!(a.levels, [4, 16]);
-        assert_eq!(
-            a.counter_bytes(),
-            counter_bytes(a.tiles.len() + a.halo_tiles.len())
-        );
-        // At 64 samples, a pass to 16 and one to 64: the second with slots after the halo's.
+        assert_eq!(a.levels, [1, 4, 16]);
+        assert_eq!(a.counter_bytes(), counter_bytes(3 * a.halo_tiles.len()));
+        // At 64 samples, passes to 4, 16 and 64, each with the halo's number of slots.
         adaptive.render.samples = 64;
         let a = Plan::new(&adaptive, &cropped, &facts(wgpu::Limits::default(), true)).unwrap();
-        assert_eq!(a.levels, [4, 16, 64]);
-        let (t, h) = (a.tiles.len(), a.halo_tiles.len());
-        assert_eq!(a.counter_bytes(), counter_bytes(2 * t + h));
-        let slots: Vec<usize> = (1..3)
-            .flat_map(|pass| (0..t).map(move |i| (pass, i)))
+        assert_eq!(a.levels, [1, 4, 16, 64]);
+        let h = a.halo_tiles.len();
+        assert_eq!(a.counter_bytes(), counter_bytes(4 * h));
+        let slots: Vec<usize> = (1..4)
+            .flat_map(|pass| (0..h).map(move |i| (pass, i)))
             .map(|(pass, i)| a.refine_slot(pass, i))
-            .chain(t..t + h)
+            .chain(0..h)
             .collect();
         let mut sorted = slots.clone();
         sorted.sort_unstable();
-        assert_eq!(sorted, (0..2 * t + h).collect::<Vec<_>>(), "each slot once");
+        assert_eq!(sorted, (0..4 * h).collect::<Vec<_>>(), "each slot once");
         assert_eq!(a.accum_bytes(), 4 * plan.accum_bytes());
     }
 }

@@ -118,6 +118,9 @@ pub struct Batches<'a> {
     /// Batches sized by measured time start from one sample per pixel, and carry on from tile
     /// to tile as the seconds one pixel sample took; a pixel's bits do not depend on them.
     seconds_per_pixel_sample: Option<f64>,
+    /// Where set, a refining pass also keeps each entry's colours, in sample order (the
+    /// adaptive sampler's second level, whose decision compares a pixel's own samples).
+    pub kept: Option<Vec<Vec<[f32; 3]>>>,
 }
 
 impl<'a> Batches<'a> {
@@ -138,6 +141,7 @@ impl<'a> Batches<'a> {
             dispatched: 0,
             rerendered: 0,
             seconds_per_pixel_sample: None,
+            kept: None,
         }
     }
 
@@ -228,7 +232,7 @@ impl<'a> Batches<'a> {
                 }
             }
             if let Some(sums) = &mut entries {
-                add_samples(gpu, scene, sums, end - begin)?;
+                add_samples(gpu, scene, sums, end - begin, self.kept.as_deref_mut())?;
             }
             begin = end;
         }
@@ -350,14 +354,28 @@ fn seed_samples(gpu: &Gpu, scene: &UploadedScene, entries: &[[f32; 4]], span: u3
 }
 
 /// A refining dispatch's colours added to the entries' sums, each pixel's in sample order: the
-/// same f32 additions, in the same order, as the kernel's own loop over samples makes.
-fn add_samples(gpu: &Gpu, scene: &UploadedScene, sums: &mut [[f32; 4]], span: u32) -> Result<()> {
+/// same f32 additions, in the same order, as the kernel's own loop over samples makes; and
+/// appended to `kept`'s entries where asked.
+fn add_samples(
+    gpu: &Gpu,
+    scene: &UploadedScene,
+    sums: &mut [[f32; 4]],
+    span: u32,
+    mut kept: Option<&mut [Vec<[f32; 3]>]>,
+) -> Result<()> {
     let bytes = sums.len() as u64 * span as u64 * 16;
     let colours: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, bytes)?;
-    for (sum, samples) in sums.iter_mut().zip(colours.chunks_exact(span as usize)) {
+    for (e, (sum, samples)) in sums
+        .iter_mut()
+        .zip(colours.chunks_exact(span as usize))
+        .enumerate()
+    {
         for c in samples {
             for i in 0..3 {
                 sum[i] += c[i];
+            }
+            if let Some(kept) = kept.as_deref_mut() {
+                kept[e].push([c[0], c[1], c[2]]);
             }
         }
     }
