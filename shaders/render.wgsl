@@ -12,9 +12,9 @@
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let local = lid.y * BLOCK + lid.x;
     // The adaptive sampler's first pass (sample 0) is a tile's pass like any other. Its later
-    // passes trace one sample per invocation over a compacted accumulator:
-    // slot i holds sample i % span of refined pixel i / span (span: the dispatch's samples), and
-    // in w the bits of that pixel's index in the region the params name (the crop); the host
+    // passes trace one sample per invocation over a compacted accumulator: slot i holds sample
+    // i % span of refined pixel i / span (span: the dispatch's samples), and in w the bits of
+    // that pixel's index in the region the params name (the crop, or its halo); the host
     // adds the colours to the pixels' sums in sample order. So no invocation idles beside the
     // few refined pixels of a SIMD group, and the lanes of one pixel's samples take like paths.
     let compact = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin > 0u;

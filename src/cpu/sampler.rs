@@ -203,14 +203,18 @@ mod tests {
         }
     }
 
+    fn adaptive(k: u32, seed: u32) -> SamplerSettings {
+        SamplerSettings {
+            kind: SamplerKind::Adaptive,
+            seed,
+            grid_side: k,
+        }
+    }
+
     #[test]
     fn a_level_s_strata_are_the_adaptive_order_s() {
         for k in [2, 4, 6, 8, 12, 16] {
-            let s = SamplerSettings {
-                kind: SamplerKind::Adaptive,
-                seed: 9,
-                grid_side: k,
-            };
+            let s = adaptive(k, 9);
             let sides: Vec<u32> = levels(k).iter().map(|&n| n.isqrt()).collect();
             for pixel in [0, 1, 77, 4_000_000] {
                 for prev in &sides[..sides.len() - 1] {
@@ -231,11 +235,7 @@ mod tests {
     #[test]
     fn the_adaptive_order_is_a_permutation_stratified_at_every_level() {
         for k in [2, 4, 6, 8, 12, 16] {
-            let s = SamplerSettings {
-                kind: SamplerKind::Adaptive,
-                seed: 5,
-                grid_side: k,
-            };
+            let s = adaptive(k, 5);
             for pixel in 0..50 {
                 let order: Vec<u32> = (0..k * k).map(|n| adaptive_stratum(pixel, n, &s)).collect();
                 let mut sorted = order.clone();

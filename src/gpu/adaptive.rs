@@ -35,6 +35,18 @@ fn in_z_order(mut pixels: Vec<u32>, region: &Crop) -> Vec<u32> {
     pixels
 }
 
+/// A refining pass's entries for `pixels` (indices into `sums`): each a pixel's sum so far and,
+/// in w, its index's bits (`Batches::tile`).
+fn entries(pixels: &[u32], sums: &[[f32; 4]]) -> Vec<[f32; 4]> {
+    pixels
+        .iter()
+        .map(|&p| {
+            let s = sums[p as usize];
+            [s[0], s[1], s[2], f32::from_bits(p)]
+        })
+        .collect()
+}
+
 /// The first pass tile by tile over the halo's tiles, the second over the inner halo's pixels
 /// that go on, then each later level's pass over the crop's pixels that go on.
 pub fn render(mut batches: Batches) -> Result<TileOutput> {
@@ -91,13 +103,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         .chunks(TILE as usize * TILE as usize)
         .enumerate()
     {
-        let mut entries: Vec<[f32; 4]> = pixels
-            .iter()
-            .map(|&p| {
-                let s = sums[p as usize];
-                [s[0], s[1], s[2], f32::from_bits(p)]
-            })
-            .collect();
+        let mut entries = entries(pixels, &sums);
         batches.kept = Some(vec![Vec::new(); entries.len()]);
         batches.tile(
             plan.refine_slot(1, chunk),
@@ -160,14 +166,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         let (n, next) = (level[0], level[1]);
         let mut still = Vec::new();
         for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
-            // Each entry a pixel's sum so far and, in w, its index's bits (`Batches::tile`).
-            let mut entries: Vec<[f32; 4]> = pixels
-                .iter()
-                .map(|&p| {
-                    let s = sums[p as usize];
-                    [s[0], s[1], s[2], f32::from_bits(p)]
-                })
-                .collect();
+            let mut entries = entries(pixels, &sums);
             let slot = plan.refine_slot(pass + 2, chunk);
             batches.tile(slot, &whole(&crop), n..next, Some(&mut entries), None)?;
             for (&p, a) in pixels.iter().zip(&entries) {
