@@ -154,6 +154,16 @@ impl Crop {
         }
     }
 
+    /// The row-major place in the crop of the image's pixel (x, y), which lies in it.
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        ((y - self.y0) * self.width() + (x - self.x0)) as usize
+    }
+
+    /// The image's pixel at row-major place `i` of the crop.
+    pub fn pixel(&self, i: u32) -> (u32, u32) {
+        (self.x0 + i % self.width(), self.y0 + i / self.width())
+    }
+
     pub fn overlaps(&self, other: &Crop) -> bool {
         self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
     }

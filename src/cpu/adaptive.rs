@@ -143,12 +143,11 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
         }
     });
     let go = refine(&first, halo.width() as usize, threshold * FIRST_SHARE);
-    let at = |r: &Crop, x: u32, y: u32| ((y - r.y0) * r.width() + (x - r.x0)) as usize;
     let inner = crop.grown(1, w, h);
     let mut second = vec![empty; inner.pixels() as usize];
     let four = for_each_row(scene, &inner, &mut second, |ws, y, row, counts| {
         for (x, out) in (inner.x0..).zip(row.iter_mut()) {
-            let (index, p) = (y * w + x, at(&halo, x, y));
+            let (index, p) = (y * w + x, halo.index(x, y));
             *out = first[p];
             if go[p] {
                 let mut colors = [first[p].sum; 4];
@@ -168,10 +167,10 @@ pub fn render(scene: &Scene, crop: &Crop, progress: Progress) -> (Film, RayCount
     let refined = for_each_row(scene, crop, &mut film.pixels, |ws, y, row, counts| {
         for (x, out) in (crop.x0..).zip(row.iter_mut()) {
             let index = y * w + x;
-            let b = &second[at(&inner, x, y)];
+            let b = &second[inner.index(x, y)];
             let (mut sum, mut n) = (b.sum, b.n);
             // A pixel still at one sample went no further; at four, its neighbours decide.
-            let mut go = b.went_on() && flags[at(&inner, x, y)];
+            let mut go = b.went_on() && flags[inner.index(x, y)];
             for &next in &levels[2..] {
                 if !go {
                     break;

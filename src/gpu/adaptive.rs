@@ -17,16 +17,17 @@ use anyhow::Result;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// Pixel (x, y) as its row-major index in `r`.
-fn at(r: &Crop, x: u32, y: u32) -> usize {
-    ((y - r.y0) * r.width() + (x - r.x0)) as usize
-}
-
 fn to_f64(c: [f32; 3]) -> DVec3 {
     DVec3::from_array(c.map(f64::from))
 }
 
-/// `pixels` of `region` (row-major indices) that go on, in Z-order: neighbouring entries share a
+/// Place `p` of `from` as its place in `to`, which holds it.
+fn moved(from: &Crop, to: &Crop, p: u32) -> usize {
+    let (x, y) = from.pixel(p);
+    to.index(x, y)
+}
+
+/// `pixels` of `region` (row-major places) that go on, in Z-order: neighbouring entries share a
 /// SIMD group, and pixels near each other take like paths (row-major order cost the instancing
 /// scene's refining passes a quarter more). Each entry carries its index, so the order changes
 /// no bit.
@@ -35,16 +36,39 @@ fn in_z_order(mut pixels: Vec<u32>, region: &Crop) -> Vec<u32> {
     pixels
 }
 
-/// A refining pass's entries for `pixels` (indices into `sums`): each a pixel's sum so far and,
-/// in w, its index's bits (`Batches::tile`).
-fn entries(pixels: &[u32], sums: &[[f32; 4]]) -> Vec<[f32; 4]> {
-    pixels
-        .iter()
-        .map(|&p| {
-            let s = sums[p as usize];
-            [s[0], s[1], s[2], f32::from_bits(p)]
-        })
-        .collect()
+/// Refining pass `pass`: `samples` of the `go` pixels of `region` (places in it, and in
+/// `sums`, whose f32 sums it carries on), in chunks of a tile's pixels, each chunk an entry per
+/// pixel (its sum so far and, in w, its place's bits: `Batches::tile`). With `keep`, each
+/// pixel's new colours too, in `go`'s order.
+fn refining_pass(
+    batches: &mut Batches,
+    pass: usize,
+    region: &Crop,
+    go: &[u32],
+    sums: &mut [[f32; 4]],
+    samples: std::ops::Range<u32>,
+    keep: bool,
+) -> Result<Vec<Vec<[f32; 3]>>> {
+    let mut kept = Vec::new();
+    for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
+        let mut entries: Vec<[f32; 4]> = pixels
+            .iter()
+            .map(|&p| {
+                let s = sums[p as usize];
+                [s[0], s[1], s[2], f32::from_bits(p)]
+            })
+            .collect();
+        batches.kept = keep.then(|| vec![Vec::new(); entries.len()]);
+        let slot = batches.plan.refine_slot(pass, chunk);
+        let tile = Tile::over(region);
+        batches.tile(slot, &tile, samples.clone(), Some(&mut entries), None)?;
+        kept.extend(batches.kept.take().unwrap_or_default());
+        for (&p, a) in pixels.iter().zip(&entries) {
+            sums[p as usize] = *a;
+        }
+    }
+    batches.report(Some(batches.plan.crop), samples.len() as u32);
+    Ok(kept)
 }
 
 /// The first pass tile by tile over the halo's tiles, the second over the inner halo's pixels
@@ -61,8 +85,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         batches.tile(slot, tile, 0..1, None, shown)?;
         let colors: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 16)?;
         for (p, c) in colors.iter().enumerate() {
-            let (x, y) = (p as u32 % tile.size[0], p as u32 / tile.size[0]);
-            first[at(&halo, tile.origin[0] + x, tile.origin[1] + y)] = [c[0], c[1], c[2]];
+            first[moved(&region(tile), &halo, p as u32)] = [c[0], c[1], c[2]];
         }
     }
     // The host's share of the work runs on every core: the device waits on it.
@@ -72,74 +95,45 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         .collect();
     let go = refine(&ones, halo.width() as usize, threshold * FIRST_SHARE);
     // Each inner pixel's sum so far (its colours summed in order, in f32) and its samples.
-    let first_at = |r: &Crop, p: u32| first[at(&halo, r.x0 + p % r.width(), r.y0 + p / r.width())];
+    let in_halo = |p: u32| moved(&inner, &halo, p);
     let mut sums: Vec<[f32; 4]> = (0..inner.pixels() as u32)
         .into_par_iter()
         .map(|p| {
-            let c = first_at(&inner, p);
+            let c = first[in_halo(p)];
             [c[0], c[1], c[2], 0.0]
         })
         .collect();
     let mut second: Vec<Base> = (0..inner.pixels() as u32)
         .into_par_iter()
-        .map(|p| {
-            ones[at(
-                &halo,
-                inner.x0 + p % inner.width(),
-                inner.y0 + p / inner.width(),
-            )]
+        .map(|p| ones[in_halo(p)])
+        .collect();
+    let chosen = in_z_order(
+        (0..inner.pixels() as u32)
+            .into_par_iter()
+            .filter(|&p| go[in_halo(p)])
+            .collect(),
+        &inner,
+    );
+    let (n, next) = (plan.levels[0], plan.levels[1]);
+    let kept = refining_pass(&mut batches, 1, &inner, &chosen, &mut sums, n..next, true)?;
+    let bases: Vec<Base> = chosen
+        .par_iter()
+        .zip(kept)
+        .map(|(&p, colors)| {
+            let colors: Vec<DVec3> = [first[in_halo(p)]]
+                .into_iter()
+                .chain(colors)
+                .map(to_f64)
+                .collect();
+            Base::of(&colors, exposure)
         })
         .collect();
-    let chosen = (0..inner.pixels() as u32).into_par_iter().filter(|&p| {
-        let (x, y) = (inner.x0 + p % inner.width(), inner.y0 + p / inner.width());
-        go[at(&halo, x, y)]
-    });
-    let whole = |r: &Crop| Tile {
-        origin: [r.x0, r.y0],
-        size: [r.width(), r.height()],
-    };
-    let (n, next) = (plan.levels[0], plan.levels[1]);
-    for (chunk, pixels) in in_z_order(chosen.collect(), &inner)
-        .chunks(TILE as usize * TILE as usize)
-        .enumerate()
-    {
-        let mut entries = entries(pixels, &sums);
-        batches.kept = Some(vec![Vec::new(); entries.len()]);
-        batches.tile(
-            plan.refine_slot(1, chunk),
-            &whole(&inner),
-            n..next,
-            Some(&mut entries),
-            None,
-        )?;
-        let kept = batches.kept.take().unwrap_or_default();
-        let bases: Vec<Base> = pixels
-            .par_iter()
-            .zip(kept)
-            .map(|(&p, colors)| {
-                let colors: Vec<DVec3> = [first_at(&inner, p)]
-                    .into_iter()
-                    .chain(colors)
-                    .map(to_f64)
-                    .collect();
-                Base::of(&colors, exposure)
-            })
-            .collect();
-        for ((&p, a), b) in pixels.iter().zip(&entries).zip(bases) {
-            sums[p as usize] = *a;
-            second[p as usize] = b;
-        }
+    for (&p, b) in chosen.iter().zip(bases) {
+        second[p as usize] = b;
     }
-    batches.report(Some(crop), next - n);
     let flags = refine(&second, inner.width() as usize, threshold);
     // From here on, the crop's pixels: their sums and samples, and those that go on.
-    let in_inner = |p: u32| {
-        at(
-            &inner,
-            crop.x0 + p % crop.width(),
-            crop.y0 + p / crop.width(),
-        )
-    };
+    let in_inner = |p: u32| moved(&crop, &inner, p);
     let mut counts: Vec<u32> = (0..crop.pixels() as u32)
         .into_par_iter()
         .map(|p| {
@@ -164,24 +158,28 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
     let mean = |s: &[f32; 4], n: u32| DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) / n as f64;
     for (pass, level) in plan.levels[1..].windows(2).enumerate() {
         let (n, next) = (level[0], level[1]);
-        let mut still = Vec::new();
-        for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
-            let mut entries = entries(pixels, &sums);
-            let slot = plan.refine_slot(pass + 2, chunk);
-            batches.tile(slot, &whole(&crop), n..next, Some(&mut entries), None)?;
-            for (&p, a) in pixels.iter().zip(&entries) {
-                let p = p as usize;
-                let before = mean(&sums[p], n);
-                sums[p] = *a;
-                counts[p] = next;
-                // After the last level there is nothing to decide.
-                if next < all && further(before, mean(a, next), threshold, exposure) {
-                    still.push(p as u32);
-                }
-            }
+        let before: Vec<DVec3> = go.iter().map(|&p| mean(&sums[p as usize], n)).collect();
+        refining_pass(
+            &mut batches,
+            pass + 2,
+            &crop,
+            &go,
+            &mut sums,
+            n..next,
+            false,
+        )?;
+        for &p in &go {
+            counts[p as usize] = next;
         }
-        batches.report(Some(crop), next - n);
-        go = still;
+        // After the last level there is nothing to decide.
+        go = go
+            .iter()
+            .zip(&before)
+            .filter(|&(&p, &b)| {
+                next < all && further(b, mean(&sums[p as usize], next), threshold, exposure)
+            })
+            .map(|(&p, _)| p)
+            .collect();
     }
     let mut film = Film::new(crop.width(), crop.height());
     for ((out, s), n) in film.pixels.iter_mut().zip(&sums).zip(&counts) {

@@ -125,6 +125,14 @@ pub struct Tile {
 }
 
 impl Tile {
+    /// The whole of `crop` as one tile: the region a refining pass's entries index.
+    pub fn over(crop: &Crop) -> Tile {
+        Tile {
+            origin: [crop.x0, crop.y0],
+            size: [crop.width(), crop.height()],
+        }
+    }
+
     pub fn pixels(&self) -> u64 {
         self.size[0] as u64 * self.size[1] as u64
     }
