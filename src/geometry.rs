@@ -62,6 +62,23 @@ pub fn max_axis(v: DVec3) -> usize {
 /// The power of two nearest to `x` in log scale; 1 for zero or non-finite `x`. Scaling by one
 /// is exact, which is why the GPU's view frame and the ray offsets' shape frames use them.
 pub fn power_of_two_near(x: f64) -> f64 {
+    // log2's rounding goes up exactly where the significand reaches √2: read off the bits, it
+    // costs no libm calls (they were 2 % of the CPU path's profile). Near √2, and for subnormal
+    // or huge `x`, libm decides, so the result is `x.log2().round().exp2()` to the bit.
+    const MANTISSA: u64 = (1 << 52) - 1;
+    const SQRT2: u64 = std::f64::consts::SQRT_2.to_bits() & MANTISSA;
+    const NEAR: u64 = 1 << 20;
+    let bits = x.to_bits();
+    let exponent = bits >> 52;
+    let mantissa = bits & MANTISSA;
+    if (2..2046).contains(&exponent) && mantissa.abs_diff(SQRT2) > NEAR {
+        f64::from_bits((exponent + u64::from(mantissa > SQRT2)) << 52)
+    } else {
+        power_of_two_near_by_log(x)
+    }
+}
+
+fn power_of_two_near_by_log(x: f64) -> f64 {
     if x > 0.0 && x.is_finite() {
         x.log2().round().exp2()
     } else {
@@ -182,5 +199,80 @@ impl Crop {
 impl std::fmt::Display for Crop {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         write!(f, "{},{},{},{}", self.x0, self.y0, self.x1, self.y1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Positive, negative, zero, subnormal, huge and non-finite values; powers of two; and, at
+    /// every exponent, the significands at and around √2 and a spread of others.
+    fn cases() -> Vec<f64> {
+        let mut xs = vec![0.0, -0.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        xs.extend([
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            5e-324,
+            1e-310,
+            2.0f64.powi(-1022) * 1.5,
+        ]);
+        let sqrt2 = std::f64::consts::SQRT_2.to_bits() & ((1 << 52) - 1);
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for exponent in 0..2047u64 {
+            for d in [
+                0i64,
+                1,
+                -1,
+                2,
+                -2,
+                1 << 19,
+                -(1 << 19),
+                (1 << 20) + 1,
+                -(1 << 20) - 1,
+            ] {
+                let mantissa = (sqrt2 as i64 + d) as u64;
+                xs.push(f64::from_bits((exponent << 52) | mantissa));
+            }
+            xs.push(f64::from_bits(exponent << 52));
+            for _ in 0..40 {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                xs.push(f64::from_bits((exponent << 52) | (seed >> 12)));
+            }
+        }
+        xs
+    }
+
+    fn mismatches(f: impl Fn(f64) -> f64) -> usize {
+        cases()
+            .into_iter()
+            .filter(|&x| f(x).to_bits() != power_of_two_near_by_log(x).to_bits())
+            .count()
+    }
+
+    #[test]
+    fn power_of_two_near_is_the_rounded_log_to_the_bit() {
+        assert_eq!(mismatches(power_of_two_near), 0);
+        assert_eq!(power_of_two_near(1.4), 1.0);
+        assert_eq!(power_of_two_near(1.5), 2.0);
+        assert_eq!(power_of_two_near(0.3), 0.25);
+        assert_eq!(power_of_two_near(0.0), 1.0);
+    }
+
+    #[test]
+    fn the_bit_comparison_sees_a_threshold_one_step_off() {
+        // Negative control: the same bit reading with the threshold at 1.5 instead of √2.
+        let off = |x: f64| {
+            let bits = x.to_bits();
+            let (exponent, mantissa) = (bits >> 52, bits & ((1 << 52) - 1));
+            if (2..2046).contains(&exponent) {
+                f64::from_bits((exponent + u64::from(mantissa >= 1 << 51)) << 52)
+            } else {
+                power_of_two_near_by_log(x)
+            }
+        };
+        assert!(mismatches(off) > 1000);
     }
 }
