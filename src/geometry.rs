@@ -262,7 +262,7 @@ mod tests {
     }
 
     #[test]
-    fn the_bit_comparison_sees_a_threshold_one_step_off() {
+    fn the_bit_comparison_sees_a_wrong_threshold() {
         // Negative control: the same bit reading with the threshold at 1.5 instead of √2.
         let off = |x: f64| {
             let bits = x.to_bits();
