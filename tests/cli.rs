@@ -409,3 +409,59 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("rays per sample"));
 }
+
+/// `traco bench`'s rows, as (backend, spp, Mrays/s), in the table's order.
+fn bench_rows(table: &str) -> Vec<(String, u32, f64)> {
+    table
+        .lines()
+        .filter(|l| l.starts_with("| cpu") || l.starts_with("| gpu"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (
+                cells[1].to_string(),
+                cells[4].parse().unwrap(),
+                cells[7].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn bench_times_every_backend_and_sample_count_in_rounds() {
+    let dir = temp_dir("bench");
+    let scene = write(&dir, "s.toml", &small());
+    let out = dir.join("bench.md");
+    let o = traco(&[
+        "bench",
+        scene.to_str().unwrap(),
+        "--width",
+        "16",
+        "--height",
+        "12",
+        "--samples",
+        "1,4",
+        "--runs",
+        "2",
+        "--backends",
+        "cpu,gpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("median of 2 warm runs"), "{table}");
+    assert!(table.contains("in rounds"), "{table}");
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(written.trim_end(), table.trim_end());
+    let rows = bench_rows(&table);
+    let order: Vec<(&str, u32)> = rows.iter().map(|(b, n, _)| (b.as_str(), *n)).collect();
+    // Rows stay grouped by backend, though the runs went in rounds over them.
+    assert_eq!(order, [("cpu", 1), ("cpu", 4), ("gpu", 1), ("gpu", 4)]);
+    assert!(rows.iter().all(|r| r.2 > 0.0), "{table}");
+    // The parser sees a row out of place (negative control).
+    let mut lines: Vec<&str> = table.lines().collect();
+    let first = lines.iter().position(|l| l.starts_with("| cpu")).unwrap();
+    lines.swap(first, first + 2);
+    assert_ne!(bench_rows(&lines.join("\n")), rows);
+    assert!(refused(&traco(&["bench", scene.to_str().unwrap(), "--runs", "0"])).contains("--runs"));
+}

@@ -38,6 +38,14 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
 }
 
+/// One row's warm runs: wall seconds, seconds to the first pixel, and M rays/s.
+#[derive(Default)]
+struct Times {
+    wall: Vec<f64>,
+    first: Vec<f64>,
+    rays: Vec<f64>,
+}
+
 pub fn run(args: BenchArgs) -> Result<(), Failure> {
     if args.runs == 0 {
         return Err(Failure::Input("--runs must be at least 1".into()));
@@ -46,7 +54,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     base.render.width = args.width;
     base.render.height = args.height;
     let mut table = format!(
-        "Scene `{}` at {}x{}, {} ({}); median of {} warm runs after one cold run.\n\n\
+        "Scene `{}` at {}x{}, {} ({}); median of {} warm runs after one cold run, in rounds over the rows of each sample count.\n\n\
          | backend | device | traversal | spp | median wall (s) | min / max (s) | Mrays/s | first pixel, cold (s) | first pixel, warm (s) |\n\
          |---|---|---|---:|---:|---:|---:|---:|---:|\n",
         args.scene.display(),
@@ -65,29 +73,38 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             _ => args.traversal.iter().map(|&t| (b, t)).collect(),
         })
         .collect();
-    for &(backend, traversal) in &runs {
-        for &samples in &args.samples {
+    // Each sample count's runs go in rounds over the rows, so that the machine's drift, which
+    // moves whole minutes of runs on shared cores, stays out of the rows' ratios.
+    let options = RenderOptions {
+        specialize: !args.no_specialize,
+        ..RenderOptions::default()
+    };
+    let mut rows = vec![vec![String::new(); args.samples.len()]; runs.len()];
+    for (column, &samples) in args.samples.iter().enumerate() {
+        let mut timed = Vec::new();
+        for &(backend, traversal) in &runs {
             let mut s = base.clone();
             s.render.samples = samples;
             s.render.traversal = traversal;
             if scene::check_settings(&s.render).is_err() {
                 s.render.sampler = scene::SamplerKind::Uniform;
             }
-            let options = RenderOptions {
-                specialize: !args.no_specialize,
-                ..RenderOptions::default()
-            };
             let cold = render(&s, backend, &options, &|_| {})?;
-            let (mut wall, mut first, mut rays) = (Vec::new(), Vec::new(), Vec::new());
-            for _ in 0..args.runs {
-                let out = render(&s, backend, &options, &|_| {})?;
-                wall.push(out.elapsed.as_secs_f64());
-                first.push(out.first_pixel.as_secs_f64());
-                rays.push(out.counts.total() as f64 / out.elapsed.as_secs_f64() / 1e6);
+            timed.push((s, backend, traversal, cold, Times::default()));
+        }
+        for _ in 0..args.runs {
+            for (s, backend, _, _, times) in &mut timed {
+                let out = render(s, *backend, &options, &|_| {})?;
+                let seconds = out.elapsed.as_secs_f64();
+                times.wall.push(seconds);
+                times.first.push(out.first_pixel.as_secs_f64());
+                times.rays.push(out.counts.total() as f64 / seconds / 1e6);
             }
+        }
+        for (line, (_, backend, traversal, cold, mut times)) in timed.into_iter().enumerate() {
             let (lo, hi) = (
-                wall.iter().cloned().fold(f64::INFINITY, f64::min),
-                wall.iter().cloned().fold(0.0, f64::max),
+                times.wall.iter().cloned().fold(f64::INFINITY, f64::min),
+                times.wall.iter().cloned().fold(0.0, f64::max),
             );
             let row = format!(
                 "| {:?} | {} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
@@ -95,17 +112,20 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 cold.device,
                 traversal.name(),
                 samples,
-                median(&mut wall),
+                median(&mut times.wall),
                 lo,
                 hi,
-                median(&mut rays),
+                median(&mut times.rays),
                 cold.first_pixel.as_secs_f64(),
-                median(&mut first)
+                median(&mut times.first)
             )
             .to_lowercase();
             eprintln!("{row}");
-            let _ = writeln!(table, "{row}");
+            rows[line][column] = row;
         }
+    }
+    for row in rows.iter().flatten() {
+        let _ = writeln!(table, "{row}");
     }
     super::print_out(&table);
     if let Some(path) = &args.out {
