@@ -463,5 +463,8 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     let first = lines.iter().position(|l| l.starts_with("| cpu")).unwrap();
     lines.swap(first, first + 2);
     assert_ne!(bench_rows(&lines.join("\n")), rows);
-    assert!(refused(&traco(&["bench", scene.to_str().unwrap(), "--runs", "0"])).contains("--runs"));
+    let bench = |args: &[&str]| traco(&[&["bench", scene.to_str().unwrap()], args].concat());
+    assert!(refused(&bench(&["--runs", "0"])).contains("--runs"));
+    assert!(refused(&bench(&["--samples", "1,0"])).contains("samples must be in 1..="));
+    assert!(refused(&bench(&["--height", "0"])).contains("width and height must be in 1..="));
 }

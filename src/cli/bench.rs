@@ -80,15 +80,27 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         ..RenderOptions::default()
     };
     let mut rows = vec![vec![String::new(); args.samples.len()]; runs.len()];
-    for (column, &samples) in args.samples.iter().enumerate() {
-        let mut timed = Vec::new();
-        for &(backend, traversal) in &runs {
+    // Every sample count is checked before anything is timed. One that the scene's sampler
+    // cannot take is timed with the uniform sampler; any other bad setting is the user's to fix.
+    let scenes = args
+        .samples
+        .iter()
+        .map(|&samples| {
             let mut s = base.clone();
             s.render.samples = samples;
-            s.render.traversal = traversal;
             if scene::check_settings(&s.render).is_err() {
                 s.render.sampler = scene::SamplerKind::Uniform;
             }
+            scene::check_settings(&s.render)
+                .map(|()| s)
+                .map_err(|e| Failure::Input(format!("{}: {e}", args.scene.display())))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    for (column, (&samples, at)) in args.samples.iter().zip(&scenes).enumerate() {
+        let mut timed = Vec::new();
+        for &(backend, traversal) in &runs {
+            let mut s = at.clone();
+            s.render.traversal = traversal;
             let cold = render(&s, backend, &options, &|_| {})?;
             timed.push((s, backend, traversal, cold, Times::default()));
         }
