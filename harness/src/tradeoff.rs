@@ -225,6 +225,7 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
         let aspect = base.render.height as f64 / base.render.width as f64;
         base.render.width = args.width;
         base.render.height = ((args.width as f64 * aspect).round() as u32).max(1);
+        scene::check_settings(&base.render).map_err(|e| input(format!("--width: {e}")))?;
         let reference = reference(path, &base, &args)?;
         let name = path
             .file_stem()

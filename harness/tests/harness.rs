@@ -141,12 +141,15 @@ fn scaling_writes_a_table_a_csv_and_a_plot() {
 fn bad_input_is_exit_2_with_nothing_written() {
     let dir = temp_dir("bad");
     let out = dir.join("report");
-    let cases: [&[&str]; 5] = [
+    let scene = repo().join("scenes/seed-room.toml");
+    let scene = scene.to_str().unwrap();
+    let cases: [&[&str]; 6] = [
         &["scaling", "--runs", "0"],
         &["scaling", "--backends", "tpu"],
         &["tradeoff", "--scenes", "no/such/scene.toml"],
         &["tradeoff", "--configs", "cpu stratified,cpu halton"],
         &["tradeoff", "--adaptive-threshold", "2"],
+        &["tradeoff", "--scenes", scene, "--width", "0"],
     ];
     for args in cases {
         let mut args = args.to_vec();
@@ -159,6 +162,9 @@ fn bad_input_is_exit_2_with_nothing_written() {
     assert!(
         stderr(&harness(&["tradeoff", "--scenes", "no/such/scene.toml"]))
             .contains("no/such/scene.toml")
+    );
+    assert!(
+        stderr(&harness(&["tradeoff", "--scenes", scene, "--width", "0"])).contains("--width:")
     );
 }
 
