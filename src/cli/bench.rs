@@ -65,7 +65,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         args.runs
     );
     // The CPU path has one traversal: its row is timed once.
-    let runs: Vec<(Backend, scene::Traversal)> = args
+    let setups: Vec<(Backend, scene::Traversal)> = args
         .backends
         .iter()
         .flat_map(|&b| match b {
@@ -73,13 +73,11 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             _ => args.traversal.iter().map(|&t| (b, t)).collect(),
         })
         .collect();
-    // Each sample count's runs go in rounds over the rows, so that the machine's drift, which
-    // moves whole minutes of runs on shared cores, stays out of the rows' ratios.
     let options = RenderOptions {
         specialize: !args.no_specialize,
         ..RenderOptions::default()
     };
-    let mut rows = vec![vec![String::new(); args.samples.len()]; runs.len()];
+    let mut rows = vec![vec![String::new(); args.samples.len()]; setups.len()];
     // Every sample count is checked before anything is timed. One that the scene's sampler
     // cannot take is timed with the uniform sampler; any other bad setting is the user's to fix.
     let scenes = args
@@ -96,9 +94,11 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 .map_err(|e| Failure::Input(format!("{}: {e}", args.scene.display())))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    // Each sample count's runs go in rounds over its rows, so that the machine's drift, which
+    // moves whole minutes of runs on shared cores, stays out of the rows' ratios.
     for (column, (&samples, at)) in args.samples.iter().zip(&scenes).enumerate() {
         let mut timed = Vec::new();
-        for &(backend, traversal) in &runs {
+        for &(backend, traversal) in &setups {
             let mut s = at.clone();
             s.render.traversal = traversal;
             let cold = render(&s, backend, &options, &|_| {})?;
