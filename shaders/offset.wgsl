@@ -14,6 +14,8 @@ fn offset_in_frame(p: vec3<f32>, n: vec3<f32>, anchor: vec3<f32>, scale: f32) ->
     return anchor + scale * offset_ray_origin((p - anchor) / scale, n);
 }
 
+// The same power as src/geometry.rs's, which reads it off the f64's bits; by bits here it was
+// no faster on lavapipe (docs/BENCHMARKS.md, "The nearest power of two by its bits").
 fn power_of_two_near(x: f32) -> f32 {
     // max() keeps log2 finite: WGSL assumes finite math.
     return select(1.0, exp2(round(log2(max(x, 1e-30)))), x > 0.0);

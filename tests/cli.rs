@@ -431,9 +431,8 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     let dir = temp_dir("bench");
     let scene = write(&dir, "s.toml", &small());
     let out = dir.join("bench.md");
-    let o = traco(&[
-        "bench",
-        scene.to_str().unwrap(),
+    let bench = |args: &[&str]| traco(&[&["bench", scene.to_str().unwrap()], args].concat());
+    let o = bench(&[
         "--width",
         "16",
         "--height",
@@ -463,7 +462,6 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     let first = lines.iter().position(|l| l.starts_with("| cpu")).unwrap();
     lines.swap(first, first + 2);
     assert_ne!(bench_rows(&lines.join("\n")), rows);
-    let bench = |args: &[&str]| traco(&[&["bench", scene.to_str().unwrap()], args].concat());
     assert!(refused(&bench(&["--runs", "0"])).contains("--runs"));
     assert!(refused(&bench(&["--samples", "1,0"])).contains("samples must be in 1..="));
     assert!(refused(&bench(&["--height", "0"])).contains("width and height must be in 1..="));
