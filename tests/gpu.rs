@@ -356,18 +356,14 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
         };
     }
     let scene = scene(&text);
-    let render = |scene: &traco::Scene, tlas_above: u32, loop_budget: bool| {
+    let render = |scene: &traco::Scene, tlas_above: u32, batching: Batching| {
         let facts = AdapterFacts {
             tlas_above,
-            loop_budget,
+            loop_budget: batching == Batching::Lavapipe,
+            cpu_based: batching != Batching::Timed,
             ..AdapterFacts::of(&gpu)
         };
         let plan = Plan::new(scene, &Default::default(), &facts).unwrap();
-        let batching = if loop_budget {
-            Batching::Lavapipe
-        } else {
-            Batching::Timed
-        };
         assert_eq!(plan.batching, batching);
         assert_eq!(
             traco::gpu::plan::uses_tlas(scene, &facts),
@@ -385,20 +381,26 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
     };
     // The kernel counts its loops only where lavapipe's budget needs the count (Mesa below 25).
     let (with, without) = (
-        render(&scene, 32, true).most_iterations,
-        render(&scene, 32, false).most_iterations,
+        render(&scene, 32, Batching::Lavapipe).most_iterations,
+        render(&scene, 32, Batching::Timed).most_iterations,
     );
     assert!(with > 20, "{with} loop iterations a sample");
     assert_eq!(without, 0, "counted without a loop budget");
     // The loops with lavapipe's batches, then every other way: the same bits.
     let same_every_way = |scene: &traco::Scene, what: &str| {
-        let loops = render(scene, 32, true).film;
-        for (tlas_above, loop_budget) in [(32, false), (12, true), (12, false)] {
-            let other = render(scene, tlas_above, loop_budget).film;
+        let loops = render(scene, 32, Batching::Lavapipe).film;
+        let others = [
+            (32, Batching::Cpu),
+            (32, Batching::Timed),
+            (12, Batching::Lavapipe),
+            (12, Batching::Timed),
+        ];
+        for (tlas_above, batching) in others {
+            let other = render(scene, tlas_above, batching).film;
             let differ = common::differing_pixels(&loops, &other);
             assert_eq!(
                 differ, 0,
-                "{what}, tlas_above {tlas_above}, loop budget {loop_budget}: {differ} pixels differ"
+                "{what}, tlas_above {tlas_above}, {batching:?}: {differ} pixels differ"
             );
         }
         loops
@@ -413,10 +415,12 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
     // Negative control: the comparison sees another threshold's decisions.
     let mut coarser = adaptive.clone();
     coarser.render.adaptive_threshold = 0.1;
-    assert!(common::differing_pixels(&first, &render(&coarser, 32, true).film) > 10);
+    assert!(common::differing_pixels(&first, &render(&coarser, 32, Batching::Lavapipe).film) > 10);
     let loops = same_every_way(&scene, "the scene's sampler");
     // Negative control: the comparison sees a change of the sample positions.
     let mut reseeded = scene.clone();
     reseeded.render.seed += 1;
-    assert!(common::differing_pixels(&loops, &render(&reseeded, 32, true).film) > 100);
+    assert!(
+        common::differing_pixels(&loops, &render(&reseeded, 32, Batching::Lavapipe).film) > 100
+    );
 }

@@ -144,6 +144,11 @@ pub enum Batching {
     /// lavapipe before Mesa 25: one sample first, then as many as fit its loop budget
     /// (`tiles::LavapipeBatches`).
     Lavapipe,
+    /// A CPU-based adapter without the budget (lavapipe from Mesa 25): a tile's batches as
+    /// `Timed`'s, but a refining pass in as few dispatches as the accumulator allows. A CPU has
+    /// no watchdog, and the more of one pixel's samples share a SIMD group, the more alike
+    /// their paths (docs/BENCHMARKS.md, "Adaptive sampling").
+    Cpu,
     /// Every other adapter: as many samples per dispatch as keep it near `DISPATCH_SECONDS`, by
     /// the time the last dispatch took (`tiles::timed_batch`).
     Timed,
@@ -227,10 +232,10 @@ impl Plan {
                 .meshes
                 .iter()
                 .all(|m| (m.triangles().len() as u64) < FIXED_COUNTS_TRIANGLE_LIMIT as u64);
-        let batching = if adapter.loop_budget {
-            Batching::Lavapipe
-        } else {
-            Batching::Timed
+        let batching = match (adapter.loop_budget, adapter.cpu_based) {
+            (true, _) => Batching::Lavapipe,
+            (false, true) => Batching::Cpu,
+            (false, false) => Batching::Timed,
         };
         let config = KernelConfig {
             stack_size: crate::cpu::trace::stack_size(depth) as u32,
@@ -673,7 +678,13 @@ mod tests {
         assert!(plan.config.subgroups);
         assert!(plan.config.fixed_counts.is_some());
         assert_eq!(plan.tiles.len(), 5 * 3);
-        let real = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), false)).unwrap();
+        let recent = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), false)).unwrap();
+        assert_eq!(recent.batching, Batching::Cpu);
+        let hardware = AdapterFacts {
+            cpu_based: false,
+            ..facts(wgpu::Limits::default(), false)
+        };
+        let real = Plan::new(&scene, &options, &hardware).unwrap();
         assert_eq!(real.batching, Batching::Timed);
         // No loop budget: the kernel counts no iterations.
         assert!(!real.config.count_loops);

@@ -182,11 +182,12 @@ impl<'a> Batches<'a> {
         let mut reported = begin;
         while begin < samples.end {
             // A refining pass traces one sample per invocation: lavapipe's loop budget, which is
-            // per invocation, does not grow with its batch, so only the accumulator bounds it.
+            // per invocation, does not grow with its batch, and a CPU has no watchdog, so there
+            // only the accumulator bounds it.
             let batch = match (plan.batching, &entries) {
-                (Batching::Lavapipe, Some(_)) => max_span,
+                (Batching::Lavapipe | Batching::Cpu, Some(_)) => max_span,
                 (Batching::Lavapipe, None) => lavapipe.batch(),
-                (Batching::Timed, _) => timed,
+                (Batching::Cpu | Batching::Timed, _) => timed,
             };
             let end = (begin + batch.min(max_span)).min(samples.end);
             if let Some(sums) = &entries {
