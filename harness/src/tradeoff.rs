@@ -1,7 +1,7 @@
 //! `traco-harness tradeoff`: run time against error. For each scene and configuration (backend,
-//! sampler, samples per pixel, kernel specialisation, pruning), the median wall time of warm runs
-//! and the error against a high-quality reference: RMSE and PSNR of the linear values and mean
-//! FLIP of the sRGB images. Writes a Markdown table, a CSV file and a plot of error against time
+//! sampler, samples per pixel, kernel specialisation, pruning), the median wall time of warm runs,
+//! its median ratio to its path's stratified 16 samples within each round, and the error against
+//! a high-quality reference: RMSE and PSNR of the linear values and mean FLIP of the sRGB images. Writes a Markdown table, a CSV file and a plot of error against time
 //! (log-log, SVG and PNG).
 
 use crate::input;
@@ -49,6 +49,9 @@ pub struct TradeoffArgs {
     #[arg(long, default_value = "docs/tradeoff")]
     pub out: PathBuf,
 }
+
+/// The adaptive sampler's yardstick: its path's stratified sampler at this many samples.
+const YARDSTICK_SAMPLES: u32 = 16;
 
 /// One line of the plot: a way of rendering, measured at every sample count.
 #[derive(Clone, Copy)]
@@ -149,6 +152,10 @@ struct Point {
     config: Config,
     samples: u32,
     seconds: f64,
+    /// The median over rounds of its time over its path's stratified 16 samples' time in the
+    /// same round (the adaptive sampler's yardstick), where both were timed: a round's two
+    /// renders are seconds apart, so the machine's drift over minutes cancels.
+    per_round: Option<f64>,
     rmse: f64,
     psnr: f64,
     flip: f32,
@@ -268,6 +275,7 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
                         config,
                         samples,
                         seconds: 0.0,
+                        per_round: None,
                         rmse: e,
                         psnr: psnr(e),
                         flip,
@@ -282,7 +290,27 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
                 wall.push(out.elapsed.as_secs_f64());
             }
         }
-        for ((_, _, mut p), mut wall) in cases.into_iter().zip(walls) {
+        // Each path's stratified 16 samples, where timed.
+        let yardstick = |backend: Backend| {
+            let name = match backend {
+                Backend::Cpu => "cpu stratified",
+                _ => "gpu stratified",
+            };
+            cases
+                .iter()
+                .position(|(_, _, p)| p.config.name == name && p.samples == YARDSTICK_SAMPLES)
+        };
+        let per_round: Vec<Option<f64>> = cases
+            .iter()
+            .zip(&walls)
+            .map(|((_, _, p), wall)| {
+                let of = &walls[yardstick(p.config.backend)?];
+                let mut ratios: Vec<f64> = wall.iter().zip(of).map(|(a, b)| a / b).collect();
+                Some(median(&mut ratios))
+            })
+            .collect();
+        for (((_, _, mut p), mut wall), per_round) in cases.into_iter().zip(walls).zip(per_round) {
+            p.per_round = per_round;
             p.seconds = median(&mut wall);
             eprintln!(
                 "tradeoff {} | {} | {} spp: {:.4} s, RMSE {:.5}, PSNR {:.2} dB, FLIP {:.4}",
@@ -320,12 +348,13 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
 
 fn markdown(points: &[Point], caption: &str) -> String {
     let mut t = format!(
-        "{caption}.\n\n| scene | configuration | spp | median wall (s) | RMSE | PSNR (dB) | mean FLIP |\n|---|---|---:|---:|---:|---:|---:|\n"
+        "{caption}.\n\n| scene | configuration | spp | median wall (s) | ÷ stratified 16, per round | RMSE | PSNR (dB) | mean FLIP |\n|---|---|---:|---:|---:|---:|---:|---:|\n"
     );
     for p in points {
+        let per_round = p.per_round.map_or("–".into(), |r| format!("{r:.3}"));
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {:.4} | {:.5} | {:.2} | {:.4} |",
+            "| {} | {} | {} | {:.4} | {per_round} | {:.5} | {:.2} | {:.4} |",
             p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
         );
     }
@@ -333,12 +362,15 @@ fn markdown(points: &[Point], caption: &str) -> String {
 }
 
 fn csv(points: &[Point]) -> String {
-    let mut t = String::from("scene,configuration,samples,median_seconds,rmse,psnr_db,mean_flip\n");
+    let mut t = String::from(
+        "scene,configuration,samples,median_seconds,per_round_over_stratified_16,rmse,psnr_db,mean_flip\n",
+    );
     for p in points {
+        let per_round = p.per_round.map_or(String::new(), |r| format!("{r:.4}"));
         let _ = writeln!(
             t,
             // Configuration names hold commas: quoted, as RFC 4180 has it.
-            "{},\"{}\",{},{:.6},{:.6},{:.3},{:.5}",
+            "{},\"{}\",{},{:.6},{per_round},{:.6},{:.3},{:.5}",
             p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
         );
     }

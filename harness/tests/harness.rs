@@ -54,11 +54,11 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     // A header and two sample counts for each of the ten configurations, but the adaptive
     // samplers' first (CPU and GPU), which take 4 samples.
     assert_eq!(csv.lines().count(), 1 + 10 * 2 - 2, "{csv}");
-    // Every row has the header's seven fields, however many commas a name holds.
+    // Every row has the header's eight fields, however many commas a name holds.
     let fields = |l: &str| {
         l.split('"')
             .nth(2)
-            .is_none_or(|rest| rest.split(',').count() == 6)
+            .is_none_or(|rest| rest.split(',').count() == 7)
     };
     assert!(csv.lines().all(fields), "{csv}");
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
@@ -76,12 +76,17 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
             .lines()
             .find(|l| l.contains(&format!(",\"{config}\",{spp},")))
             .unwrap();
-        row.split(',').nth(4).unwrap().parse().unwrap()
+        row.split(',').nth(5).unwrap().parse().unwrap()
     };
     assert!(rmse("cpu stratified", "4") < rmse("cpu stratified", "1"));
+    // Without 16 samples there is no yardstick to time against.
+    let timed_against = |l: &str| l.split('"').nth(2).unwrap().split(',').nth(3) != Some("");
+    assert!(!csv.lines().skip(1).any(timed_against), "{csv}");
 
     // Some configurations only, the adaptive sampler at a threshold of its own.
     let mut some = args.to_vec();
+    // Large enough that 4 samples take clearly less time than 16.
+    (some[4], some[6], some[8]) = ("64", "4,16", "3");
     some.extend([
         "--configs",
         "cpu stratified,cpu adaptive",
@@ -91,11 +96,31 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     let o = harness(&some);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 + 1, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 2 + 2, "{csv}");
     assert!(
         csv.contains(",\"cpu adaptive\",4,") && !csv.contains("gpu"),
         "{csv}"
     );
+    // Each time over stratified 16's in its round: 1 for stratified 16 itself, less for 4
+    // samples of the same sampler, over the same three rounds.
+    let per_round = |config: &str, spp: &str| -> f64 {
+        let row = csv
+            .lines()
+            .find(|l| l.contains(&format!(",\"{config}\",{spp},")))
+            .unwrap();
+        row.split('"')
+            .nth(2)
+            .unwrap()
+            .split(',')
+            .nth(3)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(per_round("cpu stratified", "16"), 1.0);
+    let fewer = per_round("cpu stratified", "4");
+    assert!(fewer > 0.0 && fewer < 1.0, "{csv}");
+    assert!(per_round("cpu adaptive", "16") > 0.0, "{csv}");
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
         .unwrap()
         .contains("adaptive threshold 0.0625"));
