@@ -290,15 +290,17 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
                 wall.push(out.elapsed.as_secs_f64());
             }
         }
-        // Each path's stratified 16 samples, where timed.
+        // Each path's stratified 16 samples with every default, where timed.
         let yardstick = |backend: Backend| {
-            let name = match backend {
-                Backend::Cpu => "cpu stratified",
-                _ => "gpu stratified",
-            };
-            cases
-                .iter()
-                .position(|(_, _, p)| p.config.name == name && p.samples == YARDSTICK_SAMPLES)
+            cases.iter().position(|(_, _, p)| {
+                let c = &p.config;
+                c.backend == backend
+                    && c.sampler == SamplerKind::Stratified
+                    && c.specialize
+                    && c.min_weight == scene::DEFAULT_MIN_WEIGHT
+                    && c.bvh
+                    && p.samples == YARDSTICK_SAMPLES
+            })
         };
         let per_round: Vec<Option<f64>> = cases
             .iter()

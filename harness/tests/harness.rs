@@ -18,6 +18,23 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A tradeoff.csv row's fields after its quoted configuration name, which may hold commas:
+/// samples, median seconds, per-round ratio, RMSE, PSNR and FLIP (none for the header).
+fn after_name(row: &str) -> Vec<&str> {
+    row.split('"')
+        .nth(2)
+        .map_or(Vec::new(), |rest| rest.split(',').skip(1).collect())
+}
+
+/// Field `i` of `after_name` in `config`'s row at `spp` samples.
+fn field(csv: &str, config: &str, spp: &str, i: usize) -> f64 {
+    let row = csv
+        .lines()
+        .find(|l| l.contains(&format!(",\"{config}\",{spp},")))
+        .unwrap();
+    after_name(row)[i].parse().unwrap()
+}
+
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("traco-harness-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -55,12 +72,10 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     // samplers' first (CPU and GPU), which take 4 samples.
     assert_eq!(csv.lines().count(), 1 + 10 * 2 - 2, "{csv}");
     // Every row has the header's eight fields, however many commas a name holds.
-    let fields = |l: &str| {
-        l.split('"')
-            .nth(2)
-            .is_none_or(|rest| rest.split(',').count() == 7)
-    };
-    assert!(csv.lines().all(fields), "{csv}");
+    assert!(
+        csv.lines().skip(1).all(|l| after_name(l).len() == 6),
+        "{csv}"
+    );
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
         .unwrap()
         .contains("| showcase | cpu stratified | 4 |"));
@@ -71,16 +86,10 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     assert!(png.width() > 400 && png.height() > 300);
     assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1);
     // More samples, less error.
-    let rmse = |config: &str, spp: &str| -> f64 {
-        let row = csv
-            .lines()
-            .find(|l| l.contains(&format!(",\"{config}\",{spp},")))
-            .unwrap();
-        row.split(',').nth(5).unwrap().parse().unwrap()
-    };
+    let rmse = |config: &str, spp: &str| field(&csv, config, spp, 3);
     assert!(rmse("cpu stratified", "4") < rmse("cpu stratified", "1"));
     // Without 16 samples there is no yardstick to time against.
-    let timed_against = |l: &str| l.split('"').nth(2).unwrap().split(',').nth(3) != Some("");
+    let timed_against = |l: &str| !after_name(l)[2].is_empty();
     assert!(!csv.lines().skip(1).any(timed_against), "{csv}");
 
     // Some configurations only, the adaptive sampler at a threshold of its own.
@@ -103,20 +112,7 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     );
     // Each time over stratified 16's in its round: 1 for stratified 16 itself, less for 4
     // samples of the same sampler, over the same three rounds.
-    let per_round = |config: &str, spp: &str| -> f64 {
-        let row = csv
-            .lines()
-            .find(|l| l.contains(&format!(",\"{config}\",{spp},")))
-            .unwrap();
-        row.split('"')
-            .nth(2)
-            .unwrap()
-            .split(',')
-            .nth(3)
-            .unwrap()
-            .parse()
-            .unwrap()
-    };
+    let per_round = |config: &str, spp: &str| field(&csv, config, spp, 2);
     assert_eq!(per_round("cpu stratified", "16"), 1.0);
     let fewer = per_round("cpu stratified", "4");
     assert!(fewer > 0.0 && fewer < 1.0, "{csv}");
