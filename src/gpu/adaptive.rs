@@ -27,19 +27,41 @@ fn moved(from: &Crop, to: &Crop, p: u32) -> usize {
     to.index(x, y)
 }
 
-/// `pixels` of `region` (row-major places) that go on, in Z-order: neighbouring entries share a
-/// SIMD group, and pixels near each other take like paths (row-major order cost the instancing
-/// scene's refining passes a quarter more). Each entry carries its index, so the order changes
-/// no bit.
-fn in_z_order(mut pixels: Vec<u32>, region: &Crop) -> Vec<u32> {
-    pixels.sort_by_cached_key(|&p| z_order(p % region.width(), p / region.width()));
-    pixels
+/// The pixels of `region` (row-major places) for which `go` holds, in Z-order: neighbouring
+/// entries share a SIMD group, and pixels near each other take like paths (row-major order cost
+/// the instancing scene's refining passes a quarter more). Each entry carries its index, so the
+/// order changes no bit. Z-order is the order of Z_BLOCK-sided blocks, each block's pixels in
+/// its own Z-order, so the blocks are sorted and each is walked through one table.
+fn z_ordered(region: &Crop, go: impl Fn(u32) -> bool + Sync) -> Vec<u32> {
+    let (w, h) = (region.width(), region.height());
+    let mut blocks: Vec<(u32, u32)> = (0..h.div_ceil(Z_BLOCK))
+        .flat_map(|by| (0..w.div_ceil(Z_BLOCK)).map(move |bx| (bx, by)))
+        .collect();
+    blocks.sort_unstable_by_key(|&(bx, by)| z_order(bx, by));
+    let mut within: Vec<(u32, u32)> = (0..Z_BLOCK)
+        .flat_map(|y| (0..Z_BLOCK).map(move |x| (x, y)))
+        .collect();
+    within.sort_unstable_by_key(|&(x, y)| z_order(x, y));
+    blocks
+        .par_iter()
+        .flat_map_iter(|&(bx, by)| {
+            within.iter().filter_map(move |&(x, y)| {
+                let (x, y) = (bx * Z_BLOCK + x, by * Z_BLOCK + y);
+                (x < w && y < h).then_some(y * w + x)
+            })
+        })
+        .filter(|&p| go(p))
+        .collect()
 }
+
+/// The side of `z_ordered`'s blocks: a power of two, so that a block's Z-order is a run of the
+/// whole region's.
+const Z_BLOCK: u32 = 16;
 
 /// Refining pass `pass`: `samples` of the `go` pixels of `region` (places in it, and in
 /// `sums`, whose f32 sums it carries on), in chunks of a tile's pixels, each chunk an entry per
 /// pixel (its sum so far and, in w, its place's bits: `Batches::tile`). With `keep`, each
-/// pixel's new colours too, in `go`'s order.
+/// pixel's new colours too, in `go`'s order, `samples.len()` a pixel.
 fn refining_pass(
     batches: &mut Batches,
     pass: usize,
@@ -48,7 +70,7 @@ fn refining_pass(
     sums: &mut [[f32; 4]],
     samples: std::ops::Range<u32>,
     keep: bool,
-) -> Result<Vec<Vec<[f32; 3]>>> {
+) -> Result<Vec<[f32; 3]>> {
     let mut kept = Vec::new();
     for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
         let mut entries: Vec<[f32; 4]> = pixels
@@ -58,7 +80,7 @@ fn refining_pass(
                 [s[0], s[1], s[2], f32::from_bits(p)]
             })
             .collect();
-        batches.kept = keep.then(|| vec![Vec::new(); entries.len()]);
+        batches.kept = keep.then(|| vec![[0.0; 3]; entries.len() * samples.len()]);
         let slot = batches.plan.refine_slot(pass, chunk);
         let tile = Tile::over(region);
         batches.tile(slot, &tile, samples.clone(), Some(&mut entries), None)?;
@@ -107,24 +129,19 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         .into_par_iter()
         .map(|p| ones[in_halo(p)])
         .collect();
-    let chosen = in_z_order(
-        (0..inner.pixels() as u32)
-            .into_par_iter()
-            .filter(|&p| go[in_halo(p)])
-            .collect(),
-        &inner,
-    );
+    let chosen = z_ordered(&inner, |p| go[in_halo(p)]);
     let (n, next) = (plan.levels[0], plan.levels[1]);
     let kept = refining_pass(&mut batches, 1, &inner, &chosen, &mut sums, n..next, true)?;
+    // The second level has four samples, as on the CPU path: the first and the three kept.
+    debug_assert_eq!(next, 4);
     let bases: Vec<Base> = chosen
         .par_iter()
-        .zip(kept)
-        .map(|(&p, colors)| {
-            let colors: Vec<DVec3> = [first[in_halo(p)]]
-                .into_iter()
-                .chain(colors)
-                .map(to_f64)
-                .collect();
+        .zip(kept.par_chunks_exact(3))
+        .map(|(&p, kept)| {
+            let mut colors = [to_f64(first[in_halo(p)]); 4];
+            for (c, &k) in colors[1..].iter_mut().zip(kept) {
+                *c = to_f64(k);
+            }
             Base::of(&colors, exposure)
         })
         .collect();
@@ -148,13 +165,9 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
         .into_par_iter()
         .map(|p| sums[in_inner(p)])
         .collect();
-    let mut go = in_z_order(
-        (0..crop.pixels() as u32)
-            .into_par_iter()
-            .filter(|&p| second[in_inner(p)].went_on() && flags[in_inner(p)])
-            .collect(),
-        &crop,
-    );
+    let mut go = z_ordered(&crop, |p| {
+        second[in_inner(p)].went_on() && flags[in_inner(p)]
+    });
     let mean = |s: &[f32; 4], n: u32| DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) / n as f64;
     for (pass, level) in plan.levels[1..].windows(2).enumerate() {
         let (n, next) = (level[0], level[1]);
@@ -205,7 +218,8 @@ fn z_order(x: u32, y: u32) -> u64 {
 
 #[cfg(test)]
 mod tests {
-    use super::z_order;
+    use super::{z_order, z_ordered};
+    use crate::geometry::Crop;
 
     #[test]
     fn z_order_visits_each_two_by_two_square_in_turn() {
@@ -215,5 +229,24 @@ mod tests {
         assert_eq!(&cells[4..8], &[(2, 0), (3, 0), (2, 1), (3, 1)]);
         assert_eq!(cells[15], (3, 3));
         assert_eq!(z_order(u32::MAX, 0), 0x5555_5555_5555_5555);
+    }
+
+    #[test]
+    fn z_ordered_gives_the_chosen_pixels_sorted_by_z_order() {
+        // A region of partial blocks on both sides, and a choice with holes.
+        let region = Crop {
+            x0: 3,
+            y0: 5,
+            x1: 3 + 41,
+            y1: 5 + 35,
+        };
+        let w = region.width();
+        let go = |p: u32| !p.is_multiple_of(3) || p.is_multiple_of(7);
+        let mut expected: Vec<u32> = (0..region.pixels() as u32).filter(|&p| go(p)).collect();
+        expected.sort_by_key(|&p| z_order(p % w, p / w));
+        assert_eq!(z_ordered(&region, go), expected);
+        // Row-major order is not Z-order: the comparison can fail.
+        let rows: Vec<u32> = (0..region.pixels() as u32).filter(|&p| go(p)).collect();
+        assert_ne!(z_ordered(&region, go), rows);
     }
 }

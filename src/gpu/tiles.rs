@@ -119,8 +119,9 @@ pub struct Batches<'a> {
     /// to tile as the seconds one pixel sample took; a pixel's bits do not depend on them.
     seconds_per_pixel_sample: Option<f64>,
     /// Where set, a refining pass also keeps each entry's colours, in sample order (the
-    /// adaptive sampler's second level, whose decision compares a pixel's own samples).
-    pub kept: Option<Vec<Vec<[f32; 3]>>>,
+    /// adaptive sampler's second level, whose decision compares a pixel's own samples): entry
+    /// e's colour of the pass's `i`th sample at `e * n + i`, n the pass's samples.
+    pub kept: Option<Vec<[f32; 3]>>,
 }
 
 impl<'a> Batches<'a> {
@@ -233,7 +234,12 @@ impl<'a> Batches<'a> {
                 }
             }
             if let Some(sums) = &mut entries {
-                add_samples(gpu, scene, sums, end - begin, self.kept.as_deref_mut())?;
+                let kept = self.kept.as_deref_mut().map(|k| Kept {
+                    colours: k,
+                    stride: samples.len(),
+                    offset: (begin - samples.start) as usize,
+                });
+                add_samples(gpu, scene, sums, end - begin, kept)?;
             }
             begin = end;
         }
@@ -354,15 +360,22 @@ fn seed_samples(gpu: &Gpu, scene: &UploadedScene, entries: &[[f32; 4]], span: u3
         .write_buffer(&scene.accum, 0, bytemuck::cast_slice(&slots));
 }
 
+/// Where a refining dispatch's colours are kept: entry e's `i`th at `e * stride + offset + i`.
+struct Kept<'a> {
+    colours: &'a mut [[f32; 3]],
+    stride: usize,
+    offset: usize,
+}
+
 /// A refining dispatch's colours added to the entries' sums, each pixel's in sample order: the
 /// same f32 additions, in the same order, as the kernel's own loop over samples makes; and
-/// appended to `kept`'s entries where asked.
+/// kept where asked.
 fn add_samples(
     gpu: &Gpu,
     scene: &UploadedScene,
     sums: &mut [[f32; 4]],
     span: u32,
-    mut kept: Option<&mut [Vec<[f32; 3]>]>,
+    mut kept: Option<Kept>,
 ) -> Result<()> {
     let bytes = sums.len() as u64 * span as u64 * 16;
     let colours: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, bytes)?;
@@ -371,12 +384,12 @@ fn add_samples(
         .zip(colours.chunks_exact(span as usize))
         .enumerate()
     {
-        for c in samples {
+        for (j, c) in samples.iter().enumerate() {
             for i in 0..3 {
                 sum[i] += c[i];
             }
-            if let Some(kept) = kept.as_deref_mut() {
-                kept[e].push([c[0], c[1], c[2]]);
+            if let Some(k) = kept.as_mut() {
+                k.colours[e * k.stride + k.offset + j] = [c[0], c[1], c[2]];
             }
         }
     }
