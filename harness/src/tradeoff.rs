@@ -384,19 +384,25 @@ fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
     use crate::plot::{Panel, Plot, Series};
     let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
     scenes.dedup();
+    // Only the configurations this run timed: a legend entry without a line would mislead.
+    let timed: Vec<&str> = CONFIGS
+        .iter()
+        .map(|c| c.name)
+        .filter(|&name| points.iter().any(|p| p.config.name == name))
+        .collect();
     let panels = scenes
         .iter()
         .map(|scene| Panel {
             title: scene.to_string(),
             x_label: "median wall time (s)".into(),
             y_label: "RMSE".into(),
-            series: CONFIGS
+            series: timed
                 .iter()
-                .map(|c| Series {
-                    name: c.name.into(),
+                .map(|&name| Series {
+                    name: name.into(),
                     points: points
                         .iter()
-                        .filter(|p| p.scene == *scene && p.config.name == c.name)
+                        .filter(|p| p.scene == *scene && p.config.name == name)
                         .map(|p| (p.seconds, p.rmse))
                         .collect(),
                 })
@@ -405,7 +411,7 @@ fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
         .collect();
     Plot {
         panels,
-        legend: CONFIGS.iter().map(|c| c.name.to_string()).collect(),
+        legend: timed.iter().map(|name| name.to_string()).collect(),
         caption: format!("{caption} (points: 1, 4, 16, 64 samples per pixel)"),
     }
 }

@@ -79,9 +79,8 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
         .unwrap()
         .contains("| showcase | cpu stratified | 4 |"));
-    assert!(std::fs::read_to_string(dir.join("tradeoff.svg"))
-        .unwrap()
-        .starts_with("<svg"));
+    let svg = std::fs::read_to_string(dir.join("tradeoff.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains(">gpu uniform<"));
     let png = image::open(dir.join("tradeoff.png")).expect("tradeoff.png");
     assert!(png.width() > 400 && png.height() > 300);
     assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1);
@@ -120,6 +119,9 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
         .unwrap()
         .contains("adaptive threshold 0.0625"));
+    // The legend names the configurations timed, and no other.
+    let svg = std::fs::read_to_string(dir.join("tradeoff.svg")).unwrap();
+    assert!(svg.contains(">cpu adaptive<") && !svg.contains(">gpu uniform<"));
 }
 
 #[test]
