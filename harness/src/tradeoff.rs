@@ -409,9 +409,16 @@ fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
                 .collect(),
         })
         .collect();
+    let mut samples: Vec<u32> = points.iter().map(|p| p.samples).collect();
+    samples.sort_unstable();
+    samples.dedup();
+    let samples: Vec<String> = samples.iter().map(u32::to_string).collect();
     Plot {
         panels,
         legend: timed.iter().map(|name| name.to_string()).collect(),
-        caption: format!("{caption} (points: 1, 4, 16, 64 samples per pixel)"),
+        caption: format!(
+            "{caption} (points: {} samples per pixel)",
+            samples.join(", ")
+        ),
     }
 }

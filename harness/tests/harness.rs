@@ -122,6 +122,8 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     // The legend names the configurations timed, and no other.
     let svg = std::fs::read_to_string(dir.join("tradeoff.svg")).unwrap();
     assert!(svg.contains(">cpu adaptive<") && !svg.contains(">gpu uniform<"));
+    // And the caption the sample counts timed.
+    assert!(svg.contains("(points: 4, 16 samples per pixel)"), "{svg}");
 }
 
 #[test]
