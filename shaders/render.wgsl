@@ -11,13 +11,15 @@
 @compute @workgroup_size(BLOCK, BLOCK, 1)
 fn render(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let local = lid.y * BLOCK + lid.x;
-    // The adaptive sampler's first pass (sample 0) is a tile's pass like any other. Its later
-    // passes trace one sample per invocation over a compacted accumulator: slot i holds sample
-    // i % span of refined pixel i / span (span: the dispatch's samples), and in w the bits of
-    // that pixel's index in the region the params name (the crop, or its halo); the host
-    // adds the colours to the pixels' sums in sample order. So no invocation idles beside the
-    // few refined pixels of a SIMD group, and the lanes of one pixel's samples take like paths.
-    let compact = SAMPLER == SAMPLER_ADAPTIVE && params.sample_begin > 0u;
+    // A pass over entries (the adaptive sampler's refining passes, and every tile on CPU-based
+    // adapters: `Plan::per_sample`) traces one sample per invocation over a compacted
+    // accumulator: slot i holds sample i % span of entry i / span (span: the dispatch's
+    // samples), and in w the bits of that pixel's index in the region the params name (the
+    // tile, the crop, or its halo); the host adds the colours to the pixels' sums in sample
+    // order. So no invocation idles beside the few refined pixels of a SIMD group, and the
+    // lanes of one pixel's samples take like paths. Otherwise (the adaptive sampler's first
+    // pass too) an invocation loops over a pixel's samples.
+    let compact = params.entries > 0u;
     var x: u32;
     var y: u32;
     var first = params.sample_begin;

@@ -270,15 +270,16 @@ pub const BLOCK: u32 = 16;
 pub const TILE: u32 = 256;
 /// Workgroups of a full tile.
 pub const BLOCKS_PER_TILE: u32 = (TILE / BLOCK) * (TILE / BLOCK);
-/// The adaptive sampler's accumulator slots per tile pixel. A refining pass fills them with
-/// entries (at most a tile's pixels) × samples, so its dispatch has at most this many
+/// The accumulator's slots per tile pixel in passes of an invocation per pixel and sample (the
+/// adaptive sampler's refining passes, and every tile on CPU-based adapters). A dispatch fills
+/// them with entries (at most a tile's pixels) × samples, so it has at most this many
 /// workgroups per block of a tile; more slots, more samples of a pixel side by side in a SIMD
 /// group.
-pub const ADAPTIVE_SLOTS_PER_PIXEL: u32 = 4;
+pub const SAMPLE_SLOTS_PER_PIXEL: u32 = 4;
 /// A prime above the most workgroups a dispatch has, so that the scatter of workgroups over a
 /// dispatch (each lavapipe thread takes a contiguous run of them) is a permutation.
 pub const BLOCK_SCATTER: u32 = 1031;
-const _: () = assert!(ADAPTIVE_SLOTS_PER_PIXEL * BLOCKS_PER_TILE < BLOCK_SCATTER);
+const _: () = assert!(SAMPLE_SLOTS_PER_PIXEL * BLOCKS_PER_TILE < BLOCK_SCATTER);
 
 /// Loop iterations past which a pixel may have been cut short by lavapipe's limit of 65535,
 /// with a margin for loops that the kernel does not count (those the compiler unrolls).

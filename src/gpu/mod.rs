@@ -18,6 +18,7 @@ pub mod probe;
 pub mod readback;
 pub mod tiles;
 pub mod upload;
+pub mod zorder;
 
 pub use device::Gpu;
 

@@ -3,8 +3,8 @@
 //! Every choice here is a pure function of the scene, the options and the adapter's facts.
 
 use super::interface::{
-    ArrayBinding, ADAPTIVE_SLOTS_PER_PIXEL, FIXED_COUNTS_LIMIT, FIXED_COUNTS_TRIANGLE_LIMIT,
-    MAX_PARTS, SCENE_ARRAYS, SCENE_ARRAY_COUNT, TILE, TILE_COUNTER_BYTES,
+    ArrayBinding, FIXED_COUNTS_LIMIT, FIXED_COUNTS_TRIANGLE_LIMIT, MAX_PARTS,
+    SAMPLE_SLOTS_PER_PIXEL, SCENE_ARRAYS, SCENE_ARRAY_COUNT, TILE, TILE_COUNTER_BYTES,
 };
 use super::kernel::{FixedCounts, KernelConfig, KernelFeatures};
 use super::pack::{pack, PackedScene};
@@ -144,10 +144,11 @@ pub enum Batching {
     /// lavapipe before Mesa 25: one sample first, then as many as fit its loop budget
     /// (`tiles::LavapipeBatches`).
     Lavapipe,
-    /// A CPU-based adapter without the budget (lavapipe from Mesa 25): a tile's batches as
-    /// `Timed`'s, but a refining pass in as few dispatches as the accumulator allows. A CPU has
-    /// no watchdog, and the more of one pixel's samples share a SIMD group, the more alike
-    /// their paths (docs/BENCHMARKS.md, "Adaptive sampling").
+    /// A CPU-based adapter without the budget (lavapipe from Mesa 25): every pass an invocation
+    /// per pixel and sample (`Plan::per_sample`), in as few dispatches as the accumulator
+    /// allows. A CPU has no watchdog, and one pixel's samples side by side in a SIMD group take
+    /// more alike paths than neighbouring pixels do (docs/BENCHMARKS.md, "Adaptive sampling"
+    /// and "A SIMD group to a pixel's samples").
     Cpu,
     /// Every other adapter: as many samples per dispatch as keep it near `DISPATCH_SECONDS`, by
     /// the time the last dispatch took (`tiles::timed_batch`).
@@ -285,13 +286,22 @@ impl Plan {
         self.halo_tiles.len() * pass + chunk
     }
 
-    /// Bytes of the accumulator: a sum per pixel of a tile, or, for the adaptive sampler, the
-    /// slots of its refining passes (`ADAPTIVE_SLOTS_PER_PIXEL`).
+    /// Whether a tile's samples are traced an invocation per pixel and sample, the host adding
+    /// each pixel's colours in sample order (the adaptive sampler's refining passes always are):
+    /// on CPU-based adapters, where a pixel has more than one sample (at one, a SIMD group holds
+    /// eight pixels either way, and the host's work is the difference: docs/BENCHMARKS.md, "A
+    /// SIMD group to a pixel's samples").
+    pub fn per_sample(&self) -> bool {
+        self.batching == Batching::Cpu && self.samples > 1
+    }
+
+    /// Bytes of the accumulator: a sum per pixel of a tile, or the slots of passes of an
+    /// invocation per sample (`SAMPLE_SLOTS_PER_PIXEL`).
     pub fn accum_bytes(&self) -> u64 {
-        let slots = if self.halo_tiles.is_empty() {
+        let slots = if self.halo_tiles.is_empty() && !self.per_sample() {
             1
         } else {
-            ADAPTIVE_SLOTS_PER_PIXEL
+            SAMPLE_SLOTS_PER_PIXEL
         };
         TILE as u64 * TILE as u64 * 16 * slots as u64
     }
@@ -680,12 +690,21 @@ mod tests {
         assert_eq!(plan.tiles.len(), 5 * 3);
         let recent = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), false)).unwrap();
         assert_eq!(recent.batching, Batching::Cpu);
+        // A CPU-based adapter traces a sample per invocation, with slots for four a pixel; not
+        // at one sample, nor elsewhere.
+        assert!(recent.per_sample() && !plan.per_sample());
+        assert_eq!(recent.accum_bytes(), 4 * plan.accum_bytes());
+        let mut one = scene.clone();
+        one.render.samples = 1;
+        let one = Plan::new(&one, &options, &facts(wgpu::Limits::default(), false)).unwrap();
+        assert!(!one.per_sample());
         let hardware = AdapterFacts {
             cpu_based: false,
             ..facts(wgpu::Limits::default(), false)
         };
         let real = Plan::new(&scene, &options, &hardware).unwrap();
         assert_eq!(real.batching, Batching::Timed);
+        assert!(!real.per_sample());
         // No loop budget: the kernel counts no iterations.
         assert!(!real.config.count_loops);
         let generic = RenderOptions {

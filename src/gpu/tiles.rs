@@ -7,6 +7,7 @@ use super::layout::Params;
 use super::plan::{Batching, Plan, Tile};
 use super::readback::{read_back, read_back_range};
 use super::upload::UploadedScene;
+use super::zorder::z_ordered;
 use crate::film::Film;
 use crate::geometry::{Crop, RayCounts};
 use crate::options::Done;
@@ -306,8 +307,25 @@ pub fn render(
     let mut batches = Batches::new(gpu, scene, plan, start, progress);
     for (slot, tile) in plan.tiles.iter().enumerate() {
         let all = 0..plan.samples;
-        batches.tile(slot, tile, all, None, Some(region(tile)))?;
-        let sums: Vec<[f32; 4]> = read_back_range(gpu, &scene.accum, 0, tile.pixels() * 16)?;
+        let report = Some(region(tile));
+        let sums = if plan.per_sample() {
+            // Each entry a pixel's sum, from 0, and its place in the tile: in Z-order, so that
+            // a SIMD group holds one pixel's samples and then its neighbour's.
+            let places = z_ordered(&region(tile), |_| true);
+            let mut entries: Vec<[f32; 4]> = places
+                .iter()
+                .map(|&p| [0.0, 0.0, 0.0, f32::from_bits(p)])
+                .collect();
+            batches.tile(slot, tile, all, Some(&mut entries), report)?;
+            let mut sums = vec![[0f32; 4]; tile.pixels() as usize];
+            for (&p, e) in places.iter().zip(&entries) {
+                sums[p as usize] = *e;
+            }
+            sums
+        } else {
+            batches.tile(slot, tile, all, None, report)?;
+            read_back_range(gpu, &scene.accum, 0, tile.pixels() * 16)?
+        };
         let inv = 1.0 / plan.samples as f32;
         put_tile(&mut film, &crop, tile, &sums, |_, s| {
             [s[0] * inv, s[1] * inv, s[2] * inv]
