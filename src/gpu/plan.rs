@@ -144,9 +144,9 @@ pub enum Batching {
     /// lavapipe before Mesa 25: one sample first, then as many as fit its loop budget
     /// (`tiles::LavapipeBatches`).
     Lavapipe,
-    /// A CPU-based adapter without the budget (lavapipe from Mesa 25): every pass an invocation
-    /// per pixel and sample (`Plan::per_sample`), in as few dispatches as the accumulator
-    /// allows. A CPU has no watchdog, and one pixel's samples side by side in a SIMD group take
+    /// A CPU-based adapter without the budget (lavapipe from Mesa 25): a tile of more than one
+    /// sample a pixel (`Plan::per_sample`), and every refining pass, an invocation per pixel and
+    /// sample, in as few dispatches as the accumulator allows; other tiles as `Timed`. A CPU has no watchdog, and one pixel's samples side by side in a SIMD group take
     /// more alike paths than neighbouring pixels do (docs/BENCHMARKS.md, "Adaptive sampling"
     /// and "A SIMD group to a pixel's samples").
     Cpu,
