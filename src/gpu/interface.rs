@@ -275,10 +275,10 @@ pub const BLOCKS_PER_TILE: u32 = (TILE / BLOCK) * (TILE / BLOCK);
 /// them with entries (at most a tile's pixels) × samples, so it has at most this many
 /// workgroups per block of a tile; more slots, more samples of a pixel side by side in a SIMD
 /// group.
-pub const SAMPLE_SLOTS_PER_PIXEL: u32 = 4;
+pub const SAMPLE_SLOTS_PER_PIXEL: u32 = 8;
 /// A prime above the most workgroups a dispatch has, so that the scatter of workgroups over a
 /// dispatch (each lavapipe thread takes a contiguous run of them) is a permutation.
-pub const BLOCK_SCATTER: u32 = 1031;
+pub const BLOCK_SCATTER: u32 = 2053;
 const _: () = assert!(SAMPLE_SLOTS_PER_PIXEL * BLOCKS_PER_TILE < BLOCK_SCATTER);
 
 /// Loop iterations past which a pixel may have been cut short by lavapipe's limit of 65535,

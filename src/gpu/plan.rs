@@ -690,10 +690,13 @@ mod tests {
         assert_eq!(plan.tiles.len(), 5 * 3);
         let recent = Plan::new(&scene, &options, &facts(wgpu::Limits::default(), false)).unwrap();
         assert_eq!(recent.batching, Batching::Cpu);
-        // A CPU-based adapter traces a sample per invocation, with slots for four a pixel; not
+        // A CPU-based adapter traces a sample per invocation, with slots for several a pixel; not
         // at one sample, nor elsewhere.
         assert!(recent.per_sample() && !plan.per_sample());
-        assert_eq!(recent.accum_bytes(), 4 * plan.accum_bytes());
+        assert_eq!(
+            recent.accum_bytes(),
+            SAMPLE_SLOTS_PER_PIXEL as u64 * plan.accum_bytes()
+        );
         let mut one = scene.clone();
         one.render.samples = 1;
         let one = Plan::new(&one, &options, &facts(wgpu::Limits::default(), false)).unwrap();
@@ -759,6 +762,9 @@ mod tests {
         let mut sorted = slots.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, (0..4 * h).collect::<Vec<_>>(), "each slot once");
-        assert_eq!(a.accum_bytes(), 4 * plan.accum_bytes());
+        assert_eq!(
+            a.accum_bytes(),
+            SAMPLE_SLOTS_PER_PIXEL as u64 * plan.accum_bytes()
+        );
     }
 }
