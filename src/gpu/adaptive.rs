@@ -29,9 +29,8 @@ fn moved(from: &Crop, to: &Crop, p: u32) -> usize {
 }
 
 /// Refining pass `pass`: `samples` of the `go` pixels of `region` (places in it, and in
-/// `sums`, whose f32 sums it carries on), in chunks of a tile's pixels, each chunk an entry per
-/// pixel (its sum so far and, in w, its place's bits: `Batches::tile`). With `keep`, each
-/// pixel's new colours too, in `go`'s order, `samples.len()` a pixel.
+/// `sums`, whose f32 sums it carries on), in chunks of a tile's pixels (`Batches::places`).
+/// With `keep`, each pixel's new colours too, in `go`'s order, `samples.len()` a pixel.
 fn refining_pass(
     batches: &mut Batches,
     pass: usize,
@@ -43,21 +42,11 @@ fn refining_pass(
 ) -> Result<Vec<[f32; 3]>> {
     let mut kept = Vec::new();
     for (chunk, pixels) in go.chunks(TILE as usize * TILE as usize).enumerate() {
-        let mut entries: Vec<[f32; 4]> = pixels
-            .iter()
-            .map(|&p| {
-                let s = sums[p as usize];
-                [s[0], s[1], s[2], f32::from_bits(p)]
-            })
-            .collect();
-        batches.kept = keep.then(|| vec![[0.0; 3]; entries.len() * samples.len()]);
+        batches.kept = keep.then(|| vec![[0.0; 3]; pixels.len() * samples.len()]);
         let slot = batches.plan.refine_slot(pass, chunk);
         let tile = Tile::over(region);
-        batches.tile(slot, &tile, samples.clone(), Some(&mut entries), None)?;
+        batches.places(slot, &tile, pixels, sums, samples.clone(), None)?;
         kept.extend(batches.kept.take().unwrap_or_default());
-        for (&p, a) in pixels.iter().zip(&entries) {
-            sums[p as usize] = *a;
-        }
     }
     batches.report(Some(batches.plan.crop), samples.len() as u32);
     Ok(kept)
@@ -106,7 +95,7 @@ pub fn render(mut batches: Batches) -> Result<TileOutput> {
     debug_assert_eq!(next, 4);
     let bases: Vec<Base> = chosen
         .par_iter()
-        .zip(kept.par_chunks_exact(3))
+        .zip(kept.par_chunks_exact((next - n) as usize))
         .map(|(&p, kept)| {
             let mut colors = [to_f64(first[in_halo(p)]); 4];
             for (c, &k) in colors[1..].iter_mut().zip(kept) {

@@ -146,9 +146,10 @@ pub enum Batching {
     Lavapipe,
     /// A CPU-based adapter without the budget (lavapipe from Mesa 25): a tile of more than one
     /// sample a pixel (`Plan::per_sample`), and every refining pass, an invocation per pixel and
-    /// sample, in as few dispatches as the accumulator allows; other tiles as `Timed`. A CPU has no watchdog, and one pixel's samples side by side in a SIMD group take
-    /// more alike paths than neighbouring pixels do (docs/BENCHMARKS.md, "Adaptive sampling"
-    /// and "A SIMD group to a pixel's samples").
+    /// sample, in as few dispatches as the accumulator allows; other tiles as `Timed`. A CPU
+    /// has no watchdog, and one pixel's samples side by side in a SIMD group take more alike
+    /// paths than neighbouring pixels do (docs/BENCHMARKS.md, "Adaptive sampling" and "A SIMD
+    /// group to a pixel's samples").
     Cpu,
     /// Every other adapter: as many samples per dispatch as keep it near `DISPATCH_SECONDS`, by
     /// the time the last dispatch took (`tiles::timed_batch`).

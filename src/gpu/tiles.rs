@@ -247,6 +247,32 @@ impl<'a> Batches<'a> {
         Ok(())
     }
 
+    /// Samples `samples` of the pixels `places` of `tile` (row-major places in it, and in
+    /// `sums`, whose f32 sums it carries on), an invocation per pixel and sample: each entry a
+    /// pixel's sum so far and, in w, its place's bits (`Batches::tile`).
+    pub fn places(
+        &mut self,
+        slot: usize,
+        tile: &Tile,
+        places: &[u32],
+        sums: &mut [[f32; 4]],
+        samples: Range<u32>,
+        report: Option<Crop>,
+    ) -> Result<()> {
+        let mut entries: Vec<[f32; 4]> = places
+            .iter()
+            .map(|&p| {
+                let s = sums[p as usize];
+                [s[0], s[1], s[2], f32::from_bits(p)]
+            })
+            .collect();
+        self.tile(slot, tile, samples, Some(&mut entries), report)?;
+        for (&p, e) in places.iter().zip(&entries) {
+            sums[p as usize] = *e;
+        }
+        Ok(())
+    }
+
     /// `samples` more of every pixel of `region`, told to the progress callback.
     pub fn report(&self, region: Option<Crop>, samples: u32) {
         if let Some(region) = region.filter(|r| r.pixels() > 0) {
@@ -309,18 +335,11 @@ pub fn render(
         let all = 0..plan.samples;
         let report = Some(region(tile));
         let sums = if plan.per_sample() {
-            // Each entry a pixel's sum, from 0, and its place in the tile: in Z-order, so that
-            // a SIMD group holds one pixel's samples and then its neighbour's.
+            // The tile's pixels in Z-order, so that a SIMD group holds one pixel's samples and
+            // then its neighbour's; their sums from 0.
             let places = z_ordered(&region(tile), |_| true);
-            let mut entries: Vec<[f32; 4]> = places
-                .iter()
-                .map(|&p| [0.0, 0.0, 0.0, f32::from_bits(p)])
-                .collect();
-            batches.tile(slot, tile, all, Some(&mut entries), report)?;
             let mut sums = vec![[0f32; 4]; tile.pixels() as usize];
-            for (&p, e) in places.iter().zip(&entries) {
-                sums[p as usize] = *e;
-            }
+            batches.places(slot, tile, &places, &mut sums, all, report)?;
             sums
         } else {
             batches.tile(slot, tile, all, None, report)?;
