@@ -575,4 +575,19 @@ mod tests {
             assert_eq!(c.of(&words), i as u32);
         }
     }
+
+    /// Whether `(w * scatter) % n` for w in 0..n visits every workgroup of every dispatch size.
+    fn scatters_every_dispatch(scatter: u32) -> bool {
+        (1..=SAMPLE_SLOTS_PER_PIXEL * BLOCKS_PER_TILE).all(|n| {
+            let mut seen = vec![false; n as usize];
+            (0..n).all(|w| !std::mem::replace(&mut seen[((w * scatter) % n) as usize], true))
+        })
+    }
+
+    #[test]
+    fn the_block_scatter_is_a_permutation_of_every_dispatch() {
+        assert!(scatters_every_dispatch(BLOCK_SCATTER));
+        // The control: a composite above the largest dispatch shares a factor with some size.
+        assert!(!scatters_every_dispatch(BLOCK_SCATTER - 1));
+    }
 }
