@@ -42,9 +42,10 @@ pub struct TradeoffArgs {
     /// Only these configurations (by name, as the table gives them); all without.
     #[arg(long, value_delimiter = ',')]
     pub configs: Vec<String>,
-    /// The adaptive sampler's threshold (`[render] adaptive_threshold`), else each scene's own.
-    #[arg(long)]
-    pub adaptive_threshold: Option<f64>,
+    /// The adaptive sampler's thresholds (`[render] adaptive_threshold`), comma-separated: the
+    /// adaptive configurations run at each; without, at each scene's own.
+    #[arg(long, value_delimiter = ',')]
+    pub adaptive_threshold: Vec<f64>,
     /// Directory for tradeoff.md, tradeoff.csv, tradeoff.svg and tradeoff.png.
     #[arg(long, default_value = "docs/tradeoff")]
     pub out: PathBuf,
@@ -150,6 +151,8 @@ const CONFIGS: [Config; 10] = [
 struct Point {
     scene: String,
     config: Config,
+    /// The adaptive sampler's threshold where `--adaptive-threshold` gave several.
+    threshold: Option<f64>,
     samples: u32,
     seconds: f64,
     /// The median over rounds of its time over its path's stratified 16 samples' time in the
@@ -159,6 +162,71 @@ struct Point {
     rmse: f64,
     psnr: f64,
     flip: f32,
+}
+
+impl Point {
+    /// The configuration's name, and its threshold where several were run.
+    fn label(&self) -> String {
+        match self.threshold {
+            Some(t) => format!("{}, threshold {t}", self.config.name),
+            None => self.config.name.to_string(),
+        }
+    }
+
+    /// Its line in the plot: a configuration over its sample counts, or, where several
+    /// thresholds were run, the adaptive sampler at one sample count over its thresholds.
+    fn series(&self) -> String {
+        match self.threshold {
+            Some(_) => format!("{}, thresholds, at most {}", self.config.name, self.samples),
+            None => self.config.name.to_string(),
+        }
+    }
+
+    /// Its path's stratified 16 samples with every default: the adaptive sampler's yardstick.
+    fn is_yardstick(&self) -> bool {
+        let c = &self.config;
+        c.sampler == SamplerKind::Stratified
+            && c.specialize
+            && c.min_weight == scene::DEFAULT_MIN_WEIGHT
+            && c.bvh
+            && self.samples == YARDSTICK_SAMPLES
+    }
+}
+
+/// A path's adaptive sampler at its yardstick's error on one scene: of its points (every
+/// threshold and sample count) whose RMSE is at most the yardstick's, the one that took the
+/// least time per round; `None` where none got there.
+struct EqualError<'a> {
+    yardstick: &'a Point,
+    adaptive: Option<&'a Point>,
+}
+
+fn equal_error(points: &[Point]) -> Vec<EqualError<'_>> {
+    points
+        .iter()
+        .filter(|y| y.is_yardstick())
+        .filter_map(|yardstick| {
+            let mine = |p: &&Point| {
+                p.scene == yardstick.scene
+                    && p.config.backend == yardstick.config.backend
+                    && p.config.sampler == SamplerKind::Adaptive
+            };
+            if !points.iter().any(|p| mine(&p)) {
+                return None;
+            }
+            let adaptive = points
+                .iter()
+                .filter(mine)
+                .filter(|p| p.rmse <= yardstick.rmse)
+                .filter_map(|p| Some((p, p.per_round?)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(p, _)| p);
+            Some(EqualError {
+                yardstick,
+                adaptive,
+            })
+        })
+        .collect()
 }
 
 /// The reference image: cached under a hash of the scene file, the settings and traco's version.
@@ -203,13 +271,20 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
         return Err(input("--runs must be at least 1"));
     }
-    if let Some(t) = args.adaptive_threshold {
+    for &t in &args.adaptive_threshold {
         let render = scene::RenderSettings {
             adaptive_threshold: t,
             ..Default::default()
         };
         scene::check_settings(&render).map_err(|e| input(format!("--adaptive-threshold: {e}")))?;
     }
+    // None: the scene's own threshold.
+    let thresholds: Vec<Option<f64>> = if args.adaptive_threshold.is_empty() {
+        vec![None]
+    } else {
+        args.adaptive_threshold.iter().copied().map(Some).collect()
+    };
+    let named = thresholds.len() > 1;
     if let Some(unknown) = args
         .configs
         .iter()
@@ -239,16 +314,24 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
             .unwrap_or_default()
             .to_string_lossy()
             .into_owned();
-        if let Some(t) = args.adaptive_threshold {
-            base.render.adaptive_threshold = t;
-        }
         // Every case once cold (its error, and a warm-up), then the timed runs in rounds over
         // all the cases: this machine's speed drifts within minutes, and interleaving keeps
         // the drift out of the ratios between configurations.
         let mut cases = Vec::new();
-        for &config in &configs {
+        let runs = configs.iter().flat_map(|&config| {
+            let at: &[Option<f64>] = if config.sampler == SamplerKind::Adaptive {
+                &thresholds
+            } else {
+                &[None]
+            };
+            at.iter().map(move |&t| (config, t))
+        });
+        for (config, threshold) in runs {
             for &samples in &args.samples {
                 let mut s = base.clone();
+                if let Some(t) = threshold {
+                    s.render.adaptive_threshold = t;
+                }
                 s.render.samples = samples;
                 s.render.sampler = config.sampler;
                 s.render.min_weight = config.min_weight;
@@ -273,6 +356,7 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
                     Point {
                         scene: name.clone(),
                         config,
+                        threshold: threshold.filter(|_| named),
                         samples,
                         seconds: 0.0,
                         per_round: None,
@@ -290,17 +374,10 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
                 wall.push(out.elapsed.as_secs_f64());
             }
         }
-        // Each path's stratified 16 samples with every default, where timed.
         let yardstick = |backend: Backend| {
-            cases.iter().position(|(_, _, p)| {
-                let c = &p.config;
-                c.backend == backend
-                    && c.sampler == SamplerKind::Stratified
-                    && c.specialize
-                    && c.min_weight == scene::DEFAULT_MIN_WEIGHT
-                    && c.bvh
-                    && p.samples == YARDSTICK_SAMPLES
-            })
+            cases
+                .iter()
+                .position(|(_, _, p)| p.config.backend == backend && p.is_yardstick())
         };
         let per_round: Vec<Option<f64>> = cases
             .iter()
@@ -316,14 +393,23 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
             p.seconds = median(&mut wall);
             eprintln!(
                 "tradeoff {} | {} | {} spp: {:.4} s, RMSE {:.5}, PSNR {:.2} dB, FLIP {:.4}",
-                p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
+                p.scene,
+                p.label(),
+                p.samples,
+                p.seconds,
+                p.rmse,
+                p.psnr,
+                p.flip
             );
             points.push(p);
         }
     }
-    let threshold = args
-        .adaptive_threshold
-        .map_or(String::new(), |t| format!("; adaptive threshold {t}"));
+    let listed: Vec<String> = args.adaptive_threshold.iter().map(f64::to_string).collect();
+    let threshold = match listed.len() {
+        0 => String::new(),
+        1 => format!("; adaptive threshold {}", listed[0]),
+        _ => format!("; adaptive thresholds {}", listed.join(", ")),
+    };
     let caption = format!(
         "{} px wide; median of {} warm runs, in rounds over the configurations; error against the CPU path's {} spp grid render{}; \
          CPU: {}; GPU: {}",
@@ -357,8 +443,42 @@ fn markdown(points: &[Point], caption: &str) -> String {
         let _ = writeln!(
             t,
             "| {} | {} | {} | {:.4} | {per_round} | {:.5} | {:.2} | {:.4} |",
-            p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
+            p.scene,
+            p.label(),
+            p.samples,
+            p.seconds,
+            p.rmse,
+            p.psnr,
+            p.flip
         );
+    }
+    let rows = equal_error(points);
+    if !rows.is_empty() {
+        t.push_str(
+            "\nAt stratified 16's error: of each path's adaptive points (every threshold and sample count) whose RMSE is at most its stratified 16 samples', the one with the least time per round.\n\n\
+             | scene | path | stratified 16: RMSE | adaptive | spp | ÷ stratified 16, per round | RMSE ratio |\n|---|---|---:|---|---:|---:|---:|\n",
+        );
+    }
+    for row in rows {
+        let y = row.yardstick;
+        let path = y.config.name.split(' ').next().unwrap_or_default();
+        let _ = match row.adaptive {
+            Some(a) => writeln!(
+                t,
+                "| {} | {path} | {:.5} | {} | {} | {:.3} | {:.3} |",
+                y.scene,
+                y.rmse,
+                a.label(),
+                a.samples,
+                a.per_round.unwrap_or(f64::NAN),
+                a.rmse / y.rmse
+            ),
+            None => writeln!(
+                t,
+                "| {} | {path} | {:.5} | none got there | – | – | – |",
+                y.scene, y.rmse
+            ),
+        };
     }
     t
 }
@@ -373,7 +493,13 @@ fn csv(points: &[Point]) -> String {
             t,
             // Configuration names hold commas: quoted, as RFC 4180 has it.
             "{},\"{}\",{},{:.6},{per_round},{:.6},{:.3},{:.5}",
-            p.scene, p.config.name, p.samples, p.seconds, p.rmse, p.psnr, p.flip
+            p.scene,
+            p.label(),
+            p.samples,
+            p.seconds,
+            p.rmse,
+            p.psnr,
+            p.flip
         );
     }
     t
@@ -385,11 +511,12 @@ fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
     let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
     scenes.dedup();
     // Only the configurations this run timed: a legend entry without a line would mislead.
-    let timed: Vec<&str> = CONFIGS
-        .iter()
-        .map(|c| c.name)
-        .filter(|&name| points.iter().any(|p| p.config.name == name))
-        .collect();
+    let mut timed: Vec<String> = Vec::new();
+    for p in points {
+        if !timed.contains(&p.series()) {
+            timed.push(p.series());
+        }
+    }
     let panels = scenes
         .iter()
         .map(|scene| Panel {
@@ -398,11 +525,11 @@ fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
             y_label: "RMSE".into(),
             series: timed
                 .iter()
-                .map(|&name| Series {
-                    name: name.into(),
+                .map(|name| Series {
+                    name: name.clone(),
                     points: points
                         .iter()
-                        .filter(|p| p.scene == *scene && p.config.name == name)
+                        .filter(|p| p.scene == *scene && p.series() == *name)
                         .map(|p| (p.seconds, p.rmse))
                         .collect(),
                 })
@@ -415,10 +542,64 @@ fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
     let samples: Vec<String> = samples.iter().map(u32::to_string).collect();
     Plot {
         panels,
-        legend: timed.iter().map(|name| name.to_string()).collect(),
+        legend: timed,
         caption: format!(
             "{caption} (points: {} samples per pixel)",
             samples.join(", ")
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(name: &str, threshold: Option<f64>, samples: u32, per_round: f64, rmse: f64) -> Point {
+        Point {
+            scene: "s".into(),
+            config: *CONFIGS.iter().find(|c| c.name == name).unwrap(),
+            threshold,
+            samples,
+            seconds: per_round,
+            per_round: Some(per_round),
+            rmse,
+            psnr: psnr(rmse),
+            flip: 0.0,
+        }
+    }
+
+    #[test]
+    fn at_equal_error_the_cheapest_adaptive_point_within_the_yardsticks_error() {
+        let points = [
+            point("cpu stratified", None, 16, 1.0, 0.010),
+            point("cpu stratified", None, 64, 4.0, 0.005),
+            point("cpu adaptive", Some(0.05), 64, 0.55, 0.0090),
+            point("cpu adaptive", Some(0.0625), 64, 0.48, 0.0099),
+            // The cheapest, but above the yardstick's error: the control.
+            point("cpu adaptive", Some(0.075), 64, 0.40, 0.0105),
+            point("gpu stratified", None, 16, 1.0, 0.010),
+            point("gpu adaptive", Some(0.05), 16, 0.30, 0.0200),
+        ];
+        let rows = equal_error(&points);
+        assert_eq!(rows.len(), 2);
+        assert_eq!(
+            rows[0].adaptive.map(Point::label).as_deref(),
+            Some("cpu adaptive, threshold 0.0625")
+        );
+        assert!(rows[1].adaptive.is_none());
+        let md = markdown(&points, "c");
+        assert!(
+            md.contains(
+                "| s | cpu | 0.01000 | cpu adaptive, threshold 0.0625 | 64 | 0.480 | 0.990 |"
+            ),
+            "{md}"
+        );
+        assert!(
+            md.contains("| s | gpu | 0.01000 | none got there |"),
+            "{md}"
+        );
+        // Without adaptive points there is nothing to compare.
+        assert!(equal_error(&points[..2]).is_empty());
+        assert!(!markdown(&points[..2], "c").contains("stratified 16's error"));
     }
 }

@@ -91,7 +91,7 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     let timed_against = |l: &str| !after_name(l)[2].is_empty();
     assert!(!csv.lines().skip(1).any(timed_against), "{csv}");
 
-    // Some configurations only, the adaptive sampler at a threshold of its own.
+    // Some configurations only, the adaptive sampler at two thresholds of its own.
     let mut some = args.to_vec();
     // Large enough that 4 samples take clearly less time than 16.
     (some[4], some[6], some[8]) = ("64", "4,16", "3");
@@ -99,14 +99,17 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
         "--configs",
         "cpu stratified,cpu adaptive",
         "--adaptive-threshold",
-        "0.0625",
+        "0.0625,0.25",
     ]);
     let o = harness(&some);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 + 2, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 2 + 2 * 2, "{csv}");
+    let coarse = "cpu adaptive, threshold 0.25";
     assert!(
-        csv.contains(",\"cpu adaptive\",4,") && !csv.contains("gpu"),
+        csv.contains(",\"cpu adaptive, threshold 0.0625\",4,")
+            && csv.contains(&format!(",\"{coarse}\",16,"))
+            && !csv.contains("gpu"),
         "{csv}"
     );
     // Each time over stratified 16's in its round: 1 for stratified 16 itself, less for 4
@@ -115,13 +118,38 @@ fn tradeoff_writes_a_table_a_csv_and_a_plot() {
     assert_eq!(per_round("cpu stratified", "16"), 1.0);
     let fewer = per_round("cpu stratified", "4");
     assert!(fewer > 0.0 && fewer < 1.0, "{csv}");
-    assert!(per_round("cpu adaptive", "16") > 0.0, "{csv}");
-    assert!(std::fs::read_to_string(dir.join("tradeoff.md"))
-        .unwrap()
-        .contains("adaptive threshold 0.0625"));
+    assert!(per_round(coarse, "16") > 0.0, "{csv}");
+    // A coarser threshold refines fewer pixels: no more error, no less.
+    let rmse = |config: &str| field(&csv, config, "16", 3);
+    assert!(
+        rmse(coarse) > rmse("cpu adaptive, threshold 0.0625"),
+        "{csv}"
+    );
+    let md = std::fs::read_to_string(dir.join("tradeoff.md")).unwrap();
+    assert!(md.contains("adaptive thresholds 0.0625, 0.25"), "{md}");
+    // The adaptive point at stratified 16's error with the least time per round, or that none
+    // got there, as the CSV's rows say.
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| showcase | cpu | "))
+        .unwrap_or_else(|| panic!("{md}"));
+    let best = ["cpu adaptive, threshold 0.0625", coarse]
+        .iter()
+        .flat_map(|c| ["4", "16"].map(|spp| (*c, spp)))
+        .filter(|&(c, spp)| field(&csv, c, spp, 3) <= field(&csv, "cpu stratified", "16", 3))
+        .min_by(|a, b| per_round(a.0, a.1).total_cmp(&per_round(b.0, b.1)));
+    let want = best.map_or("| none got there |".to_string(), |(c, spp)| {
+        format!("| {c} | {spp} |")
+    });
+    assert!(row.contains(&want), "{want} in {md}");
     // The legend names the configurations timed, and no other.
     let svg = std::fs::read_to_string(dir.join("tradeoff.svg")).unwrap();
-    assert!(svg.contains(">cpu adaptive<") && !svg.contains(">gpu uniform<"));
+    // With several thresholds, a line per sample count over the thresholds.
+    assert!(
+        svg.contains(">cpu adaptive, thresholds, at most 16<") && !svg.contains(">gpu uniform<"),
+        "{svg}"
+    );
+    assert!(!svg.contains(&format!(">{coarse}<")), "{svg}");
     // And the caption the sample counts timed.
     assert!(svg.contains("(points: 4, 16 samples per pixel)"), "{svg}");
 }
