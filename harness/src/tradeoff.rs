@@ -391,15 +391,10 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
         for (((_, _, mut p), mut wall), per_round) in cases.into_iter().zip(walls).zip(per_round) {
             p.per_round = per_round;
             p.seconds = median(&mut wall);
+            let name = p.label();
             eprintln!(
-                "tradeoff {} | {} | {} spp: {:.4} s, RMSE {:.5}, PSNR {:.2} dB, FLIP {:.4}",
-                p.scene,
-                p.label(),
-                p.samples,
-                p.seconds,
-                p.rmse,
-                p.psnr,
-                p.flip
+                "tradeoff {} | {name} | {} spp: {:.4} s, RMSE {:.5}, PSNR {:.2} dB, FLIP {:.4}",
+                p.scene, p.samples, p.seconds, p.rmse, p.psnr, p.flip
             );
             points.push(p);
         }
@@ -440,16 +435,11 @@ fn markdown(points: &[Point], caption: &str) -> String {
     );
     for p in points {
         let per_round = p.per_round.map_or("–".into(), |r| format!("{r:.3}"));
+        let name = p.label();
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {:.4} | {per_round} | {:.5} | {:.2} | {:.4} |",
-            p.scene,
-            p.label(),
-            p.samples,
-            p.seconds,
-            p.rmse,
-            p.psnr,
-            p.flip
+            "| {} | {name} | {} | {:.4} | {per_round} | {:.5} | {:.2} | {:.4} |",
+            p.scene, p.samples, p.seconds, p.rmse, p.psnr, p.flip
         );
     }
     let rows = equal_error(points);
@@ -489,17 +479,12 @@ fn csv(points: &[Point]) -> String {
     );
     for p in points {
         let per_round = p.per_round.map_or(String::new(), |r| format!("{r:.4}"));
+        let name = p.label();
         let _ = writeln!(
             t,
             // Configuration names hold commas: quoted, as RFC 4180 has it.
-            "{},\"{}\",{},{:.6},{per_round},{:.6},{:.3},{:.5}",
-            p.scene,
-            p.label(),
-            p.samples,
-            p.seconds,
-            p.rmse,
-            p.psnr,
-            p.flip
+            "{},\"{name}\",{},{:.6},{per_round},{:.6},{:.3},{:.5}",
+            p.scene, p.samples, p.seconds, p.rmse, p.psnr, p.flip
         );
     }
     t
