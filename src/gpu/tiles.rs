@@ -187,6 +187,9 @@ impl<'a> Batches<'a> {
             // per invocation, does not grow with its batch, and a CPU has no watchdog, so there
             // only the accumulator bounds it.
             let batch = match (plan.batching, &entries) {
+                // The render's first dispatch (a tile's, on a CPU-based adapter) takes one
+                // sample a pixel, so that its first pixels show soon.
+                (Batching::Cpu, Some(_)) if self.dispatched == 0 => 1,
                 (Batching::Lavapipe | Batching::Cpu, Some(_)) => max_span,
                 (Batching::Lavapipe, None) => lavapipe.batch(),
                 (Batching::Cpu | Batching::Timed, _) => timed,
