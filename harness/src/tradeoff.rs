@@ -1,8 +1,10 @@
 //! `traco-harness tradeoff`: run time against error. For each scene and configuration (backend,
-//! sampler, samples per pixel, kernel specialisation, pruning), the median wall time of warm runs,
-//! its median ratio to its path's stratified 16 samples within each round, and the error against
-//! a high-quality reference: RMSE and PSNR of the linear values and mean FLIP of the sRGB images.
-//! Writes a Markdown table, a CSV file and a plot of error against time (log-log, SVG and PNG).
+//! sampler, samples per pixel, kernel specialisation, pruning, the adaptive sampler's threshold),
+//! the median wall time of warm runs, its median ratio to its path's stratified 16 samples within
+//! each round, and the error against a high-quality reference: RMSE and PSNR of the linear values
+//! and mean FLIP of the sRGB images; and each path's cheapest adaptive point at that yardstick's
+//! error. Writes a Markdown table, a CSV file and a plot of error against time (log-log, SVG and
+//! PNG).
 
 use crate::input;
 use anyhow::Context;
