@@ -208,17 +208,19 @@ fn equal_error(points: &[Point]) -> Vec<EqualError<'_>> {
         .iter()
         .filter(|y| y.is_yardstick())
         .filter_map(|yardstick| {
-            let mine = |p: &&Point| {
-                p.scene == yardstick.scene
-                    && p.config.backend == yardstick.config.backend
-                    && p.config.sampler == SamplerKind::Adaptive
-            };
-            if !points.iter().any(|p| mine(&p)) {
+            let mine: Vec<&Point> = points
+                .iter()
+                .filter(|p| {
+                    p.scene == yardstick.scene
+                        && p.config.backend == yardstick.config.backend
+                        && p.config.sampler == SamplerKind::Adaptive
+                })
+                .collect();
+            if mine.is_empty() {
                 return None;
             }
-            let adaptive = points
-                .iter()
-                .filter(mine)
+            let adaptive = mine
+                .into_iter()
                 .filter(|p| p.rmse <= yardstick.rmse)
                 .filter_map(|p| Some((p, p.per_round?)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))

@@ -165,8 +165,8 @@ impl<'a> Batches<'a> {
         let slot_offset = slot as u64 * slot_bytes;
         // The pixels that trace each sample: lavapipe's check that none was cut short.
         let traced_per_sample = entries.as_ref().map_or(tile.pixels(), |e| e.len() as u64);
-        // A refining dispatch's slots (entries × its samples) fit the accumulator (a chunk holds
-        // at most a tile's pixels, a quarter of its slots).
+        // A dispatch's slots over entries (entries × its samples) fit the accumulator (entries
+        // are at most a tile's pixels, one of each pixel's SAMPLE_SLOTS_PER_PIXEL slots).
         let slots = plan.accum_bytes() / 16;
         let max_span = entries.as_ref().map_or(samples.len() as u32, |e| {
             debug_assert!(e.len() as u64 <= slots);
@@ -183,8 +183,8 @@ impl<'a> Batches<'a> {
         // Samples of this tile already reported: a tile rendered again reports none twice.
         let mut reported = begin;
         while begin < samples.end {
-            // A refining pass traces one sample per invocation: lavapipe's loop budget, which is
-            // per invocation, does not grow with its batch, and a CPU has no watchdog, so there
+            // A pass over entries traces one sample per invocation: lavapipe's loop budget, which
+            // is per invocation, does not grow with its batch, and a CPU has no watchdog, so there
             // only the accumulator bounds it.
             let batch = match (plan.batching, &entries) {
                 // The render's first dispatch (a tile's, on a CPU-based adapter) takes one
@@ -336,11 +336,12 @@ pub fn render(
     let mut batches = Batches::new(gpu, scene, plan, start, progress);
     for (slot, tile) in plan.tiles.iter().enumerate() {
         let all = 0..plan.samples;
-        let report = Some(region(tile));
+        let area = region(tile);
+        let report = Some(area);
         let sums = if plan.per_sample() {
             // The tile's pixels in Z-order, so that a SIMD group holds one pixel's samples and
             // then its neighbour's; their sums from 0.
-            let places = z_ordered(&region(tile), |_| true);
+            let places = z_ordered(&area, |_| true);
             let mut sums = vec![[0f32; 4]; tile.pixels() as usize];
             batches.places(slot, tile, &places, &mut sums, all, report)?;
             sums
