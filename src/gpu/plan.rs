@@ -31,9 +31,9 @@ pub struct AdapterFacts {
     /// (`AUTO_RAY_QUERY_MESHES`).
     pub cpu_based: bool,
     /// Whether the CPU this process runs on, which is a CPU-based adapter's device, has AVX-512
-    /// (`avx512f`). Of the two machines measured, lavapipe's ray queries beat the kernel's walks
-    /// on the Intel Xeon that has it and lose on the AMD EPYC that has not: the feature is what
-    /// told the two apart, not a measured cause.
+    /// (`avx512f`). Of the three machines measured, lavapipe's ray queries beat the kernel's
+    /// walks on the two that have it (an Intel Xeon, an AMD EPYC of family 26) and lose on the
+    /// AMD EPYC that has not: the feature is what tells them apart, not a measured cause.
     pub host_avx512: bool,
     /// The kernel goes through the scene's top-level BVH only above this many instances;
     /// below, its unrolled per-kind loops are faster (`tlas_threshold`).
@@ -335,7 +335,9 @@ pub fn uses_tlas(scene: &Scene, adapter: &AdapterFacts) -> bool {
 /// 12-triangle crate among analytic shapes 0.68×, a mesh of 1.3 million triangles 0.90×, its
 /// acceleration structure built anew each render). On an AMD EPYC of the same size (no
 /// AVX-512) they never win: a tie on the seed room, 1.09–1.42× slower on the showcase, the
-/// still life and the instancing scene (`AdapterFacts::host_avx512`).
+/// still life and the instancing scene. On an AMD EPYC of family 26 (AVX-512) they win again:
+/// 1.19–1.47× on the showcase, the still life and the seed room, 1.01–1.05× on the instancing
+/// scene (`AdapterFacts::host_avx512`).
 pub const AUTO_RAY_QUERY_MESHES: usize = 2;
 
 /// Whether the kernel traces meshes with the adapter's ray queries: `traversal = "hardware"`
