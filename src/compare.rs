@@ -37,6 +37,19 @@ pub struct Tolerance {
     pub max_flip_mean: f32,
 }
 
+impl std::fmt::Display for Tolerance {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        // 0.999 × 100 is 99.89999999999999 in f64: four decimals, trailing zeros cut.
+        let share = format!("{:.4}", self.min_share_within * 100.0);
+        let share = share.trim_end_matches('0').trim_end_matches('.');
+        write!(
+            f,
+            "(at least {share}% of pixels within 1/255, mean FLIP at most {}, every pixel finite)",
+            self.max_flip_mean
+        )
+    }
+}
+
 impl Tolerance {
     /// f32 against f64 differs only at silhouettes and shadow edges.
     pub const CROSS_PRECISION: Tolerance = Tolerance {
@@ -127,7 +140,7 @@ impl Comparison {
             || self.share_within() < tol.min_share_within
             || self.flip_mean > tol.max_flip_mean;
         if fail {
-            Err(format!("images differ beyond tolerance {tol:?}: {self}"))
+            Err(format!("images differ beyond tolerance {tol}: {self}"))
         } else {
             Ok(())
         }

@@ -124,7 +124,13 @@ impl Film {
 
     /// Reads a PNG (sRGB, decoded to linear) or EXR (linear) image.
     pub fn read(path: &Path) -> Result<Film> {
-        let img = image::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let img = crate::files::read_file(path)
+            .map_err(anyhow::Error::from)
+            .and_then(|bytes| {
+                let reader = image::ImageReader::new(std::io::Cursor::new(bytes));
+                Ok(reader.with_guessed_format()?.decode()?)
+            })
+            .with_context(|| format!("cannot read {}", path.display()))?;
         let linear = matches!(OutputFormat::of(path)?, OutputFormat::Exr);
         let rgb = img.to_rgb32f();
         let (width, height) = rgb.dimensions();

@@ -26,6 +26,7 @@ pub mod backend;
 pub mod bvh;
 pub mod compare;
 pub mod cpu;
+pub mod files;
 pub mod film;
 pub mod geometry;
 pub mod gpu;

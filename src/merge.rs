@@ -36,6 +36,7 @@ pub struct Piece {
 pub fn read_piece(path: &Path) -> Result<Piece, String> {
     use exr::prelude::*;
     let name = path.display();
+    let bytes = crate::files::read_file(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -49,7 +50,7 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
         )
         .first_valid_layer()
         .all_attributes()
-        .from_file(path)
+        .from_buffered(std::io::Cursor::new(bytes))
         .map_err(|e| format!("{name}: not a readable EXR piece ({e})"))?;
     let layer = &image.layer_data;
     let provenance = match layer
@@ -110,6 +111,37 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
     })
 }
 
+/// Of two provenance lines that differ, the first top-level field that does (`samples: 4`
+/// against `samples: 16` of the whole settings line), or the lines themselves.
+fn field_that_differs<'a>(a: &'a str, b: &'a str) -> (&'a str, &'a str) {
+    // Commas inside brackets or parentheses separate a field's own parts.
+    let fields = |line: &'a str| {
+        let s = line.find('{').map_or(line, |k| &line[k..]);
+        let mut out = Vec::new();
+        let (mut depth, mut start) = (0i32, 0);
+        for (i, c) in s.char_indices() {
+            match c {
+                '{' | '[' | '(' => depth += 1,
+                '}' | ']' | ')' => depth -= 1,
+                ',' if depth == 1 => {
+                    out.push(s[start..i].trim_start_matches(['{', ' ']).trim());
+                    start = i + 1;
+                }
+                _ => {}
+            }
+        }
+        out.push(s[start..].trim().trim_end_matches('}').trim());
+        out
+    };
+    let (fa, fb) = (fields(a), fields(b));
+    if fa.len() == fb.len() {
+        if let Some((x, y)) = fa.into_iter().zip(fb).find(|(x, y)| x != y) {
+            return (x, y);
+        }
+    }
+    (a, b)
+}
+
 /// The frame the pieces make, with its provenance, or why they do not make one: pieces of
 /// another scene, settings or renderer, pieces that overlap, or pixels no piece covers.
 pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
@@ -126,7 +158,9 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
                 .iter()
                 .zip(&y)
                 .find(|(l, r)| l != r)
-                .map_or(("(its lines)", "(other lines)"), |(l, r)| (*l, *r));
+                .map_or(("(its lines)", "(other lines)"), |(l, r)| {
+                    field_that_differs(l, r)
+                });
             return Err(format!(
                 "{} and {} are pieces of different renders: `{x}` against `{y}`",
                 first.path.display(),
@@ -191,4 +225,31 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
             provenance: Some(provenance),
         },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::field_that_differs;
+
+    #[test]
+    fn the_field_that_differs_is_named_not_the_whole_line() {
+        let a = "settings: S { width: 32, background: DVec3(0.1, 0.2, 0.3), samples: 1 }";
+        let b = "settings: S { width: 32, background: DVec3(0.1, 0.2, 0.3), samples: 4 }";
+        assert_eq!(field_that_differs(a, b), ("samples: 1", "samples: 4"));
+        let c = "settings: S { width: 32, background: DVec3(0.1, 0.5, 0.3), samples: 1 }";
+        assert_eq!(
+            field_that_differs(a, c),
+            (
+                "background: DVec3(0.1, 0.2, 0.3)",
+                "background: DVec3(0.1, 0.5, 0.3)"
+            )
+        );
+        let d = "settings: S { width: 64, background: DVec3(0.1, 0.2, 0.3), samples: 1 }";
+        assert_eq!(field_that_differs(a, d), ("width: 32", "width: 64"));
+        // Lines without fields, or of other shapes, are given whole.
+        assert_eq!(
+            field_that_differs("renderer: cpu", "renderer: gpu"),
+            ("renderer: cpu", "renderer: gpu")
+        );
+    }
 }

@@ -197,10 +197,21 @@ fn bad_overrides_and_usage_exit_2() {
         ],
         vec!["render", s, "--frobnicate"],
         vec!["render", "/nonexistent/scene.toml"],
+        vec!["render", "/dev/zero"],
     ] {
         eprintln!("{args:?}");
         refused(&traco(&args));
     }
+    // The message says where the fault is: the command line, not the scene it overrides.
+    let e = refused(&traco(&["render", s, "--width", "0"]));
+    assert!(e.contains("with the command line's settings: width"), "{e}");
+    let e = refused(&traco(&["render", s, "--threads", "100000"]));
+    assert!(
+        e.contains("--threads must be in 1..=1024, not 100000"),
+        "{e}"
+    );
+    let e = refused(&traco(&["check", "/dev/zero"]));
+    assert!(e.contains("not a regular file"), "{e}");
 }
 
 /// An output that cannot be written is refused before anything renders (a long render must
@@ -267,6 +278,77 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
     ]);
     assert_eq!(other.status.code(), Some(1));
     assert!(diff.exists());
+    // The failure says what the tolerance is, in words.
+    let e = stderr(&other);
+    assert!(
+        e.contains("(at least 99.9% of pixels within 1/255, mean FLIP at most"),
+        "{e}"
+    );
+    // A --diff that cannot be written is refused before comparing: exit 2, not 1.
+    let nowhere = dir.join("missing-dir").join("d.png");
+    let e = refused(&traco(&[
+        "compare",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--diff",
+        nowhere.to_str().unwrap(),
+    ]));
+    assert!(e.contains("does not exist"), "{e}");
+    // A piece of a frame is no whole image: refused, not compared as black outside it.
+    let piece = dir.join("piece.exr");
+    let o = render(&scene, &piece, &["--backend", "cpu", "--crop", "3,2,10,5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("7x3 piece 3,2,10,5 of 16x12, 1 spp"),
+        "{}",
+        stderr(&o)
+    );
+    let e = refused(&traco(&[
+        "compare",
+        a.to_str().unwrap(),
+        piece.to_str().unwrap(),
+    ]));
+    assert!(e.contains("a piece (3,2,10,5) of a 16x12 frame"), "{e}");
+    // A FIFO would block the read forever: refused, as every input that is not a regular file.
+    let fifo = dir.join("fifo.exr");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("run mkfifo");
+    assert!(made.success());
+    for args in [
+        vec!["compare", a.to_str().unwrap(), fifo.to_str().unwrap()],
+        vec![
+            "merge",
+            "-o",
+            diff.to_str().unwrap(),
+            fifo.to_str().unwrap(),
+        ],
+    ] {
+        let e = refused(&traco(&args));
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+}
+
+/// `merge -o` and `bench --out` check their output as `render` does, before any work.
+#[test]
+fn unwritable_outputs_of_merge_and_bench_are_refused_first() {
+    let dir = temp_dir("unwritable-others");
+    let nowhere = dir.join("missing-dir");
+    let piece = dir.join("piece.exr");
+    let frame = nowhere.join("f.png");
+    let e = refused(&traco(&[
+        "merge",
+        "-o",
+        frame.to_str().unwrap(),
+        piece.to_str().unwrap(),
+    ]));
+    assert!(e.contains("does not exist"), "{e}");
+    let table = nowhere.join("bench.md");
+    let start = std::time::Instant::now();
+    let e = refused(&traco(&["bench", "--out", table.to_str().unwrap()]));
+    assert!(e.contains("does not exist"), "{e}");
+    assert!(start.elapsed().as_secs() < 5, "it benchmarked first");
 }
 
 /// `traco check scene | head -0`: a reader that closed the pipe is no reason to panic.
@@ -465,4 +547,31 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     assert!(refused(&bench(&["--runs", "0"])).contains("--runs"));
     assert!(refused(&bench(&["--samples", "1,0"])).contains("samples must be in 1..="));
     assert!(refused(&bench(&["--height", "0"])).contains("width and height must be in 1..="));
+}
+
+/// Inputs each within their bounds can multiply past f32's range: such an image is refused
+/// (exit 2, one line naming the first pixel), never written with pixels no viewer shows.
+#[test]
+fn an_image_whose_light_overflows_is_refused_and_nothing_written() {
+    let dir = temp_dir("overflow");
+    let text = "[render]\nwidth = 16\nheight = 12\nambient_light = [1e18, 1e18, 1e18]\n\
+                [materials.hot]\ncolor = [1e18, 1.0, 1.0]\nambient = 1.0\n"
+        .to_string()
+        + &common::camera("[0.0, 0.0, 3.0]", "[0.0, 0.0, 0.0]")
+        + &common::light("[1.0, 2.0, 3.0]")
+        + &common::sphere("[0.0, 0.0, 0.0]", "1.0")
+        + "material = \"hot\"\n";
+    let scene = write(&dir, "s.toml", &text);
+    let out = dir.join("s.exr");
+    let e = refused(&render(
+        &scene,
+        &out,
+        &["--backend", "cpu", "--exposure", "1e18"],
+    ));
+    assert!(e.contains("pixel(s) are not finite, the first at ("), "{e}");
+    assert!(!out.exists());
+    // Negative control: the same scene within f32's range renders.
+    let o = render(&scene, &out, &["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.exists());
 }

@@ -190,7 +190,8 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
         (
             "other settings",
             vec![&pieces[0], &other_seed, &pieces[2]],
-            "different renders",
+            // The field that differs, not the whole settings line.
+            "different renders: `seed: ",
         ),
         (
             "corrupt",

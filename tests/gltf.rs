@@ -113,7 +113,10 @@ impl Gltf {
     fn write_gltf(&mut self, dir: &Path, name: &str) -> PathBuf {
         let bin = format!("{name}.bin");
         std::fs::write(dir.join(&bin), &self.bin).unwrap();
-        self.json["buffers"] = json!([{ "uri": bin, "byteLength": self.bin.len() }]);
+        // A buffer the caller set is kept (a broken one, in the tests of errors).
+        if self.json.get("buffers").is_none() {
+            self.json["buffers"] = json!([{ "uri": bin, "byteLength": self.bin.len() }]);
+        }
         let path = dir.join(format!("{name}.gltf"));
         std::fs::write(&path, serde_json::to_string_pretty(&self.json).unwrap()).unwrap();
         path
@@ -770,7 +773,9 @@ fn bad_gltf_input_is_one_clear_error() {
 }
 
 /// Files the `gltf` crate reads on trust: a cycle of nodes, accessors of the wrong type or
-/// beyond their buffer. Each is one line and exit 2, never a panic or an endless walk.
+/// beyond their views, views beyond their buffers, an index it follows unchecked, URIs naming
+/// what is not there or not a file. Each is one line and exit 2, never a panic or an endless
+/// walk or read.
 #[test]
 fn malformed_files_are_refused_without_a_panic() {
     let dir = temp_dir("gltf-malformed");
@@ -782,7 +787,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 5] = [
+    let cases: [Case; 16] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -801,7 +806,40 @@ fn malformed_files_are_refused_without_a_panic() {
         (
             "beyond",
             |j| j["accessors"][0]["count"] = json!(400),
-            "no POSITION, or its accessor lies outside its buffer",
+            "accessor 0 (400 elements of 12 bytes from byte 0) ends beyond buffer view 0's",
+        ),
+        (
+            "indices-beyond",
+            |j| {
+                let i = j["meshes"][0]["primitives"][0]["indices"].as_u64().unwrap() as usize;
+                j["accessors"][i]["count"] = json!(300)
+            },
+            "(300 elements of 2 bytes from byte 0) ends beyond buffer view",
+        ),
+        (
+            "view-beyond",
+            |j| j["bufferViews"][0]["byteLength"] = json!(1_000_000),
+            "buffer view 0 ends beyond buffer 0's",
+        ),
+        (
+            "position-index",
+            |j| j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(99),
+            "POSITION is accessor 99, but there are",
+        ),
+        (
+            "missing-buffer",
+            |j| j["buffers"] = json!([{ "uri": "absent.bin", "byteLength": 100_000 }]),
+            "buffer 0: cannot read",
+        ),
+        (
+            "not-a-file",
+            |j| j["buffers"] = json!([{ "uri": "file:///dev/zero", "byteLength": 100_000 }]),
+            "buffer 0: cannot read /dev/zero: not a regular file",
+        ),
+        (
+            "bad-escape",
+            |j| j["buffers"] = json!([{ "uri": "a%FF.bin", "byteLength": 100_000 }]),
+            "is not UTF-8 once decoded",
         ),
         (
             "too-many-sparse",
@@ -810,7 +848,38 @@ fn malformed_files_are_refused_without_a_panic() {
                     "indices": { "bufferView": 0, "componentType": 5125 },
                     "values": { "bufferView": 0 } })
             },
+            "accessor 0's sparse values (9 elements of 12 bytes from byte 0) ends beyond",
+        ),
+        (
+            // Within its views, but more substitutes than the accessor's three elements.
+            "sparse-count",
+            |j| {
+                j["accessors"][0]["count"] = json!(3);
+                j["accessors"][0]["sparse"] = json!({ "count": 4,
+                    "indices": { "bufferView": 0, "componentType": 5125 },
+                    "values": { "bufferView": 0 } })
+            },
             "sparse substitutes more elements than it has",
+        ),
+        (
+            "small-stride",
+            |j| j["bufferViews"][0]["byteStride"] = json!(4),
+            "buffer view 0's byteStride 4 is less than its element's 12 bytes",
+        ),
+        (
+            "no-elements",
+            |j| j["accessors"][0]["count"] = json!(0),
+            "accessor 0 has no elements",
+        ),
+        (
+            "missing-image",
+            |j| j["images"] = json!([{ "uri": "absent.png" }]),
+            "image 0: cannot read",
+        ),
+        (
+            "empty-image",
+            |j| j["images"] = json!([{}]),
+            "image 0 has neither a uri nor a bufferView",
         ),
     ];
     for (name, break_it, want) in cases {

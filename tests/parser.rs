@@ -477,3 +477,78 @@ proptest! {
         let _ = try_scene(&text);
     }
 }
+
+/// Arrays of a fixed length refuse extra elements as they refuse missing ones: a fourth
+/// coordinate is a typing slip, never silently dropped.
+#[test]
+fn fixed_length_arrays_must_have_exactly_their_length() {
+    let long = "invalid length 4, expected an array of length 3";
+    rejects(
+        "position = [0.0, 1.0, 5.0]",
+        "position = [0.0, 1.0, 5.0, 9.0]",
+        8,
+        long,
+    );
+    rejects(
+        "color = [0.5, 0.5, 0.5]",
+        "color = [0.5, 0.5, 0.5, 1.0]",
+        13,
+        long,
+    );
+    rejects(
+        "triangles = [[0, 1, 2]]",
+        "triangles = [[0, 1, 2, 0]]",
+        20,
+        long,
+    );
+    rejects(
+        "[1.0, 0.0, 0.0], [0.0, 1.0",
+        "[1.0, 0.0, 0.0, 1.0], [0.0, 1.0",
+        19,
+        long,
+    );
+    rejects(
+        "{ translate = [0.0, 0.5, 0.0] }",
+        "{ matrix = [[1, 0, 0, 0, 5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]] }",
+        27,
+        "invalid length 5, expected an array of length 4",
+    );
+    rejects(
+        "{ translate = [0.0, 0.5, 0.0] }",
+        "{ matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [0, 0, 0, 1]] }",
+        27,
+        "invalid length 5, expected an array of length 4",
+    );
+    // Too short, as before.
+    rejects(
+        "position = [0.0, 1.0, 5.0]",
+        "position = [0.0, 1.0]",
+        8,
+        "invalid length 2, expected an array of length 3",
+    );
+}
+
+#[test]
+fn material_weights_are_bounded_like_colours() {
+    for k in [
+        "ambient",
+        "diffuse",
+        "specular",
+        "reflection",
+        "transmission",
+    ] {
+        rejects(
+            "color = [0.5, 0.5, 0.5]",
+            &format!("color = [0.5, 0.5, 0.5]\n{k} = 1e308"),
+            14,
+            &format!("{k} must be at most 1e18"),
+        );
+    }
+    // At the bound it loads (with a warning where it adds energy).
+    let text = VALID.replacen(
+        "color = [0.5, 0.5, 0.5]",
+        "color = [0.5, 0.5, 0.5]\ndiffuse = 1e18",
+        1,
+    );
+    assert!(try_scene(&text).is_ok());
+}

@@ -47,6 +47,9 @@ struct Times {
 }
 
 pub fn run(args: BenchArgs) -> Result<(), Failure> {
+    if let Some(path) = &args.out {
+        super::check_writable(path)?;
+    }
     if args.runs == 0 {
         return Err(Failure::Input("--runs must be at least 1".into()));
     }

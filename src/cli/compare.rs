@@ -16,8 +16,15 @@ pub struct CompareArgs {
 
 /// Exit status 0 when the images agree within the CPU-versus-GPU tolerance, 1 when not.
 pub fn run(args: CompareArgs) -> Result<(), Failure> {
-    let a = Film::read(&args.reference).map_err(|e| Failure::Input(format!("{e:#}")))?;
-    let b = Film::read(&args.test).map_err(|e| Failure::Input(format!("{e:#}")))?;
+    if let Some(path) = &args.diff {
+        traco::film::OutputFormat::of(path).map_err(|e| Failure::Input(e.to_string()))?;
+        super::check_writable(path)?;
+    }
+    for path in [&args.reference, &args.test] {
+        whole_frame(path)?;
+    }
+    let a = Film::read(&args.reference).map_err(|e| Failure::Input(super::one_line(&e)))?;
+    let b = Film::read(&args.test).map_err(|e| Failure::Input(super::one_line(&e)))?;
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Failure::Input(format!(
             "the images differ in size: {}x{} and {}x{}",
@@ -38,4 +45,21 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
     }
     c.check(Tolerance::CROSS_PRECISION)
         .map_err(|e| Failure::Other(anyhow::anyhow!(e)))
+}
+
+/// A piece of a frame (`render --crop` or `--tile`) is refused: read as an image it would be the
+/// whole frame, black outside the piece.
+fn whole_frame(path: &std::path::Path) -> Result<(), Failure> {
+    let Ok(piece) = traco::merge::read_piece(path) else {
+        return Ok(());
+    };
+    let (w, h) = piece.framing.frame;
+    if !piece.framing.crop.is_whole(w, h) {
+        return Err(Failure::Input(format!(
+            "{}: a piece ({}) of a {w}x{h} frame, not a whole image: `traco merge` joins pieces",
+            path.display(),
+            piece.framing.crop
+        )));
+    }
+    Ok(())
 }

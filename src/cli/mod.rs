@@ -11,7 +11,7 @@ mod progress;
 mod render;
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use traco::options::Backend;
 
@@ -152,14 +152,54 @@ pub fn main() -> ExitCode {
             ExitCode::from(2)
         }
         Err(Failure::Other(e)) => {
-            // One line: the causes joined.
-            let chain: Vec<String> = e
-                .chain()
-                .map(|c| c.to_string().replace('\n', " "))
-                .collect();
-            eprintln!("error: {}", chain.join(": "));
+            eprintln!("error: {}", one_line(&e));
             ExitCode::from(1)
         }
+    }
+}
+
+/// An error and its causes on one line, each once (some errors repeat their source's text).
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut chain: Vec<String> = Vec::new();
+    for cause in e.chain().map(|c| c.to_string().replace('\n', " ")) {
+        if !chain.last().is_some_and(|l| l.contains(&cause)) {
+            chain.push(cause);
+        }
+    }
+    chain.join(": ")
+}
+
+/// `output`'s directory exists and a file can be made there: checked before any work, so that
+/// none ends in "cannot write".
+pub fn check_writable(output: &Path) -> Result<(), Failure> {
+    if output.is_dir() {
+        return Err(Failure::Input(format!(
+            "{}: cannot write: it is a directory",
+            output.display()
+        )));
+    }
+    let dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "{}: cannot write: the directory {} does not exist",
+            output.display(),
+            dir.display()
+        )));
+    }
+    let probe = dir.join(format!(".traco-write-test.{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(Failure::Input(format!(
+            "{}: cannot write in {}: {e}",
+            output.display(),
+            dir.display()
+        ))),
     }
 }
 

@@ -15,7 +15,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| args.scene.with_extension("png"));
     // Before any work: an output we cannot write is a usage error, not the end of a long render.
-    check_writable(&output)?;
+    OutputFormat::of(&output).map_err(|e| Failure::Input(e.to_string()))?;
+    super::check_writable(&output)?;
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
     apply_overrides(&mut scene, &args)?;
     for w in &scene.warnings {
@@ -66,7 +67,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Piece::Tile(i, n) => {
             let crop = piece::split(&weights, w, n).map_err(Failure::Input)?[i as usize];
             eprintln!(
-                "piece: tile {i}/{n} is rows {}..{} of {h}, bands of whole rows split where a coarse render's rays reach each {n}th",
+                "piece: tile {i}/{n} is rows {}..{} of {h}: bands of whole rows, each holding about 1/{n} of a coarse render's rays",
                 crop.y0, crop.y1
             );
             Some(crop)
@@ -103,9 +104,24 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             out.near_loop_limit
         );
     }
+    // Every input is bounded, but their products are not: a light 1e18 bright on a colour of
+    // 1e18, or a point light nearly touching a surface, overflows. Such an image is refused
+    // whole rather than written with pixels no viewer shows.
     let bad = out.film.non_finite_count();
     if bad > 0 {
-        eprintln!("warning: {bad} pixel(s) are not finite");
+        let first = out
+            .film
+            .pixels
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()));
+        let (x, y) = out.crop.pixel(first.unwrap_or(0) as u32);
+        return Err(Failure::Input(format!(
+            "{}: {bad} pixel(s) are not finite, the first at ({x}, {y}): the scene's light \
+             overflows the {} path's numbers; lower the exposure, the lights' intensity or the \
+             materials' colours and weights (nothing written)",
+            args.scene.display(),
+            out.device.split(' ').next().unwrap_or("render")
+        )));
     }
     let framing = Framing {
         frame: (r.width, r.height),
@@ -119,40 +135,6 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         eprintln!("{}", summary_line(&scene, &out, &output));
     }
     Ok(())
-}
-
-/// The output's format is known, its directory exists, and a file can be made there.
-fn check_writable(output: &Path) -> Result<(), Failure> {
-    OutputFormat::of(output).map_err(|e| Failure::Input(e.to_string()))?;
-    if output.is_dir() {
-        return Err(Failure::Input(format!(
-            "{}: cannot write: it is a directory",
-            output.display()
-        )));
-    }
-    let dir = match output.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "{}: cannot write: the directory {} does not exist",
-            output.display(),
-            dir.display()
-        )));
-    }
-    let probe = dir.join(format!(".traco-write-test.{}", std::process::id()));
-    match std::fs::File::create(&probe) {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-            Ok(())
-        }
-        Err(e) => Err(Failure::Input(format!(
-            "{}: cannot write in {}: {e}",
-            output.display(),
-            dir.display()
-        ))),
-    }
 }
 
 /// What `--crop` and `--tile` ask for.
@@ -177,21 +159,42 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.bvh &= !args.no_bvh;
     r.sampler = args.sampler.unwrap_or(r.sampler);
     r.adaptive_threshold = args.adaptive_threshold.unwrap_or(r.adaptive_threshold);
-    if args.threads == Some(0) {
-        return Err(Failure::Input("--threads must be at least 1".into()));
+    // More threads than this only cost their start (100,000 took minutes for a tiny image).
+    const MAX_THREADS: usize = 1024;
+    if let Some(n) = args.threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
+        return Err(Failure::Input(format!(
+            "--threads must be in 1..={MAX_THREADS}, not {n}"
+        )));
     }
-    scene::check_settings(r).map_err(|e| Failure::Input(format!("{}: {e}", args.scene.display())))
+    // The scene's own settings passed when it loaded, so a failure here is the command line's.
+    scene::check_settings(r).map_err(|e| {
+        Failure::Input(format!(
+            "{} with the command line's settings: {e}",
+            args.scene.display()
+        ))
+    })
 }
 
 fn summary_line(scene: &Scene, out: &RenderOutput, path: &std::path::Path) -> String {
     let r = &scene.render;
     let c = &out.counts;
     let secs = out.elapsed.as_secs_f64();
+    // A piece says its own size first: the file holds only it.
+    let size = if out.crop.is_whole(r.width, r.height) {
+        format!("{}x{}", r.width, r.height)
+    } else {
+        let k = out.crop;
+        format!(
+            "{}x{} piece {k} of {}x{}",
+            k.width(),
+            k.height(),
+            r.width,
+            r.height
+        )
+    };
     format!(
-        "{}: {}x{}, {} spp ({}), {}, {:.3} s (first pixel {:.3} s), rays {} camera + {} shadow + {} secondary = {:.2} M/s",
+        "{}: {size}, {} spp ({}), {}, {:.3} s (first pixel {:.3} s), rays {} camera + {} shadow + {} secondary = {:.2} M/s",
         PathBuf::from(path).display(),
-        r.width,
-        r.height,
         r.samples,
         r.sampler.name(),
         out.device,

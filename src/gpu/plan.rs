@@ -31,9 +31,10 @@ pub struct AdapterFacts {
     /// (`AUTO_RAY_QUERY_MESHES`).
     pub cpu_based: bool,
     /// Whether the CPU this process runs on, which is a CPU-based adapter's device, has AVX-512
-    /// (`avx512f`). Of the three machines measured, lavapipe's ray queries beat the kernel's
-    /// walks on the two that have it (an Intel Xeon, an AMD EPYC of family 26) and lose on the
-    /// AMD EPYC that has not: the feature is what tells them apart, not a measured cause.
+    /// (`avx512f`). Of the four machines measured, lavapipe's ray queries beat the kernel's
+    /// walks on the three that have it (an Intel Xeon; AMD EPYCs of family 25, model 17 and of
+    /// family 26) and lose on the AMD EPYC that has not: the feature is what tells them apart,
+    /// not a measured cause.
     pub host_avx512: bool,
     /// The kernel goes through the scene's top-level BVH only above this many instances;
     /// below, its unrolled per-kind loops are faster (`tlas_threshold`).

@@ -2,6 +2,7 @@
 //! `[[imports]]`, or rendered directly. The mapping of every glTF concept to traco's is the
 //! table in docs/scene-format.md.
 
+use super::gltf_bytes;
 use super::texture::{self, Filter, Image, Mapping, Texture, TextureKind, Wrap};
 use super::{
     mesh, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh, RenderSettings, Scene,
@@ -92,31 +93,30 @@ pub fn import(
     warnings: &mut Vec<String>,
     fingerprint: &mut u64,
 ) -> Result<Option<Camera>, ImportError> {
-    let bytes = std::fs::read(path)
+    let bytes = crate::files::read_file(path)
         .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
     *fingerprint = super::fnv1a(*fingerprint, &bytes);
-    // gltf::import reads the file itself: parse the bytes already read, resolving the external
-    // buffers and images beside it as it would.
+    // The crate's own validation after the indices it trusts are checked; the buffers and images
+    // read by `gltf_bytes`, every offset and length in bounds.
     let base = path.parent().unwrap_or(Path::new("."));
-    let (doc, buffers, images) = gltf::Gltf::from_slice(&bytes)
-        .and_then(|g| {
-            let buffers = gltf::import_buffers(&g.document, Some(base), g.blob)?;
-            let images = gltf::import_images(&g.document, Some(base), &buffers)?;
-            Ok((g.document, buffers, images))
-        })
-        .map_err(|e| match e {
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| match e {
             gltf::Error::Deserialize(j) => ImportError {
                 message: format!("invalid glTF JSON: {j}"),
                 location: Some((j.line(), j.column())),
             },
             e => ImportError::new(format!("cannot import {}: {e}", path.display())),
         })?;
-    for b in &buffers {
-        *fingerprint = super::fnv1a(*fingerprint, &b.0);
-    }
-    // Images too, by their decoded texels (the gltf crate reads external ones itself).
-    for image in &images {
-        *fingerprint = super::fnv1a(*fingerprint, &image.pixels);
+    let cannot = |e: &dyn std::fmt::Display| {
+        ImportError::new(format!("cannot import {}: {e}", path.display()))
+    };
+    gltf_bytes::check_indices(document.as_json()).map_err(|e| cannot(&e))?;
+    let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
+    gltf_bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
+    let buffers = gltf_bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
+    let images = gltf_bytes::images(&doc, base, &buffers).map_err(|e| cannot(&e))?;
+    for b in buffers.iter().chain(&images) {
+        *fingerprint = super::fnv1a(*fingerprint, &b.data);
     }
     let name = path
         .file_name()
@@ -150,8 +150,9 @@ pub fn import(
 
 struct Importer<'a> {
     name: &'a str,
-    buffers: &'a [gltf::buffer::Data],
-    images: &'a [gltf::image::Data],
+    buffers: &'a [gltf_bytes::Bytes],
+    /// Each glTF image's encoded bytes, decoded when a texture first uses it.
+    images: &'a [gltf_bytes::Bytes],
     parts: &'a mut Parts,
     warnings: Vec<String>,
     /// glTF material index (None: the default material) → traco material.
@@ -285,7 +286,7 @@ impl Importer<'_> {
             ))
         })?;
         let buffers = self.buffers;
-        let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.data[..]));
         let bad = |what: &str| {
             ImportError::new(format!(
                 "{}: mesh {label}, primitive {}: {what}",
@@ -295,7 +296,9 @@ impl Importer<'_> {
         };
         let positions: Vec<DVec3> = reader
             .read_positions()
-            .ok_or_else(|| bad("no POSITION, or its accessor lies outside its buffer"))?
+            .ok_or_else(|| {
+                bad("no POSITION, or its accessor has neither a buffer view nor sparse values")
+            })?
             .map(|p| DVec3::from_array(p.map(f64::from)))
             .collect();
         if !positions.iter().all(|p| p.is_finite()) {
@@ -454,11 +457,16 @@ impl Importer<'_> {
         let image = match self.images_done.get(&source) {
             Some(&i) => i,
             None => {
-                let data = self.images.get(source).ok_or_else(|| {
+                let bytes = self.images.get(source).ok_or_else(|| {
                     ImportError::new(format!("{}: image {source} is missing", self.name))
                 })?;
-                let img = image_of(data)
-                    .map_err(|e| ImportError::new(format!("{}: image {source}: {e}", self.name)))?;
+                // Messages name the image's file, or the image within this glTF file.
+                let named = match &bytes.path {
+                    Some(p) => p.clone(),
+                    None => format!("#{source}").into(),
+                };
+                let img = texture::decode_image(&named, &bytes.data)
+                    .map_err(|e| ImportError::new(format!("{}: {e}", self.name)))?;
                 self.parts.images.push(img);
                 let i = self.parts.images.len() as u32 - 1;
                 self.images_done.insert(source, i);
@@ -620,57 +628,6 @@ fn node_name(node: &gltf::Node) -> String {
         Some(n) => format!("\"{n}\""),
         None => node.index().to_string(),
     }
-}
-
-/// A decoded glTF image to linear RGB: 8- and 16-bit channels are sRGB, floats linear.
-fn image_of(data: &gltf::image::Data) -> Result<Image, String> {
-    use gltf::image::Format::*;
-    let (channels, bytes) = match data.format {
-        R8 => (1, 1),
-        R8G8 => (2, 1),
-        R8G8B8 => (3, 1),
-        R8G8B8A8 => (4, 1),
-        R16 => (1, 2),
-        R16G16 => (2, 2),
-        R16G16B16 => (3, 2),
-        R16G16B16A16 => (4, 2),
-        R32G32B32FLOAT => (3, 4),
-        R32G32B32A32FLOAT => (4, 4),
-    };
-    let (w, h) = (data.width, data.height);
-    if w == 0 || h == 0 || w > texture::MAX_TEXTURE_SIDE || h > texture::MAX_TEXTURE_SIDE {
-        return Err(format!(
-            "{w}×{h} is outside 1..={} a side",
-            texture::MAX_TEXTURE_SIDE
-        ));
-    }
-    if data.pixels.len() != w as usize * h as usize * channels * bytes {
-        return Err("its pixel data has the wrong length".into());
-    }
-    let value = |i: usize| -> f32 {
-        let b = &data.pixels[i * bytes..(i + 1) * bytes];
-        match bytes {
-            1 => b[0] as f32 / 255.0,
-            2 => u16::from_ne_bytes([b[0], b[1]]) as f32 / 65535.0,
-            _ => f32::from_ne_bytes([b[0], b[1], b[2], b[3]]),
-        }
-    };
-    let rgb = image::Rgb32FImage::from_fn(w, h, |x, y| {
-        let base = (y as usize * w as usize + x as usize) * channels;
-        // Grey is grey in every channel; grey-alpha's second channel is alpha.
-        let c = |k: usize| value(base + if channels < 3 { 0 } else { k });
-        image::Rgb([c(0), c(1), c(2)])
-    });
-    let img = texture::from_rgb32f(&rgb, bytes < 4);
-    if !img
-        .texels
-        .iter()
-        .flatten()
-        .all(|x| x.is_finite() && *x >= 0.0 && *x as f64 <= MAX_RADIANCE)
-    {
-        return Err("a texel is negative, not finite or too large".into());
-    }
-    Ok(img)
 }
 
 /// A glTF file as a whole scene: its first camera (or one framing the scene's bounds) and its

@@ -19,7 +19,8 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
     if super::gltf::is_gltf(path) {
         return super::gltf::load(path);
     }
-    let text = std::fs::read_to_string(path)
+    let text = crate::files::read_file(path)
+        .and_then(|b| String::from_utf8(b).map_err(std::io::Error::other))
         .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     load_str(&text, path, &base)
@@ -84,7 +85,7 @@ impl Loader<'_> {
     fn vec3(&self, v: &Spanned<Vec3>, what: &str) -> LoadResult<DVec3> {
         let a = v.get_ref();
         if a.iter().all(|x| x.is_finite()) {
-            Ok(DVec3::from_array(*a))
+            Ok(DVec3::from_array(a.0))
         } else {
             self.err(v.span(), format!("{what} must be three finite numbers"))
         }
@@ -99,6 +100,16 @@ impl Loader<'_> {
         let x = self.finite(v, what)?;
         if x < 0.0 {
             return self.err(v.span(), format!("{what} must not be negative"));
+        }
+        Ok(x)
+    }
+
+    /// A material's weight: in 0..=MAX_RADIANCE like a colour, which it scales.
+    fn coefficient(&self, v: &Option<Spanned<f64>>, what: &str, default: f64) -> LoadResult<f64> {
+        let x = self.non_negative(v, what, default)?;
+        if x > MAX_RADIANCE {
+            let span = v.as_ref().expect("a default is in range").span();
+            return self.err(span, format!("{what} must be at most {MAX_RADIANCE:e}"));
         }
         Ok(x)
     }
@@ -338,13 +349,13 @@ impl Loader<'_> {
         };
         let material = Material {
             color: self.color(&raw.color, "color", d.color)?,
-            ambient: self.non_negative(&raw.ambient, "ambient", d.ambient)?,
-            diffuse: self.non_negative(&raw.diffuse, "diffuse", d.diffuse)?,
-            specular: self.non_negative(&raw.specular, "specular", d.specular)?,
+            ambient: self.coefficient(&raw.ambient, "ambient", d.ambient)?,
+            diffuse: self.coefficient(&raw.diffuse, "diffuse", d.diffuse)?,
+            specular: self.coefficient(&raw.specular, "specular", d.specular)?,
             specular_color: self.color(&raw.specular_color, "specular_color", d.specular_color)?,
             shininess: self.non_negative(&raw.shininess, "shininess", d.shininess)?,
-            reflection: self.non_negative(&raw.reflection, "reflection", d.reflection)?,
-            transmission: self.non_negative(&raw.transmission, "transmission", d.transmission)?,
+            reflection: self.coefficient(&raw.reflection, "reflection", d.reflection)?,
+            transmission: self.coefficient(&raw.transmission, "transmission", d.transmission)?,
             ior,
             color_texture: match &raw.color_texture {
                 None => None,
@@ -360,10 +371,15 @@ impl Loader<'_> {
             self.warnings.push(format!(
                 "material \"{}\": reflection + transmission = {} > 1 adds energy",
                 name.get_ref(),
-                // Six significant digits: 0.8 + 0.4 reads 1.2, not 1.2000000000000002.
-                format!("{:.6}", material.reflection + material.transmission)
-                    .trim_end_matches('0')
-                    .trim_end_matches('.')
+                // Six decimals: 0.8 + 0.4 reads 1.2, not 1.2000000000000002; large sums in
+                // exponent form, not their twenty digits.
+                match material.reflection + material.transmission {
+                    x if x >= 1e6 => format!("{x:e}"),
+                    x => format!("{x:.6}")
+                        .trim_end_matches('0')
+                        .trim_end_matches('.')
+                        .to_string(),
+                }
             ));
         }
         Ok(material)
@@ -443,7 +459,7 @@ impl Loader<'_> {
         let smooth = raw.smooth.as_ref().is_some_and(|v| *v.get_ref());
         let data = match &raw.torus {
             Some(t) => {
-                let [ring, tube] = *t.get_ref();
+                let [ring, tube] = t.get_ref().0;
                 let max = procedural::MAX_TORUS_TRIANGLES as i64;
                 if ring < 3 || tube < 3 || ring.saturating_mul(tube) > max / 2 {
                     return self.err(
@@ -473,7 +489,7 @@ impl Loader<'_> {
             );
         }
         let path: PathBuf = self.base_dir.join(file.get_ref());
-        let bytes = std::fs::read(&path).or_else(|e| {
+        let bytes = crate::files::read_file(&path).or_else(|e| {
             self.err(
                 file.span(),
                 format!("cannot read OBJ file {}: {e}", path.display()),
@@ -488,7 +504,7 @@ impl Loader<'_> {
     fn inline_mesh(
         &self,
         positions: &Spanned<Vec<Spanned<Vec3>>>,
-        triangles: &Spanned<Vec<Spanned<[i64; 3]>>>,
+        triangles: &Spanned<Vec<Spanned<Exact<i64, 3>>>>,
         raw: &RawMesh,
     ) -> LoadResult<MeshData> {
         let p = positions
@@ -525,7 +541,7 @@ impl Loader<'_> {
                 }
                 let mut out = Vec::with_capacity(p.len());
                 for uv in uvs.get_ref() {
-                    let [u, v] = *uv.get_ref();
+                    let [u, v] = uv.get_ref().0;
                     if !(u.is_finite() && v.is_finite()) {
                         return self.err(uv.span(), "mesh uv must be two finite numbers");
                     }
@@ -765,7 +781,7 @@ impl Loader<'_> {
                     let colors = match &r.colors {
                         None => [DVec3::ONE, DVec3::ZERO],
                         Some(c) => {
-                            let [a, b] = *c.get_ref();
+                            let [a, b] = c.get_ref().0.map(|v| v.0);
                             let check = |v: [f64; 3]| {
                                 let v = DVec3::from_array(v);
                                 v.is_finite()
@@ -794,7 +810,7 @@ impl Loader<'_> {
                     let image = match files.get(&path) {
                         Some(&i) => i,
                         None => {
-                            let bytes = std::fs::read(&path).or_else(|e| {
+                            let bytes = crate::files::read_file(&path).or_else(|e| {
                                 self.err(
                                     file.span(),
                                     format!("cannot read image {}: {e}", path.display()),
@@ -924,7 +940,7 @@ impl Loader<'_> {
             } else if let Some(v) = &s.scale {
                 let k = match v.get_ref() {
                     RawScale::Uniform(k) => DVec3::splat(*k),
-                    RawScale::PerAxis(k) => DVec3::from_array(*k),
+                    RawScale::PerAxis(k) => DVec3::from_array(k.0),
                 };
                 if !k.is_finite() {
                     return self.err(v.span(), "scale must be finite");
@@ -946,7 +962,7 @@ impl Loader<'_> {
                 transform::rotate(axis, self.finite(r, "rotation angle")?)
             } else if let Some(r) = &s.rotate {
                 let RawRotate { axis, degrees } = r.get_ref();
-                let axis = DVec3::from_array(*axis);
+                let axis = DVec3::from_array(axis.0);
                 if !axis.is_finite() || !degrees.is_finite() {
                     return self.err(r.span(), "rotate axis and degrees must be finite");
                 }
@@ -956,7 +972,7 @@ impl Loader<'_> {
                 transform::rotate(axis, *degrees)
             } else {
                 let m = s.matrix.as_ref().expect("exactly one key is present");
-                let rows = m.get_ref();
+                let rows = m.get_ref().0.map(|r| r.0);
                 if !rows.iter().flatten().all(|x| x.is_finite()) {
                     return self.err(m.span(), "matrix must hold finite numbers");
                 }
@@ -966,7 +982,7 @@ impl Loader<'_> {
                         "matrix must be affine: its last row must be [0, 0, 0, 1]",
                     );
                 }
-                transform::matrix(*rows)
+                transform::matrix(rows)
             };
             t = match t.then(affine) {
                 Some(t) => t,

@@ -92,8 +92,13 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
         ..Default::default()
     };
     let no_materials = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
-    let (models, _materials) = tobj::load_obj_buf(&mut &bytes[..], &options, no_materials)
-        .map_err(|e| format!("cannot read OBJ file {}: {e}", path.display()))?;
+    // tobj names no line: where a face is at fault, the file's own scan finds it.
+    let at_fault = |e: &dyn std::fmt::Display| match face_fault(bytes) {
+        Some(fault) => format!("OBJ file {}: {fault}", path.display()),
+        None => format!("cannot read OBJ file {}: {e}", path.display()),
+    };
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut &bytes[..], &options, no_materials).map_err(|e| at_fault(&e))?;
     let mut data = ObjData {
         positions: Vec::new(),
         normals: Some(Vec::new()),
@@ -145,10 +150,7 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
         .flatten()
         .any(|&i| i as usize >= count)
     {
-        return Err(format!(
-            "OBJ file {} has a face index out of range",
-            path.display()
-        ));
+        return Err(at_fault(&"a face index out of range"));
     }
     if !data.positions.iter().all(|p| p.is_finite()) {
         return Err(format!(
@@ -177,9 +179,90 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
     Ok(data)
 }
 
+/// The first face line that names fewer than three vertices, or a position, texture or normal
+/// index that no earlier `v`, `vt` or `vn` line defines (OBJ counts from 1, negative indices back
+/// from the last), as "line L, column C: …".
+fn face_fault(bytes: &[u8]) -> Option<String> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut counts = [0i64; 3];
+    for (l, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => counts[0] += 1,
+            Some("vt") => counts[1] += 1,
+            Some("vn") => counts[2] += 1,
+            Some("f") => {
+                let at = |word: &str| word.as_ptr() as usize - line.as_ptr() as usize + 1;
+                let vertices: Vec<&str> = words.collect();
+                if vertices.len() < 3 {
+                    return Some(format!(
+                        "line {}, column 1: a face of {} vertices, not at least 3",
+                        l + 1,
+                        vertices.len()
+                    ));
+                }
+                for word in vertices {
+                    for (k, index) in word.split('/').enumerate().take(3) {
+                        if index.is_empty() && k > 0 {
+                            continue;
+                        }
+                        // Where the word is "4" its index is too; an empty one names the word.
+                        let index = if index.is_empty() { word } else { index };
+                        let i: i64 = index.parse().unwrap_or(0);
+                        let resolved = if i < 0 { counts[k] + i + 1 } else { i };
+                        if resolved < 1 || resolved > counts[k] {
+                            let kind = ["vertex", "texture coordinate", "normal"][k];
+                            return Some(format!(
+                                "line {}, column {}: face {kind} {index:?} is not one of the {} \
+                                 defined before it",
+                                l + 1,
+                                at(index),
+                                counts[k]
+                            ));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_face_at_fault_is_found_by_its_line_and_column() {
+        let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1 2 3\nf 1//1 2//1  4//1\n";
+        let e = face_fault(obj).unwrap();
+        assert_eq!(
+            e,
+            "line 6, column 14: face vertex \"4\" is not one of the 3 defined before it"
+        );
+        let e = face_fault(b"v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap();
+        assert!(
+            e.starts_with("line 3, column 1: a face of 2 vertices"),
+            "{e}"
+        );
+        let e = face_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n").unwrap();
+        assert!(e.contains("face texture coordinate \"1\""), "{e}");
+        // Negative controls: relative indices and a valid file are no fault.
+        assert_eq!(face_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n"), None);
+        assert_eq!(
+            face_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n"),
+            None
+        );
+        // Through read_obj, whose error then names the file and the place.
+        let Err(e) = read_obj(Path::new("m.obj"), b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n") else {
+            panic!("an out-of-range face was read");
+        };
+        assert!(
+            e.starts_with("OBJ file m.obj: line 4, column 7: face vertex"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn zero_area_triangles_are_dropped_and_counted() {

@@ -7,6 +7,7 @@ mod camera;
 mod error;
 mod features;
 pub mod gltf;
+mod gltf_bytes;
 mod load;
 mod mesh;
 pub mod procedural;

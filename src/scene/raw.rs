@@ -9,7 +9,45 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use toml::Spanned;
 
-pub type Vec3 = [f64; 3];
+pub type Vec3 = Exact<f64, 3>;
+
+/// An array of exactly `N` elements: serde's arrays stop reading after `N`, so that
+/// `[0, 1, 5, 9]` would pass for a vector of three.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exact<T, const N: usize>(pub [T; N]);
+
+impl<T, const N: usize> std::ops::Deref for Exact<T, N> {
+    type Target = [T; N];
+    fn deref(&self) -> &[T; N] {
+        &self.0
+    }
+}
+
+impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exact<T, N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor<T, const N: usize>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>, const N: usize> serde::de::Visitor<'de> for Visitor<T, N> {
+            type Value = Exact<T, N>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "an array of length {N}")
+            }
+            fn visit_seq<A>(self, mut seq: A) -> Result<Self::Value, A::Error>
+            where
+                A: serde::de::SeqAccess<'de>,
+            {
+                let mut items = Vec::with_capacity(N);
+                while let Some(x) = seq.next_element()? {
+                    items.push(x);
+                }
+                let n = items.len();
+                <[T; N]>::try_from(items)
+                    .map(Exact)
+                    .map_err(|_| serde::de::Error::invalid_length(n, &self))
+            }
+        }
+        d.deserialize_seq(Visitor::<T, N>(std::marker::PhantomData))
+    }
+}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -89,7 +127,7 @@ pub struct RawMaterial {
 pub struct RawTexture {
     #[serde(rename = "type")]
     pub kind: Spanned<TextureType>,
-    pub colors: Option<Spanned<[Vec3; 2]>>,
+    pub colors: Option<Spanned<Exact<Vec3, 2>>>,
     pub file: Option<Spanned<String>>,
     pub mapping: Option<Spanned<Mapping>>,
     pub filter: Option<Spanned<Filter>>,
@@ -112,11 +150,11 @@ pub struct RawLight {
 pub struct RawMesh {
     pub file: Option<Spanned<String>>,
     pub positions: Option<Spanned<Vec<Spanned<Vec3>>>>,
-    pub triangles: Option<Spanned<Vec<Spanned<[i64; 3]>>>>,
+    pub triangles: Option<Spanned<Vec<Spanned<Exact<i64, 3>>>>>,
     pub normals: Option<Spanned<Vec<Spanned<Vec3>>>>,
-    pub uvs: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
+    pub uvs: Option<Spanned<Vec<Spanned<Exact<f64, 2>>>>>,
     pub icosphere: Option<Spanned<i64>>,
-    pub torus: Option<Spanned<[i64; 2]>>,
+    pub torus: Option<Spanned<Exact<i64, 2>>>,
     pub smooth: Option<Spanned<bool>>,
 }
 
@@ -149,11 +187,11 @@ pub struct RawTransformStep {
     pub rotate_y: Option<Spanned<f64>>,
     pub rotate_z: Option<Spanned<f64>>,
     pub rotate: Option<Spanned<RawRotate>>,
-    pub matrix: Option<Spanned<[[f64; 4]; 4]>>,
+    pub matrix: Option<Spanned<Exact<Exact<f64, 4>, 4>>>,
 }
 
 #[derive(Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "a number or an array of length 3")]
 pub enum RawScale {
     Uniform(f64),
     PerAxis(Vec3),

@@ -62,11 +62,19 @@ impl WorstCase {
     /// A warning when the worst case takes longer than `WARN_SECONDS` on `cores`.
     pub fn warning(&self, cores: usize) -> Option<String> {
         let seconds = self.seconds(cores);
+        // Without secondary rays only the pixels and samples make the work.
+        let (cause, remedy) = if self.hits_per_sample > 1.0 {
+            (
+                "every reflection and refraction kept, a sample can become",
+                "a lower --max-depth or a higher --min-weight bounds it",
+            )
+        } else {
+            ("a sample is", "fewer pixels or samples bound it")
+        };
         (seconds > WARN_SECONDS).then(|| {
             format!(
-                "this render may not finish in reasonable time: every reflection and refraction \
-                 kept, a sample can become {:.3e} rays ({:.3e} in all, {} at {} M rays/s on {cores} \
-                 core(s)); a lower --max-depth or a higher --min-weight bounds it",
+                "this render may not finish in reasonable time: {cause} {:.3e} rays ({:.3e} in \
+                 all, {} at {} M rays/s on {cores} core(s)); {remedy}",
                 self.rays_per_sample,
                 self.rays,
                 duration(seconds),
@@ -170,8 +178,17 @@ mod tests {
         deep.render.min_weight = 0.0;
         let w = WorstCase::of(&deep);
         assert!(w.rays_per_sample > 1e18, "{w:?}");
-        assert!(w.warning(2).unwrap().contains("years"));
+        let warning = w.warning(2).unwrap();
+        assert!(warning.contains("years") && warning.contains("a lower --max-depth"));
         assert!(WorstCase::of(&nested).warning(2).is_none());
+        // Without secondary rays depth is no remedy: the pixels and samples are.
+        let mut flat = nested.clone();
+        flat.render.max_depth = 0;
+        flat.render.samples = 65536;
+        flat.render.width = 16384;
+        flat.render.height = 16384;
+        let warning = WorstCase::of(&flat).warning(2).unwrap();
+        assert!(warning.contains("fewer pixels or samples"), "{warning}");
         let showcase =
             crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
         assert!(WorstCase::of(&showcase).warning(2).is_none());

@@ -1,0 +1,254 @@
+//! The bytes behind a glTF document: its buffers and its images' encoded files, read and
+//! bounds-checked here rather than by the `gltf` crate, which trusts offsets and lengths (an
+//! image's view beyond its buffer panics there; an accessor beyond its view reads as absent, so
+//! a NORMAL is dropped without a word), reads any file a URI names (`/dev/zero` without end)
+//! and panics on a URI that is not UTF-8 once percent-decoded.
+
+use gltf::buffer::Source;
+use gltf::Document;
+use std::path::{Path, PathBuf};
+
+/// A buffer's or an image's bytes as read, with what names it in messages.
+pub struct Bytes {
+    pub label: String,
+    /// The file a URI named, if it was one.
+    pub path: Option<PathBuf>,
+    pub data: Vec<u8>,
+}
+
+/// Every index that the `gltf` crate's own validation follows without a bounds check: the
+/// POSITION accessor of each primitive (it panics on one out of range).
+pub fn check_indices(root: &gltf::json::Root) -> Result<(), String> {
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(a) = primitive
+                .attributes
+                .get(&Checked::Valid(Semantic::Positions))
+            {
+                if a.value() >= root.accessors.len() {
+                    return Err(format!(
+                        "mesh {m}, primitive {p}: POSITION is accessor {}, but there are {}",
+                        a.value(),
+                        root.accessors.len()
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every buffer view inside the length its buffer declares, every accessor (and each sparse
+/// accessor's indices and values) inside its view. Lengths the file declares may be anything,
+/// so the sums are checked too.
+pub fn check_extents(doc: &Document) -> Result<(), String> {
+    for v in doc.views() {
+        let end = v.offset().checked_add(v.length());
+        let buffer = v.buffer();
+        if end.is_none_or(|end| end > buffer.length()) {
+            return Err(format!(
+                "buffer view {} ends beyond buffer {}'s {} bytes (offset {}, length {})",
+                v.index(),
+                buffer.index(),
+                buffer.length(),
+                v.offset(),
+                v.length()
+            ));
+        }
+    }
+    let inside = |what: &str, view: &gltf::buffer::View, offset: usize, count: usize, size| {
+        // The crate's readers take `count - 1` and split elements at the stride.
+        if count == 0 {
+            return Err(format!("{what} has no elements (glTF's minimum is 1)"));
+        }
+        let stride = view.stride().unwrap_or(size);
+        if stride < size {
+            return Err(format!(
+                "{what}: buffer view {}'s byteStride {stride} is less than its element's {size} bytes",
+                view.index()
+            ));
+        }
+        let end = (count - 1)
+            .checked_mul(stride)
+            .and_then(|s| s.checked_add(offset))
+            .and_then(|s| s.checked_add(size));
+        if end.is_none_or(|end| end > view.length()) {
+            return Err(format!(
+                "{what} ({count} elements of {size} bytes from byte {offset}) ends beyond buffer \
+                 view {}'s {} bytes",
+                view.index(),
+                view.length()
+            ));
+        }
+        Ok(())
+    };
+    for a in doc.accessors() {
+        let what = format!("accessor {}", a.index());
+        if a.count() == 0 {
+            return Err(format!("{what} has no elements (glTF's minimum is 1)"));
+        }
+        if let Some(view) = a.view() {
+            inside(&what, &view, a.offset(), a.count(), a.size())?;
+        }
+        if let Some(sparse) = a.sparse() {
+            let (indices, values) = (sparse.indices(), sparse.values());
+            let index_size = indices.index_type().size();
+            let count = sparse.count();
+            let sparse_what = format!("{what}'s sparse indices");
+            inside(
+                &sparse_what,
+                &indices.view(),
+                indices.offset(),
+                count,
+                index_size,
+            )?;
+            let sparse_what = format!("{what}'s sparse values");
+            inside(
+                &sparse_what,
+                &values.view(),
+                values.offset(),
+                count,
+                a.size(),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Each buffer's bytes, at least as many as it declares (a GLB's binary chunk is `blob`).
+pub fn buffers(doc: &Document, base: &Path, blob: Option<Vec<u8>>) -> Result<Vec<Bytes>, String> {
+    let mut blob = blob;
+    let mut out = Vec::new();
+    for b in doc.buffers() {
+        let label = format!("buffer {}", b.index());
+        let bytes = match b.source() {
+            Source::Bin => Bytes {
+                data: blob
+                    .take()
+                    .ok_or_else(|| format!("{label} is a binary chunk the file lacks"))?,
+                label,
+                path: None,
+            },
+            Source::Uri(uri) => uri_bytes(base, uri, label)?,
+        };
+        if bytes.data.len() < b.length() {
+            return Err(format!(
+                "{} has {} bytes of the {} it declares",
+                bytes.label,
+                bytes.data.len(),
+                b.length()
+            ));
+        }
+        out.push(bytes);
+    }
+    Ok(out)
+}
+
+/// Each image's encoded bytes, from its URI or its buffer view (checked by `check_extents`).
+/// Read from the JSON: the crate's `Image::source` panics on an image with neither, or with a
+/// view and no `mimeType` (which traco does not need: it tells the format by the contents).
+pub fn images(doc: &Document, base: &Path, buffers: &[Bytes]) -> Result<Vec<Bytes>, String> {
+    let views: Vec<gltf::buffer::View> = doc.views().collect();
+    let root = doc.as_json();
+    (root.images.iter().enumerate())
+        .map(|(i, image)| {
+            let label = format!("image {i}");
+            match (&image.uri, image.buffer_view) {
+                (Some(uri), _) => uri_bytes(base, uri, label),
+                (None, Some(v)) => {
+                    let view = views.get(v.value()).ok_or_else(|| {
+                        format!("{label}: buffer view {} does not exist", v.value())
+                    })?;
+                    let data = buffers
+                        .get(view.buffer().index())
+                        .and_then(|b| b.data.get(view.offset()..view.offset() + view.length()))
+                        .ok_or_else(|| format!("{label}: its buffer view lies outside its buffer"))?
+                        .to_vec();
+                    Ok(Bytes {
+                        label,
+                        path: None,
+                        data,
+                    })
+                }
+                (None, None) => Err(format!("{label} has neither a uri nor a bufferView")),
+            }
+        })
+        .collect()
+}
+
+/// The bytes `uri` names: a data URI, or a regular file (relative to `base`, or `file:`).
+fn uri_bytes(base: &Path, uri: &str, label: String) -> Result<Bytes, String> {
+    if uri.starts_with("data:") {
+        // The crate decodes data URIs itself (base64), without touching the file system.
+        let data = gltf::buffer::Data::from_source(Source::Uri(uri), None)
+            .map_err(|e| format!("{label}'s data URI: {e}"))?;
+        return Ok(Bytes {
+            label,
+            path: None,
+            data: data.0,
+        });
+    }
+    let path = match uri.strip_prefix("file://").or(uri.strip_prefix("file:")) {
+        Some(rest) => PathBuf::from(percent_decoded(rest).map_err(|e| format!("{label}: {e}"))?),
+        None if uri.contains(':') => {
+            return Err(format!(
+                "{label}: the URI scheme of {uri:?} is not supported"
+            ))
+        }
+        None => base.join(percent_decoded(uri).map_err(|e| format!("{label}: {e}"))?),
+    };
+    let cannot =
+        |e: &dyn std::fmt::Display| format!("{label}: cannot read {}: {e}", path.display());
+    let data = crate::files::read_file(&path).map_err(|e| cannot(&e))?;
+    Ok(Bytes {
+        label,
+        path: Some(path),
+        data,
+    })
+}
+
+/// `%XX` escapes replaced by their bytes, which must then be UTF-8. A `%` not followed by two
+/// hex digits stays as it is (`100%.png`), as the `gltf` crate reads it.
+fn percent_decoded(s: &str) -> Result<String, String> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let escape = bytes
+            .get(i + 1..i + 3)
+            .filter(|h| h.iter().all(u8::is_ascii_hexdigit));
+        match (bytes[i], escape) {
+            (b'%', Some(hex)) => {
+                let digit = |c: u8| (c as char).to_digit(16).unwrap_or(0) as u8;
+                out.push(digit(hex[0]) * 16 + digit(hex[1]));
+                i += 3;
+            }
+            (b, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).map_err(|_| format!("{s:?} is not UTF-8 once decoded"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percent_escapes_decode_and_only_bytes_that_are_not_utf8_are_errors() {
+        assert_eq!(percent_decoded("a%20b%2Fc.bin").unwrap(), "a b/c.bin");
+        assert_eq!(percent_decoded("plain.png").unwrap(), "plain.png");
+        // A % that escapes nothing stays, as the gltf crate keeps it; a sign is no hex digit.
+        assert_eq!(percent_decoded("100%.png").unwrap(), "100%.png");
+        assert_eq!(percent_decoded("a%2").unwrap(), "a%2");
+        assert_eq!(percent_decoded("a%zz").unwrap(), "a%zz");
+        assert_eq!(percent_decoded("a%+A").unwrap(), "a%+A");
+        // Negative control: bytes that are not UTF-8.
+        let e = percent_decoded("a%FF.bin").unwrap_err();
+        assert!(e.contains("not UTF-8"), "{e}");
+    }
+}
