@@ -552,3 +552,21 @@ fn material_weights_are_bounded_like_colours() {
     );
     assert!(try_scene(&text).is_ok());
 }
+
+#[test]
+fn a_scale_is_a_number_or_three() {
+    let scale = "{ translate = [0.0, 0.5, 0.0] }";
+    for bad in ["[1.0, 1.0]", "[1.0, 1.0, 1.0, 1.0]", "\"big\""] {
+        rejects(
+            scale,
+            &format!("{{ scale = {bad} }}"),
+            27,
+            "scale must be a number or an array of length 3",
+        );
+    }
+    // Negative control: both forms load.
+    for good in ["2.0", "[1.0, 2.0, 3.0]"] {
+        let text = VALID.replacen(scale, &format!("{{ scale = {good} }}"), 1);
+        assert!(try_scene(&text).is_ok(), "{good}");
+    }
+}

@@ -96,6 +96,9 @@ pub fn import(
     let bytes = crate::files::read_file(path)
         .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
     *fingerprint = super::fnv1a(*fingerprint, &bytes);
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     // The crate's own validation after the indices it trusts are checked; the buffers and images
     // read by `gltf_bytes`, every offset and length in bounds.
     let base = path.parent().unwrap_or(Path::new("."));
@@ -105,11 +108,10 @@ pub fn import(
                 message: format!("invalid glTF JSON: {j}"),
                 location: Some((j.line(), j.column())),
             },
-            e => ImportError::new(format!("cannot import {}: {e}", path.display())),
+            e => ImportError::new(format!("{name}: cannot import: {e}")),
         })?;
-    let cannot = |e: &dyn std::fmt::Display| {
-        ImportError::new(format!("cannot import {}: {e}", path.display()))
-    };
+    // Prefixed by the file's name, which `load` strips where the error names the file already.
+    let cannot = |e: &dyn std::fmt::Display| ImportError::new(format!("{name}: {e}"));
     gltf_bytes::check_indices(document.as_json()).map_err(|e| cannot(&e))?;
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
     gltf_bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
@@ -118,9 +120,6 @@ pub fn import(
     for b in buffers.iter().chain(&images) {
         *fingerprint = super::fnv1a(*fingerprint, &b.data);
     }
-    let name = path
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let mut import = Importer {
         name: &name,
         buffers: &buffers,

@@ -191,7 +191,7 @@ pub struct RawTransformStep {
 }
 
 #[derive(Deserialize)]
-#[serde(untagged, expecting = "a number or an array of length 3")]
+#[serde(untagged, expecting = "scale must be a number or an array of length 3")]
 pub enum RawScale {
     Uniform(f64),
     PerAxis(Vec3),
