@@ -787,7 +787,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 16] = [
+    let cases: [Case; 17] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -860,6 +860,17 @@ fn malformed_files_are_refused_without_a_panic() {
                     "values": { "bufferView": 0 } })
             },
             "sparse substitutes more elements than it has",
+        ),
+        (
+            // Indices 1, 3, 1 from the faces: 3 is beyond the accessor's three elements.
+            "sparse-index",
+            |j| {
+                j["accessors"][0]["count"] = json!(3);
+                j["accessors"][0]["sparse"] = json!({ "count": 3,
+                    "indices": { "bufferView": 2, "byteOffset": 10, "componentType": 5123 },
+                    "values": { "bufferView": 0 } })
+            },
+            "accessor 0's sparse index 3 is beyond its 3 elements",
         ),
         (
             "small-stride",

@@ -116,6 +116,7 @@ pub fn import(
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
     gltf_bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = gltf_bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
+    gltf_bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;
     let images = gltf_bytes::images(&doc, base, &buffers).map_err(|e| cannot(&e))?;
     for b in buffers.iter().chain(&images) {
         *fingerprint = super::fnv1a(*fingerprint, &b.data);
@@ -576,8 +577,8 @@ impl Importer<'_> {
 }
 
 /// The accessors a primitive's reader would take on trust: each of the type the reader
-/// expects (the `gltf` crate panics on others) and, when sparse, substituting only elements it
-/// has.
+/// expects (the `gltf` crate panics on others); their extents and sparse parts are checked for
+/// the whole file by `gltf_bytes`.
 fn check_accessors(p: &gltf::Primitive) -> Result<(), String> {
     use gltf::accessor::{DataType, Dimensions};
     use gltf::mesh::Semantic;
@@ -588,13 +589,6 @@ fn check_accessors(p: &gltf::Primitive) -> Result<(), String> {
                 a.data_type(),
                 a.dimensions()
             ));
-        }
-        if let Some(sparse) = a.sparse() {
-            if sparse.count() > a.count() {
-                return Err(format!(
-                    "{what}'s sparse substitutes more elements than it has"
-                ));
-            }
         }
         Ok(())
     };

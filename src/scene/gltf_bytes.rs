@@ -146,6 +146,52 @@ pub fn buffers(doc: &Document, base: &Path, blob: Option<Vec<u8>>) -> Result<Vec
     Ok(out)
 }
 
+/// Every sparse accessor's substitutes no more than its elements and its indices inside their
+/// count: the crate's reader drops a substitute whose index lies beyond, without a word. Reads the indices, so it runs once the
+/// buffers are read and `check_extents` has bounded their views.
+pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), String> {
+    use gltf::accessor::sparse::IndexType;
+    for a in doc.accessors() {
+        let Some(sparse) = a.sparse() else { continue };
+        if sparse.count() > a.count() {
+            return Err(format!(
+                "accessor {}'s sparse substitutes more elements than it has",
+                a.index()
+            ));
+        }
+        let indices = sparse.indices();
+        let view = indices.view();
+        let size = indices.index_type().size();
+        let start = view.offset() + indices.offset();
+        let bytes = buffers
+            .get(view.buffer().index())
+            .and_then(|b| b.data.get(start..start + sparse.count() * size))
+            .ok_or_else(|| {
+                format!(
+                    "accessor {}'s sparse indices lie outside their buffer",
+                    a.index()
+                )
+            })?;
+        for chunk in bytes.chunks_exact(size) {
+            let index = match indices.index_type() {
+                IndexType::U8 => chunk[0] as usize,
+                IndexType::U16 => u16::from_le_bytes([chunk[0], chunk[1]]) as usize,
+                IndexType::U32 => {
+                    u32::from_le_bytes([chunk[0], chunk[1], chunk[2], chunk[3]]) as usize
+                }
+            };
+            if index >= a.count() {
+                return Err(format!(
+                    "accessor {}'s sparse index {index} is beyond its {} elements",
+                    a.index(),
+                    a.count()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Each image's encoded bytes, from its URI or its buffer view (checked by `check_extents`).
 /// Read from the JSON: the crate's `Image::source` panics on an image with neither, or with a
 /// view and no `mimeType` (which traco does not need: it tells the format by the contents).
