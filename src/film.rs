@@ -38,10 +38,12 @@ impl Film {
 
     /// Pixels with a NaN or infinite channel: the kernel must never make any.
     pub fn non_finite_count(&self) -> usize {
-        self.pixels
-            .iter()
-            .filter(|p| !p.iter().all(|c| c.is_finite()))
-            .count()
+        self.pixels.iter().filter(|p| !is_finite(p)).count()
+    }
+
+    /// The index of the first pixel that is not finite, if any.
+    pub fn first_non_finite(&self) -> Option<usize> {
+        self.pixels.iter().position(|p| !is_finite(p))
     }
 
     pub fn to_srgb8(&self) -> Vec<u8> {
@@ -226,6 +228,10 @@ pub fn srgb_to_linear(s: f32) -> f32 {
 /// 8-bit sRGB, rounded to nearest.
 pub fn srgb8(c: f32) -> u8 {
     (linear_to_srgb(c) * 255.0 + 0.5) as u8
+}
+
+fn is_finite(p: &[f32; 3]) -> bool {
+    p.iter().all(|c| c.is_finite())
 }
 
 #[cfg(test)]

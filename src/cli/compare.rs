@@ -17,8 +17,7 @@ pub struct CompareArgs {
 /// Exit status 0 when the images agree within the CPU-versus-GPU tolerance, 1 when not.
 pub fn run(args: CompareArgs) -> Result<(), Failure> {
     if let Some(path) = &args.diff {
-        traco::film::OutputFormat::of(path).map_err(|e| Failure::Input(e.to_string()))?;
-        super::check_writable(path)?;
+        super::check_writable_image(path)?;
     }
     for path in [&args.reference, &args.test] {
         whole_frame(path)?;

@@ -16,8 +16,7 @@ pub struct MergeArgs {
 }
 
 pub fn run(args: MergeArgs) -> Result<(), Failure> {
-    traco::film::OutputFormat::of(&args.output).map_err(|e| Failure::Input(e.to_string()))?;
-    super::check_writable(&args.output)?;
+    super::check_writable_image(&args.output)?;
     let pieces = args
         .pieces
         .iter()

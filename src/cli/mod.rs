@@ -169,6 +169,12 @@ pub fn one_line(e: &anyhow::Error) -> String {
     chain.join(": ")
 }
 
+/// An image output: its format is known and it can be written (`check_writable`).
+pub fn check_writable_image(output: &Path) -> Result<(), Failure> {
+    traco::film::OutputFormat::of(output).map_err(|e| Failure::Input(e.to_string()))?;
+    check_writable(output)
+}
+
 /// `output`'s directory exists and a file can be made there: checked before any work, so that
 /// none ends in "cannot write".
 pub fn check_writable(output: &Path) -> Result<(), Failure> {

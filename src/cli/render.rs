@@ -3,7 +3,7 @@
 use super::progress::{Mode, Reporter};
 use super::{Failure, RenderArgs};
 use std::path::{Path, PathBuf};
-use traco::film::{Framing, OutputFormat};
+use traco::film::Framing;
 use traco::merge;
 use traco::options::{RenderOptions, RenderOutput};
 use traco::piece::{self, Crop};
@@ -15,8 +15,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| args.scene.with_extension("png"));
     // Before any work: an output we cannot write is a usage error, not the end of a long render.
-    OutputFormat::of(&output).map_err(|e| Failure::Input(e.to_string()))?;
-    super::check_writable(&output)?;
+    super::check_writable_image(&output)?;
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
     apply_overrides(&mut scene, &args)?;
     for w in &scene.warnings {
@@ -109,18 +108,14 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     // whole rather than written with pixels no viewer shows.
     let bad = out.film.non_finite_count();
     if bad > 0 {
-        let first = out
-            .film
-            .pixels
-            .iter()
-            .position(|p| !p.iter().all(|c| c.is_finite()));
-        let (x, y) = out.crop.pixel(first.unwrap_or(0) as u32);
+        let first = out.film.first_non_finite().unwrap_or(0);
+        let (x, y) = out.crop.pixel(first as u32);
+        // Both paths' films are f32: that is the range the light overflows.
         return Err(Failure::Input(format!(
             "{}: {bad} pixel(s) are not finite, the first at ({x}, {y}): the scene's light \
-             overflows the {} path's numbers; lower the exposure, the lights' intensity or the \
+             overflows the image's f32 range; lower the exposure, the lights' intensity or the \
              materials' colours and weights (nothing written)",
-            args.scene.display(),
-            out.device.split(' ').next().unwrap_or("render")
+            args.scene.display()
         )));
     }
     let framing = Framing {

@@ -146,9 +146,21 @@ pub fn buffers(doc: &Document, base: &Path, blob: Option<Vec<u8>>) -> Result<Vec
     Ok(out)
 }
 
+/// `len` bytes of `view` from `offset` within it, if its buffer holds them.
+fn view_bytes<'b>(
+    buffers: &'b [Bytes],
+    view: &gltf::buffer::View,
+    offset: usize,
+    len: usize,
+) -> Option<&'b [u8]> {
+    let start = view.offset().checked_add(offset)?;
+    let b = buffers.get(view.buffer().index())?;
+    b.data.get(start..start.checked_add(len)?)
+}
+
 /// Every sparse accessor's substitutes no more than its elements and its indices inside their
-/// count: the crate's reader drops a substitute whose index lies beyond, without a word. Reads the indices, so it runs once the
-/// buffers are read and `check_extents` has bounded their views.
+/// count: the crate's reader drops a substitute whose index lies beyond, without a word. It
+/// reads the indices, so it runs once the buffers are read.
 pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), String> {
     use gltf::accessor::sparse::IndexType;
     for a in doc.accessors() {
@@ -160,13 +172,10 @@ pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), Str
             ));
         }
         let indices = sparse.indices();
-        let view = indices.view();
         let size = indices.index_type().size();
-        let start = view.offset() + indices.offset();
-        let bytes = buffers
-            .get(view.buffer().index())
-            .and_then(|b| b.data.get(start..start + sparse.count() * size))
-            .ok_or_else(|| {
+        let len = sparse.count() * size;
+        let bytes =
+            view_bytes(buffers, &indices.view(), indices.offset(), len).ok_or_else(|| {
                 format!(
                     "accessor {}'s sparse indices lie outside their buffer",
                     a.index()
@@ -207,9 +216,7 @@ pub fn images(doc: &Document, base: &Path, buffers: &[Bytes]) -> Result<Vec<Byte
                     let view = views.get(v.value()).ok_or_else(|| {
                         format!("{label}: buffer view {} does not exist", v.value())
                     })?;
-                    let data = buffers
-                        .get(view.buffer().index())
-                        .and_then(|b| b.data.get(view.offset()..view.offset() + view.length()))
+                    let data = view_bytes(buffers, view, 0, view.length())
                         .ok_or_else(|| format!("{label}: its buffer view lies outside its buffer"))?
                         .to_vec();
                     Ok(Bytes {

@@ -114,7 +114,7 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
 }
 
 /// From RGB in 0..=1 (`srgb`: encoded, decoded here) or linear.
-pub fn from_rgb32f(rgb: &image::Rgb32FImage, srgb: bool) -> Image {
+fn from_rgb32f(rgb: &image::Rgb32FImage, srgb: bool) -> Image {
     let decode = |x: f32| if srgb { srgb_to_linear(x) } else { x };
     Image {
         width: rgb.width(),
