@@ -111,35 +111,38 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
     })
 }
 
-/// Of two provenance lines that differ, the first top-level field that does (`samples: 4`
+/// Of two provenance lines that differ, the top-level fields that do, joined (`samples: 4`
 /// against `samples: 16` of the whole settings line), or the lines themselves.
-fn field_that_differs<'a>(a: &'a str, b: &'a str) -> (&'a str, &'a str) {
-    // Commas inside brackets or parentheses separate a field's own parts.
-    let fields = |line: &'a str| {
-        let s = line.find('{').map_or(line, |k| &line[k..]);
-        let mut out = Vec::new();
-        let (mut depth, mut start) = (0i32, 0);
-        for (i, c) in s.char_indices() {
-            match c {
-                '{' | '[' | '(' => depth += 1,
-                '}' | ']' | ')' => depth -= 1,
-                ',' if depth == 1 => {
-                    out.push(s[start..i].trim_start_matches(['{', ' ']).trim());
-                    start = i + 1;
-                }
-                _ => {}
-            }
-        }
-        out.push(s[start..].trim().trim_end_matches('}').trim());
-        out
-    };
-    let (fa, fb) = (fields(a), fields(b));
+fn fields_that_differ(a: &str, b: &str) -> (String, String) {
+    let (fa, fb) = (top_level_fields(a), top_level_fields(b));
     if fa.len() == fb.len() {
-        if let Some((x, y)) = fa.into_iter().zip(fb).find(|(x, y)| x != y) {
-            return (x, y);
+        let (x, y): (Vec<&str>, Vec<&str>) = fa.into_iter().zip(fb).filter(|(x, y)| x != y).unzip();
+        if !x.is_empty() {
+            return (x.join(", "), y.join(", "));
         }
     }
-    (a, b)
+    (a.to_string(), b.to_string())
+}
+
+/// A provenance line's fields inside its outer braces; commas inside brackets or parentheses
+/// separate a field's own parts.
+fn top_level_fields(line: &str) -> Vec<&str> {
+    let s = line.find('{').map_or(line, |k| &line[k..]);
+    let mut out = Vec::new();
+    let (mut depth, mut start) = (0i32, 0);
+    for (i, c) in s.char_indices() {
+        match c {
+            '{' | '[' | '(' => depth += 1,
+            '}' | ']' | ')' => depth -= 1,
+            ',' if depth == 1 => {
+                out.push(s[start..i].trim_start_matches(['{', ' ']).trim());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(s[start..].trim().trim_end_matches('}').trim());
+    out
 }
 
 /// The frame the pieces make, with its provenance, or why they do not make one: pieces of
@@ -158,8 +161,8 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
                 .iter()
                 .zip(&y)
                 .find(|(l, r)| l != r)
-                .map_or(("(its lines)", "(other lines)"), |(l, r)| {
-                    field_that_differs(l, r)
+                .map_or(("(its lines)".into(), "(other lines)".into()), |(l, r)| {
+                    fields_that_differ(l, r)
                 });
             return Err(format!(
                 "{} and {} are pieces of different renders: `{x}` against `{y}`",
@@ -229,27 +232,37 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::field_that_differs;
+    use super::fields_that_differ;
+
+    fn pair(x: &str, y: &str) -> (String, String) {
+        (x.to_string(), y.to_string())
+    }
 
     #[test]
-    fn the_field_that_differs_is_named_not_the_whole_line() {
+    fn the_fields_that_differ_are_named_not_the_whole_line() {
         let a = "settings: S { width: 32, background: DVec3(0.1, 0.2, 0.3), samples: 1 }";
         let b = "settings: S { width: 32, background: DVec3(0.1, 0.2, 0.3), samples: 4 }";
-        assert_eq!(field_that_differs(a, b), ("samples: 1", "samples: 4"));
+        assert_eq!(fields_that_differ(a, b), pair("samples: 1", "samples: 4"));
         let c = "settings: S { width: 32, background: DVec3(0.1, 0.5, 0.3), samples: 1 }";
         assert_eq!(
-            field_that_differs(a, c),
-            (
+            fields_that_differ(a, c),
+            pair(
                 "background: DVec3(0.1, 0.2, 0.3)",
                 "background: DVec3(0.1, 0.5, 0.3)"
             )
         );
         let d = "settings: S { width: 64, background: DVec3(0.1, 0.2, 0.3), samples: 1 }";
-        assert_eq!(field_that_differs(a, d), ("width: 32", "width: 64"));
+        assert_eq!(fields_that_differ(a, d), pair("width: 32", "width: 64"));
+        // Every field that differs, in order.
+        let e = "settings: S { width: 64, background: DVec3(0.1, 0.2, 0.3), samples: 4 }";
+        assert_eq!(
+            fields_that_differ(a, e),
+            pair("width: 32, samples: 1", "width: 64, samples: 4")
+        );
         // Lines without fields, or of other shapes, are given whole.
         assert_eq!(
-            field_that_differs("renderer: cpu", "renderer: gpu"),
-            ("renderer: cpu", "renderer: gpu")
+            fields_that_differ("renderer: cpu", "renderer: gpu"),
+            pair("renderer: cpu", "renderer: gpu")
         );
     }
 }

@@ -772,6 +772,47 @@ fn bad_gltf_input_is_one_clear_error() {
     assert!(!out.exists());
 }
 
+/// A zero NORMAL (an exporter's mark of a vertex it could not average) is replaced by its faces'
+/// normal with a warning, and the mesh stays smooth; a non-finite one is refused.
+#[test]
+fn a_zero_normal_is_replaced_and_a_non_finite_one_refused() {
+    let dir = temp_dir("gltf-normals");
+    let with_normals = |n: [f32; 12]| {
+        let mut g = Gltf::new();
+        let mesh = g.mesh(&WEDGE, Some(&n), None, Some(&WEDGE_FACES), None, 4);
+        g.root(json!({ "mesh": mesh }));
+        g
+    };
+    let mut n = WEDGE;
+    n[3..6].copy_from_slice(&[0.0; 3]);
+    let path = with_normals(n).write_gltf(&dir, "zero");
+    let s = scene::load_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let normals = s.meshes[0].normals().expect("the mesh is still smooth");
+    assert!(normals.iter().all(|n| n.is_finite() && n.length() > 0.5));
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("1 zero-length vertex normal(s) replaced")),
+        "{:?}",
+        s.warnings
+    );
+    // Negative control: the same file with every normal given warns of nothing.
+    let s = scene::load_file(&with_normals(WEDGE).write_gltf(&dir, "given")).unwrap();
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("normal")),
+        "{:?}",
+        s.warnings
+    );
+    n[4] = f32::NAN;
+    let e = scene::load_file(&with_normals(n).write_gltf(&dir, "nan"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("NORMAL is not one finite vector per vertex"),
+        "{e}"
+    );
+}
+
 /// Files the `gltf` crate reads on trust: a cycle of nodes, accessors of the wrong type or
 /// beyond their views, views beyond their buffers, an index it follows unchecked, URIs naming
 /// what is not there or not a file. Each is one line and exit 2, never a panic or an endless

@@ -378,6 +378,13 @@ fn matrices_must_be_affine_and_invertible() {
         27,
         "not invertible",
     );
+    // Two scales that are finite each and overflow together: no singularity, and said so.
+    rejects(
+        "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+        "transform = [ { scale = 1e200 }, { scale = 1e200 } ]",
+        27,
+        "transform overflows f64",
+    );
 }
 
 #[test]

@@ -305,15 +305,16 @@ impl Importer<'_> {
             return Err(bad("a non-finite position"));
         }
         let count = positions.len();
-        let normals: Option<Vec<DVec3>> = reader
-            .read_normals()
-            .map(|n| {
-                n.map(|n| DVec3::from_array(n.map(f64::from)))
-                    .collect::<Vec<_>>()
-            })
-            .filter(|n: &Vec<DVec3>| {
-                n.len() == count && n.iter().all(|n| n.is_finite() && n.length_squared() > 0.0)
-            });
+        let normals: Option<Vec<DVec3>> = reader.read_normals().map(|n| {
+            n.map(|n| DVec3::from_array(n.map(f64::from)))
+                .collect::<Vec<_>>()
+        });
+        if normals
+            .as_ref()
+            .is_some_and(|n| n.len() != count || !n.iter().all(|n| n.is_finite()))
+        {
+            return Err(bad("NORMAL is not one finite vector per vertex"));
+        }
         let uvs: Option<Vec<DVec2>> = match reader.read_tex_coords(0) {
             None => None,
             Some(t) => {
@@ -355,15 +356,13 @@ impl Importer<'_> {
                 .map(|t| [t[0], t[1], t[2]])
                 .collect(),
         };
-        let (built, dropped) = mesh::build(&name, positions, normals, uvs, triangles);
-        if dropped > 0 {
-            self.warn(format!(
-                "mesh \"{name}\": dropped {dropped} zero-area triangle(s)"
-            ));
+        let (built, cleaned) = mesh::build(&name, positions, normals, uvs, triangles);
+        for w in cleaned.warnings(&name) {
+            self.warn(w);
         }
         if built.triangles().is_empty() {
             self.warn(format!(
-                "mesh \"{name}\" has no triangle of non-zero area: skipped"
+                "mesh \"{name}\" has no triangle of non-zero, finite area: skipped"
             ));
             return Ok(None);
         }

@@ -231,7 +231,8 @@ pub fn images(doc: &Document, base: &Path, buffers: &[Bytes]) -> Result<Vec<Byte
         .collect()
 }
 
-/// The bytes `uri` names: a data URI, or a regular file (relative to `base`, or `file:`).
+/// The bytes `uri` names: a data URI, or a regular file, a relative path (in a `file:` URI
+/// too) against `base`, the glTF file's directory, never the working directory.
 fn uri_bytes(base: &Path, uri: &str, label: String) -> Result<Bytes, String> {
     if uri.starts_with("data:") {
         // The crate decodes data URIs itself (base64), without touching the file system.
@@ -244,14 +245,16 @@ fn uri_bytes(base: &Path, uri: &str, label: String) -> Result<Bytes, String> {
         });
     }
     let path = match uri.strip_prefix("file://").or(uri.strip_prefix("file:")) {
-        Some(rest) => PathBuf::from(percent_decoded(rest).map_err(|e| format!("{label}: {e}"))?),
+        Some(rest) => rest,
         None if uri.contains(':') => {
             return Err(format!(
                 "{label}: the URI scheme of {uri:?} is not supported"
             ))
         }
-        None => base.join(percent_decoded(uri).map_err(|e| format!("{label}: {e}"))?),
+        None => uri,
     };
+    // `join` keeps an absolute path as it is.
+    let path = base.join(percent_decoded(path).map_err(|e| format!("{label}: {e}"))?);
     let cannot =
         |e: &dyn std::fmt::Display| format!("{label}: cannot read {}: {e}", path.display());
     let data = crate::files::read_file(&path).map_err(|e| cannot(&e))?;
@@ -303,5 +306,30 @@ mod tests {
         // Negative control: bytes that are not UTF-8.
         let e = percent_decoded("a%FF.bin").unwrap_err();
         assert!(e.contains("not UTF-8"), "{e}");
+    }
+
+    #[test]
+    fn a_relative_file_uri_is_read_beside_the_gltf_file_not_in_the_working_directory() {
+        let dir = std::env::temp_dir().join(format!("traco-uri-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        std::fs::write(dir.join("sub/b.bin"), b"abc").unwrap();
+        for uri in ["file:sub/b.bin", "sub/b.bin", "sub%2Fb.bin"] {
+            let got = uri_bytes(&dir, uri, "buffer 0".into()).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(got.data, b"abc", "{uri}");
+            assert_eq!(got.path.as_deref(), Some(dir.join("sub/b.bin").as_path()));
+        }
+        let absolute = format!("file://{}", dir.join("sub/b.bin").display());
+        assert_eq!(
+            uri_bytes(Path::new("/nowhere"), &absolute, "b".into())
+                .unwrap()
+                .data,
+            b"abc"
+        );
+        // Negative control: against another base the relative URI names nothing.
+        let e = uri_bytes(Path::new("/nowhere"), "file:sub/b.bin", "buffer 0".into())
+            .err()
+            .unwrap();
+        assert!(e.contains("cannot read /nowhere/sub/b.bin"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

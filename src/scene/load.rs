@@ -582,18 +582,13 @@ impl Loader<'_> {
         uvs: Option<Vec<DVec2>>,
         triangles: Vec<[u32; 3]>,
     ) -> LoadResult<Mesh> {
-        let (mesh, dropped) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
-        if dropped > 0 {
-            self.warnings.push(format!(
-                "mesh \"{}\": dropped {dropped} zero-area triangle(s)",
-                name.get_ref()
-            ));
-        }
+        let (mesh, cleaned) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
+        self.warnings.extend(cleaned.warnings(name.get_ref()));
         if mesh.triangles().is_empty() {
             return self.err(
                 name.span(),
                 format!(
-                    "mesh \"{}\" has no triangle of non-zero area",
+                    "mesh \"{}\" has no triangle of non-zero, finite area",
                     name.get_ref()
                 ),
             );
@@ -986,6 +981,12 @@ impl Loader<'_> {
             };
             t = match t.then(affine) {
                 Some(t) => t,
+                // Each step is finite, so a product that is not has overflowed, which is no
+                // singularity: say which.
+                None if !(affine * t.object_to_world()).is_finite() => return self.err(
+                    step.span(),
+                    "transform overflows f64: with the steps before it, an entry passes 1.8e308",
+                ),
                 None => return self.err(step.span(), "transform is not invertible"),
             };
         }

@@ -1,29 +1,78 @@
-//! Triangle meshes: inline arrays or OBJ files, cleaned of zero-area triangles.
+//! Triangle meshes: inline arrays or OBJ files, cleaned of zero-area triangles and zero normals.
 
 use super::Mesh;
 use crate::geometry::Aabb;
 use glam::{DVec2, DVec3};
 use std::path::Path;
 
-/// Builds a mesh from validated arrays; returns it with the number of zero-area triangles dropped.
-/// `triangles` must index `positions` (checked by the caller, which knows the spans).
+/// What `build` changed in a mesh, for the loader's warnings.
+#[derive(Debug, Default, PartialEq, Eq)]
+pub struct Cleaned {
+    /// Zero-area triangles dropped.
+    pub dropped: usize,
+    /// Triangles dropped because their area overflows f64 (vertices near 1e154 apart).
+    pub overflowed: usize,
+    /// Zero-length vertex normals replaced by their faces' normal.
+    pub repaired_normals: usize,
+}
+
+impl Cleaned {
+    /// One line for each kind of change made to the mesh `name`.
+    pub fn warnings(&self, name: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.dropped > 0 {
+            out.push(format!(
+                "mesh \"{name}\": dropped {} zero-area triangle(s)",
+                self.dropped
+            ));
+        }
+        if self.overflowed > 0 {
+            out.push(format!(
+                "mesh \"{name}\": dropped {} triangle(s) whose area overflows f64",
+                self.overflowed
+            ));
+        }
+        if self.repaired_normals > 0 {
+            out.push(format!(
+                "mesh \"{name}\": {} zero-length vertex normal(s) replaced by their faces' normal",
+                self.repaired_normals
+            ));
+        }
+        out
+    }
+}
+
+/// Builds a mesh from validated arrays (normals finite, any length); returns it with what was
+/// cleaned. `triangles` must index `positions` (checked by the caller, which knows the spans).
 pub fn build(
     name: &str,
     positions: Vec<DVec3>,
     normals: Option<Vec<DVec3>>,
     uvs: Option<Vec<DVec2>>,
     triangles: Vec<[u32; 3]>,
-) -> (Mesh, usize) {
-    let before = triangles.len();
+) -> (Mesh, Cleaned) {
+    let (mut dropped, mut overflowed) = (0, 0);
     let triangles: Vec<[u32; 3]> = triangles
         .into_iter()
         .filter(|t| {
             let [a, b, c] = t.map(|i| positions[i as usize]);
             let n = (b - a).cross(c - a);
-            n.length_squared() > 0.0 && n.is_finite()
+            let kept = n.length_squared() > 0.0 && n.is_finite();
+            match (kept, n.is_finite()) {
+                (true, _) => {}
+                (false, true) => dropped += 1,
+                (false, false) => overflowed += 1,
+            }
+            kept
         })
         .collect();
-    let dropped = before - triangles.len();
+    let (normals, repaired_normals) = match normals {
+        Some(n) => {
+            let (n, repaired) = repaired_normals(&positions, &triangles, n);
+            (Some(n), repaired)
+        }
+        None => (None, 0),
+    };
     let tri_bounds: Vec<Aabb> = triangles
         .iter()
         .map(|t| Aabb::of_points(t.iter().map(|&i| positions[i as usize])))
@@ -39,7 +88,52 @@ pub fn build(
         triangles,
         bvh,
     };
-    (mesh, dropped)
+    (
+        mesh,
+        Cleaned {
+            dropped,
+            overflowed,
+            repaired_normals,
+        },
+    )
+}
+
+/// `normals` with each zero-length one replaced by the area-weighted normal of the triangles
+/// that share its vertex, as exporters mean by it (a smooth mesh stays smooth where one vertex
+/// lost its normal); the count replaced. A vertex whose faces' normals cancel takes its first
+/// face's, one of no face (never shaded) +z.
+fn repaired_normals(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    mut normals: Vec<DVec3>,
+) -> (Vec<DVec3>, usize) {
+    let zero: Vec<usize> = (0..normals.len())
+        .filter(|&i| normals[i].length_squared() == 0.0)
+        .collect();
+    if zero.is_empty() {
+        return (normals, 0);
+    }
+    let mut sum = vec![DVec3::ZERO; normals.len()];
+    let mut first = vec![DVec3::ZERO; normals.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        // The cross product's length is twice the area: the weight.
+        let face = (b - a).cross(c - a);
+        for &i in t {
+            sum[i as usize] += face;
+            if first[i as usize] == DVec3::ZERO {
+                first[i as usize] = face;
+            }
+        }
+    }
+    for &i in &zero {
+        normals[i] = [sum[i], first[i], DVec3::Z]
+            .into_iter()
+            .map(|n| n.normalize_or_zero())
+            .find(|n| n.length_squared() > 0.0)
+            .unwrap_or(DVec3::Z);
+    }
+    (normals, zero.len())
 }
 
 impl Mesh {
@@ -168,13 +262,15 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
             path.display()
         ));
     }
-    if let Some(normals) = &data.normals {
-        if !normals
-            .iter()
-            .all(|n| n.is_finite() && n.length_squared() > 0.0)
-        {
-            data.normals = None;
-        }
+    if data
+        .normals
+        .as_ref()
+        .is_some_and(|n| !n.iter().all(|n| n.is_finite()))
+    {
+        return Err(format!(
+            "OBJ file {} has a non-finite vertex normal",
+            path.display()
+        ));
     }
     Ok(data)
 }
@@ -267,10 +363,69 @@ mod tests {
     #[test]
     fn zero_area_triangles_are_dropped_and_counted() {
         let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X * 2.0];
-        let (mesh, dropped) = build("m", p, None, None, vec![[0, 1, 2], [0, 1, 3], [2, 2, 1]]);
-        assert_eq!(dropped, 2);
+        let (mesh, cleaned) = build("m", p, None, None, vec![[0, 1, 2], [0, 1, 3], [2, 2, 1]]);
+        assert_eq!(cleaned.dropped, 2);
+        assert_eq!(cleaned.overflowed, 0);
         assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
         assert_eq!(mesh.bvh.len(), 1);
         assert_eq!(mesh.bvh[0].max, DVec3::new(1.0, 1.0, 0.0));
+    }
+
+    #[test]
+    fn triangles_whose_area_overflows_are_counted_apart_from_zero_area_ones() {
+        let p = vec![
+            DVec3::ZERO,
+            DVec3::X * 1e200,
+            DVec3::Y * 1e200,
+            DVec3::X,
+            DVec3::Y,
+        ];
+        let (mesh, cleaned) = build("m", p, None, None, vec![[0, 1, 2], [0, 3, 4], [0, 0, 3]]);
+        assert_eq!((cleaned.dropped, cleaned.overflowed), (1, 1));
+        assert_eq!(mesh.triangles, vec![[0, 3, 4]]);
+        assert_eq!(
+            cleaned.warnings("m"),
+            [
+                "mesh \"m\": dropped 1 zero-area triangle(s)",
+                "mesh \"m\": dropped 1 triangle(s) whose area overflows f64"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_zero_normal_takes_its_faces_area_weighted_normal() {
+        // Two triangles about vertex 0: one in the z = 0 plane (area 1/2), one in the x = 0
+        // plane (area 2); vertex 0's normal is zero, the others given.
+        let p = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::Y,
+            DVec3::Y * 2.0,
+            DVec3::Z * 2.0,
+        ];
+        let n = vec![DVec3::ZERO, DVec3::Z, DVec3::Z, DVec3::X, DVec3::X];
+        let (mesh, cleaned) = build("m", p, Some(n), None, vec![[0, 1, 2], [0, 3, 4]]);
+        assert_eq!(cleaned.repaired_normals, 1);
+        let got = mesh.normals.as_ref().unwrap();
+        let want = DVec3::new(4.0, 0.0, 1.0).normalize();
+        assert!((got[0] - want).length() < 1e-15, "{}", got[0]);
+        // The given normals are untouched, not normalised or averaged.
+        assert_eq!(&got[1..], &[DVec3::Z, DVec3::Z, DVec3::X, DVec3::X]);
+        // Negative control: with every normal given nothing is replaced.
+        let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y];
+        let (_, cleaned) = build("m", p, Some(vec![DVec3::Z; 3]), None, vec![[0, 1, 2]]);
+        assert_eq!(cleaned.repaired_normals, 0);
+    }
+
+    #[test]
+    fn an_obj_zero_normal_keeps_the_mesh_smooth_and_a_non_finite_one_is_refused() {
+        let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nvn 0 0 1\nf 1//1 2//2 3//2\n";
+        let data = read_obj(Path::new("m.obj"), obj).unwrap();
+        assert_eq!(data.normals.as_ref().map(Vec::len), Some(3));
+        let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn nan 0 0\nvn 0 0 1\nf 1//1 2//2 3//2\n";
+        let Err(e) = read_obj(Path::new("m.obj"), obj) else {
+            panic!("a non-finite normal was read");
+        };
+        assert_eq!(e, "OBJ file m.obj has a non-finite vertex normal");
     }
 }
