@@ -49,12 +49,25 @@ pub const AUTO_LAVAPIPE_PIXEL_SAMPLES: u64 = 4_000_000;
 
 /// Renders with the chosen backend. `auto` takes a hardware GPU when there is one; without one,
 /// lavapipe from Mesa 25 on for renders of `AUTO_LAVAPIPE_PIXEL_SAMPLES` or more, and otherwise
-/// the CPU path. It says on stderr which one it used.
+/// the CPU path. It says on stderr which one it took (`render_noting` says it elsewhere).
 pub fn render(
     scene: &Scene,
     backend: Backend,
     options: &RenderOptions,
     progress: Progress,
+) -> Result<RenderOutput> {
+    render_noting(scene, backend, options, progress, &|n| {
+        eprintln!("notice: {n}")
+    })
+}
+
+/// `render`, telling `notice` which backend `auto` took, and why, before it renders.
+pub fn render_noting(
+    scene: &Scene,
+    backend: Backend,
+    options: &RenderOptions,
+    progress: Progress,
+    notice: &dyn Fn(&str),
 ) -> Result<RenderOutput> {
     match backend {
         Backend::Cpu => render_cpu(scene, options, progress),
@@ -71,17 +84,17 @@ pub fn render(
                 };
                 match auto_choice(&adapter, pixel_samples(scene)) {
                     Choice::Gpu(why) => {
-                        eprintln!("notice: rendering on the GPU ({}){why}", info.name);
+                        notice(&format!("rendering on the GPU ({}){why}", info.name));
                         crate::gpu::render(scene, options, progress)
                     }
                     Choice::Cpu(why) => {
-                        eprintln!("notice: {why}; rendering on the CPU path");
+                        notice(&format!("{why}; rendering on the CPU path"));
                         render_cpu(scene, options, progress)
                     }
                 }
             }
             Err(e) => {
-                eprintln!("notice: no GPU ({e}); rendering on the CPU path");
+                notice(&format!("no GPU ({e}); rendering on the CPU path"));
                 render_cpu(scene, options, progress)
             }
         },

@@ -75,7 +75,9 @@ fn renders_png_and_exr_and_prints_a_summary() {
 #[test]
 fn the_adaptive_threshold_can_be_set_on_the_command_line() {
     let dir = temp_dir("threshold");
-    let scene = write(&dir, "s.toml", &small());
+    // The scene's own threshold between the two the command line gives.
+    let text = small().replacen("[render]\n", "[render]\nadaptive_threshold = 0.125\n", 1);
+    let scene = write(&dir, "s.toml", &text);
     let camera_rays = |threshold: Option<&str>| {
         let out = dir.join("a.exr");
         let mut args = vec![
@@ -212,6 +214,27 @@ fn bad_overrides_and_usage_exit_2() {
     );
     let e = refused(&traco(&["check", "/dev/zero"]));
     assert!(e.contains("not a regular file"), "{e}");
+    // A missing argument is named, with the usage, in the one line.
+    let e = refused(&traco(&["render"]));
+    assert!(
+        e.contains("not provided: <SCENE> (usage: traco render"),
+        "{e}"
+    );
+    let e = refused(&traco(&["merge", "a.exr"]));
+    assert!(e.contains("--output <OUTPUT>"), "{e}");
+    // An override's error gives the value; a negative exposure is a value, not a flag.
+    let e = refused(&traco(&["render", s, "--width", "16385"]));
+    assert!(e.contains("not 16385x12"), "{e}");
+    let e = refused(&traco(&["render", s, "--exposure", "-1"]));
+    assert!(e.contains("exposure must be positive"), "{e}");
+    // Bare `traco` lists the commands, and fails.
+    let o = traco(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("Commands:") && stderr(&o).contains("render"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// An output that cannot be written is refused before anything renders (a long render must
@@ -232,6 +255,14 @@ fn an_unwritable_output_is_refused_before_rendering() {
     let o = render(&scene, &taken, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a directory"), "{}", stderr(&o));
+    // Under a file: that is no directory, not a missing one.
+    let o = render(&scene, &taken.join("..").join("s.toml").join("x.png"), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("s.toml is not a directory"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -335,6 +335,78 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
     }
 }
 
+/// A farm's log under `--progress json` parses line by line to its end: a tile's rows, `auto`'s
+/// notice, a scene's warnings and an error are objects too. `--quiet` keeps only warnings,
+/// notices and errors: no piece line and no summary.
+#[test]
+fn a_json_log_is_json_to_its_last_line_and_quiet_is_quiet() {
+    let dir = temp_dir("json-log");
+    // An unused texture is warned of.
+    let scene = dir.join("s.toml");
+    let text = "[render]\nwidth = 96\nheight = 54\n".to_string()
+        + &common::camera("[0.0, 0.0, 3.0]", "[0.0, 0.0, 0.0]")
+        + &common::light("[1.0, 2.0, 3.0]")
+        + &common::sphere("[0.0, 0.0, 0.0]", "1.0")
+        + "\n[textures.unused]\ntype = \"checker\"\n";
+    std::fs::write(&scene, text).unwrap();
+    let run = |extra: &[&str], out: &str| {
+        let out = dir.join(out);
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "--width",
+            "96",
+            "--height",
+            "54",
+            "--samples",
+            "1",
+            "--tile",
+            "1/4",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        traco(&args)
+    };
+    let events = |o: &std::process::Output| -> Vec<String> {
+        stderr(o)
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value =
+                    serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}"));
+                v["event"].as_str().unwrap().to_string()
+            })
+            .collect()
+    };
+    let o = run(&["--progress", "json"], "p.exr");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = events(&o);
+    for kind in ["warning", "piece", "notice", "progress", "done"] {
+        assert!(e.iter().any(|k| k == kind), "no {kind} in {e:?}");
+    }
+    assert_eq!(e.last().map(String::as_str), Some("done"));
+    // An error, too, is an object: exit 2 and one line.
+    for bad in ["--sampler=adaptive", "--frobnicate"] {
+        let o = run(&["--progress", "json", bad], "q.exr");
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert_eq!(events(&o), ["error"], "{bad}");
+    }
+    // Negative control: the plain log is not JSON.
+    let o = run(&["--progress", "plain"], "r.exr");
+    assert!(stderr(&o).lines().any(|l| l.starts_with("piece: tile 1/4")));
+    assert!(serde_json::from_str::<serde_json::Value>(stderr(&o).lines().next().unwrap()).is_err());
+    let o = run(&["--quiet"], "s.exr");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = stderr(&o);
+    let kinds: Vec<&str> = log.lines().map(|l| l.split(':').next().unwrap()).collect();
+    assert!(kinds.contains(&"warning"), "{}", stderr(&o));
+    assert!(
+        kinds.iter().all(|k| *k == "warning" || *k == "notice"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 /// One machine, several processes: the pieces with `xargs -P` as docs/FARM.md shows, merged,
 /// equal to the whole render byte for byte.
 #[test]

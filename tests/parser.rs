@@ -331,7 +331,7 @@ fn shadows_is_a_boolean_that_defaults_to_on() {
 fn bvh_and_the_adaptive_sampler_are_render_settings() {
     let s = try_scene(VALID).unwrap();
     assert!(s.render.bvh);
-    assert_eq!(s.render.adaptive_threshold, 1.0 / 8.0);
+    assert_eq!(s.render.adaptive_threshold, 1.0 / 20.0);
     let text = VALID.replacen(
         "samples = 4\nsampler = \"grid\"",
         "samples = 16\nsampler = \"adaptive\"\nbvh = false\nadaptive_threshold = 0.1",

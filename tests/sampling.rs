@@ -111,8 +111,8 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
         more(&all) < 15 * pixels,
         "the flat background was refined too"
     );
-    // The default refines edges only: far fewer pixels, the image still close.
-    s.render.adaptive_threshold = traco::scene::DEFAULT_ADAPTIVE_THRESHOLD;
+    // A threshold of 1/8 refines edges only: far fewer pixels, the image still close.
+    s.render.adaptive_threshold = 1.0 / 8.0;
     let adaptive = rendered(&s);
     assert!(
         more(&adaptive) > 15 * pixels / 20 && more(&adaptive) < more(&all) * 2 / 3,
@@ -126,6 +126,16 @@ fn the_adaptive_sampler_refines_edges_only_and_matches_full_stratified_sampling_
         adaptive.film.pixels,
         rendered(&s).film.pixels,
         "not deterministic"
+    );
+    // The default, finer, refines more than 1/8 and fewer than every pixel that is not flat.
+    s.render.adaptive_threshold = traco::scene::DEFAULT_ADAPTIVE_THRESHOLD;
+    let default = rendered(&s);
+    assert!(
+        more(&default) > more(&adaptive) && more(&default) < more(&all),
+        "default {}, 1/8 {}, 0 {}",
+        more(&default),
+        more(&adaptive),
+        more(&all)
     );
     // Negative control: a threshold no contrast reaches takes no pixel past four samples (and
     // the flat background past one), and the comparison sees it.

@@ -2,16 +2,18 @@
 
 use super::Failure;
 use std::fmt::Write as _;
-use std::path::PathBuf;
-use traco::backend::render;
+use std::path::{Path, PathBuf};
+use traco::backend::render_noting;
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene;
 
+const DEFAULT_SCENE: &str = "scenes/showcase.toml";
+
 #[derive(clap::Args)]
 pub struct BenchArgs {
     /// The scene to time.
-    #[arg(default_value = "scenes/showcase.toml")]
+    #[arg(default_value = DEFAULT_SCENE)]
     pub scene: PathBuf,
     #[arg(long, default_value_t = 1280)]
     pub width: u32,
@@ -53,7 +55,16 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     if args.runs == 0 {
         return Err(Failure::Input("--runs must be at least 1".into()));
     }
-    let mut base = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut base = scene::load_file(&args.scene).map_err(|e| {
+        // The default is the repository's showcase, relative to where traco runs.
+        let default = !args.scene.exists() && args.scene == Path::new(DEFAULT_SCENE);
+        let hint = if default {
+            " (the default scene: run from traco's repository, or name a scene)"
+        } else {
+            ""
+        };
+        Failure::Input(format!("{e}{hint}"))
+    })?;
     base.render.width = args.width;
     base.render.height = args.height;
     let mut table = format!(
@@ -104,12 +115,14 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         for &(backend, traversal) in &setups {
             let mut s = at.clone();
             s.render.traversal = traversal;
-            let cold = render(&s, backend, &options, &|_| {})?;
+            // `auto` says once which backend it took, not at every run.
+            let notice = |n: &str| eprintln!("notice: {n}");
+            let cold = render_noting(&s, backend, &options, &|_| {}, &notice)?;
             timed.push((s, backend, traversal, cold, Times::default()));
         }
         for _ in 0..args.runs {
             for (s, backend, _, _, times) in &mut timed {
-                let out = render(s, *backend, &options, &|_| {})?;
+                let out = render_noting(s, *backend, &options, &|_| {}, &|_| {})?;
                 let seconds = out.elapsed.as_secs_f64();
                 times.wall.push(seconds);
                 times.first.push(out.first_pixel.as_secs_f64());

@@ -14,7 +14,9 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     }
     super::print_out(&summary(&scene));
     let r = &scene.render;
-    warn_of_unbounded_work(&scene, r.width as u64 * r.height as u64, None);
+    if let Some(w) = unbounded_work(&scene, r.width as u64 * r.height as u64, None) {
+        eprintln!("warning: {w}");
+    }
     Ok(())
 }
 
@@ -94,15 +96,13 @@ pub fn summary(scene: &scene::Scene) -> String {
     .join("\n")
 }
 
-/// `check` and `render` say before any work when a render of `pixels` (the frame's, or a
-/// piece's) on `threads` (default: every core) cannot finish in reasonable time.
-pub fn warn_of_unbounded_work(scene: &scene::Scene, pixels: u64, threads: Option<usize>) {
+/// What `check` and `render` warn of before any work when a render of `pixels` (the frame's,
+/// or a piece's) on `threads` (default: every core) cannot finish in reasonable time.
+pub fn unbounded_work(scene: &scene::Scene, pixels: u64, threads: Option<usize>) -> Option<String> {
     let cores =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if let Some(w) = scene::WorstCase::of(scene)
+    scene::WorstCase::of(scene)
         .for_pixels(pixels)
         .warning(cores)
-    {
-        eprintln!("warning: {}: {w}", scene.source.display());
-    }
+        .map(|w| format!("{}: {w}", scene.source.display()))
 }

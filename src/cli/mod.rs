@@ -71,7 +71,8 @@ pub struct RenderArgs {
     #[arg(long)]
     pub min_weight: Option<f64>,
     /// A linear factor on every pixel (for photometric lights, as glTF files have).
-    #[arg(long)]
+    // A negative value is the scene's error to report, not an unknown flag.
+    #[arg(long, allow_negative_numbers = true)]
     pub exposure: Option<f64>,
     /// CPU worker threads (default: one per core).
     #[arg(long)]
@@ -131,10 +132,36 @@ pub fn main() -> ExitCode {
             let _ = e.print();
             return ExitCode::SUCCESS;
         }
-        Err(e) => {
-            let text = e.render().to_string();
-            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // Bare `traco`: the help, which lists the commands.
+            let _ = e.print();
             return ExitCode::from(2);
+        }
+        Err(e) => {
+            let line = usage_error_line(&e.render().to_string());
+            // Asked for a JSON log, the caller gets one even when the rest of the line is wrong.
+            let args: Vec<String> = std::env::args().collect();
+            let json = args
+                .windows(2)
+                .any(|w| w[0] == "--progress" && w[1] == "json")
+                || args.iter().any(|a| a == "--progress=json");
+            if json {
+                let message = line.strip_prefix("error: ").unwrap_or(&line);
+                progress::say(progress::Mode::Json, "error", message);
+            } else {
+                eprintln!("{line}");
+            }
+            return ExitCode::from(2);
+        }
+    };
+    // A JSON log stays JSON to its last line, the error included.
+    let json =
+        matches!(&cli.command, Command::Render(a) if render::log_mode(a) == progress::Mode::Json);
+    let error = |message: &str| {
+        if json {
+            progress::say(progress::Mode::Json, "error", message);
+        } else {
+            eprintln!("error: {message}");
         }
     };
     let result = match cli.command {
@@ -148,11 +175,11 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(message)) => {
-            eprintln!("error: {message}");
+            error(&message);
             ExitCode::from(2)
         }
         Err(Failure::Other(e)) => {
-            eprintln!("error: {}", one_line(&e));
+            error(&one_line(&e));
             ExitCode::from(1)
         }
     }
@@ -189,8 +216,13 @@ pub fn check_writable(output: &Path) -> Result<(), Failure> {
         _ => Path::new("."),
     };
     if !dir.is_dir() {
+        let what = if dir.exists() {
+            "is not a directory"
+        } else {
+            "does not exist"
+        };
         return Err(Failure::Input(format!(
-            "{}: cannot write: the directory {} does not exist",
+            "{}: cannot write: {} {what}",
             output.display(),
             dir.display()
         )));
@@ -211,6 +243,24 @@ pub fn check_writable(output: &Path) -> Result<(), Failure> {
 
 /// One line of output on stdout. A reader that went away (`traco check … | head`) is not an
 /// error of traco's: the write is dropped instead of panicking like `println!`.
+/// clap's message in one line: its first paragraph (the error, and the arguments it names on
+/// the lines below) and its usage line.
+fn usage_error_line(text: &str) -> String {
+    let first: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let mut line = first.join(" ");
+    if line.is_empty() {
+        line = "error: bad arguments".into();
+    }
+    if let Some(usage) = text.lines().find_map(|l| l.trim().strip_prefix("Usage: ")) {
+        line += &format!(" (usage: {usage})");
+    }
+    line
+}
+
 pub fn print_out(text: &str) {
     use std::io::Write;
     let _ = writeln!(std::io::stdout().lock(), "{text}");

@@ -15,10 +15,24 @@ pub enum Mode {
     Auto,
     /// A plain line every few seconds, terminal or not.
     Plain,
-    /// One JSON object per line, then a summary object.
+    /// One JSON object per line (warnings and notices too), then a summary object.
     Json,
-    /// Nothing.
+    /// No progress and no summary: only warnings, notices and errors.
     None,
+}
+
+/// A line of a render's log besides its progress (a warning, a notice, a piece's rows, an
+/// error): `kind: message`, or under `--progress json` an object, so that every line of a JSON
+/// log parses.
+pub fn say(mode: Mode, kind: &str, message: &str) {
+    if mode == Mode::Json {
+        eprintln!(
+            "{}",
+            serde_json::json!({ "event": kind, "message": message })
+        );
+    } else {
+        eprintln!("{kind}: {message}");
+    }
 }
 
 /// At most one plain line per this long; JSON lines at most once a second.
@@ -111,10 +125,6 @@ impl Reporter {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
-    }
-
-    pub fn is_json(&self) -> bool {
-        self.mode == Mode::Json
     }
 
     fn line(&self, done: u64, fraction: f64) {

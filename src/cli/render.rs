@@ -1,6 +1,6 @@
 //! `traco render`: load, override, render, write, summarise.
 
-use super::progress::{Mode, Reporter};
+use super::progress::{self, Mode, Reporter};
 use super::{Failure, RenderArgs};
 use std::path::{Path, PathBuf};
 use traco::film::Framing;
@@ -18,17 +18,15 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     super::check_writable_image(&output)?;
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
     apply_overrides(&mut scene, &args)?;
+    let mode = log_mode(&args);
+    let say = |kind: &str, message: &str| progress::say(mode, kind, message);
+    let source = args.scene.display();
     for w in &scene.warnings {
-        eprintln!("warning: {}: {w}", args.scene.display());
+        say("warning", &format!("{source}: {w}"));
     }
     for n in &scene.notices {
-        eprintln!("notice: {}: {n}", args.scene.display());
+        say("notice", &format!("{source}: {n}"));
     }
-    let mode = if args.quiet {
-        Mode::None
-    } else {
-        args.progress
-    };
     let r = &scene.render;
     let (w, h) = (r.width, r.height);
     let piece = match (&args.crop, &args.tile) {
@@ -46,7 +44,9 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Piece::Tile(_, n) => (w as u64 * h as u64).div_ceil(n as u64),
         Piece::Whole => w as u64 * h as u64,
     };
-    super::check::warn_of_unbounded_work(&scene, pixels, args.threads);
+    if let Some(w) = super::check::unbounded_work(&scene, pixels, args.threads) {
+        say("warning", &w);
+    }
     // What each row costs (a coarse pass, 1/64 of the pixels at one sample), once: `--tile`
     // splits by it and the progress weighs finished rows by it. On the cores the render may use.
     let weights = if mode == Mode::None && args.tile.is_none() {
@@ -65,10 +65,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Piece::Crop(c) => Some(c),
         Piece::Tile(i, n) => {
             let crop = piece::split(&weights, w, n).map_err(Failure::Input)?[i as usize];
-            eprintln!(
-                "piece: tile {i}/{n} is rows {}..{} of {h}: bands of whole rows, each holding about 1/{n} of a coarse render's rays",
-                crop.y0, crop.y1
-            );
+            if mode != Mode::None {
+                say("piece", &format!(
+                    "tile {i}/{n} is rows {}..{} of {h}: bands of whole rows, each holding about 1/{n} of a coarse render's rays",
+                    crop.y0, crop.y1
+                ));
+            }
             Some(crop)
         }
         Piece::Whole => None,
@@ -82,7 +84,14 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     let frame = Crop::whole(r.width, r.height);
     let reporter = Reporter::new(mode, crop.unwrap_or(frame), r.samples, weights);
-    let out = traco::backend::render(&scene, args.backend, &options, &|n| reporter.advance(n));
+    let notice = |n: &str| say("notice", n);
+    let out = traco::backend::render_noting(
+        &scene,
+        args.backend,
+        &options,
+        &|n| reporter.advance(n),
+        &notice,
+    );
     let out = match out {
         Ok(out) => {
             reporter.finish();
@@ -98,10 +107,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
     };
     if out.near_loop_limit > 0 {
-        eprintln!(
-            "warning: {} pixel batch(es) came near lavapipe's limit of 65535 loop iterations and may be incomplete",
+        say("warning", &format!(
+            "{} pixel batch(es) came near lavapipe's limit of 65535 loop iterations and may be incomplete",
             out.near_loop_limit
-        );
+        ));
     }
     // Every input is bounded, but their products are not: a light 1e18 bright on a colour of
     // 1e18, or a point light nearly touching a surface, overflows. Such an image is refused
@@ -124,12 +133,21 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         provenance: Some(merge::provenance(&scene, &out.renderer, &out.crop)),
     };
     out.film.write_framed(&output, &framing)?;
-    if reporter.is_json() {
-        eprintln!("{}", summary_json(&scene, &out, &output));
-    } else {
-        eprintln!("{}", summary_line(&scene, &out, &output));
+    match mode {
+        Mode::None => {}
+        Mode::Json => eprintln!("{}", summary_json(&scene, &out, &output)),
+        _ => eprintln!("{}", summary_line(&scene, &out, &output)),
     }
     Ok(())
+}
+
+/// `--quiet` is `--progress none`.
+pub fn log_mode(args: &RenderArgs) -> Mode {
+    if args.quiet {
+        Mode::None
+    } else {
+        args.progress
+    }
 }
 
 /// What `--crop` and `--tile` ask for.

@@ -624,6 +624,18 @@ fn node_name(node: &gltf::Node) -> String {
 
 /// A glTF file as a whole scene: its first camera (or one framing the scene's bounds) and its
 /// point lights (or one at the camera), each fallback said in a notice.
+/// `message` without the file name an import prefixes it with, where the file is the scene
+/// and so named before it already.
+fn unprefixed(path: &Path, message: &str) -> String {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    match message.strip_prefix(&format!("{name}: ")) {
+        Some(rest) => rest.to_string(),
+        None => message.to_string(),
+    }
+}
+
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let mut parts = Parts::default();
     let mut warnings = Vec::new();
@@ -635,21 +647,13 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         &mut warnings,
         &mut fingerprint,
     )
-    .map_err(|e| {
-        // The error names the file already: its message need not start with it again.
-        let name = path
-            .file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        let message = match e.message.strip_prefix(&format!("{name}: ")) {
-            Some(rest) => rest.to_string(),
-            None => e.message.clone(),
-        };
-        SceneError {
-            file: path.to_path_buf(),
-            location: e.location,
-            message,
-        }
+    .map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        location: e.location,
+        message: unprefixed(path, &e.message),
     })?;
+    // Its warnings are printed after the file's path too.
+    let warnings: Vec<String> = warnings.iter().map(|w| unprefixed(path, w)).collect();
     if parts.instances.is_empty() {
         return Err(SceneError::new(
             path,

@@ -428,7 +428,7 @@ impl Loader<'_> {
                 return self.err(
                     m.span(),
                     format!(
-                        "mesh \"{}\" needs either `file` or both `positions` and `triangles`",
+                        "mesh \"{}\" needs one of `file`, `icosphere`, `torus`, or both `positions` and `triangles`",
                         name.get_ref()
                     ),
                 )

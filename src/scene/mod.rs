@@ -202,10 +202,16 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
     if !(1..=MAX_IMAGE_SIDE).contains(&render.width)
         || !(1..=MAX_IMAGE_SIDE).contains(&render.height)
     {
-        return Err(format!("width and height must be in 1..={MAX_IMAGE_SIDE}"));
+        return Err(format!(
+            "width and height must be in 1..={MAX_IMAGE_SIDE}, not {}x{}",
+            render.width, render.height
+        ));
     }
     if render.samples == 0 || render.samples > MAX_SAMPLES {
-        return Err(format!("samples must be in 1..={MAX_SAMPLES}"));
+        return Err(format!(
+            "samples must be in 1..={MAX_SAMPLES}, not {}",
+            render.samples
+        ));
     }
     if render.sampler.needs_square() && grid_side(render.samples).is_none() {
         return Err(format!(
@@ -235,7 +241,10 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
         ));
     }
     if render.max_depth > MAX_RAY_DEPTH {
-        return Err(format!("max_depth must be at most {MAX_RAY_DEPTH}"));
+        return Err(format!(
+            "max_depth must be at most {MAX_RAY_DEPTH}, not {}",
+            render.max_depth
+        ));
     }
     if !(0.0..=1.0).contains(&render.min_weight) {
         return Err(format!(
@@ -257,10 +266,11 @@ pub const MAX_RADIANCE: f64 = 1e18;
 /// 8-bit step for radiance up to 1 (docs/BENCHMARKS.md measures time and error against it).
 pub const DEFAULT_MIN_WEIGHT: f64 = 1.0 / 1024.0;
 
-/// Measured on the showcase (docs/BENCHMARKS.md): at 1/8 the adaptive sampler, at most 16
-/// samples, has 0.6× the error of 16 uniform samples in under half their time; finer
-/// thresholds also refine the smooth gradients of curved surfaces.
-pub const DEFAULT_ADAPTIVE_THRESHOLD: f64 = 1.0 / 8.0;
+/// Measured on the showcase and the instancing scene at 640 px (docs/BENCHMARKS.md, "The
+/// default threshold"): at 1/20 the adaptive sampler, at most 64 samples, has at most the
+/// RMSE of 16 stratified samples on both (0.99× and 0.91×) in 0.25× and 0.49× their time on
+/// the CPU path; at 1/8, the default before one sample came first, 1.37× and 1.18×.
+pub const DEFAULT_ADAPTIVE_THRESHOLD: f64 = 1.0 / 20.0;
 
 /// k when `samples` = k², else None.
 pub fn grid_side(samples: u32) -> Option<u32> {

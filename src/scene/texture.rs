@@ -96,7 +96,12 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
     limits.max_image_height = Some(MAX_TEXTURE_SIDE);
     reader.limits(limits);
     let linear = reader.format() == Some(image::ImageFormat::OpenExr);
-    let decoded = reader.decode().map_err(|e| what(&e))?;
+    let decoded = reader.decode().map_err(|e| match e {
+        image::ImageError::Limits(_) => what(&format!(
+            "wider or taller than {MAX_TEXTURE_SIDE} texels, or too large to decode"
+        )),
+        e => what(&e),
+    })?;
     let image = from_rgb32f(&decoded.to_rgb32f(), !linear);
     if !image
         .texels
@@ -126,6 +131,30 @@ fn from_rgb32f(rgb: &image::Rgb32FImage, srgb: bool) -> Image {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_image_beyond_the_side_limit_is_refused_by_name() {
+        let encode = |w: u32| {
+            let mut bytes = Vec::new();
+            image::RgbImage::new(w, 1)
+                .write_to(
+                    &mut std::io::Cursor::new(&mut bytes),
+                    image::ImageFormat::Png,
+                )
+                .unwrap();
+            bytes
+        };
+        let p = Path::new("wide.png");
+        let e = decode_image(p, &encode(MAX_TEXTURE_SIDE + 1))
+            .err()
+            .unwrap();
+        assert!(e.contains("wider or taller than 16384 texels"), "{e}");
+        // Negative control: at the limit it is read.
+        assert_eq!(
+            decode_image(p, &encode(MAX_TEXTURE_SIDE)).unwrap().width,
+            16384
+        );
+    }
 
     #[test]
     fn png_and_jpeg_are_decoded_from_srgb_and_exr_is_linear() {
