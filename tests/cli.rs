@@ -97,7 +97,7 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
         let rays = err.split("rays ").nth(1).and_then(|r| r.split(' ').next());
         rays.and_then(|r| r.parse::<u64>().ok()).expect(&err)
     };
-    let (default, coarse, fine) = (
+    let (own, coarse, fine) = (
         camera_rays(None),
         camera_rays(Some("1")),
         camera_rays(Some("0")),
@@ -106,10 +106,7 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
     // only those whose single samples differ by an eighth of it to four; 0 refines every one
     // that varies at all.
     assert!((16 * 12..16 * 12 * 4).contains(&coarse), "{coarse}");
-    assert!(
-        coarse < default && default < fine,
-        "{coarse} {default} {fine}"
-    );
+    assert!(coarse < own && own < fine, "{coarse} {own} {fine}");
 }
 
 #[test]
@@ -227,6 +224,25 @@ fn bad_overrides_and_usage_exit_2() {
     assert!(e.contains("not 16385x12"), "{e}");
     let e = refused(&traco(&["render", s, "--exposure", "-1"]));
     assert!(e.contains("exposure must be positive"), "{e}");
+    // A negative number is a value too: the rule it breaks is named.
+    let e = refused(&traco(&["render", s, "--seed", "-1"]));
+    assert!(e.contains("invalid value '-1' for '--seed"), "{e}");
+    // An argument that is not UTF-8 is refused, not a panic.
+    use std::os::unix::ffi::OsStrExt;
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_traco"))
+        .arg("render")
+        .arg(&scene)
+        .arg("--width")
+        .arg(std::ffi::OsStr::from_bytes(b"\xff"))
+        .args(["--progress", "json"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("{\"event\":\"error\""),
+        "{}",
+        stderr(&o)
+    );
     // Bare `traco` lists the commands, and fails.
     let o = traco(&[]);
     assert_eq!(o.status.code(), Some(2));

@@ -385,6 +385,13 @@ fn matrices_must_be_affine_and_invertible() {
         27,
         "transform overflows f64",
     );
+    // Two that shrink space past f64's range: the inverse overflows, which is no singularity.
+    rejects(
+        "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+        "transform = [ { scale = 1e-160 }, { scale = 1e-160 } ]",
+        27,
+        "transform's inverse overflows f64",
+    );
 }
 
 #[test]

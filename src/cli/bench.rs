@@ -3,7 +3,7 @@
 use super::Failure;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use traco::backend::render_noting;
+use traco::backend::{render, render_noting};
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene;
@@ -115,9 +115,8 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         for &(backend, traversal) in &setups {
             let mut s = at.clone();
             s.render.traversal = traversal;
-            // `auto` says once which backend it took, not at every run.
-            let notice = |n: &str| eprintln!("notice: {n}");
-            let cold = render_noting(&s, backend, &options, &|_| {}, &notice)?;
+            // `auto` says which backend it took in the cold run of each row, not at every run.
+            let cold = render(&s, backend, &options, &|_| {})?;
             timed.push((s, backend, traversal, cold, Times::default()));
         }
         for _ in 0..args.runs {

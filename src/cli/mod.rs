@@ -43,39 +43,40 @@ enum Command {
 }
 
 #[derive(clap::Args)]
+// Numbers take a sign (`--seed -1`): a negative value is then refused as a value, with the
+// rule it breaks, not as an unknown flag.
 pub struct RenderArgs {
     /// The scene file (TOML; see docs/scene-format.md), or a glTF file (.glb, .gltf).
     pub scene: PathBuf,
     /// Output image, .png or .exr (default: next to the scene, with its name and .png).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub width: Option<u32>,
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub height: Option<u32>,
     /// Samples per pixel.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub samples: Option<u32>,
     /// uniform, stratified, grid or adaptive.
     #[arg(long)]
     pub sampler: Option<traco::scene::SamplerKind>,
     /// The adaptive sampler's threshold, in 0..=1: how far apart (sRGB-encoded) samples or
     /// neighbouring pixels may be before a pixel gets more samples.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub adaptive_threshold: Option<f64>,
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_depth: Option<u32>,
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u32>,
     /// Secondary rays lighter than this are not traced (0: trace every ray to max depth).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub min_weight: Option<f64>,
     /// A linear factor on every pixel (for photometric lights, as glTF files have).
-    // A negative value is the scene's error to report, not an unknown flag.
     #[arg(long, allow_negative_numbers = true)]
     pub exposure: Option<f64>,
     /// CPU worker threads (default: one per core).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// cpu, gpu or auto (a hardware GPU when there is one; else Mesa 25's lavapipe from 4 M pixel
     /// samples on, and the CPU path below).
@@ -103,7 +104,7 @@ pub struct RenderArgs {
     /// auto (a bar on a terminal, else a line every 5 s), plain, json or none.
     #[arg(long, value_enum, default_value = "auto")]
     pub progress: progress::Mode,
-    /// No progress at all (`--progress none`).
+    /// No progress, tile line or summary: only warnings, notices and errors (`--progress none`).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -140,30 +141,22 @@ pub fn main() -> ExitCode {
         Err(e) => {
             let line = usage_error_line(&e.render().to_string());
             // Asked for a JSON log, the caller gets one even when the rest of the line is wrong.
-            let args: Vec<String> = std::env::args().collect();
-            let json = args
-                .windows(2)
-                .any(|w| w[0] == "--progress" && w[1] == "json")
-                || args.iter().any(|a| a == "--progress=json");
-            if json {
-                let message = line.strip_prefix("error: ").unwrap_or(&line);
-                progress::say(progress::Mode::Json, "error", message);
+            let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+            let mode = if json_log_asked(&args) {
+                progress::Mode::Json
             } else {
-                eprintln!("{line}");
-            }
+                progress::Mode::Plain
+            };
+            progress::say(mode, "error", line.strip_prefix("error: ").unwrap_or(&line));
             return ExitCode::from(2);
         }
     };
     // A JSON log stays JSON to its last line, the error included.
-    let json =
-        matches!(&cli.command, Command::Render(a) if render::log_mode(a) == progress::Mode::Json);
-    let error = |message: &str| {
-        if json {
-            progress::say(progress::Mode::Json, "error", message);
-        } else {
-            eprintln!("error: {message}");
-        }
+    let mode = match &cli.command {
+        Command::Render(a) if render::log_mode(a) == progress::Mode::Json => progress::Mode::Json,
+        _ => progress::Mode::Plain,
     };
+    let error = |message: &str| progress::say(mode, "error", message);
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Check { scene } => check::run(&scene),
@@ -241,19 +234,22 @@ pub fn check_writable(output: &Path) -> Result<(), Failure> {
     }
 }
 
-/// One line of output on stdout. A reader that went away (`traco check … | head`) is not an
-/// error of traco's: the write is dropped instead of panicking like `println!`.
-/// clap's message in one line: its first paragraph (the error, and the arguments it names on
-/// the lines below) and its usage line.
+/// clap's message in one line: its first paragraph (the error, then the arguments it names on
+/// the lines below, joined by commas), its tips (a similar command, say) and its usage line.
 fn usage_error_line(text: &str) -> String {
-    let first: Vec<&str> = text
+    let mut first = text
         .lines()
         .take_while(|l| !l.trim().is_empty())
-        .map(str::trim)
-        .collect();
-    let mut line = first.join(" ");
-    if line.is_empty() {
-        line = "error: bad arguments".into();
+        .map(str::trim);
+    let mut line = first
+        .next()
+        .map_or_else(|| "error: bad arguments".to_string(), str::to_string);
+    let named: Vec<&str> = first.collect();
+    if !named.is_empty() {
+        line += &format!(" {}", named.join(", "));
+    }
+    for tip in text.lines().filter_map(|l| l.trim().strip_prefix("tip: ")) {
+        line += &format!("; {tip}");
     }
     if let Some(usage) = text.lines().find_map(|l| l.trim().strip_prefix("Usage: ")) {
         line += &format!(" (usage: {usage})");
@@ -261,7 +257,73 @@ fn usage_error_line(text: &str) -> String {
     line
 }
 
+/// Whether a command line clap refused asked for a JSON log: `render` with `--progress json`
+/// (or `=json`) before any `--`, and no `--quiet`, as `render::log_mode` reads a parsed one.
+fn json_log_asked(args: &[std::ffi::OsString]) -> bool {
+    let args: Vec<&std::ffi::OsStr> = args
+        .iter()
+        .skip(1)
+        .map(|a| a.as_os_str())
+        .take_while(|a| *a != "--")
+        .collect();
+    args.first().is_some_and(|a| *a == "render")
+        && !args.iter().any(|a| *a == "--quiet")
+        && (args
+            .windows(2)
+            .any(|w| w[0] == "--progress" && w[1] == "json")
+            || args.iter().any(|a| *a == "--progress=json"))
+}
+
+/// One line of output on stdout. A reader that went away (`traco check … | head`) is not an
+/// error of traco's: the write is dropped instead of panicking like `println!`.
 pub fn print_out(text: &str) {
     use std::io::Write;
     let _ = writeln!(std::io::stdout().lock(), "{text}");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{json_log_asked, usage_error_line};
+    use std::ffi::OsString;
+
+    fn args(line: &str) -> Vec<OsString> {
+        line.split(' ').map(OsString::from).collect()
+    }
+
+    #[test]
+    fn a_json_log_is_asked_for_by_render_alone_and_not_under_quiet() {
+        assert!(json_log_asked(&args(
+            "traco render s.toml --progress json --bad"
+        )));
+        assert!(json_log_asked(&args("traco render --progress=json")));
+        // Negative controls: quiet wins, other commands have no log, `--` ends the flags.
+        assert!(!json_log_asked(&args(
+            "traco render s.toml --quiet --progress json"
+        )));
+        assert!(!json_log_asked(&args("traco check s.toml --progress json")));
+        assert!(!json_log_asked(&args("traco render -- --progress json")));
+        assert!(!json_log_asked(&args(
+            "traco render s.toml --progress plain"
+        )));
+    }
+
+    #[test]
+    fn clap_errors_become_one_line_with_their_arguments_tips_and_usage() {
+        let missing = "error: the following required arguments were not provided:\n  \
+                       --output <OUTPUT>\n  <PIECES>...\n\nUsage: traco merge --output <OUTPUT> \
+                       <PIECES>...\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            usage_error_line(missing),
+            "error: the following required arguments were not provided: --output <OUTPUT>, \
+             <PIECES>... (usage: traco merge --output <OUTPUT> <PIECES>...)"
+        );
+        let typo = "error: unrecognized subcommand 'rendr'\n\n  tip: a similar subcommand \
+                    exists: 'render'\n\nUsage: traco <COMMAND>\n";
+        assert_eq!(
+            usage_error_line(typo),
+            "error: unrecognized subcommand 'rendr'; a similar subcommand exists: 'render' \
+             (usage: traco <COMMAND>)"
+        );
+        assert_eq!(usage_error_line(""), "error: bad arguments");
+    }
 }

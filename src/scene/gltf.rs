@@ -622,8 +622,6 @@ fn node_name(node: &gltf::Node) -> String {
     }
 }
 
-/// A glTF file as a whole scene: its first camera (or one framing the scene's bounds) and its
-/// point lights (or one at the camera), each fallback said in a notice.
 /// `message` without the file name an import prefixes it with, where the file is the scene
 /// and so named before it already.
 fn unprefixed(path: &Path, message: &str) -> String {
@@ -636,6 +634,8 @@ fn unprefixed(path: &Path, message: &str) -> String {
     }
 }
 
+/// A glTF file as a whole scene: its first camera (or one framing the scene's bounds) and its
+/// point lights (or one at the camera), each fallback said in a notice.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let mut parts = Parts::default();
     let mut warnings = Vec::new();

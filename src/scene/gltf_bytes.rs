@@ -244,8 +244,17 @@ fn uri_bytes(base: &Path, uri: &str, label: String) -> Result<Bytes, String> {
             data: data.0,
         });
     }
-    let path = match uri.strip_prefix("file://").or(uri.strip_prefix("file:")) {
-        Some(rest) => rest,
+    let path = match uri.strip_prefix("file://") {
+        // After `//` comes the host: none, or this machine's name for itself.
+        Some(rest) => match rest.strip_prefix("localhost").unwrap_or(rest) {
+            p if p.starts_with('/') => p,
+            _ => {
+                return Err(format!(
+                    "{label}: {uri:?} names a host; only files on this machine are read"
+                ))
+            }
+        },
+        None if uri.starts_with("file:") => &uri["file:".len()..],
         None if uri.contains(':') => {
             return Err(format!(
                 "{label}: the URI scheme of {uri:?} is not supported"
@@ -318,13 +327,18 @@ mod tests {
             assert_eq!(got.data, b"abc", "{uri}");
             assert_eq!(got.path.as_deref(), Some(dir.join("sub/b.bin").as_path()));
         }
-        let absolute = format!("file://{}", dir.join("sub/b.bin").display());
-        assert_eq!(
-            uri_bytes(Path::new("/nowhere"), &absolute, "b".into())
-                .unwrap()
-                .data,
-            b"abc"
-        );
+        for host in ["", "localhost"] {
+            let absolute = format!("file://{host}{}", dir.join("sub/b.bin").display());
+            let got = uri_bytes(Path::new("/nowhere"), &absolute, "b".into());
+            assert_eq!(got.unwrap().data, b"abc", "{absolute}");
+        }
+        // Another host is refused, not read as a directory beside the file.
+        std::fs::create_dir_all(dir.join("elsewhere/sub")).unwrap();
+        std::fs::write(dir.join("elsewhere/sub/b.bin"), b"abc").unwrap();
+        let e = uri_bytes(&dir, "file://elsewhere/sub/b.bin", "b".into())
+            .err()
+            .unwrap();
+        assert!(e.contains("names a host"), "{e}");
         // Negative control: against another base the relative URI names nothing.
         let e = uri_bytes(Path::new("/nowhere"), "file:sub/b.bin", "buffer 0".into())
             .err()

@@ -987,6 +987,13 @@ impl Loader<'_> {
                     step.span(),
                     "transform overflows f64: with the steps before it, an entry passes 1.8e308",
                 ),
+                None if !Transform::is_singular(&(affine * t.object_to_world())) => {
+                    return self.err(
+                        step.span(),
+                        "transform's inverse overflows f64: with the steps before it, it shrinks \
+                         space below 1e-308",
+                    )
+                }
                 None => return self.err(step.span(), "transform is not invertible"),
             };
         }

@@ -100,40 +100,71 @@ pub fn build(
 
 /// `normals` with each zero-length one replaced by the area-weighted normal of the triangles
 /// that share its vertex, as exporters mean by it (a smooth mesh stays smooth where one vertex
-/// lost its normal); the count replaced. A vertex whose faces' normals cancel takes its first
-/// face's, one of no face (never shaded) +z.
+/// lost its normal): turned to agree with the normals given at those triangles' other vertices
+/// (whatever the winding) and as long as their mean (shading interpolates them unnormalised).
+/// A vertex whose faces' normals cancel takes its first face's; one of no face (never shaded)
+/// +z, uncounted. Returns the count replaced.
 fn repaired_normals(
     positions: &[DVec3],
     triangles: &[[u32; 3]],
     mut normals: Vec<DVec3>,
 ) -> (Vec<DVec3>, usize) {
-    let zero: Vec<usize> = (0..normals.len())
-        .filter(|&i| normals[i].length_squared() == 0.0)
-        .collect();
-    if zero.is_empty() {
+    let zero = |n: DVec3| n.length_squared() == 0.0;
+    if !normals.iter().any(|&n| zero(n)) {
         return (normals, 0);
     }
-    let mut sum = vec![DVec3::ZERO; normals.len()];
-    let mut first = vec![DVec3::ZERO; normals.len()];
+    #[derive(Clone, Copy, Default)]
+    struct Around {
+        faces: DVec3,
+        first: DVec3,
+        given: DVec3,
+        given_length: f64,
+        given_count: u32,
+    }
+    let mut around = vec![Around::default(); normals.len()];
     for t in triangles {
         let [a, b, c] = t.map(|i| positions[i as usize]);
         // The cross product's length is twice the area: the weight.
         let face = (b - a).cross(c - a);
-        for &i in t {
-            sum[i as usize] += face;
-            if first[i as usize] == DVec3::ZERO {
-                first[i as usize] = face;
+        for &i in t.iter().filter(|&&i| zero(normals[i as usize])) {
+            let r = &mut around[i as usize];
+            r.faces += face;
+            if r.first == DVec3::ZERO {
+                r.first = face;
+            }
+            for &j in t {
+                let n = normals[j as usize];
+                if !zero(n) {
+                    r.given += n;
+                    r.given_length += n.length();
+                    r.given_count += 1;
+                }
             }
         }
     }
-    for &i in &zero {
-        normals[i] = [sum[i], first[i], DVec3::Z]
+    let mut repaired = 0;
+    for (n, r) in normals.iter_mut().zip(&around) {
+        if !zero(*n) {
+            continue;
+        }
+        let Some(unit) = [r.faces, r.first]
             .into_iter()
-            .map(|n| n.normalize_or_zero())
-            .find(|n| n.length_squared() > 0.0)
-            .unwrap_or(DVec3::Z);
+            .map(DVec3::normalize_or_zero)
+            .find(|u| !zero(*u))
+        else {
+            *n = DVec3::Z;
+            continue;
+        };
+        let sign = if unit.dot(r.given) < 0.0 { -1.0 } else { 1.0 };
+        let length = if r.given_count > 0 {
+            r.given_length / r.given_count as f64
+        } else {
+            1.0
+        };
+        *n = sign * length * unit;
+        repaired += 1;
     }
-    (normals, zero.len())
+    (normals, repaired)
 }
 
 impl Mesh {
@@ -411,6 +442,14 @@ mod tests {
         assert!((got[0] - want).length() < 1e-15, "{}", got[0]);
         // The given normals are untouched, not normalised or averaged.
         assert_eq!(&got[1..], &[DVec3::Z, DVec3::Z, DVec3::X, DVec3::X]);
+        // Wound against its given normals, and those of length 3: turned and scaled to them;
+        // vertex 3, in no triangle, is +z and not counted.
+        let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::ONE];
+        let n = vec![DVec3::ZERO, -3.0 * DVec3::Z, -3.0 * DVec3::Z, DVec3::ZERO];
+        let (mesh, cleaned) = build("m", p, Some(n), None, vec![[0, 1, 2]]);
+        assert_eq!(cleaned.repaired_normals, 1);
+        let got = mesh.normals.as_ref().unwrap();
+        assert_eq!((got[0], got[3]), (-3.0 * DVec3::Z, DVec3::Z));
         // Negative control: with every normal given nothing is replaced.
         let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y];
         let (_, cleaned) = build("m", p, Some(vec![DVec3::Z; 3]), None, vec![[0, 1, 2]]);

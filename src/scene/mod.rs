@@ -268,8 +268,8 @@ pub const DEFAULT_MIN_WEIGHT: f64 = 1.0 / 1024.0;
 
 /// Measured on the showcase and the instancing scene at 640 px (docs/BENCHMARKS.md, "The
 /// default threshold"): at 1/20 the adaptive sampler, at most 64 samples, has at most the
-/// RMSE of 16 stratified samples on both (0.99× and 0.91×) in 0.25× and 0.49× their time on
-/// the CPU path; at 1/8, the default before one sample came first, 1.37× and 1.18×.
+/// RMSE of 16 stratified samples on both (0.99× and 0.91×) in 0.256× and 0.496× their time
+/// on the CPU path; at 1/8, the default before one sample came first, 1.37× and 1.17×.
 pub const DEFAULT_ADAPTIVE_THRESHOLD: f64 = 1.0 / 20.0;
 
 /// k when `samples` = k², else None.

@@ -16,32 +16,12 @@ impl Transform {
         world_to_object: DAffine3::IDENTITY,
     };
 
-    /// None when the matrix is singular, near-singular or not finite.
+    /// None when the matrix is singular, near-singular or not finite, or its inverse
+    /// overflows.
     pub fn new(object_to_world: DAffine3) -> Option<Transform> {
-        let m = object_to_world.matrix3;
-        // The determinant of the rows made unit: relative, so that scale alone (1e-200 even,
-        // whose plain determinant underflows) never trips it.
-        // Scaled by the largest entry first: the length of (1e-200, 0, 0) must not underflow.
-        let length = |r: DVec3| {
-            let big = r.abs().max_element();
-            if big > 0.0 {
-                big * (r / big).length()
-            } else {
-                0.0
-            }
-        };
-        let lengths = DVec3::new(length(m.row(0)), length(m.row(1)), length(m.row(2)));
-        let unit_rows = DMat3::from_cols(
-            m.row(0) / lengths.x,
-            m.row(1) / lengths.y,
-            m.row(2) / lengths.z,
-        )
-        .transpose();
-        let det = unit_rows.determinant();
-        if !det.is_finite() || det.abs() <= 1e-12 {
-            return None;
-        }
-        // m = diag(lengths) · unit_rows, inverted factor by factor for the same reason.
+        let (unit_rows, lengths) = factors(&object_to_world)?;
+        // m = diag(lengths) · unit_rows, inverted factor by factor so that scale alone never
+        // trips it.
         let inverse = unit_rows.inverse() * DMat3::from_diagonal(lengths.recip());
         let world_to_object = DAffine3 {
             matrix3: inverse,
@@ -51,6 +31,12 @@ impl Transform {
             object_to_world,
             world_to_object,
         })
+    }
+
+    /// Whether `new` refuses `m` for being singular or near-singular (not for an inverse that
+    /// overflows), so that messages can tell the two apart.
+    pub fn is_singular(m: &DAffine3) -> bool {
+        factors(m).is_none()
     }
 
     pub fn object_to_world(&self) -> DAffine3 {
@@ -79,6 +65,31 @@ impl Transform {
 /// The elementary steps of a `transform = [...]` list.
 pub fn translate(v: DVec3) -> DAffine3 {
     DAffine3::from_translation(v)
+}
+
+/// The matrix as diag(row lengths) · rows made unit, or None where those unit rows are singular
+/// or near-singular: relative, so that scale alone (1e-200 even, whose plain determinant
+/// underflows) never trips it.
+fn factors(m: &DAffine3) -> Option<(DMat3, DVec3)> {
+    let m = m.matrix3;
+    // Scaled by the largest entry first: the length of (1e-200, 0, 0) must not underflow.
+    let length = |r: DVec3| {
+        let big = r.abs().max_element();
+        if big > 0.0 {
+            big * (r / big).length()
+        } else {
+            0.0
+        }
+    };
+    let lengths = DVec3::new(length(m.row(0)), length(m.row(1)), length(m.row(2)));
+    let unit_rows = DMat3::from_cols(
+        m.row(0) / lengths.x,
+        m.row(1) / lengths.y,
+        m.row(2) / lengths.z,
+    )
+    .transpose();
+    let det = unit_rows.determinant();
+    (det.is_finite() && det.abs() > 1e-12).then_some((unit_rows, lengths))
 }
 
 pub fn scale(v: DVec3) -> DAffine3 {
