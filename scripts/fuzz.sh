@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
-# Fuzzes the scene parser and the intersection routines with cargo-fuzz (libFuzzer), each for
-# SECONDS (default 120), and prints the executions and findings of each. Not part of CI: it needs
-# the nightly toolchain and `cargo install cargo-fuzz`. Findings land in fuzz/artifacts/.
+# Fuzzes the scene parser, the glTF importer and the intersection routines with cargo-fuzz
+# (libFuzzer), each for SECONDS (default 120), and prints the executions and findings of each.
+# Not part of CI: it needs the nightly toolchain and `cargo install cargo-fuzz`. Findings land in
+# fuzz/artifacts/.
 set -euo pipefail
 cd "$(dirname "$0")/../fuzz"
 seconds="${1:-120}"
 
-# The parser starts from every shipped scene.
-mkdir -p corpus/parse_scene corpus/intersect
+# The parser starts from every shipped scene, the glTF importer from the shipped glTF scene.
+mkdir -p corpus/parse_scene corpus/intersect corpus/load_gltf
 cp ../scenes/*.toml ../scenes/stress/*.toml corpus/parse_scene/
+cp ../scenes/*.glb corpus/load_gltf/
 
-for target in parse_scene intersect; do
+for target in parse_scene intersect load_gltf; do
   log="$(mktemp)"
   status=0
   cargo +nightly fuzz run -O "$target" -- -max_total_time="$seconds" -max_len=65536 \
