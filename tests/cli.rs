@@ -396,6 +396,23 @@ fn unwritable_outputs_of_merge_and_bench_are_refused_first() {
     let e = refused(&traco(&["bench", "--out", table.to_str().unwrap()]));
     assert!(e.contains("does not exist"), "{e}");
     assert!(start.elapsed().as_secs() < 5, "it benchmarked first");
+    // Its default scene is the repository's: elsewhere the error says so.
+    let o = Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args(["bench", "--runs", "1"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let e = refused(&o);
+    assert!(
+        e.contains("the default scene: run from traco's repository"),
+        "{e}"
+    );
+    // Negative control: a scene named but absent gets no such hint.
+    let e = refused(&traco(&[
+        "bench",
+        dir.join("absent.toml").to_str().unwrap(),
+    ]));
+    assert!(!e.contains("default scene"), "{e}");
 }
 
 /// `traco check scene | head -0`: a reader that closed the pipe is no reason to panic.

@@ -796,6 +796,12 @@ fn a_zero_normal_is_replaced_and_a_non_finite_one_refused() {
         "{:?}",
         s.warnings
     );
+    // The file is the scene, named before each warning: not again inside it.
+    assert!(
+        !s.warnings.iter().any(|w| w.starts_with("zero.gltf: ")),
+        "{:?}",
+        s.warnings
+    );
     // Negative control: the same file with every normal given warns of nothing.
     let s = scene::load_file(&with_normals(WEDGE).write_gltf(&dir, "given")).unwrap();
     assert!(
