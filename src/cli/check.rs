@@ -1,21 +1,17 @@
 //! `traco check`: validate a scene and summarise it.
 
+use super::progress::{self, Mode};
 use super::Failure;
 use std::path::Path;
 use traco::scene::{self, ShapeKind};
 
 pub fn run(path: &Path) -> Result<(), Failure> {
     let scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
-    for w in &scene.warnings {
-        eprintln!("warning: {}: {w}", path.display());
-    }
-    for n in &scene.notices {
-        eprintln!("notice: {}: {n}", path.display());
-    }
+    progress::say_loaded(Mode::Plain, path, &scene);
     super::print_out(&summary(&scene));
     let r = &scene.render;
     if let Some(w) = unbounded_work(&scene, r.width as u64 * r.height as u64, None) {
-        eprintln!("warning: {w}");
+        progress::say(Mode::Plain, "warning", &w);
     }
     Ok(())
 }

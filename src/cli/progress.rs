@@ -35,6 +35,16 @@ pub fn say(mode: Mode, kind: &str, message: &str) {
     }
 }
 
+/// A loaded scene's warnings and notices, each after the path it was loaded from.
+pub fn say_loaded(mode: Mode, path: &std::path::Path, scene: &traco::scene::Scene) {
+    for w in &scene.warnings {
+        say(mode, "warning", &format!("{}: {w}", path.display()));
+    }
+    for n in &scene.notices {
+        say(mode, "notice", &format!("{}: {n}", path.display()));
+    }
+}
+
 /// At most one plain line per this long; JSON lines at most once a second.
 const PLAIN_EVERY: Duration = Duration::from_secs(5);
 const JSON_EVERY: Duration = Duration::from_secs(1);

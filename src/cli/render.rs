@@ -20,13 +20,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     apply_overrides(&mut scene, &args)?;
     let mode = log_mode(&args);
     let say = |kind: &str, message: &str| progress::say(mode, kind, message);
-    let source = args.scene.display();
-    for w in &scene.warnings {
-        say("warning", &format!("{source}: {w}"));
-    }
-    for n in &scene.notices {
-        say("notice", &format!("{source}: {n}"));
-    }
+    progress::say_loaded(mode, &args.scene, &scene);
     let r = &scene.render;
     let (w, h) = (r.width, r.height);
     let piece = match (&args.crop, &args.tile) {

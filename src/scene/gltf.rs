@@ -208,8 +208,8 @@ impl Importer<'_> {
         let affine = DAffine3::from_mat4(world);
         if let Some(mesh) = node.mesh() {
             match Transform::new(affine) {
-                Some(transform) => self.mesh_instances(&mesh, transform)?,
-                None => self.warn(format!(
+                Ok(transform) => self.mesh_instances(&mesh, transform)?,
+                Err(_) => self.warn(format!(
                     "node {} has a singular transform: its mesh is skipped",
                     node_name(node)
                 )),

@@ -3,7 +3,7 @@
 use super::gltf::Parts;
 use super::raw::*;
 use super::texture::{self, Filter, Image, Mapping, Texture, TextureKind, TextureType, Wrap};
-use super::transform::{self, Transform};
+use super::transform::{self, Transform, Unplaceable};
 use super::{
     check_settings, mesh, procedural, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh,
     RenderSettings, Scene, SceneError, Shape, ShapeKind, MAX_IMAGE_SIDE, MAX_RADIANCE,
@@ -979,23 +979,20 @@ impl Loader<'_> {
                 }
                 transform::matrix(rows)
             };
-            t = match t.then(affine) {
-                Some(t) => t,
-                // Each step is finite, so a product that is not has overflowed, which is no
-                // singularity: say which.
-                None if !(affine * t.object_to_world()).is_finite() => return self.err(
-                    step.span(),
-                    "transform overflows f64: with the steps before it, an entry passes 1.8e308",
-                ),
-                None if !Transform::is_singular(&(affine * t.object_to_world())) => {
-                    return self.err(
-                        step.span(),
+            t = t.then(affine).or_else(|why| {
+                let message = match why {
+                    // Each step is finite, so a product that is not has overflowed.
+                    Unplaceable::Overflows => {
+                        "transform overflows f64: with the steps before it, an entry passes 1.8e308"
+                    }
+                    Unplaceable::InverseOverflows => {
                         "transform's inverse overflows f64: with the steps before it, it shrinks \
-                         space below 1e-308",
-                    )
-                }
-                None => return self.err(step.span(), "transform is not invertible"),
-            };
+                         space below 1e-308"
+                    }
+                    Unplaceable::Singular => "transform is not invertible",
+                };
+                self.err(step.span(), message)
+            })?;
         }
         Ok(t)
     }

@@ -57,13 +57,14 @@ pub fn build(
         .filter(|t| {
             let [a, b, c] = t.map(|i| positions[i as usize]);
             let n = (b - a).cross(c - a);
-            let kept = n.length_squared() > 0.0 && n.is_finite();
-            match (kept, n.is_finite()) {
-                (true, _) => {}
-                (false, true) => dropped += 1,
-                (false, false) => overflowed += 1,
+            if !n.is_finite() {
+                overflowed += 1;
+            } else if n.length_squared() == 0.0 {
+                dropped += 1;
+            } else {
+                return true;
             }
-            kept
+            false
         })
         .collect();
     let (normals, repaired_normals) = match normals {

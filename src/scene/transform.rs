@@ -2,6 +2,17 @@
 
 use glam::{DAffine3, DMat3, DVec3};
 
+/// Why a matrix places no object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unplaceable {
+    /// An entry is not finite: made of finite steps, their product overflowed.
+    Overflows,
+    /// Singular or near-singular, by the determinant of its rows made unit.
+    Singular,
+    /// Invertible, but the inverse overflows: it shrinks space below f64's range.
+    InverseOverflows,
+}
+
 /// An invertible affine placement of an object, with both directions precomputed: made only
 /// by `new`, so the two are always each other's inverse.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,10 +27,12 @@ impl Transform {
         world_to_object: DAffine3::IDENTITY,
     };
 
-    /// None when the matrix is singular, near-singular or not finite, or its inverse
-    /// overflows.
-    pub fn new(object_to_world: DAffine3) -> Option<Transform> {
-        let (unit_rows, lengths) = factors(&object_to_world)?;
+    /// The placement `object_to_world` makes, or why it makes none.
+    pub fn new(object_to_world: DAffine3) -> Result<Transform, Unplaceable> {
+        if !object_to_world.is_finite() {
+            return Err(Unplaceable::Overflows);
+        }
+        let (unit_rows, lengths) = factors(&object_to_world).ok_or(Unplaceable::Singular)?;
         // m = diag(lengths) · unit_rows, inverted factor by factor so that scale alone never
         // trips it.
         let inverse = unit_rows.inverse() * DMat3::from_diagonal(lengths.recip());
@@ -27,16 +40,13 @@ impl Transform {
             matrix3: inverse,
             translation: -(inverse * object_to_world.translation),
         };
-        world_to_object.is_finite().then_some(Transform {
+        if !world_to_object.is_finite() {
+            return Err(Unplaceable::InverseOverflows);
+        }
+        Ok(Transform {
             object_to_world,
             world_to_object,
         })
-    }
-
-    /// Whether `new` refuses `m` for being singular or near-singular (not for an inverse that
-    /// overflows), so that messages can tell the two apart.
-    pub fn is_singular(m: &DAffine3) -> bool {
-        factors(m).is_none()
     }
 
     pub fn object_to_world(&self) -> DAffine3 {
@@ -48,7 +58,7 @@ impl Transform {
     }
 
     /// Applies `step` after the transforms already in `self`.
-    pub fn then(self, step: DAffine3) -> Option<Transform> {
+    pub fn then(self, step: DAffine3) -> Result<Transform, Unplaceable> {
         Transform::new(step * self.object_to_world)
     }
 
@@ -147,8 +157,8 @@ mod tests {
 
     #[test]
     fn singular_is_rejected() {
-        assert!(Transform::new(scale(DVec3::new(1.0, 0.0, 1.0))).is_none());
-        assert!(Transform::new(scale(DVec3::splat(1e-30))).is_some());
+        assert!(Transform::new(scale(DVec3::new(1.0, 0.0, 1.0))).is_err());
+        assert!(Transform::new(scale(DVec3::splat(1e-30))).is_ok());
     }
 
     #[test]
