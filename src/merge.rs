@@ -232,7 +232,39 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::fields_that_differ;
+    use super::{fields_that_differ, read_piece};
+    use crate::film::{Film, Framing};
+
+    /// `traco compare` decodes a traco EXR once, as a piece: its pixels must be those the image
+    /// decoder gives, to the bit (values no 8-bit or f16 store keeps exactly among them).
+    #[test]
+    fn a_whole_frame_piece_reads_as_the_image_decoder_reads_it() {
+        let mut film = Film::new(5, 3);
+        for (i, p) in film.pixels.iter_mut().enumerate() {
+            *p = [
+                i as f32 * 0.1234567,
+                1.0 / (i as f32 + 3.0),
+                1e-7 * i as f32 + 2.5,
+            ];
+        }
+        let dir = std::env::temp_dir().join(format!("traco-merge-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("whole.exr");
+        let mut framing = Framing::whole(&film);
+        framing.provenance = Some(format!("scene: test\npiece: {}", framing.crop));
+        film.write_framed(&path, &framing).unwrap();
+        let piece = read_piece(&path).unwrap();
+        let decoded = Film::read(&path).unwrap();
+        let bits =
+            |f: &Film| -> Vec<[u32; 3]> { f.pixels.iter().map(|p| p.map(f32::to_bits)).collect() };
+        assert_eq!(bits(&piece.film), bits(&film));
+        assert_eq!(bits(&decoded), bits(&film));
+        // The comparison sees one ulp.
+        let mut off = film.clone();
+        off.pixels[7][1] = f32::from_bits(off.pixels[7][1].to_bits() + 1);
+        assert_ne!(bits(&off), bits(&piece.film));
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     fn pair(x: &str, y: &str) -> (String, String) {
         (x.to_string(), y.to_string())

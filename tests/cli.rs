@@ -554,6 +554,25 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
         stderr(&o)
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("rays per sample"));
+    // The warning names what the probe saw: its budget spent before every tree was traced.
+    assert!(
+        first.contains("a probe of 1024 pixels ran out of its"),
+        "{first}"
+    );
+    // Mirrors at depth 64 with an energy-adding material: hours by the bound, cleared by the
+    // probe, which `check` reports.
+    let mirrors = common::repo().join("scenes/stress/mirrors.toml");
+    let o = traco(&["check", mirrors.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && !stderr(&o).contains("may not finish"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        out.contains("8.772e5 rays per sample") && out.contains("a probe of 1024 pixels traced"),
+        "{out}"
+    );
 }
 
 /// `traco bench`'s rows, as (backend, spp, Mrays/s), in the table's order.

@@ -8,15 +8,18 @@ use traco::scene::{self, ShapeKind};
 pub fn run(path: &Path) -> Result<(), Failure> {
     let scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
     progress::say_loaded(Mode::Plain, path, &scene);
-    super::print_out(&summary(&scene));
+    let probed = probe(&scene, None);
+    super::print_out(&summary(&scene, &probed));
     let r = &scene.render;
-    if let Some(w) = unbounded_work(&scene, r.width as u64 * r.height as u64, None) {
+    let pixels = r.width as u64 * r.height as u64;
+    if let Some(w) = unbounded_work(&scene, pixels, None, Some(probed)) {
         progress::say(Mode::Plain, "warning", &w);
     }
     Ok(())
 }
 
-pub fn summary(scene: &scene::Scene) -> String {
+/// The scene's contents and features, and what its render costs (`probed`: `probe`'s).
+pub fn summary(scene: &scene::Scene, probed: &scene::Probed) -> String {
     let count = |k: ShapeKind| {
         scene
             .instances
@@ -84,21 +87,57 @@ pub fn summary(scene: &scene::Scene) -> String {
         {
             let w = scene::WorstCase::of(scene);
             format!(
-                "  work       at most {:.3e} rays per sample, {:.3e} in all",
-                w.rays_per_sample, w.rays
+                "  work       at most {:.3e} rays per sample, {:.3e} in all; {}",
+                w.rays_per_sample,
+                w.rays,
+                probe_line(probed)
             )
         },
     ]
     .join("\n")
 }
 
+/// What a probe found, in words.
+fn probe_line(p: &scene::Probed) -> String {
+    if p.complete {
+        format!(
+            "a probe of {} pixels traced {:.1} rays per sample",
+            p.pixels,
+            p.rays as f64 / p.samples.max(1) as f64
+        )
+    } else {
+        format!(
+            "a probe of {} pixels ran out of its {:.1e} rays after {} of them",
+            p.pixels, p.budget as f64, p.samples
+        )
+    }
+}
+
+/// `cpu::cost::probe` of the render's trees, on `threads` (default: every core).
+fn probe(scene: &scene::Scene, threads: Option<usize>) -> scene::Probed {
+    let probe = || traco::cpu::cost::probe(scene, traco::cpu::cost::PROBE_BUDGET);
+    match threads.and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok()) {
+        Some(pool) => pool.install(probe),
+        None => probe(),
+    }
+}
+
 /// What `check` and `render` warn of before any work when a render of `pixels` (the frame's,
-/// or a piece's) on `threads` (default: every core) cannot finish in reasonable time.
-pub fn unbounded_work(scene: &scene::Scene, pixels: u64, threads: Option<usize>) -> Option<String> {
+/// or a piece's) on `threads` (default: every core) cannot finish in reasonable time: by the
+/// worst case of its features, unless a probe of its trees (`known`, or one made here) says the
+/// render does not come near it.
+pub fn unbounded_work(
+    scene: &scene::Scene,
+    pixels: u64,
+    threads: Option<usize>,
+    known: Option<scene::Probed>,
+) -> Option<String> {
     let cores =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    scene::WorstCase::of(scene)
-        .for_pixels(pixels)
-        .warning(cores)
+    let worst = scene::WorstCase::of(scene).for_pixels(pixels);
+    // The probe only where the worst case alone would warn: elsewhere it could not matter.
+    worst.warning(cores, None)?;
+    worst
+        .warning(cores, Some(&known.unwrap_or_else(|| probe(scene, threads))))
         .map(|w| format!("{}: {w}", scene.source.display()))
 }

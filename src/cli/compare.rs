@@ -19,11 +19,8 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
     if let Some(path) = &args.diff {
         super::check_writable_image(path)?;
     }
-    for path in [&args.reference, &args.test] {
-        whole_frame(path)?;
-    }
-    let a = Film::read(&args.reference).map_err(|e| Failure::Input(super::one_line(&e)))?;
-    let b = Film::read(&args.test).map_err(|e| Failure::Input(super::one_line(&e)))?;
+    let a = whole_frame(&args.reference)?;
+    let b = whole_frame(&args.test)?;
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Failure::Input(format!(
             "the images differ in size: {}x{} and {}x{}",
@@ -46,11 +43,12 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Other(anyhow::anyhow!(e)))
 }
 
-/// A piece of a frame (`render --crop` or `--tile`) is refused: read as an image it would be the
-/// whole frame, black outside the piece.
-fn whole_frame(path: &std::path::Path) -> Result<(), Failure> {
+/// The image at `path`. A piece of a frame (`render --crop` or `--tile`) is refused: read as an
+/// image it would be the whole frame, black outside the piece. A traco EXR is decoded once, as
+/// a piece; any other image as an image.
+fn whole_frame(path: &std::path::Path) -> Result<Film, Failure> {
     let Ok(piece) = traco::merge::read_piece(path) else {
-        return Ok(());
+        return Film::read(path).map_err(|e| Failure::Input(super::one_line(&e)));
     };
     let (w, h) = piece.framing.frame;
     if !piece.framing.crop.is_whole(w, h) {
@@ -60,5 +58,5 @@ fn whole_frame(path: &std::path::Path) -> Result<(), Failure> {
             piece.framing.crop
         )));
     }
-    Ok(())
+    Ok(piece.film)
 }

@@ -38,7 +38,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Piece::Tile(_, n) => (w as u64 * h as u64).div_ceil(n as u64),
         Piece::Whole => w as u64 * h as u64,
     };
-    if let Some(w) = super::check::unbounded_work(&scene, pixels, args.threads) {
+    if let Some(w) = super::check::unbounded_work(&scene, pixels, args.threads, None) {
         say("warning", &w);
     }
     // What each row costs (a coarse pass, 1/64 of the pixels at one sample), once: `--tile`

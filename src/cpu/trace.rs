@@ -30,6 +30,16 @@ impl Workspace {
             bvh: new_bvh_stack(),
         }
     }
+
+    /// `primary` as the only pending ray, its weight 1.
+    pub fn start(&mut self, primary: Ray) {
+        self.tasks.clear();
+        self.tasks.push(RayTask {
+            ray: primary,
+            weight: 1.0,
+            depth: 0,
+        });
+    }
 }
 
 /// The most tasks pending at once: each level of the tree leaves at most one sibling waiting.
@@ -39,12 +49,7 @@ pub fn stack_size(max_depth: u32) -> usize {
 
 /// Colour seen along `primary`; `stack` is reused storage so that no ray allocates.
 pub fn trace_ray(scene: &Scene, primary: Ray, ws: &mut Workspace, counts: &mut RayCounts) -> DVec3 {
-    ws.tasks.clear();
-    ws.tasks.push(RayTask {
-        ray: primary,
-        weight: 1.0,
-        depth: 0,
-    });
+    ws.start(primary);
     let mut color = DVec3::ZERO;
     while let Some(task) = ws.tasks.pop() {
         color += trace_task(scene, task, ws, counts);

@@ -400,7 +400,7 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 43] = [
+    const UNPAIRED: [(&str, &str); 44] = [
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
@@ -415,6 +415,10 @@ mod tests {
             "triangle_watertight of two triangles in SSE2's lanes; a GPU's lanes are pixels",
         ),
         ("leaf_hits", "the kernel's loops over a leaf's triangles"),
+        (
+            "start",
+            "a thread's workspace seeded with a camera ray: render.wgsl's push_camera_ray",
+        ),
         (
             "lanes",
             "an SSE2 register's two f64s, for triangle_pair and sibling_entries",

@@ -59,9 +59,21 @@ impl WorstCase {
         self.rays / (RAYS_PER_SECOND_PER_CORE * cores.max(1) as f64)
     }
 
-    /// A warning when the worst case takes longer than `WARN_SECONDS` on `cores`.
-    pub fn warning(&self, cores: usize) -> Option<String> {
-        let seconds = self.seconds(cores);
+    /// The pixel samples the worst case is for.
+    fn pixel_samples(&self) -> f64 {
+        self.rays / self.rays_per_sample
+    }
+
+    /// A warning when the worst case takes longer than `WARN_SECONDS` on `cores`, unless a
+    /// probe of the render's trees (`cpu::cost::probe`), traced whole, says that the render
+    /// itself does not: the worst case assumes every surface is the most branching material,
+    /// which scenes seldom come near.
+    pub fn warning(&self, cores: usize, probed: Option<&Probed>) -> Option<String> {
+        let rate = RAYS_PER_SECOND_PER_CORE * cores.max(1) as f64;
+        let at = format!("{} M rays/s on {cores} core(s)", rate / 1e6);
+        if self.seconds(cores) <= WARN_SECONDS {
+            return None;
+        }
         // Without secondary rays only the pixels and samples make the work.
         let (cause, remedy) = if self.hits_per_sample > 1.0 {
             (
@@ -71,17 +83,48 @@ impl WorstCase {
         } else {
             ("a sample is", "fewer pixels or samples bound it")
         };
-        (seconds > WARN_SECONDS).then(|| {
-            format!(
-                "this render may not finish in reasonable time: {cause} {:.3e} rays ({:.3e} in \
-                 all, {} at {} M rays/s on {cores} core(s)); {remedy}",
-                self.rays_per_sample,
-                self.rays,
-                duration(seconds),
-                RAYS_PER_SECOND_PER_CORE / 1e6 * cores.max(1) as f64
-            )
-        })
+        let bound = format!(
+            "{cause} {:.3e} rays ({:.3e} in all, {} at {at})",
+            self.rays_per_sample,
+            self.rays,
+            duration(self.seconds(cores))
+        );
+        let found = match probed {
+            None => String::new(),
+            Some(p) if p.complete => {
+                let per_sample = p.rays as f64 / p.samples.max(1) as f64;
+                let rays = per_sample * self.pixel_samples();
+                if rays / rate <= WARN_SECONDS {
+                    return None;
+                }
+                format!(
+                    ", and a probe of {} pixels traced {per_sample:.3e} rays per sample ({rays:.3e} \
+                     in all, {})",
+                    p.pixels,
+                    duration(rays / rate)
+                )
+            }
+            Some(p) => format!(
+                ", and a probe of {} pixels ran out of its {:.1e} rays after {} of them",
+                p.pixels, p.budget as f64, p.samples
+            ),
+        };
+        Some(format!(
+            "this render may not finish in reasonable time: {bound}{found}; {remedy}"
+        ))
     }
+}
+
+/// What a probe of a render found: sample 0 of `pixels` pixels spread over the frame, of which
+/// `samples` had their trees traced whole with `rays` rays in all; not `complete` when its
+/// `budget` of rays ran out first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Probed {
+    pub pixels: u64,
+    pub budget: u64,
+    pub samples: u64,
+    pub rays: u64,
+    pub complete: bool,
 }
 
 /// Hits in the ray tree of one camera ray, at most, when every hit reflects with weight `kr`
@@ -168,29 +211,65 @@ mod tests {
         assert!(tree_hits(0.1, 0.9, 64, 0.05) >= 64.0);
     }
 
-    #[test]
-    fn deep_glass_without_pruning_is_warned_of_and_the_showcase_is_not() {
+    /// The nested-glass scene as shipped, and at depth 64 without pruning.
+    fn nested_and_deep() -> (Scene, Scene) {
         let nested =
             crate::scene::load_file(std::path::Path::new("scenes/stress/nested-glass.toml"))
                 .unwrap();
         let mut deep = nested.clone();
         deep.render.max_depth = 64;
         deep.render.min_weight = 0.0;
+        (nested, deep)
+    }
+
+    #[test]
+    fn deep_glass_without_pruning_is_warned_of_and_the_showcase_is_not() {
+        let (nested, deep) = nested_and_deep();
         let w = WorstCase::of(&deep);
         assert!(w.rays_per_sample > 1e18, "{w:?}");
-        let warning = w.warning(2).unwrap();
+        let warning = w.warning(2, None).unwrap();
         assert!(warning.contains("years") && warning.contains("a lower --max-depth"));
-        assert!(WorstCase::of(&nested).warning(2).is_none());
+        assert!(WorstCase::of(&nested).warning(2, None).is_none());
         // Without secondary rays depth is no remedy: the pixels and samples are.
         let mut flat = nested.clone();
         flat.render.max_depth = 0;
         flat.render.samples = 65536;
         flat.render.width = 16384;
         flat.render.height = 16384;
-        let warning = WorstCase::of(&flat).warning(2).unwrap();
+        let warning = WorstCase::of(&flat).warning(2, None).unwrap();
         assert!(warning.contains("fewer pixels or samples"), "{warning}");
         let showcase =
             crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
-        assert!(WorstCase::of(&showcase).warning(2).is_none());
+        assert!(WorstCase::of(&showcase).warning(2, None).is_none());
+    }
+
+    #[test]
+    fn a_probe_that_traced_every_tree_decides_and_one_cut_short_does_not() {
+        let (nested, deep) = nested_and_deep();
+        let w = WorstCase::of(&deep);
+        let probed = |rays: u64, complete: bool| Probed {
+            pixels: 1024,
+            budget: 1_000_000,
+            samples: if complete { 1024 } else { 3 },
+            rays,
+            complete,
+        };
+        // Ten rays a sample: the render is seconds, whatever the worst case.
+        assert_eq!(w.warning(2, Some(&probed(10_240, true))), None);
+        // A probe whose trees are what the hour allows and more: warned of, by what it found.
+        let pixel_samples = (deep.render.width * deep.render.height) as f64;
+        let per_sample = 2.0 * WARN_SECONDS * RAYS_PER_SECOND_PER_CORE * 2.0 / pixel_samples;
+        let heavy = w.warning(2, Some(&probed((per_sample * 1024.0) as u64, true)));
+        let heavy = heavy.unwrap();
+        assert!(heavy.contains("a probe of 1024 pixels traced") && heavy.contains("2.0 h"));
+        // Cut short: the worst case stands, with what the probe saw.
+        let cut = w.warning(2, Some(&probed(999_999, false))).unwrap();
+        assert!(
+            cut.contains("years") && cut.contains("ran out of its 1.0e6 rays after 3 of them"),
+            "{cut}"
+        );
+        // A probe never warns of a render whose worst case does not.
+        let light = WorstCase::of(&nested);
+        assert_eq!(light.warning(2, Some(&probed(999_999, false))), None);
     }
 }
