@@ -99,26 +99,27 @@ pub fn summary(scene: &scene::Scene, probed: &scene::Probed) -> String {
 
 /// What a probe found, in words.
 fn probe_line(p: &scene::Probed) -> String {
-    if p.complete {
-        format!(
-            "a probe of {} pixels traced {:.1} rays per sample",
-            p.pixels,
-            p.rays as f64 / p.samples.max(1) as f64
-        )
-    } else {
-        format!(
-            "a probe of {} pixels ran out of its {:.1e} rays after {} of them",
-            p.pixels, p.budget as f64, p.samples
-        )
+    let mean = p.rays as f64 / p.finished.max(1) as f64;
+    let mut line = format!(
+        "a probe of {} pixels traced {mean:.1} rays per sample",
+        p.pixels
+    );
+    if p.capped > 0 {
+        line += &format!(
+            " in {} trees, {} passed {} rays",
+            p.finished, p.capped, p.tree_cap
+        );
     }
+    line
 }
 
 /// `cpu::cost::probe` of the render's trees, on `threads` (default: every core).
 fn probe(scene: &scene::Scene, threads: Option<usize>) -> scene::Probed {
-    let probe = || traco::cpu::cost::probe(scene, traco::cpu::cost::PROBE_BUDGET);
+    use traco::cpu::cost::{PROBE_BUDGET, PROBE_TREE_CAP};
+    let run = || traco::cpu::cost::probe(scene, PROBE_BUDGET, PROBE_TREE_CAP);
     match threads.and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok()) {
-        Some(pool) => pool.install(probe),
-        None => probe(),
+        Some(pool) => pool.install(run),
+        None => run(),
     }
 }
 

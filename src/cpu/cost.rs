@@ -14,9 +14,14 @@ use rayon::prelude::*;
 /// The probe's pixels: a grid of at most this many a side, spread evenly over the frame.
 pub const PROBE_SIDE: u32 = 32;
 
-/// The rays a probe may trace in all, about 0.1 s on two cores: enough for a thousand trees of
-/// the shipped scenes' size many times over, and a bound where one tree has no end.
-pub const PROBE_BUDGET: u64 = 1_000_000;
+/// The rays a probe may trace in all, about 0.25 s on two cores: shared out among the grid's
+/// rows, each of which stops when its share is spent.
+pub const PROBE_BUDGET: u64 = 1 << 21;
+
+/// The rays one probed tree may take before it counts as beyond the probe (a fraction of a row's
+/// share, so that a row of heavy trees still probes several): the shipped scenes' trees hold
+/// at most a few hundred.
+pub const PROBE_TREE_CAP: u64 = 1 << 14;
 
 /// The cost of each row of a `width` × `height` render of `scene` at one sample per pixel, in
 /// units of a camera ray that meets nothing: each shadow or secondary ray counts 8 (measured on
@@ -46,15 +51,22 @@ pub fn row_costs(scene: &Scene, width: u32, height: u32) -> Vec<u64> {
         .collect()
 }
 
-/// Sample 0 of a grid of pixels spread over `scene`'s frame, each ray tree traced whole unless
-/// the budget runs out first. Each grid row has its share of `budget` and stops when it is
-/// spent, so that what the probe finds does not depend on the threads.
-pub fn probe(scene: &Scene, budget: u64) -> Probed {
+/// Sample 0 of a grid of pixels spread over `scene`'s frame, each ray tree traced whole or up
+/// to `tree_cap` rays. Each grid row has its share of `budget` and stops when it is spent, so
+/// that what the probe finds does not depend on the threads.
+pub fn probe(scene: &Scene, budget: u64, tree_cap: u64) -> Probed {
     let (w, h) = (scene.render.width, scene.render.height);
     let (side_x, side_y) = (w.min(PROBE_SIDE), h.min(PROBE_SIDE));
     let frame = scene.camera.frame(w, h);
     let sampler = SamplerSettings::of(&scene.render);
     let share = (budget / side_y as u64).max(1);
+    let empty = Probed {
+        pixels: 0,
+        tree_cap,
+        finished: 0,
+        rays: 0,
+        capped: 0,
+    };
     let rows: Vec<Probed> = (0..side_y)
         .into_par_iter()
         .map_init(
@@ -63,12 +75,13 @@ pub fn probe(scene: &Scene, budget: u64) -> Probed {
                 let y = ((2 * j + 1) as u64 * h as u64 / (2 * side_y as u64)) as u32;
                 let mut row = Probed {
                     pixels: side_x as u64,
-                    budget: share,
-                    samples: 0,
-                    rays: 0,
-                    complete: true,
+                    ..empty
                 };
+                let mut spent = 0;
                 for i in 0..side_x {
+                    if spent >= share {
+                        break;
+                    }
                     let x = ((2 * i + 1) as u64 * w as u64 / (2 * side_x as u64)) as u32;
                     let offset = sample_offset(y * w + x, 0, &sampler);
                     ws.start(camera_ray(&frame, x, y, offset));
@@ -77,34 +90,29 @@ pub fn probe(scene: &Scene, budget: u64) -> Probed {
                     while let Some(task) = ws.tasks.pop() {
                         trace_task(scene, task, ws, &mut counts);
                         rays = 1 + counts.shadow + counts.secondary;
-                        if row.rays + rays > share {
-                            row.complete = false;
-                            return row;
+                        if rays > tree_cap {
+                            break;
                         }
                     }
-                    row.samples += 1;
-                    row.rays += rays;
+                    spent += rays;
+                    if rays > tree_cap {
+                        row.capped += 1;
+                    } else {
+                        row.finished += 1;
+                        row.rays += rays;
+                    }
                 }
                 row
             },
         )
         .collect();
-    rows.iter().fold(
-        Probed {
-            pixels: 0,
-            budget: 0,
-            samples: 0,
-            rays: 0,
-            complete: true,
-        },
-        |a, r| Probed {
-            pixels: a.pixels + r.pixels,
-            budget: a.budget + r.budget,
-            samples: a.samples + r.samples,
-            rays: a.rays + r.rays,
-            complete: a.complete && r.complete,
-        },
-    )
+    rows.iter().fold(empty, |a, r| Probed {
+        pixels: a.pixels + r.pixels,
+        finished: a.finished + r.finished,
+        rays: a.rays + r.rays,
+        capped: a.capped + r.capped,
+        ..a
+    })
 }
 
 #[cfg(test)]
@@ -118,38 +126,62 @@ mod tests {
             .num_threads(n)
             .build()
             .unwrap();
-        pool.install(|| probe(scene, budget))
+        pool.install(|| probe(scene, budget, PROBE_TREE_CAP))
+    }
+
+    fn nested_at(depth: u32) -> Scene {
+        let mut s = load_file(Path::new("scenes/stress/nested-glass.toml")).unwrap();
+        s.render.max_depth = depth;
+        s.render.min_weight = 0.0;
+        s
     }
 
     #[test]
-    fn the_probe_clears_an_adversarial_scene_and_stops_an_endless_one() {
+    fn the_probe_clears_heavy_scenes_and_not_an_endless_one() {
         // Mirrors at depth 64 with energy-adding materials: hours by the worst case, a fraction
         // of a second rendered.
         let mirrors = load_file(Path::new("scenes/stress/mirrors.toml")).unwrap();
         let worst = WorstCase::of(&mirrors);
         assert!(worst.warning(2, None).is_some());
         let p = on_threads(2, &mirrors, PROBE_BUDGET);
-        assert!(p.complete && p.pixels == 1024 && p.samples == 1024, "{p:?}");
-        let per_sample = p.rays as f64 / p.samples as f64;
+        assert!(
+            p.pixels == 1024 && p.finished == 1024 && p.capped == 0,
+            "{p:?}"
+        );
+        let per_sample = p.rays as f64 / p.finished as f64;
         assert!(per_sample > 2.0 && per_sample < 100.0, "{p:?}");
         assert_eq!(worst.warning(2, Some(&p)), None);
-        // The same trees over a frame a million times larger are warned of.
+        // The same trees over a frame a million times larger are warned of, by pixels and
+        // samples, not by depth.
         let mut huge = mirrors.clone();
         huge.render.samples = 1 << 20;
         let big = WorstCase::of(&huge).warning(2, Some(&p)).unwrap();
-        assert!(big.contains("a probe of 1024 pixels traced"), "{big}");
-        // Glass that splits every ray down to depth 64: the budget runs out, the same way on
+        assert!(
+            big.contains("a probe of 1024 pixels traced") && big.contains("fewer pixels"),
+            "{big}"
+        );
+        // Glass that splits every ray, to depth 20: 2²¹ hits a tree by the bound, and hours;
+        // rendered, seconds (a few trees are large).
+        let deep = nested_at(20);
+        let worst = WorstCase::of(&deep);
+        assert!(worst.warning(2, None).is_some());
+        let p = on_threads(2, &deep, PROBE_BUDGET);
+        assert_eq!(worst.warning(2, Some(&p)), None, "{p:?}");
+        // To depth 64 the trees beyond the cap count at 2⁶⁵ hits: warned of, the same way on
         // one thread and on two.
-        let mut deep = load_file(Path::new("scenes/stress/nested-glass.toml")).unwrap();
-        deep.render.max_depth = 64;
-        deep.render.min_weight = 0.0;
-        let cut = on_threads(2, &deep, 100_000);
-        assert!(!cut.complete && cut.samples < 1024, "{cut:?}");
-        assert!(cut.rays <= 100_000, "{cut:?}");
-        assert_eq!(on_threads(1, &deep, 100_000), cut);
-        assert_eq!(on_threads(1, &mirrors, PROBE_BUDGET), p);
-        let said = WorstCase::of(&deep).warning(2, Some(&cut)).unwrap();
-        assert!(said.contains("ran out of its"), "{said}");
+        let endless = nested_at(64);
+        let cut = on_threads(2, &endless, PROBE_BUDGET);
+        assert!(cut.capped > 0, "{cut:?}");
+        assert_eq!(on_threads(1, &endless, PROBE_BUDGET), cut);
+        let said = WorstCase::of(&endless).warning(2, Some(&cut)).unwrap();
+        assert!(said.contains("ray trees passed 16384 rays"), "{said}");
+        assert!(
+            said.contains("years") && said.contains("--max-depth"),
+            "{said}"
+        );
+        // A row stops when its share of the budget is spent.
+        let short = on_threads(2, &endless, 32 * 40_000);
+        assert!(short.traced() < cut.traced(), "{short:?} {cut:?}");
     }
 
     #[test]
@@ -159,10 +191,13 @@ mod tests {
         small.render.width = 24;
         small.render.height = 16;
         small.render.samples = 1;
-        let p = probe(&small, PROBE_BUDGET);
+        let p = probe(&small, PROBE_BUDGET, PROBE_TREE_CAP);
         let crop = Crop::whole(24, 16);
         let (_, counts) = crate::cpu::render(&small, &crop, &|_| {});
-        assert_eq!((p.pixels, p.samples), (24 * 16, 24 * 16));
+        assert_eq!((p.pixels, p.finished, p.capped), (24 * 16, 24 * 16, 0));
         assert_eq!(p.rays, counts.camera + counts.shadow + counts.secondary);
+        // A cap below the largest tree counts it apart.
+        let low = probe(&small, PROBE_BUDGET, 8);
+        assert!(low.capped > 0 && low.rays < p.rays, "{low:?}");
     }
 }

@@ -65,12 +65,18 @@ impl WorstCase {
     }
 
     /// A warning when the worst case takes longer than `WARN_SECONDS` on `cores`, unless a
-    /// probe of the render's trees (`cpu::cost::probe`), traced whole, says that the render
-    /// itself does not: the worst case assumes every surface is the most branching material,
-    /// which scenes seldom come near.
+    /// probe of the render's trees (`cpu::cost::probe`) says that the render itself does not:
+    /// the worst case assumes every surface is the most branching material, which scenes seldom
+    /// come near. The probe's trees count as traced, those beyond its cap at the worst case.
     pub fn warning(&self, cores: usize, probed: Option<&Probed>) -> Option<String> {
         let rate = RAYS_PER_SECOND_PER_CORE * cores.max(1) as f64;
-        let at = format!("{} M rays/s on {cores} core(s)", rate / 1e6);
+        let at = |rays: f64| {
+            let m = rate / 1e6;
+            format!(
+                "{} at {m} M rays/s on {cores} core(s)",
+                duration(rays / rate)
+            )
+        };
         if self.seconds(cores) <= WARN_SECONDS {
             return None;
         }
@@ -83,48 +89,52 @@ impl WorstCase {
         } else {
             ("a sample is", "fewer pixels or samples bound it")
         };
-        let bound = format!(
-            "{cause} {:.3e} rays ({:.3e} in all, {} at {at})",
-            self.rays_per_sample,
-            self.rays,
-            duration(self.seconds(cores))
-        );
-        let found = match probed {
-            None => String::new(),
-            Some(p) if p.complete => {
-                let per_sample = p.rays as f64 / p.samples.max(1) as f64;
-                let rays = per_sample * self.pixel_samples();
-                if rays / rate <= WARN_SECONDS {
-                    return None;
-                }
-                format!(
-                    ", and a probe of {} pixels traced {per_sample:.3e} rays per sample ({rays:.3e} \
-                     in all, {})",
-                    p.pixels,
-                    duration(rays / rate)
-                )
-            }
-            Some(p) => format!(
-                ", and a probe of {} pixels ran out of its {:.1e} rays after {} of them",
-                p.pixels, p.budget as f64, p.samples
-            ),
+        let worst = format!("{cause} {:.3e} rays", self.rays_per_sample);
+        let start = "this render may not finish in reasonable time";
+        let Some(p) = probed.filter(|p| p.traced() > 0) else {
+            let all = format!("{:.3e} in all, {}", self.rays, at(self.rays));
+            return Some(format!("{start}: {worst} ({all}); {remedy}"));
         };
-        Some(format!(
-            "this render may not finish in reasonable time: {bound}{found}; {remedy}"
-        ))
+        let per_sample =
+            (p.rays as f64 + p.capped as f64 * self.rays_per_sample) / p.traced() as f64;
+        let rays = per_sample * self.pixel_samples();
+        if rays / rate <= WARN_SECONDS {
+            return None;
+        }
+        let all = format!("{rays:.3e} in all, {}", at(rays));
+        Some(if p.capped == 0 {
+            format!(
+                "{start}: a probe of {} pixels traced {per_sample:.3e} rays per sample ({all}); \
+                 fewer pixels or samples bound it",
+                p.pixels
+            )
+        } else {
+            format!(
+                "{start}: in a probe of {} pixels {} ray trees passed {} rays, and {worst}; \
+                 counting those at that, {all}; {remedy}",
+                p.pixels, p.capped, p.tree_cap
+            )
+        })
     }
 }
 
 /// What a probe of a render found: sample 0 of `pixels` pixels spread over the frame, of which
-/// `samples` had their trees traced whole with `rays` rays in all; not `complete` when its
-/// `budget` of rays ran out first.
+/// `finished` had their trees traced whole, with `rays` rays in all, and `capped` passed
+/// `tree_cap` rays; the rest were left when their row's share of the budget ran out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Probed {
     pub pixels: u64,
-    pub budget: u64,
-    pub samples: u64,
+    pub tree_cap: u64,
+    pub finished: u64,
     pub rays: u64,
-    pub complete: bool,
+    pub capped: u64,
+}
+
+impl Probed {
+    /// The probed trees: finished or capped.
+    pub fn traced(&self) -> u64 {
+        self.finished + self.capped
+    }
 }
 
 /// Hits in the ray tree of one camera ray, at most, when every hit reflects with weight `kr`
@@ -244,32 +254,41 @@ mod tests {
     }
 
     #[test]
-    fn a_probe_that_traced_every_tree_decides_and_one_cut_short_does_not() {
+    fn a_probe_decides_with_its_capped_trees_at_the_worst_case() {
         let (nested, deep) = nested_and_deep();
         let w = WorstCase::of(&deep);
-        let probed = |rays: u64, complete: bool| Probed {
+        let probed = |rays: u64, capped: u64| Probed {
             pixels: 1024,
-            budget: 1_000_000,
-            samples: if complete { 1024 } else { 3 },
+            tree_cap: 16384,
+            finished: 1024 - capped,
             rays,
-            complete,
+            capped,
         };
         // Ten rays a sample: the render is seconds, whatever the worst case.
-        assert_eq!(w.warning(2, Some(&probed(10_240, true))), None);
-        // A probe whose trees are what the hour allows and more: warned of, by what it found.
+        assert_eq!(w.warning(2, Some(&probed(10_240, 0))), None);
+        // Trees that fill more than the hour: warned of, by what the probe found.
         let pixel_samples = (deep.render.width * deep.render.height) as f64;
         let per_sample = 2.0 * WARN_SECONDS * RAYS_PER_SECOND_PER_CORE * 2.0 / pixel_samples;
-        let heavy = w.warning(2, Some(&probed((per_sample * 1024.0) as u64, true)));
+        let heavy = w.warning(2, Some(&probed((per_sample * 1024.0) as u64, 0)));
         let heavy = heavy.unwrap();
         assert!(heavy.contains("a probe of 1024 pixels traced") && heavy.contains("2.0 h"));
-        // Cut short: the worst case stands, with what the probe saw.
-        let cut = w.warning(2, Some(&probed(999_999, false))).unwrap();
+        assert!(heavy.contains("fewer pixels or samples"), "{heavy}");
+        // One tree past the cap counts at 2⁶⁵ hits: the worst case stands.
+        let cut = w.warning(2, Some(&probed(10_000, 1))).unwrap();
         assert!(
-            cut.contains("years") && cut.contains("ran out of its 1.0e6 rays after 3 of them"),
+            cut.contains("1 ray trees passed 16384 rays") && cut.contains("years"),
             "{cut}"
         );
+        assert!(cut.contains("a lower --max-depth"), "{cut}");
         // A probe never warns of a render whose worst case does not.
         let light = WorstCase::of(&nested);
-        assert_eq!(light.warning(2, Some(&probed(999_999, false))), None);
+        assert_eq!(light.warning(2, Some(&probed(10_000, 1))), None);
+        // Nothing probed: the worst case alone.
+        let none = probed(0, 0);
+        let none = Probed {
+            finished: 0,
+            ..none
+        };
+        assert_eq!(w.warning(2, Some(&none)), w.warning(2, None));
     }
 }
