@@ -554,11 +554,8 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
         stderr(&o)
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("rays per sample"));
-    // The warning names what the probe saw: its budget spent before every tree was traced.
-    assert!(
-        first.contains("a probe of 1024 pixels ran out of its"),
-        "{first}"
-    );
+    // The warning names what the probe saw: trees beyond its cap.
+    assert!(first.contains("ray trees passed 16384 rays"), "{first}");
     // Mirrors at depth 64 with an energy-adding material: hours by the bound, cleared by the
     // probe, which `check` reports.
     let mirrors = common::repo().join("scenes/stress/mirrors.toml");
