@@ -309,8 +309,9 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
     let done = lines.last().unwrap();
     assert_eq!(done["event"], "done");
     assert_eq!(done["rays"]["camera"], 640 * 360 * 16);
-    // The eta extrapolates the rate so far: elapsed × (1 − fraction) / fraction on every line
-    // (a check of the time it predicts would fail on a machine shared with other work).
+    // The eta extrapolates the rate since the first piece of work: (elapsed − started) ×
+    // (1 − fraction) / (fraction − started_fraction) on every line (a check of the time it
+    // predicts would fail on a machine shared with other work).
     let total = done["seconds"].as_f64().unwrap();
     let early: Vec<&&serde_json::Value> = progress
         .iter()
@@ -325,11 +326,19 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
             l["fraction"].as_f64().unwrap(),
             l["elapsed_s"].as_f64().unwrap(),
         );
-        let eta = l["eta_s"].as_f64().unwrap();
-        assert!(
-            (eta - elapsed * (1.0 - f) / f).abs() < 1e-9 * (1.0 + eta),
-            "{l}"
+        let (started, f0) = (
+            l["started_s"].as_f64().unwrap(),
+            l["started_fraction"].as_f64().unwrap(),
         );
+        assert!(started <= elapsed && f0 <= f && f0 < 1.0, "{l}");
+        // Unknown (null) while the first piece of work is all there is.
+        if f == f0 {
+            assert!(l["eta_s"].is_null(), "{l}");
+            continue;
+        }
+        let eta = l["eta_s"].as_f64().unwrap();
+        let want = (elapsed - started) * (1.0 - f) / (f - f0);
+        assert!((eta - want).abs() < 1e-9 * (1.0 + eta), "{l}");
         // elapsed counts from before the render (the rows' cost estimate comes first).
         assert!(elapsed <= total + 1.0, "{l} after a render of {total} s");
     }

@@ -58,8 +58,19 @@ pub struct Reporter {
     weights: Vec<f64>,
     total_cost: f64,
     start: Instant,
-    /// Pixel samples and cost done, and when the last line was written.
-    state: Mutex<(u64, f64, Instant)>,
+    state: Mutex<State>,
+}
+
+/// What a render has done so far.
+struct State {
+    pixel_samples: u64,
+    cost: f64,
+    /// When the last line was written.
+    last_line: Instant,
+    /// Seconds from the start and the fraction done when the first piece of work was: the eta
+    /// extrapolates the rate since then, so that setting up (opening a device, compiling its
+    /// kernel: seconds with a cold shader cache) does not count as rendering.
+    first: Option<(f64, f64)>,
 }
 
 /// The bar's length: it shows the fraction of the cost done.
@@ -92,7 +103,12 @@ impl Reporter {
             weights,
             total_cost,
             start,
-            state: Mutex::new((0, 0.0, start)),
+            state: Mutex::new(State {
+                pixel_samples: 0,
+                cost: 0.0,
+                last_line: start,
+                first: None,
+            }),
         }
     }
 
@@ -102,9 +118,11 @@ impl Reporter {
             return;
         }
         let mut state = self.state.lock().unwrap();
-        state.0 += done.pixel_samples();
-        state.1 += cost(&self.weights, &done.region, done.samples);
-        let fraction = (state.1 / self.total_cost).min(1.0);
+        state.pixel_samples += done.pixel_samples();
+        state.cost += cost(&self.weights, &done.region, done.samples);
+        let fraction = (state.cost / self.total_cost).min(1.0);
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let first = *state.first.get_or_insert((elapsed, fraction));
         if let Some(bar) = &self.bar {
             bar.set_position((fraction * BAR_STEPS as f64) as u64);
             return;
@@ -115,9 +133,9 @@ impl Reporter {
             PLAIN_EVERY
         };
         let now = Instant::now();
-        if now - state.2 >= every && state.0 < self.total {
-            state.2 = now;
-            self.line(state.0, fraction);
+        if now - state.last_line >= every && state.pixel_samples < self.total {
+            state.last_line = now;
+            self.line(state.pixel_samples, fraction, Some(first));
         }
     }
 
@@ -126,7 +144,8 @@ impl Reporter {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         } else if self.mode == Mode::Json {
-            self.line(self.total, 1.0);
+            let first = self.state.lock().unwrap().first;
+            self.line(self.total, 1.0, first);
         }
     }
 
@@ -137,13 +156,10 @@ impl Reporter {
         }
     }
 
-    fn line(&self, done: u64, fraction: f64) {
+    fn line(&self, done: u64, fraction: f64, first: Option<(f64, f64)>) {
         let elapsed = self.start.elapsed().as_secs_f64();
-        let eta = if fraction > 0.0 {
-            elapsed * (1.0 - fraction) / fraction
-        } else {
-            f64::NAN
-        };
+        let (started, started_fraction) = first.unwrap_or((0.0, 0.0));
+        let eta = eta(elapsed, fraction, started, started_fraction);
         if self.mode == Mode::Json {
             let line = serde_json::json!({
                 "event": "progress",
@@ -151,12 +167,19 @@ impl Reporter {
                 "pixel_samples": done,
                 "total_pixel_samples": self.total,
                 "elapsed_s": elapsed,
+                "started_s": started,
+                "started_fraction": started_fraction,
                 "eta_s": if eta.is_finite() { Some(eta) } else { None },
             });
             eprintln!("{line}");
         } else {
+            let eta = if eta.is_finite() {
+                format!("{eta:.0} s")
+            } else {
+                "not yet known".to_string()
+            };
             eprintln!(
-                "progress: {:.0}% ({done} of {} pixel samples), {elapsed:.1} s elapsed, eta {eta:.0} s",
+                "progress: {:.0}% ({done} of {} pixel samples), {elapsed:.1} s elapsed, eta {eta}",
                 fraction * 100.0,
                 self.total
             );
@@ -164,8 +187,37 @@ impl Reporter {
     }
 }
 
+/// Seconds left at `fraction` done after `elapsed`, by the rate since the first piece of work
+/// (`started_fraction` done at `started`); unknown (NaN) while that piece is all there is, since
+/// its time holds the setup too (a GPU's first tile with a cold shader cache: 4 s for 0.8 %).
+pub fn eta(elapsed: f64, fraction: f64, started: f64, started_fraction: f64) -> f64 {
+    if fraction > started_fraction {
+        (elapsed - started) * (1.0 - fraction) / (fraction - started_fraction)
+    } else {
+        f64::NAN
+    }
+}
+
 /// The cost of `samples` samples of every pixel of `region`, by the rows' weights.
 fn cost(weights: &[f64], region: &Crop, samples: u32) -> f64 {
     let rows = &weights[region.y0 as usize..(region.y1 as usize).min(weights.len())];
     rows.iter().sum::<f64>() * region.width() as f64 * samples as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::eta;
+
+    #[test]
+    fn the_eta_leaves_out_the_setup_before_the_first_piece_of_work() {
+        // 3 s to set up, then a quarter of the render a second: the first piece done at 3.2 s
+        // (5 %), half done at 5 s, 2 s left.
+        let left = eta(5.0, 0.5, 3.2, 0.05);
+        assert!((left - 2.0).abs() < 1e-12, "{left}");
+        // Counted from the start, the setup would make it 5 s.
+        assert!((eta(5.0, 0.5, 0.0, 0.0) - 5.0).abs() < 1e-12);
+        // Before a second piece the rate is not known.
+        assert!(eta(3.2, 0.05, 3.2, 0.05).is_nan());
+        assert!(eta(1.0, 0.0, 0.0, 0.0).is_nan());
+    }
 }
