@@ -736,6 +736,12 @@ fn bad_gltf_input_is_one_clear_error() {
     let e = scene::load_file(&dir.join("broken.gltf")).unwrap_err();
     assert_eq!(e.line(), Some(3), "{e}");
     assert!(e.to_string().contains("invalid glTF JSON"), "{e}");
+    // Imported, the error names the glTF file and the place in it, after the import's line.
+    let e = import_error(&dir, "broken.gltf");
+    assert!(
+        e.contains("t.toml:15:8: broken.gltf:3:") && e.contains("invalid glTF JSON"),
+        "{e}"
+    );
     let e = scene::load_file(&dir.join("absent.glb"))
         .unwrap_err()
         .to_string();

@@ -727,10 +727,13 @@ impl Loader<'_> {
         )
         .map(|_camera| ())
         .or_else(|e| {
-            let at = e
-                .location
-                .map_or_else(String::new, |(l, c)| format!(" (at {l}:{c} of its JSON)"));
-            self.err(raw.file.span(), format!("{}{at}", e.message))
+            // A located error (the JSON's) names the glTF file and its place in it; the others
+            // name the file already.
+            let message = match e.location {
+                Some((l, c)) => format!("{}:{l}:{c}: {}", raw.file.get_ref(), e.message),
+                None => e.message,
+            };
+            self.err(raw.file.span(), message)
         })
     }
 
