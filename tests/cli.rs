@@ -204,6 +204,27 @@ fn bad_overrides_and_usage_exit_2() {
     // The message says where the fault is: the command line, not the scene it overrides.
     let e = refused(&traco(&["render", s, "--width", "0"]));
     assert!(e.contains("with the command line's settings: width"), "{e}");
+    // A value beyond the flag's type (a sign, too many digits) is refused by the flag's rule.
+    for (flag, value, rule) in [
+        ("--samples", "-1", "-1 is not in 1..=65536"),
+        (
+            "--samples",
+            "99999999999",
+            "99999999999 is not in 1..=65536",
+        ),
+        ("--width", "-5", "-5 is not in 1..=16384"),
+        ("--max-depth", "-1", "-1 is not in 0..=64"),
+        ("--threads", "-1", "-1 is not in 1..=1024"),
+        ("--tile", "-1/4", "--tile -1/4: expected I/N"),
+        (
+            "--crop",
+            "-1,0,4,4",
+            "--crop -1,0,4,4: expected X0,Y0,X1,Y1",
+        ),
+    ] {
+        let e = refused(&traco(&["render", s, flag, value]));
+        assert!(e.contains(rule), "{flag} {value}: {e}");
+    }
     let e = refused(&traco(&["render", s, "--threads", "100000"]));
     assert!(
         e.contains("--threads must be in 1..=1024, not 100000"),

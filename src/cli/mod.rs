@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use traco::options::Backend;
+use traco::scene::{MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
 
 #[derive(Parser)]
 #[command(
@@ -42,6 +43,23 @@ enum Command {
     Merge(merge::MergeArgs),
 }
 
+/// The most CPU worker threads `--threads` takes.
+pub const MAX_THREADS: u32 = 1024;
+
+/// A whole number for a flag whose rule is `lo..=hi`: one beyond the flag's type (a sign, or
+/// too many digits) is refused here by that rule, not by the type's range; one within the type
+/// is left to the settings' check, which names the rule too.
+fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, String> + Clone {
+    move |text| {
+        let rule = format!("{lo}..={hi}");
+        let v: i128 = text
+            .trim()
+            .parse()
+            .map_err(|_| format!("not a whole number in {rule}"))?;
+        T::try_from(v).map_err(|_| format!("{v} is not in {rule}"))
+    }
+}
+
 #[derive(clap::Args)]
 // Numbers take a sign (`--seed -1`): a negative value is then refused as a value, with the
 // rule it breaks, not as an unknown flag.
@@ -51,12 +69,12 @@ pub struct RenderArgs {
     /// Output image, .png or .exr (default: next to the scene, with its name and .png).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub width: Option<u32>,
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub height: Option<u32>,
     /// Samples per pixel.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
     pub samples: Option<u32>,
     /// uniform, stratified, grid or adaptive.
     #[arg(long)]
@@ -65,7 +83,7 @@ pub struct RenderArgs {
     /// neighbouring pixels may be before a pixel gets more samples.
     #[arg(long, allow_negative_numbers = true)]
     pub adaptive_threshold: Option<f64>,
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, MAX_RAY_DEPTH))]
     pub max_depth: Option<u32>,
     #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u32>,
@@ -76,7 +94,7 @@ pub struct RenderArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub exposure: Option<f64>,
     /// CPU worker threads (default: one per core).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_THREADS))]
     pub threads: Option<usize>,
     /// cpu, gpu or auto (a hardware GPU when there is one; else Mesa 25's lavapipe from 4 M pixel
     /// samples on, and the CPU path below).
@@ -96,10 +114,15 @@ pub struct RenderArgs {
     #[arg(long)]
     pub no_bvh: bool,
     /// Render only the pixels X0..X1, Y0..Y1 of the full image (half-open); each keeps its bits.
-    #[arg(long, value_name = "X0,Y0,X1,Y1", conflicts_with = "tile")]
+    #[arg(
+        long,
+        value_name = "X0,Y0,X1,Y1",
+        conflicts_with = "tile",
+        allow_hyphen_values = true
+    )]
     pub crop: Option<String>,
     /// Render the I-th (0-based) of N pieces of about equal cost: bands of whole rows.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
     pub tile: Option<String>,
     /// auto (a bar on a terminal, else a line every 5 s), plain, json or none.
     #[arg(long, value_enum, default_value = "auto")]

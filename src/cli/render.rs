@@ -167,7 +167,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.sampler = args.sampler.unwrap_or(r.sampler);
     r.adaptive_threshold = args.adaptive_threshold.unwrap_or(r.adaptive_threshold);
     // More threads than this only cost their start (100,000 took minutes for a tiny image).
-    const MAX_THREADS: usize = 1024;
+    const MAX_THREADS: usize = super::MAX_THREADS as usize;
     if let Some(n) = args.threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
         return Err(Failure::Input(format!(
             "--threads must be in 1..={MAX_THREADS}, not {n}"
