@@ -648,6 +648,32 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     assert!(refused(&bench(&["--runs", "0"])).contains("--runs"));
     assert!(refused(&bench(&["--samples", "1,0"])).contains("samples must be in 1..="));
     assert!(refused(&bench(&["--height", "0"])).contains("width and height must be in 1..="));
+    // A count the scene's sampler cannot take (the grid's are squares) says which timed it.
+    let grid = write(
+        &dir,
+        "grid.toml",
+        &small().replace("height = 12\n", "height = 12\nsampler = \"grid\"\n"),
+    );
+    let o = traco(&[
+        "bench",
+        grid.to_str().unwrap(),
+        "--width",
+        "16",
+        "--height",
+        "12",
+        "--samples",
+        "4,5",
+        "--backends",
+        "cpu",
+        "--runs",
+        "1",
+    ]);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        table.contains("| 4 |") && table.contains("| 5 (uniform) |"),
+        "{table}"
+    );
 }
 
 /// Inputs each within their bounds can multiply past f32's range: such an image is refused

@@ -22,7 +22,7 @@ pub struct BenchArgs {
     /// Sample counts to time, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,9,16")]
     pub samples: Vec<u32>,
-    /// Backends to time, comma-separated (cpu, gpu).
+    /// Backends to time, comma-separated (cpu, gpu, auto).
     #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     pub backends: Vec<Backend>,
     /// Timed runs after one warm-up run (at least 5 for a meaningful median).
@@ -111,6 +111,12 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     // Each sample count's runs go in rounds over its rows, so that the machine's drift, which
     // moves whole minutes of runs on shared cores, stays out of the rows' ratios.
     for (column, (&samples, at)) in args.samples.iter().zip(&scenes).enumerate() {
+        // A count the scene's sampler cannot take says which sampler timed it.
+        let spp = if at.render.sampler == base.render.sampler {
+            samples.to_string()
+        } else {
+            format!("{samples} ({})", at.render.sampler.name())
+        };
         let mut timed = Vec::new();
         for &(backend, traversal) in &setups {
             let mut s = at.clone();
@@ -138,7 +144,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 backend,
                 cold.device,
                 traversal.name(),
-                samples,
+                spp,
                 median(&mut times.wall),
                 lo,
                 hi,
