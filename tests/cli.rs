@@ -232,6 +232,18 @@ fn bad_overrides_and_usage_exit_2() {
     );
     let e = refused(&traco(&["check", "/dev/zero"]));
     assert!(e.contains("not a regular file"), "{e}");
+    // A mesh or an image given as the scene is named for what it is, not parsed as TOML.
+    let mesh = common::repo().join("scenes/meshes/crate.obj");
+    let e = refused(&traco(&["check", mesh.to_str().unwrap()]));
+    assert!(
+        e.contains("crate.obj: not a scene (.toml, .glb or .gltf) but a mesh"),
+        "{e}"
+    );
+    let e = refused(&traco(&["render", "photo.PNG"]));
+    assert!(
+        e.contains("photo.PNG: not a scene (.toml, .glb or .gltf) but an image"),
+        "{e}"
+    );
     // A missing argument is named, with the usage, in the one line.
     let e = refused(&traco(&["render"]));
     assert!(

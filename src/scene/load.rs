@@ -19,6 +19,25 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
     if super::gltf::is_gltf(path) {
         return super::gltf::load(path);
     }
+    // A mesh or an image given as the scene would be read as TOML and fail on its first line
+    // with a TOML message; say what it is instead.
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let what = match ext.as_deref() {
+        Some("obj" | "mtl") => Some("a mesh, which a scene names in a [meshes.NAME]"),
+        Some("png" | "jpg" | "jpeg" | "exr" | "hdr" | "tga" | "bmp" | "webp") => {
+            Some("an image, which a scene names in a [textures.NAME]")
+        }
+        _ => None,
+    };
+    if let Some(what) = what {
+        return Err(SceneError::new(
+            path,
+            format!("not a scene (.toml, .glb or .gltf) but {what}"),
+        ));
+    }
     let text = crate::files::read_file(path)
         .and_then(|b| String::from_utf8(b).map_err(std::io::Error::other))
         .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
