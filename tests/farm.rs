@@ -210,6 +210,18 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
         assert_eq!(stderr(&o).lines().count(), 1, "{what}: {}", stderr(&o));
         assert!(!dir.join("bad.png").exists(), "{what} wrote a file");
     }
+    // An output that is one of the pieces is refused, and the piece is left as it was.
+    let before = std::fs::read(&pieces[0]).unwrap();
+    let mut args = vec!["merge", "-o", pieces[0].as_str()];
+    args.extend(pieces.iter().map(String::as_str));
+    let o = traco(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is one of the pieces"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(&pieces[0]).unwrap(), before);
 }
 
 /// Pieces of another scene are refused: the fingerprint covers the scene file and its meshes.
