@@ -416,16 +416,14 @@ fn a_json_log_is_json_to_its_last_line_and_quiet_is_quiet() {
     let o = run(&["--progress", "plain"], "r.exr");
     assert!(stderr(&o).lines().any(|l| l.starts_with("piece: tile 1/4")));
     assert!(serde_json::from_str::<serde_json::Value>(stderr(&o).lines().next().unwrap()).is_err());
-    // Quiet wins over a JSON log, as over any progress.
+    // Quiet keeps a JSON log JSON: only its warnings and notices, each an object.
     let o = run(&["--quiet", "--progress", "json"], "t.exr");
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o)
-            .lines()
-            .all(|l| l.starts_with("warning: ") || l.starts_with("notice: ")),
-        "{}",
-        stderr(&o)
-    );
+    let e = events(&o);
+    assert!(e.iter().any(|k| k == "warning"), "{e:?}");
+    assert!(e.iter().all(|k| k == "warning" || k == "notice"), "{e:?}");
+    let o = run(&["--quiet", "--progress", "json", "--frobnicate"], "u.exr");
+    assert_eq!(events(&o), ["error"]);
     let o = run(&["--quiet"], "s.exr");
     assert!(o.status.success(), "{}", stderr(&o));
     let log = stderr(&o);

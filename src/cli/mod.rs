@@ -176,7 +176,7 @@ pub fn main() -> ExitCode {
     };
     // A JSON log stays JSON to its last line, the error included.
     let mode = match &cli.command {
-        Command::Render(a) if render::log_mode(a) == progress::Mode::Json => progress::Mode::Json,
+        Command::Render(a) if render::log_mode(a).json() => progress::Mode::Json,
         _ => progress::Mode::Plain,
     };
     let error = |message: &str| progress::say(mode, "error", message);
@@ -281,7 +281,7 @@ fn usage_error_line(text: &str) -> String {
 }
 
 /// Whether a command line clap refused asked for a JSON log: `render` with `--progress json`
-/// (or `=json`) before any `--`, and no `--quiet`, as `render::log_mode` reads a parsed one.
+/// (or `=json`) before any `--`, as `render::log_mode` reads a parsed one.
 fn json_log_asked(args: &[std::ffi::OsString]) -> bool {
     let args: Vec<&std::ffi::OsStr> = args
         .iter()
@@ -290,7 +290,6 @@ fn json_log_asked(args: &[std::ffi::OsString]) -> bool {
         .take_while(|a| *a != "--")
         .collect();
     args.first().is_some_and(|a| *a == "render")
-        && !args.iter().any(|a| *a == "--quiet")
         && (args
             .windows(2)
             .any(|w| w[0] == "--progress" && w[1] == "json")
@@ -314,15 +313,15 @@ mod tests {
     }
 
     #[test]
-    fn a_json_log_is_asked_for_by_render_alone_and_not_under_quiet() {
+    fn a_json_log_is_asked_for_by_render_alone_quiet_or_not() {
         assert!(json_log_asked(&args(
             "traco render s.toml --progress json --bad"
         )));
         assert!(json_log_asked(&args("traco render --progress=json")));
-        // Negative controls: quiet wins, other commands have no log, `--` ends the flags.
-        assert!(!json_log_asked(&args(
+        assert!(json_log_asked(&args(
             "traco render s.toml --quiet --progress json"
         )));
+        // Negative controls: other commands have no log, `--` ends the flags.
         assert!(!json_log_asked(&args("traco check s.toml --progress json")));
         assert!(!json_log_asked(&args("traco render -- --progress json")));
         assert!(!json_log_asked(&args(

@@ -19,13 +19,28 @@ pub enum Mode {
     Json,
     /// No progress and no summary: only warnings, notices and errors.
     None,
+    /// `--quiet` with `--progress json`: only warnings, notices and errors, each an object.
+    #[value(skip)]
+    QuietJson,
+}
+
+impl Mode {
+    /// Whether the log's lines are JSON objects.
+    pub fn json(self) -> bool {
+        matches!(self, Mode::Json | Mode::QuietJson)
+    }
+
+    /// Whether the log shows progress, a tile's rows and a summary.
+    pub fn shows_progress(self) -> bool {
+        !matches!(self, Mode::None | Mode::QuietJson)
+    }
 }
 
 /// A line of a render's log besides its progress (a warning, a notice, a piece's rows, an
 /// error): `kind: message`, or under `--progress json` an object, so that every line of a JSON
 /// log parses.
 pub fn say(mode: Mode, kind: &str, message: &str) {
-    if mode == Mode::Json {
+    if mode.json() {
         eprintln!(
             "{}",
             serde_json::json!({ "event": kind, "message": message })
@@ -114,7 +129,7 @@ impl Reporter {
 
     /// A piece of the work is done.
     pub fn advance(&self, done: Done) {
-        if self.mode == Mode::None {
+        if !self.mode.shows_progress() {
             return;
         }
         let mut state = self.state.lock().unwrap();

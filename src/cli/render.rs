@@ -43,7 +43,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     // What each row costs (a coarse pass, 1/64 of the pixels at one sample), once: `--tile`
     // splits by it and the progress weighs finished rows by it. On the cores the render may use.
-    let weights = if mode == Mode::None && args.tile.is_none() {
+    let weights = if !mode.shows_progress() && args.tile.is_none() {
         vec![1.0; h as usize]
     } else {
         match args.threads {
@@ -59,7 +59,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Piece::Crop(c) => Some(c),
         Piece::Tile(i, n) => {
             let crop = piece::split(&weights, w, n).map_err(Failure::Input)?[i as usize];
-            if mode != Mode::None {
+            if mode.shows_progress() {
                 say("piece", &format!(
                     "tile {i}/{n} is rows {}..{} of {h}: bands of whole rows, each holding about 1/{n} of a coarse render's rays",
                     crop.y0, crop.y1
@@ -128,19 +128,19 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     out.film.write_framed(&output, &framing)?;
     match mode {
-        Mode::None => {}
+        Mode::None | Mode::QuietJson => {}
         Mode::Json => eprintln!("{}", summary_json(&scene, &out, &output)),
         _ => eprintln!("{}", summary_line(&scene, &out, &output)),
     }
     Ok(())
 }
 
-/// `--quiet` is `--progress none`.
+/// `--quiet` is `--progress none`, and with `--progress json` keeps its lines JSON.
 pub fn log_mode(args: &RenderArgs) -> Mode {
-    if args.quiet {
-        Mode::None
-    } else {
-        args.progress
+    match (args.quiet, args.progress) {
+        (true, Mode::Json) => Mode::QuietJson,
+        (true, _) => Mode::None,
+        (false, m) => m,
     }
 }
 
