@@ -93,6 +93,8 @@ pub fn render_noting(
                     }
                 }
             }
+            // An adapter the user named is not traded for the CPU path.
+            Err(e) if options.adapter.is_some() => Err(e),
             Err(e) => {
                 notice(&format!("no GPU ({e}); rendering on the CPU path"));
                 render_cpu(scene, options, progress)

@@ -232,6 +232,23 @@ fn bad_overrides_and_usage_exit_2() {
     );
     let e = refused(&traco(&["check", "/dev/zero"]));
     assert!(e.contains("not a regular file"), "{e}");
+    // An adapter named and not there is refused, under `auto` too, not traded for the CPU.
+    let out = std::env::temp_dir().join("traco-no-adapter.png");
+    for backend in ["auto", "gpu"] {
+        let o = traco(&[
+            "render",
+            s,
+            "--adapter",
+            "no-such-adapter",
+            "--backend",
+            backend,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        let e = refused(&o);
+        assert!(e.contains("--adapter no-such-adapter: "), "{backend}: {e}");
+        assert!(!out.exists(), "{backend}");
+    }
     // A mesh or an image given as the scene is named for what it is, not parsed as TOML.
     let mesh = common::repo().join("scenes/meshes/crate.obj");
     let e = refused(&traco(&["check", mesh.to_str().unwrap()]));

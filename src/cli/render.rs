@@ -16,6 +16,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         .unwrap_or_else(|| args.scene.with_extension("png"));
     // Before any work: an output we cannot write is a usage error, not the end of a long render.
     super::check_writable_image(&output)?;
+    // An adapter the user named and that is not there is their mistake to fix, not a reason to
+    // render on another renderer (a farm's pieces would then not merge).
+    if let (Some(name), false) = (&args.adapter, args.backend == traco::options::Backend::Cpu) {
+        traco::gpu::device::select_adapter(Some(name))
+            .map_err(|e| Failure::Input(format!("--adapter {name}: {e}")))?;
+    }
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
     apply_overrides(&mut scene, &args)?;
     let mode = log_mode(&args);
