@@ -218,8 +218,8 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
         ..Default::default()
     };
     let no_materials = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
-    // tobj names no line: where a face is at fault, the file's own scan finds it.
-    let at_fault = |e: &dyn std::fmt::Display| match face_fault(bytes) {
+    // tobj names no line: where a line is at fault, the file's own scan finds it.
+    let at_fault = |e: &dyn std::fmt::Display| match obj_fault(bytes) {
         Some(fault) => format!("OBJ file {}: {fault}", path.display()),
         None => format!("cannot read OBJ file {}: {e}", path.display()),
     };
@@ -307,20 +307,55 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
     Ok(data)
 }
 
-/// The first face line that names fewer than three vertices, or a position, texture or normal
-/// index that no earlier `v`, `vt` or `vn` line defines (OBJ counts from 1, negative indices back
-/// from the last), as "line L, column C: …".
-fn face_fault(bytes: &[u8]) -> Option<String> {
-    let text = String::from_utf8_lossy(bytes);
+/// The first line at fault, as "line L, column C: …": bytes that are not UTF-8; a `v`, `vt` or
+/// `vn` line with a word that is no number or too few numbers; a face line that names fewer
+/// than three vertices, or a position, texture or normal index that no earlier `v`, `vt` or
+/// `vn` line defines (OBJ counts from 1, negative indices back from the last).
+fn obj_fault(bytes: &[u8]) -> Option<String> {
+    let text = match std::str::from_utf8(bytes) {
+        Ok(text) => text,
+        Err(e) => {
+            let before = &bytes[..e.valid_up_to()];
+            let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+            let start = before
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1);
+            return Some(format!(
+                "line {line}, column {}: not UTF-8 text",
+                before.len() - start + 1
+            ));
+        }
+    };
     let mut counts = [0i64; 3];
     for (l, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") => counts[0] += 1,
-            Some("vt") => counts[1] += 1,
-            Some("vn") => counts[2] += 1,
+        let at = |word: &str| word.as_ptr() as usize - line.as_ptr() as usize + 1;
+        // A comment ends the line's words.
+        let mut words = line.split('#').next().unwrap_or("").split_whitespace();
+        let first = words.next();
+        if let Some(k) = ["v", "vt", "vn"].iter().position(|&w| Some(w) == first) {
+            let kind = ["position", "texture coordinate", "normal"][k];
+            let numbers: Vec<&str> = words.collect();
+            if let Some(word) = numbers.iter().find(|w| w.parse::<f64>().is_err()) {
+                return Some(format!(
+                    "line {}, column {}: {kind} {word:?} is not a number",
+                    l + 1,
+                    at(word)
+                ));
+            }
+            let least = [3, 1, 3][k];
+            if numbers.len() < least {
+                return Some(format!(
+                    "line {}, column 1: a {kind} of {} numbers, not at least {least}",
+                    l + 1,
+                    numbers.len()
+                ));
+            }
+            counts[k] += 1;
+            continue;
+        }
+        match first {
             Some("f") => {
-                let at = |word: &str| word.as_ptr() as usize - line.as_ptr() as usize + 1;
                 let vertices: Vec<&str> = words.collect();
                 if vertices.len() < 3 {
                     return Some(format!(
@@ -362,25 +397,41 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_face_at_fault_is_found_by_its_line_and_column() {
+    fn an_obj_line_at_fault_is_found_by_its_line_and_column() {
         let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1 2 3\nf 1//1 2//1  4//1\n";
-        let e = face_fault(obj).unwrap();
+        let e = obj_fault(obj).unwrap();
         assert_eq!(
             e,
             "line 6, column 14: face vertex \"4\" is not one of the 3 defined before it"
         );
-        let e = face_fault(b"v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap();
+        let e = obj_fault(b"v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap();
         assert!(
             e.starts_with("line 3, column 1: a face of 2 vertices"),
             "{e}"
         );
-        let e = face_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n").unwrap();
+        let e = obj_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n").unwrap();
         assert!(e.contains("face texture coordinate \"1\""), "{e}");
         // Negative controls: relative indices and a valid file are no fault.
-        assert_eq!(face_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n"), None);
+        assert_eq!(obj_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n"), None);
         assert_eq!(
-            face_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n"),
+            obj_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n"),
             None
+        );
+        // A number that is none, too few numbers, bytes that are not text.
+        let e = obj_fault(b"v 0 0 0\nv 0 0 zz\n").unwrap();
+        assert_eq!(e, "line 2, column 7: position \"zz\" is not a number");
+        let e = obj_fault(b"v 0 0 0\nvn 0 1\n").unwrap();
+        assert_eq!(e, "line 2, column 1: a normal of 2 numbers, not at least 3");
+        let e = obj_fault(b"v 0 0 0\nv 1 \xff 0\n").unwrap();
+        assert_eq!(e, "line 2, column 5: not UTF-8 text");
+        // Negative controls: a comment after the numbers, exponents and signs are no fault.
+        assert_eq!(obj_fault(b"v 1e3 -2 +0.5 # a note\nvt 0.5\n"), None);
+        let Err(e) = read_obj(Path::new("m.obj"), b"v 0 0 0\nv 0 0 zz\n") else {
+            panic!("a position that is no number was read");
+        };
+        assert!(
+            e.starts_with("OBJ file m.obj: line 2, column 7: position"),
+            "{e}"
         );
         // Through read_obj, whose error then names the file and the place.
         let Err(e) = read_obj(Path::new("m.obj"), b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n") else {
