@@ -705,6 +705,35 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     );
 }
 
+/// An image the machine cannot hold is one line and exit 1 before any work, not an abort in
+/// the middle of the render (memory limited with `ulimit -v` to 3 GB, the film needing 6).
+#[test]
+fn an_image_the_machine_cannot_hold_is_refused_before_any_work() {
+    let dir = temp_dir("memory");
+    let scene = write(
+        &dir,
+        "big.toml",
+        &small().replace("width = 16\nheight = 12", "width = 16384\nheight = 16384"),
+    );
+    let out = dir.join("big.png");
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 3000000 && exec \"$0\" render \"$1\" --backend cpu -o \"$2\"")
+        .arg(env!("CARGO_BIN_EXE_traco"))
+        .arg(&scene)
+        .arg(&out)
+        .output()
+        .expect("run sh");
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.contains("cannot allocate") && e.contains("6.0 GiB"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}
+
 /// Inputs each within their bounds can multiply past f32's range: such an image is refused
 /// (exit 2, one line naming the first pixel), never written with pixels no viewer shows.
 #[test]

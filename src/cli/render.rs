@@ -47,6 +47,20 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if let Some(w) = super::check::unbounded_work(&scene, pixels, args.threads, None) {
         say("warning", &w);
     }
+    // The film and its encoded copy (f32 RGB each, at most), asked of the allocator first: a
+    // machine that cannot hold them gets one line, not an abort in the middle of the render.
+    let film_bytes = pixels.saturating_mul(2 * 12);
+    if usize::try_from(film_bytes)
+        .ok()
+        .is_none_or(|n| Vec::<u8>::new().try_reserve_exact(n).is_err())
+    {
+        return Err(Failure::Other(anyhow::anyhow!(
+            "{}: a {pixels}-pixel image needs about {:.1} GiB for its film, which this machine \
+             cannot allocate (--tile renders it in pieces, each needing its share)",
+            args.scene.display(),
+            film_bytes as f64 / (1u64 << 30) as f64
+        )));
+    }
     // What each row costs (a coarse pass, 1/64 of the pixels at one sample), once: `--tile`
     // splits by it and the progress weighs finished rows by it. On the cores the render may use.
     let weights = if !mode.shows_progress() && args.tile.is_none() {

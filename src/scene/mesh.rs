@@ -354,39 +354,37 @@ fn obj_fault(bytes: &[u8]) -> Option<String> {
             counts[k] += 1;
             continue;
         }
-        match first {
-            Some("f") => {
-                let vertices: Vec<&str> = words.collect();
-                if vertices.len() < 3 {
+        if first != Some("f") {
+            continue;
+        }
+        let vertices: Vec<&str> = words.collect();
+        if vertices.len() < 3 {
+            return Some(format!(
+                "line {}, column 1: a face of {} vertices, not at least 3",
+                l + 1,
+                vertices.len()
+            ));
+        }
+        for word in vertices {
+            for (k, index) in word.split('/').enumerate().take(3) {
+                if index.is_empty() && k > 0 {
+                    continue;
+                }
+                // Where the word is "4" its index is too; an empty one names the word.
+                let index = if index.is_empty() { word } else { index };
+                let i: i64 = index.parse().unwrap_or(0);
+                let resolved = if i < 0 { counts[k] + i + 1 } else { i };
+                if resolved < 1 || resolved > counts[k] {
+                    let kind = ["vertex", "texture coordinate", "normal"][k];
                     return Some(format!(
-                        "line {}, column 1: a face of {} vertices, not at least 3",
+                        "line {}, column {}: face {kind} {index:?} is not one of the {} \
+                             defined before it",
                         l + 1,
-                        vertices.len()
+                        at(index),
+                        counts[k]
                     ));
                 }
-                for word in vertices {
-                    for (k, index) in word.split('/').enumerate().take(3) {
-                        if index.is_empty() && k > 0 {
-                            continue;
-                        }
-                        // Where the word is "4" its index is too; an empty one names the word.
-                        let index = if index.is_empty() { word } else { index };
-                        let i: i64 = index.parse().unwrap_or(0);
-                        let resolved = if i < 0 { counts[k] + i + 1 } else { i };
-                        if resolved < 1 || resolved > counts[k] {
-                            let kind = ["vertex", "texture coordinate", "normal"][k];
-                            return Some(format!(
-                                "line {}, column {}: face {kind} {index:?} is not one of the {} \
-                                 defined before it",
-                                l + 1,
-                                at(index),
-                                counts[k]
-                            ));
-                        }
-                    }
-                }
             }
-            _ => {}
         }
     }
     None
