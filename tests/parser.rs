@@ -431,6 +431,17 @@ fn energy_adding_materials_are_warned_about() {
         s.warnings,
         vec!["material \"m\": reflection + transmission = 1.3 > 1 adds energy".to_string()]
     );
+    // Without secondary rays, or on a material no object wears, it adds nothing: no warning.
+    let flat = VALID
+        .replacen(
+            "color = [0.5, 0.5, 0.5]",
+            "reflection = 0.7\ntransmission = 0.6",
+            1,
+        )
+        .replacen("[render]\n", "[render]\nmax_depth = 0\n", 1);
+    assert_eq!(try_scene(&flat).unwrap().warnings, Vec::<String>::new());
+    let unworn = format!("{VALID}\n[materials.spare]\nreflection = 0.9\ntransmission = 0.9\n");
+    assert_eq!(try_scene(&unworn).unwrap().warnings, Vec::<String>::new());
 }
 
 #[test]

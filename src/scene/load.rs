@@ -179,7 +179,7 @@ impl Loader<'_> {
         let mut material_index = HashMap::new();
         for (name, m) in &raw.materials {
             material_index.insert(name.get_ref().clone(), materials.len() as u32);
-            materials.push(self.material(name, m, &textures.index)?);
+            materials.push(self.material(m, &textures.index)?);
             material_names.push(name.get_ref().clone());
         }
 
@@ -227,6 +227,14 @@ impl Loader<'_> {
             instances.push(instance);
         }
         self.warn_of_unused_textures(&textures, &materials, &instances, &material_names);
+        // Energy is added only where a ray reflects or transmits: by a material an object
+        // wears, with secondary rays.
+        for (i, (m, name)) in materials.iter().zip(&material_names).enumerate() {
+            let worn = instances.iter().any(|inst| inst.material as usize == i);
+            if worn && render.max_depth > 0 && m.reflection + m.transmission > 1.0 {
+                self.warnings.push(energy_warning(name, m));
+            }
+        }
         let mut parts = Parts {
             materials,
             material_names,
@@ -350,7 +358,6 @@ impl Loader<'_> {
 
     fn material(
         &mut self,
-        name: &Spanned<String>,
         m: &Spanned<RawMaterial>,
         textures: &HashMap<String, u32>,
     ) -> LoadResult<Material> {
@@ -386,21 +393,6 @@ impl Loader<'_> {
                 },
             },
         };
-        if material.reflection + material.transmission > 1.0 {
-            self.warnings.push(format!(
-                "material \"{}\": reflection + transmission = {} > 1 adds energy",
-                name.get_ref(),
-                // Six decimals: 0.8 + 0.4 reads 1.2, not 1.2000000000000002; large sums in
-                // exponent form, not their twenty digits.
-                match material.reflection + material.transmission {
-                    x if x >= 1e6 => format!("{x:e}"),
-                    x => format!("{x:.6}")
-                        .trim_end_matches('0')
-                        .trim_end_matches('.')
-                        .to_string(),
-                }
-            ));
-        }
         Ok(material)
     }
 
@@ -1018,4 +1010,20 @@ impl Loader<'_> {
         }
         Ok(t)
     }
+}
+
+/// The warning of a material whose reflection and transmission add up to more than 1.
+fn energy_warning(name: &str, m: &Material) -> String {
+    let sum = m.reflection + m.transmission;
+    // Six decimals: 0.8 + 0.4 reads 1.2, not 1.2000000000000002; large sums in exponent form,
+    // not their twenty digits.
+    let sum = if sum >= 1e6 {
+        format!("{sum:e}")
+    } else {
+        format!("{sum:.6}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    };
+    format!("material \"{name}\": reflection + transmission = {sum} > 1 adds energy")
 }
