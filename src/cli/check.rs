@@ -137,7 +137,9 @@ pub fn unbounded_work(
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let worst = scene::WorstCase::of(scene).for_pixels(pixels);
     // The probe only where the worst case alone would warn: elsewhere it could not matter.
-    worst.warning(cores, None)?;
+    if !worst.is_long(cores) {
+        return None;
+    }
     worst
         .warning(cores, Some(&known.unwrap_or_else(|| probe(scene, threads))))
         .map(|w| format!("{}: {w}", scene.source.display()))

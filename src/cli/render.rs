@@ -187,10 +187,10 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.sampler = args.sampler.unwrap_or(r.sampler);
     r.adaptive_threshold = args.adaptive_threshold.unwrap_or(r.adaptive_threshold);
     // More threads than this only cost their start (100,000 took minutes for a tiny image).
-    const MAX_THREADS: usize = super::MAX_THREADS as usize;
-    if let Some(n) = args.threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
+    let most = super::MAX_THREADS as usize;
+    if let Some(n) = args.threads.filter(|n| !(1..=most).contains(n)) {
         return Err(Failure::Input(format!(
-            "--threads must be in 1..={MAX_THREADS}, not {n}"
+            "--threads must be in 1..={most}, not {n}"
         )));
     }
     // The scene's own settings passed when it loaded, so a failure here is the command line's.

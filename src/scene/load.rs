@@ -226,11 +226,15 @@ impl Loader<'_> {
             )?;
             instances.push(instance);
         }
-        self.warn_of_unused_textures(&textures, &materials, &instances, &material_names);
+        // Which materials an object wears: a texture or a material no object wears shows nothing.
+        let mut worn = vec![false; materials.len()];
+        for inst in &instances {
+            worn[inst.material as usize] = true;
+        }
+        self.warn_of_unused_textures(&textures, &materials, &worn, &material_names);
         // Energy is added only where a ray reflects or transmits: by a material an object
         // wears, with secondary rays.
-        for (i, (m, name)) in materials.iter().zip(&material_names).enumerate() {
-            let worn = instances.iter().any(|inst| inst.material as usize == i);
+        for ((m, name), &worn) in materials.iter().zip(&material_names).zip(&worn) {
             if worn && render.max_depth > 0 && m.reflection + m.transmission > 1.0 {
                 self.warnings.push(energy_warning(name, m));
             }
@@ -898,7 +902,7 @@ impl Loader<'_> {
         &mut self,
         textures: &Textures,
         materials: &[Material],
-        instances: &[Instance],
+        worn: &[bool],
         material_names: &[String],
     ) {
         for (i, t) in textures.textures.iter().enumerate() {
@@ -908,10 +912,7 @@ impl Loader<'_> {
             if on.is_empty() {
                 self.warnings
                     .push(format!("texture \"{}\" is on no material", t.name));
-            } else if !on
-                .iter()
-                .any(|&m| instances.iter().any(|inst| inst.material as usize == m))
-            {
+            } else if !on.iter().any(|&m| worn[m]) {
                 let names: Vec<String> = on
                     .iter()
                     .map(|&m| format!("\"{}\"", material_names[m]))

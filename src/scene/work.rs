@@ -59,6 +59,12 @@ impl WorstCase {
         self.rays / (RAYS_PER_SECOND_PER_CORE * cores.max(1) as f64)
     }
 
+    /// Whether the worst case takes longer than `WARN_SECONDS` on `cores`: only then is a
+    /// warning, and a probe to decide it, worth making.
+    pub fn is_long(&self, cores: usize) -> bool {
+        self.seconds(cores) > WARN_SECONDS
+    }
+
     /// The pixel samples the worst case is for.
     fn pixel_samples(&self) -> f64 {
         self.rays / self.rays_per_sample
@@ -77,7 +83,7 @@ impl WorstCase {
                 duration(rays / rate)
             )
         };
-        if self.seconds(cores) <= WARN_SECONDS {
+        if !self.is_long(cores) {
             return None;
         }
         // Without secondary rays only the pixels and samples make the work.
