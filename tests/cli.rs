@@ -622,6 +622,73 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
     );
 }
 
+/// The same endless render goes on saying that it runs: its coarse pass for the progress's row
+/// weights ends (each tree counted to a cap), and while no piece of work finishes a progress line
+/// still comes every second under `--progress json`, the same count of pixel samples with more
+/// time elapsed. Killed, it leaves no image.
+#[test]
+fn an_endless_render_still_shows_that_it_runs() {
+    use std::io::{BufRead, BufReader};
+    let scene = common::repo().join("scenes/stress/nested-glass.toml");
+    let out = temp_dir("endless").join("never.png");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args([
+            "render",
+            scene.to_str().unwrap(),
+            "--max-depth",
+            "64",
+            "--min-weight",
+            "0",
+            "--backend",
+            "cpu",
+            "--progress",
+            "json",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("run traco");
+    let (send, lines) = std::sync::mpsc::channel();
+    let stderr = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if send.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    // Progress lines by their count of pixel samples, until four share one.
+    let mut same: std::collections::HashMap<u64, Vec<f64>> = Default::default();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(90);
+    let mut seen = Vec::new();
+    while same.values().all(|t| t.len() < 4) {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        let Ok(line) = lines.recv_timeout(left) else {
+            break;
+        };
+        let v: serde_json::Value = serde_json::from_str(&line).expect("a JSON line");
+        if v["event"] == "progress" {
+            assert!(v["fraction"].as_f64().unwrap() < 1.0, "{line}");
+            let done = v["pixel_samples"].as_u64().unwrap();
+            same.entry(done)
+                .or_default()
+                .push(v["elapsed_s"].as_f64().unwrap());
+        }
+        seen.push(line);
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let stalled = same.values().find(|t| t.len() >= 4);
+    let Some(times) = stalled else {
+        panic!("no four progress lines at one count: {seen:?}");
+    };
+    assert!(times.windows(2).all(|w| w[1] > w[0] + 0.5), "{times:?}");
+    assert!(seen[0].contains("may not finish"), "{seen:?}");
+    assert!(!out.exists());
+}
+
 /// `traco bench`'s rows, as (backend, spp, Mrays/s), in the table's order.
 fn bench_rows(table: &str) -> Vec<(String, u32, f64)> {
     table

@@ -109,6 +109,8 @@ impl Reporter {
                 ProgressStyle::with_template("{spinner} [{bar:40}] {percent}% eta {eta}")
                     .expect("template"),
             );
+            // The spinner turns while a long first piece of work runs.
+            bar.enable_steady_tick(Duration::from_millis(250));
             bar
         });
         Reporter {
@@ -142,15 +144,34 @@ impl Reporter {
             bar.set_position((fraction * BAR_STEPS as f64) as u64);
             return;
         }
-        let every = if self.mode == Mode::Json {
+        let now = Instant::now();
+        if now - state.last_line >= self.every() && state.pixel_samples < self.total {
+            state.last_line = now;
+            self.line(state.pixel_samples, fraction, Some(first));
+        }
+    }
+
+    /// Time has passed: a line is due if none was written for its interval, so that a render
+    /// whose first piece of work takes long still shows that it runs, and for how long.
+    pub fn tick(&self) {
+        if !self.mode.shows_progress() || self.bar.is_some() {
+            return;
+        }
+        let mut state = self.state.lock().unwrap();
+        let now = Instant::now();
+        if now - state.last_line >= self.every() && state.pixel_samples < self.total {
+            state.last_line = now;
+            let fraction = (state.cost / self.total_cost).min(1.0);
+            self.line(state.pixel_samples, fraction, state.first);
+        }
+    }
+
+    /// How often a line may be written.
+    fn every(&self) -> Duration {
+        if self.mode == Mode::Json {
             JSON_EVERY
         } else {
             PLAIN_EVERY
-        };
-        let now = Instant::now();
-        if now - state.last_line >= every && state.pixel_samples < self.total {
-            state.last_line = now;
-            self.line(state.pixel_samples, fraction, Some(first));
         }
     }
 

@@ -3,6 +3,8 @@
 use super::progress::{self, Mode, Reporter};
 use super::{Failure, RenderArgs};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
 use traco::film::Framing;
 use traco::merge;
 use traco::options::{RenderOptions, RenderOutput};
@@ -99,13 +101,26 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let frame = Crop::whole(r.width, r.height);
     let reporter = Reporter::new(mode, crop.unwrap_or(frame), r.samples, weights);
     let notice = |n: &str| say("notice", n);
-    let out = traco::backend::render_noting(
-        &scene,
-        args.backend,
-        &options,
-        &|n| reporter.advance(n),
-        &notice,
-    );
+    // Beside the render, a line whenever none came for a while: a first piece of work can take
+    // minutes (a deep tree, a cold shader cache), and a log should still say the render runs.
+    let out = std::thread::scope(|s| {
+        let (done, wait) = mpsc::channel::<()>();
+        let ticking = &reporter;
+        s.spawn(move || {
+            while let Err(RecvTimeoutError::Timeout) = wait.recv_timeout(Duration::from_secs(1)) {
+                ticking.tick();
+            }
+        });
+        let out = traco::backend::render_noting(
+            &scene,
+            args.backend,
+            &options,
+            &|n| reporter.advance(n),
+            &notice,
+        );
+        drop(done);
+        out
+    });
     let out = match out {
         Ok(out) => {
             reporter.finish();

@@ -5,9 +5,9 @@
 use super::camera::camera_ray;
 use super::rows::for_each_row;
 use super::sampler::{sample_offset, SamplerSettings};
-use super::trace::{trace_ray, trace_task, Workspace};
+use super::trace::{trace_task, Workspace};
 use crate::geometry::Crop;
-use crate::geometry::RayCounts;
+use crate::geometry::{Ray, RayCounts};
 use crate::scene::{Probed, SamplerKind, Scene};
 use rayon::prelude::*;
 
@@ -25,7 +25,8 @@ pub const PROBE_TREE_CAP: u64 = 1 << 14;
 
 /// The cost of each row of a `width` × `height` render of `scene` at one sample per pixel, in
 /// units of a camera ray that meets nothing: each shadow or secondary ray counts 8 (measured on
-/// the showcase: docs/FARM.md).
+/// the showcase: docs/FARM.md). A tree is counted up to `PROBE_TREE_CAP` rays, so that this
+/// pass ends, and the render after it shows its progress, where trees do not.
 pub fn row_costs(scene: &Scene, width: u32, height: u32) -> Vec<u64> {
     let mut coarse = scene.clone();
     coarse.render.width = width;
@@ -38,12 +39,10 @@ pub fn row_costs(scene: &Scene, width: u32, height: u32) -> Vec<u64> {
     let mut rays = vec![0u64; crop.pixels() as usize];
     for_each_row(&coarse, &crop, &mut rays, |ws, y, row, _| {
         for (x, out) in (0u32..).zip(row.iter_mut()) {
-            let mut counts = RayCounts::default();
             let ray = camera_ray(&frame, x, y, sample_offset(y * width + x, 0, &sampler));
-            trace_ray(&coarse, ray, ws, &mut counts);
             // A camera ray that meets nothing is nearly free; one that meets a surface pays
             // for the hit and spawns the shadow and secondary rays, each a traversal of its own.
-            *out = 1 + 8 * (counts.shadow + counts.secondary);
+            *out = 1 + 8 * tree_rays(&coarse, ray, ws, PROBE_TREE_CAP);
         }
     });
     rays.chunks_exact(width as usize)
@@ -84,16 +83,7 @@ pub fn probe(scene: &Scene, budget: u64, tree_cap: u64) -> Probed {
                     }
                     let x = ((2 * i + 1) as u64 * w as u64 / (2 * side_x as u64)) as u32;
                     let offset = sample_offset(y * w + x, 0, &sampler);
-                    ws.start(camera_ray(&frame, x, y, offset));
-                    let mut counts = RayCounts::default();
-                    let mut rays = 1;
-                    while let Some(task) = ws.tasks.pop() {
-                        trace_task(scene, task, ws, &mut counts);
-                        rays = 1 + counts.shadow + counts.secondary;
-                        if rays > tree_cap {
-                            break;
-                        }
-                    }
+                    let rays = 1 + tree_rays(scene, camera_ray(&frame, x, y, offset), ws, tree_cap);
                     spent += rays;
                     if rays > tree_cap {
                         row.capped += 1;
@@ -113,6 +103,21 @@ pub fn probe(scene: &Scene, budget: u64, tree_cap: u64) -> Probed {
         capped: a.capped + r.capped,
         ..a
     })
+}
+
+/// The shadow and secondary rays of `ray`'s tree, traced whole or until the tree, its camera ray
+/// counted, passes `cap` rays. `trace_ray` without the colour and with the cap, which the
+/// renderer's own loop does without.
+fn tree_rays(scene: &Scene, ray: Ray, ws: &mut Workspace, cap: u64) -> u64 {
+    ws.start(ray);
+    let mut counts = RayCounts::default();
+    while let Some(task) = ws.tasks.pop() {
+        trace_task(scene, task, ws, &mut counts);
+        if 1 + counts.shadow + counts.secondary > cap {
+            break;
+        }
+    }
+    counts.shadow + counts.secondary
 }
 
 #[cfg(test)]
