@@ -1,0 +1,123 @@
+//! The loader's state and the checks every table's values pass: each failure is the one error
+//! that names its place in the file.
+
+use crate::scene::raw::Vec3;
+use crate::scene::{SceneError, MAX_RADIANCE};
+use glam::DVec3;
+use std::path::Path;
+use toml::Spanned;
+
+/// A scene file being read: where it is, its text (for error locations), and what it adds up.
+pub(super) struct Loader<'a> {
+    pub(super) file: &'a Path,
+    pub(super) text: &'a str,
+    pub(super) base_dir: &'a Path,
+    pub(super) warnings: Vec<String>,
+    pub(super) fingerprint: u64,
+}
+
+/// Every step of loading fails with the one error that names the place in the file.
+pub(super) type LoadResult<T> = Result<T, SceneError>;
+
+impl Loader<'_> {
+    pub(super) fn err<T>(
+        &self,
+        span: std::ops::Range<usize>,
+        message: impl Into<String>,
+    ) -> LoadResult<T> {
+        Err(SceneError::at(self.file, self.text, span, message))
+    }
+
+    pub(super) fn finite(&self, v: &Spanned<f64>, what: &str) -> LoadResult<f64> {
+        if v.get_ref().is_finite() {
+            Ok(*v.get_ref())
+        } else {
+            self.err(v.span(), format!("{what} must be a finite number"))
+        }
+    }
+
+    pub(super) fn vec3(&self, v: &Spanned<Vec3>, what: &str) -> LoadResult<DVec3> {
+        let a = v.get_ref();
+        if a.iter().all(|x| x.is_finite()) {
+            Ok(DVec3::from_array(a.0))
+        } else {
+            self.err(v.span(), format!("{what} must be three finite numbers"))
+        }
+    }
+
+    pub(super) fn opt_vec3(
+        &self,
+        v: &Option<Spanned<Vec3>>,
+        what: &str,
+        default: DVec3,
+    ) -> LoadResult<DVec3> {
+        v.as_ref().map_or(Ok(default), |v| self.vec3(v, what))
+    }
+
+    pub(super) fn non_negative(
+        &self,
+        v: &Option<Spanned<f64>>,
+        what: &str,
+        default: f64,
+    ) -> LoadResult<f64> {
+        let Some(v) = v else { return Ok(default) };
+        let x = self.finite(v, what)?;
+        if x < 0.0 {
+            return self.err(v.span(), format!("{what} must not be negative"));
+        }
+        Ok(x)
+    }
+
+    /// A material's weight: in 0..=MAX_RADIANCE like a colour, which it scales.
+    pub(super) fn coefficient(
+        &self,
+        v: &Option<Spanned<f64>>,
+        what: &str,
+        default: f64,
+    ) -> LoadResult<f64> {
+        let x = self.non_negative(v, what, default)?;
+        if x > MAX_RADIANCE {
+            let span = v.as_ref().expect("a default is in range").span();
+            return self.err(span, format!("{what} must be at most {MAX_RADIANCE:e}"));
+        }
+        Ok(x)
+    }
+
+    pub(super) fn color(
+        &self,
+        v: &Option<Spanned<Vec3>>,
+        what: &str,
+        default: DVec3,
+    ) -> LoadResult<DVec3> {
+        let c = self.opt_vec3(v, what, default)?;
+        if c.min_element() < 0.0 {
+            return self.err(
+                v.as_ref().unwrap().span(),
+                format!("{what} must not be negative"),
+            );
+        }
+        if c.max_element() > MAX_RADIANCE {
+            return self.err(
+                v.as_ref().unwrap().span(),
+                format!("{what} must be at most {MAX_RADIANCE:e}"),
+            );
+        }
+        Ok(c)
+    }
+
+    pub(super) fn int_in(
+        &self,
+        v: &Option<Spanned<i64>>,
+        what: &str,
+        lo: i64,
+        hi: i64,
+        default: u32,
+    ) -> LoadResult<u32> {
+        let Some(v) = v else { return Ok(default) };
+        let x = *v.get_ref();
+        if x < lo || x > hi {
+            return self.err(v.span(), format!("{what} must be in {lo}..={hi}, not {x}"));
+        }
+        Ok(x as u32)
+    }
+}

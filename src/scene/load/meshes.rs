@@ -1,0 +1,219 @@
+//! `[meshes.NAME]`: procedural, OBJ or inline meshes, checked and built.
+
+use crate::scene::raw::*;
+use crate::scene::{mesh, procedural, Mesh};
+use glam::{DVec2, DVec3};
+use std::path::PathBuf;
+use toml::Spanned;
+
+use super::context::{LoadResult, Loader};
+
+/// A mesh's positions, optional normals and texture coordinates, and triangles, from whichever
+/// source it names.
+type MeshData = (
+    Vec<DVec3>,
+    Option<Vec<DVec3>>,
+    Option<Vec<DVec2>>,
+    Vec<[u32; 3]>,
+);
+
+impl Loader<'_> {
+    pub(super) fn mesh(
+        &mut self,
+        name: &Spanned<String>,
+        m: &Spanned<RawMesh>,
+    ) -> LoadResult<Mesh> {
+        let raw = m.get_ref();
+        if let Some(smooth) = &raw.smooth {
+            if raw.icosphere.is_none() && raw.torus.is_none() {
+                return self.err(smooth.span(), "`smooth` belongs to `icosphere` or `torus`");
+            }
+        }
+        if let Some(uvs) = &raw.uvs {
+            if raw.positions.is_none() {
+                return self.err(uvs.span(), "`uvs` belongs to `positions` and `triangles`");
+            }
+        }
+        let (positions, normals, uvs, triangles) = match (&raw.file, &raw.positions, &raw.triangles)
+        {
+            _ if raw.icosphere.is_some() || raw.torus.is_some() => self.procedural_mesh(raw)?,
+            (Some(file), None, None) => self.obj_mesh(file, raw)?,
+            (None, Some(positions), Some(triangles)) => {
+                self.inline_mesh(positions, triangles, raw)?
+            }
+            _ => {
+                return self.err(
+                    m.span(),
+                    format!(
+                        "mesh \"{}\" needs one of `file`, `icosphere`, `torus`, or both `positions` and `triangles`",
+                        name.get_ref()
+                    ),
+                )
+            }
+        };
+        self.finish_mesh(name, positions, normals, uvs, triangles)
+    }
+
+    /// `icosphere = N` or `torus = [ring, tube]`, with `smooth`, and no other source.
+    fn procedural_mesh(&self, raw: &RawMesh) -> LoadResult<MeshData> {
+        // The second source given is the error.
+        let sources = [
+            raw.icosphere.as_ref().map(|v| v.span()),
+            raw.torus.as_ref().map(|v| v.span()),
+            raw.file.as_ref().map(|v| v.span()),
+            raw.positions.as_ref().map(|v| v.span()),
+            raw.triangles.as_ref().map(|v| v.span()),
+            raw.normals.as_ref().map(|v| v.span()),
+        ];
+        let mut given: Vec<_> = sources.into_iter().flatten().collect();
+        given.sort_by_key(|span| span.start);
+        if let Some(span) = given.into_iter().nth(1) {
+            return self.err(
+                span,
+                "a mesh is either `icosphere`, `torus`, `file` or `positions` and `triangles`",
+            );
+        }
+        let smooth = raw.smooth.as_ref().is_some_and(|v| *v.get_ref());
+        let data = match &raw.torus {
+            Some(t) => {
+                let [ring, tube] = t.get_ref().0;
+                let max = procedural::MAX_TORUS_TRIANGLES as i64;
+                if ring < 3 || tube < 3 || ring.saturating_mul(tube) > max / 2 {
+                    return self.err(
+                        t.span(),
+                        format!(
+                            "torus = [ring, tube] needs both at least 3 and 2·ring·tube at most {max}"
+                        ),
+                    );
+                }
+                procedural::torus(ring as u32, tube as u32, smooth)
+            }
+            None => {
+                let max = procedural::MAX_ICOSPHERE_SUBDIVISIONS as i64;
+                let n = self.int_in(&raw.icosphere, "icosphere subdivisions", 0, max, 0)?;
+                procedural::icosphere(n, smooth)
+            }
+        };
+        Ok((data.positions, data.normals, None, data.triangles))
+    }
+
+    /// `file = "x.obj"`, relative to the scene's directory; its normals come from the file.
+    fn obj_mesh(
+        &mut self,
+        file: &Spanned<String>,
+        raw: &RawMesh,
+    ) -> LoadResult<MeshData> {
+        if let Some(n) = &raw.normals {
+            return self.err(
+                n.span(),
+                "normals come from the OBJ file when `file` is given",
+            );
+        }
+        let path: PathBuf = self.base_dir.join(file.get_ref());
+        let bytes = crate::files::read_file(&path).or_else(|e| {
+            self.err(
+                file.span(),
+                format!("cannot read OBJ file {}: {e}", path.display()),
+            )
+        })?;
+        self.fingerprint = crate::scene::fnv1a(self.fingerprint, &bytes);
+        let data = mesh::read_obj(&path, &bytes).or_else(|e| self.err(file.span(), e))?;
+        Ok((data.positions, data.normals, data.uvs, data.triangles))
+    }
+
+    /// `positions`, `triangles` and optional `normals` written in the scene file.
+    fn inline_mesh(
+        &self,
+        positions: &Spanned<Vec<Spanned<Vec3>>>,
+        triangles: &Spanned<Vec<Spanned<Exact<i64, 3>>>>,
+        raw: &RawMesh,
+    ) -> LoadResult<MeshData> {
+        let p = positions
+            .get_ref()
+            .iter()
+            .map(|p| self.vec3(p, "mesh position"))
+            .collect::<LoadResult<Vec<_>>>()?;
+        let mut t = Vec::with_capacity(triangles.get_ref().len());
+        for tri in triangles.get_ref() {
+            let idx = tri.get_ref();
+            if let Some(bad) = idx.iter().find(|&&i| i < 0 || i as usize >= p.len()) {
+                return self.err(
+                    tri.span(),
+                    format!(
+                        "triangle index {bad} out of range (the mesh has {} positions)",
+                        p.len()
+                    ),
+                );
+            }
+            t.push(idx.map(|i| i as u32));
+        }
+        let uvs = match &raw.uvs {
+            None => None,
+            Some(uvs) => {
+                if uvs.get_ref().len() != p.len() {
+                    return self.err(
+                        uvs.span(),
+                        format!(
+                            "mesh has {} positions but {} uvs",
+                            p.len(),
+                            uvs.get_ref().len()
+                        ),
+                    );
+                }
+                let mut out = Vec::with_capacity(p.len());
+                for uv in uvs.get_ref() {
+                    let [u, v] = uv.get_ref().0;
+                    if !(u.is_finite() && v.is_finite()) {
+                        return self.err(uv.span(), "mesh uv must be two finite numbers");
+                    }
+                    out.push(DVec2::new(u, v));
+                }
+                Some(out)
+            }
+        };
+        let Some(normals) = &raw.normals else {
+            return Ok((p, None, uvs, t));
+        };
+        if normals.get_ref().len() != p.len() {
+            return self.err(
+                normals.span(),
+                format!(
+                    "mesh has {} positions but {} normals",
+                    p.len(),
+                    normals.get_ref().len()
+                ),
+            );
+        }
+        let mut n = Vec::with_capacity(p.len());
+        for v in normals.get_ref() {
+            let x = self.vec3(v, "mesh normal")?;
+            if x.length_squared() == 0.0 {
+                return self.err(v.span(), "mesh normal must be non-zero");
+            }
+            n.push(x);
+        }
+        Ok((p, Some(n), uvs, t))
+    }
+
+    fn finish_mesh(
+        &mut self,
+        name: &Spanned<String>,
+        positions: Vec<DVec3>,
+        normals: Option<Vec<DVec3>>,
+        uvs: Option<Vec<DVec2>>,
+        triangles: Vec<[u32; 3]>,
+    ) -> LoadResult<Mesh> {
+        let (mesh, cleaned) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
+        self.warnings.extend(cleaned.warnings(name.get_ref()));
+        if mesh.triangles().is_empty() {
+            return self.err(
+                name.span(),
+                format!(
+                    "mesh \"{}\" has no triangle of non-zero, finite area",
+                    name.get_ref()
+                ),
+            );
+        }
+        Ok(mesh)
+    }
+}

@@ -1,0 +1,265 @@
+//! Reads a scene file, validates every rule of the format, and builds the scene model.
+
+use super::gltf::Parts;
+use super::raw::*;
+use super::{
+    check_settings, Camera, FovAxis, Material, RenderSettings, Scene, SceneError, MAX_IMAGE_SIDE,
+    MAX_RADIANCE, MAX_RAY_DEPTH, MAX_SAMPLES,
+};
+use glam::DVec3;
+use std::collections::HashMap;
+use std::path::Path;
+use toml::Spanned;
+
+/// A scene file, or a glTF file (`.glb`, `.gltf`) as a scene of its own.
+pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
+    if super::gltf::is_gltf(path) {
+        return super::gltf::load(path);
+    }
+    // A mesh or an image given as the scene would be read as TOML and fail on its first line
+    // with a TOML message; say what it is instead.
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let what = match ext.as_deref() {
+        Some("obj" | "mtl") => Some("a mesh, which a scene names in a [meshes.NAME]"),
+        Some("png" | "jpg" | "jpeg" | "exr" | "hdr" | "tga" | "bmp" | "webp") => {
+            Some("an image, which a scene names in a [textures.NAME]")
+        }
+        _ => None,
+    };
+    if let Some(what) = what {
+        return Err(SceneError::new(
+            path,
+            format!("not a scene (.toml, .glb or .gltf) but {what}"),
+        ));
+    }
+    let text = crate::files::read_file(path)
+        .and_then(|b| String::from_utf8(b).map_err(std::io::Error::other))
+        .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
+    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    load_str(&text, path, &base)
+}
+
+/// `file` names the scene in messages; OBJ paths are resolved against `base_dir`.
+pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, SceneError> {
+    let raw: RawScene = toml::from_str(text).map_err(|e| match e.span() {
+        Some(span) => SceneError::at(file, text, span, e.message()),
+        None => SceneError::new(file, e.message()),
+    })?;
+    Loader {
+        file,
+        text,
+        base_dir,
+        warnings: Vec::new(),
+        fingerprint: super::fnv1a(super::FNV_OFFSET, text.as_bytes()),
+    }
+    .scene(raw)
+}
+
+mod context;
+mod materials;
+mod meshes;
+mod objects;
+mod placement;
+mod textures;
+
+use context::{LoadResult, Loader};
+use materials::energy_warning;
+
+impl Loader<'_> {
+    fn scene(mut self, raw: RawScene) -> LoadResult<Scene> {
+        let render = self.render(raw.render)?;
+        let Some(camera) = raw.camera else {
+            return Err(SceneError::new(self.file, "missing [camera] table"));
+        };
+        let camera = self.camera(&camera)?;
+        let textures = self.textures(&raw.textures)?;
+
+        let mut materials = Vec::new();
+        let mut material_names = Vec::new();
+        let mut material_index = HashMap::new();
+        for (name, m) in &raw.materials {
+            material_index.insert(name.get_ref().clone(), materials.len() as u32);
+            materials.push(self.material(m, &textures.index)?);
+            material_names.push(name.get_ref().clone());
+        }
+
+        let lights = raw
+            .lights
+            .iter()
+            .map(|l| self.light(l))
+            .collect::<LoadResult<Vec<_>>>()?;
+
+        let mut meshes = Vec::new();
+        let mut mesh_index = HashMap::new();
+        for (name, m) in &raw.meshes {
+            mesh_index.insert(name.get_ref().clone(), meshes.len() as u32);
+            meshes.push(self.mesh(name, m)?);
+        }
+
+        let mut instances = Vec::new();
+        let mut default_material = None;
+        for object in &raw.objects {
+            let material = match &object.get_ref().material {
+                Some(name) => match material_index.get(name.get_ref()) {
+                    Some(&i) => i,
+                    None => {
+                        return self.err(
+                            name.span(),
+                            format!("unknown material \"{}\"", name.get_ref()),
+                        )
+                    }
+                },
+                // Objects without a material get the format's default one, added once.
+                None => *default_material.get_or_insert_with(|| {
+                    materials.push(Material::default());
+                    material_names.push("(default)".to_string());
+                    materials.len() as u32 - 1
+                }),
+            };
+            let instance = self.object(object, material, &mesh_index)?;
+            self.texture_coordinates(
+                object,
+                &instance,
+                &materials[material as usize],
+                &textures,
+                &meshes,
+            )?;
+            instances.push(instance);
+        }
+        // Which materials an object wears: a texture or a material no object wears shows nothing.
+        let mut worn = vec![false; materials.len()];
+        for inst in &instances {
+            worn[inst.material as usize] = true;
+        }
+        self.warn_of_unused_textures(&textures, &materials, &worn, &material_names);
+        // Energy is added only where a ray reflects or transmits: by a material an object
+        // wears, with secondary rays.
+        for ((m, name), &worn) in materials.iter().zip(&material_names).zip(&worn) {
+            if worn && render.max_depth > 0 && m.reflection + m.transmission > 1.0 {
+                self.warnings.push(energy_warning(name, m));
+            }
+        }
+        let mut parts = Parts {
+            materials,
+            material_names,
+            textures: textures.textures,
+            images: textures.images,
+            meshes,
+            instances,
+            lights,
+        };
+        for import in &raw.imports {
+            self.import(import, &mut parts)?;
+        }
+        Ok(parts.into_scene(self.file, render, camera, self.warnings, self.fingerprint))
+    }
+
+    fn render(&self, raw: Option<RawRender>) -> LoadResult<RenderSettings> {
+        let d = RenderSettings::default();
+        let Some(r) = raw else { return Ok(d) };
+        let side = MAX_IMAGE_SIDE as i64;
+        let settings = RenderSettings {
+            width: self.int_in(&r.width, "width", 1, side, d.width)?,
+            height: self.int_in(&r.height, "height", 1, side, d.height)?,
+            samples: self.int_in(&r.samples, "samples", 1, MAX_SAMPLES as i64, d.samples)?,
+            sampler: r.sampler.as_ref().map_or(d.sampler, |s| *s.get_ref()),
+            max_depth: self.int_in(
+                &r.max_depth,
+                "max_depth",
+                0,
+                MAX_RAY_DEPTH as i64,
+                d.max_depth,
+            )?,
+            seed: self.int_in(&r.seed, "seed", 0, u32::MAX as i64, d.seed)?,
+            background: self.color(&r.background, "background", d.background)?,
+            ambient_light: self.color(&r.ambient_light, "ambient_light", d.ambient_light)?,
+            shadows: r.shadows.as_ref().map_or(d.shadows, |s| *s.get_ref()),
+            min_weight: self.non_negative(&r.min_weight, "min_weight", d.min_weight)?,
+            bvh: r.bvh.as_ref().map_or(d.bvh, |s| *s.get_ref()),
+            adaptive_threshold: self.non_negative(
+                &r.adaptive_threshold,
+                "adaptive_threshold",
+                d.adaptive_threshold,
+            )?,
+            traversal: r.traversal.as_ref().map_or(d.traversal, |t| *t.get_ref()),
+            exposure: match &r.exposure {
+                None => d.exposure,
+                Some(e) => {
+                    let x = self.finite(e, "exposure")?;
+                    if x <= 0.0 || x > MAX_RADIANCE {
+                        return self.err(
+                            e.span(),
+                            format!("exposure must be positive and at most {MAX_RADIANCE:e}"),
+                        );
+                    }
+                    x
+                }
+            },
+        };
+        if let Err(message) = check_settings(&settings) {
+            // Ranges were checked above but the tops of min_weight and adaptive_threshold: what
+            // is left is one of those or a sample count that does not suit the sampler.
+            let span = if settings.min_weight > 1.0 {
+                r.min_weight.as_ref().map(|s| s.span())
+            } else if settings.adaptive_threshold > 1.0 {
+                r.adaptive_threshold.as_ref().map(|s| s.span())
+            } else {
+                r.samples
+                    .as_ref()
+                    .map(|s| s.span())
+                    .or_else(|| r.sampler.as_ref().map(|s| s.span()))
+            };
+            return self.err(span.unwrap_or(0..0), message);
+        }
+        Ok(settings)
+    }
+
+    fn camera(&self, c: &Spanned<RawCamera>) -> LoadResult<Camera> {
+        let raw = c.get_ref();
+        let position = self.vec3(&raw.position, "camera position")?;
+        let look_at = self.vec3(&raw.look_at, "camera look_at")?;
+        let up = self.opt_vec3(&raw.up, "camera up", DVec3::Y)?;
+        let forward = look_at - position;
+        if forward.length_squared() == 0.0 || !forward.is_finite() {
+            return self.err(
+                raw.look_at.span(),
+                "camera look_at must differ from position",
+            );
+        }
+        let up_span = raw.up.as_ref().map_or(c.span(), |u| u.span());
+        let right = forward.normalize().cross(up.normalize_or_zero());
+        if up.length_squared() == 0.0 || right.length() < 1e-9 || !right.is_finite() {
+            return self.err(
+                up_span,
+                "camera up must not be parallel to the view direction",
+            );
+        }
+        let fov = match &raw.fov {
+            None => 60.0,
+            Some(f) => {
+                let v = self.finite(f, "fov")?;
+                if v <= 0.0 || v >= 180.0 {
+                    return self.err(
+                        f.span(),
+                        "fov must be between 0 and 180 degrees (exclusive)",
+                    );
+                }
+                v
+            }
+        };
+        let fov_axis = raw
+            .fov_axis
+            .as_ref()
+            .map_or(FovAxis::Vertical, |a| *a.get_ref());
+        Ok(Camera {
+            position,
+            look_at,
+            up,
+            fov,
+            fov_axis,
+        })
+    }
+}
