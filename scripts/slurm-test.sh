@@ -108,6 +108,10 @@ printf 'slurm-test: whole frame in one process: %.2f s\n' "$whole"
 status=0
 for n in "${counts[@]}"; do
   out="$dir/out/$n"
+  # A piece left in OUTDIR by an earlier run with twice the pieces: the merge takes pieces 0 to
+  # n-1 by name, so this one, which overlaps them, must not reach it.
+  mkdir -p "$out"
+  "$traco" render "$scene" --backend cpu --tile "$n/$((2 * n))" --quiet -o "$out/piece-$n.exr" 2> /dev/null
   start=$(date +%s.%N)
   ids=$(TRACO="$traco" examples/slurm/submit.sh "$scene" "$n" "$out" "$out/frame.png" --backend cpu) || {
     echo "slurm-test: $n pieces: submission failed" >&2

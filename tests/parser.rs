@@ -595,3 +595,45 @@ fn a_scale_is_a_number_or_three() {
         assert!(try_scene(&text).is_ok(), "{good}");
     }
 }
+
+/// A value of the wrong type where a table belongs names the table the format expects, not a
+/// type of traco's source.
+#[test]
+fn a_table_of_the_wrong_type_is_named_in_the_formats_terms() {
+    for (from, to, line, expected) in [
+        (
+            "[materials.m]\ncolor",
+            "[materials]\nm = 1\n[materials.n]\ncolor",
+            13,
+            "expected a material table",
+        ),
+        (
+            "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+            "transform = [ { rotate = 1 } ]",
+            27,
+            "expected a rotation",
+        ),
+        (
+            "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+            "transform = [ 1 ]",
+            27,
+            "expected a transform step",
+        ),
+        (
+            "[meshes.tri]\npositions",
+            "[meshes]\nq = \"x\"\n[meshes.tri]\npositions",
+            19,
+            "expected a mesh table",
+        ),
+    ] {
+        rejects(from, to, line, expected);
+    }
+    // No name from traco's source is left in the message.
+    let text = VALID.replacen(
+        "[materials.m]\ncolor",
+        "[materials]\nm = 1\n[materials.n]\ncolor",
+        1,
+    );
+    let message = try_scene(&text).unwrap_err().to_string();
+    assert!(!message.contains("Raw"), "{message}");
+}

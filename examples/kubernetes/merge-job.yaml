@@ -14,7 +14,9 @@ spec:
           image: traco:latest
           command: ["sh", "-c"]
           args:
-            - traco merge /frames/showcase/piece-*.exr -o /frames/showcase/frame.png
+            # The 8 pieces by name, not a glob: pieces left from an earlier run with more of
+            # them would overlap these.
+            - traco merge $(seq -f /frames/showcase/piece-%g.exr 0 7) -o /frames/showcase/frame.png
           volumeMounts:
             - name: frames
               mountPath: /frames

@@ -24,9 +24,13 @@ spec:
               cpu: "1"
           command: ["sh", "-c"]
           args:
+            # A new volume is empty, and traco refuses an output whose folder does not exist.
+            # Every pod names the backend: nodes that differ would otherwise let `auto` pick
+            # differently, and the pieces would not merge.
             - >-
+              mkdir -p /frames/showcase &&
               traco render /scenes/showcase.toml --tile "$JOB_COMPLETION_INDEX/8" --threads 1
-              --progress json -o /frames/showcase/piece-$JOB_COMPLETION_INDEX.exr
+              --backend cpu --progress json -o /frames/showcase/piece-$JOB_COMPLETION_INDEX.exr
           volumeMounts:
             - name: frames
               mountPath: /frames

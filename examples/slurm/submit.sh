@@ -19,5 +19,5 @@ fi
 array=$(sbatch --parsable --array=0-$((pieces - 1)) --chdir="$outdir" \
   "$here/render.sbatch" "$scene" "$pieces" "$outdir" "$@")
 merge=$(sbatch --parsable --dependency=afterok:"${array%%;*}" --chdir="$outdir" \
-  "$here/merge.sbatch" "$outdir" "$output")
+  "$here/merge.sbatch" "$outdir" "$output" "$pieces")
 echo "${array%%;*} ${merge%%;*}"

@@ -50,7 +50,10 @@ impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exact<T, N> 
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a scene: tables such as [render], [camera], [materials.NAME] and [[objects]]"
+)]
 pub struct RawScene {
     pub render: Option<RawRender>,
     pub camera: Option<Spanned<RawCamera>>,
@@ -70,7 +73,7 @@ pub struct RawScene {
 
 /// `[[imports]]`: a glTF file's meshes, materials and lights, placed by `transform`.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an import table (file, transform)")]
 pub struct RawImport {
     pub file: Spanned<String>,
     #[serde(default)]
@@ -78,7 +81,7 @@ pub struct RawImport {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a [render] table")]
 pub struct RawRender {
     pub width: Option<Spanned<i64>>,
     pub height: Option<Spanned<i64>>,
@@ -97,7 +100,7 @@ pub struct RawRender {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a [camera] table")]
 pub struct RawCamera {
     pub position: Spanned<Vec3>,
     pub look_at: Spanned<Vec3>,
@@ -107,7 +110,7 @@ pub struct RawCamera {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a material table")]
 pub struct RawMaterial {
     pub color: Option<Spanned<Vec3>>,
     pub ambient: Option<Spanned<f64>>,
@@ -123,7 +126,7 @@ pub struct RawMaterial {
 
 /// One flat table for both texture types, as for objects: `load` rejects the other type's keys.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a texture table")]
 pub struct RawTexture {
     #[serde(rename = "type")]
     pub kind: Spanned<TextureType>,
@@ -137,7 +140,7 @@ pub struct RawTexture {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a light table")]
 pub struct RawLight {
     pub position: Spanned<Vec3>,
     pub color: Option<Spanned<Vec3>>,
@@ -146,7 +149,7 @@ pub struct RawLight {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a mesh table")]
 pub struct RawMesh {
     pub file: Option<Spanned<String>>,
     pub positions: Option<Spanned<Vec<Spanned<Vec3>>>>,
@@ -161,7 +164,7 @@ pub struct RawMesh {
 /// One flat table for every object type, the type itself an enum: `load` rejects the keys that
 /// do not belong to it. (Serde's tagged enums buffer their content and would lose the spans.)
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an object table")]
 pub struct RawObject {
     #[serde(rename = "type")]
     pub kind: Spanned<ShapeKind>,
@@ -179,7 +182,10 @@ pub struct RawObject {
 
 /// One step of a transform list; exactly one key must be present.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a transform step, such as { translate = [x, y, z] }"
+)]
 pub struct RawTransformStep {
     pub translate: Option<Spanned<Vec3>>,
     pub scale: Option<Spanned<RawScale>>,
@@ -198,7 +204,10 @@ pub enum RawScale {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a rotation { axis = [x, y, z], degrees = a }"
+)]
 pub struct RawRotate {
     pub axis: Vec3,
     pub degrees: f64,

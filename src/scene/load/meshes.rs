@@ -98,11 +98,7 @@ impl Loader<'_> {
     }
 
     /// `file = "x.obj"`, relative to the scene's directory; its normals come from the file.
-    fn obj_mesh(
-        &mut self,
-        file: &Spanned<String>,
-        raw: &RawMesh,
-    ) -> LoadResult<MeshData> {
+    fn obj_mesh(&mut self, file: &Spanned<String>, raw: &RawMesh) -> LoadResult<MeshData> {
         if let Some(n) = &raw.normals {
             return self.err(
                 n.span(),
