@@ -84,8 +84,23 @@ pub fn render_noting(
                 };
                 match auto_choice(&adapter, pixel_samples(scene)) {
                     Choice::Gpu(why) => {
-                        notice(&format!("rendering on the GPU ({}){why}", info.name));
-                        crate::gpu::render(scene, options, progress)
+                        let on_gpu = || {
+                            notice(&format!("rendering on the GPU ({}){why}", info.name));
+                        };
+                        match crate::gpu::render_planned(scene, options, progress, &on_gpu) {
+                            // A scene beyond the GPU path (a value past f32's range) is the
+                            // CPU path's, unless the user chose the adapter or its ray queries.
+                            // The scene decides it, so every piece of a frame decides alike.
+                            Err(e) if may_leave_the_gpu(scene, options, &e) => {
+                                let why = e.to_string();
+                                let why = why.strip_suffix("; use --backend cpu").unwrap_or(&why);
+                                notice(&format!(
+                                    "the GPU path cannot render this scene ({why}); rendering on the CPU path"
+                                ));
+                                render_cpu(scene, options, progress)
+                            }
+                            out => out,
+                        }
                     }
                     Choice::Cpu(why) => {
                         notice(&format!("{why}; rendering on the CPU path"));
@@ -101,6 +116,15 @@ pub fn render_noting(
             }
         },
     }
+}
+
+/// Whether `auto` may take the CPU path after the GPU path refused `scene`: for a scene beyond it,
+/// where neither the adapter nor hardware traversal was asked for.
+fn may_leave_the_gpu(scene: &Scene, options: &RenderOptions, e: &anyhow::Error) -> bool {
+    e.downcast_ref::<crate::gpu::plan::BeyondAdapter>()
+        .is_some()
+        && options.adapter.is_none()
+        && scene.render.traversal != crate::scene::Traversal::Hardware
 }
 
 /// The whole frame's, even for a piece: every piece of a frame must choose the same renderer,

@@ -129,6 +129,16 @@ fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
         1,
         "no stray files"
     );
+    // A byte that is not UTF-8 (Latin-1's "é" in a comment on line 2) is named by line and
+    // column, not by its offset in the file.
+    let mut latin1 = b"[render]\n# caf".to_vec();
+    latin1.extend([0xe9, b'\n']);
+    latin1.extend(small().trim_start_matches("[render]\n").as_bytes());
+    let scene = dir.join("latin1.toml");
+    std::fs::write(&scene, latin1).unwrap();
+    let err = refused(&render(&scene, &out, &[]));
+    assert!(err.contains("latin1.toml:2:6: not UTF-8 text"), "{err}");
+    assert!(!out.exists());
 }
 
 /// What the GPU path cannot hold (a value beyond its f32 range) is the user's input too: exit 2,
@@ -153,6 +163,30 @@ fn a_scene_beyond_the_gpu_paths_limits_exits_2_on_the_gpu_only() {
     let o = render(&scene, &cpu_out, &["--backend", "cpu"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(cpu_out.exists());
+    // `auto`, at a size where it would take lavapipe, renders it on the CPU path and says why;
+    // with the adapter named it does not trade it for the CPU path.
+    let gpu = traco::gpu::Gpu::get(None).expect("an adapter");
+    let recent = !traco::gpu::plan::has_loop_budget(&gpu.info);
+    let auto_out = dir.join("auto.png");
+    let large = ["--width", "2000", "--height", "2000"];
+    let o = render(&scene, &auto_out, &large);
+    let err = stderr(&o);
+    assert!(o.status.success() && auto_out.exists(), "{err}");
+    assert!(err.contains("rendering on the CPU path"), "{err}");
+    if recent {
+        assert!(
+            err.contains("the GPU path cannot render this scene") && err.contains("f32"),
+            "{err}"
+        );
+        let named = dir.join("named.png");
+        let e = refused(&render(
+            &scene,
+            &named,
+            &[&large[..], &["--adapter", &gpu.info.name]].concat(),
+        ));
+        assert!(e.contains("--backend cpu"), "{e}");
+        assert!(!named.exists());
+    }
 }
 
 #[test]
@@ -249,6 +283,19 @@ fn bad_overrides_and_usage_exit_2() {
         assert!(e.contains("--adapter no-such-adapter: "), "{backend}: {e}");
         assert!(!out.exists(), "{backend}");
     }
+    // With the CPU path, which uses none, an adapter is refused whatever its name.
+    let e = refused(&traco(&[
+        "render",
+        s,
+        "--adapter",
+        "llvmpipe",
+        "--backend",
+        "cpu",
+        "-o",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("--backend cpu uses no GPU adapter"), "{e}");
+    assert!(!out.exists());
     // A mesh or an image given as the scene is named for what it is, not parsed as TOML.
     let mesh = common::repo().join("scenes/meshes/crate.obj");
     let e = refused(&traco(&["check", mesh.to_str().unwrap()]));

@@ -392,7 +392,7 @@ fn metallic_roughness_maps_to_the_phong_contract() {
     let mut g = Gltf::new();
     let gold = g.push(
         "materials",
-        json!({ "pbrMetallicRoughness": { "baseColorFactor": [1.0, 0.8, 0.3, 1.0],
+        json!({ "pbrMetallicRoughness": { "baseColorFactor": [1.0, 0.8, 0.3, 0.5],
                 "metallicFactor": 0.75, "roughnessFactor": 0.5 } }),
     );
     let glass = g.push(
@@ -401,7 +401,7 @@ fn metallic_roughness_maps_to_the_phong_contract() {
                 "metallicFactor": 0.0, "roughnessFactor": 0.0 },
                 "extensions": { "KHR_materials_transmission": { "transmissionFactor": 0.9 },
                                 "KHR_materials_ior": { "ior": 1.45 } },
-                "emissiveFactor": [1.0, 0.0, 0.0] }),
+                "emissiveFactor": [1.0, 0.0, 0.0], "alphaMode": "BLEND" }),
     );
     g.json["extensionsUsed"] = json!(["KHR_materials_transmission", "KHR_materials_ior"]);
     let a = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(gold), 4);
@@ -451,6 +451,14 @@ fn metallic_roughness_maps_to_the_phong_contract() {
         s.warnings
             .iter()
             .any(|w| w.contains("has emission, which traco ignores")),
+        "{:?}",
+        s.warnings
+    );
+    // Alpha is said to be ignored where it would show (BLEND, MASK), not under OPAQUE, which
+    // ignores it by the glTF format's own rule (the gold's alpha of 0.5).
+    let alpha: Vec<_> = s.warnings.iter().filter(|w| w.contains("alpha")).collect();
+    assert!(
+        alpha.len() == 1 && alpha[0].contains("material \"1\" has alpha (alphaMode BLEND)"),
         "{:?}",
         s.warnings
     );

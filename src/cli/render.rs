@@ -20,7 +20,13 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     super::check_writable_image(&output)?;
     // An adapter the user named and that is not there is their mistake to fix, not a reason to
     // render on another renderer (a farm's pieces would then not merge).
-    if let (Some(name), false) = (&args.adapter, args.backend == traco::options::Backend::Cpu) {
+    // Named with the CPU path, it would be ignored, and a mistyped name go unseen.
+    if let Some(name) = &args.adapter {
+        if args.backend == traco::options::Backend::Cpu {
+            return Err(Failure::Input(format!(
+                "--adapter {name}: --backend cpu uses no GPU adapter (leave out one of the two)"
+            )));
+        }
         traco::gpu::device::select_adapter(Some(name))
             .map_err(|e| Failure::Input(format!("--adapter {name}: {e}")))?;
     }

@@ -29,10 +29,22 @@ use std::time::Instant;
 
 /// Renders `scene` with the WGSL kernel.
 pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Result<RenderOutput> {
+    render_planned(scene, options, progress, &|| {})
+}
+
+/// `render`, calling `planned` once the scene is known to fit the adapter (`plan::BeyondAdapter`
+/// is the error before it), before any work.
+pub fn render_planned(
+    scene: &Scene,
+    options: &RenderOptions,
+    progress: Progress,
+    planned: &dyn Fn(),
+) -> Result<RenderOutput> {
     let start = Instant::now();
     options.checked_crop(scene)?;
     let gpu = Gpu::get(options.adapter.as_deref())?;
     let plan = plan::Plan::new(scene, options, &plan::AdapterFacts::of(&gpu))?;
+    planned();
     let uploaded = upload::UploadedScene::new(&gpu, &plan)?;
     let mut out = if plan.config.sampler == crate::scene::SamplerKind::Adaptive {
         adaptive::render(tiles::Batches::new(&gpu, &uploaded, &plan, start, progress))?

@@ -376,7 +376,7 @@ impl Importer<'_> {
             return Ok(i);
         }
         let pbr = m.pbr_metallic_roughness();
-        let [r, g, b, _alpha] = pbr.base_color_factor().map(f64::from);
+        let [r, g, b, _] = pbr.base_color_factor().map(f64::from);
         let cd = DVec3::new(r, g, b).clamp(DVec3::ZERO, DVec3::ONE);
         let metallic = (pbr.metallic_factor() as f64).clamp(0.0, 1.0);
         let roughness = (pbr.roughness_factor() as f64).clamp(0.0, 1.0);
@@ -396,6 +396,15 @@ impl Importer<'_> {
                 "emission",
             ),
             (m.normal_texture().is_some(), "a normal map"),
+            // Under OPAQUE the format itself ignores alpha; under MASK and BLEND it would show.
+            (
+                m.alpha_mode() == gltf::material::AlphaMode::Mask,
+                "alpha (alphaMode MASK)",
+            ),
+            (
+                m.alpha_mode() == gltf::material::AlphaMode::Blend,
+                "alpha (alphaMode BLEND)",
+            ),
             (m.occlusion_texture().is_some(), "an occlusion map"),
             (
                 pbr.metallic_roughness_texture().is_some(),

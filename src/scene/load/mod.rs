@@ -35,9 +35,14 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
             format!("not a scene (.toml, .glb or .gltf) but {what}"),
         ));
     }
-    let text = crate::files::read_file(path)
-        .and_then(|b| String::from_utf8(b).map_err(std::io::Error::other))
+    let bytes = crate::files::read_file(path)
         .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
+    // A byte that is not UTF-8 (a Latin-1 "é" in a comment) is named by its line and column.
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = std::str::from_utf8(&e.as_bytes()[..at]).expect("valid up to there");
+        SceneError::at(path, before, at..at, "not UTF-8 text")
+    })?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     load_str(&text, path, &base)
 }
