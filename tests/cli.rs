@@ -189,6 +189,36 @@ fn a_scene_beyond_the_gpu_paths_limits_exits_2_on_the_gpu_only() {
     }
 }
 
+/// An output that names a file the scene reads (its texture) is refused before any work, and
+/// the file is left as it was; the same render to another name is written.
+#[test]
+fn an_output_over_one_of_the_scenes_files_is_refused() {
+    let dir = temp_dir("over-input");
+    image::RgbImage::from_pixel(4, 4, image::Rgb([200, 100, 50]))
+        .save(dir.join("tex.png"))
+        .unwrap();
+    let before = std::fs::read(dir.join("tex.png")).unwrap();
+    let scene = write(
+        &dir,
+        "s.toml",
+        &(small()
+            + "[textures.t]\ntype = \"image\"\nfile = \"tex.png\"\n\
+               [materials.m]\ncolor_texture = \"t\"\n")
+            .replace("radius = 1.0", "radius = 1.0\nmaterial = \"m\""),
+    );
+    // Named through another path to the same file.
+    let over = dir.join(".").join("tex.png");
+    let e = refused(&render(&scene, &over, &["--backend", "cpu"]));
+    assert!(
+        e.contains("is one of the files the scene reads") && e.contains("tex.png"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(dir.join("tex.png")).unwrap(), before);
+    // The control: another name renders.
+    let o = render(&scene, &dir.join("out.png"), &["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 #[test]
 fn an_unknown_output_extension_is_refused_before_rendering() {
     let dir = temp_dir("ext");

@@ -18,12 +18,11 @@ pub struct MergeArgs {
 pub fn run(args: MergeArgs) -> Result<(), Failure> {
     super::check_writable_image(&args.output)?;
     // Writing over a piece would lose it, and with it the merge's own check of that piece.
-    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize())
+    if let Some(p) = args
+        .pieces
+        .iter()
+        .find(|p| super::same_file(p, &args.output))
     {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    };
-    if let Some(p) = args.pieces.iter().find(|p| same(p, &args.output)) {
         return Err(Failure::Input(format!(
             "-o {} is one of the pieces ({}): name another output",
             args.output.display(),

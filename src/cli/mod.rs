@@ -218,6 +218,14 @@ pub fn check_writable_image(output: &Path) -> Result<(), Failure> {
     check_writable(output)
 }
 
+/// Whether `a` and `b` name one file that exists (through links and `..` too).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
 /// `output`'s directory exists and a file can be made there: checked before any work, so that
 /// none ends in "cannot write".
 pub fn check_writable(output: &Path) -> Result<(), Failure> {

@@ -6,7 +6,7 @@ use super::gltf_bytes;
 use super::texture::{self, Filter, Image, Mapping, Texture, TextureKind, Wrap};
 use super::{
     mesh, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh, RenderSettings, Scene,
-    SceneError, Shape, Transform, MAX_RADIANCE,
+    SceneError, Shape, Sources, Transform, MAX_RADIANCE,
 };
 use glam::{DAffine3, DMat4, DVec2, DVec3};
 use gltf::khr_lights_punctual::Kind as LightKind;
@@ -34,7 +34,7 @@ impl Parts {
         render: RenderSettings,
         camera: Camera,
         warnings: Vec<String>,
-        fingerprint: u64,
+        sources: Sources,
     ) -> Scene {
         let mut scene = Scene {
             source: source.to_path_buf(),
@@ -51,7 +51,8 @@ impl Parts {
             unbounded: 0,
             warnings,
             notices: Vec::new(),
-            fingerprint,
+            fingerprint: sources.fingerprint,
+            inputs: sources.files,
         };
         scene.build_tlas();
         scene
@@ -91,11 +92,11 @@ pub fn import(
     placement: &DAffine3,
     parts: &mut Parts,
     warnings: &mut Vec<String>,
-    fingerprint: &mut u64,
+    sources: &mut Sources,
 ) -> Result<Option<Camera>, ImportError> {
     let bytes = crate::files::read_file(path)
         .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
-    *fingerprint = super::fnv1a(*fingerprint, &bytes);
+    sources.read(path, &bytes);
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
@@ -119,7 +120,10 @@ pub fn import(
     gltf_bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;
     let images = gltf_bytes::images(&doc, base, &buffers).map_err(|e| cannot(&e))?;
     for b in buffers.iter().chain(&images) {
-        *fingerprint = super::fnv1a(*fingerprint, &b.data);
+        match &b.path {
+            Some(p) => sources.read(p, &b.data),
+            None => sources.hash(&b.data),
+        }
     }
     let mut import = Importer {
         name: &name,
@@ -648,13 +652,13 @@ fn unprefixed(path: &Path, message: &str) -> String {
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let mut parts = Parts::default();
     let mut warnings = Vec::new();
-    let mut fingerprint = super::FNV_OFFSET;
+    let mut sources = Sources::default();
     let camera = import(
         path,
         &DAffine3::IDENTITY,
         &mut parts,
         &mut warnings,
-        &mut fingerprint,
+        &mut sources,
     )
     .map_err(|e| SceneError {
         file: path.to_path_buf(),
@@ -684,7 +688,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         RenderSettings::default(),
         camera.unwrap_or(placeholder),
         warnings,
-        fingerprint,
+        sources,
     );
     if framed {
         scene.camera = framing_camera(&scene);

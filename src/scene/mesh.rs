@@ -266,6 +266,14 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
                 .map(|t| [base + t[0], base + t[1], base + t[2]]),
         );
     }
+    // Where a file defines no texture coordinate or no normal at all, tobj drops the faces'
+    // indices of them without a word; the file's own scan refuses those, where something was
+    // dropped and a face could name one.
+    if (data.uvs.is_none() || data.normals.is_none()) && bytes.contains(&b'/') {
+        if let Some(fault) = obj_fault(bytes) {
+            return Err(format!("OBJ file {}: {fault}", path.display()));
+        }
+    }
     if data.triangles.is_empty() {
         return Err(format!("OBJ file {} has no faces", path.display()));
     }
@@ -415,6 +423,25 @@ mod tests {
             obj_fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n"),
             None
         );
+        // Indices of texture coordinates or normals in a file that defines none: tobj drops
+        // them, the scan refuses them; the same faces with a normal defined are read.
+        for (face, at) in [
+            ("1//7 2//7 3//7", "column 6: face normal \"7\""),
+            ("1/5 2/5 3/5", "column 5: face texture coordinate \"5\""),
+        ] {
+            let obj = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nf {face}\n");
+            let Err(e) = read_obj(Path::new("m.obj"), obj.as_bytes()) else {
+                panic!("{face}: read");
+            };
+            let want =
+                format!("OBJ file m.obj: line 4, {at} is not one of the 0 defined before it");
+            assert_eq!(e, want);
+        }
+        let ok = read_obj(
+            Path::new("m.obj"),
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n",
+        );
+        assert!(ok.is_ok_and(|d| d.normals.is_some()));
         // A number that is none, too few numbers, bytes that are not text.
         let e = obj_fault(b"v 0 0 0\nv 0 0 zz\n").unwrap();
         assert_eq!(e, "line 2, column 7: position \"zz\" is not a number");

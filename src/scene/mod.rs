@@ -27,7 +27,7 @@ pub use transform::Transform;
 pub use work::{Probed, WorstCase};
 
 use glam::{DVec2, DVec3};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -57,6 +57,39 @@ pub struct Scene {
     /// FNV-1a of the scene text and of every file it loads, in order: pieces of a frame are
     /// merged only when theirs agree.
     pub fingerprint: u64,
+    /// Every file the scene was read from (its own, meshes, images, glTF files and their
+    /// buffers), so that a render's output is not written over one of them.
+    pub inputs: Vec<PathBuf>,
+}
+
+/// The files a scene is read from, as they are read: their paths, and the fingerprint of their
+/// bytes in that order.
+#[derive(Debug, Clone)]
+pub struct Sources {
+    pub files: Vec<PathBuf>,
+    pub fingerprint: u64,
+}
+
+impl Default for Sources {
+    fn default() -> Self {
+        Sources {
+            files: Vec::new(),
+            fingerprint: FNV_OFFSET,
+        }
+    }
+}
+
+impl Sources {
+    /// `bytes` were read from `path` (bytes within a file already read, such as a GLB's
+    /// embedded buffers, are fingerprinted with `hash` alone).
+    pub fn read(&mut self, path: &Path, bytes: &[u8]) {
+        self.files.push(path.to_path_buf());
+        self.hash(bytes);
+    }
+
+    pub fn hash(&mut self, bytes: &[u8]) {
+        self.fingerprint = fnv1a(self.fingerprint, bytes);
+    }
 }
 
 /// FNV-1a, 64 bits, continuing from `hash` (start from `FNV_OFFSET`): stable across builds and

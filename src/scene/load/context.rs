@@ -2,7 +2,7 @@
 //! that names its place in the file.
 
 use crate::scene::raw::Vec3;
-use crate::scene::{SceneError, MAX_RADIANCE};
+use crate::scene::{SceneError, Sources, MAX_RADIANCE};
 use glam::DVec3;
 use std::path::Path;
 use toml::Spanned;
@@ -13,7 +13,7 @@ pub(super) struct Loader<'a> {
     pub(super) text: &'a str,
     pub(super) base_dir: &'a Path,
     pub(super) warnings: Vec<String>,
-    pub(super) fingerprint: u64,
+    pub(super) sources: Sources,
 }
 
 /// Every step of loading fails with the one error that names the place in the file.

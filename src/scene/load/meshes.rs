@@ -112,7 +112,7 @@ impl Loader<'_> {
                 format!("cannot read OBJ file {}: {e}", path.display()),
             )
         })?;
-        self.fingerprint = crate::scene::fnv1a(self.fingerprint, &bytes);
+        self.sources.read(&path, &bytes);
         let data = mesh::read_obj(&path, &bytes).or_else(|e| self.err(file.span(), e))?;
         Ok((data.positions, data.normals, data.uvs, data.triangles))
     }

@@ -58,7 +58,11 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
         text,
         base_dir,
         warnings: Vec::new(),
-        fingerprint: super::fnv1a(super::FNV_OFFSET, text.as_bytes()),
+        sources: {
+            let mut sources = super::Sources::default();
+            sources.read(file, text.as_bytes());
+            sources
+        },
     }
     .scene(raw)
 }
@@ -159,7 +163,7 @@ impl Loader<'_> {
         for import in &raw.imports {
             self.import(import, &mut parts)?;
         }
-        Ok(parts.into_scene(self.file, render, camera, self.warnings, self.fingerprint))
+        Ok(parts.into_scene(self.file, render, camera, self.warnings, self.sources))
     }
 
     fn render(&self, raw: Option<RawRender>) -> LoadResult<RenderSettings> {

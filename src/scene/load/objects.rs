@@ -140,7 +140,7 @@ impl Loader<'_> {
             &placement.object_to_world(),
             parts,
             &mut self.warnings,
-            &mut self.fingerprint,
+            &mut self.sources,
         )
         .map(|_camera| ())
         .or_else(|e| {

@@ -97,7 +97,7 @@ impl Loader<'_> {
                                     format!("cannot read image {}: {e}", path.display()),
                                 )
                             })?;
-                            self.fingerprint = crate::scene::fnv1a(self.fingerprint, &bytes);
+                            self.sources.read(&path, &bytes);
                             let img = texture::decode_image(&path, &bytes)
                                 .or_else(|e| self.err(file.span(), e))?;
                             out.images.push(img);
