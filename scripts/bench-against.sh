@@ -51,7 +51,7 @@ for backend in cpu gpu; do
   # `traco compare` fails beyond the CPU-versus-GPU tolerance; its line says by how much.
   line="$(target/release/traco compare "$tmp/0-$backend.exr" "$tmp/1-$backend.exr" 2>&1 || true)"
   case "$line" in
-    *"(0.00e0 linear)"*"non-finite 0+0"*) echo "$backend: the same pixel values" ;;
+    *"max 0.00e0 in linear light"*"non-finite 0+0"*) echo "$backend: the same pixel values" ;;
     *) echo "$backend: the images differ: $line" ;;
   esac
 done

@@ -151,7 +151,7 @@ impl fmt::Display for Comparison {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{:.3}% within 1/255 ({} of {} differ), max {} steps ({:.2e} linear), mean FLIP {:.5}, non-finite {}+{}",
+            "{:.3}% within 1/255 ({} of {} differ), max {} steps of 255 once clamped and encoded, max {:.2e} in linear light, mean FLIP {:.5}, non-finite {}+{}",
             100.0 * self.share_within(),
             self.differences.len(),
             self.width * self.height,
