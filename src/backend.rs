@@ -92,8 +92,10 @@ pub fn render_noting(
                             // CPU path's, unless the user chose the adapter or its ray queries.
                             // The scene decides it, so every piece of a frame decides alike.
                             Err(e) if may_leave_the_gpu(scene, options, &e) => {
-                                let why = e.to_string();
-                                let why = why.strip_suffix("; use --backend cpu").unwrap_or(&why);
+                                let why = &e
+                                    .downcast_ref::<crate::gpu::plan::BeyondAdapter>()
+                                    .expect("may_leave_the_gpu")
+                                    .message;
                                 notice(&format!(
                                     "the GPU path cannot render this scene ({why}); rendering on the CPU path"
                                 ));
@@ -118,11 +120,12 @@ pub fn render_noting(
     }
 }
 
-/// Whether `auto` may take the CPU path after the GPU path refused `scene`: for a scene beyond it,
-/// where neither the adapter nor hardware traversal was asked for.
+/// Whether `auto` may take the CPU path after the GPU path refused `scene`: for a scene beyond its
+/// f32 (not an adapter's limits, which a piece's size and the node decide), where neither the
+/// adapter nor hardware traversal was asked for.
 fn may_leave_the_gpu(scene: &Scene, options: &RenderOptions, e: &anyhow::Error) -> bool {
     e.downcast_ref::<crate::gpu::plan::BeyondAdapter>()
-        .is_some()
+        .is_some_and(|b| b.beyond_f32)
         && options.adapter.is_none()
         && scene.render.traversal != crate::scene::Traversal::Hardware
 }

@@ -206,13 +206,15 @@ fn an_output_over_one_of_the_scenes_files_is_refused() {
                [materials.m]\ncolor_texture = \"t\"\n")
             .replace("radius = 1.0", "radius = 1.0\nmaterial = \"m\""),
     );
-    // Named through another path to the same file.
-    let over = dir.join(".").join("tex.png");
-    let e = refused(&render(&scene, &over, &["--backend", "cpu"]));
-    assert!(
-        e.contains("is one of the files the scene reads") && e.contains("tex.png"),
-        "{e}"
-    );
+    // Named through another path to the same file, and through a hard link to it.
+    std::fs::hard_link(dir.join("tex.png"), dir.join("link.png")).unwrap();
+    for over in [dir.join(".").join("tex.png"), dir.join("link.png")] {
+        let e = refused(&render(&scene, &over, &["--backend", "cpu"]));
+        assert!(
+            e.contains("is one of the files the scene reads") && e.contains("tex.png"),
+            "{e}"
+        );
+    }
     assert_eq!(std::fs::read(dir.join("tex.png")).unwrap(), before);
     // The control: another name renders.
     let o = render(&scene, &dir.join("out.png"), &["--backend", "cpu"]);
@@ -718,6 +720,8 @@ fn an_endless_render_still_shows_that_it_runs() {
             "0",
             "--backend",
             "cpu",
+            "--threads",
+            "1",
             "--progress",
             "json",
             "-o",
@@ -727,8 +731,17 @@ fn an_endless_render_still_shows_that_it_runs() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .expect("run traco");
-    let (send, lines) = std::sync::mpsc::channel();
+    // Killed however the test ends: the render itself never does.
+    struct Killed(std::process::Child);
+    impl Drop for Killed {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
     let stderr = child.stderr.take().unwrap();
+    let child = Killed(child);
+    let (send, lines) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         for line in BufReader::new(stderr).lines().map_while(Result::ok) {
             if send.send(line).is_err() {
@@ -755,14 +768,16 @@ fn an_endless_render_still_shows_that_it_runs() {
         }
         seen.push(line);
     }
-    let _ = child.kill();
-    let _ = child.wait();
+    drop(child);
     let stalled = same.values().find(|t| t.len() >= 4);
     let Some(times) = stalled else {
         panic!("no four progress lines at one count: {seen:?}");
     };
     assert!(times.windows(2).all(|w| w[1] > w[0] + 0.5), "{times:?}");
-    assert!(seen[0].contains("may not finish"), "{seen:?}");
+    assert!(
+        seen.iter().any(|l| l.contains("may not finish")),
+        "{seen:?}"
+    );
     assert!(!out.exists());
 }
 

@@ -397,7 +397,7 @@ fn metallic_roughness_maps_to_the_phong_contract() {
     );
     let glass = g.push(
         "materials",
-        json!({ "pbrMetallicRoughness": { "baseColorFactor": [0.9, 1.0, 0.95, 1.0],
+        json!({ "pbrMetallicRoughness": { "baseColorFactor": [0.9, 1.0, 0.95, 0.5],
                 "metallicFactor": 0.0, "roughnessFactor": 0.0 },
                 "extensions": { "KHR_materials_transmission": { "transmissionFactor": 0.9 },
                                 "KHR_materials_ior": { "ior": 1.45 } },
@@ -454,8 +454,9 @@ fn metallic_roughness_maps_to_the_phong_contract() {
         "{:?}",
         s.warnings
     );
-    // Alpha is said to be ignored where it would show (BLEND, MASK), not under OPAQUE, which
-    // ignores it by the glTF format's own rule (the gold's alpha of 0.5).
+    // Alpha is said to be ignored where it would show (BLEND or MASK, with an alpha below 1 or a
+    // texture), not under OPAQUE, which ignores it by the glTF format's own rule (the gold's
+    // alpha of 0.5).
     let alpha: Vec<_> = s.warnings.iter().filter(|w| w.contains("alpha")).collect();
     assert!(
         alpha.len() == 1 && alpha[0].contains("material \"1\" has alpha (alphaMode BLEND)"),

@@ -16,7 +16,10 @@ spec:
           args:
             # The 8 pieces by name, not a glob: pieces left from an earlier run with more of
             # them would overlap these.
-            - traco merge $(seq -f /frames/showcase/piece-%g.exr 0 7) -o /frames/showcase/frame.png
+            - >-
+              cd /frames/showcase &&
+              traco merge piece-0.exr piece-1.exr piece-2.exr piece-3.exr piece-4.exr
+              piece-5.exr piece-6.exr piece-7.exr -o frame.png
           volumeMounts:
             - name: frames
               mountPath: /frames

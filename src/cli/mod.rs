@@ -218,8 +218,18 @@ pub fn check_writable_image(output: &Path) -> Result<(), Failure> {
     check_writable(output)
 }
 
-/// Whether `a` and `b` name one file that exists (through links and `..` too).
+/// Whether `a` and `b` name one file that exists (through symbolic and hard links and `..`).
 pub fn same_file(a: &Path, b: &Path) -> bool {
+    // By device and inode where there are such, so that a hard link counts too.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
     match (a.canonicalize(), b.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,

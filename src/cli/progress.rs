@@ -144,11 +144,7 @@ impl Reporter {
             bar.set_position((fraction * BAR_STEPS as f64) as u64);
             return;
         }
-        let now = Instant::now();
-        if now - state.last_line >= self.every() && state.pixel_samples < self.total {
-            state.last_line = now;
-            self.line(state.pixel_samples, fraction, Some(first));
-        }
+        self.line_if_due(&mut state, fraction, Some(first));
     }
 
     /// Time has passed: a line is due if none was written for its interval, so that a render
@@ -158,20 +154,31 @@ impl Reporter {
             return;
         }
         let mut state = self.state.lock().unwrap();
-        let now = Instant::now();
-        if now - state.last_line >= self.every() && state.pixel_samples < self.total {
-            state.last_line = now;
-            let fraction = (state.cost / self.total_cost).min(1.0);
-            self.line(state.pixel_samples, fraction, state.first);
-        }
+        let (fraction, first) = ((state.cost / self.total_cost).min(1.0), state.first);
+        self.line_if_due(&mut state, fraction, first);
     }
 
-    /// How often a line may be written.
-    fn every(&self) -> Duration {
-        if self.mode == Mode::Json {
+    /// A line, if none was written for the mode's interval and the render is not done (its
+    /// last line is `finish`'s).
+    fn line_if_due(&self, state: &mut State, fraction: f64, first: Option<(f64, f64)>) {
+        let every = if self.mode == Mode::Json {
             JSON_EVERY
         } else {
             PLAIN_EVERY
+        };
+        let now = Instant::now();
+        if now - state.last_line >= every && state.pixel_samples < self.total {
+            state.last_line = now;
+            self.line(state.pixel_samples, fraction, first);
+        }
+    }
+
+    /// A notice or warning during the render: above the bar where there is one, not glued to
+    /// its line.
+    pub fn say(&self, kind: &str, message: &str) {
+        match &self.bar {
+            Some(bar) => bar.suspend(|| say(self.mode, kind, message)),
+            None => say(self.mode, kind, message),
         }
     }
 

@@ -114,14 +114,16 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     let frame = Crop::whole(r.width, r.height);
     let reporter = Reporter::new(mode, crop.unwrap_or(frame), r.samples, weights);
-    let notice = |n: &str| say("notice", n);
+    let notice = |n: &str| reporter.say("notice", n);
     // Beside the render, a line whenever none came for a while: a first piece of work can take
     // minutes (a deep tree, a cold shader cache), and a log should still say the render runs.
     let out = std::thread::scope(|s| {
         let (done, wait) = mpsc::channel::<()>();
         let ticking = &reporter;
         s.spawn(move || {
-            while let Err(RecvTimeoutError::Timeout) = wait.recv_timeout(Duration::from_secs(1)) {
+            // A quarter of the shortest interval, so that lines come within it of being due.
+            let beat = Duration::from_millis(250);
+            while let Err(RecvTimeoutError::Timeout) = wait.recv_timeout(beat) {
                 ticking.tick();
             }
         });

@@ -34,7 +34,7 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: Progress) -> Res
 
 /// `render`, calling `planned` once the scene is known to fit the adapter (`plan::BeyondAdapter`
 /// is the error before it), before any work.
-pub fn render_planned(
+pub(crate) fn render_planned(
     scene: &Scene,
     options: &RenderOptions,
     progress: Progress,

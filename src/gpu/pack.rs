@@ -298,7 +298,7 @@ impl PackedScene {
         match bad {
             Some(what) => Err(format!(
                 "{what} has a value beyond what the GPU path's f32 holds (1e18 in magnitude \
-                 after moving to the camera, so that squares stay finite); use --backend cpu"
+                 after moving to the camera, so that squares stay finite)"
             )),
             None => Ok(()),
         }

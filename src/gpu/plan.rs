@@ -192,7 +192,10 @@ impl Plan {
         // go through the per-kind loops.
         let tlas = uses_tlas(scene, adapter) && !hardware;
         let packed = pack(scene, tlas);
-        packed.check_f32_range().map_err(BeyondAdapter)?;
+        packed.check_f32_range().map_err(|message| BeyondAdapter {
+            message,
+            beyond_f32: true,
+        })?;
         let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
         let tiles = tiles(&crop);
         let adaptive = r.sampler == SamplerKind::Adaptive;
@@ -360,7 +363,7 @@ pub fn hardware_traversal(scene: &Scene, adapter: &AdapterFacts) -> Result<bool>
                     || (adapter.host_avx512 && mesh_instances >= AUTO_RAY_QUERY_MESHES))
         }
         Traversal::Hardware if !adapter.ray_query => {
-            return Err(BeyondAdapter(format!(
+            return Err(BeyondAdapter::limit(format!(
                 "traversal \"hardware\" needs ray queries, which {} does not offer (`traco info` says which adapters do)",
                 adapter.name
             ))
@@ -449,12 +452,26 @@ fn binding_limit(limits: &wgpu::Limits) -> u64 {
 /// A scene or setting beyond what the adapter offers (its limits, f32, ray queries): bad input
 /// (exit status 2), not a failure of traco's.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct BeyondAdapter(pub String);
+#[error("{message}{}", if *.beyond_f32 { "; use --backend cpu" } else { "" })]
+pub struct BeyondAdapter {
+    pub message: String,
+    /// Beyond the GPU path's f32, which the scene alone decides (not the adapter, not the
+    /// piece): `auto` may then take the CPU path, every piece of a frame alike.
+    pub beyond_f32: bool,
+}
+
+impl BeyondAdapter {
+    fn limit(message: String) -> Self {
+        BeyondAdapter {
+            message,
+            beyond_f32: false,
+        }
+    }
+}
 
 macro_rules! beyond {
     ($($arg:tt)*) => {
-        return Err(BeyondAdapter(format!($($arg)*)).into())
+        return Err(BeyondAdapter::limit(format!($($arg)*)).into())
     };
 }
 

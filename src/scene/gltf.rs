@@ -380,7 +380,7 @@ impl Importer<'_> {
             return Ok(i);
         }
         let pbr = m.pbr_metallic_roughness();
-        let [r, g, b, _] = pbr.base_color_factor().map(f64::from);
+        let [r, g, b, a] = pbr.base_color_factor().map(f64::from);
         let cd = DVec3::new(r, g, b).clamp(DVec3::ZERO, DVec3::ONE);
         let metallic = (pbr.metallic_factor() as f64).clamp(0.0, 1.0);
         let roughness = (pbr.roughness_factor() as f64).clamp(0.0, 1.0);
@@ -394,19 +394,21 @@ impl Importer<'_> {
             || m.index().map_or("default".into(), |i| i.to_string()),
             str::to_string,
         );
+        let alpha_may_show = a < 1.0 || pbr.base_color_texture().is_some();
         let ignored = [
             (
                 m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3],
                 "emission",
             ),
             (m.normal_texture().is_some(), "a normal map"),
-            // Under OPAQUE the format itself ignores alpha; under MASK and BLEND it would show.
+            // Under OPAQUE the format itself ignores alpha; under MASK and BLEND it would show
+            // where the factor is below 1 or a texture may hold it.
             (
-                m.alpha_mode() == gltf::material::AlphaMode::Mask,
+                m.alpha_mode() == gltf::material::AlphaMode::Mask && alpha_may_show,
                 "alpha (alphaMode MASK)",
             ),
             (
-                m.alpha_mode() == gltf::material::AlphaMode::Blend,
+                m.alpha_mode() == gltf::material::AlphaMode::Blend && alpha_may_show,
                 "alpha (alphaMode BLEND)",
             ),
             (m.occlusion_texture().is_some(), "an occlusion map"),

@@ -267,9 +267,8 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
         );
     }
     // Where a file defines no texture coordinate or no normal at all, tobj drops the faces'
-    // indices of them without a word; the file's own scan refuses those, where something was
-    // dropped and a face could name one.
-    if (data.uvs.is_none() || data.normals.is_none()) && bytes.contains(&b'/') {
+    // indices of them without a word; the file's own scan names the first.
+    if names_undefined(bytes) {
         if let Some(fault) = obj_fault(bytes) {
             return Err(format!("OBJ file {}: {fault}", path.display()));
         }
@@ -313,6 +312,30 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<ObjData, String> {
         ));
     }
     Ok(data)
+}
+
+/// Whether a face names a texture coordinate where the file defines none, or a normal where it
+/// defines none: a scan of the lines' first words and the faces' slashes, no numbers parsed.
+fn names_undefined(bytes: &[u8]) -> bool {
+    let (mut defines, mut names) = ([false; 2], [false; 2]);
+    for line in bytes.split(|&b| b == b'\n') {
+        let mut words = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|w| !w.is_empty());
+        match words.next() {
+            Some(b"vt") => defines[0] = true,
+            Some(b"vn") => defines[1] = true,
+            Some(b"f") => {
+                for word in words.take_while(|w| w[0] != b'#') {
+                    let mut fields = word.split(|&b| b == b'/').skip(1);
+                    names[0] |= fields.next().is_some_and(|f| !f.is_empty());
+                    names[1] |= fields.next().is_some_and(|f| !f.is_empty());
+                }
+            }
+            _ => {}
+        }
+    }
+    (names[0] && !defines[0]) || (names[1] && !defines[1])
 }
 
 /// The first line at fault, as "line L, column C: …": bytes that are not UTF-8; a `v`, `vt` or
@@ -437,6 +460,9 @@ mod tests {
                 format!("OBJ file m.obj: line 4, {at} is not one of the 0 defined before it");
             assert_eq!(e, want);
         }
+        assert!(!names_undefined(
+            b"vn 0 0 1\nf 1//1 2//1 3//1\nvt 0 0\nf 1/1 2/1 3/1 # 4/4\n"
+        ));
         let ok = read_obj(
             Path::new("m.obj"),
             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n",

@@ -50,10 +50,7 @@ impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exact<T, N> 
 }
 
 #[derive(Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "a scene: tables such as [render], [camera], [materials.NAME] and [[objects]]"
-)]
+#[serde(deny_unknown_fields)]
 pub struct RawScene {
     pub render: Option<RawRender>,
     pub camera: Option<Spanned<RawCamera>>,

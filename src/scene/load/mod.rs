@@ -1,12 +1,21 @@
 //! Reads a scene file, validates every rule of the format, and builds the scene model.
 
+mod context;
+mod materials;
+mod meshes;
+mod objects;
+mod placement;
+mod textures;
+
 use super::gltf::Parts;
 use super::raw::*;
 use super::{
     check_settings, Camera, FovAxis, Material, RenderSettings, Scene, SceneError, MAX_IMAGE_SIDE,
     MAX_RADIANCE, MAX_RAY_DEPTH, MAX_SAMPLES,
 };
+use context::{LoadResult, Loader};
 use glam::DVec3;
+use materials::energy_warning;
 use std::collections::HashMap;
 use std::path::Path;
 use toml::Spanned;
@@ -66,16 +75,6 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
     }
     .scene(raw)
 }
-
-mod context;
-mod materials;
-mod meshes;
-mod objects;
-mod placement;
-mod textures;
-
-use context::{LoadResult, Loader};
-use materials::energy_warning;
 
 impl Loader<'_> {
     fn scene(mut self, raw: RawScene) -> LoadResult<Scene> {
