@@ -827,6 +827,14 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     let order: Vec<(&str, u32)> = rows.iter().map(|(b, n, _)| (b.as_str(), *n)).collect();
     // Rows stay grouped by backend, though the runs went in rounds over them.
     assert_eq!(order, [("cpu", 1), ("cpu", 4), ("gpu", 1), ("gpu", 4)]);
+    // The device is named as the adapter names itself; the CPU path has no traversal.
+    for row in table.lines().filter(|l| l.starts_with("| cpu")) {
+        assert_eq!(row.split('|').nth(3).map(str::trim), Some("–"), "{row}");
+    }
+    assert!(
+        table.contains("(LLVM ") || !table.contains("llvmpipe"),
+        "{table}"
+    );
     assert!(rows.iter().all(|r| r.2 > 0.0), "{table}");
     // The parser sees a row out of place (negative control).
     let mut lines: Vec<&str> = table.lines().collect();
@@ -834,8 +842,25 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     lines.swap(first, first + 2);
     assert_ne!(bench_rows(&lines.join("\n")), rows);
     assert!(refused(&bench(&["--runs", "0"])).contains("--runs"));
-    assert!(refused(&bench(&["--samples", "1,0"])).contains("samples must be in 1..="));
-    assert!(refused(&bench(&["--height", "0"])).contains("width and height must be in 1..="));
+    // Counts are refused by their flags' own rules, negative ones too.
+    for (flag, value, rule) in [
+        ("--samples", "1,0", "samples must be in 1..=65536, not 0"),
+        ("--height", "0", "width and height must be in 1..=16384"),
+        ("--width", "-1", "--width <WIDTH>': -1 is not in 1..=16384"),
+        ("--runs", "-2", "--runs <RUNS>': -2 is not in 1..=1000"),
+    ] {
+        let e = refused(&bench(&[flag, value]));
+        assert!(e.contains(rule), "{flag} {value}: {e}");
+    }
+    // A table over the scene would lose it; a traversal asked of the CPU path alone would be
+    // timed as another.
+    let e = refused(&bench(&["--out", scene.to_str().unwrap()]));
+    assert!(e.contains("is one of the files the scene reads"), "{e}");
+    assert!(std::fs::read_to_string(&scene)
+        .unwrap()
+        .starts_with("[render]"));
+    let e = refused(&bench(&["--backends", "cpu", "--traversal", "hardware"]));
+    assert!(e.contains("--traversal is the GPU path's"), "{e}");
     // A count the scene's sampler cannot take (the grid's are squares) says which timed it.
     let grid = write(
         &dir,

@@ -1,32 +1,35 @@
 //! `traco bench`: medians of warm runs for each backend and sample count, as a Markdown table.
 
-use super::Failure;
+use super::{whole, Failure};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use traco::backend::{render, render_noting};
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
-use traco::scene;
+use traco::scene::{self, MAX_IMAGE_SIDE, MAX_SAMPLES};
 
 const DEFAULT_SCENE: &str = "scenes/showcase.toml";
+
+/// The most timed runs a row may take.
+const MAX_RUNS: usize = 1000;
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
     /// The scene to time.
     #[arg(default_value = DEFAULT_SCENE)]
     pub scene: PathBuf,
-    #[arg(long, default_value_t = 1280)]
+    #[arg(long, default_value_t = 1280, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub width: u32,
-    #[arg(long, default_value_t = 720)]
+    #[arg(long, default_value_t = 720, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub height: u32,
     /// Sample counts to time, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "1,9,16")]
+    #[arg(long, value_delimiter = ',', default_value = "1,9,16", allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
     pub samples: Vec<u32>,
     /// Backends to time, comma-separated (cpu, gpu, auto).
     #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     pub backends: Vec<Backend>,
     /// Timed runs after one warm-up run (at least 5 for a meaningful median).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_RUNS as u32))]
     pub runs: usize,
     /// How the GPU path traces meshes, each timed on its own row, comma-separated (auto,
     /// software, hardware).
@@ -52,8 +55,19 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     if let Some(path) = &args.out {
         super::check_writable(path)?;
     }
-    if args.runs == 0 {
-        return Err(Failure::Input("--runs must be at least 1".into()));
+    if !(1..=MAX_RUNS).contains(&args.runs) {
+        return Err(Failure::Input(format!(
+            "--runs must be in 1..={MAX_RUNS}, not {}",
+            args.runs
+        )));
+    }
+    // The CPU path has one traversal: one asked of it alone would be timed as another.
+    if args.backends.iter().all(|&b| b == Backend::Cpu)
+        && args.traversal != [scene::Traversal::Auto]
+    {
+        return Err(Failure::Input(
+            "--traversal is the GPU path's: --backends cpu has none to choose".into(),
+        ));
     }
     let mut base = scene::load_file(&args.scene).map_err(|e| {
         // The default is the repository's showcase, relative to where traco runs.
@@ -65,10 +79,25 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         };
         Failure::Input(format!("{e}{hint}"))
     })?;
+    // Writing the table over the scene (or a file it reads) would lose it.
+    if let Some(path) = &args.out {
+        if let Some(input) = base.inputs.iter().find(|p| super::same_file(p, path)) {
+            return Err(Failure::Input(format!(
+                "--out {} is one of the files the scene reads ({}): name another output",
+                path.display(),
+                input.display()
+            )));
+        }
+    }
     base.render.width = args.width;
     base.render.height = args.height;
+    let kernel = if args.no_specialize {
+        ", the generic GPU kernel"
+    } else {
+        ""
+    };
     let mut table = format!(
-        "Scene `{}` at {}x{}, {} ({}); median of {} warm runs after one cold run, in rounds over the rows of each sample count.\n\n\
+        "Scene `{}` at {}x{}, {} ({}{kernel}); median of {} warm runs after one cold run, in rounds over the rows of each sample count.\n\n\
          | backend | device | traversal | spp | median wall (s) | min / max (s) | Mrays/s | first pixel, cold (s) | first pixel, warm (s) |\n\
          |---|---|---|---:|---:|---:|---:|---:|---:|\n",
         args.scene.display(),
@@ -139,11 +168,17 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 times.wall.iter().cloned().fold(f64::INFINITY, f64::min),
                 times.wall.iter().cloned().fold(0.0, f64::max),
             );
+            // A row of `auto` that took the CPU path has no traversal to name.
+            let traversal = if cold.device.starts_with("cpu") {
+                "–"
+            } else {
+                traversal.name()
+            };
             let row = format!(
-                "| {:?} | {} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
-                backend,
+                "| {} | {} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
+                format!("{backend:?}").to_lowercase(),
                 cold.device,
-                traversal.name(),
+                traversal,
                 spp,
                 median(&mut times.wall),
                 lo,
@@ -151,8 +186,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 median(&mut times.rays),
                 cold.first_pixel.as_secs_f64(),
                 median(&mut times.first)
-            )
-            .to_lowercase();
+            );
             eprintln!("{row}");
             rows[line][column] = row;
         }

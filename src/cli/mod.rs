@@ -49,7 +49,7 @@ pub const MAX_THREADS: u32 = 1024;
 /// A whole number for a flag whose rule is `lo..=hi`: one beyond the flag's type (a sign, or
 /// too many digits) is refused here by that rule, not by the type's range; one within the type
 /// is left to the settings' check, which names the rule too.
-fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, String> + Clone {
+pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, String> + Clone {
     move |text| {
         let rule = format!("{lo}..={hi}");
         let v: i128 = text
