@@ -485,6 +485,17 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
         piece.to_str().unwrap(),
     ]));
     assert!(e.contains("a piece (3,2,10,5) of a 16x12 frame"), "{e}");
+    // A diff over either image would lose it: refused, the image left as it was.
+    let kept = std::fs::read(&a).unwrap();
+    let e = refused(&traco(&[
+        "compare",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "--diff",
+        a.to_str().unwrap(),
+    ]));
+    assert!(e.contains("is one of the images compared"), "{e}");
+    assert_eq!(std::fs::read(&a).unwrap(), kept);
     // A FIFO would block the read forever: refused, as every input that is not a regular file.
     let fifo = dir.join("fifo.exr");
     let made = Command::new("mkfifo")
