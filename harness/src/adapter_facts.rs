@@ -13,6 +13,10 @@ use traco::gpu::Gpu;
 use traco::measure::median;
 use wgpu::util::DeviceExt;
 
+/// The most invocations a timed dispatch may have: one word each fits a binding of 64 MiB,
+/// below every adapter's storage-binding limit that traco runs on (lavapipe's is 128 MiB).
+const MAX_INVOCATIONS: u32 = 1 << 24;
+
 #[derive(clap::Args)]
 pub struct AdapterFactsArgs {
     /// Use the adapter whose name contains this text (default: the one `--backend gpu` takes).
@@ -212,10 +216,18 @@ struct Row {
 }
 
 pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
-    if args.runs == 0 || args.invocations < 64 {
-        return Err(input(
-            "--runs must be at least 1 and --invocations at least 64",
-        ));
+    if args.runs == 0 || !(64..=MAX_INVOCATIONS).contains(&args.invocations) {
+        return Err(input(format!(
+            "--runs must be at least 1 and --invocations in 64..={MAX_INVOCATIONS}"
+        )));
+    }
+    if let Some(path) = &args.out {
+        crate::report::check_file(path, "--out")?;
+    }
+    // A named adapter that is not there is the user's to fix, as with `traco render`.
+    if let Some(name) = &args.adapter {
+        traco::gpu::device::select_adapter(Some(name))
+            .map_err(|e| input(format!("--adapter {name}: {e}")))?;
     }
     let gpu = Gpu::get(args.adapter.as_deref())?;
     let (n, runs) = (args.invocations, args.runs);

@@ -57,6 +57,11 @@ fn main() -> ExitCode {
             let _ = e.print();
             return ExitCode::SUCCESS;
         }
+        // Bare `traco-harness`: the commands, as `traco` lists its own.
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            eprint!("{}", e.render());
+            return ExitCode::from(2);
+        }
         Err(e) => {
             let text = e.render().to_string();
             eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));

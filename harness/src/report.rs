@@ -4,6 +4,44 @@ use crate::plot::Plot;
 use anyhow::Context;
 use std::path::Path;
 
+/// `dir` exists (made if need be) and takes a file: checked before a measurement of minutes, so
+/// that none ends in "cannot write". A failure is the user's input (exit status 2).
+pub fn check_dir(dir: &Path, flag: &str) -> anyhow::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(crate::input(format!(
+            "{flag} {}: not a directory",
+            dir.display()
+        )));
+    }
+    let probe = dir.join(format!(".traco-harness-write-test.{}", std::process::id()));
+    std::fs::create_dir_all(dir)
+        .and_then(|()| std::fs::write(&probe, b""))
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| crate::input(format!("{flag} {}: cannot write there: {e}", dir.display())))
+}
+
+/// `file` can be written: its folder exists and takes a file, and it is no folder itself.
+pub fn check_file(file: &Path, flag: &str) -> anyhow::Result<()> {
+    if file.is_dir() {
+        return Err(crate::input(format!(
+            "{flag} {}: cannot write: it is a directory",
+            file.display()
+        )));
+    }
+    let dir = match file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(crate::input(format!(
+            "{flag} {}: cannot write: {} is not a directory",
+            file.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
 pub fn write(
     dir: &Path,
     stem: &str,

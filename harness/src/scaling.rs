@@ -154,6 +154,27 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
         return Err(input("--runs must be at least 1"));
     }
+    crate::report::check_dir(&args.out, "--out")?;
+    // Each count is a scene of its own, reached to within a few percent: 0 is none, and the
+    // smallest torus has 18 triangles.
+    if let Some(n) = args.triangles.iter().find(|&&n| n < 18) {
+        return Err(input(format!("--triangles {n}: the smallest torus has 18")));
+    }
+    if args.instances.contains(&0) {
+        return Err(input("--instances 0: a lattice of no spheres"));
+    }
+    if !(1..=traco::scene::MAX_IMAGE_SIDE).contains(&args.width) {
+        return Err(input(format!(
+            "--width {}: not in 1..={}",
+            args.width,
+            traco::scene::MAX_IMAGE_SIDE
+        )));
+    }
+    if args.backends.contains(&Backend::Auto) {
+        return Err(input(
+            "--backends: cpu, gpu or both (each is a column of its own)",
+        ));
+    }
     let gpu = args
         .backends
         .contains(&Backend::Gpu)

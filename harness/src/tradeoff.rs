@@ -41,9 +41,10 @@ pub struct TradeoffArgs {
     /// Where the references are cached, under a hash of the scene and settings.
     #[arg(long, default_value = "target/traco-references")]
     pub cache: PathBuf,
-    /// Only these configurations (by name, as the table gives them); all without.
-    #[arg(long, value_delimiter = ',')]
-    pub configs: Vec<String>,
+    /// Only these configurations (by name, as the table gives them, comma-separated; a name's
+    /// own comma, as in "cpu stratified, no pruning", is read as part of it); all without.
+    #[arg(long)]
+    pub configs: Option<String>,
     /// The adaptive sampler's thresholds (`[render] adaptive_threshold`), comma-separated: the
     /// adaptive configurations run at each; without, at each scene's own.
     #[arg(long, value_delimiter = ',')]
@@ -275,6 +276,8 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
     if args.runs == 0 {
         return Err(input("--runs must be at least 1"));
     }
+    crate::report::check_dir(&args.out, "--out")?;
+    crate::report::check_dir(&args.cache, "--cache")?;
     for &t in &args.adaptive_threshold {
         let render = scene::RenderSettings {
             adaptive_threshold: t,
@@ -289,21 +292,37 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
         args.adaptive_threshold.iter().copied().map(Some).collect()
     };
     let named = thresholds.len() > 1;
-    if let Some(unknown) = args
-        .configs
-        .iter()
-        .find(|c| !CONFIGS.iter().any(|k| k.name == c.as_str()))
-    {
-        let names: Vec<&str> = CONFIGS.iter().map(|k| k.name).collect();
-        return Err(input(format!(
-            "--configs: no configuration {unknown:?}; there are {}",
-            names.join(", ")
-        )));
-    }
+    let wanted = match &args.configs {
+        Some(text) => config_names(text).map_err(|e| input(format!("--configs: {e}")))?,
+        None => Vec::new(),
+    };
     let configs: Vec<Config> = CONFIGS
         .into_iter()
-        .filter(|k| args.configs.is_empty() || args.configs.iter().any(|c| c == k.name))
+        .filter(|k| wanted.is_empty() || wanted.contains(&k.name))
         .collect();
+    // The adaptive sampler's first pass alone takes 4 samples: a run of nothing but adaptive
+    // configurations below that would time nothing and write an empty report.
+    let runs_any = configs
+        .iter()
+        .any(|c| c.sampler != SamplerKind::Adaptive || args.samples.iter().any(|&s| s >= 4));
+    if !runs_any {
+        return Err(input(
+            "--samples: the adaptive configurations need at least 4 samples, and no other configuration was asked for",
+        ));
+    }
+    // Scenes are named by their file's stem in the report: two of one stem would be one.
+    for (i, a) in args.scenes.iter().enumerate() {
+        if let Some(b) = args.scenes[..i]
+            .iter()
+            .find(|b| b.file_stem() == a.file_stem())
+        {
+            return Err(input(format!(
+                "--scenes: {} and {} have one name in the report; copy one under another",
+                b.display(),
+                a.display()
+            )));
+        }
+    }
     let mut points = Vec::new();
     let mut device = String::new();
     for path in &args.scenes {
@@ -539,8 +558,64 @@ fn plot(points: &[Point], caption: &str) -> super::plot::Plot {
     }
 }
 
+/// The configurations `text` names, comma-separated: at each place the longest name that ends
+/// there or at a comma, so that names with a comma of their own are read whole.
+fn config_names(text: &str) -> Result<Vec<&'static str>, String> {
+    let mut rest = text.trim();
+    let mut names = Vec::new();
+    while !rest.is_empty() {
+        let ends_at = |n: &str| {
+            rest.strip_prefix(n).is_some_and(|after| {
+                after.trim_start().is_empty() || after.trim_start().starts_with(',')
+            })
+        };
+        let Some(name) = CONFIGS
+            .iter()
+            .map(|k| k.name)
+            .filter(|n| ends_at(n))
+            .max_by_key(|n| n.len())
+        else {
+            let given = rest.split(',').next().unwrap_or(rest).trim();
+            let all: Vec<&str> = CONFIGS.iter().map(|k| k.name).collect();
+            return Err(format!(
+                "no configuration {given:?}; there are: {}",
+                all.join("; ")
+            ));
+        };
+        names.push(name);
+        rest = rest[name.len()..].trim_start();
+        rest = rest.strip_prefix(',').unwrap_or(rest).trim_start();
+    }
+    Ok(names)
+}
+
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn configuration_names_are_read_whole_with_their_own_commas() {
+        assert_eq!(
+            config_names("cpu stratified, no pruning,gpu adaptive , cpu stratified"),
+            Ok(vec![
+                "cpu stratified, no pruning",
+                "gpu adaptive",
+                "cpu stratified"
+            ])
+        );
+        assert_eq!(
+            config_names("gpu stratified, generic kernel"),
+            Ok(vec!["gpu stratified, generic kernel"])
+        );
+        // A name that is none, and one cut short, are refused with the names there are.
+        for bad in ["cpu bogus", "cpu stratified, no", "gpu adaptive,,"] {
+            let e = config_names(bad).unwrap_err();
+            assert!(
+                e.contains("there are: cpu stratified; cpu uniform"),
+                "{bad}: {e}"
+            );
+        }
+    }
+
     use super::*;
 
     fn point(name: &str, threshold: Option<f64>, samples: u32, per_round: f64, rmse: f64) -> Point {
