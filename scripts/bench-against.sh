@@ -6,10 +6,25 @@
 # showcase to the same pixel values on each path (and if not, by how much).
 #   scripts/bench-against.sh REV [ROUNDS]        e.g. scripts/bench-against.sh 1802995 5
 set -euo pipefail
+if [ $# -lt 1 ] || [ $# -gt 2 ]; then
+  echo "usage: scripts/bench-against.sh REV [ROUNDS]" >&2
+  exit 2
+fi
 rev="$1"
 rounds="${2:-5}"
+if ! [[ "$rounds" =~ ^[1-9][0-9]*$ ]]; then
+  echo "bench-against: ROUNDS must be a whole number from 1, not $rounds" >&2
+  exit 2
+fi
 cd "$(dirname "$0")/.."
-export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
+git rev-parse --verify --quiet "$rev^{commit}" > /dev/null || {
+  echo "bench-against: $rev is no commit of this repository" >&2
+  exit 2
+}
+if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
+  export XDG_RUNTIME_DIR="$(mktemp -d)"
+  made_xdg="$XDG_RUNTIME_DIR"
+fi
 # Outside the tree: a checkout inside it would take itself for a member of this workspace.
 old="${TMPDIR:-/tmp}/traco-against/$(git rev-parse --short "$rev")"
 if [ ! -d "$old" ]; then
@@ -21,6 +36,9 @@ cargo build --release --quiet --bin traco
 bins=("$old/target/release/traco" "target/release/traco")
 names=("$rev" "this tree")
 log="$(mktemp)"
+tmp=""
+# What the script made goes however it ends.
+trap 'rm -rf "$log" ${tmp:+"$tmp"} ${made_xdg:+"$made_xdg"}' EXIT
 for round in $(seq "$rounds"); do
   for i in 0 1; do
     # One line per backend: round, build, backend, M rays/s (found by the table's header).

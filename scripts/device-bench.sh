@@ -14,6 +14,10 @@ mkdir -p "$out"
 report="$out/device-bench.md"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 traco="${TRACO:-target/release/traco}"
+if [ -n "${TRACO:-}" ] && [ ! -x "$TRACO" ]; then
+  echo "device-bench: TRACO=$TRACO is not an executable traco" >&2
+  exit 2
+fi
 if [ ! -x "$traco" ]; then
   cargo build --release --quiet || { echo "device-bench: no binary and no build" >&2; exit 1; }
 fi

@@ -9,6 +9,7 @@ Writes scenes/textures/{photo,planet,crate,parquet}.png, scenes/meshes/crate.obj
 scenes/still-life.glb (rendered by `traco render scenes/still-life.glb`).
 """
 
+import argparse
 import json
 import math
 import os
@@ -417,8 +418,14 @@ def still_life(path, parquet_png):
 
 
 def main():
+    # No options: `--help` says what it writes instead of writing it.
+    argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        epilog="It takes no arguments and writes into scenes/ of the repository it sits in.",
+    ).parse_args()
     textures = os.path.join(ROOT, "scenes", "textures")
     os.makedirs(textures, exist_ok=True)
+    os.makedirs(os.path.join(ROOT, "scenes", "meshes"), exist_ok=True)
     write_png(os.path.join(textures, "photo.png"), 256, 160, photo)
     write_png(os.path.join(textures, "planet.png"), 256, 128, planet)
     write_png(os.path.join(textures, "crate.png"), 128, 128, crate)

@@ -12,6 +12,13 @@ cd "$(dirname "$0")/.."
 repo="$PWD"
 counts=("${@:-8}")
 traco="${TRACO:-$repo/target/release/traco}"
+if [ -n "${TRACO:-}" ] && [ ! -x "$TRACO" ]; then
+  echo "slurm-test: TRACO=$TRACO is not an executable traco" >&2
+  exit 2
+fi
+for n in "${counts[@]}"; do
+  [[ "$n" =~ ^[1-9][0-9]*$ ]] || { echo "slurm-test: PIECES must be whole numbers from 1, not $n" >&2; exit 2; }
+done
 [ -x "$traco" ] || cargo build --release --quiet
 scene="$repo/scenes/showcase.toml"
 
