@@ -81,7 +81,10 @@ const LEGEND_ROW: f64 = 18.0;
 impl Plot {
     fn size(&self) -> (f64, f64) {
         let rows = self.panels.len().div_ceil(2) as f64;
-        let w = PANEL_W * self.panels.len().clamp(1, 2) as f64;
+        // Wide enough for the longest caption line in the PNG's 8-pixel glyphs.
+        let longest = self.caption_lines().iter().map(|l| l.chars().count()).max();
+        let w = (PANEL_W * self.panels.len().clamp(1, 2) as f64)
+            .max(MARGIN + 8.0 * longest.unwrap_or(0) as f64 + 16.0);
         let lines = self.caption_lines().len() as f64;
         (
             w,
@@ -389,6 +392,28 @@ mod tests {
         }
         .png();
         assert!(empty.pixels().all(|p| p.0 == [255, 255, 255]));
+    }
+
+    #[test]
+    fn a_long_caption_line_widens_the_image_to_hold_it() {
+        let short = plot().png();
+        assert_eq!(short.width(), PANEL_W as u32);
+        let long = Plot {
+            caption: "x".repeat(100),
+            ..plot()
+        }
+        .png();
+        // Its last glyph's ink lies inside the image, right of one panel's width.
+        assert!(long.width() >= (MARGIN + 800.0) as u32, "{}", long.width());
+        let ink_right = (0..long.height())
+            .filter_map(|y| {
+                (0..long.width())
+                    .rev()
+                    .find(|&x| long.get_pixel(x, y).0 == INK)
+            })
+            .max()
+            .unwrap();
+        assert!(ink_right > PANEL_W as u32, "{ink_right}");
     }
 
     #[test]
