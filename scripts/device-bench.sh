@@ -23,6 +23,11 @@ if [ ! -x "$traco" ]; then
 fi
 sizes=(${DEVICE_BENCH_SIZES:-1920x1080 3840x2160})
 deadline=$((SECONDS + 480))
+# Seconds a step may take: at most CAP, and no more than is left of the 8 minutes.
+budget() {
+  local left=$((deadline - SECONDS))
+  if [ "$left" -lt "$1" ]; then echo "$((left > 1 ? left : 1))"; else echo "$1"; fi
+}
 
 {
   echo "# Device benchmark, $(date -u +%Y-%m-%d)"
@@ -64,7 +69,7 @@ for scene in showcase instancing; do
           continue
         fi
         # `bench` prints | backend | device | traversal | spp | median | min / max | Mrays/s | …
-        row=$(timeout 120 "$traco" bench "scenes/$scene.toml" --width "$w" --height "$h" \
+        row=$(timeout "$(budget 120)" "$traco" bench "scenes/$scene.toml" --width "$w" --height "$h" \
           --samples "$spp" --backends gpu --traversal "$traversal" --runs 3 2> /dev/null | grep '^| gpu')
         median=$(echo "$row" | cut -d'|' -f6 | tr -d ' ')
         mrays=$(echo "$row" | cut -d'|' -f8 | tr -d ' ')
@@ -79,9 +84,13 @@ echo | tee -a "$report"
 w="${sizes[0]%x*}"
 h="${sizes[0]#*x}"
 for scene in showcase instancing; do
+  if [ "$SECONDS" -gt "$deadline" ]; then
+    echo "$scene at ${w}x${h}: GPU against CPU not compared: past the time budget" | tee -a "$report"
+    continue
+  fi
   for backend in gpu cpu; do
-    timeout 120 "$traco" render "scenes/$scene.toml" --width "$w" --height "$h" --samples 1 \
-      --backend "$backend" --quiet -o "$out/$scene-$backend.exr" 2> /dev/null
+    timeout "$(budget 120)" "$traco" render "scenes/$scene.toml" --width "$w" --height "$h" --samples 1 \
+      --backend "$backend" --quiet -o "$out/$scene-$backend.exr" 2> /dev/null || true
   done
   echo "$scene at ${w}x${h}, 1 spp, GPU against CPU: $("$traco" compare "$out/$scene-cpu.exr" "$out/$scene-gpu.exr" 2>&1)" | tee -a "$report"
 done

@@ -6,6 +6,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/../fuzz"
 seconds="${1:-120}"
+if ! [[ "$seconds" =~ ^[1-9][0-9]*$ ]]; then
+  echo "usage: scripts/fuzz.sh [SECONDS]   (a whole number from 1, not $seconds)" >&2
+  exit 2
+fi
 
 # The parser starts from every shipped scene, the glTF importer from the shipped glTF scene.
 mkdir -p corpus/parse_scene corpus/intersect corpus/load_gltf
