@@ -644,6 +644,38 @@ fn auto_takes_recent_lavapipe_only_for_large_renders() {
     assert!(large.contains(want), "{large}");
 }
 
+/// A render killed however the test that started it ends: the render itself never does.
+struct Killed(std::process::Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Nested glass at depth 64 without pruning, on the CPU path, to `out`, its stderr piped.
+fn endless_render(out: &Path, args: &[&str]) -> Killed {
+    let scene = common::repo().join("scenes/stress/nested-glass.toml");
+    let base = [
+        "render",
+        scene.to_str().unwrap(),
+        "--max-depth",
+        "64",
+        "--min-weight",
+        "0",
+    ];
+    let child = Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args(base)
+        .args(["--backend", "cpu", "-o", out.to_str().unwrap()])
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("run traco");
+    Killed(child)
+}
+
 /// A render whose ray tree has no bound (nested glass, depth 64, no pruning: up to 2⁶⁵ rays per
 /// sample) is warned of before it starts; the warning names what bounds it. The render itself
 /// is stopped as soon as the warning is read.
@@ -651,33 +683,13 @@ fn auto_takes_recent_lavapipe_only_for_large_renders() {
 fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
     use std::io::{BufRead, BufReader};
     let scene = common::repo().join("scenes/stress/nested-glass.toml");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
-        .args([
-            "render",
-            scene.to_str().unwrap(),
-            "--max-depth",
-            "64",
-            "--min-weight",
-            "0",
-            "--backend",
-            "cpu",
-            "-o",
-            std::env::temp_dir()
-                .join("traco-never.png")
-                .to_str()
-                .unwrap(),
-        ])
-        .stderr(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .expect("run traco");
-    let first = BufReader::new(child.stderr.take().unwrap())
+    let mut child = endless_render(&std::env::temp_dir().join("traco-never.png"), &[]);
+    let first = BufReader::new(child.0.stderr.take().unwrap())
         .lines()
         .next()
         .and_then(Result::ok)
         .unwrap_or_default();
-    let _ = child.kill();
-    let _ = child.wait();
+    drop(child);
     assert!(
         first.starts_with("warning: ") && first.contains("may not finish"),
         "{first}"
@@ -719,39 +731,9 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
 #[test]
 fn an_endless_render_still_shows_that_it_runs() {
     use std::io::{BufRead, BufReader};
-    let scene = common::repo().join("scenes/stress/nested-glass.toml");
     let out = temp_dir("endless").join("never.png");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
-        .args([
-            "render",
-            scene.to_str().unwrap(),
-            "--max-depth",
-            "64",
-            "--min-weight",
-            "0",
-            "--backend",
-            "cpu",
-            "--threads",
-            "1",
-            "--progress",
-            "json",
-            "-o",
-            out.to_str().unwrap(),
-        ])
-        .stderr(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .expect("run traco");
-    // Killed however the test ends: the render itself never does.
-    struct Killed(std::process::Child);
-    impl Drop for Killed {
-        fn drop(&mut self) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-    let stderr = child.stderr.take().unwrap();
-    let child = Killed(child);
+    let mut child = endless_render(&out, &["--threads", "1", "--progress", "json"]);
+    let stderr = child.0.stderr.take().unwrap();
     let (send, lines) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         for line in BufReader::new(stderr).lines().map_while(Result::ok) {

@@ -4,18 +4,30 @@ use crate::plot::Plot;
 use anyhow::Context;
 use std::path::Path;
 
-/// `dir` exists (made if need be) and takes a file: checked before a measurement of minutes, so
-/// that none ends in "cannot write". A failure is the user's input (exit status 2).
+/// `dir` can be made and written: its nearest existing folder takes a file. Checked before a
+/// measurement of minutes, so that none ends in "cannot write", and without writing anything
+/// that stays. A failure is the user's input (exit status 2).
 pub fn check_dir(dir: &Path, flag: &str) -> anyhow::Result<()> {
-    if dir.exists() && !dir.is_dir() {
+    let Some(existing) = dir
+        .ancestors()
+        .find(|a| a.exists() || a.as_os_str().is_empty())
+    else {
+        return Ok(());
+    };
+    let existing = if existing.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        existing
+    };
+    if !existing.is_dir() {
         return Err(crate::input(format!(
-            "{flag} {}: not a directory",
-            dir.display()
+            "{flag} {}: {} is not a directory",
+            dir.display(),
+            existing.display()
         )));
     }
-    let probe = dir.join(format!(".traco-harness-write-test.{}", std::process::id()));
-    std::fs::create_dir_all(dir)
-        .and_then(|()| std::fs::write(&probe, b""))
+    let probe = existing.join(format!(".traco-harness-write-test.{}", std::process::id()));
+    std::fs::write(&probe, b"")
         .and_then(|()| std::fs::remove_file(&probe))
         .map_err(|e| crate::input(format!("{flag} {}: cannot write there: {e}", dir.display())))
 }

@@ -219,6 +219,17 @@ fn bad_input_is_exit_2_with_nothing_written() {
     assert!(
         stderr(&harness(&["tradeoff", "--scenes", scene, "--width", "0"])).contains("--width:")
     );
+    // An --out that cannot be written is refused before the minutes of measuring, not after.
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let start = std::time::Instant::now();
+    let under = file.join("report");
+    for command in ["tradeoff", "scaling"] {
+        let o = harness(&[command, "--out", under.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{command}: {}", stderr(&o));
+        assert!(stderr(&o).contains("is not a directory"), "{}", stderr(&o));
+    }
+    assert!(start.elapsed().as_secs() < 10, "it measured first");
 }
 
 /// `traco-harness adapter-facts` measures every fact on the adapter; each shader pair's results
