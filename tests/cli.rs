@@ -299,7 +299,7 @@ fn bad_overrides_and_usage_exit_2() {
     let e = refused(&traco(&["check", "/dev/zero"]));
     assert!(e.contains("not a regular file"), "{e}");
     // An adapter named and not there is refused, under `auto` too, not traded for the CPU.
-    let out = std::env::temp_dir().join("traco-no-adapter.png");
+    let out = temp_dir("no-adapter").join("out.png");
     for backend in ["auto", "gpu"] {
         let o = traco(&[
             "render",
@@ -683,7 +683,7 @@ fn endless_render(out: &Path, args: &[&str]) -> Killed {
 fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
     use std::io::{BufRead, BufReader};
     let scene = common::repo().join("scenes/stress/nested-glass.toml");
-    let mut child = endless_render(&std::env::temp_dir().join("traco-never.png"), &[]);
+    let mut child = endless_render(&temp_dir("never").join("never.png"), &[]);
     let first = BufReader::new(child.0.stderr.take().unwrap())
         .lines()
         .next()

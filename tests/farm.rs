@@ -333,6 +333,7 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
         total < 1.5 || !early.is_empty(),
         "a render of {total:.1} s wrote no progress line before its end"
     );
+    let mut checked = 0;
     for l in early {
         let (f, elapsed) = (
             l["fraction"].as_f64().unwrap(),
@@ -353,7 +354,14 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
         assert!((eta - want).abs() < 1e-9 * (1.0 + eta), "{l}");
         // elapsed counts from before the render (the rows' cost estimate comes first).
         assert!(elapsed <= total + 1.0, "{l} after a render of {total} s");
+        checked += 1;
     }
+    // A line a second: a render of seconds has lines after its second piece of work, whose
+    // eta the formula above checked.
+    assert!(
+        total < 2.5 || checked > 0,
+        "no eta checked in a render of {total:.1} s"
+    );
 }
 
 /// A farm's log under `--progress json` parses line by line to its end: a tile's rows, `auto`'s

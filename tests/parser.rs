@@ -499,7 +499,11 @@ proptest! {
         let value = if which == 3 || which == 4 || which == 5 { format!("[{v:e}, 1.0, {v:e}]") } else { format!("{v:e}") };
         let key = keys[which].split(" = ").next().unwrap();
         let text = VALID.replacen(keys[which], &format!("{key} = {value}"), 1);
-        let _ = try_scene(&text);
+        // It loads, or it is refused with one line at its place; never a panic.
+        if let Err(e) = try_scene(&text) {
+            prop_assert!(e.to_string().starts_with("test.toml:"), "{}", e);
+            prop_assert_eq!(e.to_string().lines().count(), 1);
+        }
     }
 }
 

@@ -54,24 +54,33 @@ fn every_shipped_scene_with_meshes_matches_the_cpu_reference_through_ray_queries
         eprintln!("{name}: ray queries {c}; the kernel's walk {software}");
         assert_eq!(c.non_finite_test, 0, "{name}");
         let stem = path.file_stem().unwrap().to_string_lossy();
-        let base = common::HARD
-            .iter()
-            .find(|(n, _)| *n == stem)
-            .map_or(Tolerance::CROSS_PRECISION, |(_, t)| *t);
-        let bar = Tolerance {
-            min_share_within: base.min_share_within.min(software.share_within() - 0.0005),
-            ..base
-        };
-        c.check(bar).unwrap_or_else(|e| panic!("{name}: {e}"));
+        c.check(bar(&stem, &software))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         checked += 1;
     }
     assert!(checked >= 6, "only {checked} scenes with meshes");
+}
+
+/// A scene's bar through ray queries: its own tolerance, or where the kernel's walks are below
+/// that, as close as they are.
+fn bar(stem: &str, software: &traco::compare::Comparison) -> Tolerance {
+    let base = common::HARD
+        .iter()
+        .find(|(n, _)| *n == stem)
+        .map_or(Tolerance::CROSS_PRECISION, |(_, t)| *t);
+    Tolerance {
+        min_share_within: base.min_share_within.min(software.share_within() - 0.0005),
+        ..base
+    }
 }
 
 #[test]
 fn negative_control_a_moved_mesh_or_another_mesh_material_is_caught() {
     let scene = load_small(&common::repo().join("scenes/instancing.toml"), 160);
     let reference = cpu(&scene);
+    // The bar the scene's ray-query render is held to above, not a stricter one.
+    let software = compare(&reference, &gpu_with(&scene, Traversal::Software).film);
+    let bar = bar("instancing", &software);
     let mut moved = scene.clone();
     let i = moved
         .instances
@@ -85,18 +94,12 @@ fn negative_control_a_moved_mesh_or_another_mesh_material_is_caught() {
     .unwrap();
     moved.build_tlas();
     let c = compare(&reference, &hardware(&moved));
-    assert!(
-        c.check(Tolerance::CROSS_PRECISION).is_err(),
-        "moved mesh accepted: {c}"
-    );
+    assert!(c.check(bar).is_err(), "moved mesh accepted: {c}");
     let mut recoloured = scene.clone();
     let m = recoloured.instances[i].material as usize;
     recoloured.materials[m].color *= 0.8;
     let c = compare(&reference, &hardware(&recoloured));
-    assert!(
-        c.check(Tolerance::CROSS_PRECISION).is_err(),
-        "changed material accepted: {c}"
-    );
+    assert!(c.check(bar).is_err(), "changed material accepted: {c}");
 }
 
 /// A glass mesh between a light and the floor: its shadow is kt² (two crossings) of the light,

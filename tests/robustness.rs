@@ -48,6 +48,13 @@ fn the_cpu_path_is_invariant_under_scale_and_translation() {
         assert!(c.share_within() >= 0.995, "scale {s:e}, translate {t}: {c}");
         assert_eq!(c.non_finite_test, 0);
     }
+    // The control: the scene moved by half a unit and its lights with it, the
+    // camera left where it was, is another picture, which the same bar refuses (so `moved`
+    // moves, and the bar sees it).
+    let mut control = moved(&original, 1.0, DVec3::new(0.5, 0.0, 0.0));
+    control.camera = original.camera.clone();
+    let c = compare(&reference, &common::cpu(&control));
+    assert!(c.share_within() < 0.995, "{c}");
 }
 
 /// The same cases on the GPU. It works in f32 in a view frame (camera at the origin, the scene
@@ -201,22 +208,37 @@ fn every_max_depth_from_0_to_64_renders_alike_on_both_paths() {
     }
 }
 
-/// Extreme inputs either fail to load with a one-line error that names the file, or render on
-/// both paths with finite pixels; the GPU path may refuse with a one-line error. Never a panic.
+/// What an extreme input must do, as docs/ROBUSTNESS.md's table says.
+#[derive(Debug, PartialEq)]
+enum Outcome {
+    /// Both paths render it, with finite pixels.
+    Both,
+    /// The CPU path renders it; the GPU path refuses it as beyond its f32, in one line.
+    GpuRefuses,
+    /// Refused at load, in one line at its place.
+    Refused,
+}
+
+/// Extreme inputs each do what docs/ROBUSTNESS.md's table says: fail to load with a one-line
+/// error that names the file, render on both paths with finite pixels, or render on the CPU path
+/// while the GPU path refuses them in one line as beyond its f32. Never a panic.
 #[test]
 fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
-    let cases: Vec<(&str, String, String)> = vec![
-        ("radius 1e300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e300")),
-        ("radius 1e-300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-300")),
-        ("radius 1e-30", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-30")),
-        ("centre 1e307", String::new(), sphere("[1e307, 0.0, 0.0]", "1.0")),
-        ("centre 1e30", String::new(), sphere("[0.0, 0.0, -1e30]", "5e29")),
+    use Outcome::*;
+    let cases: Vec<(Outcome, &str, String, String)> = vec![
+        (GpuRefuses, "radius 1e300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e300")),
+        (Both, "radius 1e-300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-300")),
+        (Both, "radius 1e-30", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-30")),
+        (GpuRefuses, "centre 1e307", String::new(), sphere("[1e307, 0.0, 0.0]", "1.0")),
+        (GpuRefuses, "centre 1e30", String::new(), sphere("[0.0, 0.0, -1e30]", "5e29")),
         (
+            Both,
             "box 1e-300 wide",
             String::new(),
             "[[objects]]\ntype = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [1e-300, 1e-300, 1e-300]\n".into(),
         ),
         (
+            Both,
             "near-singular shear",
             String::new(),
             format!(
@@ -225,6 +247,7 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
             ),
         ),
         (
+            Both,
             "scale 1e-150 then 1e150",
             String::new(),
             format!(
@@ -233,11 +256,13 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
             ),
         ),
         (
+            GpuRefuses,
             "scale 1e-200",
             String::new(),
             format!("{}transform = [ {{ scale = 1e-200 }} ]\n", sphere("[0.0, 0.0, 0.0]", "1.0")),
         ),
         (
+            Refused,
             "light 1e300 away, 1e300 bright",
             String::new(),
             format!(
@@ -246,19 +271,21 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
             ),
         ),
         (
+            Refused,
             "intensity 1e300",
             String::new(),
             format!("{}[[lights]]\nposition = [0.0, 3.0, 3.0]\nintensity = 1e300\n", sphere("[0.0, 0.0, 0.0]", "1.0")),
         ),
         (
+            GpuRefuses,
             "ior 1e300",
             String::new(),
             format!("{}[materials.m]\ntransmission = 1.0\nior = 1e300\n", sphere("[0.0, 0.0, 0.0]", "1.0").replace("radius = 1.0\n", "radius = 1.0\nmaterial = \"m\"\n")),
         ),
-        ("65536 samples", "samples = 65536\nsampler = \"grid\"".into(), sphere("[0.0, 0.0, 0.0]", "1.0")),
-        ("65537 samples", "samples = 65537".into(), sphere("[0.0, 0.0, 0.0]", "1.0")),
+        (Both, "65536 samples", "samples = 65536\nsampler = \"grid\"".into(), sphere("[0.0, 0.0, 0.0]", "1.0")),
+        (Refused, "65537 samples", "samples = 65537".into(), sphere("[0.0, 0.0, 0.0]", "1.0")),
     ];
-    for (what, render, objects) in cases {
+    for (want, what, render, objects) in cases {
         let text = format!(
             "[render]\nwidth = 8\nheight = 6\n{render}\n{}{}{objects}",
             common::camera("[0.0, 1.0, 5.0]", "[0.0, 0.0, 0.0]"),
@@ -272,10 +299,12 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
                     e.starts_with("test.toml:") && e.lines().count() == 1,
                     "{what}: {e}"
                 );
+                assert_eq!(want, Refused, "{what}: refused at load: {e}");
                 continue;
             }
             Ok(s) => s,
         };
+        assert_ne!(want, Refused, "{what}: loaded");
         let cpu = common::cpu(&scene);
         assert_eq!(cpu.non_finite_count(), 0, "{what}: cpu");
         match traco::gpu::render(&scene, &traco::RenderOptions::default(), &|_| {}) {
@@ -283,11 +312,16 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
                 let c = compare(&cpu, &out.film);
                 eprintln!("extreme {what}: rendered; {c}");
                 assert_eq!(out.film.non_finite_count(), 0, "{what}: gpu");
+                assert_eq!(want, Both, "{what}: the GPU path rendered it");
             }
             Err(e) => {
+                // Refused as beyond its f32, the refusal `auto` may leave for the CPU path.
+                let beyond = e.downcast_ref::<traco::gpu::plan::BeyondAdapter>();
+                assert!(beyond.is_some_and(|b| b.beyond_f32), "{what}: {e:#}");
                 let e = format!("{e:#}");
                 eprintln!("extreme {what}: cpu rendered, gpu refused: {e}");
                 assert_eq!(e.lines().count(), 1, "{what}: {e}");
+                assert_eq!(want, GpuRefuses, "{what}: the GPU path refused it: {e}");
             }
         }
     }

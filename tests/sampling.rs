@@ -266,9 +266,10 @@ fn the_gpu_adaptive_sampler_matches_the_cpu_one_and_its_crops_keep_their_bits() 
         // samples.
         let mut coarse = s.clone();
         coarse.render.adaptive_threshold = 1.0;
+        // At the bar the adaptive pair passed above, not a stricter one.
         let c = traco::compare::compare(&cpu.film, &gpu(&coarse, None).film);
         assert!(
-            c.check(traco::compare::Tolerance::CROSS_PRECISION).is_err(),
+            c.check(bar).is_err(),
             "{name}: one or four samples passed: {c}"
         );
         if name == "showcase" {

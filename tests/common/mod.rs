@@ -231,8 +231,20 @@ pub fn load_small(path: &Path, width: u32) -> Scene {
     s
 }
 
-/// Pixels whose bits differ between two films of the same size.
+/// Pixels whose bits differ between two films of the same size (a film of another size, or one
+/// cut short, is a failure, not a count of none).
 pub fn differing_pixels(a: &Film, b: &Film) -> usize {
+    assert_eq!(
+        (a.width, a.height),
+        (b.width, b.height),
+        "films of different sizes"
+    );
+    assert_eq!(a.pixels.len(), b.pixels.len(), "a film cut short");
+    assert_eq!(
+        a.pixels.len(),
+        (a.width * a.height) as usize,
+        "a film cut short"
+    );
     a.pixels
         .iter()
         .zip(&b.pixels)
