@@ -31,7 +31,7 @@ pub struct Comparison {
 }
 
 /// What a comparison must meet to pass.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerance {
     pub min_share_within: f64,
     pub max_flip_mean: f32,

@@ -182,6 +182,15 @@ position = [2.0, 3.0, 4.0]
             assert_close(a, DVec3::new(0.3, 0.5, 0.7), 1e-9, "background");
         }
     }
+    // The control: the sphere is there to be seen through, its surface hit and crossed (the
+    // pixels above would pass too if no ray met it).
+    let traced = |s| {
+        traco::backend::render_cpu(s, &traco::RenderOptions::default(), &|_| {})
+            .unwrap()
+            .counts
+    };
+    assert!(traced(&with).secondary > 0);
+    assert_eq!(traced(&without).secondary, 0);
 }
 
 #[test]

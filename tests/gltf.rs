@@ -441,11 +441,31 @@ fn metallic_roughness_maps_to_the_phong_contract() {
     // Roughness 0: α = 1e-3, n capped at 10,000.
     assert_eq!(glass.shininess, 10_000.0);
     assert_eq!(glass.specular, 1.0);
+    // Metallic 0: the base colour, a white highlight, no mirror term.
+    let glass_cd = DVec3::new(0.9f32 as f64, 1.0, 0.95f32 as f64);
+    assert_eq!(
+        (
+            glass.color,
+            glass.ambient,
+            glass.specular_color,
+            glass.reflection
+        ),
+        (glass_cd, 1.0, DVec3::ONE, 0.0)
+    );
     // No material: glTF's default (white, metallic 1, roughness 1).
     let default = by_name("materials.gltf#default");
     assert_eq!(
         (default.diffuse, default.specular, default.reflection),
         (0.0, 0.0, 0.0)
+    );
+    assert_eq!(
+        (
+            default.color,
+            default.ambient,
+            default.specular_color,
+            default.transmission
+        ),
+        (DVec3::ONE, 1.0, DVec3::ONE, 0.0)
     );
     assert!(
         s.warnings

@@ -137,7 +137,9 @@ fn bits(film: &Film) -> Vec<[u32; 3]> {
 
 /// Every hard configuration renders with no non-finite pixel and no speckle, to the same bits on
 /// every run (and whatever the CPU thread count), and the two paths agree. 4 stratified samples
-/// per pixel, so that a lone sample on a silhouette's corner does not look like a speckle.
+/// per pixel, so that a lone sample on a silhouette's corner does not look like a speckle. A
+/// scene with a looser bar than the cross-precision one has its negative control: its lights
+/// dimmed fail that bar.
 #[test]
 fn hard_configurations_are_finite_speckle_free_repeatable_and_agree() {
     let mut failures = Vec::new();
@@ -167,6 +169,17 @@ fn hard_configurations_are_finite_speckle_free_repeatable_and_agree() {
         }
         if let Err(e) = c.check(tolerance) {
             failures.push(format!("{name}: {e}"));
+        }
+        // A scene's own looser bar still tells another picture apart: its lights dimmed to 0.7.
+        if tolerance != traco::compare::Tolerance::CROSS_PRECISION {
+            let mut dimmed = scene.clone();
+            for l in &mut dimmed.lights {
+                l.emission *= 0.7;
+            }
+            let c = compare(&cpu, &common::gpu(&dimmed));
+            if c.check(tolerance).is_ok() {
+                failures.push(format!("{name}: dimmed lights passed its bar: {c}"));
+            }
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
