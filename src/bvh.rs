@@ -383,6 +383,8 @@ mod tests {
         let b = vec![boxes(1)[0]; 1000];
         let (nodes, order) = build(&b, TRIANGLE_LEAVES);
         assert_eq!(order.len(), 1000);
-        assert!(nodes.iter().all(|n| n.count as usize <= 1000));
+        // A tree that holds every one of them, each once, in bounds.
+        let stored: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
+        assert_eq!(validate(&nodes, &stored), Ok(()));
     }
 }

@@ -231,15 +231,11 @@ fn an_unknown_output_extension_is_refused_before_rendering() {
             .replace("width = 16", "width = 16000")
             .replace("height = 12", "height = 16000"),
     );
-    let start = std::time::Instant::now();
+    // Refused in its one line: a render would have said what it took and what it traced.
     let o = render(&scene, &dir.join("s.jpg"), &[]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("unknown output format"),
-        "{}",
-        stderr(&o)
-    );
-    assert!(start.elapsed().as_secs() < 5, "it rendered first");
+    let e = refused(&o);
+    assert!(e.contains("unknown output format"), "{e}");
+    assert!(o.stdout.is_empty());
 }
 
 #[test]
@@ -532,10 +528,11 @@ fn unwritable_outputs_of_merge_and_bench_are_refused_first() {
     ]));
     assert!(e.contains("does not exist"), "{e}");
     let table = nowhere.join("bench.md");
-    let start = std::time::Instant::now();
-    let e = refused(&traco(&["bench", "--out", table.to_str().unwrap()]));
+    let o = traco(&["bench", "--out", table.to_str().unwrap()]);
+    // No table on stdout: it refused before timing anything.
+    assert!(o.stdout.is_empty(), "it benchmarked first");
+    let e = refused(&o);
     assert!(e.contains("does not exist"), "{e}");
-    assert!(start.elapsed().as_secs() < 5, "it benchmarked first");
     // Its default scene is the repository's: elsewhere the error says so.
     let o = Command::new(env!("CARGO_BIN_EXE_traco"))
         .args(["bench", "--runs", "1"])
@@ -718,9 +715,14 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
         "{}",
         stderr(&o)
     );
+    // The bound is the scene's worst case, as the library works it out (its rule is tested
+    // beside it, in scene::work); here, that `check` prints it and the probe.
+    let worst = traco::scene::WorstCase::of(&traco::scene::load_file(&mirrors).unwrap());
+    let bound = format!("{:.3e} rays per sample", worst.rays_per_sample);
+    assert!(worst.rays_per_sample > 1e5, "{bound}");
     assert!(
-        out.contains("8.772e5 rays per sample") && out.contains("a probe of 1024 pixels traced"),
-        "{out}"
+        out.contains(&bound) && out.contains("a probe of 1024 pixels traced"),
+        "{bound}: {out}"
     );
 }
 

@@ -262,7 +262,7 @@ fn a_node_hierarchy_becomes_instances_of_a_mesh_stored_once() {
     g.root(
         json!({ "children": [a, b], "scale": [0.9, 0.9, 0.9], "translation": [-0.4, 0.0, 0.0] }),
     );
-    let path = g.write_gltf(&dir, "nodes");
+    g.write_gltf(&dir, "nodes");
     let imported = load(
         &dir,
         &format!("{HEADER}[[imports]]\nfile = \"nodes.gltf\"\n"),
@@ -288,7 +288,6 @@ fn a_node_hierarchy_becomes_instances_of_a_mesh_stored_once() {
         &format!("{HEADER}[[imports]]\nfile = \"nodes.gltf\"\ntransform = [{{ translate = [0.0, 0.3, 0.0] }}]\n"),
     );
     assert_ne!(cpu(&moved).pixels, cpu(&imported).pixels);
-    assert!(path.exists());
 }
 
 /// A node of the wedge's faces over the positions accessor `pos`, in material `m`.
@@ -722,6 +721,10 @@ fn exposure_scales_every_pixel_on_both_paths() {
     };
     assert_eq!(half.0, halved(&base.0));
     assert_eq!(half.1, halved(&base.1));
+    // Lit pixels on both paths, so that halving is not of a black film.
+    for f in [&base.0, &base.1] {
+        assert!(f.pixels.iter().any(|p| p.iter().any(|&c| c > 0.05)));
+    }
     // From the command line and from the file.
     let out = dir.join("e.exr");
     let o = traco(&[

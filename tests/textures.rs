@@ -153,6 +153,7 @@ fn uv_mapping_interpolates_the_mesh_coordinates_and_obj_vt_is_read() {
     let mirrored = "uvs = [[1.0, 0.0], [0.0, 0.0], [0.0, 1.0], [1.0, 1.0]]\n";
     let other = load(&flat((32, 32), &camera, &body("uv", mirrored)), &dir);
     assert_ne!(cpu(&other).pixels, cpu(&planar).pixels);
+    assert_ne!(gpu(&other).pixels, gpu(&planar).pixels);
     // OBJ `vt`: the same quad from a file.
     std::fs::write(
         dir.join("quad.obj"),
