@@ -87,21 +87,22 @@ pub fn render_noting(
                         let on_gpu = || {
                             notice(&format!("rendering on the GPU ({}){why}", info.name));
                         };
-                        match crate::gpu::render_planned(scene, options, progress, &on_gpu) {
-                            // A scene beyond the GPU path (a value past f32's range) is the
-                            // CPU path's, unless the user chose the adapter or its ray queries.
-                            // The scene decides it, so every piece of a frame decides alike.
-                            Err(e) if may_leave_the_gpu(scene, options, &e) => {
-                                let why = &e
-                                    .downcast_ref::<crate::gpu::plan::BeyondAdapter>()
-                                    .expect("may_leave_the_gpu")
-                                    .message;
+                        let out = crate::gpu::render_planned(scene, options, progress, &on_gpu);
+                        // A scene beyond the GPU path (a value past f32's range) is the CPU
+                        // path's, unless the user chose the adapter or its ray queries. The
+                        // scene decides it, so every piece of a frame decides alike.
+                        match out
+                            .as_ref()
+                            .err()
+                            .and_then(|e| beyond_f32(scene, options, e))
+                        {
+                            Some(why) => {
                                 notice(&format!(
                                     "the GPU path cannot render this scene ({why}); rendering on the CPU path"
                                 ));
                                 render_cpu(scene, options, progress)
                             }
-                            out => out,
+                            None => out,
                         }
                     }
                     Choice::Cpu(why) => {
@@ -120,14 +121,15 @@ pub fn render_noting(
     }
 }
 
-/// Whether `auto` may take the CPU path after the GPU path refused `scene`: for a scene beyond its
-/// f32 (not an adapter's limits, which a piece's size and the node decide), where neither the
+/// Why `auto` may take the CPU path after the GPU path refused `scene`: a scene beyond its f32
+/// (not an adapter's limits, which a piece's size and the node decide), where neither the
 /// adapter nor hardware traversal was asked for.
-fn may_leave_the_gpu(scene: &Scene, options: &RenderOptions, e: &anyhow::Error) -> bool {
+fn beyond_f32<'e>(scene: &Scene, options: &RenderOptions, e: &'e anyhow::Error) -> Option<&'e str> {
+    let chosen =
+        options.adapter.is_some() || scene.render.traversal == crate::scene::Traversal::Hardware;
     e.downcast_ref::<crate::gpu::plan::BeyondAdapter>()
-        .is_some_and(|b| b.beyond_f32)
-        && options.adapter.is_none()
-        && scene.render.traversal != crate::scene::Traversal::Hardware
+        .filter(|b| b.beyond_f32 && !chosen)
+        .map(|b| b.message.as_str())
 }
 
 /// The whole frame's, even for a piece: every piece of a frame must choose the same renderer,

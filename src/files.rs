@@ -1,5 +1,5 @@
 //! Reading the files a user names: scenes, meshes, textures, glTF buffers, images to compare and
-//! pieces to merge.
+//! pieces to merge; and whether an output can be written before any work.
 
 use std::path::Path;
 
@@ -10,4 +10,43 @@ pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
         return Err(std::io::Error::other("not a regular file"));
     }
     std::fs::read(path)
+}
+
+/// Whether `output` can be written: it is no directory, and its directory exists and takes a
+/// file. Checked before any work, so that none ends in "cannot write"; the message names both.
+pub fn writable(output: &Path) -> Result<(), String> {
+    if output.is_dir() {
+        return Err(format!(
+            "{}: cannot write: it is a directory",
+            output.display()
+        ));
+    }
+    let dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        let what = if dir.exists() {
+            "is not a directory"
+        } else {
+            "does not exist"
+        };
+        return Err(format!(
+            "{}: cannot write: {} {what}",
+            output.display(),
+            dir.display()
+        ));
+    }
+    let probe = dir.join(format!(".traco-write-test.{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(format!(
+            "{}: cannot write in {}: {e}",
+            output.display(),
+            dir.display()
+        )),
+    }
 }

@@ -34,24 +34,7 @@ pub fn check_dir(dir: &Path, flag: &str) -> anyhow::Result<()> {
 
 /// `file` can be written: its folder exists and takes a file, and it is no folder itself.
 pub fn check_file(file: &Path, flag: &str) -> anyhow::Result<()> {
-    if file.is_dir() {
-        return Err(crate::input(format!(
-            "{flag} {}: cannot write: it is a directory",
-            file.display()
-        )));
-    }
-    let dir = match file.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        return Err(crate::input(format!(
-            "{flag} {}: cannot write: {} is not a directory",
-            file.display(),
-            dir.display()
-        )));
-    }
-    Ok(())
+    traco::files::writable(file).map_err(|e| crate::input(format!("{flag} {e}")))
 }
 
 pub fn write(

@@ -79,15 +79,10 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         };
         Failure::Input(format!("{e}{hint}"))
     })?;
-    // Writing the table over the scene (or a file it reads) would lose it.
+    // Not over the scene, or a file it reads.
     if let Some(path) = &args.out {
-        if let Some(input) = base.inputs.iter().find(|p| super::same_file(p, path)) {
-            return Err(Failure::Input(format!(
-                "--out {} is one of the files the scene reads ({}): name another output",
-                path.display(),
-                input.display()
-            )));
-        }
+        let inputs = base.inputs.iter().map(PathBuf::as_path);
+        super::not_over("--out", path, inputs, "the files the scene reads")?;
     }
     base.render.width = args.width;
     base.render.height = args.height;

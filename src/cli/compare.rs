@@ -18,17 +18,8 @@ pub struct CompareArgs {
 pub fn run(args: CompareArgs) -> Result<(), Failure> {
     if let Some(path) = &args.diff {
         super::check_writable_image(path)?;
-        // Writing the diff over an image compared would lose that image.
-        if let Some(p) = [&args.reference, &args.test]
-            .into_iter()
-            .find(|p| super::same_file(p, path))
-        {
-            return Err(Failure::Input(format!(
-                "--diff {} is one of the images compared ({}): name another output",
-                path.display(),
-                p.display()
-            )));
-        }
+        let compared = [args.reference.as_path(), args.test.as_path()];
+        super::not_over("--diff", path, compared, "the images compared")?;
     }
     let a = whole_frame(&args.reference)?;
     let b = whole_frame(&args.test)?;

@@ -17,18 +17,9 @@ pub struct MergeArgs {
 
 pub fn run(args: MergeArgs) -> Result<(), Failure> {
     super::check_writable_image(&args.output)?;
-    // Writing over a piece would lose it, and with it the merge's own check of that piece.
-    if let Some(p) = args
-        .pieces
-        .iter()
-        .find(|p| super::same_file(p, &args.output))
-    {
-        return Err(Failure::Input(format!(
-            "-o {} is one of the pieces ({}): name another output",
-            args.output.display(),
-            p.display()
-        )));
-    }
+    // Not over a piece: it would be lost, and with it the merge's own check of that piece.
+    let pieces = args.pieces.iter().map(PathBuf::as_path);
+    super::not_over("-o", &args.output, pieces, "the pieces")?;
     let pieces = args
         .pieces
         .iter()

@@ -236,43 +236,27 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// `output`'s directory exists and a file can be made there: checked before any work, so that
-/// none ends in "cannot write".
-pub fn check_writable(output: &Path) -> Result<(), Failure> {
-    if output.is_dir() {
-        return Err(Failure::Input(format!(
-            "{}: cannot write: it is a directory",
-            output.display()
-        )));
-    }
-    let dir = match output.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        let what = if dir.exists() {
-            "is not a directory"
-        } else {
-            "does not exist"
-        };
-        return Err(Failure::Input(format!(
-            "{}: cannot write: {} {what}",
+/// `output` names none of `inputs` (`what` they are, for the message): writing over one would
+/// lose it. `flag` is the option that named the output.
+pub fn not_over<'p>(
+    flag: &str,
+    output: &Path,
+    inputs: impl IntoIterator<Item = &'p Path>,
+    what: &str,
+) -> Result<(), Failure> {
+    match inputs.into_iter().find(|p| same_file(p, output)) {
+        Some(p) => Err(Failure::Input(format!(
+            "{flag} {} is one of {what} ({}): name another output",
             output.display(),
-            dir.display()
-        )));
-    }
-    let probe = dir.join(format!(".traco-write-test.{}", std::process::id()));
-    match std::fs::File::create(&probe) {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-            Ok(())
-        }
-        Err(e) => Err(Failure::Input(format!(
-            "{}: cannot write in {}: {e}",
-            output.display(),
-            dir.display()
+            p.display()
         ))),
+        None => Ok(()),
     }
+}
+
+/// `output`'s directory exists and a file can be made there (`traco::files::writable`).
+pub fn check_writable(output: &Path) -> Result<(), Failure> {
+    traco::files::writable(output).map_err(Failure::Input)
 }
 
 /// clap's message in one line: its first paragraph (the error, then the arguments it names on

@@ -139,12 +139,12 @@ impl Reporter {
         state.cost += cost(&self.weights, &done.region, done.samples);
         let fraction = (state.cost / self.total_cost).min(1.0);
         let elapsed = self.start.elapsed().as_secs_f64();
-        let first = *state.first.get_or_insert((elapsed, fraction));
+        state.first.get_or_insert((elapsed, fraction));
         if let Some(bar) = &self.bar {
             bar.set_position((fraction * BAR_STEPS as f64) as u64);
             return;
         }
-        self.line_if_due(&mut state, fraction, Some(first));
+        self.line_if_due(&mut state);
     }
 
     /// Time has passed: a line is due if none was written for its interval, so that a render
@@ -153,14 +153,12 @@ impl Reporter {
         if !self.mode.shows_progress() || self.bar.is_some() {
             return;
         }
-        let mut state = self.state.lock().unwrap();
-        let (fraction, first) = ((state.cost / self.total_cost).min(1.0), state.first);
-        self.line_if_due(&mut state, fraction, first);
+        self.line_if_due(&mut self.state.lock().unwrap());
     }
 
     /// A line, if none was written for the mode's interval and the render is not done (its
     /// last line is `finish`'s).
-    fn line_if_due(&self, state: &mut State, fraction: f64, first: Option<(f64, f64)>) {
+    fn line_if_due(&self, state: &mut State) {
         let every = if self.mode == Mode::Json {
             JSON_EVERY
         } else {
@@ -169,7 +167,8 @@ impl Reporter {
         let now = Instant::now();
         if now - state.last_line >= every && state.pixel_samples < self.total {
             state.last_line = now;
-            self.line(state.pixel_samples, fraction, first);
+            let fraction = (state.cost / self.total_cost).min(1.0);
+            self.line(state.pixel_samples, fraction, state.first);
         }
     }
 

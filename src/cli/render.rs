@@ -31,14 +31,13 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Input(format!("--adapter {name}: {e}")))?;
     }
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
-    // Writing the image over a file the scene reads (its texture, say) would lose that file.
-    if let Some(input) = scene.inputs.iter().find(|p| super::same_file(p, &output)) {
-        return Err(Failure::Input(format!(
-            "-o {} is one of the files the scene reads ({}): name another output",
-            output.display(),
-            input.display()
-        )));
-    }
+    // Not over a file the scene reads (its texture, say).
+    super::not_over(
+        "-o",
+        &output,
+        scene.inputs.iter().map(PathBuf::as_path),
+        "the files the scene reads",
+    )?;
     apply_overrides(&mut scene, &args)?;
     let mode = log_mode(&args);
     let say = |kind: &str, message: &str| progress::say(mode, kind, message);

@@ -346,16 +346,9 @@ fn obj_fault(bytes: &[u8]) -> Option<String> {
     let text = match std::str::from_utf8(bytes) {
         Ok(text) => text,
         Err(e) => {
-            let before = &bytes[..e.valid_up_to()];
-            let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-            let start = before
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |i| i + 1);
-            return Some(format!(
-                "line {line}, column {}: not UTF-8 text",
-                before.len() - start + 1
-            ));
+            let before = std::str::from_utf8(&bytes[..e.valid_up_to()]).expect("valid up to there");
+            let (line, column) = super::line_column(before, before.len());
+            return Some(format!("line {line}, column {column}: not UTF-8 text"));
         }
     };
     let mut counts = [0i64; 3];
