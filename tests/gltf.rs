@@ -579,6 +579,36 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
         before[0] != after[0] && before[1] != after[1],
         "{before:?} {after:?}"
     );
+    // An image embedded in a GLB's buffer is covered by the file's own bytes: another texel,
+    // another fingerprint; the same bytes, the same one.
+    let embedded = |rgb: [u8; 3]| {
+        let mut png = Vec::new();
+        image::RgbImage::from_pixel(2, 2, image::Rgb(rgb))
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let mut g = Gltf::new();
+        let v = g.view(&png, None);
+        g.push(
+            "images",
+            json!({ "bufferView": v, "mimeType": "image/png" }),
+        );
+        g.push("textures", json!({ "source": 0 }));
+        let m = g.push(
+            "materials",
+            json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }),
+        );
+        let mesh = g.mesh(&quad, None, Some(&uvs), Some(&faces), Some(m), 4);
+        g.root(json!({ "mesh": mesh }));
+        g.write_glb(&dir, "embedded");
+        load(
+            &dir,
+            &format!("{HEADER}[[imports]]\nfile = \"embedded.glb\"\n"),
+        )
+        .fingerprint
+    };
+    let grey = embedded([9, 9, 9]);
+    assert_eq!(grey, embedded([9, 9, 9]));
+    assert_ne!(grey, embedded([9, 9, 10]));
     checker_png(&dir.join("tex.png"));
     // A texture on a primitive without TEXCOORD_0 is refused.
     let mut g = Gltf::new();

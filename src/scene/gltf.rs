@@ -119,10 +119,11 @@ pub fn import(
     let buffers = gltf_bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
     gltf_bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;
     let images = gltf_bytes::images(&doc, base, &buffers).map_err(|e| cannot(&e))?;
+    // Bytes without a path of their own (a GLB's blob, data URIs, images in buffer views) lie
+    // inside a file fingerprinted already.
     for b in buffers.iter().chain(&images) {
-        match &b.path {
-            Some(p) => sources.read(p, &b.data),
-            None => sources.hash(&b.data),
+        if let Some(p) = &b.path {
+            sources.read(p, &b.data);
         }
     }
     let mut import = Importer {

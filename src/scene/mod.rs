@@ -80,14 +80,9 @@ impl Default for Sources {
 }
 
 impl Sources {
-    /// `bytes` were read from `path` (bytes within a file already read, such as a GLB's
-    /// embedded buffers, are fingerprinted with `hash` alone).
+    /// `bytes` were read from `path`.
     pub fn read(&mut self, path: &Path, bytes: &[u8]) {
         self.files.push(path.to_path_buf());
-        self.hash(bytes);
-    }
-
-    pub fn hash(&mut self, bytes: &[u8]) {
         self.fingerprint = fnv1a(self.fingerprint, bytes);
     }
 }
