@@ -6,7 +6,8 @@
 # against a whole render, byte for byte. Everything it started is stopped, whatever happens.
 #   scripts/slurm-test.sh [PIECES ...]      (default: 8; several counts are timed in turn)
 # TRACO names the binary (default: target/release/traco, built first if missing). Needs root
-# (slurmd runs the tasks as the submitting user, and apt-get installs).
+# (slurmd runs the tasks as the submitting user, and apt-get installs): run by another user it
+# runs itself again through sudo, once the binary is built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo="$PWD"
@@ -23,7 +24,11 @@ done
 scene="$repo/scenes/showcase.toml"
 
 if [ "$(id -u)" != 0 ]; then
-  echo "slurm-test: needs root (to install Slurm and to run slurmd)" >&2
+  if command -v sudo > /dev/null; then
+    traco="$(realpath "$traco")"
+    exec sudo env TRACO="$traco" bash "$0" "${counts[@]}"
+  fi
+  echo "slurm-test: needs root or sudo (to install Slurm and to run slurmd)" >&2
   exit 1
 fi
 if ! command -v slurmctld > /dev/null || ! command -v munged > /dev/null; then
