@@ -10,6 +10,7 @@ pub mod gltf;
 mod gltf_bytes;
 mod load;
 mod mesh;
+mod obj;
 pub mod procedural;
 mod raw;
 pub mod texture;

@@ -1,7 +1,7 @@
 //! `[meshes.NAME]`: procedural, OBJ or inline meshes, checked and built.
 
 use crate::scene::raw::*;
-use crate::scene::{mesh, procedural, Mesh};
+use crate::scene::{mesh, obj, procedural, Mesh};
 use glam::{DVec2, DVec3};
 use std::path::PathBuf;
 use toml::Spanned;
@@ -113,7 +113,9 @@ impl Loader<'_> {
             )
         })?;
         self.sources.read(&path, &bytes);
-        let data = mesh::read_obj(&path, &bytes).or_else(|e| self.err(file.span(), e))?;
+        let (data, warnings) =
+            obj::read_obj(&path, &bytes).or_else(|e| self.err(file.span(), e))?;
+        self.warnings.extend(warnings);
         Ok((data.positions, data.normals, data.uvs, data.triangles))
     }
 

@@ -148,7 +148,7 @@ impl Loader<'_> {
         let what = match instance.shape {
             Shape::Mesh { mesh } if meshes[mesh as usize].uvs().is_some() => return Ok(()),
             Shape::Mesh { mesh } => format!(
-                "mesh \"{}\", which has no texture coordinates",
+                "mesh \"{}\", which has no texture coordinates (one for every vertex)",
                 meshes[mesh as usize].name
             ),
             other => format!(
