@@ -37,7 +37,12 @@ pub fn writable(output: &Path) -> Result<(), String> {
             dir.display()
         ));
     }
-    let probe = dir.join(format!(".traco-write-test.{}", std::process::id()));
+    // As long a name as the output's, so that one the file system refuses for its length
+    // fails here rather than after the work.
+    let mut name = format!(".traco-write-test.{}", std::process::id());
+    let length = output.file_name().map_or(0, |n| n.len());
+    name.extend(std::iter::repeat_n('x', length.saturating_sub(name.len())));
+    let probe = dir.join(name);
     match std::fs::File::create(&probe) {
         Ok(_) => {
             let _ = std::fs::remove_file(&probe);

@@ -198,13 +198,12 @@ impl OutputFormat {
     }
 }
 
+/// A hidden name beside `path` of bounded length (an output's own name may be as long as the
+/// file system allows), unique to this process and this write.
 fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(format!(".{}.tmp", std::process::id()));
-    path.with_file_name(name)
+    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    path.with_file_name(format!(".traco-{}-{n}.tmp", std::process::id()))
 }
 
 /// The exact piecewise sRGB curve, on [0, 1]-clamped linear values.

@@ -939,3 +939,30 @@ fn an_image_whose_light_overflows_is_refused_and_nothing_written() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.exists());
 }
+
+/// An output name as long as the file system allows (255 bytes) is written, through a
+/// temporary of its own bounded name; a longer one is refused before any work, nothing left.
+#[test]
+fn the_longest_output_name_is_written_and_a_longer_one_refused_first() {
+    let dir = temp_dir("long-name");
+    let scene = write(&dir, "s.toml", &small());
+    let longest = dir.join(format!("{}.png", "a".repeat(251)));
+    let o = render(&scene, &longest, &["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(longest.exists());
+    let too_long = dir.join(format!("{}.png", "b".repeat(252)));
+    let e = refused(&render(&scene, &too_long, &["--backend", "cpu"]));
+    assert!(
+        e.contains("cannot write in") && e.contains("too long"),
+        "{e}"
+    );
+    let mut left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|f| f.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        [longest.file_name().unwrap().to_str().unwrap(), "s.toml"]
+    );
+}
