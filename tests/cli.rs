@@ -324,6 +324,24 @@ fn bad_overrides_and_usage_exit_2() {
     ]));
     assert!(e.contains("--backend cpu uses no GPU adapter"), "{e}");
     assert!(!out.exists());
+    // So are the GPU path's other options; with `auto`, which may take the GPU, they are not.
+    for flag in [&["--traversal", "hardware"][..], &["--no-specialize"]] {
+        let cpu = [flag, &["--backend", "cpu", "-o", out.to_str().unwrap()]].concat();
+        let e = refused(&traco(&[&["render", s][..], &cpu].concat()));
+        assert!(
+            e.contains(&format!("{}: it is the GPU path's", flag[0])),
+            "{e}"
+        );
+        assert!(!out.exists());
+        let auto = [
+            flag,
+            &["--width", "8", "--height", "8", "-o", out.to_str().unwrap()],
+        ]
+        .concat();
+        let o = traco(&[&["render", s][..], &auto].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::remove_file(&out).unwrap();
+    }
     // A mesh or an image given as the scene is named for what it is, not parsed as TOML.
     let mesh = common::repo().join("scenes/meshes/crate.obj");
     let e = refused(&traco(&["check", mesh.to_str().unwrap()]));

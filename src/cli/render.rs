@@ -21,8 +21,20 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     // An adapter the user named and that is not there is their mistake to fix, not a reason to
     // render on another renderer (a farm's pieces would then not merge).
     // Named with the CPU path, it would be ignored, and a mistyped name go unseen.
+    // The GPU path's own options, likewise: a CPU piece recording one would not merge with one
+    // rendered without it.
+    let cpu = args.backend == traco::options::Backend::Cpu;
+    if cpu && (args.traversal.is_some() || args.no_specialize) {
+        let flag = match args.traversal {
+            Some(_) => "--traversal",
+            None => "--no-specialize",
+        };
+        return Err(Failure::Input(format!(
+            "{flag}: it is the GPU path's, and --backend cpu takes the CPU path (leave out one of the two)"
+        )));
+    }
     if let Some(name) = &args.adapter {
-        if args.backend == traco::options::Backend::Cpu {
+        if cpu {
             return Err(Failure::Input(format!(
                 "--adapter {name}: --backend cpu uses no GPU adapter (leave out one of the two)"
             )));
