@@ -151,6 +151,25 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
     let Some(first) = pieces.first() else {
         return Err("no pieces to merge".into());
     };
+    // traco renders colours, never NaN, infinities or negative values: a piece holding one
+    // was written by something else, or damaged.
+    for p in pieces {
+        if let Some(at) = p
+            .film
+            .pixels
+            .iter()
+            .position(|c| !c.iter().all(|v| v.is_finite() && *v >= 0.0))
+        {
+            let (x, y) = (at as u32 % p.film.width, at as u32 / p.film.width);
+            let [r, g, b] = p.film.pixels[at];
+            return Err(format!(
+                "{}: pixel ({}, {}) of the frame is ({r}, {g}, {b}), not a colour traco renders (finite and not negative)",
+                p.path.display(),
+                p.framing.crop.x0 + x,
+                p.framing.crop.y0 + y
+            ));
+        }
+    }
     let text = |p: &Piece| p.framing.provenance.clone().unwrap_or_default();
     let frame = first.framing.frame;
     for p in &pieces[1..] {
@@ -263,6 +282,47 @@ mod tests {
         let mut off = film.clone();
         off.pixels[7][1] = f32::from_bits(off.pixels[7][1].to_bits() + 1);
         assert_ne!(bits(&off), bits(&piece.film));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A piece with a NaN, an infinity or a negative channel is refused, naming the pixel in
+    /// frame coordinates; the same piece with a colour there merges.
+    #[test]
+    fn a_piece_of_values_traco_never_renders_is_refused() {
+        let dir = std::env::temp_dir().join(format!("traco-merge-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bottom.exr");
+        let piece = |value: f32| {
+            let mut film = Film::new(4, 2);
+            film.pixels[6] = [0.5, value, 0.25];
+            let crop = crate::geometry::Crop {
+                x0: 0,
+                y0: 2,
+                x1: 4,
+                y1: 4,
+            };
+            let framing = Framing {
+                frame: (4, 4),
+                crop,
+                provenance: Some(format!("scene: test\npiece: {crop}")),
+            };
+            film.write_framed(&path, &framing).unwrap();
+            super::merge(&[read_piece(&path).unwrap()])
+        };
+        for bad in [f32::NAN, f32::INFINITY, -1.0] {
+            let Err(e) = piece(bad) else {
+                panic!("{bad} merged");
+            };
+            assert!(
+                e.contains("bottom.exr: pixel (2, 3) of the frame is (0.5, "),
+                "{e}"
+            );
+        }
+        // Negative control: a colour there is no such fault (the frame's top is then uncovered).
+        let Err(e) = piece(0.0) else {
+            panic!("half a frame merged");
+        };
+        assert!(!e.contains("not a colour"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 
