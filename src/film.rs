@@ -126,14 +126,20 @@ impl Film {
 
     /// Reads a PNG (sRGB, decoded to linear) or EXR (linear) image.
     pub fn read(path: &Path) -> Result<Film> {
-        let img = crate::files::read_file(path)
+        let (img, format) = crate::files::read_file(path)
             .map_err(anyhow::Error::from)
             .and_then(|bytes| {
                 let reader = image::ImageReader::new(std::io::Cursor::new(bytes));
-                Ok(reader.with_guessed_format()?.decode()?)
+                let reader = reader.with_guessed_format()?;
+                let format = reader.format();
+                Ok((reader.decode()?, format))
             })
             .with_context(|| format!("cannot read {}", path.display()))?;
-        let linear = matches!(OutputFormat::of(path)?, OutputFormat::Exr);
+        // Told by the contents, as any input is: float formats hold linear light, the rest sRGB.
+        let linear = matches!(
+            format,
+            Some(image::ImageFormat::OpenExr | image::ImageFormat::Hdr)
+        );
         let rgb = img.to_rgb32f();
         let (width, height) = rgb.dimensions();
         let pixels = rgb

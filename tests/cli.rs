@@ -984,3 +984,29 @@ fn the_longest_output_name_is_written_and_a_longer_one_refused_first() {
         [longest.file_name().unwrap().to_str().unwrap(), "s.toml"]
     );
 }
+
+/// `compare` reads any image it decodes, told by its contents (a JPEG as sRGB, as a PNG is),
+/// and images of different sizes are refused naming both files.
+#[test]
+fn compare_reads_a_jpeg_and_names_both_files_of_different_sizes() {
+    let dir = temp_dir("compare-jpeg");
+    let jpeg = dir.join("a.jpg");
+    image::RgbImage::from_pixel(4, 4, image::Rgb([120, 60, 30]))
+        .save(&jpeg)
+        .unwrap();
+    let o = traco(&["compare", jpeg.to_str().unwrap(), jpeg.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let png = dir.join("b.png");
+    image::RgbImage::from_pixel(5, 4, image::Rgb([120, 60, 30]))
+        .save(&png)
+        .unwrap();
+    let e = refused(&traco(&[
+        "compare",
+        jpeg.to_str().unwrap(),
+        png.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("a.jpg is 4x4") && e.contains("b.png is 5x4"),
+        "{e}"
+    );
+}

@@ -798,6 +798,26 @@ fn bad_gltf_input_is_one_clear_error() {
     let e = scene::load_file(&dir.join("broken.gltf")).unwrap_err();
     assert_eq!(e.line(), Some(3), "{e}");
     assert!(e.to_string().contains("invalid glTF JSON"), "{e}");
+    // An OBJ file imported, or a glTF file as a mesh's file, is named for what it is.
+    std::fs::write(dir.join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let e = import_error(&dir, "m.obj");
+    assert!(
+        e.contains("t.toml:15:8: m.obj: `[[imports]]` take glTF files"),
+        "{e}"
+    );
+    let mesh = |file: &str| {
+        let text = format!(
+            "{HEADER}[meshes.m]\nfile = \"{file}\"\n[[objects]]\ntype = \"mesh\"\nmesh = \"m\"\n"
+        );
+        scene::load_str(&text, &dir.join("t.toml"), &dir).map(|_| ())
+    };
+    let e = mesh("broken.gltf").unwrap_err().to_string();
+    assert!(
+        e.contains("t.toml:15:8: broken.gltf: a mesh's `file` is an OBJ file"),
+        "{e}"
+    );
+    // Negative control: the OBJ file as a mesh loads.
+    mesh("m.obj").unwrap();
     // Imported, the error names the glTF file and the place in it, after the import's line.
     let e = import_error(&dir, "broken.gltf");
     assert!(

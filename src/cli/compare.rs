@@ -25,8 +25,13 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
     let b = whole_frame(&args.test)?;
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Failure::Input(format!(
-            "the images differ in size: {}x{} and {}x{}",
-            a.width, a.height, b.width, b.height
+            "the images differ in size: {} is {}x{}, {} is {}x{}",
+            args.reference.display(),
+            a.width,
+            a.height,
+            args.test.display(),
+            b.width,
+            b.height
         )));
     }
     let c = compare(&a, &b);

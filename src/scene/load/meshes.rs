@@ -106,6 +106,15 @@ impl Loader<'_> {
             );
         }
         let path: PathBuf = self.base_dir.join(file.get_ref());
+        if crate::scene::gltf::is_gltf(&path) {
+            return self.err(
+                file.span(),
+                format!(
+                    "{}: a mesh's `file` is an OBJ file; a glTF file goes in `[[imports]] file = ...`",
+                    file.get_ref()
+                ),
+            );
+        }
         let bytes = crate::files::read_file(&path).or_else(|e| {
             self.err(
                 file.span(),

@@ -135,6 +135,15 @@ impl Loader<'_> {
         let raw = import.get_ref();
         let placement = self.transform(&raw.transform)?;
         let path = self.base_dir.join(raw.file.get_ref());
+        if !crate::scene::gltf::is_gltf(&path) {
+            return self.err(
+                raw.file.span(),
+                format!(
+                    "{}: `[[imports]]` take glTF files (.glb, .gltf); an OBJ file is a mesh: `[meshes.NAME] file = ...`",
+                    raw.file.get_ref()
+                ),
+            );
+        }
         crate::scene::gltf::import(
             &path,
             &placement.object_to_world(),
