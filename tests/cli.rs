@@ -367,6 +367,9 @@ fn bad_overrides_and_usage_exit_2() {
     assert!(e.contains("not 16385x12"), "{e}");
     let e = refused(&traco(&["render", s, "--exposure", "-1"]));
     assert!(e.contains("exposure must be positive"), "{e}");
+    // Positive but no normal f32: every pixel would be black.
+    let e = refused(&traco(&["render", s, "--exposure", "1e-320"]));
+    assert!(e.contains("from 1e-18 to 1e18, not 1e-320"), "{e}");
     // A negative number is a value too: the rule it breaks is named.
     let e = refused(&traco(&["render", s, "--seed", "-1"]));
     assert!(e.contains("invalid value '-1' for '--seed"), "{e}");

@@ -263,9 +263,11 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
             render.adaptive_threshold
         ));
     }
-    if !(render.exposure > 0.0 && render.exposure <= MAX_RADIANCE) {
+    // Bounded below as above, so that it is a normal f32 (the film is exposed in f32): 1e-320
+    // is positive but would make every pixel black.
+    if !(render.exposure >= 1e-18 && render.exposure <= MAX_RADIANCE) {
         return Err(format!(
-            "exposure must be positive and at most {MAX_RADIANCE:e}, not {}",
+            "exposure must be positive, from 1e-18 to {MAX_RADIANCE:e}, not {:?}",
             render.exposure
         ));
     }
