@@ -101,8 +101,13 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
             "wider or taller than {MAX_TEXTURE_SIDE} texels, or too large to decode"
         )),
         e => what(&e),
-    })?;
-    let image = from_rgb32f(&decoded.to_rgb32f(), !linear);
+    });
+    let image = match decoded {
+        Ok(decoded) => from_rgb32f(&decoded.to_rgb32f(), !linear),
+        // The image crate reads only RGB from EXR: a grey one (a Y channel) is read here.
+        Err(e) if linear => grey_exr(bytes).ok_or(e)?.map_err(|e| what(&e))?,
+        Err(e) => return Err(e),
+    };
     if !image
         .texels
         .iter()
@@ -116,6 +121,38 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
         ));
     }
     Ok(image)
+}
+
+/// A grey EXR, its `Y` channel as grey RGB; None where it has no `Y` channel.
+fn grey_exr(bytes: &[u8]) -> Option<Result<self::Image, String>> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .specific_channels()
+        .required("Y")
+        .collect_pixels(
+            |size, _| (size.width(), vec![[0f32; 3]; size.area()]),
+            |(width, texels): &mut (usize, Vec<[f32; 3]>), p: Vec2<usize>, (y,): (f32,)| {
+                texels[p.y() * *width + p.x()] = [y; 3];
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .ok()?;
+    let size = image.layer_data.size;
+    let side = MAX_TEXTURE_SIDE as usize;
+    if size.width() > side || size.height() > side {
+        return Some(Err(format!(
+            "wider or taller than {MAX_TEXTURE_SIDE} texels"
+        )));
+    }
+    Some(Ok(self::Image {
+        width: size.width() as u32,
+        height: size.height() as u32,
+        texels: image.layer_data.channel_data.pixels.1,
+    }))
 }
 
 /// From RGB in 0..=1 (`srgb`: encoded, decoded here) or linear.
@@ -180,6 +217,24 @@ mod tests {
             read_image(&exr).unwrap().texel(0, 0),
             DVec3::new(0.25, 2.0, 0.5)
         );
+        // A grey EXR, one Y channel: grey RGB, linear too.
+        let grey = dir.join("y.exr");
+        let channels = exr::prelude::SpecificChannels::build()
+            .with_channel("Y")
+            .with_pixel_fn(|p| (0.25 + p.x() as f32,));
+        exr::prelude::WritableImage::write(&exr::prelude::Image::from_channels((2, 1), channels))
+            .to_file(&grey)
+            .unwrap();
+        let read = read_image(&grey).unwrap();
+        assert_eq!(read.texel(1, 0), DVec3::splat(1.25));
+        // Negative control: one of another channel alone is still refused.
+        let other = exr::prelude::SpecificChannels::build()
+            .with_channel("Z")
+            .with_pixel_fn(|_| (0.5f32,));
+        exr::prelude::WritableImage::write(&exr::prelude::Image::from_channels((2, 1), other))
+            .to_file(&grey)
+            .unwrap();
+        assert!(read_image(&grey).unwrap_err().contains("cannot read image"));
         // 16-bit PNG: sRGB too, at 16-bit resolution.
         let png16 = dir.join("t16.png");
         let mut deep = image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::new(1, 1);
