@@ -47,6 +47,22 @@ impl Aabb {
     }
 }
 
+/// `v` at unit length, or None for a zero or non-finite `v`. Where its squared length overflows
+/// or underflows (`[0, 1e300, 1e300]`, `[0, 1e-200, 0]`) it is scaled by its largest component
+/// first; other vectors are not, so that their bits are `normalize`'s.
+pub fn unit(v: DVec3) -> Option<DVec3> {
+    let big = v.abs().max_element();
+    if !v.is_finite() || big == 0.0 {
+        return None;
+    }
+    let squared = v.length_squared();
+    Some(if squared.is_normal() && squared.is_finite() {
+        v.normalize()
+    } else {
+        (v / big).normalize()
+    })
+}
+
 /// Index of the largest component; ties go to the lower index (the kernel's `max_axis` breaks
 /// them the same way).
 pub fn max_axis(v: DVec3) -> usize {
@@ -205,6 +221,21 @@ impl std::fmt::Display for Crop {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unit_reaches_vectors_whose_squared_length_overflows_or_underflows() {
+        let diagonal = DVec3::new(0.0, 1.0, 1.0).normalize();
+        assert_eq!(unit(DVec3::new(0.0, 1e300, 1e300)), Some(diagonal));
+        assert_eq!(unit(DVec3::new(0.0, 1e-200, 0.0)), Some(DVec3::Y));
+        // Ordinary vectors are normalize's to the bit; zero and non-finite ones are none.
+        let v = DVec3::new(0.3, 0.5, 0.2);
+        assert_eq!(unit(v), Some(v.normalize()));
+        assert_eq!(unit(DVec3::ZERO), None);
+        assert_eq!(unit(DVec3::new(f64::INFINITY, 0.0, 0.0)), None);
+        // Negative control: plain normalize loses both.
+        assert_ne!(DVec3::new(0.0, 1e300, 1e300).normalize(), diagonal);
+        assert_ne!(DVec3::new(0.0, 1e-200, 0.0).normalize(), DVec3::Y);
+    }
 
     /// Positive, negative, zero, subnormal, huge and non-finite values; powers of two; and, at
     /// every exponent, the significands at and around √2 and a spread of others.

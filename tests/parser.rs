@@ -153,6 +153,37 @@ fn camera_position_must_differ_from_look_at() {
 }
 
 #[test]
+fn camera_look_at_must_be_within_a_finite_distance_of_position() {
+    rejects(
+        "look_at = [0.0, 0.0, 0.0]",
+        "look_at = [1e308, -1e308, 0.0]",
+        9,
+        "camera look_at is too far from position: their distance overflows f64",
+    );
+}
+
+/// Vectors whose squared length overflows or underflows f64 still have a direction.
+#[test]
+fn a_plane_normal_or_rotate_axis_of_huge_or_tiny_components_is_a_direction() {
+    for v in ["[0.0, 1e300, 1e300]", "[0.0, 1e-200, 0.0]"] {
+        let plane =
+            format!("[[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = {v}\n");
+        let rotate = VALID.replacen(
+            "{ translate = [0.0, 0.5, 0.0] }",
+            &format!("{{ rotate = {{ axis = {v}, degrees = 30.0 }} }}"),
+            1,
+        );
+        for text in [VALID.to_string() + &plane, rotate] {
+            let scene = try_scene(&text).unwrap_or_else(|e| panic!("{v}: {e}"));
+            assert!(scene
+                .instances
+                .iter()
+                .all(|i| i.transform.object_to_world().is_finite()));
+        }
+    }
+}
+
+#[test]
 fn camera_up_must_not_be_parallel_to_the_view() {
     rejects(
         "fov = 50.0",

@@ -237,6 +237,13 @@ impl Loader<'_> {
                 "camera look_at must differ from position",
             );
         }
+        // The view direction is found by normalising it, as the renderers do.
+        if !forward.length().is_finite() {
+            return self.err(
+                raw.look_at.span(),
+                "camera look_at is too far from position: their distance overflows f64",
+            );
+        }
         let up_span = raw.up.as_ref().map_or(c.span(), |u| u.span());
         let right = forward.normalize().cross(up.normalize_or_zero());
         if up.length_squared() == 0.0 || right.length() < 1e-9 || !right.is_finite() {

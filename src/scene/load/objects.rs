@@ -103,14 +103,10 @@ impl Loader<'_> {
         let raw = o.get_ref();
         let point = self.vec3(self.required(o, &raw.point, "point")?, "point")?;
         let n = self.required(o, &raw.normal, "normal")?;
-        let normal = self.vec3(n, "normal")?;
-        if normal.length_squared() == 0.0 || !normal.length_squared().is_finite() {
+        let Some(normal) = crate::geometry::unit(self.vec3(n, "normal")?) else {
             return self.err(n.span(), "plane normal must be non-zero");
-        }
-        Ok(Shape::Plane {
-            point,
-            normal: normal.normalize(),
-        })
+        };
+        Ok(Shape::Plane { point, normal })
     }
 
     fn mesh_object(

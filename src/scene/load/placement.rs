@@ -58,9 +58,9 @@ impl Loader<'_> {
                 if !axis.is_finite() || !degrees.is_finite() {
                     return self.err(r.span(), "rotate axis and degrees must be finite");
                 }
-                if axis.length_squared() == 0.0 || !axis.length_squared().is_finite() {
+                let Some(axis) = crate::geometry::unit(axis) else {
                     return self.err(r.span(), "rotate axis must be non-zero");
-                }
+                };
                 transform::rotate(axis, *degrees)
             } else {
                 let m = s.matrix.as_ref().expect("exactly one key is present");
