@@ -175,10 +175,12 @@ fn a_plane_normal_or_rotate_axis_of_huge_or_tiny_components_is_a_direction() {
         );
         for text in [VALID.to_string() + &plane, rotate] {
             let scene = try_scene(&text).unwrap_or_else(|e| panic!("{v}: {e}"));
-            assert!(scene
-                .instances
-                .iter()
-                .all(|i| i.transform.object_to_world().is_finite()));
+            for inst in &scene.instances {
+                assert!(inst.transform.object_to_world().is_finite(), "{v}");
+                if let traco::scene::Shape::Plane { normal, .. } = inst.shape {
+                    assert!((normal.length() - 1.0).abs() < 1e-15, "{v}: {normal}");
+                }
+            }
         }
     }
 }
