@@ -877,6 +877,21 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
         .starts_with("[render]"));
     let e = refused(&bench(&["--backends", "cpu", "--traversal", "hardware"]));
     assert!(e.contains("--traversal is the GPU path's"), "{e}");
+    let e = refused(&bench(&["--backends", "cpu", "--no-specialize"]));
+    assert!(e.contains("--no-specialize is the GPU path's"), "{e}");
+    // A list naming one thing twice would time it twice.
+    for (flag, list, what) in [
+        ("--samples", "1,4,1", "--samples names 1 twice"),
+        ("--backends", "cpu,cpu", "--backends names cpu twice"),
+        (
+            "--traversal",
+            "software,software",
+            "--traversal names software twice",
+        ),
+    ] {
+        let e = refused(&bench(&[flag, list]));
+        assert!(e.contains(what), "{flag} {list}: {e}");
+    }
     // A count the scene's sampler cannot take (the grid's are squares) says which timed it.
     let grid = write(
         &dir,

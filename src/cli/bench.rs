@@ -61,13 +61,26 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             args.runs
         )));
     }
-    // The CPU path has one traversal: one asked of it alone would be timed as another.
-    if args.backends.iter().all(|&b| b == Backend::Cpu)
-        && args.traversal != [scene::Traversal::Auto]
-    {
+    // The CPU path has one traversal and no kernel: asked of it alone, either would be timed
+    // as something it is not.
+    let cpu_only = args.backends.iter().all(|&b| b == Backend::Cpu);
+    if cpu_only && args.traversal != [scene::Traversal::Auto] {
         return Err(Failure::Input(
             "--traversal is the GPU path's: --backends cpu has none to choose".into(),
         ));
+    }
+    if cpu_only && args.no_specialize {
+        return Err(Failure::Input(
+            "--no-specialize is the GPU path's: --backends cpu has no kernel".into(),
+        ));
+    }
+    // A list naming one thing twice would time it twice, as two rows.
+    if let Some(twice) = twice(&args.samples)
+        .map(|s| format!("--samples names {s} twice"))
+        .or_else(|| twice(&args.backends).map(|b| format!("--backends names {} twice", b.name())))
+        .or_else(|| twice(&args.traversal).map(|t| format!("--traversal names {} twice", t.name())))
+    {
+        return Err(Failure::Input(twice));
     }
     let mut base = scene::load_file(&args.scene).map_err(|e| {
         // The default is the repository's showcase, relative to where traco runs.
@@ -195,4 +208,9 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Other(anyhow::anyhow!("cannot write {}: {e}", path.display())))?;
     }
     Ok(())
+}
+
+/// The first item of `list` that an earlier one equals.
+fn twice<T: PartialEq + Copy>(list: &[T]) -> Option<T> {
+    (list.iter().enumerate()).find_map(|(i, x)| list[..i].contains(x).then_some(*x))
 }

@@ -7,7 +7,9 @@ use traco::film::Film;
 
 #[derive(clap::Args)]
 pub struct CompareArgs {
+    /// The reference image (PNG, JPEG or EXR; a traco EXR must be a whole frame).
     pub reference: PathBuf,
+    /// The image compared with it, of the same size.
     pub test: PathBuf,
     /// Write the reference, dimmed, with every pixel that differs by more than 1/255 in red.
     #[arg(long)]

@@ -31,13 +31,17 @@ struct Cli {
 enum Command {
     /// Render a scene to PNG (8-bit sRGB) or EXR (linear f32).
     Render(RenderArgs),
-    /// Validate a scene and summarise what it contains.
-    Check { scene: PathBuf },
+    /// Validate a scene and summarise what it contains, with the worst-case work of a render.
+    Check {
+        /// The scene file (TOML), or a glTF file (.glb, .gltf).
+        scene: PathBuf,
+    },
     /// List the GPU adapters wgpu can see.
     Info,
     /// Time renders on each backend: medians of warm runs, as a Markdown table.
     Bench(bench::BenchArgs),
-    /// Compare two images (PNG or EXR) as the CPU-versus-GPU tests do.
+    /// Compare two images as the CPU-versus-GPU tests do: exit 0 when at least 99.9 % of the
+    /// pixels are within 1/255 and the mean FLIP is at most 0.005, 1 when not.
     Compare(compare::CompareArgs),
     /// Merge the EXR pieces of a frame (`render --tile` or `--crop`) into the frame.
     Merge(merge::MergeArgs),
@@ -69,8 +73,10 @@ pub struct RenderArgs {
     /// Output image, .png or .exr (default: next to the scene, with its name and .png).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Image width in pixels, 1..=16384 (default: the scene's).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub width: Option<u32>,
+    /// Image height in pixels, 1..=16384 (default: the scene's).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub height: Option<u32>,
     /// Samples per pixel.
@@ -83,8 +89,10 @@ pub struct RenderArgs {
     /// neighbouring pixels may be before a pixel gets more samples.
     #[arg(long, allow_negative_numbers = true)]
     pub adaptive_threshold: Option<f64>,
+    /// Reflection and refraction bounces a ray may take, 0..=64 (0: direct light only).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, MAX_RAY_DEPTH))]
     pub max_depth: Option<u32>,
+    /// Seed of the samplers' hashed positions; the same seed gives the same image.
     #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u32>,
     /// Secondary rays lighter than this are not traced (0: trace every ray to max depth).
@@ -127,7 +135,8 @@ pub struct RenderArgs {
     /// auto (a bar on a terminal, else a line every 5 s), plain, json or none.
     #[arg(long, value_enum, default_value = "auto")]
     pub progress: progress::Mode,
-    /// No progress, tile line or summary: only warnings, notices and errors (`--progress none`).
+    /// No progress, tile line or summary: only warnings, notices and errors, as lines (whatever
+    /// `--progress` says) or, with `--progress json`, as JSON events.
     #[arg(long)]
     pub quiet: bool,
 }
