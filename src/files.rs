@@ -55,3 +55,27 @@ pub fn writable(output: &Path) -> Result<(), String> {
         )),
     }
 }
+
+/// Whether every layer of the EXR file `bytes` is at most `side` pixels a side, read from its
+/// headers alone: its decoder allocates a layer's pixels as soon as it has read them, so a
+/// header of a few bytes could ask for more memory than there is. Headers that do not parse
+/// pass, for the decoder to say why.
+pub fn exr_within(bytes: &[u8], side: usize) -> Result<(), String> {
+    let Ok(meta) = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+    else {
+        return Ok(());
+    };
+    match meta
+        .headers
+        .iter()
+        .map(|h| h.layer_size)
+        .find(|s| s.width() > side || s.height() > side)
+    {
+        Some(s) => Err(format!(
+            "a layer of {}x{} pixels, beyond {side} a side",
+            s.width(),
+            s.height()
+        )),
+        None => Ok(()),
+    }
+}

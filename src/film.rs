@@ -124,7 +124,7 @@ impl Film {
             .map_err(|e| anyhow::anyhow!("{e}"))
     }
 
-    /// Reads a PNG (sRGB, decoded to linear) or EXR (linear) image.
+    /// Reads a PNG or JPEG (sRGB, decoded to linear) or EXR (linear) image, told by its contents.
     pub fn read(path: &Path) -> Result<Film> {
         let (img, format) = crate::files::read_file(path)
             .map_err(anyhow::Error::from)
@@ -135,11 +135,8 @@ impl Film {
                 Ok((reader.decode()?, format))
             })
             .with_context(|| format!("cannot read {}", path.display()))?;
-        // Told by the contents, as any input is: float formats hold linear light, the rest sRGB.
-        let linear = matches!(
-            format,
-            Some(image::ImageFormat::OpenExr | image::ImageFormat::Hdr)
-        );
+        // Told by the contents, as any input is: EXR holds linear light, the rest sRGB.
+        let linear = format == Some(image::ImageFormat::OpenExr);
         let rgb = img.to_rgb32f();
         let (width, height) = rgb.dimensions();
         let pixels = rgb

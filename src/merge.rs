@@ -37,6 +37,8 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
     use exr::prelude::*;
     let name = path.display();
     let bytes = crate::files::read_file(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
+    let side = crate::scene::MAX_IMAGE_SIDE as usize;
+    crate::files::exr_within(&bytes, side).map_err(|e| format!("{name}: {e}"))?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

@@ -155,10 +155,41 @@ fn camera_position_must_differ_from_look_at() {
 #[test]
 fn camera_look_at_must_be_within_a_finite_distance_of_position() {
     rejects(
-        "look_at = [0.0, 0.0, 0.0]",
-        "look_at = [1e308, -1e308, 0.0]",
+        "position = [0.0, 1.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]",
+        "position = [-1e308, 1.0, 5.0]\nlook_at = [1e308, 0.0, 0.0]",
         9,
-        "camera look_at is too far from position: their distance overflows f64",
+        "camera look_at is too far from position: their difference overflows f64",
+    );
+}
+
+/// A view whose squared lengths overflow or underflow f64 is still a view: look_at 1e200 away
+/// or 1e-200 from position, an up of huge or tiny components.
+#[test]
+fn a_camera_at_huge_or_tiny_scales_has_a_finite_frame() {
+    for (from, to) in [
+        ("look_at = [0.0, 0.0, 0.0]", "look_at = [0.0, 0.0, -1e200]"),
+        (
+            "look_at = [0.0, 0.0, 0.0]",
+            "look_at = [0.0, 1.0, 4.0]\nup = [1e-200, 1e300, 0.0]",
+        ),
+        (
+            "position = [0.0, 1.0, 5.0]",
+            "position = [0.0, 0.0, 1e-200]",
+        ),
+        ("fov = 50.0", "fov = 50.0\nup = [0.0, 1e-200, 0.0]"),
+    ] {
+        let scene = try_scene(&VALID.replacen(from, to, 1)).unwrap_or_else(|e| panic!("{to}: {e}"));
+        let frame = scene.camera.frame(32, 24);
+        for v in [frame.forward, frame.right, frame.up] {
+            assert!(v.is_finite() && v.length() > 0.1, "{to}: {v}");
+        }
+    }
+    // Negative control: an up along the view is refused at every scale.
+    rejects(
+        "fov = 50.0",
+        "fov = 50.0\nup = [0.0, -1e-200, -5e-200]",
+        11,
+        "up must not be parallel",
     );
 }
 
@@ -182,6 +213,35 @@ fn a_plane_normal_or_rotate_axis_of_huge_or_tiny_components_is_a_direction() {
                 }
             }
         }
+    }
+}
+
+/// A table header of the wrong kind is named for what it is, not by the first field serde
+/// then missed ("invalid type: map, expected i64").
+#[test]
+fn a_table_header_of_the_wrong_kind_is_named() {
+    for (from, to, line, message) in [
+        (
+            "[render]",
+            "[[render]]",
+            1,
+            "`[[render]]` makes an array of tables: a scene has one `[render]`",
+        ),
+        ("[camera]", "[[camera]]", 7, "a scene has one `[camera]`"),
+        (
+            "[materials.m]",
+            "[[materials.m]]",
+            12,
+            "each of a scene's materials is one table, `[materials.m]`",
+        ),
+        (
+            "[[lights]]",
+            "[lights]",
+            15,
+            "`[lights]` is one table: a scene's lights are an array of tables",
+        ),
+    ] {
+        rejects(from, to, line, message);
     }
 }
 

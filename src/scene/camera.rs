@@ -36,8 +36,10 @@ impl Camera {
     /// The frame of an image of `width` × `height` pixels.
     pub fn frame(&self, width: u32, height: u32) -> CameraFrame {
         let camera = self;
-        let forward = (camera.look_at - camera.position).normalize();
-        let right = forward.cross(camera.up).normalize();
+        // `unit` is `normalize` but for vectors whose squared length overflows or underflows.
+        let unit = |v: DVec3| crate::geometry::unit(v).unwrap_or(DVec3::ZERO);
+        let forward = unit(camera.look_at - camera.position);
+        let right = unit(forward.cross(camera.up));
         let up = right.cross(forward);
         let aspect = width as f64 / height as f64;
         let tan_half = (camera.fov.to_radians() * 0.5).tan();

@@ -19,7 +19,7 @@ mod transform;
 mod work;
 
 pub use camera::{Camera, CameraFrame, FovAxis};
-pub use error::{line_column, SceneError};
+pub use error::SceneError;
 pub use features::Features;
 pub use load::{load_file, load_str};
 pub use texture::{Filter, Image, Mapping, Texture, TextureKind, Wrap};

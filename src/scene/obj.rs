@@ -16,7 +16,13 @@ const IGNORED: [&[u8]; 5] = [b"o", b"g", b"s", b"usemtl", b"mtllib"];
 pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), String> {
     let name = path.display();
     let mut reader = Reader::default();
-    for (l, line) in bytes.split(|&b| b == b'\n').enumerate() {
+    // Windows tools may begin the file with a byte-order mark; old Mac ones end lines with CR.
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    let end = match bytes.contains(&b'\n') {
+        true => b'\n',
+        false => b'\r',
+    };
+    for (l, line) in bytes.split(|&b| b == end).enumerate() {
         reader.number = l + 1;
         reader.line(line).map_err(|(at, fault)| {
             format!(
@@ -57,6 +63,12 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
         return Err(format!("OBJ file {name} has no faces{only}"));
     }
     let mut warnings = Vec::new();
+    if reader.weighted > 0 {
+        warnings.push(format!(
+            "OBJ file {name}: {} position(s) carry a weight w other than 1, which traco ignores (OBJ's w is for rational curves)",
+            reader.weighted
+        ));
+    }
     if !skipped.is_empty() {
         warnings.push(format!(
             "OBJ file {name}: skipped statements traco does not render: {}",
@@ -119,6 +131,8 @@ struct Reader {
     skipped: BTreeMap<Vec<u8>, usize>,
     /// The line being read, from 1.
     number: usize,
+    /// Positions with a weight w other than 1.
+    weighted: usize,
     /// For each kind of index, the largest positive one beyond what was defined when a face
     /// named it, with its place and text: checked once the whole file is read.
     ahead: [Option<(i64, String, String)>; 3],
@@ -150,6 +164,7 @@ impl Reader {
                     ));
                 }
                 self.positions.push(DVec3::new(n[0], n[1], n[2]));
+                self.weighted += usize::from(n.len() == 4 && n[3] != 1.0);
             }
             b"vt" => {
                 let n = numbers(&rest, "texture coordinate")?;
@@ -238,19 +253,27 @@ impl Reader {
             } else {
                 (offset, *field)
             };
-            let i: i64 = std::str::from_utf8(text)
+            let kind = ["vertex", "texture coordinate", "normal"][k];
+            let parsed = std::str::from_utf8(text)
                 .ok()
-                .and_then(|t| t.parse().ok())
-                .unwrap_or(0);
+                .and_then(|t| t.parse::<i64>().ok());
+            let Some(i) = parsed.filter(|&i| i != 0) else {
+                return Err((
+                    place,
+                    format!(
+                        "face {kind} {:?} is not an index (a whole number: from 1, or back from -1)",
+                        String::from_utf8_lossy(text)
+                    ),
+                ));
+            };
             let count = counts[k] as i64;
             let resolved = if i < 0 { count + i } else { i - 1 };
-            if i > count && i <= i64::from(u32::MAX) {
+            if i > count {
                 if self.ahead[k].as_ref().is_none_or(|a| i > a.0) {
                     let place = format!("line {}, column {}", self.number, column(line, place));
                     self.ahead[k] = Some((i, place, String::from_utf8_lossy(text).into_owned()));
                 }
-            } else if resolved < 0 || resolved >= count {
-                let kind = ["vertex", "texture coordinate", "normal"][k];
+            } else if resolved < 0 {
                 return Err((
                     place,
                     format!(
@@ -259,8 +282,9 @@ impl Reader {
                     ),
                 ));
             }
-            // Texture coordinates and normals are stored 1-based, 0 meaning none.
-            key[k] = resolved as u32 + u32::from(k > 0);
+            // Texture coordinates and normals are stored 1-based, 0 meaning none. An index
+            // beyond u32 is beyond the file too, which is refused once it is read.
+            key[k] = (resolved.min(i64::from(u32::MAX) - 1) as u32) + u32::from(k > 0);
             offset += field.len() + 1;
         }
         Ok(key)
@@ -323,13 +347,30 @@ mod tests {
         for (face, at) in [
             ("1//7 2//7 3//7", "column 6: face normal \"7\""),
             ("1/5 2/5 3/5", "column 5: face texture coordinate \"5\""),
-            ("0 1 2", "column 3: face vertex \"0\""),
-            ("1/x 2 3", "column 5: face texture coordinate \"x\""),
         ] {
             let e = fault(format!("{TRIANGLE}f {face}\n").as_bytes());
             let want = format!("OBJ file m.obj: line 4, {at} is not one of the");
             assert!(e.starts_with(&want), "{e}");
         }
+        // What is no index at all is named so.
+        for (face, at) in [
+            ("0 1 2", "column 3: face vertex \"0\""),
+            ("1/x 2 3", "column 5: face texture coordinate \"x\""),
+            ("//1 2 3", "column 3: face vertex \"//1\""),
+            ("1.5 2 3", "column 3: face vertex \"1.5\""),
+        ] {
+            let e = fault(format!("{TRIANGLE}f {face}\n").as_bytes());
+            let want = format!("OBJ file m.obj: line 4, {at} is not an index");
+            assert!(e.starts_with(&want), "{e}");
+        }
+        // An index beyond what a mesh holds is beyond the file.
+        let e = fault(format!("{TRIANGLE}f 1 2 99999999999999\n").as_bytes());
+        assert!(
+            e.contains(
+                "column 7: face vertex \"99999999999999\" is not one of the 3 the file defines"
+            ),
+            "{e}"
+        );
         let e = fault(format!("{TRIANGLE}f 1/1/1/1 2 3\n").as_bytes());
         assert!(
             e.contains("column 3: face vertex \"1/1/1/1\" has more than three"),
@@ -376,6 +417,8 @@ mod tests {
         let (data, warnings) = read(obj).unwrap();
         assert!(warnings.is_empty(), "{warnings:?}");
         assert_eq!(data.positions[0], DVec3::new(1e3, -2.0, 0.5));
+        assert_eq!(data.positions[1], DVec3::X);
+        assert_eq!(data.positions[2], DVec3::Y);
         assert_eq!(
             data.uvs.unwrap(),
             vec![
@@ -389,6 +432,39 @@ mod tests {
         latin1.extend_from_slice(TRIANGLE.as_bytes());
         latin1.extend_from_slice(b"f 1 2 3\n");
         assert!(read_obj(Path::new("m.obj"), &latin1).is_ok());
+        // A byte-order mark, CR alone ending lines, tabs, empty index fields.
+        let (data, _) = read(&format!("\u{feff}{TRIANGLE}f 1 2 3\n")).unwrap();
+        assert_eq!(data.triangles.len(), 1);
+        let (data, _) = read("v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r").unwrap();
+        assert_eq!(data.positions[1], DVec3::X);
+        let (data, _) = read("v\t0 0 0\nv 1\t0 0\nv 0 1 0\nf\t1/ 2/ 3/\n").unwrap();
+        assert!(data.uvs.is_none() && data.normals.is_none() && data.triangles.len() == 1);
+        // A weight other than 1 is ignored, and said to be.
+        let (data, warnings) = read(&format!("v 2 4 6 2\n{TRIANGLE}f 1 2 3\n")).unwrap();
+        assert_eq!(data.positions[0], DVec3::new(2.0, 4.0, 6.0));
+        assert_eq!(
+            warnings,
+            ["OBJ file m.obj: 1 position(s) carry a weight w other than 1, which traco ignores (OBJ's w is for rational curves)"]
+        );
+    }
+
+    #[test]
+    fn texture_coordinates_and_normals_are_found_by_any_index() {
+        // Negative ones back from the last before the face, positive ones ahead of it too.
+        let obj = format!(
+            "{TRIANGLE}vt 0 0\nvt 1 0\nvn 0 0 1\nf 1/-2/-1 2/-1/-1 3/3/2\nvt 0 1\nvn 0 0 -1\n"
+        );
+        let (data, _) = read(&obj).unwrap();
+        assert_eq!(data.uvs.unwrap(), vec![DVec2::ZERO, DVec2::X, DVec2::Y]);
+        assert_eq!(data.normals.unwrap(), vec![DVec3::Z, DVec3::Z, -DVec3::Z]);
+        // Texture coordinates on some faces only: none, with a warning.
+        let obj = format!("{TRIANGLE}v 1 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 2 4 3\n");
+        let (data, warnings) = read(&obj).unwrap();
+        assert!(data.uvs.is_none());
+        assert_eq!(
+            warnings,
+            ["OBJ file m.obj: 3 of 6 face vertices name no texture coordinate (`vt`), so the mesh has none"]
+        );
     }
 
     #[test]

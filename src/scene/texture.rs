@@ -126,6 +126,19 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
 /// A grey EXR, its `Y` channel as grey RGB; None where it has no `Y` channel.
 fn grey_exr(bytes: &[u8]) -> Option<Result<self::Image, String>> {
     use exr::prelude::*;
+    if let Err(e) = crate::files::exr_within(bytes, MAX_TEXTURE_SIDE as usize) {
+        return Some(Err(e));
+    }
+    // Luminance and chroma (Y, RY, BY) is colour, which its Y channel alone would make grey.
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).ok()?;
+    let chroma = (meta.headers.iter().flat_map(|h| h.channels.list.iter()))
+        .any(|c| ["RY", "BY"].contains(&c.name.to_string().as_str()));
+    if chroma {
+        return Some(Err(
+            "an EXR of luminance and chroma (Y, RY, BY), which traco does not read: save it as RGB"
+                .into(),
+        ));
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -142,12 +155,6 @@ fn grey_exr(bytes: &[u8]) -> Option<Result<self::Image, String>> {
         .from_buffered(std::io::Cursor::new(bytes))
         .ok()?;
     let size = image.layer_data.size;
-    let side = MAX_TEXTURE_SIDE as usize;
-    if size.width() > side || size.height() > side {
-        return Some(Err(format!(
-            "wider or taller than {MAX_TEXTURE_SIDE} texels"
-        )));
-    }
     Some(Ok(self::Image {
         width: size.width() as u32,
         height: size.height() as u32,
@@ -235,6 +242,24 @@ mod tests {
             .to_file(&grey)
             .unwrap();
         assert!(read_image(&grey).unwrap_err().contains("cannot read image"));
+        // Luminance and chroma is colour: refused, not read as grey.
+        let chroma = exr::prelude::SpecificChannels::build()
+            .with_channel("BY")
+            .with_channel("RY")
+            .with_channel("Y")
+            .with_pixel_fn(|_| (0.1f32, 0.2f32, 0.5f32));
+        exr::prelude::WritableImage::write(&exr::prelude::Image::from_channels((2, 1), chroma))
+            .to_file(&grey)
+            .unwrap();
+        assert!(read_image(&grey)
+            .unwrap_err()
+            .contains("luminance and chroma"));
+        // Its size is read from the headers before its pixels are: a side beyond the limit is
+        // refused with nothing allocated (here 2 texels against a limit of 1).
+        let bytes = std::fs::read(&exr).unwrap();
+        assert_eq!(crate::files::exr_within(&bytes, 2), Ok(()));
+        let e = crate::files::exr_within(&bytes, 0).unwrap_err();
+        assert_eq!(e, "a layer of 1x1 pixels, beyond 0 a side");
         // 16-bit PNG: sRGB too, at 16-bit resolution.
         let png16 = dir.join("t16.png");
         let mut deep = image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::new(1, 1);

@@ -58,9 +58,14 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
 
 /// `file` names the scene in messages; OBJ paths are resolved against `base_dir`.
 pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, SceneError> {
-    let raw: RawScene = toml::from_str(text).map_err(|e| match e.span() {
-        Some(span) => SceneError::at(file, text, span, e.message()),
-        None => SceneError::new(file, e.message()),
+    let raw: RawScene = toml::from_str(text).map_err(|e| {
+        if let Some((at, message)) = misplaced_header(text) {
+            return SceneError::at(file, text, at..at, message);
+        }
+        match e.span() {
+            Some(span) => SceneError::at(file, text, span, e.message()),
+            None => SceneError::new(file, e.message()),
+        }
     })?;
     Loader {
         file,
@@ -74,6 +79,44 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
         },
     }
     .scene(raw)
+}
+
+/// In a scene that does not parse, a table header of the wrong kind, which serde would report
+/// by the first field it then missed ("invalid type: map, expected i64" for `[[render]]`): the
+/// byte offset of the first such header, and what it should be.
+fn misplaced_header(text: &str) -> Option<(usize, String)> {
+    let single = ["render", "camera"];
+    let named = ["materials", "meshes", "textures"];
+    let arrays = ["lights", "objects", "imports"];
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let at = offset + line.len() - line.trim_start().len();
+        offset += line.len();
+        let header = line.split('#').next().unwrap_or("").trim();
+        let message = if let Some(name) =
+            header.strip_prefix("[[").and_then(|h| h.strip_suffix("]]"))
+        {
+            let name = name.trim();
+            let table = name.split('.').next().unwrap_or("").trim();
+            if single.contains(&name) {
+                format!("`[[{name}]]` makes an array of tables: a scene has one `[{name}]`")
+            } else if named.contains(&table) && name.contains('.') {
+                format!("`[[{name}]]` makes an array of tables: each of a scene's {table} is one table, `[{name}]`")
+            } else {
+                continue;
+            }
+        } else if let Some(name) = header.strip_prefix('[').and_then(|h| h.strip_suffix(']')) {
+            let name = name.trim();
+            if !arrays.contains(&name) {
+                continue;
+            }
+            format!("`[{name}]` is one table: a scene's {name} are an array of tables, each `[[{name}]]`")
+        } else {
+            continue;
+        };
+        return Some((at, message));
+    }
+    None
 }
 
 impl Loader<'_> {
@@ -197,10 +240,13 @@ impl Loader<'_> {
                 None => d.exposure,
                 Some(e) => {
                     let x = self.finite(e, "exposure")?;
-                    if x <= 0.0 || x > MAX_RADIANCE {
+                    // As `check_settings` bounds it, placed at the key.
+                    if !(1e-18..=MAX_RADIANCE).contains(&x) {
                         return self.err(
                             e.span(),
-                            format!("exposure must be positive and at most {MAX_RADIANCE:e}"),
+                            format!(
+                                "exposure must be positive, from 1e-18 to {MAX_RADIANCE:e}, not {x:?}"
+                            ),
                         );
                     }
                     x
@@ -231,22 +277,22 @@ impl Loader<'_> {
         let look_at = self.vec3(&raw.look_at, "camera look_at")?;
         let up = self.opt_vec3(&raw.up, "camera up", DVec3::Y)?;
         let forward = look_at - position;
-        if forward.length_squared() == 0.0 || !forward.is_finite() {
+        if !forward.is_finite() {
+            return self.err(
+                raw.look_at.span(),
+                "camera look_at is too far from position: their difference overflows f64",
+            );
+        }
+        // Directions as the camera's frame finds them (`geometry::unit`), at any scale.
+        let Some(forward) = crate::geometry::unit(forward) else {
             return self.err(
                 raw.look_at.span(),
                 "camera look_at must differ from position",
             );
-        }
-        // The view direction is found by normalising it, as the renderers do.
-        if !forward.length().is_finite() {
-            return self.err(
-                raw.look_at.span(),
-                "camera look_at is too far from position: their distance overflows f64",
-            );
-        }
+        };
         let up_span = raw.up.as_ref().map_or(c.span(), |u| u.span());
-        let right = forward.normalize().cross(up.normalize_or_zero());
-        if up.length_squared() == 0.0 || right.length() < 1e-9 || !right.is_finite() {
+        let right = crate::geometry::unit(up).map_or(DVec3::ZERO, |u| forward.cross(u));
+        if right.length() < 1e-9 {
             return self.err(
                 up_span,
                 "camera up must not be parallel to the view direction",

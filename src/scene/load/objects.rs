@@ -131,7 +131,8 @@ impl Loader<'_> {
         let raw = import.get_ref();
         let placement = self.transform(&raw.transform)?;
         let path = self.base_dir.join(raw.file.get_ref());
-        if !crate::scene::gltf::is_gltf(&path) {
+        // Read by its contents (a .vrm is a GLB); only an OBJ file is told by its name.
+        if (path.extension()).is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
             return self.err(
                 raw.file.span(),
                 format!(
