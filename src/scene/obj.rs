@@ -383,21 +383,14 @@ mod tests {
             e,
             "OBJ file m.obj: line 2, column 7: position \"zz\" is not a number"
         );
-        let e = fault(b"v 0 0 0\nvn inf 0 1\n");
-        assert!(
-            e.ends_with("line 2, column 4: normal \"inf\" is not a finite number"),
-            "{e}"
-        );
-        let e = fault(b"v 0 0 0\nvn 0 1\n");
-        assert!(
-            e.ends_with("line 2, column 1: a normal of 2 numbers, not 3"),
-            "{e}"
-        );
-        let e = fault(b"v 0 0 0 1 1\n");
-        assert!(
-            e.contains("a position of 5 numbers, not 3 (x y z), 4 (with w)"),
-            "{e}"
-        );
+        for (obj, message) in [
+            (&b"v 0 0 0\nvn inf 0 1\n"[..], "line 2, column 4: normal \"inf\" is not a finite number"),
+            (b"v 0 0 0\nvn 0 1\n", "line 2, column 1: a normal of 2 numbers, not 3"),
+            (b"v 0 0 0 1 1\n", "line 1, column 1: a position of 5 numbers, not 3 (x y z), 4 (with w) or 6 (with a colour)"),
+        ] {
+            let e = fault(obj);
+            assert!(e.ends_with(message), "{e}");
+        }
         let e = fault(b"v 0 0 0\nv 1 \xff 0\n");
         assert!(e.ends_with("line 2, column 5: not UTF-8 text"), "{e}");
         let e = fault(b"v 0 0 0\r\nvt 0 0 0 0\r\n");
