@@ -332,6 +332,93 @@ mod tests {
 
     const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
 
+    /// Lines drawn from OBJ's words and what breaks them: every file is read or refused in one
+    /// line naming it, never a panic, and what is read is consistent (every triangle's indices
+    /// in range, one normal and one uv per vertex where there are any, finite numbers).
+    #[test]
+    fn drawn_files_are_read_consistently_or_refused_in_one_line() {
+        let numbers: [&[u8]; 6] = [b"0", b"1", b"-2", b"0.5", b"3", b"1e-300"];
+        let refs: [&[u8]; 9] = [
+            b"1", b"2", b"3", b"-1", b"1/1", b"1//1", b"2/2/2", b"4", b"-2/1",
+        ];
+        let odd: [&[u8]; 14] = [
+            b"1e309",
+            b"nan",
+            b"3/",
+            b"//",
+            b"1/1/1/1",
+            b"99999999999",
+            b"\xff",
+            b"#",
+            b"\t",
+            b"\r",
+            b"x",
+            b"0",
+            b"l",
+            b"\xef\xbb\xbf",
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = |n: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % n as u64) as usize
+        };
+        let (mut read, mut refused) = (0, 0);
+        for _ in 0..20_000 {
+            // Mostly a start to build on: three positions, a uv and a normal.
+            let start = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+            let mut obj = if next(4) > 0 {
+                start.as_bytes().to_vec()
+            } else {
+                Vec::new()
+            };
+            for _ in 0..1 + next(10) {
+                let (keyword, from, count): (&[u8], &[&[u8]], usize) = match next(16) {
+                    0..=4 => (b"v", &numbers, 3),
+                    5 => (b"vt", &numbers, 2),
+                    6 => (b"vn", &numbers, 3),
+                    7..=12 => (b"f", &refs, 3 + next(3)),
+                    13 => (b"l", &refs, 2),
+                    _ => (odd[next(odd.len())], &odd, next(4)),
+                };
+                obj.extend_from_slice(keyword);
+                for _ in 0..count {
+                    obj.push(b' ');
+                    // Now and then a word that breaks the line.
+                    let word = match next(40) {
+                        0 => odd[next(odd.len())],
+                        _ => from[next(from.len())],
+                    };
+                    obj.extend_from_slice(word);
+                }
+                obj.push(b'\n');
+            }
+            match read_obj(Path::new("m.obj"), &obj) {
+                Ok((data, _)) => {
+                    read += 1;
+                    let n = data.positions.len();
+                    assert!(data.triangles.iter().flatten().all(|&i| (i as usize) < n));
+                    assert!(data.positions.iter().all(|p| p.is_finite()));
+                    assert!(data.normals.as_ref().is_none_or(|v| v.len() == n));
+                    assert!(data.uvs.as_ref().is_none_or(|v| v.len() == n));
+                }
+                Err(e) => {
+                    refused += 1;
+                    assert!(
+                        e.starts_with("OBJ file m.obj") && !e.contains('\n'),
+                        "{e:?}"
+                    );
+                }
+            }
+        }
+        // Negative control of the drawing itself: it makes both kinds of file.
+        assert!(
+            read > 2_000 && refused > 2_000,
+            "{read} read, {refused} refused"
+        );
+    }
+
     #[test]
     fn a_line_at_fault_is_found_by_its_line_and_column() {
         let e = fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1 2 3\nf 1//1 2//1  4//1\n");
