@@ -240,6 +240,18 @@ fn a_table_header_of_the_wrong_kind_is_named() {
             15,
             "`[lights]` is one table: a scene's lights are an array of tables",
         ),
+        (
+            "[[lights]]",
+            "[lights.a]",
+            15,
+            "`[lights.a]` is one table: a scene's lights are an array of tables, each `[[lights]]`",
+        ),
+        (
+            "[materials.m]",
+            "[[materials]]",
+            12,
+            "a scene's materials are tables by name, each `[materials.NAME]`",
+        ),
     ] {
         rejects(from, to, line, message);
     }

@@ -68,7 +68,15 @@ pub fn build(
         })
         .collect();
     let (normals, repaired_normals) = match normals {
-        Some(n) => {
+        Some(mut n) => {
+            // A normal whose squared length overflows or underflows is its direction: shading
+            // could not interpolate it (other normals keep their lengths, and their bits).
+            for v in &mut n {
+                let squared = v.length_squared();
+                if !(squared.is_normal() && squared.is_finite()) {
+                    *v = crate::geometry::unit(*v).unwrap_or(DVec3::ZERO);
+                }
+            }
             let (n, repaired) = repaired_normals(&positions, &triangles, n);
             (Some(n), repaired)
         }
@@ -242,6 +250,23 @@ mod tests {
                 "mesh \"m\": dropped 1 triangle(s) whose area overflows f64"
             ]
         );
+    }
+
+    #[test]
+    fn normals_whose_squared_length_overflows_or_underflows_are_their_directions() {
+        let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y];
+        let n = vec![
+            DVec3::splat(1e300),
+            DVec3::new(1e-300, 0.0, 1e-300),
+            DVec3::Z * 2.0,
+        ];
+        let (mesh, cleaned) = build("m", p, Some(n), None, vec![[0, 1, 2]]);
+        let normals = mesh.normals.unwrap();
+        assert_eq!(normals[0], DVec3::ONE.normalize());
+        assert_eq!(normals[1], DVec3::new(1.0, 0.0, 1.0).normalize());
+        // Negative control: an ordinary normal keeps its length, and none was "repaired".
+        assert_eq!(normals[2], DVec3::Z * 2.0);
+        assert_eq!(cleaned.repaired_normals, 0);
     }
 
     #[test]

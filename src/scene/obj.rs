@@ -16,13 +16,20 @@ const IGNORED: [&[u8]; 5] = [b"o", b"g", b"s", b"usemtl", b"mtllib"];
 pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), String> {
     let name = path.display();
     let mut reader = Reader::default();
-    // Windows tools may begin the file with a byte-order mark; old Mac ones end lines with CR.
+    // Windows tools may begin the file with a byte-order mark; old Mac ones end lines with CR
+    // alone, which is a line end wherever no LF follows it.
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
-    let end = match bytes.contains(&b'\n') {
-        true => b'\n',
-        false => b'\r',
-    };
-    for (l, line) in bytes.split(|&b| b == end).enumerate() {
+    let ends =
+        |i: usize| bytes[i] == b'\n' || (bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'));
+    let mut start = 0;
+    let lines = (0..=bytes.len()).filter_map(|i| {
+        (i == bytes.len() || ends(i)).then(|| {
+            let line = &bytes[start..i];
+            start = i + 1;
+            line
+        })
+    });
+    for (l, line) in lines.enumerate() {
         reader.number = l + 1;
         reader.line(line).map_err(|(at, fault)| {
             format!(
@@ -257,6 +264,16 @@ impl Reader {
             let parsed = std::str::from_utf8(text)
                 .ok()
                 .and_then(|t| t.parse::<i64>().ok());
+            let digits = text.iter().all(u8::is_ascii_digit) && !text.is_empty();
+            if parsed.is_none() && digits {
+                return Err((
+                    place,
+                    format!(
+                        "face {kind} {:?} is beyond any index a mesh holds",
+                        String::from_utf8_lossy(text)
+                    ),
+                ));
+            }
             let Some(i) = parsed.filter(|&i| i != 0) else {
                 return Err((
                     place,
@@ -450,6 +467,13 @@ mod tests {
             let want = format!("OBJ file m.obj: line 4, {at} is not an index");
             assert!(e.starts_with(&want), "{e}");
         }
+        let e = fault(format!("{TRIANGLE}f 1 2 18446744073709551616\n").as_bytes());
+        assert!(
+            e.contains(
+                "column 7: face vertex \"18446744073709551616\" is beyond any index a mesh holds"
+            ),
+            "{e}"
+        );
         // An index beyond what a mesh holds is beyond the file.
         let e = fault(format!("{TRIANGLE}f 1 2 99999999999999\n").as_bytes());
         assert!(
@@ -515,8 +539,13 @@ mod tests {
         // A byte-order mark, CR alone ending lines, tabs, empty index fields.
         let (data, _) = read(&format!("\u{feff}{TRIANGLE}f 1 2 3\n")).unwrap();
         assert_eq!(data.triangles.len(), 1);
-        let (data, _) = read("v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r").unwrap();
-        assert_eq!(data.positions[1], DVec3::X);
+        for cr in [
+            "v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r",
+            "v 0 0 0\rv 1 0 0\r\nv 0 1 0\rf 1 2 3\n",
+        ] {
+            let (data, _) = read(cr).unwrap();
+            assert_eq!(data.positions[1], DVec3::X);
+        }
         let (data, _) = read("v\t0 0 0\nv 1\t0 0\nv 0 1 0\nf\t1/ 2/ 3/\n").unwrap();
         assert!(data.uvs.is_none() && data.normals.is_none() && data.triangles.len() == 1);
         // A weight other than 1 is ignored, and said to be.

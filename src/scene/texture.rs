@@ -94,6 +94,8 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_TEXTURE_SIDE);
     limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+    // The side is the rule (an 8192² RGB EXR needs more than the decoder's default 512 MiB).
+    limits.max_alloc = None;
     reader.limits(limits);
     let linear = reader.format() == Some(image::ImageFormat::OpenExr);
     let decoded = reader.decode().map_err(|e| match e {
@@ -131,9 +133,14 @@ fn grey_exr(bytes: &[u8]) -> Option<Result<self::Image, String>> {
     }
     // Luminance and chroma (Y, RY, BY) is colour, which its Y channel alone would make grey.
     let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).ok()?;
-    let chroma = (meta.headers.iter().flat_map(|h| h.channels.list.iter()))
-        .any(|c| ["RY", "BY"].contains(&c.name.to_string().as_str()));
-    if chroma {
+    let named = |name: &str| {
+        (meta.headers.iter().flat_map(|h| h.channels.list.iter()))
+            .any(|c| c.name.to_string() == name)
+    };
+    if !named("Y") {
+        return None;
+    }
+    if named("RY") || named("BY") {
         return Some(Err(
             "an EXR of luminance and chroma (Y, RY, BY), which traco does not read: save it as RGB"
                 .into(),
@@ -152,8 +159,21 @@ fn grey_exr(bytes: &[u8]) -> Option<Result<self::Image, String>> {
         )
         .first_valid_layer()
         .all_attributes()
-        .from_buffered(std::io::Cursor::new(bytes))
-        .ok()?;
+        .from_buffered(std::io::Cursor::new(bytes));
+    let image = match image {
+        Ok(image) => image,
+        Err(e) => return Some(Err(e.to_string())),
+    };
+    // The image crate maps an RGB EXR by its display window: a grey one whose data window is
+    // another would be mapped otherwise, so it is refused.
+    let window = image.attributes.display_window;
+    let layer = &image.layer_data.attributes;
+    if window.position != layer.layer_position || window.size != image.layer_data.size {
+        return Some(Err(
+            "a grey EXR whose data window is not its display window, which traco does not read"
+                .into(),
+        ));
+    }
     let size = image.layer_data.size;
     Some(Ok(self::Image {
         width: size.width() as u32,
@@ -254,6 +274,19 @@ mod tests {
         assert!(read_image(&grey)
             .unwrap_err()
             .contains("luminance and chroma"));
+        // A grey one cut short is named so, not as an image without RGB.
+        let channels = exr::prelude::SpecificChannels::build()
+            .with_channel("Y")
+            .with_pixel_fn(|p| (p.x() as f32,));
+        exr::prelude::WritableImage::write(&exr::prelude::Image::from_channels((64, 64), channels))
+            .to_file(&grey)
+            .unwrap();
+        let bytes = std::fs::read(&grey).unwrap();
+        let e = decode_image(&grey, &bytes[..bytes.len() / 2]).unwrap_err();
+        assert!(
+            e.contains("cannot read image") && !e.contains("rgb channels"),
+            "{e}"
+        );
         // Its size is read from the headers before its pixels are: a side beyond the limit is
         // refused with nothing allocated (here 2 texels against a limit of 1).
         let bytes = std::fs::read(&exr).unwrap();

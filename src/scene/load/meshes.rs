@@ -45,7 +45,7 @@ impl Loader<'_> {
                 return self.err(
                     m.span(),
                     format!(
-                        "mesh \"{}\" needs one of `file`, `icosphere`, `torus`, or both `positions` and `triangles`",
+                        "mesh \"{}\" needs exactly one of `file`, `icosphere`, `torus`, or both `positions` and `triangles`",
                         name.get_ref()
                     ),
                 )
@@ -194,7 +194,7 @@ impl Loader<'_> {
         let mut n = Vec::with_capacity(p.len());
         for v in normals.get_ref() {
             let x = self.vec3(v, "mesh normal")?;
-            if x.length_squared() == 0.0 {
+            if crate::geometry::unit(x).is_none() {
                 return self.err(v.span(), "mesh normal must be non-zero");
             }
             n.push(x);

@@ -100,6 +100,8 @@ fn misplaced_header(text: &str) -> Option<(usize, String)> {
             let table = name.split('.').next().unwrap_or("").trim();
             if single.contains(&name) {
                 format!("`[[{name}]]` makes an array of tables: a scene has one `[{name}]`")
+            } else if named.contains(&name) {
+                format!("`[[{name}]]` makes an array of tables: a scene's {name} are tables by name, each `[{name}.NAME]`")
             } else if named.contains(&table) && name.contains('.') {
                 format!("`[[{name}]]` makes an array of tables: each of a scene's {table} is one table, `[{name}]`")
             } else {
@@ -107,10 +109,11 @@ fn misplaced_header(text: &str) -> Option<(usize, String)> {
             }
         } else if let Some(name) = header.strip_prefix('[').and_then(|h| h.strip_suffix(']')) {
             let name = name.trim();
-            if !arrays.contains(&name) {
+            let table = name.split('.').next().unwrap_or("").trim();
+            if !arrays.contains(&table) {
                 continue;
             }
-            format!("`[{name}]` is one table: a scene's {name} are an array of tables, each `[[{name}]]`")
+            format!("`[{name}]` is one table: a scene's {table} are an array of tables, each `[[{table}]]`")
         } else {
             continue;
         };
