@@ -339,3 +339,31 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
         }
     }
 }
+
+/// A sphere whose radius squared overflows or underflows f64 (1e155, 1e-200) renders as one of
+/// radius 1e150 does: the loader moves such a radius into the instance's transform, and the
+/// intersection solves a direction of such a size at unit size.
+#[test]
+fn a_sphere_of_a_radius_whose_square_overflows_renders_as_a_smaller_one() {
+    let at = |e: i32| {
+        common::scene(&format!(
+            "[render]\nwidth = 32\nheight = 24\nambient_light = [1.0, 1.0, 1.0]\n{}\
+             [materials.m]\nambient = 1.0\n[[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, -2e{e}]\n\
+             radius = 1e{e}\nmaterial = \"m\"\n",
+            common::camera("[0.0, 0.0, 0.0]", "[0.0, 0.0, -1.0]")
+        ))
+    };
+    let reference = common::cpu(&at(150));
+    let lit = reference.pixels.iter().filter(|p| p[0] > 0.5).count();
+    assert!(lit > 300, "{lit}");
+    for e in [155, 200, 300, -100, -150, -200] {
+        let film = common::cpu(&at(e));
+        assert_eq!(common::differing_pixels(&reference, &film), 0, "1e{e}");
+    }
+    // Negative control: the comparison sees a sphere half the size.
+    let mut half = at(150);
+    if let traco::scene::Shape::Sphere { radius, .. } = &mut half.instances[0].shape {
+        *radius *= 0.5;
+    }
+    assert!(common::differing_pixels(&reference, &common::cpu(&half)) > 50);
+}

@@ -9,8 +9,18 @@ use glam::DVec3;
 
 /// Both distances where the line meets the sphere, nearest first (Ray Tracing Gems, ch. 7).
 pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f64, f64)> {
-    let f = o - center;
     let a = d.dot(d);
+    // A direction whose square overflows or underflows (an instance scaled by 1e±150) is solved
+    // at unit size and its distances scaled back; other rays take the kernel's formula as is.
+    if !(a.is_normal() && a.is_finite()) {
+        let m = d.abs().max_element();
+        if m == 0.0 || !m.is_finite() {
+            return None;
+        }
+        let (t0, t1) = sphere_roots(o, d / m, center, radius)?;
+        return Some((t0 / m, t1 / m));
+    }
+    let f = o - center;
     let b = f.dot(d);
     let c = f.dot(f) - radius * radius;
     // |f - (b/a) d| is the distance of the centre from the line, free of the cancellation in b² - ac.

@@ -3,6 +3,7 @@
 use crate::scene::gltf::Parts;
 use crate::scene::raw::*;
 use crate::scene::{Instance, Shape, ShapeKind};
+use glam::DVec3;
 use std::collections::HashMap;
 use toml::Spanned;
 
@@ -24,7 +25,30 @@ impl Loader<'_> {
             ShapeKind::Plane => self.plane(o)?,
             ShapeKind::Mesh => self.mesh_object(o, mesh_index)?,
         };
-        let transform = self.transform(&raw.transform)?;
+        let mut transform = self.transform(&raw.transform)?;
+        let mut shape = shape;
+        // A radius whose square overflows or underflows f64 in the intersection is moved into
+        // the transform, the sphere made the unit one; other spheres keep theirs, and their bits.
+        if let Shape::Sphere { center, radius } = shape {
+            if !(1e-100..=1e100).contains(&radius) {
+                let placed = transform.object_to_world()
+                    * glam::DAffine3::from_translation(center)
+                    * glam::DAffine3::from_scale(DVec3::splat(radius));
+                let Ok(placed) = crate::scene::transform::Transform::new(placed) else {
+                    return self.err(
+                        o.span(),
+                        format!(
+                            "a sphere of radius {radius:e} under this transform passes f64's range"
+                        ),
+                    );
+                };
+                transform = placed;
+                shape = Shape::Sphere {
+                    center: DVec3::ZERO,
+                    radius: 1.0,
+                };
+            }
+        }
         Ok(Instance {
             shape,
             material,
