@@ -22,13 +22,13 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
     let ends =
         |i: usize| bytes[i] == b'\n' || (bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'));
     let mut start = 0;
-    let lines = (0..=bytes.len()).filter_map(|i| {
-        (i == bytes.len() || ends(i)).then(|| {
+    let lines = (0..=bytes.len())
+        .filter(|&i| i == bytes.len() || ends(i))
+        .map(|i| {
             let line = &bytes[start..i];
             start = i + 1;
             line
-        })
-    });
+        });
     for (l, line) in lines.enumerate() {
         reader.number = l + 1;
         reader.line(line).map_err(|(at, fault)| {
