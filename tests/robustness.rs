@@ -240,7 +240,8 @@ fn extreme_inputs_fail_clearly_or_render_finite_pixels() {
     use Outcome::*;
     let cases: Vec<(Outcome, &str, String, String)> = vec![
         (GpuRefuses, "radius 1e300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e300")),
-        (Both, "radius 1e-300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-300")),
+        // Its radius is the instance's scale (1e-300), beyond the GPU path's f32.
+        (GpuRefuses, "radius 1e-300", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-300")),
         (Both, "radius 1e-30", String::new(), sphere("[0.0, 0.0, 0.0]", "1e-30")),
         (GpuRefuses, "centre 1e307", String::new(), sphere("[1e307, 0.0, 0.0]", "1.0")),
         (GpuRefuses, "centre 1e30", String::new(), sphere("[0.0, 0.0, -1e30]", "5e29")),
