@@ -178,13 +178,17 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
         let (a, b) = (text(first), text(p));
         let (x, y) = (shared(&a), shared(&b));
         if x != y {
-            let (x, y) = x
-                .iter()
-                .zip(&y)
-                .find(|(l, r)| l != r)
-                .map_or(("(its lines)".into(), "(other lines)".into()), |(l, r)| {
-                    fields_that_differ(l, r)
-                });
+            let (x, y) = x.iter().zip(&y).find(|(l, r)| l != r).map_or_else(
+                // The shared lines agree, so one piece has lines the other lacks.
+                || {
+                    let extra = |a: &[&str], n: usize| {
+                        a.get(n).map_or("(no line)".into(), |l| l.to_string())
+                    };
+                    let n = x.len().min(y.len());
+                    (extra(&x, n), extra(&y, n))
+                },
+                |(l, r)| fields_that_differ(l, r),
+            );
             return Err(format!(
                 "{} and {} are pieces of different renders: `{x}` against `{y}`",
                 first.path.display(),
@@ -325,6 +329,42 @@ mod tests {
             panic!("half a frame merged");
         };
         assert!(!e.contains("not a colour"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Pieces whose provenance differs by a line one of them lacks name that line.
+    #[test]
+    fn a_line_one_piece_lacks_is_named() {
+        let dir = std::env::temp_dir().join(format!("traco-merge-extra-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let piece = |name: &str, y0: u32, extra: &str| {
+            let film = Film::new(2, 1);
+            let crop = crate::geometry::Crop {
+                x0: 0,
+                y0,
+                x1: 2,
+                y1: y0 + 1,
+            };
+            let framing = Framing {
+                frame: (2, 2),
+                crop,
+                provenance: Some(format!("scene: test\n{extra}piece: {crop}")),
+            };
+            let path = dir.join(name);
+            film.write_framed(&path, &framing).unwrap();
+            read_piece(&path).unwrap()
+        };
+        let (a, b) = (piece("a.exr", 0, ""), piece("b.exr", 1, "note: more\n"));
+        let Err(e) = super::merge(&[a, b]) else {
+            panic!("pieces of different renders merged");
+        };
+        assert!(e.contains("`(no line)` against `note: more`"), "{e}");
+        // Negative control: with the same lines they merge.
+        let (a, b) = (
+            piece("a.exr", 0, "note: more\n"),
+            piece("b.exr", 1, "note: more\n"),
+        );
+        assert!(super::merge(&[a, b]).is_ok());
         std::fs::remove_dir_all(&dir).ok();
     }
 
