@@ -56,6 +56,16 @@ pub fn writable(output: &Path) -> Result<(), String> {
     }
 }
 
+/// The image decoder's limits for an input of at most `side` pixels a side: the side is the
+/// rule, not the decoder's default allowance of 512 MiB (an 8192² RGB EXR needs more).
+pub fn image_limits(side: u32) -> image::Limits {
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(side);
+    limits.max_image_height = Some(side);
+    limits.max_alloc = None;
+    limits
+}
+
 /// Whether every layer of the EXR file `bytes` is at most `side` pixels a side, read from its
 /// headers alone: its decoder allocates a layer's pixels as soon as it has read them, so a
 /// header of a few bytes could ask for more memory than there is. Headers that do not parse

@@ -130,13 +130,8 @@ impl Film {
             .map_err(anyhow::Error::from)
             .and_then(|bytes| {
                 let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
-                // What `render` writes is read back, whatever its size: the side is the rule,
-                // not the decoder's default allowance of 512 MiB.
-                let mut limits = image::Limits::default();
-                limits.max_image_width = Some(crate::scene::MAX_IMAGE_SIDE);
-                limits.max_image_height = Some(crate::scene::MAX_IMAGE_SIDE);
-                limits.max_alloc = None;
-                reader.limits(limits);
+                // What `render` writes is read back, whatever its size.
+                reader.limits(crate::files::image_limits(crate::scene::MAX_IMAGE_SIDE));
                 let reader = reader.with_guessed_format()?;
                 let format = reader.format();
                 Ok((reader.decode()?, format))

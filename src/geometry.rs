@@ -47,6 +47,11 @@ impl Aabb {
     }
 }
 
+/// Whether a squared length neither overflowed nor underflowed f64 (normal and finite).
+pub fn square_holds(squared: f64) -> bool {
+    squared.is_normal() && squared.is_finite()
+}
+
 /// `v` at unit length, or None for a zero or non-finite `v`. Where its squared length overflows
 /// or underflows (`[0, 1e300, 1e300]`, `[0, 1e-200, 0]`) it is scaled by its largest component
 /// first; other vectors are not, so that their bits are `normalize`'s.
@@ -55,8 +60,7 @@ pub fn unit(v: DVec3) -> Option<DVec3> {
     if !v.is_finite() || big == 0.0 {
         return None;
     }
-    let squared = v.length_squared();
-    Some(if squared.is_normal() && squared.is_finite() {
+    Some(if square_holds(v.length_squared()) {
         v.normalize()
     } else {
         (v / big).normalize()

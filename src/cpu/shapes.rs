@@ -12,7 +12,7 @@ pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f
     let a = d.dot(d);
     // A direction whose square overflows or underflows (an instance scaled by 1e±150) is solved
     // at unit size and its distances scaled back; other rays take the kernel's formula as is.
-    if !(a.is_normal() && a.is_finite()) {
+    if !crate::geometry::square_holds(a) {
         let m = d.abs().max_element();
         if m == 0.0 || !m.is_finite() {
             return None;

@@ -72,8 +72,7 @@ pub fn build(
             // A normal whose squared length overflows or underflows is its direction: shading
             // could not interpolate it (other normals keep their lengths, and their bits).
             for v in &mut n {
-                let squared = v.length_squared();
-                if !(squared.is_normal() && squared.is_finite()) {
+                if !crate::geometry::square_holds(v.length_squared()) {
                     *v = crate::geometry::unit(*v).unwrap_or(DVec3::ZERO);
                 }
             }

@@ -91,12 +91,7 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| what(&e))?;
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_TEXTURE_SIDE);
-    limits.max_image_height = Some(MAX_TEXTURE_SIDE);
-    // The side is the rule (an 8192² RGB EXR needs more than the decoder's default 512 MiB).
-    limits.max_alloc = None;
-    reader.limits(limits);
+    reader.limits(crate::files::image_limits(MAX_TEXTURE_SIDE));
     let linear = reader.format() == Some(image::ImageFormat::OpenExr);
     let decoded = reader.decode().map_err(|e| match e {
         image::ImageError::Limits(_) => what(&format!(
