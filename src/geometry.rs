@@ -67,6 +67,18 @@ pub fn unit(v: DVec3) -> Option<DVec3> {
     })
 }
 
+/// The length of `v`, scaled by its largest component first where its square overflows or
+/// underflows (a plane's point 1e-200 from its anchor); other vectors' bits are `length`'s.
+pub fn length(v: DVec3) -> f64 {
+    let squared = v.length_squared();
+    let big = v.abs().max_element();
+    if square_holds(squared) || big == 0.0 || !big.is_finite() {
+        squared.sqrt()
+    } else {
+        big * (v / big).length()
+    }
+}
+
 /// Index of the largest component; ties go to the lower index (the kernel's `max_axis` breaks
 /// them the same way).
 pub fn max_axis(v: DVec3) -> usize {

@@ -368,3 +368,83 @@ fn a_sphere_of_a_radius_whose_square_overflows_renders_as_a_smaller_one() {
     }
     assert!(common::differing_pixels(&reference, &common::cpu(&half)) > 50);
 }
+
+/// A shape made tiny or huge in its own space and scaled back by its transform (a sphere of
+/// radius 1e-85 under a scale of 1e85, a plane under 1e±200, a box and a mesh 1e-150 across under
+/// 1e150) renders on the CPU path as the same shape at unit size does: the object-space ray's
+/// squares, the normals' and the ray offsets' frames are solved at a size where they hold.
+#[test]
+fn a_shape_scaled_back_by_its_transform_renders_as_at_unit_size() {
+    let frame = |objects: &str| {
+        common::scene(&format!(
+            "[render]\nwidth = 48\nheight = 32\n{}{}{objects}",
+            common::camera("[0.3, 1.5, 5.0]", "[0.0, 0.0, 0.0]"),
+            common::light("[2.0, 5.0, 3.0]")
+        ))
+    };
+    let plane = |transform: &str| {
+        format!("[[objects]]\ntype = \"plane\"\npoint = [0.0, -1.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\n{transform}")
+    };
+    let sphere =
+        |r: &str, transform: &str| format!("{}{transform}", common::sphere("[0.0, 0.0, 0.0]", r));
+    let cube = |s: f64, transform: &str| {
+        format!(
+            "[[objects]]\ntype = \"box\"\nmin = [{:?}, {:?}, {:?}]\nmax = [{:?}, {:?}, {:?}]\n{transform}",
+            -s, -s, -s, s, s, s
+        )
+    };
+    let mesh = |s: f64, transform: &str| {
+        let m = common::box_mesh(glam::DVec3::splat(-s), glam::DVec3::splat(s));
+        format!("[meshes.m]\n{m}\n[[objects]]\ntype = \"mesh\"\nmesh = \"m\"\n{transform}")
+    };
+    let by = |s: &str| format!("transform = [ {{ scale = {s} }} ]\n");
+    let cases = [
+        ("sphere", sphere("1.0", ""), sphere("1e-85", &by("1e85"))),
+        ("sphere", sphere("1.0", ""), sphere("1e85", &by("1e-85"))),
+        (
+            "plane",
+            plane(""),
+            plane(&by("1e200")).replace("-1.0", "-1e-200"),
+        ),
+        (
+            "plane",
+            plane(""),
+            plane(&by("1e-200")).replace("-1.0", "-1e200"),
+        ),
+        ("box", cube(1.0, ""), cube(1e-150, &by("1e150"))),
+        ("box", cube(1.0, ""), cube(1e200, &by("1e-200"))),
+        ("mesh", mesh(1.0, ""), mesh(1e-150, &by("1e150"))),
+        ("mesh", mesh(1.0, ""), mesh(1e-100, &by("1e100"))),
+        ("mesh", mesh(1.0, ""), mesh(1e60, &by("1e-60"))),
+    ];
+    for (what, unit, scaled) in cases {
+        let reference = common::cpu(&frame(&format!("{}{unit}", plane(""))));
+        let film = common::cpu(&frame(&format!("{}{scaled}", plane(""))));
+        assert_eq!(film.non_finite_count(), 0, "{what}: {scaled}");
+        let differ = common::differing_pixels(&reference, &film);
+        let c = compare(&reference, &film);
+        eprintln!("{what} {scaled:?}: {differ} pixels differ; {c}");
+        assert!(c.share_within() >= 0.999, "{what}: {scaled}: {c}");
+    }
+    // A light whose distance's square overflows lights as one nearer in its direction does.
+    let lit = |at: &str| {
+        common::cpu(&common::scene(&format!(
+            "[render]\nwidth = 48\nheight = 32\n{}[[lights]]\nposition = [{at}, {at}, {at}]\n{}{}",
+            common::camera("[0.3, 1.5, 5.0]", "[0.0, 0.0, 0.0]"),
+            plane(""),
+            sphere("1.0", "")
+        )))
+    };
+    let near = lit("1e150");
+    assert!(near.pixels.iter().filter(|p| p[0] > 0.1).count() > 300);
+    assert_eq!(common::differing_pixels(&near, &lit("1e155")), 0);
+    assert_eq!(common::differing_pixels(&near, &lit("1e300")), 0);
+    // Negative control: the comparison sees the sphere at a tenth of the size.
+    let reference = common::cpu(&frame(&format!("{}{}", plane(""), sphere("1.0", ""))));
+    let smaller = common::cpu(&frame(&format!(
+        "{}{}",
+        plane(""),
+        sphere("1e-86", &by("1e85"))
+    )));
+    assert!(compare(&reference, &smaller).share_within() < 0.99);
+}

@@ -41,10 +41,15 @@ pub fn shade_direct(
     for light in &scene.lights {
         let to_light = light.position - p;
         let dist2 = to_light.length_squared();
-        if dist2 == 0.0 {
-            continue;
-        }
-        let l = to_light / dist2.sqrt();
+        // A light 1e155 away (or 1e-160) has a square beyond f64: its direction is still
+        // `unit`'s, and inverse-square falloff takes it to 0 (or beyond the film's range).
+        let l = match crate::geometry::square_holds(dist2) {
+            true => to_light / dist2.sqrt(),
+            false => match crate::geometry::unit(to_light) {
+                Some(l) => l,
+                None => continue,
+            },
+        };
         let n_dot_l = n.dot(l);
         // Lights behind the surface get no shadow ray.
         if n_dot_l <= 0.0 {

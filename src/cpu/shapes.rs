@@ -10,9 +10,12 @@ use glam::DVec3;
 /// Both distances where the line meets the sphere, nearest first (Ray Tracing Gems, ch. 7).
 pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f64, f64)> {
     let a = d.dot(d);
-    // A direction whose square overflows or underflows (an instance scaled by 1e±150) is solved
-    // at unit size and its distances scaled back; other rays take the kernel's formula as is.
-    if !crate::geometry::square_holds(a) {
+    // A direction whose square overflows or underflows (an instance scaled by 1e±150), or whose
+    // square times the radius's does (radius 1e-85 under a scale of 1e85: the discriminant's
+    // terms), is solved at unit size and its distances scaled back; other rays take the
+    // kernel's formula as is.
+    let holds = crate::geometry::square_holds;
+    if !holds(a) || !holds(a * (radius * radius)) {
         let m = d.abs().max_element();
         if m == 0.0 || !m.is_finite() {
             return None;

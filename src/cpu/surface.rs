@@ -4,8 +4,8 @@
 use super::offset::{offset_in_frame, offset_ray_origin};
 use super::shapes::box_normal;
 use super::traverse::{object_ray, HitRecord};
-use crate::geometry::{max_axis, power_of_two_near, Ray};
-use crate::scene::{Scene, Shape};
+use crate::geometry::{length, max_axis, power_of_two_near, square_holds, unit, Ray};
+use crate::scene::{Scene, Shape, Transform};
 use glam::{DAffine3, DVec2, DVec3};
 
 /// The surface at a hit: world point, outward geometric normal and shading normal, both unit,
@@ -90,7 +90,7 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
         }
         Shape::Plane { point, normal } => {
             let on = p - (p - point).dot(normal) * normal;
-            let size = power_of_two_near((on - point).length());
+            let size = power_of_two_near(length(on - point));
             (on, normal, normal, point, size)
         }
         Shape::Mesh { mesh } => {
@@ -121,8 +121,8 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
             )
         }
     };
-    let geometric_normal = inst.transform.normal_to_world(ng).normalize();
-    let ns = inst.transform.normal_to_world(ns).normalize_or_zero();
+    let geometric_normal = world_normal(&inst.transform, ng).unwrap_or(DVec3::NAN);
+    let ns = world_normal(&inst.transform, ns).unwrap_or(DVec3::ZERO);
     let to_world = inst.transform.object_to_world();
     // The point errs by its world coordinates' rounding and by its shape's: a point of a sphere of
     // radius 1e6 errs by 1e6 × ε however near the origin it lies. Where the shape's frame needs
@@ -130,7 +130,7 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
     // one alone, since every extra step moves shadow edges.
     let point = to_world.transform_point3(p);
     let frame = SpawnFrame {
-        n: ng.normalize_or_zero(),
+        n: unit(ng).unwrap_or(DVec3::ZERO),
         anchor,
         size,
         to_world,
@@ -149,6 +149,19 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
         } else {
             ns
         },
+    }
+}
+
+/// The object-space normal `n` in world space at unit length. Where the transformed normal's
+/// square overflows or underflows (a mesh 1e-150 across under a scale of 1e150: its cross
+/// products 1e-300, transformed 1e-450), `n` is taken at unit length first; other normals keep
+/// the bits of one normalisation.
+fn world_normal(transform: &Transform, n: DVec3) -> Option<DVec3> {
+    let world = transform.normal_to_world(n);
+    if square_holds(world.length_squared()) {
+        Some(world.normalize())
+    } else {
+        unit(transform.normal_to_world(unit(n)?))
     }
 }
 

@@ -59,7 +59,8 @@ pub fn build(
             let n = (b - a).cross(c - a);
             if !n.is_finite() {
                 overflowed += 1;
-            } else if n.length_squared() == 0.0 {
+            } else if n == DVec3::ZERO {
+                // Not its square, which underflows for a mesh 1e-150 across.
                 dropped += 1;
             } else {
                 return true;

@@ -29,15 +29,29 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
             start = i + 1;
             line
         });
-    for (l, line) in lines.enumerate() {
-        reader.number = l + 1;
-        reader.line(line).map_err(|(at, fault)| {
-            format!(
-                "OBJ file {name}: line {}, column {}: {fault}",
-                l + 1,
-                column(line, at)
-            )
+    // A statement goes on past a line that ends in a backslash (outside a comment), joined to
+    // the next by a space; faults are placed on the line where their byte lies.
+    let mut statement = Vec::new();
+    let mut lines = lines.enumerate().peekable();
+    while let Some((l, line)) = lines.next() {
+        let trimmed = line.trim_ascii_end();
+        let joins = trimmed.ends_with(b"\\") && !line.contains(&b'#');
+        reader.parts.push((l + 1, statement.len()));
+        match joins {
+            true => {
+                statement.extend_from_slice(&trimmed[..trimmed.len() - 1]);
+                statement.push(b' ');
+            }
+            false => statement.extend_from_slice(line),
+        }
+        if joins && lines.peek().is_some() {
+            continue;
+        }
+        reader.line(&statement).map_err(|(at, fault)| {
+            format!("OBJ file {name}: {}: {fault}", reader.place(&statement, at))
         })?;
+        statement.clear();
+        reader.parts.clear();
     }
     // Positive indices count from the file's start, so a face may name what comes after it.
     let counts = [
@@ -136,8 +150,9 @@ struct Reader {
     missing: [usize; 2],
     /// Statements of other kinds, by keyword.
     skipped: BTreeMap<Vec<u8>, usize>,
-    /// The line being read, from 1.
-    number: usize,
+    /// The statement being read: each of its lines' number, from 1, and where the line
+    /// begins in the statement (more than one where a backslash continues it).
+    parts: Vec<(usize, usize)>,
     /// Positions with a weight w other than 1.
     weighted: usize,
     /// For each kind of index, the largest positive one beyond what was defined when a face
@@ -149,6 +164,15 @@ struct Reader {
 type Fault = (usize, String);
 
 impl Reader {
+    /// "line L, column C" of byte `at` of the statement `line`.
+    fn place(&self, line: &[u8], at: usize) -> String {
+        let &(number, start) = (self.parts.iter())
+            .rfind(|&&(_, start)| start <= at)
+            .unwrap_or(&(0, 0));
+        let column = column(&line[start.min(line.len())..], at.saturating_sub(start));
+        format!("line {number}, column {column}")
+    }
+
     fn line(&mut self, line: &[u8]) -> Result<(), Fault> {
         // A comment ends the line's statement.
         let end = line.iter().position(|&b| b == b'#').unwrap_or(line.len());
@@ -287,7 +311,7 @@ impl Reader {
             let resolved = if i < 0 { count + i } else { i - 1 };
             if i > count {
                 if self.ahead[k].as_ref().is_none_or(|a| i > a.0) {
-                    let place = format!("line {}, column {}", self.number, column(line, place));
+                    let place = self.place(line, place);
                     self.ahead[k] = Some((i, place, String::from_utf8_lossy(text).into_owned()));
                 }
             } else if resolved < 0 {
@@ -358,7 +382,8 @@ mod tests {
         let refs: [&[u8]; 9] = [
             b"1", b"2", b"3", b"-1", b"1/1", b"1//1", b"2/2/2", b"4", b"-2/1",
         ];
-        let odd: [&[u8]; 14] = [
+        let odd: [&[u8]; 15] = [
+            b"\\",
             b"1e309",
             b"nan",
             b"3/",
@@ -507,6 +532,27 @@ mod tests {
         let e = fault(b"v 0 0 0\r\nvt 0 0 0 0\r\n");
         assert!(
             e.ends_with("line 2, column 1: a texture coordinate of 4 numbers, not 1 to 3"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_backslash_continues_a_statement_and_faults_keep_their_line() {
+        let (data, _) = read("v 0 0 \\\n 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 \\ \n3 4\\").unwrap();
+        assert_eq!(data.positions[0], DVec3::ZERO);
+        assert_eq!(data.triangles.len(), 2);
+        // A backslash in a comment continues nothing.
+        let (data, _) = read(&format!("# C:\\meshes\\\n{TRIANGLE}f 1 2 3\n")).unwrap();
+        assert_eq!(data.triangles.len(), 1);
+        // A fault on a continued line is placed on it, and so is a face index defined later.
+        let e = fault(b"v 0 0 0\nv 1 0 0\nf 1 \\\n  2 x\n");
+        assert_eq!(
+            e,
+            "OBJ file m.obj: line 4, column 5: face vertex \"x\" is not an index (a whole number: from 1, or back from -1)"
+        );
+        let e = fault(format!("{TRIANGLE}f 1 2 \\\n\\\n 9\n").as_bytes());
+        assert!(
+            e.starts_with("OBJ file m.obj: line 6, column 2: face vertex \"9\""),
             "{e}"
         );
     }
