@@ -57,7 +57,9 @@ pub fn render(
     progress: Progress,
 ) -> Result<RenderOutput> {
     render_noting(scene, backend, options, progress, &|n| {
-        eprintln!("notice: {n}")
+        // A log that went away must not cost the render.
+        use std::io::Write;
+        let _ = writeln!(std::io::stderr().lock(), "notice: {n}");
     })
 }
 

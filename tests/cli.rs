@@ -590,6 +590,64 @@ fn a_closed_stdout_is_not_a_panic() {
     assert_eq!(o.status.code(), Some(0));
 }
 
+/// A log that cannot be written (stderr a closed pipe, or `/dev/full`) costs a render neither
+/// its image nor its exit status; a primary output that cannot be written (stdout on a full
+/// disk) is an error, status 1.
+#[test]
+fn a_lost_log_keeps_the_image_and_lost_output_is_status_1() {
+    use std::process::Stdio;
+    let dir = temp_dir("lost-log");
+    let scene = write(&dir, "s.toml", &small());
+    let bad = write(&dir, "bad.toml", "[camera]\nposition = 1\n");
+    let full = || Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    let spawn = |args: &[&str], stdout: Stdio, stderr: Stdio| {
+        Command::new(env!("CARGO_BIN_EXE_traco"))
+            .args(args)
+            .stdout(stdout)
+            .stderr(stderr)
+            .spawn()
+            .expect("run traco")
+    };
+    let out = dir.join("o.png");
+    let render = [
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    // stderr a pipe its reader closed before traco wrote its summary, then a full disk.
+    let mut child = spawn(&render, Stdio::null(), Stdio::piped());
+    drop(child.stderr.take());
+    assert_eq!(child.wait().unwrap().code(), Some(0));
+    assert!(out.is_file(), "the image was lost with the log");
+    std::fs::remove_file(&out).unwrap();
+    let status = spawn(&render, Stdio::null(), full()).wait().unwrap();
+    assert_eq!(status.code(), Some(0));
+    assert!(out.is_file(), "the image was lost with the log");
+    // A bad scene is still status 2 with nowhere to say why.
+    let check_bad = ["check", bad.to_str().unwrap()];
+    let status = spawn(&check_bad, Stdio::null(), full()).wait().unwrap();
+    assert_eq!(status.code(), Some(2));
+    // Output lost on a full disk: status 1, and said on stderr; a closed pipe is no error.
+    let check = ["check", scene.to_str().unwrap()];
+    let o = spawn(&check, full(), Stdio::piped())
+        .wait_with_output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("error: cannot write the output to stdout"),
+        "{}",
+        stderr(&o)
+    );
+    // Negative control: the same command with somewhere to write succeeds.
+    let o = spawn(&check, Stdio::piped(), Stdio::piped())
+        .wait_with_output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
 /// `traco info` lists every adapter with the limits that matter, and the one `--backend gpu`
 /// takes: in CI that is lavapipe, with its subgroups of 8 and, from Mesa 25 on, ray queries.
 #[test]

@@ -195,7 +195,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 cold.first_pixel.as_secs_f64(),
                 median(&mut times.first)
             );
-            eprintln!("{row}");
+            super::print_log(&row);
             rows[line][column] = row;
         }
     }

@@ -197,13 +197,18 @@ pub fn main() -> ExitCode {
         Command::Compare(args) => compare::run(args),
         Command::Merge(args) => merge::run(args),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Input(message)) => {
+    let lost = LOST_OUTPUT.lock().map(|l| l.clone()).unwrap_or_default();
+    match (result, lost) {
+        (Ok(()), Some(lost)) => {
+            error(&format!("cannot write the output to stdout: {lost}"));
+            ExitCode::from(1)
+        }
+        (Ok(()), None) => ExitCode::SUCCESS,
+        (Err(Failure::Input(message)), _) => {
             error(&message);
             ExitCode::from(2)
         }
-        Err(Failure::Other(e)) => {
+        (Err(Failure::Other(e)), _) => {
             error(&one_line(&e));
             ExitCode::from(1)
         }
@@ -307,11 +312,29 @@ fn json_log_asked(args: &[std::ffi::OsString]) -> bool {
             || args.iter().any(|a| *a == "--progress=json"))
 }
 
+/// The first failure to write stdout other than a reader that went away: the command's
+/// output is lost, so it ends with status 1 (`main`).
+static LOST_OUTPUT: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
 /// One line of output on stdout. A reader that went away (`traco check … | head`) is not an
-/// error of traco's: the write is dropped instead of panicking like `println!`.
+/// error of traco's: the write is dropped instead of panicking like `println!`. Any other
+/// failure (a full disk) is kept for `main` to report.
 pub fn print_out(text: &str) {
     use std::io::Write;
-    let _ = writeln!(std::io::stdout().lock(), "{text}");
+    if let Err(e) = writeln!(std::io::stdout().lock(), "{text}") {
+        let mut lost = LOST_OUTPUT.lock().unwrap_or_else(|p| p.into_inner());
+        if e.kind() != std::io::ErrorKind::BrokenPipe && lost.is_none() {
+            *lost = Some(e.to_string());
+        }
+    }
+}
+
+/// One line of the log on stderr (progress, warnings, notices, summaries, errors). A log that
+/// cannot be written (a closed pipe, a full disk) is dropped: it must not cost a render its
+/// image, nor change the exit status, as `eprintln!`'s panic did.
+pub fn print_log(text: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
 #[cfg(test)]

@@ -41,12 +41,9 @@ impl Mode {
 /// log parses.
 pub fn say(mode: Mode, kind: &str, message: &str) {
     if mode.json() {
-        eprintln!(
-            "{}",
-            serde_json::json!({ "event": kind, "message": message })
-        );
+        super::print_log(&serde_json::json!({ "event": kind, "message": message }).to_string());
     } else {
-        eprintln!("{kind}: {message}");
+        super::print_log(&format!("{kind}: {message}"));
     }
 }
 
@@ -213,18 +210,18 @@ impl Reporter {
                 "started_fraction": started_fraction,
                 "eta_s": if eta.is_finite() { Some(eta) } else { None },
             });
-            eprintln!("{line}");
+            super::print_log(&line.to_string());
         } else {
             let eta = if eta.is_finite() {
                 format!("{eta:.0} s")
             } else {
                 "not yet known".to_string()
             };
-            eprintln!(
+            super::print_log(&format!(
                 "progress: {:.0}% ({done} of {} pixel samples), {elapsed:.1} s elapsed, eta {eta}",
                 fraction * 100.0,
                 self.total
-            );
+            ));
         }
     }
 }

@@ -191,8 +191,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     out.film.write_framed(&output, &framing)?;
     match mode {
         Mode::None | Mode::QuietJson => {}
-        Mode::Json => eprintln!("{}", summary_json(&scene, &out, &output)),
-        _ => eprintln!("{}", summary_line(&scene, &out, &output)),
+        Mode::Json => super::print_log(&summary_json(&scene, &out, &output).to_string()),
+        _ => super::print_log(&summary_line(&scene, &out, &output)),
     }
     Ok(())
 }
