@@ -103,9 +103,11 @@ impl Reporter {
         let bar = (mode == Mode::Auto && total > 1 << 20).then(|| {
             let bar = ProgressBar::with_draw_target(Some(BAR_STEPS), ProgressDrawTarget::stderr());
             bar.set_style(
-                ProgressStyle::with_template("{spinner} [{bar:40}] {percent}% eta {eta}")
+                ProgressStyle::with_template("{spinner} [{bar:40}] {percent}% {msg}")
                     .expect("template"),
             );
+            // The plain lines' eta, not the bar's own (which reads 0 s before any work is done).
+            bar.set_message(eta_text(f64::NAN));
             // The spinner turns while a long first piece of work runs.
             bar.enable_steady_tick(Duration::from_millis(250));
             bar
@@ -138,6 +140,8 @@ impl Reporter {
         let elapsed = self.start.elapsed().as_secs_f64();
         state.first.get_or_insert((elapsed, fraction));
         if let Some(bar) = &self.bar {
+            let (started, started_fraction) = state.first.unwrap_or((0.0, 0.0));
+            bar.set_message(eta_text(eta(elapsed, fraction, started, started_fraction)));
             bar.set_position((fraction * BAR_STEPS as f64) as u64);
             return;
         }
@@ -212,17 +216,21 @@ impl Reporter {
             });
             super::print_log(&line.to_string());
         } else {
-            let eta = if eta.is_finite() {
-                format!("{eta:.0} s")
-            } else {
-                "not yet known".to_string()
-            };
+            let eta = eta_text(eta);
             super::print_log(&format!(
-                "progress: {:.0}% ({done} of {} pixel samples), {elapsed:.1} s elapsed, eta {eta}",
+                "progress: {:.0}% ({done} of {} pixel samples), {elapsed:.1} s elapsed, {eta}",
                 fraction * 100.0,
                 self.total
             ));
         }
+    }
+}
+
+/// "eta 12 s", or "eta not yet known" for an eta that is NaN.
+fn eta_text(eta: f64) -> String {
+    match eta.is_finite() {
+        true => format!("eta {eta:.0} s"),
+        false => "eta not yet known".to_string(),
     }
 }
 
@@ -245,7 +253,7 @@ fn cost(weights: &[f64], region: &Crop, samples: u32) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::eta;
+    use super::{eta, eta_text};
 
     #[test]
     fn the_eta_leaves_out_the_setup_before_the_first_piece_of_work() {
@@ -258,5 +266,8 @@ mod tests {
         // Before a second piece the rate is not known.
         assert!(eta(3.2, 0.05, 3.2, 0.05).is_nan());
         assert!(eta(1.0, 0.0, 0.0, 0.0).is_nan());
+        // The bar and the plain lines say so, rather than a bar's own "0s".
+        assert_eq!(eta_text(f64::NAN), "eta not yet known");
+        assert_eq!(eta_text(2.4), "eta 2 s");
     }
 }
