@@ -4,7 +4,7 @@
 
 use crate::film::{Film, Framing, PROVENANCE_ATTRIBUTE};
 use crate::geometry::Crop;
-use crate::scene::Scene;
+use crate::scene::{RenderSettings, SamplerKind, Scene, Traversal};
 use std::path::{Path, PathBuf};
 
 /// The provenance of a render of `crop`: `key: value` lines, the piece last.
@@ -13,8 +13,24 @@ pub fn provenance(scene: &Scene, renderer: &str, crop: &Crop) -> String {
         "traco: {}\nscene: {:016x}\nsettings: {:?}\nrenderer: {renderer}\npiece: {crop}",
         env!("CARGO_PKG_VERSION"),
         scene.fingerprint,
-        scene.render
+        deciding(&scene.render)
     )
+}
+
+/// The settings that decide a render's pixels: those that change nothing under the others are
+/// left at fixed values (the seed under the grid sampler, which draws nothing; the threshold
+/// under any sampler but the adaptive one; the traversal, since the renderer line names how
+/// meshes were traced), so that pieces rendered with and without them merge.
+fn deciding(render: &RenderSettings) -> RenderSettings {
+    let mut r = render.clone();
+    if r.sampler == SamplerKind::Grid {
+        r.seed = 0;
+    }
+    if r.sampler != SamplerKind::Adaptive {
+        r.adaptive_threshold = 0.0;
+    }
+    r.traversal = Traversal::Auto;
+    r
 }
 
 /// The provenance without its `piece` line: what every piece of one frame shares.
@@ -257,8 +273,50 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::{fields_that_differ, read_piece};
+    use super::{deciding, fields_that_differ, read_piece};
     use crate::film::{Film, Framing};
+    use crate::scene::{RenderSettings, SamplerKind, Traversal};
+
+    /// Settings that change no pixel under the others are recorded at fixed values; those
+    /// that do are recorded as they are.
+    #[test]
+    fn only_the_settings_that_decide_pixels_tell_pieces_apart() {
+        let differ = |a: RenderSettings, b: RenderSettings| deciding(&a) != deciding(&b);
+        let with = |sampler: SamplerKind| RenderSettings {
+            sampler,
+            ..Default::default()
+        };
+        let seed = |r: RenderSettings| RenderSettings { seed: 7, ..r };
+        let threshold = |r: RenderSettings| RenderSettings {
+            adaptive_threshold: 0.1,
+            ..r
+        };
+        let hardware = |r: RenderSettings| RenderSettings {
+            traversal: Traversal::Hardware,
+            ..r
+        };
+        let grid = with(SamplerKind::Grid);
+        assert!(!differ(grid.clone(), seed(grid.clone())));
+        assert!(!differ(grid.clone(), threshold(grid.clone())));
+        assert!(!differ(grid.clone(), hardware(grid.clone())));
+        // Negative controls: where they decide pixels they are kept.
+        for kind in [
+            SamplerKind::Uniform,
+            SamplerKind::Stratified,
+            SamplerKind::Adaptive,
+        ] {
+            assert!(differ(with(kind), seed(with(kind))), "{kind:?}");
+        }
+        let adaptive = with(SamplerKind::Adaptive);
+        assert!(differ(adaptive.clone(), threshold(adaptive)));
+        assert!(differ(
+            grid.clone(),
+            RenderSettings {
+                max_depth: 2,
+                ..grid
+            }
+        ));
+    }
 
     /// `traco compare` decodes a traco EXR once, as a piece: its pixels must be those the image
     /// decoder gives, to the bit (values no 8-bit or f16 store keeps exactly among them).

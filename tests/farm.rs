@@ -112,6 +112,9 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
         "54",
         "--samples",
         "4",
+        // A sampler that draws by the seed (the showcase's own grid draws nothing).
+        "--sampler",
+        "stratified",
         "--quiet",
     ];
     let path = |name: &str| dir.join(name).to_str().unwrap().to_string();
@@ -145,6 +148,21 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
             "merged.{ext} differs from whole.{ext}"
         );
     }
+
+    // A setting that changes no pixel under this sampler (the adaptive sampler's threshold)
+    // does not keep a piece from its frame.
+    render(
+        &["--tile", "1/3", "--adaptive-threshold", "0.1"],
+        "threshold.exr",
+    );
+    let out = path("merged-threshold.exr");
+    let threshold = path("threshold.exr");
+    let o = traco(&["merge", "-o", &out, &pieces[0], &threshold, &pieces[2]]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(path("whole.exr")).unwrap(),
+        std::fs::read(&out).unwrap()
+    );
 
     // A crop to PNG is the crop as a small image, for previews.
     render(&["--crop", "10,5,40,25"], "preview.png");
