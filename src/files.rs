@@ -56,6 +56,14 @@ pub fn writable(output: &Path) -> Result<(), String> {
     }
 }
 
+/// Whether the allocator grants `bytes` now: asked before work whose buffers would otherwise
+/// abort the process where they are made (a film, a decoded texture, a glTF accessor).
+pub fn can_allocate(bytes: u64) -> bool {
+    usize::try_from(bytes)
+        .ok()
+        .is_some_and(|n| Vec::<u8>::new().try_reserve_exact(n).is_ok())
+}
+
 /// The image decoder's limits for an input of at most `side` pixels a side: the side is the
 /// rule, not the decoder's default allowance of 512 MiB (an 8192² RGB EXR needs more).
 pub fn image_limits(side: u32) -> image::Limits {

@@ -590,6 +590,70 @@ fn a_closed_stdout_is_not_a_panic() {
     assert_eq!(o.status.code(), Some(0));
 }
 
+/// A texture whose decoded texels the machine cannot hold (a PNG of a few bytes may declare
+/// 16384² of them) is refused in one line before decoding, not an abort inside the decoder.
+#[test]
+fn a_texture_the_machine_cannot_hold_is_refused_before_decoding() {
+    let dir = temp_dir("texture-memory");
+    // A PNG's signature, its header for 16384x16384 8-bit grey, the start of its image data
+    // and its end: the header gives the size.
+    let crc = |bytes: &[u8]| {
+        let mut c = !0u32;
+        for &b in bytes {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 == 1 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    };
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        let mut out = (data.len() as u32).to_be_bytes().to_vec();
+        out.extend_from_slice(&body);
+        out.extend_from_slice(&crc(&body).to_be_bytes());
+        out
+    };
+    let side = 16384u32.to_be_bytes();
+    let header = [&side[..], &side[..], &[8, 0, 0, 0, 0]].concat();
+    let png = [
+        &b"\x89PNG\r\n\x1a\n"[..],
+        &chunk(b"IHDR", &header),
+        &chunk(b"IDAT", &[0x78, 0x9c]),
+        &chunk(b"IEND", &[]),
+    ]
+    .concat();
+    std::fs::write(dir.join("big.png"), png).unwrap();
+    let textured = small().replace(
+        "[[objects]]",
+        "[textures.t]\ntype = \"image\"\nfile = \"big.png\"\n\
+         [materials.m]\ncolor_texture = \"t\"\n[[objects]]\nmaterial = \"m\"\n",
+    );
+    let scene = write(&dir, "s.toml", &textured);
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 3000000 && exec \"$0\" check \"$1\"")
+        .arg(env!("CARGO_BIN_EXE_traco"))
+        .arg(&scene)
+        .output()
+        .expect("run sh");
+    let e = refused(&o);
+    assert!(
+        e.contains("big.png") && e.contains("16384x16384 texels need about 10.0 GiB"),
+        "{e}"
+    );
+    // Negative control: with the memory, the same file is refused by the decoder for what it
+    // lacks (its image data), not for its size.
+    let o = traco(&["check", scene.to_str().unwrap()]);
+    let e = refused(&o);
+    assert!(e.contains("big.png") && !e.contains("GiB"), "{e}");
+}
+
 /// A log that cannot be written (stderr a closed pipe, or `/dev/full`) costs a render neither
 /// its image nor its exit status; a primary output that cannot be written (stdout on a full
 /// disk) is an error, status 1.

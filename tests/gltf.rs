@@ -922,7 +922,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 17] = [
+    let cases: [Case; 18] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -1006,6 +1006,18 @@ fn malformed_files_are_refused_without_a_panic() {
                     "values": { "bufferView": 0 } })
             },
             "accessor 0's sparse index 3 is beyond its 3 elements",
+        ),
+        (
+            // No view: 2⁴⁰ zeros, which the reader would make, from a file of a few bytes.
+            "sparse-without-view",
+            |j| {
+                j["accessors"][0]["count"] = json!(1u64 << 40);
+                j["accessors"][0].as_object_mut().unwrap().remove("bufferView");
+                j["accessors"][0]["sparse"] = json!({ "count": 3,
+                    "indices": { "bufferView": 2, "componentType": 5123 },
+                    "values": { "bufferView": 0 } })
+            },
+            "accessor 0 has 1099511627776 elements and no buffer view: about 36864.0 GiB to read, which this machine cannot allocate",
         ),
         (
             "small-stride",

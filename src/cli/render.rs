@@ -77,10 +77,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     // The film and its encoded copy (f32 RGB each, at most), asked of the allocator first: a
     // machine that cannot hold them gets one line, not an abort in the middle of the render.
     let film_bytes = pixels.saturating_mul(2 * 12);
-    if usize::try_from(film_bytes)
-        .ok()
-        .is_none_or(|n| Vec::<u8>::new().try_reserve_exact(n).is_err())
-    {
+    if !traco::files::can_allocate(film_bytes) {
         return Err(Failure::Other(anyhow::anyhow!(
             "{}: a {pixels}-pixel image needs about {:.1} GiB for its film, which this machine \
              cannot allocate (--tile renders it in pieces, each needing its share)",

@@ -91,6 +91,17 @@ pub fn check_extents(doc: &Document) -> Result<(), String> {
         }
         if let Some(view) = a.view() {
             inside(&what, &view, a.offset(), a.count(), a.size())?;
+        } else {
+            // Without a view the accessor is `count` zeros (and its sparse substitutes), all of
+            // which the crate's reader makes, and traco copies: a few bytes may ask for TiBs.
+            let need = (a.count() as u64).saturating_mul(a.size() as u64 + 24);
+            if !crate::files::can_allocate(need) {
+                return Err(format!(
+                    "{what} has {} elements and no buffer view: about {:.1} GiB to read, which this machine cannot allocate",
+                    a.count(),
+                    need as f64 / (1u64 << 30) as f64
+                ));
+            }
         }
         if let Some(sparse) = a.sparse() {
             let (indices, values) = (sparse.indices(), sparse.values());
