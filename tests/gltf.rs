@@ -1059,3 +1059,63 @@ fn malformed_files_are_refused_without_a_panic() {
         assert!(!out.exists(), "{name}");
     }
 }
+
+/// What a file uses that traco does not read is said once, with what it does to the image: an
+/// extension it may ignore, weighted morph targets; and where nothing is left to render, the
+/// error says why.
+#[test]
+fn what_traco_does_not_read_is_said() {
+    let dir = temp_dir("gltf-unread");
+    let wedge = || {
+        let mut g = Gltf::new();
+        let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+        g.root(json!({ "mesh": mesh }));
+        g
+    };
+    let warnings = |g: &mut Gltf, name: &str| {
+        let path = g.write_gltf(&dir, name);
+        scene::load_file(&path).unwrap().warnings
+    };
+    // Negative control: the plain wedge loads without a word.
+    assert_eq!(warnings(&mut wedge(), "plain"), Vec::<String>::new());
+    let mut g = wedge();
+    g.json["extensionsUsed"] = json!(["KHR_texture_transform", "KHR_materials_ior"]);
+    assert_eq!(
+        warnings(&mut g, "used"),
+        ["uses KHR_texture_transform, which traco does not read: textures are mapped without their offset, rotation and scale"]
+    );
+    // Morph targets weighted by the mesh, or by the node; not where every weight is 0.
+    for (name, mesh_weights, node_weights, said) in [
+        ("morph-mesh", Some(1.0), None, true),
+        ("morph-node", Some(0.0), Some(0.5), true),
+        ("morph-zero", Some(0.0), None, false),
+    ] {
+        let mut g = wedge();
+        let delta = g.floats(&[0.0; 12], "VEC3", false);
+        g.json["meshes"][0]["primitives"][0]["targets"] = json!([{ "POSITION": delta }]);
+        if let Some(w) = mesh_weights {
+            g.json["meshes"][0]["weights"] = json!([w]);
+        }
+        if let Some(w) = node_weights {
+            g.json["nodes"][0]["weights"] = json!([w]);
+        }
+        let w = warnings(&mut g, name);
+        assert_eq!(
+            w.iter()
+                .any(|w| w.contains("its morph targets, which traco does not read, are weighted")),
+            said,
+            "{name}: {w:?}"
+        );
+    }
+    // Nothing left to render: the error holds the warnings that say why.
+    let mut g = wedge();
+    g.json["nodes"][0]["translation"] = json!([1e39, 0.0, 0.0]);
+    let path = g.write_gltf(&dir, "beyond-f32");
+    let e = scene::load_file(&path).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "no triangles to render (node 0 has a transform with a number beyond f32's range"
+        ),
+        "{e}"
+    );
+}

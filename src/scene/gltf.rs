@@ -4,6 +4,7 @@
 
 use super::gltf_bytes;
 use super::texture::{self, Filter, Image, Mapping, Texture, TextureKind, Wrap};
+use super::transform::Unplaceable;
 use super::{
     mesh, Camera, Falloff, FovAxis, Instance, Light, Material, Mesh, RenderSettings, Scene,
     SceneError, Shape, Sources, Transform, MAX_RADIANCE,
@@ -139,8 +140,25 @@ pub fn import(
         camera: None,
     };
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
-        return Err(ImportError::new(format!("{name} has no scene")));
+        return Err(ImportError::new(format!("{name}: the file has no scene")));
     };
+    // Extensions it may use without requiring them (a reader may ignore those): each named once,
+    // with what ignoring it does to the image.
+    for e in doc.extensions_used() {
+        let effect = match e {
+            "KHR_lights_punctual" | "KHR_materials_transmission" | "KHR_materials_ior" => continue,
+            "KHR_texture_transform" => "textures are mapped without their offset, rotation and scale",
+            "KHR_materials_pbrSpecularGlossiness" => {
+                "its materials are glTF's metallic-roughness ones, which for these files is often black"
+            }
+            "KHR_materials_unlit" => "unlit materials are shaded by the lights",
+            "KHR_materials_emissive_strength" => "emission is ignored in any case",
+            _ => "what it adds is not rendered",
+        };
+        import.warnings.push(format!(
+            "{name}: uses {e}, which traco does not read: {effect}"
+        ));
+    }
     import.nodes(scene.nodes(), DMat4::from(*placement))?;
     if import.skipped_primitives > 0 {
         import.warnings.push(format!(
@@ -213,10 +231,18 @@ impl Importer<'_> {
         let affine = DAffine3::from_mat4(world);
         if let Some(mesh) = node.mesh() {
             match Transform::new(affine) {
-                Ok(transform) => self.mesh_instances(&mesh, transform)?,
-                Err(_) => self.warn(format!(
-                    "node {} has a singular transform: its mesh is skipped",
-                    node_name(node)
+                Ok(transform) => self.mesh_instances(&mesh, transform, node)?,
+                Err(why) => self.warn(format!(
+                    "node {} has {}: its mesh is skipped",
+                    node_name(node),
+                    match why {
+                        // glTF's numbers are f32: 1e39 reads as infinity.
+                        Unplaceable::Overflows => {
+                            "a transform with a number beyond f32's range or a product that overflows"
+                        }
+                        Unplaceable::Singular => "a singular transform",
+                        Unplaceable::InverseOverflows => "a transform whose inverse overflows f64",
+                    }
                 )),
             }
         }
@@ -233,7 +259,21 @@ impl Importer<'_> {
         &mut self,
         mesh: &gltf::Mesh,
         transform: Transform,
+        node: &gltf::Node,
     ) -> Result<(), ImportError> {
+        // Morph targets blend the shape by weights (the mesh's, or the node's); traco renders
+        // the base shape, which is the image only where every weight is 0.
+        let weights = node.weights().or(mesh.weights()).unwrap_or(&[]);
+        let morphs = mesh
+            .primitives()
+            .any(|p| p.morph_targets().next().is_some());
+        if morphs && weights.iter().any(|&w| w != 0.0) {
+            self.warn(format!(
+                "mesh {}: its morph targets, which traco does not read, are weighted: the base shape is rendered instead",
+                mesh.name()
+                    .map_or_else(|| mesh.index().to_string(), str::to_string)
+            ));
+        }
         for primitive in mesh.primitives() {
             let key = (mesh.index(), primitive.index());
             let index = match self.meshes.get(&key) {
@@ -671,9 +711,14 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     // Its warnings are printed after the file's path too.
     let warnings: Vec<String> = warnings.iter().map(|w| unprefixed(path, w)).collect();
     if parts.instances.is_empty() {
+        // What was skipped says why (lines only, a singular node).
+        let why = match warnings.is_empty() {
+            true => String::new(),
+            false => format!(" ({})", warnings.join("; ")),
+        };
         return Err(SceneError::new(
             path,
-            "the glTF scene has no triangles to render",
+            format!("the glTF scene has no triangles to render{why}"),
         ));
     }
     let mut notices = Vec::new();
