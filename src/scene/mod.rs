@@ -11,6 +11,7 @@ mod gltf_bytes;
 mod load;
 mod mesh;
 mod obj;
+mod polygon;
 pub mod procedural;
 mod raw;
 pub mod texture;

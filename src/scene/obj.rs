@@ -84,6 +84,13 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
         return Err(format!("OBJ file {name} has no faces{only}"));
     }
     let mut warnings = Vec::new();
+    let not_simple = reader.clip_polygons();
+    if not_simple > 0 {
+        warnings.push(format!(
+            "OBJ file {name}: {not_simple} face(s) cross themselves (or are concave with more than {} corners): filled as fans about their first corner",
+            super::polygon::MAX_CLIPPED_CORNERS
+        ));
+    }
     if reader.weighted > 0 {
         warnings.push(format!(
             "OBJ file {name}: {} position(s) carry a weight w other than 1, which traco ignores (OBJ's w is for rational curves)",
@@ -158,6 +165,8 @@ struct Reader {
     /// For each kind of index, the largest positive one beyond what was defined when a face
     /// named it, with its place and text: checked once the whole file is read.
     ahead: [Option<(i64, String, String)>; 3],
+    /// Faces of more than three corners: their fan's first triangle and their corner count.
+    polygons: Vec<(usize, usize)>,
 }
 
 /// A fault at a byte offset of its line.
@@ -227,6 +236,32 @@ impl Reader {
         Ok(())
     }
 
+    /// Each polygon of more than three corners, as its fan's first triangle and its corners'
+    /// count, triangulated by `polygon::triangulate`. Returns how many are not simple (filled
+    /// as fans).
+    fn clip_polygons(&mut self) -> usize {
+        let mut not_simple = 0;
+        for &(first, n) in &self.polygons {
+            let fan = &self.triangles[first..first + n - 2];
+            let corners: Vec<u32> = [fan[0][0], fan[0][1]]
+                .into_iter()
+                .chain(fan.iter().map(|t| t[2]))
+                .collect();
+            let at: Vec<DVec3> = (corners.iter())
+                .map(|&c| self.positions[self.vertices[c as usize][0] as usize])
+                .collect();
+            match super::polygon::triangulate(&at) {
+                Some(triangles) => {
+                    for (slot, t) in self.triangles[first..].iter_mut().zip(triangles) {
+                        *slot = t.map(|k| corners[k]);
+                    }
+                }
+                None => not_simple += 1,
+            }
+        }
+        not_simple
+    }
+
     /// A polygon as a fan of triangles about its first vertex.
     fn face(&mut self, line: &[u8], refs: &[(usize, &[u8])]) -> Result<(), Fault> {
         if refs.len() < 3 {
@@ -250,6 +285,11 @@ impl Reader {
                 self.vertices.push(key);
             }
             corners.push(index);
+        }
+        // A fan for now: where the polygon is concave its triangles are replaced once every
+        // position is known (`clip_polygons`), a face naming later lines too.
+        if corners.len() > 3 {
+            self.polygons.push((self.triangles.len(), corners.len()));
         }
         for pair in corners[1..].windows(2) {
             self.triangles.push([corners[0], pair[0], pair[1]]);
@@ -655,7 +695,7 @@ mod tests {
     }
 
     #[test]
-    fn polygons_are_fans_and_vertices_are_shared() {
+    fn convex_polygons_are_fans_concave_ones_are_clipped_and_vertices_are_shared() {
         let (data, _) =
             read("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 2 0\nf 1 2 3 4 5\nf 1 3 4\n").unwrap();
         assert_eq!(
@@ -663,6 +703,37 @@ mod tests {
             vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 2, 3]]
         );
         assert_eq!(data.positions.len(), 5);
+        // A concave face is clipped into triangles that lie inside it, wound as it is, also
+        // where it names positions defined after it; a fan would cover its notch.
+        let (data, warnings) = read(
+            "f 1 2 3 4
+v -1 -1 0
+v 0 -0.2 0
+v 1 -1 0
+v 0 1 0
+",
+        )
+        .unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert_eq!(data.triangles, vec![[3, 0, 1], [1, 2, 3]]);
+        assert_ne!(data.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        // One that crosses itself is a fan, with a warning.
+        let (data, warnings) = read(
+            "v 0 0 0
+v 2 2 0
+v 2 0 0
+v 0 2 0
+v 1 3 0
+v -1 1 0
+f 1 2 3 4 5 6
+",
+        )
+        .unwrap();
+        assert_eq!(data.triangles.len(), 4);
+        assert_eq!(
+            warnings,
+            ["OBJ file m.obj: 1 face(s) cross themselves (or are concave with more than 4096 corners): filled as fans about their first corner"]
+        );
         // The same position with another normal is another vertex.
         let obj = format!("{TRIANGLE}vn 0 0 1\nvn 0 0 -1\nf 1//1 2//1 3//1\nf 1//2 3//2 2//2\n");
         let (data, _) = read(&obj).unwrap();
