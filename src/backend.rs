@@ -30,7 +30,10 @@ pub fn render_cpu(
         film,
         crop,
         counts,
-        device: format!("cpu ({threads} threads)"),
+        device: format!(
+            "cpu ({threads} thread{})",
+            if threads == 1 { "" } else { "s" }
+        ),
         renderer: "cpu".into(),
         elapsed: start.elapsed(),
         first_pixel: first.get().copied().unwrap_or_default(),

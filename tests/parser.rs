@@ -294,6 +294,52 @@ fn image_size_must_be_in_range() {
     );
 }
 
+/// A value of the wrong type is named in the format's words, not by a Rust type.
+#[test]
+fn a_value_of_the_wrong_type_is_named_without_rust_types() {
+    let cases = [
+        (
+            "width = 32",
+            "width = 64.0",
+            2,
+            "invalid type: floating point `64.0`, expected a whole number",
+        ),
+        (
+            "width = 32",
+            "width = \"x\"",
+            2,
+            "invalid type: string \"x\", expected a whole number",
+        ),
+        (
+            "width = 32",
+            "width = 99999999999999999999",
+            2,
+            "integer `99999999999999999999` is beyond 64 bits, expected a whole number",
+        ),
+        (
+            "fov = 50.0",
+            "fov = \"wide\"",
+            10,
+            "invalid type: string \"wide\", expected a number",
+        ),
+        (
+            "radius = 1.0",
+            "radius = true",
+            25,
+            "invalid type: boolean `true`, expected a number",
+        ),
+    ];
+    for (from, to, line, message) in cases {
+        rejects(from, to, line, message);
+        let e = try_scene(&VALID.replacen(from, to, 1))
+            .unwrap_err()
+            .to_string();
+        for rust in ["i64", "i128", "f64", "u32"] {
+            assert!(!e.contains(rust), "{e}");
+        }
+    }
+}
+
 #[test]
 fn samples_must_be_positive() {
     rejects("samples = 4", "samples = 0", 4, "samples must be in 1..=");

@@ -29,11 +29,12 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
     let (film, framing) = merge(&pieces).map_err(Failure::Input)?;
     film.write_framed(&args.output, &framing)?;
     super::print_out(&format!(
-        "{}: {}x{} from {} pieces",
+        "{}: {}x{} from {} piece{}",
         args.output.display(),
         film.width,
         film.height,
-        pieces.len()
+        pieces.len(),
+        if pieces.len() == 1 { "" } else { "s" }
     ));
     Ok(())
 }

@@ -62,9 +62,10 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
         if let Some((at, message)) = misplaced_header(text) {
             return SceneError::at(file, text, at..at, message);
         }
+        let message = plain_types(e.message());
         match e.span() {
-            Some(span) => SceneError::at(file, text, span, e.message()),
-            None => SceneError::new(file, e.message()),
+            Some(span) => SceneError::at(file, text, span, message),
+            None => SceneError::new(file, message),
         }
     })?;
     Loader {
@@ -79,6 +80,29 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
         },
     }
     .scene(raw)
+}
+
+/// A parse error in the scene format's words, not Rust's: serde names the field's Rust type
+/// ("invalid type: floating point `64.0`, expected i64"), and an integer beyond 64 bits by the
+/// 128-bit type it was read as.
+fn plain_types(message: &str) -> String {
+    let mut m = message.to_string();
+    if let Some(at) = m.find(" as i128, expected ") {
+        let number = m[..at].rsplit('`').nth(1).unwrap_or("").to_string();
+        return format!("integer `{number}` is beyond 64 bits, expected a whole number");
+    }
+    for (rust, words) in [
+        ("expected i64", "expected a whole number"),
+        ("expected u64", "expected a whole number"),
+        ("expected u32", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected usize", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+    ] {
+        m = m.replace(rust, words);
+    }
+    m
 }
 
 /// In a scene that does not parse, a table header of the wrong kind, which serde would report
