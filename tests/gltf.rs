@@ -832,7 +832,45 @@ fn bad_gltf_input_is_one_clear_error() {
     let e = scene::load_file(&dir.join("short.glb"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("cannot import"), "{e}");
+    assert!(
+        e.contains("a GLB file cut short: its header or a chunk's header runs past its 8 bytes"),
+        "{e}"
+    );
+    // A whole GLB cut short, or of another length than it declares, is named so; so is an
+    // empty file and a file of another major version.
+    let mut g = Gltf::new();
+    let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    g.root(json!({ "mesh": mesh }));
+    let whole = std::fs::read(g.write_glb(&dir, "whole")).unwrap();
+    // Negative control: the whole file loads.
+    scene::load_file(&dir.join("whole.glb")).unwrap();
+    let glb_error = |bytes: &[u8], name: &str| {
+        std::fs::write(dir.join(name), bytes).unwrap();
+        scene::load_file(&dir.join(name)).unwrap_err().to_string()
+    };
+    let e = glb_error(&whole[..whole.len() - 5], "cut.glb");
+    let want = format!(
+        "cut.glb: a GLB file whose header declares {} bytes, where the file has {}",
+        whole.len(),
+        whole.len() - 5
+    );
+    assert!(e.contains(&want), "{e}");
+    let mut short = whole.clone();
+    short[8..12].copy_from_slice(&5u32.to_le_bytes());
+    let e = glb_error(&short, "five.glb");
+    assert!(
+        e.contains("a GLB file whose header declares 5 bytes, less than the header's own 12"),
+        "{e}"
+    );
+    let e = glb_error(b"", "empty.glb");
+    assert!(e.contains("empty.glb: the file is empty"), "{e}");
+    g.json["asset"]["version"] = json!("3.0");
+    let path = g.write_gltf(&dir, "v3");
+    let e = scene::load_file(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("a glTF file of version 3.0; traco reads glTF 2"),
+        "{e}"
+    );
     // An index beyond the vertices.
     let mut g = Gltf::new();
     let mesh = g.mesh(&WEDGE, None, None, Some(&[0, 1, 7]), None, 4);
@@ -1107,6 +1145,27 @@ fn what_traco_does_not_read_is_said() {
             "{name}: {w:?}"
         );
     }
+    // A node's matrix beside its TRS, or projective; a triangle list of 14 indices.
+    let mut g = wedge();
+    g.json["nodes"][0]["matrix"] =
+        json!([1.0, 0.0, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+    g.json["nodes"][0]["scale"] = json!([2.0, 2.0, 2.0]);
+    let w = warnings(&mut g, "matrix");
+    assert_eq!(
+        w,
+        [
+            "node 0 has a matrix and translation, rotation or scale, which glTF does not allow: the matrix is taken",
+            "node 0's matrix is projective (its bottom row is [0.5, 0.0, 0.0, 1.0]): its affine part is taken"
+        ]
+    );
+    let mut g = Gltf::new();
+    let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0, 1]).copied().collect();
+    let mesh = g.mesh(&WEDGE, None, None, Some(&faces), None, 4);
+    g.root(json!({ "mesh": mesh }));
+    assert_eq!(
+        warnings(&mut g, "fourteen"),
+        ["mesh 0, primitive 0: 14 vertices for a triangle list, not a multiple of 3: the last 2 are ignored"]
+    );
     // Nothing left to render: the error holds the warnings that say why.
     let mut g = wedge();
     g.json["nodes"][0]["translation"] = json!([1e39, 0.0, 0.0]);

@@ -104,17 +104,42 @@ pub fn import(
     // The crate's own validation after the indices it trusts are checked; the buffers and images
     // read by `gltf_bytes`, every offset and length in bounds.
     let base = path.parent().unwrap_or(Path::new("."));
+    if bytes.is_empty() {
+        return Err(ImportError::new(format!("{name}: the file is empty")));
+    }
+    // A GLB header's length counts the header's own 12 bytes: the crate subtracts them
+    // unchecked (an overflow, in a build that checks).
+    let declared = (bytes.starts_with(b"glTF") && bytes.len() >= 12)
+        .then(|| u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]));
+    if let Some(length) = declared.filter(|&l| l < 12) {
+        return Err(ImportError::new(format!(
+            "{name}: a GLB file whose header declares {length} bytes, less than the header's own 12"
+        )));
+    }
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| match e {
             gltf::Error::Deserialize(j) => ImportError {
                 message: format!("invalid glTF JSON: {j}"),
                 location: Some((j.line(), j.column())),
             },
+            gltf::Error::Binary(b) => {
+                ImportError::new(format!("{name}: {}", glb_fault(&b, bytes.len())))
+            }
             e => ImportError::new(format!("{name}: cannot import: {e}")),
         })?;
     // Prefixed by the file's name, which `load` strips where the error names the file already.
     let cannot = |e: &dyn std::fmt::Display| ImportError::new(format!("{name}: {e}"));
     gltf_bytes::check_indices(document.as_json()).map_err(|e| cannot(&e))?;
+    // glTF 2.x files may be read by any 2.x reader; another major version may not.
+    let asset = &document.as_json().asset;
+    for version in std::iter::once(&asset.version).chain(&asset.min_version) {
+        if version.split('.').next() != Some("2") {
+            return Err(cannot(&format!(
+                "a glTF file of version {version}; traco reads glTF 2"
+            )));
+        }
+    }
+    let node_warnings = node_faults(document.as_json(), &name);
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
     gltf_bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = gltf_bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
@@ -132,7 +157,7 @@ pub fn import(
         buffers: &buffers,
         images: &images,
         parts,
-        warnings: Vec::new(),
+        warnings: node_warnings,
         materials: HashMap::new(),
         meshes: HashMap::new(),
         images_done: HashMap::new(),
@@ -396,10 +421,20 @@ impl Importer<'_> {
             Mode::TriangleFan => (1..indices.len().saturating_sub(1))
                 .map(|k| [indices[0], indices[k], indices[k + 1]])
                 .collect(),
-            _ => indices
-                .chunks_exact(3)
-                .map(|t| [t[0], t[1], t[2]])
-                .collect(),
+            _ => {
+                if !indices.len().is_multiple_of(3) {
+                    self.warn(format!(
+                        "mesh {label}, primitive {}: {} vertices for a triangle list, not a multiple of 3: the last {} are ignored",
+                        p.index(),
+                        indices.len(),
+                        indices.len() % 3
+                    ));
+                }
+                indices
+                    .chunks_exact(3)
+                    .map(|t| [t[0], t[1], t[2]])
+                    .collect()
+            }
         };
         let (built, cleaned) = mesh::build(&name, positions, normals, uvs, triangles);
         for w in cleaned.warnings(&name) {
@@ -675,6 +710,69 @@ fn node_name(node: &gltf::Node) -> String {
     match node.name() {
         Some(n) => format!("\"{n}\""),
         None => node.index().to_string(),
+    }
+}
+
+/// Nodes whose placement the format leaves to the reader: a matrix beside translation,
+/// rotation or scale (glTF allows one; the matrix is taken), or a projective matrix (traco
+/// takes its affine part).
+fn node_faults(root: &gltf::json::Root, file: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, n) in root.nodes.iter().enumerate() {
+        let Some(m) = n.matrix else { continue };
+        let name = n
+            .name
+            .as_ref()
+            .map_or_else(|| i.to_string(), |s| format!("{s:?}"));
+        if n.translation.is_some() || n.rotation.is_some() || n.scale.is_some() {
+            out.push(format!(
+                "{file}: node {name} has a matrix and translation, rotation or scale, which glTF does not allow: the matrix is taken"
+            ));
+        }
+        // Column-major: the bottom row is elements 3, 7, 11 and 15.
+        if [m[3], m[7], m[11], m[15]] != [0.0, 0.0, 0.0, 1.0] {
+            out.push(format!(
+                "{file}: node {name}'s matrix is projective (its bottom row is {:?}): its affine part is taken",
+                [m[3], m[7], m[11], m[15]]
+            ));
+        }
+    }
+    out
+}
+
+/// What is wrong with a binary glTF file of `len` bytes, in its own terms.
+fn glb_fault(e: &gltf::binary::Error, len: usize) -> String {
+    use gltf::binary::{ChunkType, Error};
+    let chunk = |ty: &ChunkType| match ty {
+        ChunkType::Json => "JSON",
+        ChunkType::Bin => "BIN",
+    };
+    match e {
+        Error::Io(_) => format!(
+            "a GLB file cut short: its header or a chunk's header runs past its {len} bytes"
+        ),
+        Error::Version(v) => format!("a GLB file of version {v}; traco reads version 2"),
+        Error::Magic(m) => format!("not a GLB file (it begins {m:?}, not \"glTF\")"),
+        // `length` is the header's less its own 12 bytes (at least 12: checked before).
+        Error::Length { length, .. } => format!(
+            "a GLB file whose header declares {} bytes, where the file has {len}",
+            *length as u64 + 12
+        ),
+        Error::ChunkLength {
+            ty,
+            length,
+            length_read,
+        } => format!(
+            "a GLB file whose {} chunk declares {length} bytes, where {length_read} remain",
+            chunk(ty)
+        ),
+        Error::ChunkType(ty) => {
+            format!("a GLB file with a {} chunk where none belongs", chunk(ty))
+        }
+        Error::UnknownChunkType(t) => format!(
+            "a GLB file with a chunk of unknown type {:?} (a chunk length off by some bytes reads one)",
+            String::from_utf8_lossy(t)
+        ),
     }
 }
 
