@@ -591,11 +591,11 @@ fn a_closed_stdout_is_not_a_panic() {
 }
 
 /// A texture whose decoded texels the machine cannot hold (a PNG of a few bytes may declare
-/// 16384² of them) is refused in one line before decoding, not an abort inside the decoder.
+/// 8192² of them) is refused in one line before decoding, not an abort inside the decoder.
 #[test]
 fn a_texture_the_machine_cannot_hold_is_refused_before_decoding() {
     let dir = temp_dir("texture-memory");
-    // A PNG's signature, its header for 16384x16384 8-bit grey, the start of its image data
+    // A PNG's signature, its header for 8192x8192 8-bit grey, the start of its image data
     // and its end: the header gives the size.
     let crc = |bytes: &[u8]| {
         let mut c = !0u32;
@@ -619,7 +619,7 @@ fn a_texture_the_machine_cannot_hold_is_refused_before_decoding() {
         out.extend_from_slice(&crc(&body).to_be_bytes());
         out
     };
-    let side = 16384u32.to_be_bytes();
+    let side = 8192u32.to_be_bytes();
     let header = [&side[..], &side[..], &[8, 0, 0, 0, 0]].concat();
     let png = [
         &b"\x89PNG\r\n\x1a\n"[..],
@@ -637,17 +637,17 @@ fn a_texture_the_machine_cannot_hold_is_refused_before_decoding() {
     let scene = write(&dir, "s.toml", &textured);
     let o = Command::new("sh")
         .arg("-c")
-        .arg("ulimit -v 3000000 && exec \"$0\" check \"$1\"")
+        .arg("ulimit -v 2000000 && exec \"$0\" check \"$1\"")
         .arg(env!("CARGO_BIN_EXE_traco"))
         .arg(&scene)
         .output()
         .expect("run sh");
     let e = refused(&o);
     assert!(
-        e.contains("big.png") && e.contains("16384x16384 texels need about 10.0 GiB"),
+        e.contains("big.png") && e.contains("8192x8192 texels need about 2.5 GiB"),
         "{e}"
     );
-    // Negative control: with the memory, the same file is refused by the decoder for what it
+    // Negative control: with the memory (2.5 GiB that the allocator grants, not yet used), the same file is refused by the decoder for what it
     // lacks (its image data), not for its size.
     let o = traco(&["check", scene.to_str().unwrap()]);
     let e = refused(&o);

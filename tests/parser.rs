@@ -323,6 +323,12 @@ fn a_value_of_the_wrong_type_is_named_without_rust_types() {
             "invalid type: string \"wide\", expected a number",
         ),
         (
+            "fov = 50.0",
+            "fov = 99999999999999999999",
+            10,
+            "integer `99999999999999999999` is beyond 64 bits, expected a number (write it with a decimal point)",
+        ),
+        (
             "radius = 1.0",
             "radius = true",
             25,

@@ -20,9 +20,17 @@ pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f
         if m == 0.0 || !m.is_finite() {
             return None;
         }
-        let (t0, t1) = sphere_roots(o, d / m, center, radius)?;
+        // Once, not recursively: at unit size a radius whose own square fails stays so.
+        let d = d / m;
+        let (t0, t1) = roots(o, d, d.dot(d), center, radius)?;
         return Some((t0 / m, t1 / m));
     }
+    roots(o, d, a, center, radius)
+}
+
+/// `sphere_roots` by the kernel's formula, for a direction `d` whose square is `a`.
+#[inline(always)]
+fn roots(o: DVec3, d: DVec3, a: f64, center: DVec3, radius: f64) -> Option<(f64, f64)> {
     let f = o - center;
     let b = f.dot(d);
     let c = f.dot(f) - radius * radius;

@@ -1,6 +1,7 @@
-//! Polygons as triangles: a convex one as a fan about its first corner (as OBJ readers do, so
-//! that such meshes keep their triangles), any other simple one by ear clipping, so that a
-//! concave face is filled where it lies and not across its notch.
+//! Polygons as triangles: as a fan about the first corner wherever that fan lies inside the
+//! polygon (every convex one, as OBJ readers do, so that such meshes keep their triangles),
+//! otherwise by ear clipping, so that a concave face is filled where it lies and not across
+//! its notch.
 
 use crate::geometry::max_axis;
 use glam::{DVec2, DVec3};
@@ -10,27 +11,33 @@ use glam::{DVec2, DVec3};
 pub const MAX_CLIPPED_CORNERS: usize = 4096;
 
 /// The triangles of the polygon whose corners lie at `points`, in its order, as indices into
-/// `points`, each wound as the polygon is. None where it is not simple (it crosses itself, or
-/// is too large to clip), for the caller to fill as a fan.
+/// `points`, each wound as the polygon is. None where ear clipping finds no ear (the polygon
+/// crosses itself) or the polygon is too large to clip, for the caller to fill as a fan.
 pub fn triangulate(points: &[DVec3]) -> Option<Vec<[usize; 3]>> {
     let n = points.len();
     let fan = || (1..n - 1).map(|k| [0, k, k + 1]).collect::<Vec<_>>();
     if n == 3 {
         return Some(fan());
     }
-    // Seen along its Newell normal: the plane the polygon best lies in, counter-clockwise.
+    // Seen along its Newell normal, from its first corner (far from the origin, absolute
+    // coordinates would cancel): the plane the polygon best lies in, counter-clockwise.
+    let at: Vec<DVec3> = points.iter().map(|p| *p - points[0]).collect();
     let mut normal = DVec3::ZERO;
-    for (i, p) in points.iter().enumerate() {
-        normal += p.cross(points[(i + 1) % n]);
+    for i in 1..n - 1 {
+        normal += at[i].cross(at[i + 1]);
     }
     let axis = max_axis(normal.abs());
     let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
     let flip = if normal[axis] < 0.0 { -1.0 } else { 1.0 };
-    let flat: Vec<DVec2> = (points.iter())
-        .map(|p| DVec2::new(p[u], flip * p[v]))
-        .collect();
-    let turn = |a: usize, b: usize, c: usize| (flat[b] - flat[a]).perp_dot(flat[c] - flat[b]);
-    if (0..n).all(|i| turn((i + n - 1) % n, i, (i + 1) % n) >= 0.0) {
+    let flat: Vec<DVec2> = at.iter().map(|p| DVec2::new(p[u], flip * p[v])).collect();
+    // The fan lies inside the polygon where its triangles all turn the polygon's way: the
+    // corners then go round the first one in order. A corner on an edge gives a triangle of
+    // rounding-sized area either way, which counts as turning right.
+    let fits = (1..n - 1).all(|k| {
+        let (a, b) = (flat[k], flat[k + 1]);
+        a.perp_dot(b) >= -1e-9 * a.length() * b.length()
+    });
+    if fits {
         return Some(fan());
     }
     if n > MAX_CLIPPED_CORNERS {
@@ -131,6 +138,35 @@ mod tests {
                 assert!((area(&points, &t).length() - want).abs() < 1e-12);
             }
         }
+    }
+
+    /// A corner on an edge (its turn rounds to ±1e-16) keeps the fan; so do faces a centimetre
+    /// across far from the origin, where absolute coordinates would cancel the normal.
+    #[test]
+    fn a_straight_corner_and_a_far_face_keep_their_fan() {
+        let t_junction = [
+            DVec3::new(-3.98, -2.51, 0.0),
+            DVec3::new(-2.4075, -2.1125, 0.0),
+            DVec3::new(2.31, -0.92, 0.0),
+            DVec3::new(4.16, 2.66, 0.0),
+        ];
+        assert_eq!(triangulate(&t_junction).unwrap(), [[0, 1, 2], [0, 2, 3]]);
+        let far = DVec3::new(5e5, 4e6, 100.0);
+        let square: Vec<DVec3> = [[0.0, 0.0], [0.01, 0.0], [0.01, 0.01], [0.0, 0.01]]
+            .iter()
+            .map(|&[x, y]| far + DVec3::new(x, y, 0.0))
+            .collect();
+        assert_eq!(triangulate(&square).unwrap(), [[0, 1, 2], [0, 2, 3]]);
+        // The arrowhead there, a centimetre across, is still clipped inside its outline.
+        let arrow: Vec<DVec3> = [[-0.01, -0.01], [0.0, -0.002], [0.01, -0.01], [0.0, 0.01]]
+            .iter()
+            .map(|&[x, y]| far + DVec3::new(x, y, 0.0))
+            .collect();
+        let t = triangulate(&arrow).unwrap();
+        for tri in &t {
+            assert!(area(&arrow, &[*tri]).z > 0.0, "{t:?}");
+        }
+        assert!((area(&arrow, &t).z - 1.2e-4).abs() < 1e-9, "{t:?}");
     }
 
     #[test]

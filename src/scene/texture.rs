@@ -98,7 +98,8 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
         .with_guessed_format()
         .ok()
         .and_then(|r| r.into_dimensions().ok());
-    if let Some((w, h)) = size {
+    // A side beyond the limit is the decoder's to refuse, by name.
+    if let Some((w, h)) = size.filter(|&(w, h)| w.max(h) <= MAX_TEXTURE_SIDE) {
         let need = w as u64 * h as u64 * (16 + 12 + 12);
         if !crate::files::can_allocate(need) {
             return Err(what(&format!(

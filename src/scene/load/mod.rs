@@ -89,7 +89,10 @@ fn plain_types(message: &str) -> String {
     let mut m = message.to_string();
     if let Some(at) = m.find(" as i128, expected ") {
         let number = m[..at].rsplit('`').nth(1).unwrap_or("").to_string();
-        return format!("integer `{number}` is beyond 64 bits, expected a whole number");
+        return match m.ends_with("expected f64") {
+            true => format!("integer `{number}` is beyond 64 bits, expected a number (write it with a decimal point)"),
+            false => format!("integer `{number}` is beyond 64 bits, expected a whole number"),
+        };
     }
     for (rust, words) in [
         ("expected i64", "expected a whole number"),
