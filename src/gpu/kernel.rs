@@ -400,7 +400,15 @@ mod tests {
     ];
 
     /// Functions with no twin of the same name on the other side, and why.
-    const UNPAIRED: [(&str, &str); 44] = [
+    const UNPAIRED: [(&str, &str); 46] = [
+        (
+            "roots",
+            "sphere_roots' formula, which the CPU also applies to a direction scaled to unit size (f64's squares near its limits)",
+        ),
+        (
+            "world_normal",
+            "the kernel's normal to world, taken at unit length first where f64's square of it does not hold",
+        ),
         (
             "lesser",
             "WGSL's min is the hardware's; Rust's f64::min tests for NaN",
