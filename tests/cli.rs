@@ -705,7 +705,13 @@ fn a_lost_log_keeps_the_image_and_lost_output_is_status_1() {
         "{}",
         stderr(&o)
     );
-    // Negative control: the same command with somewhere to write succeeds.
+    let status = spawn(&["--help"], full(), Stdio::null()).wait().unwrap();
+    assert_eq!(status.code(), Some(1));
+    // Negative control: the same commands with somewhere to write succeed.
+    let status = spawn(&["--help"], Stdio::null(), Stdio::null())
+        .wait()
+        .unwrap();
+    assert_eq!(status.code(), Some(0));
     let o = spawn(&check, Stdio::piped(), Stdio::piped())
         .wait_with_output()
         .unwrap();

@@ -401,6 +401,7 @@ fn a_shape_scaled_back_by_its_transform_renders_as_at_unit_size() {
     let cases = [
         ("sphere", sphere("1.0", ""), sphere("1e-85", &by("1e85"))),
         ("sphere", sphere("1.0", ""), sphere("1e85", &by("1e-85"))),
+        ("sphere", sphere("1.0", ""), sphere("1e78", &by("1e-78"))),
         (
             "plane",
             plane(""),
