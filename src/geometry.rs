@@ -79,6 +79,19 @@ pub fn length(v: DVec3) -> f64 {
     }
 }
 
+/// `a × b`, or where its square does not hold (edges 1e-160 long: a subnormal product that
+/// has lost its digits), the cross product of the two scaled by their largest components: the
+/// same direction, at a size where it holds. Other products' bits are `cross`'s.
+pub fn cross_direction(a: DVec3, b: DVec3) -> DVec3 {
+    let n = a.cross(b);
+    let (ma, mb) = (a.abs().max_element(), b.abs().max_element());
+    if square_holds(n.length_squared()) || ma == 0.0 || mb == 0.0 || !(ma * mb).is_finite() {
+        n
+    } else {
+        (a / ma).cross(b / mb)
+    }
+}
+
 /// Index of the largest component; ties go to the lower index (the kernel's `max_axis` breaks
 /// them the same way).
 pub fn max_axis(v: DVec3) -> usize {

@@ -164,6 +164,47 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
         std::fs::read(&out).unwrap()
     );
 
+    // Under the grid sampler, which draws nothing, pieces rendered with different seeds are
+    // pieces of one frame: the split (by a probe of the rows' cost) does not follow the seed.
+    let grid = |extra: &[&str], out: &str| {
+        let out = path(out);
+        let mut args = vec!["render", scene, "--backend", "cpu", "--sampler", "grid"];
+        args.extend([
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--samples",
+            "4",
+            "--quiet",
+            "-o",
+        ]);
+        args.push(&out);
+        args.extend(extra);
+        let o = traco(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let whole_grid = grid(&[], "grid.exr");
+    let seeded: Vec<String> = (0..3)
+        .map(|i| {
+            let seed = (7 * i + 5).to_string();
+            grid(
+                &["--tile", &format!("{i}/3"), "--seed", &seed],
+                &format!("g{i}.exr"),
+            )
+        })
+        .collect();
+    let out = path("merged-grid.exr");
+    let mut args = vec!["merge", "-o", out.as_str()];
+    args.extend(seeded.iter().map(String::as_str));
+    let o = traco(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&whole_grid).unwrap(),
+        std::fs::read(&out).unwrap()
+    );
+
     // A crop to PNG is the crop as a small image, for previews.
     render(&["--crop", "10,5,40,25"], "preview.png");
     let preview = image::open(path("preview.png")).unwrap();

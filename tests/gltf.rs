@@ -868,7 +868,7 @@ fn bad_gltf_input_is_one_clear_error() {
     let path = g.write_gltf(&dir, "v3");
     let e = scene::load_file(&path).unwrap_err().to_string();
     assert!(
-        e.contains("a glTF file of version 3.0; traco reads glTF 2"),
+        e.contains("a glTF file of version \"3.0\"; traco reads glTF 2"),
         "{e}"
     );
     // An index beyond the vertices.
@@ -1117,7 +1117,12 @@ fn what_traco_does_not_read_is_said() {
     // Negative control: the plain wedge loads without a word.
     assert_eq!(warnings(&mut wedge(), "plain"), Vec::<String>::new());
     let mut g = wedge();
-    g.json["extensionsUsed"] = json!(["KHR_texture_transform", "KHR_materials_ior"]);
+    // Named once however often the file lists it.
+    g.json["extensionsUsed"] = json!([
+        "KHR_texture_transform",
+        "KHR_materials_ior",
+        "KHR_texture_transform"
+    ]);
     assert_eq!(
         warnings(&mut g, "used"),
         ["uses KHR_texture_transform, which traco does not read: textures are mapped without their offset, rotation and scale"]
@@ -1164,7 +1169,7 @@ fn what_traco_does_not_read_is_said() {
     g.root(json!({ "mesh": mesh }));
     assert_eq!(
         warnings(&mut g, "fourteen"),
-        ["mesh 0, primitive 0: 14 vertices for a triangle list, not a multiple of 3: the last 2 are ignored"]
+        ["mesh 0, primitive 0: 14 vertices for a triangle list, not a multiple of 3: the 2 left over are ignored"]
     );
     // Nothing left to render: the error holds the warnings that say why.
     let mut g = wedge();

@@ -427,6 +427,20 @@ fn a_shape_scaled_back_by_its_transform_renders_as_at_unit_size() {
         eprintln!("{what} {scaled:?}: {differ} pixels differ; {c}");
         assert!(c.share_within() >= 0.999, "{what}: {scaled}: {c}");
     }
+    // Smaller still, a mesh's cross products are subnormal and its hits would be wrong: it is
+    // refused for what it is.
+    let text = format!(
+        "[render]\nwidth = 8\nheight = 6\n{}{}",
+        common::camera("[0.3, 1.5, 5.0]", "[0.0, 0.0, 0.0]"),
+        mesh(1e-160, &by("1e160"))
+    );
+    let e = common::try_scene(&text).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "no triangle of non-zero, finite area f64 can intersect (edges below about 1e-154"
+        ),
+        "{e}"
+    );
     // A light whose distance's square overflows lights as one nearer in its direction does.
     let lit = |at: &str| {
         common::cpu(&common::scene(&format!(

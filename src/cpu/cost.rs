@@ -33,6 +33,9 @@ pub fn row_costs(scene: &Scene, width: u32, height: u32) -> Vec<u64> {
     coarse.render.height = height;
     coarse.render.samples = 1;
     coarse.render.sampler = SamplerKind::Uniform;
+    // The probe's own positions, whatever the render's seed: the split of a frame into pieces
+    // must not depend on a setting its pixels may not (a grid render's seed).
+    coarse.render.seed = 0;
     let frame = coarse.camera.frame(width, height);
     let sampler = SamplerSettings::of(&coarse.render);
     let crop = Crop::whole(width, height);

@@ -4,7 +4,9 @@
 use super::offset::{offset_in_frame, offset_ray_origin};
 use super::shapes::box_normal;
 use super::traverse::{object_ray, HitRecord};
-use crate::geometry::{length, max_axis, power_of_two_near, square_holds, unit, Ray};
+use crate::geometry::{
+    cross_direction, length, max_axis, power_of_two_near, square_holds, unit, Ray,
+};
 use crate::scene::{Scene, Shape, Transform};
 use glam::{DAffine3, DVec2, DVec3};
 
@@ -98,7 +100,7 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
             let tri = mesh.triangles()[hit.primitive as usize];
             let [v0, v1, v2] = tri.map(|v| mesh.positions()[v as usize]);
             let b0 = 1.0 - hit.b1 - hit.b2;
-            let ng = (v1 - v0).cross(v2 - v0);
+            let ng = cross_direction(v1 - v0, v2 - v0);
             let ns = match mesh.normals() {
                 Some(n) => {
                     let [n0, n1, n2] = tri.map(|v| n[v as usize]);

@@ -135,7 +135,7 @@ pub fn import(
     for version in std::iter::once(&asset.version).chain(&asset.min_version) {
         if version.split('.').next() != Some("2") {
             return Err(cannot(&format!(
-                "a glTF file of version {version}; traco reads glTF 2"
+                "a glTF file of version {version:?}; traco reads glTF 2"
             )));
         }
     }
@@ -180,9 +180,7 @@ pub fn import(
             "KHR_materials_emissive_strength" => "emission is ignored in any case",
             _ => "what it adds is not rendered",
         };
-        import.warnings.push(format!(
-            "{name}: uses {e}, which traco does not read: {effect}"
-        ));
+        import.warn(format!("uses {e}, which traco does not read: {effect}"));
     }
     import.nodes(scene.nodes(), DMat4::from(*placement))?;
     if import.skipped_primitives > 0 {
@@ -424,7 +422,7 @@ impl Importer<'_> {
             _ => {
                 if !indices.len().is_multiple_of(3) {
                     self.warn(format!(
-                        "mesh {label}, primitive {}: {} vertices for a triangle list, not a multiple of 3: the last {} are ignored",
+                        "mesh {label}, primitive {}: {} vertices for a triangle list, not a multiple of 3: the {} left over are ignored",
                         p.index(),
                         indices.len(),
                         indices.len() % 3

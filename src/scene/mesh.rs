@@ -12,6 +12,9 @@ pub struct Cleaned {
     pub dropped: usize,
     /// Triangles dropped because their area overflows f64 (vertices near 1e154 apart).
     pub overflowed: usize,
+    /// Triangles dropped because their area underflows f64's normal numbers (edges below about
+    /// 1e-154): the intersection's products would be subnormal, its hits wrong.
+    pub underflowed: usize,
     /// Zero-length vertex normals replaced by their faces' normal.
     pub repaired_normals: usize,
 }
@@ -30,6 +33,12 @@ impl Cleaned {
             out.push(format!(
                 "mesh \"{name}\": dropped {} triangle(s) whose area overflows f64",
                 self.overflowed
+            ));
+        }
+        if self.underflowed > 0 {
+            out.push(format!(
+                "mesh \"{name}\": dropped {} triangle(s) too small for f64's products (edges below about 1e-154: scale the positions up and the transform down)",
+                self.underflowed
             ));
         }
         if self.repaired_normals > 0 {
@@ -51,19 +60,23 @@ pub fn build(
     uvs: Option<Vec<DVec2>>,
     triangles: Vec<[u32; 3]>,
 ) -> (Mesh, Cleaned) {
-    let (mut dropped, mut overflowed) = (0, 0);
+    let (mut dropped, mut overflowed, mut underflowed) = (0, 0, 0);
     let triangles: Vec<[u32; 3]> = triangles
         .into_iter()
         .filter(|t| {
             let [a, b, c] = t.map(|i| positions[i as usize]);
             let n = (b - a).cross(c - a);
+            // Its square may underflow (a mesh 1e-150 across renders as at unit size), but not
+            // the product itself: a subnormal one is zero area where the edges scaled up
+            // still make none, else too small for the intersection's products.
             if !n.is_finite() {
                 overflowed += 1;
-            } else if n == DVec3::ZERO {
-                // Not its square, which underflows for a mesh 1e-150 across.
+            } else if n.abs().max_element() >= f64::MIN_POSITIVE {
+                return true;
+            } else if crate::geometry::cross_direction(b - a, c - a) == DVec3::ZERO {
                 dropped += 1;
             } else {
-                return true;
+                underflowed += 1;
             }
             false
         })
@@ -102,6 +115,7 @@ pub fn build(
         Cleaned {
             dropped,
             overflowed,
+            underflowed,
             repaired_normals,
         },
     )

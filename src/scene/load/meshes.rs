@@ -216,8 +216,13 @@ impl Loader<'_> {
             return self.err(
                 name.span(),
                 format!(
-                    "mesh \"{}\" has no triangle of non-zero, finite area",
-                    name.get_ref()
+                    "mesh \"{}\" has no triangle of non-zero, finite area{}",
+                    name.get_ref(),
+                    if cleaned.underflowed > 0 {
+                        " f64 can intersect (edges below about 1e-154: scale the positions up and the transform down)"
+                    } else {
+                        ""
+                    }
                 ),
             );
         }

@@ -87,7 +87,10 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
 /// 128-bit type it was read as.
 fn plain_types(message: &str) -> String {
     let mut m = message.to_string();
-    if let Some(at) = m.find(" as i128, expected ") {
+    if let Some(at) = m
+        .find(" as i128, expected ")
+        .or(m.find(" as u128, expected "))
+    {
         let number = m[..at].rsplit('`').nth(1).unwrap_or("").to_string();
         return match m.ends_with("expected f64") {
             true => format!("integer `{number}` is beyond 64 bits, expected a number (write it with a decimal point)"),
