@@ -52,30 +52,30 @@ pub fn square_holds(squared: f64) -> bool {
     squared.is_normal() && squared.is_finite()
 }
 
+/// `v` divided by its largest component's magnitude, and that magnitude: a size at which its
+/// square holds. None for a zero or non-finite `v`.
+fn by_largest(v: DVec3) -> Option<(DVec3, f64)> {
+    let big = v.abs().max_element();
+    (v.is_finite() && big != 0.0).then(|| (v / big, big))
+}
+
 /// `v` at unit length, or None for a zero or non-finite `v`. Where its squared length overflows
 /// or underflows (`[0, 1e300, 1e300]`, `[0, 1e-200, 0]`) it is scaled by its largest component
 /// first; other vectors are not, so that their bits are `normalize`'s.
 pub fn unit(v: DVec3) -> Option<DVec3> {
-    let big = v.abs().max_element();
-    if !v.is_finite() || big == 0.0 {
-        return None;
+    if square_holds(v.length_squared()) {
+        return Some(v.normalize());
     }
-    Some(if square_holds(v.length_squared()) {
-        v.normalize()
-    } else {
-        (v / big).normalize()
-    })
+    by_largest(v).map(|(v, _)| v.normalize())
 }
 
 /// The length of `v`, scaled by its largest component first where its square overflows or
 /// underflows (a plane's point 1e-200 from its anchor); other vectors' bits are `length`'s.
 pub fn length(v: DVec3) -> f64 {
     let squared = v.length_squared();
-    let big = v.abs().max_element();
-    if square_holds(squared) || big == 0.0 || !big.is_finite() {
-        squared.sqrt()
-    } else {
-        big * (v / big).length()
+    match by_largest(v) {
+        Some((v, big)) if !square_holds(squared) => big * v.length(),
+        _ => squared.sqrt(),
     }
 }
 
@@ -84,11 +84,12 @@ pub fn length(v: DVec3) -> f64 {
 /// same direction, at a size where it holds. Other products' bits are `cross`'s.
 pub fn cross_direction(a: DVec3, b: DVec3) -> DVec3 {
     let n = a.cross(b);
-    let (ma, mb) = (a.abs().max_element(), b.abs().max_element());
-    if square_holds(n.length_squared()) || ma == 0.0 || mb == 0.0 || !(ma * mb).is_finite() {
-        n
-    } else {
-        (a / ma).cross(b / mb)
+    if square_holds(n.length_squared()) {
+        return n;
+    }
+    match (by_largest(a), by_largest(b)) {
+        (Some((a, ma)), Some((b, mb))) if (ma * mb).is_finite() => a.cross(b),
+        _ => n,
     }
 }
 

@@ -38,11 +38,19 @@ const CASES: [(f64, DVec3); 6] = [
     (1.0, DVec3::splat(1e5)),
 ];
 
+/// Whole scenes far smaller than the CPU path's absolute step near the origin (2⁻⁴⁵), which
+/// its offsets take at the scene's own scale.
+const TINY: [(f64, DVec3); 3] = [
+    (1e-13, DVec3::ZERO),
+    (1e-20, DVec3::ZERO),
+    (1e-100, DVec3::ZERO),
+];
+
 #[test]
 fn the_cpu_path_is_invariant_under_scale_and_translation() {
     let original = common::load_small(&common::repo().join("scenes/showcase.toml"), 120);
     let reference = common::cpu(&original);
-    for (s, t) in CASES {
+    for (s, t) in CASES.into_iter().chain(TINY) {
         let c = compare(&reference, &common::cpu(&moved(&original, s, t)));
         eprintln!("cpu scale {s:e} translate {:e}: {c}", t.x);
         assert!(c.share_within() >= 0.995, "scale {s:e}, translate {t}: {c}");
@@ -57,13 +65,13 @@ fn the_cpu_path_is_invariant_under_scale_and_translation() {
     assert!(c.share_within() < 0.995, "{c}");
 }
 
-/// The same cases on the GPU. It works in f32 in a view frame (camera at the origin, the scene
+/// The same cases, and the tiny scenes, on the GPU. It works in f32 in a view frame (camera at the origin, the scene
 /// scaled by a power of two to a size near 1), so neither translation nor scale costs precision.
 #[test]
 fn the_gpu_path_is_invariant_under_scale_and_translation() {
     let original = common::load_small(&common::repo().join("scenes/showcase.toml"), 120);
     let reference = common::cpu(&original);
-    for (s, t) in CASES {
+    for (s, t) in CASES.into_iter().chain(TINY) {
         let c = compare(&reference, &common::gpu(&moved(&original, s, t)));
         eprintln!("gpu scale {s:e} translate {:e}: {c}", t.x);
         assert_eq!(c.non_finite_test, 0, "scale {s:e}, translate {t}");

@@ -20,16 +20,24 @@ pub const INT_SCALE_F64: f64 = 256.0;
 
 /// `p` moved off its surface to the side `n` (unit geometric normal) points to.
 pub fn offset_ray_origin(p: DVec3, n: DVec3) -> DVec3 {
+    offset_near_origin(p, n, 1.0)
+}
+
+/// `offset_ray_origin` for a scene whose size is the power of two `size` (at most 1): near the
+/// origin, where the step is absolute, region and step shrink with the scene, so that a scene
+/// 1e-13 across, below the unscaled step (2⁻⁴⁵), is offset as at unit size; farther out the
+/// step is ULPs either way. At size 1 the bits are `offset_ray_origin`'s.
+pub fn offset_near_origin(p: DVec3, n: DVec3, size: f64) -> DVec3 {
     DVec3::new(
-        offset_f64(p.x, n.x),
-        offset_f64(p.y, n.y),
-        offset_f64(p.z, n.z),
+        offset_f64(p.x, n.x, size),
+        offset_f64(p.y, n.y, size),
+        offset_f64(p.z, n.z, size),
     )
 }
 
-fn offset_f64(p: f64, n: f64) -> f64 {
-    if p.abs() < ORIGIN_F64 {
-        return p + FLOAT_SCALE_F64 * n;
+fn offset_f64(p: f64, n: f64, size: f64) -> f64 {
+    if p.abs() < ORIGIN_F64 * size {
+        return p + FLOAT_SCALE_F64 * size * n;
     }
     let of_i = (INT_SCALE_F64 * n) as i64;
     f64::from_bits((p.to_bits() as i64 + if p < 0.0 { -of_i } else { of_i }) as u64)

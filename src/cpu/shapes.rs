@@ -15,28 +15,30 @@ pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f
     // terms), is solved at unit size and its distances scaled back; other rays take the
     // kernel's formula as is.
     let holds = crate::geometry::square_holds;
-    if !holds(a) || !holds(a * (radius * radius)) {
+    let r2 = radius * radius;
+    if !holds(a) || !holds(a * r2) {
         let m = d.abs().max_element();
         if m == 0.0 || !m.is_finite() {
             return None;
         }
         // Once, not recursively: at unit size a radius whose own square fails stays so.
         let d = d / m;
-        let (t0, t1) = roots(o, d, d.dot(d), center, radius)?;
+        let (t0, t1) = roots(o, d, d.dot(d), center, r2)?;
         return Some((t0 / m, t1 / m));
     }
-    roots(o, d, a, center, radius)
+    roots(o, d, a, center, r2)
 }
 
-/// `sphere_roots` by the kernel's formula, for a direction `d` whose square is `a`.
+/// `sphere_roots` by the kernel's formula, for a direction `d` whose square is `a` and a radius
+/// whose square is `r2`.
 #[inline(always)]
-fn roots(o: DVec3, d: DVec3, a: f64, center: DVec3, radius: f64) -> Option<(f64, f64)> {
+fn roots(o: DVec3, d: DVec3, a: f64, center: DVec3, r2: f64) -> Option<(f64, f64)> {
     let f = o - center;
     let b = f.dot(d);
-    let c = f.dot(f) - radius * radius;
+    let c = f.dot(f) - r2;
     // |f - (b/a) d| is the distance of the centre from the line, free of the cancellation in b² - ac.
     let l = f - (b / a) * d;
-    let disc = a * (radius * radius - l.dot(l));
+    let disc = a * (r2 - l.dot(l));
     if disc < 0.0 {
         return None;
     }

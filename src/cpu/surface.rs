@@ -1,13 +1,11 @@
 //! The surface at a hit, rebuilt from the shape itself, with the origins of the rays that leave
 //! it: the CPU port of `shaders/surface.wgsl`.
 
-use super::offset::{offset_in_frame, offset_ray_origin};
+use super::offset::{offset_in_frame, offset_near_origin};
 use super::shapes::box_normal;
 use super::traverse::{object_ray, HitRecord};
-use crate::geometry::{
-    cross_direction, length, max_axis, power_of_two_near, square_holds, unit, Ray,
-};
-use crate::scene::{Scene, Shape, Transform};
+use crate::geometry::{cross_direction, length, max_axis, power_of_two_near, unit, Ray};
+use crate::scene::{Scene, Shape};
 use glam::{DAffine3, DVec2, DVec3};
 
 /// The surface at a hit: world point, outward geometric normal and shading normal, both unit,
@@ -36,6 +34,8 @@ struct SpawnFrame {
     anchor: DVec3,
     size: f64,
     to_world: DAffine3,
+    /// The scene's `offset_size`, for the world step near the origin.
+    world_size: f64,
 }
 
 impl Surface {
@@ -64,7 +64,7 @@ fn origin_on_side(point: DVec3, p: DVec3, normal: DVec3, f: &SpawnFrame, above: 
     let shape = f
         .to_world
         .transform_point3(offset_in_frame(p, side * f.n, f.anchor, f.size));
-    spawn_point(point, side * normal, shape)
+    spawn_point(point, side * normal, shape, f.world_size)
 }
 
 pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
@@ -123,8 +123,14 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
             )
         }
     };
-    let geometric_normal = world_normal(&inst.transform, ng).unwrap_or(DVec3::NAN);
-    let ns = world_normal(&inst.transform, ns).unwrap_or(DVec3::ZERO);
+    let geometric_normal = inst
+        .transform
+        .unit_normal_to_world(ng)
+        .unwrap_or(DVec3::NAN);
+    let ns = inst
+        .transform
+        .unit_normal_to_world(ns)
+        .unwrap_or(DVec3::ZERO);
     let to_world = inst.transform.object_to_world();
     // The point errs by its world coordinates' rounding and by its shape's: a point of a sphere of
     // radius 1e6 errs by 1e6 × ε however near the origin it lies. Where the shape's frame needs
@@ -136,6 +142,7 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
         anchor,
         size,
         to_world,
+        world_size: scene.offset_size(),
     };
     let facing_above = geometric_normal.dot(ray.dir) <= 0.0;
     Surface {
@@ -154,25 +161,12 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
     }
 }
 
-/// The object-space normal `n` in world space at unit length. Where the transformed normal's
-/// square overflows or underflows (a mesh 1e-150 across under a scale of 1e150: its cross
-/// products 1e-300, transformed 1e-450), `n` is taken at unit length first; other normals keep
-/// the bits of one normalisation.
-fn world_normal(transform: &Transform, n: DVec3) -> Option<DVec3> {
-    let world = transform.normal_to_world(n);
-    if square_holds(world.length_squared()) {
-        Some(world.normalize())
-    } else {
-        unit(transform.normal_to_world(unit(n)?))
-    }
-}
-
 /// `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)
 /// when that moved it farther.
-pub fn spawn_point(point: DVec3, n: DVec3, shape: DVec3) -> DVec3 {
-    let world = offset_ray_origin(point, n);
+pub fn spawn_point(point: DVec3, n: DVec3, shape: DVec3, world_size: f64) -> DVec3 {
+    let world = offset_near_origin(point, n, world_size);
     if (shape - point).length_squared() > (world - point).length_squared() {
-        offset_ray_origin(shape, n)
+        offset_near_origin(shape, n, world_size)
     } else {
         world
     }

@@ -402,12 +402,12 @@ mod tests {
     /// Functions with no twin of the same name on the other side, and why.
     const UNPAIRED: [(&str, &str); 46] = [
         (
-            "roots",
-            "sphere_roots' formula, which the CPU also applies to a direction scaled to unit size (f64's squares near its limits)",
+            "offset_near_origin",
+            "the CPU's step near the origin scaled with a tiny scene; the kernel works in a view frame near size 1",
         ),
         (
-            "world_normal",
-            "the kernel's normal to world, taken at unit length first where f64's square of it does not hold",
+            "roots",
+            "sphere_roots' formula, which the CPU also applies to a direction scaled to unit size (f64's squares near its limits)",
         ),
         (
             "lesser",

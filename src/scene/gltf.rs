@@ -50,6 +50,7 @@ impl Parts {
             instances: self.instances,
             tlas: Vec::new(),
             unbounded: 0,
+            offset_size: 1.0,
             warnings,
             notices: Vec::new(),
             fingerprint: sources.fingerprint,

@@ -52,6 +52,8 @@ pub struct Scene {
     /// it and `unbounded`, together with the order of `instances`.
     tlas: Vec<crate::bvh::BvhNode>,
     unbounded: u32,
+    /// The size the CPU path's ray offsets near the origin are scaled to (`build_tlas` sets it).
+    offset_size: f64,
     /// Non-fatal findings of validation (dropped triangles, energy-adding materials).
     pub warnings: Vec<String>,
     /// What traco chose where the input left it open (a glTF file's missing camera or light).
@@ -462,6 +464,13 @@ impl Scene {
     /// The top-level BVH over `instances[unbounded()..]`; empty when the scene has none.
     pub fn tlas(&self) -> &[crate::bvh::BvhNode] {
         &self.tlas
+    }
+
+    /// The power of two near the extent of a scene whose bounded objects all fit in 2⁻²⁰, and 1
+    /// for any other: the CPU path's offsets near the origin take it (`offset_near_origin`), so
+    /// that they do not outgrow a tiny scene, and other scenes keep their bits.
+    pub fn offset_size(&self) -> f64 {
+        self.offset_size
     }
 
     /// How many unbounded instances (planes) lead `instances`.

@@ -92,29 +92,30 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
         .with_guessed_format()
         .map_err(|e| what(&e))?;
     reader.limits(crate::files::image_limits(MAX_TEXTURE_SIDE));
-    // The decoded image (up to 16 bytes a texel), its f32 RGB copy and the texels (12 each),
-    // asked of the allocator first: a small file may hold a 16384² image of one colour.
-    let size = image::ImageReader::new(std::io::Cursor::new(bytes))
-        .with_guessed_format()
-        .ok()
-        .and_then(|r| r.into_dimensions().ok());
-    // A side beyond the limit is the decoder's to refuse, by name.
-    if let Some((w, h)) = size.filter(|&(w, h)| w.max(h) <= MAX_TEXTURE_SIDE) {
-        let need = w as u64 * h as u64 * (16 + 12 + 12);
-        if !crate::files::can_allocate(need) {
-            return Err(what(&format!(
-                "its {w}x{h} texels need about {:.1} GiB to decode, which this machine cannot allocate",
-                need as f64 / (1u64 << 30) as f64
-            )));
-        }
-    }
     let linear = reader.format() == Some(image::ImageFormat::OpenExr);
-    let decoded = reader.decode().map_err(|e| match e {
+    let refused = |e| match e {
         image::ImageError::Limits(_) => what(&format!(
             "wider or taller than {MAX_TEXTURE_SIDE} texels, or too large to decode"
         )),
         e => what(&e),
-    });
+    };
+    // The decoder reads the header once; its size is refused by name beyond the limit, and
+    // otherwise the decoded image (up to 16 bytes a texel), its f32 RGB copy and the texels (12
+    // each) are asked of the allocator first: a small file may hold a 16384² image of one colour.
+    let decoded = match reader.into_decoder() {
+        Ok(decoder) => {
+            let (w, h) = image::ImageDecoder::dimensions(&decoder);
+            let need = w as u64 * h as u64 * (16 + 12 + 12);
+            if !crate::files::can_allocate(need) {
+                return Err(what(&format!(
+                    "its {w}x{h} texels need about {:.1} GiB to decode, which this machine cannot allocate",
+                    need as f64 / (1u64 << 30) as f64
+                )));
+            }
+            image::DynamicImage::from_decoder(decoder).map_err(refused)
+        }
+        Err(e) => Err(refused(e)),
+    };
     let image = match decoded {
         Ok(decoded) => from_rgb32f(&decoded.to_rgb32f(), !linear),
         // The image crate reads only RGB from EXR: a grey one (a Y channel) is read here.

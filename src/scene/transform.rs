@@ -67,6 +67,19 @@ impl Transform {
         self.world_to_object.matrix3.transpose() * n
     }
 
+    /// The object-space normal `n` in world space at unit length, or None for a zero or
+    /// non-finite one. Where the transformed normal's square overflows or underflows (a mesh
+    /// 1e-150 across under a scale of 1e150: its cross products 1e-300, transformed 1e-450), `n`
+    /// is taken at unit length first; other normals keep the bits of one normalisation.
+    pub fn unit_normal_to_world(&self, n: DVec3) -> Option<DVec3> {
+        let world = self.normal_to_world(n);
+        if crate::geometry::square_holds(world.length_squared()) {
+            Some(world.normalize())
+        } else {
+            crate::geometry::unit(self.normal_to_world(crate::geometry::unit(n)?))
+        }
+    }
+
     pub fn normal_matrix(&self) -> DMat3 {
         self.world_to_object.matrix3.transpose()
     }
