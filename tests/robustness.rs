@@ -65,6 +65,48 @@ fn the_cpu_path_is_invariant_under_scale_and_translation() {
     assert!(c.share_within() < 0.995, "{c}");
 }
 
+/// A red sphere on a slab and its light, every length times `s`, the sphere's centre `away` from
+/// the origin in its own space and moved back by its transform.
+fn sphere_on_slab(s: f64, away: f64) -> Scene {
+    let v = |x: f64, y: f64, z: f64| format!("[{:?}, {:?}, {:?}]", x * s, y * s, z * s);
+    let text = format!(
+        "[render]\nwidth = 64\nheight = 36\nsamples = 1\nmax_depth = 2\nambient_light = [1.0, 1.0, 1.0]\n\
+         [camera]\nposition = {}\nlook_at = [0.0, 0.0, 0.0]\nfov = 50.0\n\
+         [materials.red]\ncolor = [0.85, 0.12, 0.1]\nambient = 0.1\ndiffuse = 0.8\nspecular = 0.5\nshininess = 40\nreflection = 0.2\n\
+         [materials.floor]\ncolor = [0.7, 0.7, 0.7]\nambient = 0.1\ndiffuse = 0.8\n\
+         [[lights]]\nposition = {}\nintensity = 1.0\nfalloff = \"none\"\n\
+         [[objects]]\ntype = \"sphere\"\ncenter = [{away:?}, 0.0, 0.0]\nradius = {:?}\nmaterial = \"red\"\n\
+         transform = [{{ translate = [{:?}, 0.0, 0.0] }}]\n\
+         [[objects]]\ntype = \"box\"\nmin = {}\nmax = {}\nmaterial = \"floor\"\n",
+        v(0.0, 1.5, 6.0),
+        v(3.0, 5.0, 4.0),
+        s,
+        -away,
+        v(-4.0, -2.0, -4.0),
+        v(4.0, -1.0, 4.0),
+    );
+    traco::scene::load_str(
+        &text,
+        std::path::Path::new("t.toml"),
+        std::path::Path::new("."),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A scene 1e-9 across whose sphere lies 1 from the origin in its own space: its points err by
+/// f64's rounding at 1, which a step scaled to the scene's size (2⁻⁷⁵) would not cover. It
+/// keeps the unscaled step and renders as at unit size; so does the same scene near the origin,
+/// with the scaled one.
+#[test]
+fn a_tiny_scene_keeps_the_step_its_largest_numbers_need() {
+    let reference = common::cpu(&sphere_on_slab(1.0, 0.0));
+    for (s, away) in [(1e-9, 1.0), (1e-7, 1.0), (1e-9, 0.0), (1e-13, 0.0)] {
+        let c = compare(&reference, &common::cpu(&sphere_on_slab(s, away)));
+        eprintln!("scale {s:e}, centre {away} away: {c}");
+        assert_eq!(c.max_steps, 0, "scale {s:e}, centre {away} away: {c}");
+    }
+}
+
 /// The same cases, and the tiny scenes, on the GPU. It works in f32 in a view frame (camera at the origin, the scene
 /// scaled by a power of two to a size near 1), so neither translation nor scale costs precision.
 #[test]

@@ -30,6 +30,24 @@ impl Scene {
         Some(Aabb::of_points(b.corners().map(|c| m.transform_point3(c))))
     }
 
+    /// How far from the origin an instance's numbers reach: its translation, and its object-space
+    /// coordinates (a plane's point, a shape's bounds) times its matrix's largest entry. A world
+    /// point of it errs by f64's rounding at about that magnitude.
+    pub fn reach(&self, inst: &Instance) -> f64 {
+        let m = inst.transform.object_to_world();
+        let linear = [m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis]
+            .map(|c| c.abs().max_element())
+            .into_iter()
+            .fold(0.0, f64::max);
+        let object = match inst.shape {
+            Shape::Plane { point, .. } => point.abs().max_element(),
+            ref shape => self
+                .object_bounds(shape)
+                .map_or(0.0, |b| b.min.abs().max(b.max.abs()).max_element()),
+        };
+        m.translation.abs().max_element().max(linear * object)
+    }
+
     /// The bounds of every bounded instance; None when there is none.
     pub fn finite_bounds(&self) -> Option<Aabb> {
         self.instances

@@ -466,9 +466,10 @@ impl Scene {
         &self.tlas
     }
 
-    /// The power of two near the extent of a scene whose bounded objects all fit in 2⁻²⁰, and 1
-    /// for any other: the CPU path's offsets near the origin take it (`offset_near_origin`), so
-    /// that they do not outgrow a tiny scene, and other scenes keep their bits.
+    /// The power of two near the reach of a scene whose every instance lies within 2⁻²⁰ of the
+    /// origin (`reach`: translations, and object-space coordinates times scale), at least 2⁻⁹⁷⁷;
+    /// 1 for any other. The CPU path's offsets near the origin take it (`offset_near_origin`),
+    /// so that they do not outgrow a tiny scene, and other scenes keep their bits.
     pub fn offset_size(&self) -> f64 {
         self.offset_size
     }

@@ -10,8 +10,8 @@ use glam::DVec3;
 pub const TLAS_MIN_INSTANCES: usize = 4;
 
 impl Scene {
-    /// Builds the TLAS when it pays, reordering the instances (and sets `offset_size`): unbounded ones (planes, or bounds
-    /// that overflow) first, then the bounded ones in leaf order, so that every leaf covers a
+    /// Builds the TLAS when it pays, reordering the instances (and sets `offset_size`): unbounded
+    /// ones (planes, or bounds that overflow) first, then the bounded ones in leaf order, so that every leaf covers a
     /// contiguous run of instances and a left-first walk visits them in index order. Loading
     /// calls it; code that changes `instances` afterwards must call it again.
     pub fn build_tlas(&mut self) {
@@ -24,13 +24,16 @@ impl Scene {
             .collect();
         let (unbounded, bounded): (Vec<usize>, Vec<usize>) =
             (0..self.instances.len()).partition(|&i| bounds[i].is_none());
-        // 2⁻⁹⁶⁰ at least, so that the offsets' absolute step (2⁻⁴⁵ of it) stays a normal number.
-        let extent = bounds.iter().flatten().copied().reduce(|a, b| a.union(&b));
-        self.offset_size = match extent.map(|b| (b.max - b.min).max_element()) {
-            Some(e) if e < (-20.0f64).exp2() => {
-                crate::geometry::power_of_two_near(e).max((-960.0f64).exp2())
-            }
-            _ => 1.0,
+        // 2⁻⁹⁷⁷ at least, so that the offsets' absolute step (2⁻⁴⁵ of it) is a normal number.
+        let reach = self
+            .instances
+            .iter()
+            .map(|i| self.reach(i))
+            .fold(0.0, f64::max);
+        self.offset_size = if reach > 0.0 && reach < (-20.0f64).exp2() {
+            crate::geometry::power_of_two_near(reach).max((-977.0f64).exp2())
+        } else {
+            1.0
         };
         if bounded.len() < TLAS_MIN_INSTANCES {
             return;
@@ -93,14 +96,21 @@ mod tests {
     }
 
     #[test]
-    fn only_a_scene_within_2_to_the_minus_20_scales_its_offsets() {
+    fn only_a_scene_within_2_to_the_minus_20_of_the_origin_scales_its_offsets() {
         assert_eq!(scene(3, 1).offset_size(), 1.0);
         assert_eq!(scene(100, 0).offset_size(), 1.0);
+        // A tiny sphere whose centre is 1 away, moved back to the origin: its points err by f64's
+        // rounding at 1, which only the unscaled step covers.
+        let back = "[camera]\nposition = [0.0, 0.0, 1e-12]\nlook_at = [0.0, 0.0, 0.0]\n\
+            [[objects]]\ntype = \"sphere\"\ncenter = [1.0, 0.0, 0.0]\nradius = 1e-13\n\
+            transform = [{ translate = [-1.0, 0.0, 0.0] }]\n";
+        let s = load_str(back, Path::new("t.toml"), Path::new(".")).unwrap();
+        assert_eq!(s.offset_size(), 1.0);
         let tiny = "[camera]\nposition = [0.0, 0.0, 1e-12]\nlook_at = [0.0, 0.0, 0.0]\n\
             [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1e-13\n";
         let s = load_str(tiny, Path::new("t.toml"), Path::new(".")).unwrap();
-        // 2e-13 across: 2⁻⁴² is the power of two nearest to it.
-        assert_eq!(s.offset_size(), (-42.0f64).exp2());
+        // Reaching 1e-13 from the origin: 2⁻⁴³ is the power of two nearest to it.
+        assert_eq!(s.offset_size(), (-43.0f64).exp2());
     }
 
     #[test]
