@@ -628,6 +628,184 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
     );
 }
 
+/// KHR_texture_transform on the base colour texture maps the uvs as the extension's own example
+/// reads: offset [0, 1], a quarter turn and scale 0.5 take the image's lower left quadrant,
+/// turned; the same quad with those uvs written out renders the same. A turn the other way and
+/// no transform at all are other images (the controls).
+#[test]
+fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
+    let dir = temp_dir("gltf-texture-transform");
+    image::RgbImage::from_fn(8, 8, |x, y| {
+        image::Rgb([(x * 30) as u8, (y * 30) as u8, 90])
+    })
+    .save(dir.join("ramp.png"))
+    .unwrap();
+    let quad = [
+        -1.0, 0.0, -1.0, 1.0, 0.0, -1.0, 1.0, 0.0, 1.0, -1.0, 0.0, 1.0f32,
+    ];
+    let uvs = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0f32];
+    let faces = [0u16, 2, 1, 0, 3, 2];
+    let file = |name: &str, transform: Option<Value>| {
+        let mut g = Gltf::new();
+        g.push("images", json!({ "uri": "ramp.png" }));
+        // Bilinear and clamped: f32's rounding of the turn moves a uv by 1e-8, not a texel.
+        g.push(
+            "samplers",
+            json!({ "magFilter": 9729, "wrapS": 33071, "wrapT": 33071 }),
+        );
+        g.push("textures", json!({ "source": 0, "sampler": 0 }));
+        let mut info = json!({ "index": 0 });
+        if let Some(t) = transform {
+            info["extensions"] = json!({ "KHR_texture_transform": t });
+            g.json["extensionsUsed"] = json!(["KHR_texture_transform"]);
+        }
+        let m = g.push(
+            "materials",
+            json!({ "pbrMetallicRoughness": { "baseColorTexture": info,
+                    "metallicFactor": 0.0, "roughnessFactor": 1.0 } }),
+        );
+        let mesh = g.mesh(&quad, None, Some(&uvs), Some(&faces), Some(m), 4);
+        g.root(json!({ "mesh": mesh, "translation": [0.0, 0.2, 0.0] }));
+        g.write_gltf(&dir, name);
+        let s = load(
+            &dir,
+            &format!("{HEADER}[[imports]]\nfile = \"{name}.gltf\"\n"),
+        );
+        assert_eq!(s.warnings, Vec::<String>::new(), "{name}");
+        s
+    };
+    let turn = |r: f64| json!({ "offset": [0.0, 1.0], "rotation": r, "scale": [0.5, 0.5] });
+    let transformed = file("quadrant", Some(turn(std::f64::consts::FRAC_PI_2)));
+    // (u, v) ↦ (v/2, 1 − u/2), in glTF's uv space.
+    let written = [0.0, 1.0, 0.0, 0.5, 0.5, 0.5, 0.5, 1.0f32];
+    let toml = format!(
+        "{HEADER}[textures.t]\ntype = \"image\"\nfile = \"ramp.png\"\nmapping = \"uv\"\nfilter = \"bilinear\"\nwrap = \"clamp\"\n\
+         [materials.m]\ncolor = [1.0, 1.0, 1.0]\nambient = 1.0\ndiffuse = 1.0\n\
+         specular = 0.0\nshininess = 0.0\ncolor_texture = \"t\"\n{}\
+         [[objects]]\ntype = \"mesh\"\nmesh = \"q\"\nmaterial = \"m\"\ntransform = [{{ translate = [0.0, 0.2, 0.0] }}]\n",
+        toml_mesh("q", &quad, &faces, Some(&written))
+    );
+    assert_same_image(&transformed, &load(&dir, &toml), "the extension's example");
+    let reference = cpu(&transformed);
+    for (what, other) in [
+        (
+            "turned the other way",
+            file("backwards", Some(turn(-std::f64::consts::FRAC_PI_2))),
+        ),
+        ("without the extension", file("plain", None)),
+    ] {
+        // The quad covers about a fifth of the frame.
+        let c = compare(&reference, &cpu(&other));
+        eprintln!("{what}: {c}");
+        assert!(c.share_within() < 0.98, "{what}: {c}");
+    }
+}
+
+/// Morph targets' displacements are added by weight, the node's weights before the mesh's; a
+/// mesh is stored once for each set of weights its nodes give it. A weight of 0 leaves the base
+/// shape (the control), and a target that does not cover the vertices is refused.
+#[test]
+fn morph_targets_are_blended_by_the_node_or_mesh_weights() {
+    let dir = temp_dir("gltf-morph");
+    // Two targets: the apex up and out, the base corners in.
+    let up = [
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.25, 0.0f32,
+    ];
+    let pinch = [
+        0.25, 0.0, 0.0, -0.25, 0.0, 0.0, 0.0, 0.0, -0.25, 0.0, 0.0, 0.0f32,
+    ];
+    let file = |name: &str, mesh_w: &[f32], node_w: Option<&[f32]>| {
+        let mut g = Gltf::new();
+        let m = g.push("materials", matte());
+        let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(m), 4);
+        let (a, b) = (
+            g.floats(&up, "VEC3", false),
+            g.floats(&pinch, "VEC3", false),
+        );
+        g.json["meshes"][mesh]["primitives"][0]["targets"] =
+            json!([{ "POSITION": a }, { "POSITION": b }]);
+        g.json["meshes"][mesh]["weights"] = json!(mesh_w);
+        let mut node = json!({ "mesh": mesh });
+        if let Some(w) = node_w {
+            node["weights"] = json!(w);
+        }
+        g.root(node);
+        // A second node of the mesh's own weights, moved aside.
+        g.root(json!({ "mesh": mesh, "translation": [1.5, 0.0, 0.0] }));
+        g.write_gltf(&dir, name);
+        load(
+            &dir,
+            &format!("{HEADER}[[imports]]\nfile = \"{name}.gltf\"\n"),
+        )
+    };
+    let blended = |w: [f64; 2]| -> String {
+        let p: Vec<String> = (0..4)
+            .map(|v| {
+                let c = |i: usize| {
+                    WEDGE[3 * v + i] as f64
+                        + w[0] * up[3 * v + i] as f64
+                        + w[1] * pinch[3 * v + i] as f64
+                };
+                format!("[{:?}, {:?}, {:?}]", c(0), c(1), c(2))
+            })
+            .collect();
+        let t: Vec<String> = WEDGE_FACES
+            .chunks_exact(3)
+            .map(|f| format!("[{}, {}, {}]", f[0], f[1], f[2]))
+            .collect();
+        format!(
+            "positions = [{}]\ntriangles = [{}]\n",
+            p.join(", "),
+            t.join(", ")
+        )
+    };
+    let toml = |node: [f64; 2], mesh: [f64; 2]| {
+        format!(
+            "{HEADER}{MATTE}[meshes.a]\n{}[meshes.b]\n{}\
+             [[objects]]\ntype = \"mesh\"\nmesh = \"a\"\nmaterial = \"m\"\n\
+             [[objects]]\ntype = \"mesh\"\nmesh = \"b\"\nmaterial = \"m\"\ntransform = [{{ translate = [1.5, 0.0, 0.0] }}]\n",
+            blended(node),
+            blended(mesh)
+        )
+    };
+    let mesh_only = file("mesh-weights", &[0.5, 1.0], None);
+    assert_eq!(mesh_only.meshes.len(), 1, "one set of weights, one mesh");
+    assert_same_image(
+        &mesh_only,
+        &load(&dir, &toml([0.5, 1.0], [0.5, 1.0])),
+        "mesh weights",
+    );
+    let by_node = file("node-weights", &[0.5, 1.0], Some(&[1.0, 0.0]));
+    assert_eq!(by_node.meshes.len(), 2, "two sets of weights, two meshes");
+    assert_same_image(
+        &by_node,
+        &load(&dir, &toml([1.0, 0.0], [0.5, 1.0])),
+        "node weights",
+    );
+    // Control: weights of 0 are the base shape, which the blended image is not.
+    let base = file("zero-weights", &[0.0, 0.0], None);
+    assert_same_image(
+        &base,
+        &load(&dir, &toml([0.0, 0.0], [0.0, 0.0])),
+        "zero weights",
+    );
+    let c = compare(&cpu(&base), &cpu(&mesh_only));
+    assert!(c.share_within() < 0.99, "{c}");
+    // A target of 3 displacements for 4 vertices.
+    let mut g = Gltf::new();
+    let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    let short = g.floats(&up[..9], "VEC3", false);
+    g.json["meshes"][mesh]["primitives"][0]["targets"] = json!([{ "POSITION": short }]);
+    g.json["meshes"][mesh]["weights"] = json!([1.0]);
+    g.root(json!({ "mesh": mesh }));
+    g.write_gltf(&dir, "short-target");
+    let e = import_error(&dir, "short-target.gltf");
+    assert!(
+        e.contains("morph target 0's POSITION has 3 values for 4 vertices"),
+        "{e}"
+    );
+}
+
 /// A file with a camera and a point light, rendered on its own.
 fn lit_file(dir: &Path, with_camera: bool, with_light: bool) -> PathBuf {
     let mut g = Gltf::new();
@@ -1099,8 +1277,7 @@ fn malformed_files_are_refused_without_a_panic() {
 }
 
 /// What a file uses that traco does not read is said once, with what it does to the image: an
-/// extension it may ignore, weighted morph targets; and where nothing is left to render, the
-/// error says why.
+/// extension it may ignore; and where nothing is left to render, the error says why.
 #[test]
 fn what_traco_does_not_read_is_said() {
     let dir = temp_dir("gltf-unread");
@@ -1119,37 +1296,15 @@ fn what_traco_does_not_read_is_said() {
     let mut g = wedge();
     // Named once however often the file lists it.
     g.json["extensionsUsed"] = json!([
-        "KHR_texture_transform",
+        "KHR_materials_unlit",
         "KHR_materials_ior",
-        "KHR_texture_transform"
+        "KHR_texture_transform",
+        "KHR_materials_unlit"
     ]);
     assert_eq!(
         warnings(&mut g, "used"),
-        ["uses KHR_texture_transform, which traco does not read: textures are mapped without their offset, rotation and scale"]
+        ["uses KHR_materials_unlit, which traco does not read: unlit materials are shaded by the lights"]
     );
-    // Morph targets weighted by the mesh, or by the node; not where every weight is 0.
-    for (name, mesh_weights, node_weights, said) in [
-        ("morph-mesh", Some(1.0), None, true),
-        ("morph-node", Some(0.0), Some(0.5), true),
-        ("morph-zero", Some(0.0), None, false),
-    ] {
-        let mut g = wedge();
-        let delta = g.floats(&[0.0; 12], "VEC3", false);
-        g.json["meshes"][0]["primitives"][0]["targets"] = json!([{ "POSITION": delta }]);
-        if let Some(w) = mesh_weights {
-            g.json["meshes"][0]["weights"] = json!([w]);
-        }
-        if let Some(w) = node_weights {
-            g.json["nodes"][0]["weights"] = json!([w]);
-        }
-        let w = warnings(&mut g, name);
-        assert_eq!(
-            w.iter()
-                .any(|w| w.contains("its morph targets, which traco does not read, are weighted")),
-            said,
-            "{name}: {w:?}"
-        );
-    }
     // A node's matrix beside its TRS, or projective; a triangle list of 14 indices.
     let mut g = wedge();
     g.json["nodes"][0]["matrix"] =

@@ -172,8 +172,10 @@ pub fn import(
     // with what ignoring it does to the image.
     for e in doc.extensions_used() {
         let effect = match e {
-            "KHR_lights_punctual" | "KHR_materials_transmission" | "KHR_materials_ior" => continue,
-            "KHR_texture_transform" => "textures are mapped without their offset, rotation and scale",
+            "KHR_lights_punctual"
+            | "KHR_materials_transmission"
+            | "KHR_materials_ior"
+            | "KHR_texture_transform" => continue,
             "KHR_materials_pbrSpecularGlossiness" => {
                 "its materials are glTF's metallic-roughness ones, which for these files is often black"
             }
@@ -204,8 +206,9 @@ struct Importer<'a> {
     warnings: Vec<String>,
     /// glTF material index (None: the default material) → traco material.
     materials: HashMap<Option<usize>, u32>,
-    /// (glTF mesh, primitive) → traco mesh: each stored once however many nodes use it.
-    meshes: HashMap<(usize, usize), Option<u32>>,
+    /// (glTF mesh, primitive, the morph weights' bits where it has targets) → traco mesh: each
+    /// stored once however many nodes use it with the same weights.
+    meshes: HashMap<(usize, usize, Vec<u32>), Option<u32>>,
     /// glTF image index → traco image.
     images_done: HashMap<usize, u32>,
     skipped_primitives: usize,
@@ -285,25 +288,20 @@ impl Importer<'_> {
         transform: Transform,
         node: &gltf::Node,
     ) -> Result<(), ImportError> {
-        // Morph targets blend the shape by weights (the mesh's, or the node's); traco renders
-        // the base shape, which is the image only where every weight is 0.
+        // Morph targets blend the shape by weights, the node's or else the mesh's (a still
+        // frame: animations are not read).
         let weights = node.weights().or(mesh.weights()).unwrap_or(&[]);
-        let morphs = mesh
-            .primitives()
-            .any(|p| p.morph_targets().next().is_some());
-        if morphs && weights.iter().any(|&w| w != 0.0) {
-            self.warn(format!(
-                "mesh {}: its morph targets, which traco does not read, are weighted: the base shape is rendered instead",
-                mesh.name()
-                    .map_or_else(|| mesh.index().to_string(), str::to_string)
-            ));
-        }
         for primitive in mesh.primitives() {
-            let key = (mesh.index(), primitive.index());
+            let morphs = primitive.morph_targets().next().is_some();
+            let bits = match morphs {
+                true => weights.iter().map(|w| w.to_bits()).collect(),
+                false => Vec::new(),
+            };
+            let key = (mesh.index(), primitive.index(), bits);
             let index = match self.meshes.get(&key) {
                 Some(&i) => i,
                 None => {
-                    let i = self.primitive(mesh, &primitive)?;
+                    let i = self.primitive(mesh, &primitive, weights)?;
                     self.meshes.insert(key, i);
                     i
                 }
@@ -333,6 +331,7 @@ impl Importer<'_> {
         &mut self,
         mesh: &gltf::Mesh,
         p: &gltf::Primitive,
+        weights: &[f32],
     ) -> Result<Option<u32>, ImportError> {
         use gltf::mesh::Mode;
         let label = mesh
@@ -363,7 +362,7 @@ impl Importer<'_> {
                 p.index()
             ))
         };
-        let positions: Vec<DVec3> = reader
+        let mut positions: Vec<DVec3> = reader
             .read_positions()
             .ok_or_else(|| {
                 bad("no POSITION, or its accessor has neither a buffer view nor sparse values")
@@ -374,7 +373,7 @@ impl Importer<'_> {
             return Err(bad("a non-finite position"));
         }
         let count = positions.len();
-        let normals: Option<Vec<DVec3>> = reader.read_normals().map(|n| {
+        let mut normals: Option<Vec<DVec3>> = reader.read_normals().map(|n| {
             n.map(|n| DVec3::from_array(n.map(f64::from)))
                 .collect::<Vec<_>>()
         });
@@ -384,13 +383,64 @@ impl Importer<'_> {
         {
             return Err(bad("NORMAL is not one finite vector per vertex"));
         }
+        // Each weighted target adds its displacements, in f64: w₀·Δ₀ + w₁·Δ₁ + … (glTF 2.0,
+        // 3.7.2.2); a weight the node or mesh does not give is 0, as are targets' tangents,
+        // which traco does not use.
+        for (k, (dp, dn, _)) in reader.read_morph_targets().enumerate() {
+            let w = weights.get(k).map_or(0.0, |&w| w as f64);
+            if w == 0.0 {
+                continue;
+            }
+            if !w.is_finite() {
+                return Err(bad(&format!("morph weight {k} is not finite")));
+            }
+            let add = |to: &mut [DVec3], d: Vec<[f32; 3]>, what: &str| {
+                if d.len() != count {
+                    return Err(bad(&format!(
+                        "morph target {k}'s {what} has {} values for {count} vertices",
+                        d.len()
+                    )));
+                }
+                for (v, d) in to.iter_mut().zip(d) {
+                    *v += w * DVec3::from_array(d.map(f64::from));
+                }
+                Ok(())
+            };
+            if let Some(dp) = dp {
+                add(&mut positions, dp.collect(), "POSITION")?;
+            }
+            if let (Some(n), Some(dn)) = (normals.as_mut(), dn) {
+                add(n, dn.collect(), "NORMAL")?;
+            }
+        }
+        if !positions.iter().all(|p| p.is_finite()) {
+            return Err(bad("a non-finite position once morphed"));
+        }
+        // The base colour texture's KHR_texture_transform, in glTF's uv space: offset, then a
+        // rotation clockwise by `rotation` (counter-clockwise of the uvs, as the extension's
+        // example reads), then scale, applied to the uvs before traco's flip of v.
+        let uv_map = colour_texture(&p.material())
+            .and_then(|i| i.texture_transform())
+            .map(|t| {
+                let [ox, oy] = t.offset().map(f64::from);
+                let [sx, sy] = t.scale().map(f64::from);
+                glam::DAffine2::from_scale_angle_translation(
+                    DVec2::new(sx, sy),
+                    -(t.rotation() as f64),
+                    DVec2::new(ox, oy),
+                )
+            });
         let uvs: Option<Vec<DVec2>> = match reader.read_tex_coords(0) {
             None => None,
             Some(t) => {
                 // glTF's v runs down the image, traco's up (v = 1 is the top row).
                 let t: Vec<DVec2> = t
                     .into_f32()
-                    .map(|[u, v]| DVec2::new(u as f64, 1.0 - v as f64))
+                    .map(|[u, v]| {
+                        let uv = DVec2::new(u as f64, v as f64);
+                        let uv = uv_map.map_or(uv, |m| m.transform_point2(uv));
+                        DVec2::new(uv.x, 1.0 - uv.y)
+                    })
                     .collect();
                 if t.len() != count || !t.iter().all(|t| t.is_finite()) {
                     return Err(bad("TEXCOORD_0 is not one finite pair per vertex"));
@@ -504,13 +554,16 @@ impl Importer<'_> {
                 ));
             }
         }
-        let color_texture = match pbr.base_color_texture() {
+        let color_texture = match colour_texture(m) {
             None => None,
             Some(info) => {
-                if info.tex_coord() != 0 {
+                let set = info
+                    .texture_transform()
+                    .and_then(|t| t.tex_coord())
+                    .unwrap_or(info.tex_coord());
+                if set != 0 {
                     self.warn(format!(
-                        "material \"{label}\": its base colour texture reads TEXCOORD_{}; traco reads TEXCOORD_0",
-                        info.tex_coord()
+                        "material \"{label}\": its base colour texture reads TEXCOORD_{set}; traco reads TEXCOORD_0"
                     ));
                 }
                 Some(self.texture(&info.texture(), &label)?)
@@ -665,6 +718,11 @@ impl Importer<'_> {
     }
 }
 
+/// The base colour texture of a material, as its uvs and its colour read it.
+fn colour_texture<'a>(m: &gltf::Material<'a>) -> Option<gltf::texture::Info<'a>> {
+    m.pbr_metallic_roughness().base_color_texture()
+}
+
 /// The accessors a primitive's reader would take on trust: each of the type the reader
 /// expects (the `gltf` crate panics on others); their extents and sparse parts are checked for
 /// the whole file by `gltf_bytes`.
@@ -692,6 +750,23 @@ fn check_accessors(p: &gltf::Primitive) -> Result<(), String> {
                 Dimensions::Vec2,
             )?,
             _ => {}
+        }
+    }
+    for (k, t) in p.morph_targets().enumerate() {
+        let parts = [
+            (t.positions(), "POSITION"),
+            (t.normals(), "NORMAL"),
+            (t.tangents(), "TANGENT"),
+        ];
+        for (a, what) in parts {
+            if let Some(a) = a {
+                check(
+                    &format!("morph target {k}'s {what}"),
+                    &a,
+                    &[DataType::F32],
+                    Dimensions::Vec3,
+                )?;
+            }
         }
     }
     if let Some(a) = p.indices() {
