@@ -508,6 +508,73 @@ fn metallic_roughness_maps_to_the_phong_contract() {
     assert_same_image(&s, &load(&dir, &toml), "materials");
 }
 
+/// KHR_materials_pbrSpecularGlossiness read term by term: a dielectric (F0 0.04) is its
+/// metallic-roughness twin of metallic 0 and roughness 1 − glossiness, field for field and image
+/// for image; a metal (F0 its colour, diffuse black) reflects and highlights in F0's hue. Its
+/// diffuse texture is the colour texture; its specular-glossiness texture is warned of.
+#[test]
+fn specular_glossiness_maps_as_its_metallic_roughness_twin() {
+    let dir = temp_dir("gltf-specular-glossiness");
+    checker_png(&dir.join("tex.png"));
+    let sg = |diffuse: [f32; 4], specular: [f32; 3], glossiness: f32| {
+        json!({ "extensions": { "KHR_materials_pbrSpecularGlossiness": {
+            "diffuseFactor": diffuse, "specularFactor": specular, "glossinessFactor": glossiness } } })
+    };
+    let file = |name: &str, material: Value| {
+        let mut g = Gltf::new();
+        g.json["extensionsUsed"] = json!(["KHR_materials_pbrSpecularGlossiness"]);
+        g.push("images", json!({ "uri": "tex.png" }));
+        g.push("textures", json!({ "source": 0 }));
+        let m = g.push("materials", material);
+        let uvs = [0.0, 0.0, 1.0, 0.0, 0.5, 1.0, 0.5, 0.5f32];
+        let mesh = g.mesh(&WEDGE, None, Some(&uvs), Some(&WEDGE_FACES), Some(m), 4);
+        g.root(json!({ "mesh": mesh }));
+        g.write_gltf(&dir, name);
+        load(
+            &dir,
+            &format!("{HEADER}[[imports]]\nfile = \"{name}.gltf\"\n"),
+        )
+    };
+    let dielectric = file("dielectric", sg([0.8, 0.5, 0.3, 1.0], [0.04; 3], 0.5));
+    assert_eq!(dielectric.warnings, Vec::<String>::new());
+    let twin = file(
+        "twin",
+        json!({ "pbrMetallicRoughness": { "baseColorFactor": [0.8, 0.5, 0.3, 1.0],
+                "metallicFactor": 0.0, "roughnessFactor": 0.5 } }),
+    );
+    assert_eq!(
+        format!("{:?}", dielectric.materials),
+        format!("{:?}", twin.materials)
+    );
+    assert_same_image(&dielectric, &twin, "the dielectric and its twin");
+    // Control: read as metallic-roughness, the material would be glTF's default (white,
+    // metallic 1), which the twin is not.
+    let default = file("default", json!({}));
+    assert_ne!(
+        format!("{:?}", default.materials),
+        format!("{:?}", twin.materials)
+    );
+    let metal = file("metal", sg([0.0, 0.0, 0.0, 1.0], [1.0, 0.8, 0.3], 0.75)).materials[0];
+    assert_eq!(metal.color, DVec3::ZERO);
+    assert!((metal.reflection - 0.75).abs() < 1e-12, "{metal:?}");
+    assert!((metal.specular - 0.75).abs() < 1e-12, "{metal:?}");
+    let hue = DVec3::new(1.0, 0.8f32 as f64, 0.3f32 as f64);
+    assert!(
+        (metal.specular_color - hue).abs().max_element() < 1e-12,
+        "{metal:?}"
+    );
+    let mut textured = sg([1.0; 4], [0.04; 3], 0.0);
+    let ext = &mut textured["extensions"]["KHR_materials_pbrSpecularGlossiness"];
+    ext["diffuseTexture"] = json!({ "index": 0 });
+    ext["specularGlossinessTexture"] = json!({ "index": 0 });
+    let s = file("textured", textured);
+    assert!(s.materials[0].color_texture.is_some());
+    assert_eq!(
+        s.warnings,
+        ["textured.gltf: material \"0\" has a specular-glossiness texture, which traco ignores"]
+    );
+}
+
 fn checker_png(path: &Path) {
     image::RgbImage::from_fn(4, 4, |x, y| {
         if (x + y) % 2 == 0 {
@@ -636,7 +703,7 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
 fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
     let dir = temp_dir("gltf-texture-transform");
     image::RgbImage::from_fn(8, 8, |x, y| {
-        image::Rgb([(x * 30) as u8, (y * 30) as u8, 90])
+        image::Rgb([(100 + x * 20) as u8, (40 + y * 25) as u8, 90])
     })
     .save(dir.join("ramp.png"))
     .unwrap();
@@ -686,6 +753,62 @@ fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
         toml_mesh("q", &quad, &faces, Some(&written))
     );
     assert_same_image(&transformed, &load(&dir, &toml), "the extension's example");
+    // A scale that is not uniform tells T·R·S from T·S·R: (u, v) ↦ (v/4, 1 − u/2).
+    let uneven = file(
+        "uneven",
+        Some(
+            json!({ "offset": [0.0, 1.0], "rotation": std::f64::consts::FRAC_PI_2, "scale": [0.5, 0.25] }),
+        ),
+    );
+    let written = [0.0, 1.0, 0.0, 0.5, 0.25, 0.5, 0.25, 1.0f32];
+    assert_same_image(
+        &uneven,
+        &load(
+            &dir,
+            &toml.replace(
+                &toml_mesh(
+                    "q",
+                    &quad,
+                    &faces,
+                    Some(&[0.0, 1.0, 0.0, 0.5, 0.5, 0.5, 0.5, 1.0]),
+                ),
+                &toml_mesh("q", &quad, &faces, Some(&written)),
+            ),
+        ),
+        "a scale that is not uniform",
+    );
+    // The layout the extension recommends to exporters: the texture names the set with the
+    // transform applied (here TEXCOORD_0, the written-out uvs), the extension the set without
+    // it. traco reads TEXCOORD_0 as it is, and says so.
+    let mut g = Gltf::new();
+    g.push("images", json!({ "uri": "ramp.png" }));
+    g.push(
+        "samplers",
+        json!({ "magFilter": 9729, "wrapS": 33071, "wrapT": 33071 }),
+    );
+    g.push("textures", json!({ "source": 0, "sampler": 0 }));
+    let mut t = turn(std::f64::consts::FRAC_PI_2);
+    t["texCoord"] = json!(1);
+    let m = g.push(
+        "materials",
+        json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0, "extensions": { "KHR_texture_transform": t } },
+                "metallicFactor": 0.0, "roughnessFactor": 1.0 } }),
+    );
+    let example = [0.0, 1.0, 0.0, 0.5, 0.5, 0.5, 0.5, 1.0f32];
+    let mesh = g.mesh(&quad, None, Some(&example), Some(&faces), Some(m), 4);
+    let t1 = g.floats(&uvs, "VEC2", false);
+    g.json["meshes"][mesh]["primitives"][0]["attributes"]["TEXCOORD_1"] = json!(t1);
+    g.root(json!({ "mesh": mesh, "translation": [0.0, 0.2, 0.0] }));
+    g.write_gltf(&dir, "fallback");
+    let fallback = load(
+        &dir,
+        &format!("{HEADER}[[imports]]\nfile = \"fallback.gltf\"\n"),
+    );
+    assert_eq!(
+        fallback.warnings,
+        ["fallback.gltf: material \"0\": its base colour texture reads TEXCOORD_1; traco reads TEXCOORD_0, without the texture's KHR_texture_transform"]
+    );
+    assert_same_image(&fallback, &transformed, "the exporter's fallback set");
     let reference = cpu(&transformed);
     for (what, other) in [
         (
@@ -791,6 +914,52 @@ fn morph_targets_are_blended_by_the_node_or_mesh_weights() {
     );
     let c = compare(&cpu(&base), &cpu(&mesh_only));
     assert!(c.share_within() < 0.99, "{c}");
+    // Weights beyond the targets are unused, and -0 is 0: the same shape, the same mesh.
+    let longer = file("longer-weights", &[0.5, 1.0], Some(&[0.5, 1.0, 7.0]));
+    assert_eq!(longer.meshes.len(), 1, "{:?}", longer.meshes.len());
+    // A weight beyond f32 is one line naming the node.
+    let mut g = Gltf::new();
+    let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    let a = g.floats(&up, "VEC3", false);
+    g.json["meshes"][mesh]["primitives"][0]["targets"] = json!([{ "POSITION": a }]);
+    g.root(json!({ "mesh": mesh, "weights": [1e39] }));
+    g.write_gltf(&dir, "infinite-weight");
+    let e = import_error(&dir, "infinite-weight.gltf");
+    assert!(
+        e.contains("node 0: morph weight 0 of mesh 0 is not finite"),
+        "{e}"
+    );
+    // NORMAL displacements turn the smooth normals: the same as the blended normals written out.
+    let normals = [
+        0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0f32,
+    ];
+    let tilt = [
+        1.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0f32,
+    ];
+    let mut g = Gltf::new();
+    let m = g.push("materials", matte());
+    let mesh = g.mesh(&WEDGE, Some(&normals), None, Some(&WEDGE_FACES), Some(m), 4);
+    let d = g.floats(&tilt, "VEC3", false);
+    g.json["meshes"][mesh]["primitives"][0]["targets"] = json!([{ "NORMAL": d }]);
+    g.json["meshes"][mesh]["weights"] = json!([0.5]);
+    g.root(json!({ "mesh": mesh }));
+    g.write_gltf(&dir, "morph-normals");
+    let turned = load(
+        &dir,
+        &format!("{HEADER}[[imports]]\nfile = \"morph-normals.gltf\"\n"),
+    );
+    let n: Vec<String> = (0..4)
+        .map(|v| {
+            let c = |i: usize| normals[3 * v + i] as f64 + 0.5 * tilt[3 * v + i] as f64;
+            format!("[{:?}, {:?}, {:?}]", c(0), c(1), c(2))
+        })
+        .collect();
+    let toml_normals = format!(
+        "{HEADER}{MATTE}{}normals = [{}]\n[[objects]]\ntype = \"mesh\"\nmesh = \"w\"\nmaterial = \"m\"\n",
+        toml_mesh("w", &WEDGE, &WEDGE_FACES, None),
+        n.join(", ")
+    );
+    assert_same_image(&turned, &load(&dir, &toml_normals), "morphed normals");
     // A target of 3 displacements for 4 vertices.
     let mut g = Gltf::new();
     let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);

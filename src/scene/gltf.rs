@@ -163,6 +163,7 @@ pub fn import(
         meshes: HashMap::new(),
         images_done: HashMap::new(),
         skipped_primitives: 0,
+        morphed_bytes: 0,
         camera: None,
     };
     let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
@@ -175,10 +176,8 @@ pub fn import(
             "KHR_lights_punctual"
             | "KHR_materials_transmission"
             | "KHR_materials_ior"
-            | "KHR_texture_transform" => continue,
-            "KHR_materials_pbrSpecularGlossiness" => {
-                "its materials are glTF's metallic-roughness ones, which for these files is often black"
-            }
+            | "KHR_texture_transform"
+            | "KHR_materials_pbrSpecularGlossiness" => continue,
             "KHR_materials_unlit" => "unlit materials are shaded by the lights",
             "KHR_materials_emissive_strength" => "emission is ignored in any case",
             _ => "what it adds is not rendered",
@@ -212,6 +211,9 @@ struct Importer<'a> {
     /// glTF image index → traco image.
     images_done: HashMap<usize, u32>,
     skipped_primitives: usize,
+    /// What the meshes made by morph weights hold so far, by estimate: nodes of one mesh with
+    /// different weights each make a copy.
+    morphed_bytes: u64,
     camera: Option<Camera>,
 }
 
@@ -291,17 +293,31 @@ impl Importer<'_> {
         // Morph targets blend the shape by weights, the node's or else the mesh's (a still
         // frame: animations are not read).
         let weights = node.weights().or(mesh.weights()).unwrap_or(&[]);
+        if let Some(k) = weights.iter().position(|w| !w.is_finite()) {
+            return Err(ImportError::new(format!(
+                "{}: node {}: morph weight {k} of mesh {} is not finite",
+                self.name,
+                node_name(node),
+                mesh.name()
+                    .map_or_else(|| mesh.index().to_string(), str::to_string)
+            )));
+        }
         for primitive in mesh.primitives() {
-            let morphs = primitive.morph_targets().next().is_some();
-            let bits = match morphs {
-                true => weights.iter().map(|w| w.to_bits()).collect(),
-                false => Vec::new(),
-            };
-            let key = (mesh.index(), primitive.index(), bits);
+            // One weight a target (a missing one is 0, one beyond the targets is unused), and
+            // -0 as 0: weights that make the same shape share one mesh.
+            let targets = primitive.morph_targets().len();
+            let weights: Vec<f32> = (0..targets)
+                .map(|k| weights.get(k).map_or(0.0, |&w| w + 0.0))
+                .collect();
+            let key = (
+                mesh.index(),
+                primitive.index(),
+                weights.iter().map(|w| w.to_bits()).collect(),
+            );
             let index = match self.meshes.get(&key) {
                 Some(&i) => i,
                 None => {
-                    let i = self.primitive(mesh, &primitive, weights)?;
+                    let i = self.primitive(mesh, &primitive, &weights)?;
                     self.meshes.insert(key, i);
                     i
                 }
@@ -355,10 +371,10 @@ impl Importer<'_> {
         })?;
         let buffers = self.buffers;
         let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.data[..]));
+        let file = self.name;
         let bad = |what: &str| {
             ImportError::new(format!(
-                "{}: mesh {label}, primitive {}: {what}",
-                self.name,
+                "{file}: mesh {label}, primitive {}: {what}",
                 p.index()
             ))
         };
@@ -391,9 +407,6 @@ impl Importer<'_> {
             if w == 0.0 {
                 continue;
             }
-            if !w.is_finite() {
-                return Err(bad(&format!("morph weight {k} is not finite")));
-            }
             let add = |to: &mut [DVec3], d: Vec<[f32; 3]>, what: &str| {
                 if d.len() != count {
                     return Err(bad(&format!(
@@ -416,11 +429,13 @@ impl Importer<'_> {
         if !positions.iter().all(|p| p.is_finite()) {
             return Err(bad("a non-finite position once morphed"));
         }
-        // The base colour texture's KHR_texture_transform, in glTF's uv space: offset, then a
-        // rotation clockwise by `rotation` (counter-clockwise of the uvs, as the extension's
-        // example reads), then scale, applied to the uvs before traco's flip of v.
+        // The base colour texture's KHR_texture_transform, in glTF's uv space: T·R·S (scale
+        // first, then a turn by `rotation` as the extension's example reads it, then the
+        // offset), before traco's flip of v. Only where it reads TEXCOORD_0: an exporter may
+        // give the extension the set without the transform and the texture the set with it.
         let uv_map = colour_texture(&p.material())
             .and_then(|i| i.texture_transform())
+            .filter(|t| t.tex_coord().unwrap_or(0) == 0)
             .map(|t| {
                 let [ox, oy] = t.offset().map(f64::from);
                 let [sx, sy] = t.scale().map(f64::from);
@@ -442,8 +457,14 @@ impl Importer<'_> {
                         DVec2::new(uv.x, 1.0 - uv.y)
                     })
                     .collect();
-                if t.len() != count || !t.iter().all(|t| t.is_finite()) {
-                    return Err(bad("TEXCOORD_0 is not one finite pair per vertex"));
+                if t.len() != count {
+                    return Err(bad("TEXCOORD_0 is not one pair per vertex"));
+                }
+                if !t.iter().all(|t| t.is_finite()) {
+                    return Err(bad(match uv_map {
+                        Some(_) => "TEXCOORD_0 is not finite under its base colour texture's KHR_texture_transform",
+                        None => "TEXCOORD_0 is not one finite pair per vertex",
+                    }));
                 }
                 Some(t)
             }
@@ -485,6 +506,19 @@ impl Importer<'_> {
                     .collect()
             }
         };
+        if weights.iter().any(|&w| w != 0.0) {
+            // 171 bytes a triangle at peak for a 10-million-triangle mesh (docs/BENCHMARKS.md),
+            // its vertices' f64 data beside them; asked of the allocator twice over, for
+            // the render still to come.
+            let bytes = triangles.len() as u64 * 171 + count as u64 * 64;
+            self.morphed_bytes = self.morphed_bytes.saturating_add(bytes);
+            if !crate::files::can_allocate(self.morphed_bytes.saturating_mul(2)) {
+                return Err(bad(&format!(
+                    "the shapes its nodes' morph weights make, one mesh for each set of weights, need about {:.1} GiB together, which this machine cannot allocate",
+                    self.morphed_bytes as f64 / (1u64 << 30) as f64
+                )));
+            }
+        }
         let (built, cleaned) = mesh::build(&name, positions, normals, uvs, triangles);
         for w in cleaned.warnings(&name) {
             self.warn(w);
@@ -499,16 +533,45 @@ impl Importer<'_> {
         Ok(Some(self.parts.meshes.len() as u32 - 1))
     }
 
-    /// Metallic-roughness to the Phong contract (the table in docs/scene-format.md).
+    /// Metallic-roughness, or specular-glossiness where a material has it, to the Phong
+    /// contract (the tables in docs/scene-format.md).
     fn material(&mut self, m: &gltf::Material) -> Result<u32, ImportError> {
         if let Some(&i) = self.materials.get(&m.index()) {
             return Ok(i);
         }
         let pbr = m.pbr_metallic_roughness();
-        let [r, g, b, a] = pbr.base_color_factor().map(f64::from);
-        let cd = DVec3::new(r, g, b).clamp(DVec3::ZERO, DVec3::ONE);
-        let metallic = (pbr.metallic_factor() as f64).clamp(0.0, 1.0);
-        let roughness = (pbr.roughness_factor() as f64).clamp(0.0, 1.0);
+        let sg = m.pbr_specular_glossiness();
+        let unit = |x: f32| (x as f64).clamp(0.0, 1.0);
+        // Cd and its alpha; the metallic share; roughness; Cs; the share of kd left to Cd.
+        let (cd, a, metallic, roughness, cs, diffuse_share) = match &sg {
+            None => {
+                let [r, g, b, a] = pbr.base_color_factor().map(f64::from);
+                let cd = DVec3::new(r, g, b).clamp(DVec3::ZERO, DVec3::ONE);
+                let metallic = unit(pbr.metallic_factor());
+                let cs = DVec3::ONE.lerp(cd, metallic);
+                (
+                    cd,
+                    a,
+                    metallic,
+                    unit(pbr.roughness_factor()),
+                    cs,
+                    1.0 - metallic,
+                )
+            }
+            // A dielectric's F0 is about 0.04 and a metal's its colour: how far F0's peak lies
+            // beyond 0.04 is the metallic share, F0's hue the metal's highlight. The diffuse
+            // colour already leaves the metal out, so it keeps all of kd.
+            Some(sg) => {
+                let [r, g, b, a] = sg.diffuse_factor().map(f64::from);
+                let cd = DVec3::new(r, g, b).clamp(DVec3::ZERO, DVec3::ONE);
+                let f0 = DVec3::from_array(sg.specular_factor().map(unit));
+                let peak = f0.max_element();
+                let metallic = ((peak - 0.04) / 0.96).clamp(0.0, 1.0);
+                let hue = if peak > 0.0 { f0 / peak } else { DVec3::ONE };
+                let cs = DVec3::ONE.lerp(hue, metallic);
+                (cd, a, metallic, 1.0 - unit(sg.glossiness_factor()), cs, 1.0)
+            }
+        };
         let transmission = m
             .transmission()
             .map_or(0.0, |t| t.transmission_factor() as f64)
@@ -519,7 +582,7 @@ impl Importer<'_> {
             || m.index().map_or("default".into(), |i| i.to_string()),
             str::to_string,
         );
-        let alpha_may_show = a < 1.0 || pbr.base_color_texture().is_some();
+        let alpha_may_show = a < 1.0 || colour_texture(m).is_some();
         let ignored = [
             (
                 m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3],
@@ -538,8 +601,13 @@ impl Importer<'_> {
             ),
             (m.occlusion_texture().is_some(), "an occlusion map"),
             (
-                pbr.metallic_roughness_texture().is_some(),
+                sg.is_none() && pbr.metallic_roughness_texture().is_some(),
                 "a metallic-roughness texture",
+            ),
+            (
+                sg.as_ref()
+                    .is_some_and(|sg| sg.specular_glossiness_texture().is_some()),
+                "a specular-glossiness texture",
             ),
             (
                 m.transmission()
@@ -557,13 +625,15 @@ impl Importer<'_> {
         let color_texture = match colour_texture(m) {
             None => None,
             Some(info) => {
-                let set = info
-                    .texture_transform()
+                let transform = info.texture_transform();
+                let set = transform
+                    .as_ref()
                     .and_then(|t| t.tex_coord())
                     .unwrap_or(info.tex_coord());
                 if set != 0 {
                     self.warn(format!(
-                        "material \"{label}\": its base colour texture reads TEXCOORD_{set}; traco reads TEXCOORD_0"
+                        "material \"{label}\": its base colour texture reads TEXCOORD_{set}; traco reads TEXCOORD_0{}",
+                        if transform.is_some() { ", without the texture's KHR_texture_transform" } else { "" }
                     ));
                 }
                 Some(self.texture(&info.texture(), &label)?)
@@ -572,9 +642,9 @@ impl Importer<'_> {
         let material = Material {
             color: cd,
             ambient: 1.0,
-            diffuse: (1.0 - metallic) * (1.0 - transmission),
+            diffuse: diffuse_share * (1.0 - transmission),
             specular: 1.0 - roughness,
-            specular_color: DVec3::ONE.lerp(cd, metallic),
+            specular_color: cs,
             shininess: (2.0 / (alpha * alpha) - 2.0).min(MAX_SHININESS),
             reflection: metallic * (1.0 - roughness),
             transmission,
@@ -718,9 +788,13 @@ impl Importer<'_> {
     }
 }
 
-/// The base colour texture of a material, as its uvs and its colour read it.
+/// The base colour texture of a material (specular-glossiness's diffuse texture where it has
+/// that extension), as its uvs and its colour read it.
 fn colour_texture<'a>(m: &gltf::Material<'a>) -> Option<gltf::texture::Info<'a>> {
-    m.pbr_metallic_roughness().base_color_texture()
+    match m.pbr_specular_glossiness() {
+        Some(sg) => sg.diffuse_texture(),
+        None => m.pbr_metallic_roughness().base_color_texture(),
+    }
 }
 
 /// The accessors a primitive's reader would take on trust: each of the type the reader
