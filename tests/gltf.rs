@@ -1487,6 +1487,23 @@ fn what_traco_does_not_read_is_said() {
             "node 0's matrix is projective (its bottom row is [0.5, 0.0, 0.0, 1.0]): its affine part is taken"
         ]
     );
+    // A node outside the scene rendered is not warned of.
+    let mut g = wedge();
+    g.push(
+        "nodes",
+        json!({ "matrix": [1.0, 0.0, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0] }),
+    );
+    assert_eq!(warnings(&mut g, "unused-node"), Vec::<String>::new());
+    // A GLB longer than its header declares: the bytes beyond are named.
+    let path = wedge().write_glb(&dir, "trailing");
+    let mut bytes = std::fs::read(&path).unwrap();
+    let declared = bytes.len();
+    bytes.extend_from_slice(&[0; 8]);
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(
+        scene::load_file(&path).unwrap().warnings,
+        [format!("a GLB file of {} bytes whose header declares {declared}: the 8 bytes beyond are ignored", declared + 8)]
+    );
     let mut g = Gltf::new();
     let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0, 1]).copied().collect();
     let mesh = g.mesh(&WEDGE, None, None, Some(&faces), None, 4);

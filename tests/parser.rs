@@ -334,6 +334,18 @@ fn a_value_of_the_wrong_type_is_named_without_rust_types() {
             25,
             "invalid type: boolean `true`, expected a number",
         ),
+        (
+            "fov = 50.0",
+            "fov = [50.0]",
+            10,
+            "invalid type: an array, expected a number",
+        ),
+        (
+            "radius = 1.0",
+            "radius = { r = 1.0 }",
+            25,
+            "invalid type: a table, expected a number",
+        ),
     ];
     for (from, to, line, message) in cases {
         rejects(from, to, line, message);

@@ -140,7 +140,14 @@ pub fn import(
             )));
         }
     }
-    let node_warnings = node_faults(document.as_json(), &name);
+    let mut node_warnings = node_faults(document.as_json(), &name);
+    if let Some(length) = declared.filter(|&l| (l as usize) < bytes.len()) {
+        node_warnings.push(format!(
+            "{name}: a GLB file of {} bytes whose header declares {length}: the {} bytes beyond are ignored",
+            bytes.len(),
+            bytes.len() - length as usize
+        ));
+    }
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
     gltf_bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = gltf_bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
@@ -865,8 +872,22 @@ fn node_name(node: &gltf::Node) -> String {
 /// rotation or scale (glTF allows one; the matrix is taken), or a projective matrix (traco
 /// takes its affine part).
 fn node_faults(root: &gltf::json::Root, file: &str) -> Vec<String> {
+    // Only the nodes of the scene rendered (the default, else the first). The indices are not
+    // validated yet: one out of range is the validation's to name, later.
+    let mut shown = vec![false; root.nodes.len()];
+    let scene = root.scene.map_or(0, |s| s.value());
+    let mut pending: Vec<usize> = root
+        .scenes
+        .get(scene)
+        .map_or(Vec::new(), |s| s.nodes.iter().map(|n| n.value()).collect());
+    while let Some(i) = pending.pop() {
+        if shown.get(i) == Some(&false) {
+            shown[i] = true;
+            pending.extend(root.nodes[i].children.iter().flatten().map(|c| c.value()));
+        }
+    }
     let mut out = Vec::new();
-    for (i, n) in root.nodes.iter().enumerate() {
+    for (i, n) in root.nodes.iter().enumerate().filter(|&(i, _)| shown[i]) {
         let Some(m) = n.matrix else { continue };
         let name = n
             .name

@@ -105,6 +105,11 @@ fn plain_types(message: &str) -> String {
         ("expected usize", "expected a whole number"),
         ("expected f64", "expected a number"),
         ("expected f32", "expected a number"),
+        // serde's data model names TOML's arrays and tables sequences and maps.
+        ("invalid type: sequence", "invalid type: an array"),
+        ("invalid type: map", "invalid type: a table"),
+        ("expected a sequence", "expected an array"),
+        ("expected a map", "expected a table"),
     ] {
         m = m.replace(rust, words);
     }
