@@ -677,6 +677,30 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
     assert_eq!(grey, embedded([9, 9, 9]));
     assert_ne!(grey, embedded([9, 9, 10]));
     checker_png(&dir.join("tex.png"));
+    // A normal map's image, which traco ignores, is not read: a missing one is no error, where
+    // the same image missing for the base colour is (the control).
+    let missing = |slot: &str| {
+        let mut g = Gltf::new();
+        g.push("images", json!({ "uri": "tex.png" }));
+        g.push("images", json!({ "uri": "gone.png" }));
+        g.push("textures", json!({ "source": 0 }));
+        g.push("textures", json!({ "source": 1 }));
+        let mut material =
+            json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } });
+        match slot {
+            "normal" => material["normalTexture"] = json!({ "index": 1 }),
+            _ => material["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 1 }),
+        }
+        let m = g.push("materials", material);
+        let mesh = g.mesh(&quad, None, Some(&uvs), Some(&faces), Some(m), 4);
+        g.root(json!({ "mesh": mesh }));
+        g.write_gltf(&dir, slot);
+        scene::load_file(&dir.join(format!("{slot}.gltf")))
+    };
+    let w = missing("normal").unwrap().warnings;
+    assert_eq!(w, ["material \"0\" has a normal map, which traco ignores"]);
+    let e = missing("colour").unwrap_err().to_string();
+    assert!(e.contains("gone.png"), "{e}");
     // A texture on a primitive without TEXCOORD_0 is refused.
     let mut g = Gltf::new();
     g.push("images", json!({ "uri": "tex.png" }));
@@ -1416,12 +1440,12 @@ fn malformed_files_are_refused_without_a_panic() {
         ),
         (
             "missing-image",
-            |j| j["images"] = json!([{ "uri": "absent.png" }]),
+            |j| coloured_by(j, json!({ "uri": "absent.png" })),
             "image 0: cannot read",
         ),
         (
             "empty-image",
-            |j| j["images"] = json!([{}]),
+            |j| coloured_by(j, json!({})),
             "image 0 has neither a uri nor a bufferView",
         ),
     ];
@@ -1443,6 +1467,14 @@ fn malformed_files_are_refused_without_a_panic() {
         assert!(e.contains(want), "{name}: {e}");
         assert!(!out.exists(), "{name}");
     }
+}
+
+/// The file's only mesh coloured by a texture of `image` (only colour textures' images are read).
+fn coloured_by(j: &mut Value, image: Value) {
+    j["images"] = json!([image]);
+    j["textures"] = json!([{ "source": 0 }]);
+    j["materials"] = json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
+    j["meshes"][0]["primitives"][0]["material"] = json!(0);
 }
 
 /// What a file uses that traco does not read is said once, with what it does to the image: an

@@ -152,7 +152,15 @@ pub fn import(
     gltf_bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = gltf_bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
     gltf_bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;
-    let images = gltf_bytes::images(&doc, base, &buffers).map_err(|e| cannot(&e))?;
+    // Only the images of colour textures are read: a normal map, which traco ignores, may be
+    // missing without stopping the import.
+    let needed: std::collections::HashSet<usize> = doc
+        .materials()
+        .filter_map(|m| colour_texture(&m))
+        .map(|info| info.texture().source().index())
+        .collect();
+    let images = gltf_bytes::images(&doc, base, &buffers, &|i| needed.contains(&i))
+        .map_err(|e| cannot(&e))?;
     // Bytes without a path of their own (a GLB's blob, data URIs, images in buffer views) lie
     // inside a file fingerprinted already.
     for b in buffers.iter().chain(&images) {

@@ -212,15 +212,28 @@ pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), Str
     Ok(())
 }
 
-/// Each image's encoded bytes, from its URI or its buffer view (checked by `check_extents`).
+/// Each image's encoded bytes, from its URI or its buffer view (checked by `check_extents`);
+/// empty for an image that is not `needed`, which is then not read at all.
 /// Read from the JSON: the crate's `Image::source` panics on an image with neither, or with a
 /// view and no `mimeType` (which traco does not need: it tells the format by the contents).
-pub fn images(doc: &Document, base: &Path, buffers: &[Bytes]) -> Result<Vec<Bytes>, String> {
+pub fn images(
+    doc: &Document,
+    base: &Path,
+    buffers: &[Bytes],
+    needed: &dyn Fn(usize) -> bool,
+) -> Result<Vec<Bytes>, String> {
     let views: Vec<gltf::buffer::View> = doc.views().collect();
     let root = doc.as_json();
     (root.images.iter().enumerate())
         .map(|(i, image)| {
             let label = format!("image {i}");
+            if !needed(i) {
+                return Ok(Bytes {
+                    label,
+                    path: None,
+                    data: Vec::new(),
+                });
+            }
             match (&image.uri, image.buffer_view) {
                 (Some(uri), _) => uri_bytes(base, uri, label),
                 (None, Some(v)) => {
