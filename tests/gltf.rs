@@ -950,7 +950,7 @@ fn morph_targets_are_blended_by_the_node_or_mesh_weights() {
     g.write_gltf(&dir, "infinite-weight");
     let e = import_error(&dir, "infinite-weight.gltf");
     assert!(
-        e.contains("node 0: morph weight 0 of mesh 0 is not finite"),
+        e.contains("node 0: morph weight 0 of mesh 0 is beyond f32's range"),
         "{e}"
     );
     // NORMAL displacements turn the smooth normals: the same as the blended normals written out.
@@ -1340,12 +1340,12 @@ fn malformed_files_are_refused_without_a_panic() {
         (
             "float-indices",
             |j| j["meshes"][0]["primitives"][0]["indices"] = json!(0),
-            "the indices accessor is F32 Vec3",
+            "the indices accessor is a VEC3 of FLOAT, not a SCALAR of UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
         ),
         (
             "uv-type",
             |j| j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(0),
-            "TEXCOORD_0 is F32 Vec3",
+            "TEXCOORD_0 is a VEC3 of FLOAT, not a VEC2",
         ),
         (
             "beyond",
@@ -1535,6 +1535,16 @@ fn what_traco_does_not_read_is_said() {
     assert_eq!(
         scene::load_file(&path).unwrap().warnings,
         [format!("a GLB file of {} bytes whose header declares {declared}: the 8 bytes beyond are ignored", declared + 8)]
+    );
+    // A header that understates its own chunks: they are read as they lie, and that is said.
+    let path = wedge().write_glb(&dir, "understated");
+    let mut bytes = std::fs::read(&path).unwrap();
+    let length = bytes.len() as u32 - 8;
+    bytes[8..12].copy_from_slice(&length.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(
+        scene::load_file(&path).unwrap().warnings,
+        [format!("a GLB file of {} bytes whose header declares {length}, less than its chunks hold: they are read as they lie", bytes.len())]
     );
     let mut g = Gltf::new();
     let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0, 1]).copied().collect();

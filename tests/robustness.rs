@@ -96,7 +96,7 @@ fn sphere_on_slab(s: f64, away: f64) -> Scene {
 /// A scene 1e-9 across whose sphere lies 1 from the origin in its own space: its points err by
 /// f64's rounding at 1, which a step scaled to the scene's size (2⁻⁷⁵) would not cover. It
 /// keeps the unscaled step and renders as at unit size; so does the same scene near the origin,
-/// with the scaled one.
+/// and 1e-4 away from it, with the scaled one.
 #[test]
 fn a_tiny_scene_keeps_the_step_its_largest_numbers_need() {
     let reference = common::cpu(&sphere_on_slab(1.0, 0.0));
@@ -104,6 +104,25 @@ fn a_tiny_scene_keeps_the_step_its_largest_numbers_need() {
         let c = compare(&reference, &common::cpu(&sphere_on_slab(s, away)));
         eprintln!("scale {s:e}, centre {away} away: {c}");
         assert_eq!(c.max_steps, 0, "scale {s:e}, centre {away} away: {c}");
+    }
+    // The scene 1e-13 across moved 1e-4 from the origin: its numbers reach 1e-4, its step is
+    // scaled to that, far below the unscaled 2⁻⁴⁵ that would cover a fifth of it.
+    let off = moved(&sphere_on_slab(1e-13, 0.0), 1.0, DVec3::splat(1e-4));
+    let c = compare(&reference, &common::cpu(&off));
+    eprintln!("scale 1e-13 at 1e-4: {c}");
+    assert_eq!(c.max_steps, 0, "{c}");
+}
+
+/// The GPU path on scenes whose shapes are tiny in their own numbers (a sphere of radius 1e-13
+/// written as such, not a unit sphere under a scale): their object spaces are folded to size 1,
+/// or the kernel's f32 squares there underflow.
+#[test]
+fn the_gpu_path_renders_shapes_tiny_in_their_own_numbers() {
+    let reference = common::cpu(&sphere_on_slab(1.0, 0.0));
+    for s in [1e-13, 1e-20] {
+        let c = compare(&reference, &common::gpu(&sphere_on_slab(s, 0.0)));
+        eprintln!("gpu, every number times {s:e}: {c}");
+        assert!(c.share_within() >= 0.995, "{s:e}: {c}");
     }
 }
 

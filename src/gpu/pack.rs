@@ -40,12 +40,13 @@ fn rows(m: &DAffine3) -> [[f32; 4]; 3] {
 pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     let view = view_transform(scene);
     let scale = view.matrix3.x_axis.x;
+    let folds = Folds::of(scene, &view);
     let mut geometry: Vec<[f32; 4]> = Vec::new();
     let mut meshes = Vec::new();
     let mut triangles = Vec::new();
-    for mesh in &scene.meshes {
+    for (mesh, &fold) in scene.meshes.iter().zip(&folds.meshes) {
         let first_vertex = geometry.len() as u32;
-        geometry.extend(mesh.positions().iter().map(|&p| v4(p, 1.0)));
+        geometry.extend(mesh.positions().iter().map(|&p| v4(p / fold, 1.0)));
         let mut normal_offset = 0;
         if let Some(normals) = mesh.normals() {
             normal_offset = geometry.len() as u32 - first_vertex;
@@ -58,8 +59,8 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
         }
         let first_node = geometry.len() as u32;
         for node in mesh.bvh() {
-            geometry.push(node_half(node.min, f32_below, node.start));
-            geometry.push(node_half(node.max, f32_above, node.count));
+            geometry.push(node_half(node.min / fold, f32_below, node.start));
+            geometry.push(node_half(node.max / fold, f32_above, node.count));
         }
         meshes.push(layout::Mesh {
             first_triangle: triangles.len() as u32,
@@ -104,24 +105,31 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     let instances = order
         .into_iter()
         .map(|inst| {
+            let fold = folds.of_instance(scene, inst, &view);
             let (shape, mesh) = match inst.shape {
                 Shape::Mesh { mesh } => {
                     let root = &scene.meshes[mesh as usize].bvh()[0];
                     (
                         [
-                            node_half(root.min, f32_below, root.start),
-                            node_half(root.max, f32_above, root.count),
+                            node_half(root.min / fold, f32_below, root.start),
+                            node_half(root.max / fold, f32_above, root.count),
                         ],
                         mesh,
                     )
                 }
-                Shape::Sphere { center, radius } => ([v4(center, radius), [0.0; 4]], 0),
-                Shape::Box { min, max } => ([v4(min, 0.0), v4(max, 0.0)], 0),
-                Shape::Plane { point, normal } => ([v4(point, 0.0), v4(normal, 0.0)], 0),
+                Shape::Sphere { center, radius } => {
+                    ([v4(center / fold, radius / fold), [0.0; 4]], 0)
+                }
+                Shape::Box { min, max } => ([v4(min / fold, 0.0), v4(max / fold, 0.0)], 0),
+                Shape::Plane { point, normal } => ([v4(point / fold, 0.0), v4(normal, 0.0)], 0),
             };
+            // The fold's scale is a power of two: exact on both sides of the transform.
+            let unfold = DAffine3::from_scale(DVec3::splat(fold));
             layout::Instance {
-                object_to_world: rows(&(view * inst.transform.object_to_world())),
-                world_to_object: rows(&(inst.transform.world_to_object() * view.inverse())),
+                object_to_world: rows(&(view * inst.transform.object_to_world() * unfold)),
+                world_to_object: rows(
+                    &(unfold.inverse() * inst.transform.world_to_object() * view.inverse()),
+                ),
                 shape,
                 kind: inst.shape.kind() as u32,
                 mesh,
@@ -332,6 +340,98 @@ fn f32_above(x: f64) -> f32 {
     } else {
         f
     }
+}
+
+/// Object spaces far from size 1 (a sphere of radius 1e-13 written as such) are folded to it:
+/// the shape's numbers divided by a power of two near its size and its transform multiplied by
+/// it, so that the kernel's object-space squares hold in f32 (a direction scaled by the view
+/// frame's 2⁴³ comes out 2⁻⁴³ long in the radius-1e-13 sphere's space, and its square times the
+/// radius's underflows). Where a texture reads object-space points (planar, spherical and
+/// checker mappings), its instance is not folded, since one texture serves many instances.
+struct Folds {
+    meshes: Vec<f64>,
+}
+
+/// Object sizes from which a shape is folded: within them every shipped scene keeps its bits.
+const FOLD_BELOW: f64 = 1.0 / (1u64 << 20) as f64;
+const FOLD_ABOVE: f64 = (1u64 << 20) as f64;
+
+impl Folds {
+    fn of(scene: &Scene, view: &DAffine3) -> Folds {
+        let mut meshes: Vec<f64> = scene
+            .meshes
+            .iter()
+            .map(|m| {
+                let root = &m.bvh()[0];
+                fold_for((root.max - root.min).max_element())
+            })
+            .collect();
+        // One mesh's data serves all its instances: folded only where it fits every one.
+        for inst in &scene.instances {
+            if let Shape::Mesh { mesh } = inst.shape {
+                let fold = &mut meshes[mesh as usize];
+                if reads_object_space(scene, inst.material) || !fits(view, inst, *fold) {
+                    *fold = 1.0;
+                }
+            }
+        }
+        Folds { meshes }
+    }
+
+    /// The power of two `inst`'s shape is divided by (1 for most). Only where its transforms
+    /// into and out of the view frame then stay within the kernel's f32 range: a speck 1e-30
+    /// across beside objects of size 1 is far smaller than the view frame in any space, and is
+    /// left as it was.
+    fn of_instance(&self, scene: &Scene, inst: &crate::scene::Instance, view: &DAffine3) -> f64 {
+        let to_view = *view * inst.transform.object_to_world();
+        let fold = match inst.shape {
+            Shape::Mesh { mesh } => self.meshes[mesh as usize],
+            _ if reads_object_space(scene, inst.material) => 1.0,
+            Shape::Sphere { radius, .. } => fold_for(radius),
+            Shape::Box { min, max } => fold_for((max - min).max_element()),
+            // No size of its own: folded so that its linear map into the view frame is near 1.
+            Shape::Plane { .. } => fold_for(1.0 / largest(&to_view.matrix3)),
+        };
+        match inst.shape {
+            Shape::Mesh { .. } => fold,
+            _ if fits(view, inst, fold) => fold,
+            _ => 1.0,
+        }
+    }
+}
+
+fn fold_for(size: f64) -> f64 {
+    if (FOLD_BELOW..=FOLD_ABOVE).contains(&size) || !(size > 0.0 && size.is_finite()) {
+        1.0
+    } else {
+        power_of_two_near(size)
+    }
+}
+
+/// Whether `inst`'s transforms into and out of the view frame, folded by `fold`, stay within
+/// the kernel's f32 range.
+fn fits(view: &DAffine3, inst: &crate::scene::Instance, fold: f64) -> bool {
+    let m = (*view * inst.transform.object_to_world()).matrix3;
+    let within = |m: glam::DMat3| largest(&m) <= F32_SAFE as f64;
+    fold == 1.0 || (within(m * fold) && within(m.inverse() / fold))
+}
+
+/// The largest entry of `m` in magnitude.
+fn largest(m: &glam::DMat3) -> f64 {
+    [m.x_axis, m.y_axis, m.z_axis]
+        .map(|c| c.abs().max_element())
+        .into_iter()
+        .fold(0.0, f64::max)
+}
+
+/// Whether the material's colour texture maps object-space points.
+fn reads_object_space(scene: &Scene, material: u32) -> bool {
+    scene.materials[material as usize]
+        .color_texture
+        .is_some_and(|t| match scene.textures[t as usize].kind {
+            TextureKind::Image { mapping, .. } => mapping != Mapping::Uv,
+            _ => true,
+        })
 }
 
 /// A world box in the view frame, grown by far more than the f32 rounding of the instance

@@ -117,17 +117,27 @@ pub fn import(
             "{name}: a GLB file whose header declares {length} bytes, less than the header's own 12"
         )));
     }
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| match e {
-            gltf::Error::Deserialize(j) => ImportError {
-                message: format!("invalid glTF JSON: {j}"),
-                location: Some((j.line(), j.column())),
-            },
-            gltf::Error::Binary(b) => {
-                ImportError::new(format!("{name}: {}", glb_fault(&b, bytes.len())))
-            }
-            e => ImportError::new(format!("{name}: cannot import: {e}")),
-        })?;
+    // A GLB's header length is the file's: bytes beyond it are read only where the header
+    // understates its own chunks (which the crate would read as they lie), and either is said.
+    let within = declared.map_or(bytes.len(), |l| (l as usize).min(bytes.len()));
+    let mut understated = false;
+    let parsed = match gltf::Gltf::from_slice_without_validation(&bytes[..within]) {
+        Err(_) if within < bytes.len() => {
+            understated = true;
+            gltf::Gltf::from_slice_without_validation(&bytes)
+        }
+        parsed => parsed,
+    };
+    let gltf::Gltf { document, blob } = parsed.map_err(|e| match e {
+        gltf::Error::Deserialize(j) => ImportError {
+            message: format!("invalid glTF JSON: {j}"),
+            location: Some((j.line(), j.column())),
+        },
+        gltf::Error::Binary(b) => {
+            ImportError::new(format!("{name}: {}", glb_fault(&b, bytes.len())))
+        }
+        e => ImportError::new(format!("{name}: cannot import: {e}")),
+    })?;
     // Prefixed by the file's name, which `load` strips where the error names the file already.
     let cannot = |e: &dyn std::fmt::Display| ImportError::new(format!("{name}: {e}"));
     gltf_bytes::check_indices(document.as_json()).map_err(|e| cannot(&e))?;
@@ -142,11 +152,17 @@ pub fn import(
     }
     let mut node_warnings = node_faults(document.as_json(), &name);
     if let Some(length) = declared.filter(|&l| (l as usize) < bytes.len()) {
-        node_warnings.push(format!(
-            "{name}: a GLB file of {} bytes whose header declares {length}: the {} bytes beyond are ignored",
-            bytes.len(),
-            bytes.len() - length as usize
-        ));
+        let beyond = bytes.len() - length as usize;
+        node_warnings.push(match understated {
+            true => format!(
+                "{name}: a GLB file of {} bytes whose header declares {length}, less than its chunks hold: they are read as they lie",
+                bytes.len()
+            ),
+            false => format!(
+                "{name}: a GLB file of {} bytes whose header declares {length}: the {beyond} bytes beyond are ignored",
+                bytes.len()
+            ),
+        });
     }
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
     gltf_bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
@@ -310,7 +326,7 @@ impl Importer<'_> {
         let weights = node.weights().or(mesh.weights()).unwrap_or(&[]);
         if let Some(k) = weights.iter().position(|w| !w.is_finite()) {
             return Err(ImportError::new(format!(
-                "{}: node {}: morph weight {k} of mesh {} is not finite",
+                "{}: node {}: morph weight {k} of mesh {} is beyond f32's range (glTF's numbers are f32)",
                 self.name,
                 node_name(node),
                 mesh.name()
@@ -820,10 +836,18 @@ fn check_accessors(p: &gltf::Primitive) -> Result<(), String> {
     use gltf::mesh::Semantic;
     let check = |what: &str, a: &gltf::Accessor, types: &[DataType], dims: Dimensions| {
         if !types.contains(&a.data_type()) || a.dimensions() != dims {
+            // In the format's own words: "a VEC2 of FLOAT, not a VEC3 of FLOAT".
+            let names: Vec<&str> = types.iter().map(|&t| component_name(t)).collect();
+            let wanted = match names.split_last() {
+                Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+                _ => names.join(""),
+            };
             return Err(format!(
-                "{what} is {:?} {:?}, not one of {types:?} {dims:?}",
-                a.data_type(),
-                a.dimensions()
+                "{what} is a {} of {}, not a {} of {}",
+                dimensions_name(a.dimensions()),
+                component_name(a.data_type()),
+                dimensions_name(dims),
+                wanted
             ));
         }
         Ok(())
@@ -867,6 +891,33 @@ fn check_accessors(p: &gltf::Primitive) -> Result<(), String> {
         )?;
     }
     Ok(())
+}
+
+/// A componentType as glTF names it.
+fn component_name(t: gltf::accessor::DataType) -> &'static str {
+    use gltf::accessor::DataType::*;
+    match t {
+        I8 => "BYTE",
+        U8 => "UNSIGNED_BYTE",
+        I16 => "SHORT",
+        U16 => "UNSIGNED_SHORT",
+        U32 => "UNSIGNED_INT",
+        F32 => "FLOAT",
+    }
+}
+
+/// An accessor's type as glTF names it.
+fn dimensions_name(d: gltf::accessor::Dimensions) -> &'static str {
+    use gltf::accessor::Dimensions::*;
+    match d {
+        Scalar => "SCALAR",
+        Vec2 => "VEC2",
+        Vec3 => "VEC3",
+        Vec4 => "VEC4",
+        Mat2 => "MAT2",
+        Mat3 => "MAT3",
+        Mat4 => "MAT4",
+    }
 }
 
 fn node_name(node: &gltf::Node) -> String {

@@ -466,7 +466,7 @@ impl Scene {
         &self.tlas
     }
 
-    /// The power of two near the reach of a scene whose every instance lies within 2⁻²⁰ of the
+    /// The power of two near the reach of a scene whose every instance lies within 1 of the
     /// origin (`reach`: translations, and object-space coordinates times scale), at least 2⁻⁹⁷⁷;
     /// 1 for any other. The CPU path's offsets near the origin take it (`offset_near_origin`),
     /// so that they do not outgrow a tiny scene, and other scenes keep their bits.

@@ -30,7 +30,7 @@ impl Scene {
             .iter()
             .map(|i| self.reach(i))
             .fold(0.0, f64::max);
-        self.offset_size = if reach > 0.0 && reach < (-20.0f64).exp2() {
+        self.offset_size = if reach > 0.0 && reach < 1.0 {
             crate::geometry::power_of_two_near(reach).max((-977.0f64).exp2())
         } else {
             1.0
@@ -96,7 +96,7 @@ mod tests {
     }
 
     #[test]
-    fn only_a_scene_within_2_to_the_minus_20_of_the_origin_scales_its_offsets() {
+    fn only_a_scene_within_1_of_the_origin_scales_its_offsets() {
         assert_eq!(scene(3, 1).offset_size(), 1.0);
         assert_eq!(scene(100, 0).offset_size(), 1.0);
         // A tiny sphere whose centre is 1 away, moved back to the origin: its points err by f64's
