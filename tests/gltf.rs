@@ -736,15 +736,18 @@ fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
     ];
     let uvs = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0f32];
     let faces = [0u16, 2, 1, 0, 3, 2];
-    let file = |name: &str, transform: Option<Value>| {
-        let mut g = Gltf::new();
+    // Bilinear and clamped: f32's rounding of the turn moves a uv by 1e-8, not a texel.
+    let ramp = |g: &mut Gltf| {
         g.push("images", json!({ "uri": "ramp.png" }));
-        // Bilinear and clamped: f32's rounding of the turn moves a uv by 1e-8, not a texel.
         g.push(
             "samplers",
             json!({ "magFilter": 9729, "wrapS": 33071, "wrapT": 33071 }),
         );
         g.push("textures", json!({ "source": 0, "sampler": 0 }));
+    };
+    let file = |name: &str, transform: Option<Value>| {
+        let mut g = Gltf::new();
+        ramp(&mut g);
         let mut info = json!({ "index": 0 });
         if let Some(t) = transform {
             info["extensions"] = json!({ "KHR_texture_transform": t });
@@ -805,12 +808,7 @@ fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
     // transform applied (here TEXCOORD_0, the written-out uvs), the extension the set without
     // it. traco reads TEXCOORD_0 as it is, and says so.
     let mut g = Gltf::new();
-    g.push("images", json!({ "uri": "ramp.png" }));
-    g.push(
-        "samplers",
-        json!({ "magFilter": 9729, "wrapS": 33071, "wrapT": 33071 }),
-    );
-    g.push("textures", json!({ "source": 0, "sampler": 0 }));
+    ramp(&mut g);
     let mut t = turn(std::f64::consts::FRAC_PI_2);
     t["texCoord"] = json!(1);
     let m = g.push(
