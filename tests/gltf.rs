@@ -1544,6 +1544,17 @@ fn what_traco_does_not_read_is_said() {
         scene::load_file(&path).unwrap().warnings,
         [format!("a GLB file of {} bytes whose header declares {length}, less than its chunks hold: they are read as they lie", bytes.len())]
     );
+    // A header that ends at the JSON chunk, leaving the BIN chunk out: read as the chunks lie.
+    let path = wedge().write_glb(&dir, "json-only-length");
+    let mut bytes = std::fs::read(&path).unwrap();
+    let json_chunk = u32::from_le_bytes(bytes[12..16].try_into().unwrap());
+    let length = 12 + 8 + json_chunk;
+    bytes[8..12].copy_from_slice(&length.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(
+        scene::load_file(&path).unwrap().warnings,
+        [format!("a GLB file of {} bytes whose header declares {length}, less than its chunks hold: they are read as they lie", bytes.len())]
+    );
     let mut g = Gltf::new();
     let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0, 1]).copied().collect();
     let mesh = g.mesh(&WEDGE, None, None, Some(&faces), None, 4);

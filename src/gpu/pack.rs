@@ -123,13 +123,10 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
                 Shape::Box { min, max } => ([v4(min / fold, 0.0), v4(max / fold, 0.0)], 0),
                 Shape::Plane { point, normal } => ([v4(point / fold, 0.0), v4(normal, 0.0)], 0),
             };
-            // The fold's scale is a power of two: exact on both sides of the transform.
-            let unfold = DAffine3::from_scale(DVec3::splat(fold));
+            let (to_view, from_view) = folded(&view, inst, fold);
             layout::Instance {
-                object_to_world: rows(&(view * inst.transform.object_to_world() * unfold)),
-                world_to_object: rows(
-                    &(unfold.inverse() * inst.transform.world_to_object() * view.inverse()),
-                ),
+                object_to_world: rows(&to_view),
+                world_to_object: rows(&from_view),
                 shape,
                 kind: inst.shape.kind() as u32,
                 mesh,
@@ -370,7 +367,7 @@ impl Folds {
         for inst in &scene.instances {
             if let Shape::Mesh { mesh } = inst.shape {
                 let fold = &mut meshes[mesh as usize];
-                if reads_object_space(scene, inst.material) || !fits(view, inst, *fold) {
+                if reads_object_space(scene, inst.material) || !fits(view, inst, *fold, scene) {
                     *fold = 1.0;
                 }
             }
@@ -394,7 +391,7 @@ impl Folds {
         };
         match inst.shape {
             Shape::Mesh { .. } => fold,
-            _ if fits(view, inst, fold) => fold,
+            _ if fits(view, inst, fold, scene) => fold,
             _ => 1.0,
         }
     }
@@ -408,20 +405,59 @@ fn fold_for(size: f64) -> f64 {
     }
 }
 
-/// Whether `inst`'s transforms into and out of the view frame, folded by `fold`, stay within
-/// the kernel's f32 range.
-fn fits(view: &DAffine3, inst: &crate::scene::Instance, fold: f64) -> bool {
-    let m = (*view * inst.transform.object_to_world()).matrix3;
-    let within = |m: glam::DMat3| largest(&m) <= F32_SAFE as f64;
-    fold == 1.0 || (within(m * fold) && within(m.inverse() / fold))
+/// `inst`'s transforms into and out of the view frame, its object space folded by `fold`. The
+/// fold's scale and its reciprocal are powers of two, exact on either side; at fold 1 the
+/// products are the unfolded ones, zeros' signs and all.
+fn folded(view: &DAffine3, inst: &crate::scene::Instance, fold: f64) -> (DAffine3, DAffine3) {
+    let to_view = *view * inst.transform.object_to_world();
+    let from_view = inst.transform.world_to_object() * view.inverse();
+    if fold == 1.0 {
+        return (to_view, from_view);
+    }
+    (
+        to_view * DAffine3::from_scale(DVec3::splat(fold)),
+        DAffine3::from_scale(DVec3::splat(fold.recip())) * from_view,
+    )
 }
 
-/// The largest entry of `m` in magnitude.
+/// Whether `inst`, folded by `fold`, keeps its transforms (linear parts and translations) and
+/// its shape's numbers within the kernel's f32 range; a fold that would leave it (a speck far
+/// from its own origin) is not taken.
+fn fits(view: &DAffine3, inst: &crate::scene::Instance, fold: f64, scene: &Scene) -> bool {
+    if fold == 1.0 {
+        return true;
+    }
+    let (to_view, from_view) = folded(view, inst, fold);
+    let numbers = match inst.shape {
+        Shape::Sphere { center, radius } => center.abs().max_element() + radius.abs(),
+        Shape::Box { min, max } => min.abs().max(max.abs()).max_element(),
+        Shape::Plane { point, .. } => point.abs().max_element(),
+        Shape::Mesh { mesh } => {
+            let root = &scene.meshes[mesh as usize].bvh()[0];
+            root.min.abs().max(root.max.abs()).max_element()
+        }
+    } / fold;
+    [
+        largest(&to_view.matrix3),
+        largest(&from_view.matrix3),
+        to_view.translation.abs().max_element(),
+        from_view.translation.abs().max_element(),
+        numbers,
+    ]
+    .iter()
+    .all(|&x| x <= F32_SAFE as f64)
+}
+
+/// The largest entry of `m` in magnitude; NaN for one that has a NaN.
 fn largest(m: &glam::DMat3) -> f64 {
-    [m.x_axis, m.y_axis, m.z_axis]
-        .map(|c| c.abs().max_element())
-        .into_iter()
-        .fold(0.0, f64::max)
+    let entries = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.abs());
+    match entries.iter().any(|c| c.is_nan()) {
+        true => f64::NAN,
+        false => entries
+            .map(|c| c.max_element())
+            .into_iter()
+            .fold(0.0, f64::max),
+    }
 }
 
 /// Whether the material's colour texture maps object-space points.

@@ -119,14 +119,20 @@ pub fn import(
     }
     // A GLB's header length is the file's: bytes beyond it are read only where the header
     // understates its own chunks (which the crate would read as they lie), and either is said.
+    // A header ending at its JSON chunk (an exporter's slip) leaves the BIN chunk out: that too
+    // is an understatement, read as the chunks lie.
     let within = declared.map_or(bytes.len(), |l| (l as usize).min(bytes.len()));
     let mut understated = false;
     let parsed = match gltf::Gltf::from_slice_without_validation(&bytes[..within]) {
-        Err(_) if within < bytes.len() => {
-            understated = true;
-            gltf::Gltf::from_slice_without_validation(&bytes)
-        }
-        parsed => parsed,
+        Ok(g) if g.blob.is_some() || within == bytes.len() => Ok(g),
+        Err(e) if within == bytes.len() => Err(e),
+        short => match gltf::Gltf::from_slice_without_validation(&bytes) {
+            Ok(whole) if short.is_err() || whole.blob.is_some() => {
+                understated = true;
+                Ok(whole)
+            }
+            _ => short,
+        },
     };
     let gltf::Gltf { document, blob } = parsed.map_err(|e| match e {
         gltf::Error::Deserialize(j) => ImportError {
