@@ -1,7 +1,7 @@
 //! Geometry that the model and both renderers share: rays, boxes, axis and scale helpers, and
 //! the ray counts every render reports.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ray {
@@ -50,6 +50,18 @@ impl Aabb {
 /// Whether a squared length neither overflowed nor underflowed f64 (normal and finite).
 pub fn square_holds(squared: f64) -> bool {
     squared.is_normal() && squared.is_finite()
+}
+
+/// The largest entry of `m` in magnitude; NaN for one that has a NaN.
+pub fn largest_entry(m: &DMat3) -> f64 {
+    let entries = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.abs());
+    match entries.iter().any(|c| c.is_nan()) {
+        true => f64::NAN,
+        false => entries
+            .map(|c| c.max_element())
+            .into_iter()
+            .fold(0.0, f64::max),
+    }
 }
 
 /// `v` divided by its largest component's magnitude, and that magnitude: a size at which its

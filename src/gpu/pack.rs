@@ -6,7 +6,7 @@ use super::interface::{
     USE_TLAS,
 };
 use super::layout;
-use crate::geometry::power_of_two_near;
+use crate::geometry::{largest_entry, power_of_two_near};
 use crate::scene::{Falloff, Filter, Mapping, Scene, Shape, ShapeKind, TextureKind, Wrap};
 use glam::{DAffine3, DVec3};
 
@@ -387,7 +387,7 @@ impl Folds {
             Shape::Sphere { radius, .. } => fold_for(radius),
             Shape::Box { min, max } => fold_for((max - min).max_element()),
             // No size of its own: folded so that its linear map into the view frame is near 1.
-            Shape::Plane { .. } => fold_for(1.0 / largest(&to_view.matrix3)),
+            Shape::Plane { .. } => fold_for(1.0 / largest_entry(&to_view.matrix3)),
         };
         match inst.shape {
             Shape::Mesh { .. } => fold,
@@ -428,36 +428,16 @@ fn fits(view: &DAffine3, inst: &crate::scene::Instance, fold: f64, scene: &Scene
         return true;
     }
     let (to_view, from_view) = folded(view, inst, fold);
-    let numbers = match inst.shape {
-        Shape::Sphere { center, radius } => center.abs().max_element() + radius.abs(),
-        Shape::Box { min, max } => min.abs().max(max.abs()).max_element(),
-        Shape::Plane { point, .. } => point.abs().max_element(),
-        Shape::Mesh { mesh } => {
-            let root = &scene.meshes[mesh as usize].bvh()[0];
-            root.min.abs().max(root.max.abs()).max_element()
-        }
-    } / fold;
+    let numbers = scene.object_reach(&inst.shape) / fold;
     [
-        largest(&to_view.matrix3),
-        largest(&from_view.matrix3),
+        largest_entry(&to_view.matrix3),
+        largest_entry(&from_view.matrix3),
         to_view.translation.abs().max_element(),
         from_view.translation.abs().max_element(),
         numbers,
     ]
     .iter()
     .all(|&x| x <= F32_SAFE as f64)
-}
-
-/// The largest entry of `m` in magnitude; NaN for one that has a NaN.
-fn largest(m: &glam::DMat3) -> f64 {
-    let entries = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.abs());
-    match entries.iter().any(|c| c.is_nan()) {
-        true => f64::NAN,
-        false => entries
-            .map(|c| c.max_element())
-            .into_iter()
-            .fold(0.0, f64::max),
-    }
 }
 
 /// Whether the material's colour texture maps object-space points.

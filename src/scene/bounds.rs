@@ -31,21 +31,25 @@ impl Scene {
     }
 
     /// How far from the origin an instance's numbers reach: its translation, and its object-space
-    /// coordinates (a plane's point, a shape's bounds) times its matrix's largest entry. A world
-    /// point of it errs by f64's rounding at about that magnitude.
+    /// numbers (`object_reach`) times its matrix's largest entry. A world point of it errs by
+    /// f64's rounding at about that magnitude.
     pub fn reach(&self, inst: &Instance) -> f64 {
         let m = inst.transform.object_to_world();
-        let linear = [m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis]
-            .map(|c| c.abs().max_element())
-            .into_iter()
-            .fold(0.0, f64::max);
-        let object = match inst.shape {
+        let linear = crate::geometry::largest_entry(&m.matrix3);
+        m.translation
+            .abs()
+            .max_element()
+            .max(linear * self.object_reach(&inst.shape))
+    }
+
+    /// The largest coordinate of a shape in its own space: a plane's point, else its bounds'.
+    pub fn object_reach(&self, shape: &Shape) -> f64 {
+        match *shape {
             Shape::Plane { point, .. } => point.abs().max_element(),
             ref shape => self
                 .object_bounds(shape)
                 .map_or(0.0, |b| b.min.abs().max(b.max.abs()).max_element()),
-        };
-        m.translation.abs().max_element().max(linear * object)
+        }
     }
 
     /// The bounds of every bounded instance; None when there is none.

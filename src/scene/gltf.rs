@@ -122,18 +122,17 @@ pub fn import(
     // A header ending at its JSON chunk (an exporter's slip) leaves the BIN chunk out: that too
     // is an understatement, read as the chunks lie.
     let within = declared.map_or(bytes.len(), |l| (l as usize).min(bytes.len()));
+    let parse = gltf::Gltf::from_slice_without_validation;
+    let mut parsed = parse(&bytes[..within]);
     let mut understated = false;
-    let parsed = match gltf::Gltf::from_slice_without_validation(&bytes[..within]) {
-        Ok(g) if g.blob.is_some() || within == bytes.len() => Ok(g),
-        Err(e) if within == bytes.len() => Err(e),
-        short => match gltf::Gltf::from_slice_without_validation(&bytes) {
-            Ok(whole) if short.is_err() || whole.blob.is_some() => {
+    if within < bytes.len() && !matches!(&parsed, Ok(g) if g.blob.is_some()) {
+        if let Ok(whole) = parse(&bytes) {
+            if parsed.is_err() || whole.blob.is_some() {
                 understated = true;
-                Ok(whole)
+                parsed = Ok(whole);
             }
-            _ => short,
-        },
-    };
+        }
+    }
     let gltf::Gltf { document, blob } = parsed.map_err(|e| match e {
         gltf::Error::Deserialize(j) => ImportError {
             message: format!("invalid glTF JSON: {j}"),
@@ -335,8 +334,7 @@ impl Importer<'_> {
                 "{}: node {}: morph weight {k} of mesh {} is beyond f32's range (glTF's numbers are f32)",
                 self.name,
                 node_name(node),
-                mesh.name()
-                    .map_or_else(|| mesh.index().to_string(), str::to_string)
+                mesh_label(mesh)
             )));
         }
         for primitive in mesh.primitives() {
@@ -366,8 +364,7 @@ impl Importer<'_> {
                 return Err(ImportError::new(format!(
                     "{}: mesh {} has a base colour texture but no TEXCOORD_0",
                     self.name,
-                    mesh.name()
-                        .map_or_else(|| mesh.index().to_string(), str::to_string)
+                    mesh_label(mesh)
                 )));
             }
             self.parts.instances.push(Instance {
@@ -387,9 +384,7 @@ impl Importer<'_> {
         weights: &[f32],
     ) -> Result<Option<u32>, ImportError> {
         use gltf::mesh::Mode;
-        let label = mesh
-            .name()
-            .map_or_else(|| mesh.index().to_string(), str::to_string);
+        let label = mesh_label(mesh);
         let name = format!("{}#{label}.{}", self.name, p.index());
         let mode = p.mode();
         if !matches!(
@@ -399,15 +394,6 @@ impl Importer<'_> {
             self.skipped_primitives += 1;
             return Ok(None);
         }
-        check_accessors(p).map_err(|what| {
-            ImportError::new(format!(
-                "{}: mesh {label}, primitive {}: {what}",
-                self.name,
-                p.index()
-            ))
-        })?;
-        let buffers = self.buffers;
-        let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.data[..]));
         let file = self.name;
         let bad = |what: &str| {
             ImportError::new(format!(
@@ -415,6 +401,9 @@ impl Importer<'_> {
                 p.index()
             ))
         };
+        check_accessors(p).map_err(|what| bad(&what))?;
+        let buffers = self.buffers;
+        let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.data[..]));
         let mut positions: Vec<DVec3> = reader
             .read_positions()
             .ok_or_else(|| {
@@ -619,7 +608,8 @@ impl Importer<'_> {
             || m.index().map_or("default".into(), |i| i.to_string()),
             str::to_string,
         );
-        let alpha_may_show = a < 1.0 || colour_texture(m).is_some();
+        let colour = colour_texture(m);
+        let alpha_may_show = a < 1.0 || colour.is_some();
         let ignored = [
             (
                 m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3],
@@ -659,7 +649,7 @@ impl Importer<'_> {
                 ));
             }
         }
-        let color_texture = match colour_texture(m) {
+        let color_texture = match colour {
             None => None,
             Some(info) => {
                 let transform = info.texture_transform();
@@ -924,6 +914,12 @@ fn dimensions_name(d: gltf::accessor::Dimensions) -> &'static str {
         Mat3 => "MAT3",
         Mat4 => "MAT4",
     }
+}
+
+/// A mesh as messages name it: its name, else its index.
+fn mesh_label(mesh: &gltf::Mesh) -> String {
+    mesh.name()
+        .map_or_else(|| mesh.index().to_string(), str::to_string)
 }
 
 fn node_name(node: &gltf::Node) -> String {

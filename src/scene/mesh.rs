@@ -5,6 +5,10 @@ use super::Mesh;
 use crate::geometry::Aabb;
 use glam::{DVec2, DVec3};
 
+/// What to do with triangles too small for f64's products, said wherever they are refused.
+pub const UNDERFLOW_HINT: &str =
+    "edges below about 1e-154: scale the positions up and the transform down";
+
 /// What `build` changed in a mesh, for the loader's warnings.
 #[derive(Debug, Default, PartialEq, Eq)]
 pub struct Cleaned {
@@ -37,7 +41,7 @@ impl Cleaned {
         }
         if self.underflowed > 0 {
             out.push(format!(
-                "mesh \"{name}\": dropped {} triangle(s) too small for f64's products (edges below about 1e-154: scale the positions up and the transform down)",
+                "mesh \"{name}\": dropped {} triangle(s) too small for f64's products ({UNDERFLOW_HINT})",
                 self.underflowed
             ));
         }

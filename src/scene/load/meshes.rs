@@ -219,9 +219,9 @@ impl Loader<'_> {
                     "mesh \"{}\" has no triangle of non-zero, finite area{}",
                     name.get_ref(),
                     if cleaned.underflowed > 0 {
-                        " f64 can intersect (edges below about 1e-154: scale the positions up and the transform down)"
+                        format!(" f64 can intersect ({})", mesh::UNDERFLOW_HINT)
                     } else {
-                        ""
+                        String::new()
                     }
                 ),
             );
