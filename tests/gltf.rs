@@ -831,6 +831,15 @@ fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
         ["fallback.gltf: material \"0\": its base colour texture reads TEXCOORD_1; traco reads TEXCOORD_0, without the texture's KHR_texture_transform"]
     );
     assert_same_image(&fallback, &transformed, "the exporter's fallback set");
+    // The texture's own set 1, its transform not overriding it: TEXCOORD_0 is read as it is too.
+    g.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 0, "texCoord": 1,
+        "extensions": { "KHR_texture_transform": turn(std::f64::consts::FRAC_PI_2) } });
+    g.write_gltf(&dir, "own-set");
+    let own = load(
+        &dir,
+        &format!("{HEADER}[[imports]]\nfile = \"own-set.gltf\"\n"),
+    );
+    assert_same_image(&own, &transformed, "the texture's own set");
     let reference = cpu(&transformed);
     for (what, other) in [
         (

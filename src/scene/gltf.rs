@@ -460,8 +460,8 @@ impl Importer<'_> {
         // offset), before traco's flip of v. Only where it reads TEXCOORD_0: an exporter may
         // give the extension the set without the transform and the texture the set with it.
         let uv_map = colour_texture(&p.material())
-            .and_then(|i| i.texture_transform())
-            .filter(|t| t.tex_coord().unwrap_or(0) == 0)
+            .map(|i| colour_uvs(&i))
+            .and_then(|(set, transform)| transform.filter(|_| set == 0))
             .map(|t| {
                 let [ox, oy] = t.offset().map(f64::from);
                 let [sx, sy] = t.scale().map(f64::from);
@@ -652,11 +652,7 @@ impl Importer<'_> {
         let color_texture = match colour {
             None => None,
             Some(info) => {
-                let transform = info.texture_transform();
-                let set = transform
-                    .as_ref()
-                    .and_then(|t| t.tex_coord())
-                    .unwrap_or(info.tex_coord());
+                let (set, transform) = colour_uvs(&info);
                 if set != 0 {
                     self.warn(format!(
                         "material \"{label}\": its base colour texture reads TEXCOORD_{set}; traco reads TEXCOORD_0{}",
@@ -914,6 +910,19 @@ fn dimensions_name(d: gltf::accessor::Dimensions) -> &'static str {
         Mat3 => "MAT3",
         Mat4 => "MAT4",
     }
+}
+
+/// The uv set a colour texture reads (its transform's override, else its own) and its
+/// transform: one answer for the uvs and for the warning.
+fn colour_uvs<'a>(
+    info: &gltf::texture::Info<'a>,
+) -> (u32, Option<gltf::texture::TextureTransform<'a>>) {
+    let transform = info.texture_transform();
+    let set = transform
+        .as_ref()
+        .and_then(|t| t.tex_coord())
+        .unwrap_or(info.tex_coord());
+    (set, transform)
 }
 
 /// A mesh as messages name it: its name, else its index.
