@@ -1501,6 +1501,32 @@ fn what_traco_does_not_read_is_said() {
     };
     // Negative control: the plain wedge loads without a word.
     assert_eq!(warnings(&mut wedge(), "plain"), Vec::<String>::new());
+    // An emissive texture is scaled by its factor, glTF's default [0, 0, 0]: emission is said
+    // to be ignored only where the factor gives some (its image, unread, may be missing).
+    let emissive = |factor: Option<[f64; 3]>| {
+        let mut g = wedge();
+        g.push("images", json!({ "uri": "unread.png" }));
+        g.push("textures", json!({ "source": 0 }));
+        let mut material = json!({ "emissiveTexture": { "index": 0 } });
+        if let Some(f) = factor {
+            material["emissiveFactor"] = json!(f);
+        }
+        let m = g.push("materials", material);
+        g.json["meshes"][0]["primitives"][0]["material"] = json!(m);
+        g
+    };
+    assert_eq!(
+        warnings(&mut emissive(None), "dark-emission"),
+        Vec::<String>::new()
+    );
+    assert_eq!(
+        warnings(&mut emissive(Some([0.0, 0.0, 0.0])), "zero-emission"),
+        Vec::<String>::new()
+    );
+    assert_eq!(
+        warnings(&mut emissive(Some([0.0, 0.5, 0.0])), "emission"),
+        ["material \"0\" has emission, which traco ignores"]
+    );
     let mut g = wedge();
     // Named once however often the file lists it.
     g.json["extensionsUsed"] = json!([

@@ -7,7 +7,7 @@ mod objects;
 mod placement;
 mod textures;
 
-use super::gltf::Parts;
+use super::parts::Parts;
 use super::raw::*;
 use super::{
     check_settings, Camera, FovAxis, Material, RenderSettings, Scene, SceneError, MAX_IMAGE_SIDE,

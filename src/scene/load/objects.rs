@@ -1,6 +1,6 @@
 //! `[[objects]]`: each shape, its material and its placement; and `[[imports]]` of glTF files.
 
-use crate::scene::gltf::Parts;
+use crate::scene::parts::Parts;
 use crate::scene::raw::*;
 use crate::scene::{Instance, Shape, ShapeKind};
 use glam::DVec3;

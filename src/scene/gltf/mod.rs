@@ -1,0 +1,252 @@
+//! glTF 2.0 (`.glb`, or `.gltf` with its buffers and images): imported into a scene file by
+//! `[[imports]]`, or rendered directly. The mapping of every glTF concept to traco's is the
+//! table in docs/scene-format.md.
+
+mod bytes;
+mod faults;
+mod importer;
+mod material;
+mod primitive;
+
+pub use importer::ImportError;
+use importer::Importer;
+pub use material::MAX_SHININESS;
+
+use super::parts::Parts;
+use super::{Camera, Falloff, FovAxis, Light, RenderSettings, Scene, SceneError, Sources};
+use glam::{DAffine3, DMat4, DVec3};
+use std::path::Path;
+
+/// Whether `path` names a glTF file (by its extension).
+pub fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
+}
+
+/// Imports the default scene of `path` into `parts`, every node placed by `placement` first.
+/// Returns the first perspective camera met (depth first, in node order), if any.
+pub fn import(
+    path: &Path,
+    placement: &DAffine3,
+    parts: &mut Parts,
+    warnings: &mut Vec<String>,
+    sources: &mut Sources,
+) -> Result<Option<Camera>, ImportError> {
+    let bytes = crate::files::read_file(path)
+        .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
+    sources.read(path, &bytes);
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    // The crate's own validation after the indices it trusts are checked; the buffers and images
+    // read by `bytes`, every offset and length in bounds.
+    let base = path.parent().unwrap_or(Path::new("."));
+    if bytes.is_empty() {
+        return Err(ImportError::new(format!("{name}: the file is empty")));
+    }
+    // A GLB header's length counts the header's own 12 bytes: the crate subtracts them
+    // unchecked (an overflow, in a build that checks).
+    let declared = (bytes.starts_with(b"glTF") && bytes.len() >= 12)
+        .then(|| u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]));
+    if let Some(length) = declared.filter(|&l| l < 12) {
+        return Err(ImportError::new(format!(
+            "{name}: a GLB file whose header declares {length} bytes, less than the header's own 12"
+        )));
+    }
+    // A GLB's header length is the file's: bytes beyond it are read only where the header
+    // understates its own chunks (which the crate would read as they lie), and either is said.
+    // A header ending at its JSON chunk (an exporter's slip) leaves the BIN chunk out: that too
+    // is an understatement, read as the chunks lie.
+    let within = declared.map_or(bytes.len(), |l| (l as usize).min(bytes.len()));
+    let parse = gltf::Gltf::from_slice_without_validation;
+    let mut parsed = parse(&bytes[..within]);
+    let mut understated = false;
+    if within < bytes.len() && !matches!(&parsed, Ok(g) if g.blob.is_some()) {
+        if let Ok(whole) = parse(&bytes) {
+            if parsed.is_err() || whole.blob.is_some() {
+                understated = true;
+                parsed = Ok(whole);
+            }
+        }
+    }
+    let gltf::Gltf { document, blob } = parsed.map_err(|e| match e {
+        gltf::Error::Deserialize(j) => ImportError {
+            message: format!("invalid glTF JSON: {j}"),
+            location: Some((j.line(), j.column())),
+        },
+        gltf::Error::Binary(b) => {
+            ImportError::new(format!("{name}: {}", faults::glb_fault(&b, bytes.len())))
+        }
+        e => ImportError::new(format!("{name}: cannot import: {e}")),
+    })?;
+    // Prefixed by the file's name, which `load` strips where the error names the file already.
+    let cannot = |e: &dyn std::fmt::Display| ImportError::new(format!("{name}: {e}"));
+    bytes::check_indices(document.as_json()).map_err(|e| cannot(&e))?;
+    // glTF 2.x files may be read by any 2.x reader; another major version may not.
+    let asset = &document.as_json().asset;
+    for version in std::iter::once(&asset.version).chain(&asset.min_version) {
+        if version.split('.').next() != Some("2") {
+            return Err(cannot(&format!(
+                "a glTF file of version {version:?}; traco reads glTF 2"
+            )));
+        }
+    }
+    let mut node_warnings = faults::node_faults(document.as_json(), &name);
+    if let Some(length) = declared.filter(|&l| (l as usize) < bytes.len()) {
+        let beyond = bytes.len() - length as usize;
+        node_warnings.push(match understated {
+            true => format!(
+                "{name}: a GLB file of {} bytes whose header declares {length}, less than its chunks hold: they are read as they lie",
+                bytes.len()
+            ),
+            false => format!(
+                "{name}: a GLB file of {} bytes whose header declares {length}: the {beyond} bytes beyond are ignored",
+                bytes.len()
+            ),
+        });
+    }
+    let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
+    bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
+    let buffers = bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
+    bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;
+    // Only the images of colour textures are read: a normal map, which traco ignores, may be
+    // missing without stopping the import.
+    let needed: std::collections::HashSet<usize> = doc
+        .materials()
+        .filter_map(|m| material::colour_texture(&m))
+        .map(|info| info.texture().source().index())
+        .collect();
+    let images =
+        bytes::images(&doc, base, &buffers, &|i| needed.contains(&i)).map_err(|e| cannot(&e))?;
+    // Bytes without a path of their own (a GLB's blob, data URIs, images in buffer views) lie
+    // inside a file fingerprinted already.
+    for b in buffers.iter().chain(&images) {
+        if let Some(p) = &b.path {
+            sources.read(p, &b.data);
+        }
+    }
+    let mut import = Importer::new(&name, &buffers, &images, parts, node_warnings);
+    let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
+        return Err(ImportError::new(format!("{name}: the file has no scene")));
+    };
+    // Extensions it may use without requiring them (a reader may ignore those): each named once,
+    // with what ignoring it does to the image.
+    for e in doc.extensions_used() {
+        let effect = match e {
+            "KHR_lights_punctual"
+            | "KHR_materials_transmission"
+            | "KHR_materials_ior"
+            | "KHR_texture_transform"
+            | "KHR_materials_pbrSpecularGlossiness" => continue,
+            "KHR_materials_unlit" => "unlit materials are shaded by the lights",
+            "KHR_materials_emissive_strength" => "emission is ignored in any case",
+            _ => "what it adds is not rendered",
+        };
+        import.warn(format!("uses {e}, which traco does not read: {effect}"));
+    }
+    import.nodes(scene.nodes(), DMat4::from(*placement))?;
+    let (camera, import_warnings) = import.finish();
+    warnings.extend(import_warnings);
+    Ok(camera)
+}
+
+/// `message` without the file name an import prefixes it with, where the file is the scene
+/// and so named before it already.
+fn unprefixed(path: &Path, message: &str) -> String {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    match message.strip_prefix(&format!("{name}: ")) {
+        Some(rest) => rest.to_string(),
+        None => message.to_string(),
+    }
+}
+
+/// A glTF file as a whole scene: its first camera (or one framing the scene's bounds) and its
+/// point lights (or one at the camera), each fallback said in a notice.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let mut parts = Parts::default();
+    let mut warnings = Vec::new();
+    let mut sources = Sources::default();
+    let camera = import(
+        path,
+        &DAffine3::IDENTITY,
+        &mut parts,
+        &mut warnings,
+        &mut sources,
+    )
+    .map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        location: e.location,
+        message: unprefixed(path, &e.message),
+    })?;
+    // Its warnings are printed after the file's path too.
+    let warnings: Vec<String> = warnings.iter().map(|w| unprefixed(path, w)).collect();
+    if parts.instances.is_empty() {
+        // What was skipped says why (lines only, a singular node).
+        let why = match warnings.is_empty() {
+            true => String::new(),
+            false => format!(" ({})", warnings.join("; ")),
+        };
+        return Err(SceneError::new(
+            path,
+            format!("the glTF scene has no triangles to render{why}"),
+        ));
+    }
+    let mut notices = Vec::new();
+    let framed = camera.is_none();
+    // A placeholder until the scene's bounds are known.
+    let placeholder = Camera {
+        position: DVec3::Z,
+        look_at: DVec3::ZERO,
+        up: DVec3::Y,
+        fov: 45.0,
+        fov_axis: FovAxis::Vertical,
+    };
+    let mut scene = parts.into_scene(
+        path,
+        RenderSettings::default(),
+        camera.unwrap_or(placeholder),
+        warnings,
+        sources,
+    );
+    if framed {
+        scene.camera = framing_camera(&scene);
+        notices.push(format!(
+            "the file has no perspective camera: one at {} looks at the middle of the scene's bounds",
+            fmt3(scene.camera.position)
+        ));
+    }
+    if scene.lights.is_empty() {
+        scene.lights.push(Light {
+            position: scene.camera.position,
+            emission: DVec3::ONE,
+            falloff: Falloff::None,
+        });
+        notices
+            .push("the file has no point light: one of intensity 1 shines from the camera".into());
+    }
+    scene.notices = notices;
+    Ok(scene)
+}
+
+/// From above and in front (+z), far enough that the bounding sphere fills most of a 45° view.
+fn framing_camera(scene: &Scene) -> Camera {
+    let b = scene.finite_bounds().expect("a scene of meshes is bounded");
+    let center = (b.min + b.max) * 0.5;
+    let radius = ((b.max - b.min).length() * 0.5).max(1e-9);
+    let fov: f64 = 45.0;
+    let distance = radius / (fov.to_radians() * 0.5).sin() * 1.1;
+    Camera {
+        position: center + DVec3::new(0.0, 0.5, 1.0).normalize() * distance,
+        look_at: center,
+        up: DVec3::Y,
+        fov,
+        fov_axis: FovAxis::Vertical,
+    }
+}
+
+fn fmt3(v: DVec3) -> String {
+    format!("[{:.3}, {:.3}, {:.3}]", v.x, v.y, v.z)
+}

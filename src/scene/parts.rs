@@ -1,0 +1,52 @@
+//! What scenes are made of, as the loaders gather them: a scene file's own parts, then each
+//! glTF import's appended.
+
+use super::{
+    Camera, Image, Instance, Light, Material, Mesh, RenderSettings, Scene, Sources, Texture,
+};
+use std::path::Path;
+
+#[derive(Default)]
+pub struct Parts {
+    pub materials: Vec<Material>,
+    pub material_names: Vec<String>,
+    pub textures: Vec<Texture>,
+    pub images: Vec<Image>,
+    pub meshes: Vec<Mesh>,
+    pub instances: Vec<Instance>,
+    pub lights: Vec<Light>,
+}
+
+impl Parts {
+    /// The scene of these parts, its top-level BVH built.
+    pub fn into_scene(
+        self,
+        source: &Path,
+        render: RenderSettings,
+        camera: Camera,
+        warnings: Vec<String>,
+        sources: Sources,
+    ) -> Scene {
+        let mut scene = Scene {
+            source: source.to_path_buf(),
+            render,
+            camera,
+            materials: self.materials,
+            material_names: self.material_names,
+            textures: self.textures,
+            images: self.images,
+            lights: self.lights,
+            meshes: self.meshes,
+            instances: self.instances,
+            tlas: Vec::new(),
+            unbounded: 0,
+            offset_size: 1.0,
+            warnings,
+            notices: Vec::new(),
+            fingerprint: sources.fingerprint,
+            inputs: sources.files,
+        };
+        scene.build_tlas();
+        scene
+    }
+}
