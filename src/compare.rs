@@ -151,12 +151,16 @@ impl fmt::Display for Comparison {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{:.3}% within 1/255 ({} of {} differ), max {} steps of 255 once clamped and encoded, max {:.2e} in linear light, mean FLIP {:.5}, non-finite {}+{}",
+            "{:.3}% within 1/255 ({} of {} differ), max {} steps of 255 once clamped and encoded, max {} in linear light, mean FLIP {:.5}, non-finite {}+{}",
             100.0 * self.share_within(),
             self.differences.len(),
             self.width * self.height,
             self.max_steps,
-            self.max_linear,
+            // A NaN's difference counts as infinite, so that no tolerance passes it.
+            match self.max_linear.is_finite() {
+                true => format!("{:.2e}", self.max_linear),
+                false => "not finite".to_string(),
+            },
             self.flip_mean,
             self.non_finite_reference,
             self.non_finite_test
@@ -284,6 +288,13 @@ mod tests {
         let c = compare(&a, &b);
         assert_eq!(c.non_finite_test, 1);
         assert!(c.check(Tolerance::CROSS_PRECISION).is_err());
+        // Said as such, not as an infinite difference; a finite one keeps its number.
+        assert!(
+            c.to_string().contains("max not finite in linear light"),
+            "{c}"
+        );
+        let finite = compare(&a, &a).to_string();
+        assert!(finite.contains("max 0.00e0 in linear light"), "{finite}");
     }
 
     #[test]

@@ -195,6 +195,18 @@ impl OutputFormat {
         {
             Some("png") => Ok(OutputFormat::Png),
             Some("exr") => Ok(OutputFormat::Exr),
+            // ".png" is a hidden file without an extension: most likely the name was left out.
+            None if path.file_name().is_some_and(|n| {
+                let n = n.to_string_lossy().to_ascii_lowercase();
+                n == ".png" || n == ".exr"
+            }) =>
+            {
+                bail!(
+                    "{}: the name is only an extension: name the file, as in out{}",
+                    path.display(),
+                    path.file_name().unwrap().to_string_lossy()
+                )
+            }
             _ => bail!(
                 "{}: unknown output format (use .png or .exr)",
                 path.display()

@@ -236,6 +236,39 @@ fn an_unknown_output_extension_is_refused_before_rendering() {
     let e = refused(&o);
     assert!(e.contains("unknown output format"), "{e}");
     assert!(o.stdout.is_empty());
+    // A name that is only an extension is named as such, and nothing is written.
+    let o = render(&scene, &dir.join(".png"), &[]);
+    let e = refused(&o);
+    assert!(
+        e.contains("is only an extension: name the file, as in out.png"),
+        "{e}"
+    );
+    assert!(!dir.join(".png").exists());
+}
+
+/// A material whose reflection and transmission add energy is warned of at the depth the
+/// render takes, the command line's where it sets one.
+#[test]
+fn the_energy_warning_follows_the_depth_of_the_render() {
+    let dir = temp_dir("energy");
+    let scene = |depth: u32| {
+        // The sphere is the last table: it wears the material.
+        let text = small().replace("[render]\n", &format!("[render]\nmax_depth = {depth}\n"))
+            + "material = \"glass\"\n[materials.glass]\nreflection = 0.8\ntransmission = 0.8\n";
+        write(&dir, &format!("d{depth}.toml"), &text)
+    };
+    let warned = |scene: &Path, args: &[&str]| {
+        let mut all = vec!["--backend", "cpu"];
+        all.extend(args);
+        let o = render(scene, &dir.join("e.png"), &all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o).contains("reflection + transmission = 1.6 > 1 adds energy")
+    };
+    let (flat, deep) = (scene(0), scene(1));
+    assert!(warned(&deep, &[]));
+    assert!(!warned(&flat, &[]));
+    assert!(warned(&flat, &["--max-depth", "3"]));
+    assert!(!warned(&deep, &["--max-depth", "0"]));
 }
 
 #[test]

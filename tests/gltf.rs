@@ -1242,6 +1242,21 @@ fn bad_gltf_input_is_one_clear_error() {
     );
     let e = glb_error(b"", "empty.glb");
     assert!(e.contains("empty.glb: the file is empty"), "{e}");
+    // A GLB whose magic is wrong is named so, not read as JSON; a .glb holding JSON is read as
+    // the .gltf it is (the control).
+    let mut wrong = whole.clone();
+    wrong[..4].copy_from_slice(b"gltf");
+    let e = glb_error(&wrong, "magic.glb");
+    assert!(
+        e.contains("magic.glb: not a GLB file (it begins \"gltf\", not \"glTF\")"),
+        "{e}"
+    );
+    let mut j = Gltf::new();
+    let mesh = j.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    j.root(json!({ "mesh": mesh }));
+    let json_path = j.write_gltf(&dir, "json-in-glb");
+    std::fs::copy(&json_path, dir.join("json-in-glb.glb")).unwrap();
+    scene::load_file(&dir.join("json-in-glb.glb")).unwrap();
     g.json["asset"]["version"] = json!("3.0");
     let path = g.write_gltf(&dir, "v3");
     let e = scene::load_file(&path).unwrap_err().to_string();
@@ -1552,6 +1567,34 @@ fn what_traco_does_not_read_is_said() {
             "node 0's matrix is projective (its bottom row is [0.5, 0.0, 0.0, 1.0]): its affine part is taken"
         ]
     );
+    // A rotation that is not a unit quaternion would scale the mesh: it is normalised, and said.
+    let turned = |q: [f32; 4], name: &str| {
+        let mut g = wedge();
+        g.json["nodes"][0]["rotation"] = json!(q);
+        let path = g.write_gltf(&dir, name);
+        let s = scene::load_file(&path).unwrap();
+        (s.instances[0].transform, s.warnings)
+    };
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let (unit, w) = turned([0.0, 0.0, h, h], "unit-rotation");
+    assert_eq!(w, Vec::<String>::new());
+    let (long, w) = turned([0.0, 0.0, 1.0, 1.0], "long-rotation");
+    assert_eq!(
+        w,
+        ["node 0's rotation [0.0, 0.0, 1.0, 1.0] is not a unit quaternion: it is normalised"]
+    );
+    let (a, b) = (
+        unit.object_to_world().matrix3,
+        long.object_to_world().matrix3,
+    );
+    assert!(a.abs_diff_eq(b, 1e-7), "{a} against {b}");
+    assert!((b.determinant() - 1.0).abs() < 1e-6, "{b}");
+    let (none, w) = turned([0.0; 4], "zero-rotation");
+    assert_eq!(
+        w,
+        ["node 0's rotation [0.0, 0.0, 0.0, 0.0] is not a unit quaternion: no rotation is taken"]
+    );
+    assert_eq!(none.object_to_world().matrix3, glam::DMat3::IDENTITY);
     // A node outside the scene rendered is not warned of.
     let mut g = wedge();
     g.push(

@@ -303,6 +303,18 @@ fn bad_textures_are_one_clear_error_at_their_place() {
         e.contains("key `wrap` does not belong to a checker texture"),
         "{e}"
     );
+    // A transform moves a lookup point, which a uv-mapped texture does not have; the same
+    // transform on a planar one loads (the control).
+    let e = err("[textures.p]\ntype = \"image\"\nfile = \"photo.png\"\nmapping = \"uv\"\ntransform = [{ scale = 2.0 }]\n");
+    assert!(
+        e.contains("t.toml:8:14: key `transform` does not belong to a uv-mapped texture"),
+        "{e}"
+    );
+    try_load(
+        &format!("{camera}[textures.p]\ntype = \"image\"\nfile = \"photo.png\"\nmapping = \"planar\"\ntransform = [{{ scale = 2.0 }}]\n"),
+        &dir,
+    )
+    .unwrap();
     let e = err("[textures.p]\ntype = \"image\"\nfile = \"photo.png\"\nmapping = \"cubic\"\n");
     assert!(
         e.contains("t.toml:7:11") && e.contains("unknown variant"),

@@ -1,5 +1,6 @@
 //! The CPU reference renderer: f64 throughout, the accuracy oracle for the GPU kernel and the
-//! fallback where there is no GPU. Each file ports the WGSL file of the same name in `shaders/`.
+//! fallback where there is no GPU. A file named like a WGSL file in `shaders/` ports it; the
+//! others (`rows.rs`, `adaptive.rs`, `cost.rs`, …) are the CPU path's own.
 
 pub mod adaptive;
 pub mod camera;

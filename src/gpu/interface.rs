@@ -115,8 +115,9 @@ pub const SCENE_ARRAY_COUNT: usize = 8;
 scene_arrays! {
     /// Sorted by shape kind, or in the top-level BVH's leaf order (`gpu::plan`).
     instances: layout::Instance => "Instance", "instances", None;
-    /// Mesh vertices, vertex normals and BVH nodes (the top level's too), one vec4 each.
-    geometry: [f32; 4] => "vec4<f32>", "geometry (vertices, normals, BVH nodes)", Some("geometry_at");
+    /// Mesh vertices, vertex normals, texture coordinates and BVH nodes (the top level's too),
+    /// one vec4 each.
+    geometry: [f32; 4] => "vec4<f32>", "geometry (vertices, normals, uvs, BVH nodes)", Some("geometry_at");
     meshes: layout::Mesh => "Mesh", "meshes", None;
     /// Vertex indices into `geometry` (xyz).
     triangles: [u32; 4] => "vec4<u32>", "triangles", Some("triangle_at");
@@ -266,6 +267,11 @@ pub const TILE_COUNTER_BYTES: u64 = (BLOCKS_PER_TILE as usize * COUNTER_WORDS * 
 
 /// Pixels per side of a workgroup. Large, since lavapipe pays a fixed cost per workgroup.
 pub const BLOCK: u32 = 16;
+// render.wgsl lays a block's pixels out as 8 × 4 groups of 2 × 4 lanes: 16 a side.
+const _: () = assert!(
+    BLOCK == 16,
+    "render.wgsl's block layout covers 16 × 16 pixels"
+);
 /// Tiles of at most TILE×TILE pixels.
 pub const TILE: u32 = 256;
 /// Workgroups of a full tile.

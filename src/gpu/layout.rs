@@ -103,9 +103,11 @@ pub struct Light {
 }
 
 /// A shared struct as Rust lays it out: name, size, and each member's name and byte offset.
+#[cfg(test)]
 pub type DeclaredLayout = (&'static str, usize, Vec<(&'static str, usize)>);
 
 /// Every shared struct, for the layout test.
+#[cfg(test)]
 pub fn declared_layouts() -> Vec<DeclaredLayout> {
     macro_rules! layout {
         ($t:ident { $($f:ident),* $(,)? }) => {

@@ -91,11 +91,10 @@ fn lavapipe_of(device_type: wgpu::DeviceType, driver: &str, driver_info: &str) -
         .then(|| mesa_major(driver_info).unwrap_or(0))
 }
 
-/// Instances above which the top-level BVH beats the kernel's unrolled per-kind loops. Measured
-/// on lattices of spheres and on the shipped scenes (docs/ARCHITECTURE.md, "lavapipe"): on Mesa
-/// 22.3.6's lavapipe the loops win up to about 32 instances; on 25.0.7 the tree is 2× faster
-/// from 12 spheres up, while the showcase (9 objects) and the refraction scene (11) are 14 % and
-/// 40 % faster with the loops. Adapters not measured keep the older rule.
+/// Instances above which the top-level BVH beats the kernel's unrolled per-kind loops, as
+/// measured on lattices of spheres and on the shipped scenes (the figures are in
+/// docs/ARCHITECTURE.md, "lavapipe"): on Mesa 22.3.6's lavapipe above 32, on 25.0.7 above 12.
+/// Adapters not measured keep the older rule.
 pub fn tlas_threshold(info: &wgpu::AdapterInfo) -> u32 {
     if is_recent_lavapipe(info) {
         12
@@ -333,15 +332,11 @@ pub fn uses_tlas(scene: &Scene, adapter: &AdapterFacts) -> bool {
 }
 
 /// Mesh instances from which `--traversal auto` takes lavapipe's ray queries, on a CPU with
-/// AVX-512. Measured on Mesa 25.0.7 (docs/BENCHMARKS.md, "Hardware traversal"): on an Intel
-/// Xeon (AVX-512) 1.3–1.4× faster on every scene of 3 to 120 mesh instances and on the seed
-/// room (5 instances of 14 triangles in all); with one instance, slower twice in three (a
-/// 12-triangle crate among analytic shapes 0.68×, a mesh of 1.3 million triangles 0.90×, its
-/// acceleration structure built anew each render). On an AMD EPYC of the same size (no
-/// AVX-512) they never win: a tie on the seed room, 1.09–1.42× slower on the showcase, the
-/// still life and the instancing scene. On an AMD EPYC of family 26 (AVX-512) they win again:
-/// 1.19–1.47× on the showcase, the still life and the seed room, 1.01–1.05× on the instancing
-/// scene (`AdapterFacts::host_avx512`).
+/// AVX-512 (`AdapterFacts::host_avx512`). Measured on Mesa 25.0.7 on four hosts, whose figures
+/// are in docs/BENCHMARKS.md, "Hardware traversal": on the three with AVX-512 (an Intel Xeon,
+/// AMD EPYCs of families 25 and 26) they win from two mesh instances on, and with one they lose
+/// twice in three (their acceleration structure is built anew each render); on the one without
+/// (an AMD EPYC) they never win.
 pub const AUTO_RAY_QUERY_MESHES: usize = 2;
 
 /// Whether the kernel traces meshes with the adapter's ray queries: `traversal = "hardware"`
@@ -619,7 +614,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("the geometry (vertices, normals, BVH nodes) would take"),
+            e.starts_with("the geometry (vertices, normals, uvs, BVH nodes) would take"),
             "{e}"
         );
         assert!(

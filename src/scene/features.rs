@@ -1,8 +1,48 @@
 //! What a scene actually uses, so that renderers can skip the rest.
 
-use super::{Scene, ShapeKind};
+use super::{Material, Scene, ShapeKind};
 use std::collections::BTreeSet;
 use std::fmt;
+
+impl Scene {
+    /// A warning for each material that adds energy: reflection and transmission above 1 in
+    /// sum, where a ray reflects or transmits (a material an object wears, `max_depth` above
+    /// 0). After the command line changes the depth, they are asked again.
+    pub fn energy_warnings(&self) -> Vec<String> {
+        let mut worn = vec![false; self.materials.len()];
+        for inst in &self.instances {
+            worn[inst.material as usize] = true;
+        }
+        let adds = |(m, &worn): &(&Material, &bool)| worn && m.reflection + m.transmission > 1.0;
+        match self.render.max_depth {
+            0 => Vec::new(),
+            _ => self
+                .materials
+                .iter()
+                .zip(&worn)
+                .zip(&self.material_names)
+                .filter(|(m, _)| adds(m))
+                .map(|((m, _), name)| energy_warning(name, m))
+                .collect(),
+        }
+    }
+}
+
+/// The warning of a material whose reflection and transmission add up to more than 1.
+fn energy_warning(name: &str, m: &Material) -> String {
+    let sum = m.reflection + m.transmission;
+    // Six decimals: 0.8 + 0.4 reads 1.2, not 1.2000000000000002; large sums in exponent form,
+    // not their twenty digits.
+    let sum = if sum >= 1e6 {
+        format!("{sum:e}")
+    } else {
+        format!("{sum:.6}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    };
+    format!("material \"{name}\": reflection + transmission = {sum} > 1 adds energy")
+}
 
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Features {

@@ -192,7 +192,8 @@ pub enum SamplerKind {
     Uniform,
     Stratified,
     Grid,
-    /// Four stratified samples per pixel, the rest of the k×k strata where they disagree.
+    /// One sample of the k×k strata per pixel, then levels of 4, 16, 64 … where a pixel's
+    /// samples or its neighbours disagree (`cpu::adaptive`).
     Adaptive,
 }
 
@@ -303,7 +304,7 @@ pub const DEFAULT_MIN_WEIGHT: f64 = 1.0 / 1024.0;
 /// Measured on the showcase and the instancing scene at 640 px (docs/BENCHMARKS.md, "The
 /// default threshold"): at 1/20 the adaptive sampler, at most 64 samples, has at most the
 /// RMSE of 16 stratified samples on both (0.99× and 0.91×) in 0.256× and 0.496× their time
-/// on the CPU path; at 1/8, the default before one sample came first, 1.37× and 1.17×.
+/// on the CPU path; at 1/8, 1.37× and 1.17× the error.
 pub const DEFAULT_ADAPTIVE_THRESHOLD: f64 = 1.0 / 20.0;
 
 /// k when `samples` = k², else None.
@@ -482,5 +483,31 @@ impl Scene {
     /// Whether closest-hit and shadow queries go through the top-level BVH.
     pub fn uses_tlas(&self) -> bool {
         self.render.bvh && !self.tlas.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{SamplerKind, Traversal};
+
+    /// The names the command line takes (`NAMES`) are the ones the scene file's serde takes.
+    #[test]
+    fn the_command_lines_names_are_the_scene_files() {
+        #[derive(serde::Deserialize)]
+        struct Keys {
+            sampler: SamplerKind,
+            traversal: Traversal,
+        }
+        let keys = |s: &str, t: &str| {
+            toml::from_str::<Keys>(&format!("sampler = \"{s}\"\ntraversal = \"{t}\""))
+        };
+        for (i, s) in SamplerKind::NAMES.iter().enumerate() {
+            let t = Traversal::NAMES[i % Traversal::NAMES.len()];
+            let k = keys(s, t).unwrap();
+            assert_eq!((k.sampler as usize, k.sampler.name()), (i, *s));
+            assert_eq!(k.traversal.name(), t);
+            assert_eq!(s.parse::<SamplerKind>().unwrap() as usize, i);
+        }
+        assert!(keys("Adaptive", "auto").is_err());
     }
 }

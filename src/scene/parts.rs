@@ -47,6 +47,8 @@ impl Parts {
             inputs: sources.files,
         };
         scene.build_tlas();
+        let energy = scene.energy_warnings();
+        scene.warnings.extend(energy);
         scene
     }
 }

@@ -79,10 +79,6 @@ impl Transform {
             crate::geometry::unit(self.normal_to_world(crate::geometry::unit(n)?))
         }
     }
-
-    pub fn normal_matrix(&self) -> DMat3 {
-        self.world_to_object.matrix3.transpose()
-    }
 }
 
 /// The elementary steps of a `transform = [...]` list.

@@ -123,8 +123,7 @@ impl<'a> Importer<'a> {
 
     /// One node's mesh, light and camera; returns its world transform for its children.
     fn node(&mut self, node: &gltf::Node, parent: DMat4) -> Result<DMat4, ImportError> {
-        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
-        let world = parent * local;
+        let world = parent * self.local(node);
         let affine = DAffine3::from_mat4(world);
         if let Some(mesh) = node.mesh() {
             match Transform::new(affine) {
@@ -150,6 +149,34 @@ impl<'a> Importer<'a> {
             self.camera(&camera, &affine, node);
         }
         Ok(world)
+    }
+
+    /// A node's own transform. glTF's rotations are unit quaternions: one that is not would
+    /// scale the mesh by its squared length, so it is normalised, with a warning ([0, 0, 0, 0]
+    /// turns nothing). Exporters' f32 rounding, some 1e-7, is left as it is.
+    fn local(&mut self, node: &gltf::Node) -> DMat4 {
+        let mut t = node.transform();
+        if let gltf::scene::Transform::Decomposed { rotation, .. } = &mut t {
+            let q = rotation.map(f64::from);
+            let length = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+            if length.is_finite() && (length - 1.0).abs() > 1e-5 {
+                self.warn(format!(
+                    "node {}'s rotation {:?} is not a unit quaternion: {}",
+                    node_name(node),
+                    *rotation,
+                    if length > 0.0 {
+                        "it is normalised"
+                    } else {
+                        "no rotation is taken"
+                    }
+                ));
+                *rotation = match length > 0.0 {
+                    true => q.map(|c| (c / length) as f32),
+                    false => [0.0, 0.0, 0.0, 1.0],
+                };
+            }
+        }
+        DMat4::from_cols_array_2d(&t.matrix().map(|c| c.map(f64::from)))
     }
 
     fn mesh_instances(

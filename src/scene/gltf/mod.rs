@@ -10,7 +10,6 @@ mod primitive;
 
 pub use importer::ImportError;
 use importer::Importer;
-pub use material::MAX_SHININESS;
 
 use super::parts::Parts;
 use super::{Camera, Falloff, FovAxis, Light, RenderSettings, Scene, SceneError, Sources};
@@ -44,6 +43,18 @@ pub fn import(
     let base = path.parent().unwrap_or(Path::new("."));
     if bytes.is_empty() {
         return Err(ImportError::new(format!("{name}: the file is empty")));
+    }
+    // A .glb that is not JSON either (which the crate also reads) is a GLB whose magic is
+    // wrong: said so, not as JSON invalid at its first byte.
+    let glb = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let json = bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
+    if glb && !json && !bytes.starts_with(b"glTF") {
+        let start = String::from_utf8_lossy(&bytes[..bytes.len().min(4)]).into_owned();
+        return Err(ImportError::new(format!(
+            "{name}: not a GLB file (it begins {start:?}, not \"glTF\")"
+        )));
     }
     // A GLB header's length counts the header's own 12 bytes: the crate subtracts them
     // unchecked (an overflow, in a build that checks).

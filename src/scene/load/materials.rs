@@ -69,19 +69,3 @@ impl Loader<'_> {
         })
     }
 }
-
-/// The warning of a material whose reflection and transmission add up to more than 1.
-pub(super) fn energy_warning(name: &str, m: &Material) -> String {
-    let sum = m.reflection + m.transmission;
-    // Six decimals: 0.8 + 0.4 reads 1.2, not 1.2000000000000002; large sums in exponent form,
-    // not their twenty digits.
-    let sum = if sum >= 1e6 {
-        format!("{sum:e}")
-    } else {
-        format!("{sum:.6}")
-            .trim_end_matches('0')
-            .trim_end_matches('.')
-            .to_string()
-    };
-    format!("material \"{name}\": reflection + transmission = {sum} > 1 adds energy")
-}

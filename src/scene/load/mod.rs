@@ -15,7 +15,6 @@ use super::{
 };
 use context::{LoadResult, Loader};
 use glam::DVec3;
-use materials::energy_warning;
 use std::collections::HashMap;
 use std::path::Path;
 use toml::Spanned;
@@ -224,13 +223,6 @@ impl Loader<'_> {
             worn[inst.material as usize] = true;
         }
         self.warn_of_unused_textures(&textures, &materials, &worn, &material_names);
-        // Energy is added only where a ray reflects or transmits: by a material an object
-        // wears, with secondary rays.
-        for ((m, name), &worn) in materials.iter().zip(&material_names).zip(&worn) {
-            if worn && render.max_depth > 0 && m.reflection + m.transmission > 1.0 {
-                self.warnings.push(energy_warning(name, m));
-            }
-        }
         let mut parts = Parts {
             materials,
             material_names,

@@ -81,6 +81,17 @@ impl Loader<'_> {
                     TextureKind::Checker { colors }
                 }
                 TextureType::Image => {
+                    // A uv lookup reads the mesh's coordinates, not a point a transform moves.
+                    let uv = r
+                        .mapping
+                        .as_ref()
+                        .is_some_and(|m| *m.get_ref() == Mapping::Uv);
+                    if let (true, Some(step)) = (uv, r.transform.first()) {
+                        return self.err(
+                            step.span(),
+                            "key `transform` does not belong to a uv-mapped texture: it reads the mesh's texture coordinates as they are".to_string(),
+                        );
+                    }
                     let Some(file) = &r.file else {
                         return self.err(
                             t.span(),
