@@ -310,6 +310,15 @@ fn bad_overrides_and_usage_exit_2() {
         ("--width", "-5", "-5 is not in 1..=16384"),
         ("--max-depth", "-1", "-1 is not in 0..=64"),
         ("--threads", "-1", "-1 is not in 1..=1024"),
+        ("--seed", "-1", "-1 is not in 0..=4294967295"),
+        ("--seed", "x", "not a whole number in 0..=4294967295"),
+        (
+            "--exposure",
+            "abc",
+            "'abc' for '--exposure <EXPOSURE>': not a number",
+        ),
+        ("--min-weight", "1/2", "not a number"),
+        ("--adaptive-threshold", "", "not a number"),
         ("--tile", "-1/4", "--tile -1/4: expected I/N"),
         (
             "--crop",

@@ -1176,6 +1176,17 @@ fn bad_gltf_input_is_one_clear_error() {
     let e = scene::load_file(&dir.join("broken.gltf")).unwrap_err();
     assert_eq!(e.line(), Some(3), "{e}");
     assert!(e.to_string().contains("invalid glTF JSON"), "{e}");
+    // A matrix of 17 numbers: the parser's "trailing characters", at its place, said plainly.
+    let mut g = Gltf::new();
+    let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    g.root(json!({ "mesh": mesh, "matrix": vec![1.0; 17] }));
+    let e = scene::load_file(&g.write_gltf(&dir, "long-matrix")).unwrap_err();
+    assert!(e.line().is_some(), "{e}");
+    assert!(
+        e.to_string()
+            .contains("more than belongs here (an array too long, or text after the end) at line"),
+        "{e}"
+    );
     // An OBJ file imported, or a glTF file as a mesh's file, is named for what it is.
     std::fs::write(dir.join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let e = import_error(&dir, "m.obj");

@@ -171,12 +171,17 @@ fn uv_mapping_interpolates_the_mesh_coordinates_and_obj_vt_is_read() {
 /// Every mapping, filter and wrap, with a transformed texture on transformed objects: the GPU
 /// against the CPU as for every other scene.
 fn combination_scene(dir: &Path, mapping: &str, filter: &str, wrap: &str) -> Scene {
+    // A uv lookup has no point to move: its uvs reach beyond [0, 1] instead.
+    let transform = match mapping {
+        "uv" => "",
+        _ => "transform = [{ scale = 0.7 }, { rotate_z = 15.0 }]\n",
+    };
     let body = format!(
         "[render]\nwidth = 128\nheight = 96\nsamples = 4\nsampler = \"stratified\"\n\
          ambient_light = [0.2, 0.2, 0.2]\n{}\
          [[lights]]\nposition = [2.0, 4.0, 3.0]\nintensity = 0.9\n\
          [textures.photo]\ntype = \"image\"\nfile = \"photo.png\"\nmapping = \"{mapping}\"\n\
-         filter = \"{filter}\"\nwrap = \"{wrap}\"\ntransform = [{{ scale = 0.7 }}, {{ rotate_z = 15.0 }}]\n\
+         filter = \"{filter}\"\nwrap = \"{wrap}\"\n{transform}\
          [textures.floor]\ntype = \"checker\"\ntransform = [{{ rotate_y = 10.0 }}]\n\
          [materials.photo]\nambient = 1.0\nspecular = 0.3\ncolor_texture = \"photo\"\n\
          [materials.floor]\nambient = 1.0\ncolor = [0.8, 0.8, 0.8]\ncolor_texture = \"floor\"\n\

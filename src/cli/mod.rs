@@ -64,6 +64,12 @@ pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, S
     }
 }
 
+/// A number: "not a number" rather than the parser's "invalid float literal". Its range is
+/// the setting's, checked with the scene's own.
+pub fn number(text: &str) -> Result<f64, String> {
+    text.trim().parse().map_err(|_| "not a number".to_string())
+}
+
 #[derive(clap::Args)]
 // Numbers take a sign (`--seed -1`): a negative value is then refused as a value, with the
 // rule it breaks, not as an unknown flag.
@@ -87,19 +93,19 @@ pub struct RenderArgs {
     pub sampler: Option<traco::scene::SamplerKind>,
     /// The adaptive sampler's threshold, in 0..=1: how far apart (sRGB-encoded) samples or
     /// neighbouring pixels may be before a pixel gets more samples.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = number)]
     pub adaptive_threshold: Option<f64>,
     /// Reflection and refraction bounces a ray may take, 0..=64 (0: direct light only).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, MAX_RAY_DEPTH))]
     pub max_depth: Option<u32>,
     /// Seed of the samplers' hashed positions; the same seed gives the same image.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, u32::MAX))]
     pub seed: Option<u32>,
     /// Secondary rays lighter than this are not traced (0: trace every ray to max depth).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = number)]
     pub min_weight: Option<f64>,
     /// A linear factor on every pixel (for photometric lights, as glTF files have).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = number)]
     pub exposure: Option<f64>,
     /// CPU worker threads (default: one per core).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_THREADS))]

@@ -83,7 +83,7 @@ pub fn import(
     }
     let gltf::Gltf { document, blob } = parsed.map_err(|e| match e {
         gltf::Error::Deserialize(j) => ImportError {
-            message: format!("invalid glTF JSON: {j}"),
+            message: format!("invalid glTF JSON: {}", faults::json_fault(&j)),
             location: Some((j.line(), j.column())),
         },
         gltf::Error::Binary(b) => {
