@@ -402,7 +402,15 @@ fn metallic_roughness_maps_to_the_phong_contract() {
                                 "KHR_materials_ior": { "ior": 1.45 } },
                 "emissiveFactor": [1.0, 0.0, 0.0], "alphaMode": "BLEND" }),
     );
+    // A transmissive metal: the extension transmits through the dielectric share only.
+    let mirror = g.push(
+        "materials",
+        json!({ "pbrMetallicRoughness": { "metallicFactor": 1.0, "roughnessFactor": 0.0 },
+                "extensions": { "KHR_materials_transmission": { "transmissionFactor": 1.0 } } }),
+    );
     g.json["extensionsUsed"] = json!(["KHR_materials_transmission", "KHR_materials_ior"]);
+    let d = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(mirror), 4);
+    g.root(json!({ "mesh": d, "translation": [0.0, 0.0, -2.0] }));
     let a = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(gold), 4);
     let b = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), Some(glass), 4);
     let c = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
@@ -433,6 +441,12 @@ fn metallic_roughness_maps_to_the_phong_contract() {
     assert_eq!(m.shininess, 30.0);
     assert_eq!(m.reflection, 0.375);
     assert_eq!((m.transmission, m.ior), (0.0, 1.5));
+    let mirror = by_name("materials.gltf#2");
+    assert_eq!(
+        (mirror.reflection, mirror.transmission, mirror.diffuse),
+        (1.0, 0.0, 0.0)
+    );
+    assert_eq!(s.energy_warnings(), Vec::<String>::new());
     let glass = by_name("materials.gltf#1");
     assert_eq!(glass.diffuse, 1.0 * (1.0 - 0.9f32 as f64));
     assert_eq!(glass.transmission, 0.9f32 as f64);
@@ -496,11 +510,13 @@ fn metallic_roughness_maps_to_the_phong_contract() {
         format!("[[objects]]\ntype = \"mesh\"\nmesh = \"w\"\nmaterial = \"{material}\"\ntransform = [{{ translate = {t} }}]\n")
     };
     let toml = format!(
-        "{HEADER}{}{}{}{}{}{}{}",
+        "{HEADER}{}{}{}{}{}{}{}{}{}",
         toml_mesh("w", &WEDGE, &WEDGE_FACES, None),
+        mat("mirror", &mirror),
         mat("gold", &m),
         mat("glass", &glass),
         mat("plain", &default),
+        object("mirror", "[0.0, 0.0, -2.0]"),
         object("gold", "[-0.8999999761581421, 0.0, 0.0]"),
         object("glass", "[0.5, 0.0, 0.5]"),
         object("plain", "[0.8999999761581421, 0.0, -1.0]"),

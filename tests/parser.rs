@@ -597,9 +597,10 @@ fn energy_adding_materials_are_warned_about() {
     ))
     .unwrap();
     assert_eq!(
-        s.warnings,
+        s.energy_warnings(),
         vec!["material \"m\": reflection + transmission = 1.3 > 1 adds energy".to_string()]
     );
+    assert_eq!(s.warnings, Vec::<String>::new());
     // Without secondary rays, or on a material no object wears, it adds nothing: no warning.
     let flat = VALID
         .replacen(
@@ -608,9 +609,15 @@ fn energy_adding_materials_are_warned_about() {
             1,
         )
         .replacen("[render]\n", "[render]\nmax_depth = 0\n", 1);
-    assert_eq!(try_scene(&flat).unwrap().warnings, Vec::<String>::new());
+    assert_eq!(
+        try_scene(&flat).unwrap().energy_warnings(),
+        Vec::<String>::new()
+    );
     let unworn = format!("{VALID}\n[materials.spare]\nreflection = 0.9\ntransmission = 0.9\n");
-    assert_eq!(try_scene(&unworn).unwrap().warnings, Vec::<String>::new());
+    assert_eq!(
+        try_scene(&unworn).unwrap().energy_warnings(),
+        Vec::<String>::new()
+    );
 }
 
 #[test]

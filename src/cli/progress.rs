@@ -47,9 +47,10 @@ pub fn say(mode: Mode, kind: &str, message: &str) {
     }
 }
 
-/// A loaded scene's warnings and notices, each after the path it was loaded from.
+/// A loaded scene's warnings (those of its materials at the render's depth last) and notices,
+/// each after the path it was loaded from.
 pub fn say_loaded(mode: Mode, path: &std::path::Path, scene: &traco::scene::Scene) {
-    for w in &scene.warnings {
+    for w in scene.warnings.iter().chain(&scene.energy_warnings()) {
         say(mode, "warning", &format!("{}: {w}", path.display()));
     }
     for n in &scene.notices {

@@ -213,9 +213,6 @@ enum Piece {
 }
 
 fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
-    // Whether a material adds energy depends on the depth, which the command line may set.
-    let energy = scene.energy_warnings();
-    scene.warnings.retain(|w| !energy.contains(w));
     let r = &mut scene.render;
     r.width = args.width.unwrap_or(r.width);
     r.height = args.height.unwrap_or(r.height);
@@ -228,9 +225,6 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.bvh &= !args.no_bvh;
     r.sampler = args.sampler.unwrap_or(r.sampler);
     r.adaptive_threshold = args.adaptive_threshold.unwrap_or(r.adaptive_threshold);
-    let energy = scene.energy_warnings();
-    scene.warnings.extend(energy);
-    let r = &scene.render;
     // More threads than this only cost their start (100,000 took minutes for a tiny image).
     let most = super::MAX_THREADS as usize;
     if let Some(n) = args.threads.filter(|n| !(1..=most).contains(n)) {

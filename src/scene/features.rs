@@ -7,7 +7,7 @@ use std::fmt;
 impl Scene {
     /// A warning for each material that adds energy: reflection and transmission above 1 in
     /// sum, where a ray reflects or transmits (a material an object wears, `max_depth` above
-    /// 0). After the command line changes the depth, they are asked again.
+    /// 0). Not among `warnings`, since the depth the render takes may be the command line's.
     pub fn energy_warnings(&self) -> Vec<String> {
         let mut worn = vec![false; self.materials.len()];
         for inst in &self.instances {

@@ -54,7 +54,8 @@ pub struct Scene {
     unbounded: u32,
     /// The size the CPU path's ray offsets near the origin are scaled to (`build_tlas` sets it).
     offset_size: f64,
-    /// Non-fatal findings of validation (dropped triangles, energy-adding materials).
+    /// Non-fatal findings of validation (dropped triangles, what a glTF file has that traco
+    /// ignores); those of materials adding energy at the render's depth are `energy_warnings`.
     pub warnings: Vec<String>,
     /// What traco chose where the input left it open (a glTF file's missing camera or light).
     pub notices: Vec<String>,
@@ -506,6 +507,7 @@ mod tests {
             let k = keys(s, t).unwrap();
             assert_eq!((k.sampler as usize, k.sampler.name()), (i, *s));
             assert_eq!(k.traversal.name(), t);
+            assert_eq!(t.parse::<Traversal>().unwrap(), k.traversal);
             assert_eq!(s.parse::<SamplerKind>().unwrap() as usize, i);
         }
         assert!(keys("Adaptive", "auto").is_err());

@@ -47,8 +47,6 @@ impl Parts {
             inputs: sources.files,
         };
         scene.build_tlas();
-        let energy = scene.energy_warnings();
-        scene.warnings.extend(energy);
         scene
     }
 }

@@ -151,9 +151,10 @@ impl<'a> Importer<'a> {
         Ok(world)
     }
 
-    /// A node's own transform. glTF's rotations are unit quaternions: one that is not would
-    /// scale the mesh by its squared length, so it is normalised, with a warning ([0, 0, 0, 0]
-    /// turns nothing). Exporters' f32 rounding, some 1e-7, is left as it is.
+    /// A node's own transform. glTF's rotations are unit quaternions, and the crate's matrix
+    /// assumes one: any other stretches the mesh across its axis, so it is normalised, with a
+    /// warning ([0, 0, 0, 0] turns nothing). Exporters' f32 rounding, some 1e-7, is left as
+    /// it is.
     fn local(&mut self, node: &gltf::Node) -> DMat4 {
         let mut t = node.transform();
         if let gltf::scene::Transform::Decomposed { rotation, .. } = &mut t {

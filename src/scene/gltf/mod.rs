@@ -49,7 +49,8 @@ pub fn import(
     let glb = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
-    let json = bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
+    let text = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(&bytes);
+    let json = text.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
     if glb && !json && !bytes.starts_with(b"glTF") {
         let start = String::from_utf8_lossy(&bytes[..bytes.len().min(4)]).into_owned();
         return Err(ImportError::new(format!(
