@@ -143,9 +143,12 @@ fn fields_that_differ(a: &str, b: &str) -> (String, String) {
 }
 
 /// A provenance line's fields inside its outer braces; commas inside brackets or parentheses
-/// separate a field's own parts.
+/// separate a field's own parts. A line without braces is one field (a renderer's adapter
+/// holds commas of its own).
 fn top_level_fields(line: &str) -> Vec<&str> {
-    let s = line.find('{').map_or(line, |k| &line[k..]);
+    let Some(s) = line.find('{').map(|k| &line[k..]) else {
+        return vec![line];
+    };
     let mut out = Vec::new();
     let (mut depth, mut start) = (0i32, 0);
     for (i, c) in s.char_indices() {
@@ -456,5 +459,10 @@ mod tests {
             fields_that_differ("renderer: cpu", "renderer: gpu"),
             pair("renderer: cpu", "renderer: gpu")
         );
+        let (h, w) = (
+            "renderer: gpu llvmpipe (LLVM 15.0.6, 256 bits) (Mesa 25.0.7), meshes by ray queries",
+            "renderer: gpu llvmpipe (LLVM 15.0.6, 256 bits) (Mesa 25.0.7), meshes by the kernel's walks",
+        );
+        assert_eq!(fields_that_differ(h, w), pair(h, w));
     }
 }

@@ -530,6 +530,75 @@ fn pieces_rendered_by_xargs_in_parallel_merge_to_the_whole_render() {
     );
 }
 
+/// The Slurm submitter refuses the options its render script sets for each piece before it
+/// queues anything (every task would fail on its own), and names the one given; another option
+/// is passed on to the array job (a stand-in `sbatch` records what it is asked).
+#[test]
+fn the_slurm_submitter_refuses_the_options_each_piece_is_given() {
+    let dir = temp_dir("submit");
+    let submit = common::repo().join("examples/slurm/submit.sh");
+    let scene = common::repo().join("scenes/showcase.toml");
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let sbatch = bin.join("sbatch");
+    std::fs::write(
+        &sbatch,
+        "#!/bin/sh\necho \"$@\" >> \"$SBATCH_LOG\"\necho 42\n",
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&sbatch, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let log = dir.join("sbatch.log");
+    let run = |option: &[&str]| {
+        let out = dir.join("out");
+        std::process::Command::new("bash")
+            .arg(&submit)
+            .args([
+                scene.to_str().unwrap(),
+                "4",
+                out.to_str().unwrap(),
+                "frame.png",
+            ])
+            .args(option)
+            .env("PATH", format!("{}:/usr/bin:/bin", bin.display()))
+            .env("SBATCH_LOG", &log)
+            .output()
+            .expect("bash")
+    };
+    for option in [
+        &["--threads", "2"][..],
+        &["--progress", "plain"],
+        &["--tile=0/2"],
+        &["-o", "x.exr"],
+    ] {
+        let o = run(option);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{option:?}: {err}");
+        let name = option[0].split('=').next().unwrap();
+        assert!(
+            err.contains(&format!(
+                "submit.sh: {name} is set by render.sbatch for each piece"
+            )),
+            "{err}"
+        );
+        assert!(!dir.join("out").exists(), "{option:?}: OUTDIR made");
+        assert!(!log.exists(), "{option:?}: sbatch called");
+    }
+    // The control: --backend passes on to the array job, and the merge waits for it.
+    let o = run(&["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "42 42");
+    let calls = std::fs::read_to_string(&log).unwrap();
+    let calls: Vec<&str> = calls.lines().collect();
+    assert_eq!(calls.len(), 2, "{calls:?}");
+    assert!(
+        calls[0].starts_with("--parsable --array=0-3 ") && calls[0].ends_with(" --backend cpu"),
+        "{}",
+        calls[0]
+    );
+    assert!(calls[1].contains("--dependency=afterok:42"), "{}", calls[1]);
+}
+
 /// Provenance is compared line for line, all of it: a piece that says less than another is of
 /// another render. A frame larger than traco renders is refused, not allocated.
 #[test]

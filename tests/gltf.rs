@@ -1036,7 +1036,7 @@ fn lit_file(dir: &Path, with_camera: bool, with_light: bool) -> PathBuf {
     if with_light {
         g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
         g.json["extensions"] = json!({ "KHR_lights_punctual": { "lights": [
-            { "type": "point", "color": [1.0, 0.9, 0.8], "intensity": 12.0 },
+            { "type": "point", "color": [1.0, 0.9, 0.8], "intensity": 12.0, "range": 50.0 },
             { "type": "spot", "intensity": 5.0, "spot": {} },
             { "type": "directional", "intensity": 5.0 } ] } });
         for l in 0..3 {
@@ -1065,6 +1065,14 @@ fn a_gltf_file_renders_on_its_own_with_its_camera_and_point_lights() {
         .warnings
         .iter()
         .any(|w| w.contains("a directional light")));
+    assert!(
+        direct
+            .warnings
+            .iter()
+            .any(|w| w.contains("a point light's range of 50 is ignored: it lights beyond it")),
+        "{:?}",
+        direct.warnings
+    );
     direct.render.width = 90;
     direct.render.height = 60;
     // The quaternion as the file holds it, read as f32.
@@ -1289,6 +1297,22 @@ fn bad_gltf_input_is_one_clear_error() {
     let e = scene::load_file(&path).unwrap_err().to_string();
     assert!(
         e.contains("a glTF file of version \"3.0\"; traco reads glTF 2"),
+        "{e}"
+    );
+    // Float indices are named as such, not as indices beyond their view (their extent reckoned
+    // at four bytes each).
+    let mut g = Gltf::new();
+    let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    g.root(json!({ "mesh": mesh }));
+    let indices = g.json["meshes"][0]["primitives"][0]["indices"]
+        .as_u64()
+        .unwrap() as usize;
+    g.json["accessors"][indices]["componentType"] = json!(5126);
+    let e = scene::load_file(&g.write_gltf(&dir, "float-indices"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("mesh 0, primitive 0: the indices accessor is a SCALAR of FLOAT, not a SCALAR of UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"),
         "{e}"
     );
     // An index beyond the vertices.

@@ -6,7 +6,22 @@
 # traco on PATH).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+if [ $# -lt 4 ]; then
+  echo "usage: submit.sh SCENE N OUTDIR OUTPUT [traco render options...]" >&2
+  exit 2
+fi
+# render.sbatch sets these for each piece: given again, every task would fail on its own.
+for a in "${@:5}"; do
+  case "$a" in
+    --tile | --tile=* | --crop | --crop=* | -o | -o* | --output | --output=* | --threads | \
+      --threads=* | --progress | --progress=*)
+      echo "submit.sh: ${a%%=*} is set by render.sbatch for each piece (its threads are the task's --cpus-per-task)" >&2
+      exit 2
+      ;;
+  esac
+done
 pieces="$2"
+[[ "$pieces" =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: N must be a whole number from 1, not $pieces" >&2; exit 2; }
 mkdir -p "$3"
 # The jobs run in OUTDIR: every path they are given is absolute.
 scene="$(realpath "$1")"

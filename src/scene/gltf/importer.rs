@@ -375,6 +375,13 @@ impl<'a> Importer<'a> {
             ));
             return;
         }
+        // A range ends the light there (KHR_lights_punctual); traco's lights reach everywhere.
+        if let Some(range) = light.range() {
+            self.warn(format!(
+                "node {}: a point light's range of {range} is ignored: it lights beyond it, by the inverse square",
+                node_name(node)
+            ));
+        }
         self.parts.lights.push(Light {
             position: to_world.transform_point3(DVec3::ZERO),
             emission,

@@ -119,6 +119,9 @@ pub fn import(
         });
     }
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
+    // Each primitive's accessors of the types its reader takes, before the extents, which are
+    // reckoned by those types (float indices would read as indices beyond their view).
+    primitive::check_types(&doc, &name).map_err(ImportError::new)?;
     bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
     bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;
@@ -226,7 +229,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     if framed {
         scene.camera = framing_camera(&scene);
         notices.push(format!(
-            "the file has no perspective camera: one at {} looks at the middle of the scene's bounds",
+            "the scene rendered has no perspective camera: one at {} looks at the middle of its bounds",
             fmt3(scene.camera.position)
         ));
     }
@@ -236,8 +239,10 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             emission: DVec3::ONE,
             falloff: Falloff::None,
         });
-        notices
-            .push("the file has no point light: one of intensity 1 shines from the camera".into());
+        notices.push(
+            "the scene rendered has no point light: one of intensity 1 shines from the camera"
+                .into(),
+        );
     }
     scene.notices = notices;
     Ok(scene)

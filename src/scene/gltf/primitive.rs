@@ -17,7 +17,8 @@ pub(super) fn is_triangles(p: &gltf::Primitive) -> bool {
 /// A primitive of triangles as a traco mesh, blended by `weights`, its vertices' numbers from
 /// `buffers`; None where no triangle has area (warned). `morphed` counts what the meshes of
 /// morph weights hold so far (nodes of one mesh with different weights each make a copy), and
-/// refuses what would outgrow memory. Errors name `file`, the mesh and the primitive.
+/// refuses what would outgrow memory. Errors name `file`, the mesh and the primitive. Its
+/// accessors are of the types its reader takes (`check_types`, for the whole file first).
 pub(super) fn read(
     file: &str,
     mesh: &gltf::Mesh,
@@ -31,7 +32,6 @@ pub(super) fn read(
     let name = format!("{file}#{label}.{}", p.index());
     let mode = p.mode();
     let bad = |what: &str| format!("{file}: mesh {label}, primitive {}: {what}", p.index());
-    check_accessors(p).map_err(|what| bad(&what))?;
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.data[..]));
     let mut positions: Vec<DVec3> = reader
         .read_positions()
@@ -183,6 +183,23 @@ pub(super) fn read(
         return Ok(None);
     }
     Ok(Some(built))
+}
+
+/// `check_accessors` for every primitive of triangles of the file: the first fault, named as
+/// `read` names it.
+pub(super) fn check_types(doc: &gltf::Document, file: &str) -> Result<(), String> {
+    for mesh in doc.meshes() {
+        for p in mesh.primitives().filter(is_triangles) {
+            check_accessors(&p).map_err(|what| {
+                format!(
+                    "{file}: mesh {}, primitive {}: {what}",
+                    mesh_label(&mesh),
+                    p.index()
+                )
+            })?;
+        }
+    }
+    Ok(())
 }
 
 /// The accessors a primitive's reader would take on trust: each of the type the reader
