@@ -290,6 +290,71 @@ fn a_node_hierarchy_becomes_instances_of_a_mesh_stored_once() {
     assert_ne!(cpu(&moved).pixels, cpu(&imported).pixels);
 }
 
+/// A file imported twice is read once and stored once: its mesh, material and image once, its
+/// instances and lights once per import, its warnings once. The image is the one two copies of
+/// the file (stored twice) give, bit for bit; a copy placed elsewhere is another image.
+#[test]
+fn a_file_imported_twice_is_stored_once_and_placed_twice() {
+    let dir = temp_dir("gltf-twice");
+    checker_png(&dir.join("tex.png"));
+    let mut g = Gltf::new();
+    g.push("images", json!({ "uri": "tex.png" }));
+    g.push("textures", json!({ "source": 0 }));
+    let m = g.push(
+        "materials",
+        json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 }, "metallicFactor": 0.0 } }),
+    );
+    let uvs: Vec<f32> = WEDGE.chunks(3).flat_map(|p| [p[0], p[2]]).collect();
+    let mesh = g.mesh(&WEDGE, None, Some(&uvs), Some(&WEDGE_FACES), Some(m), 4);
+    g.root(json!({ "mesh": mesh, "scale": [0.6, 0.6, 0.6] }));
+    g.json["extensionsUsed"] = json!(["KHR_lights_punctual", "KHR_materials_unlit"]);
+    g.json["extensions"] =
+        json!({ "KHR_lights_punctual": { "lights": [{ "type": "point", "intensity": 4.0 }] } });
+    g.root(json!({ "extensions": { "KHR_lights_punctual": { "light": 0 } }, "translation": [0.0, 2.0, 1.0] }));
+    g.write_gltf(&dir, "a");
+    std::fs::copy(dir.join("a.gltf"), dir.join("b.gltf")).unwrap();
+    let scene = |first: &str, second: &str, x: f64| {
+        load(
+            &dir,
+            &format!(
+                "{HEADER}[[imports]]\nfile = \"{first}\"\ntransform = [{{ translate = [-0.8, 0.0, 0.0] }}]\n\
+                 [[imports]]\nfile = \"{second}\"\ntransform = [{{ translate = [{x:?}, 0.0, 0.0] }}]\n"
+            ),
+        )
+    };
+    let twice = scene("a.gltf", "a.gltf", 0.8);
+    let copies = scene("a.gltf", "b.gltf", 0.8);
+    assert_eq!(
+        (
+            twice.meshes.len(),
+            twice.materials.len(),
+            twice.images.len()
+        ),
+        (1, 1, 1)
+    );
+    assert_eq!(
+        (
+            copies.meshes.len(),
+            copies.materials.len(),
+            copies.images.len()
+        ),
+        (2, 2, 2)
+    );
+    assert_eq!((twice.instances.len(), twice.lights.len()), (2, 3));
+    assert_eq!((copies.instances.len(), copies.lights.len()), (2, 3));
+    let unread = |s: &Scene| {
+        s.warnings
+            .iter()
+            .filter(|w| w.contains("KHR_materials_unlit"))
+            .count()
+    };
+    assert_eq!((unread(&twice), unread(&copies)), (1, 2));
+    let image = cpu(&twice);
+    assert!(image.pixels.iter().any(|p| p[0] > 0.1), "a dark image");
+    assert_eq!(image.pixels, cpu(&copies).pixels);
+    assert_ne!(image.pixels, cpu(&scene("a.gltf", "a.gltf", 0.9)).pixels);
+}
+
 /// A node of the wedge's faces over the positions accessor `pos`, in material `m`.
 fn wedge_of(g: &mut Gltf, pos: usize, m: usize) {
     let idx = g.indices(&WEDGE_FACES);

@@ -28,48 +28,53 @@ impl ImportError {
     }
 }
 
-/// One file's import under way.
+/// What of a file is stored in the parts, by its glTF indices: each stored once however many
+/// nodes, and imports of the file, use it.
+#[derive(Default)]
+pub(super) struct Stored {
+    /// glTF material index (None: the default material) → traco material.
+    materials: HashMap<Option<usize>, u32>,
+    /// (glTF mesh, primitive, the morph weights' bits where it has targets) → traco mesh: one
+    /// for each set of weights.
+    meshes: HashMap<(usize, usize, Vec<u32>), Option<u32>>,
+    /// glTF image index → traco image.
+    images: HashMap<usize, u32>,
+    /// What the meshes made by morph weights hold so far, by estimate: nodes of one mesh with
+    /// different weights each make a copy.
+    morphed_bytes: u64,
+}
+
+/// One import of a file under way.
 pub(super) struct Importer<'a> {
     name: &'a str,
     buffers: &'a [Bytes],
     /// Each glTF image's encoded bytes, decoded when a texture first uses it.
     images: &'a [Bytes],
     parts: &'a mut Parts,
+    stored: &'a mut Stored,
     warnings: Vec<String>,
-    /// glTF material index (None: the default material) → traco material.
-    materials: HashMap<Option<usize>, u32>,
-    /// (glTF mesh, primitive, the morph weights' bits where it has targets) → traco mesh: each
-    /// stored once however many nodes use it with the same weights.
-    meshes: HashMap<(usize, usize, Vec<u32>), Option<u32>>,
-    /// glTF image index → traco image.
-    images_done: HashMap<usize, u32>,
     skipped_primitives: usize,
-    /// What the meshes made by morph weights hold so far, by estimate: nodes of one mesh with
-    /// different weights each make a copy.
-    morphed_bytes: u64,
     camera: Option<Camera>,
 }
 
 impl<'a> Importer<'a> {
-    /// The import of file `name` (its buffers and images read) into `parts`, after `warnings`.
+    /// An import of file `name` (its buffers and images read) into `parts`, where `stored`
+    /// says what of it is there already.
     pub(super) fn new(
         name: &'a str,
         buffers: &'a [Bytes],
         images: &'a [Bytes],
         parts: &'a mut Parts,
-        warnings: Vec<String>,
+        stored: &'a mut Stored,
     ) -> Self {
         Importer {
             name,
             buffers,
             images,
             parts,
-            warnings,
-            materials: HashMap::new(),
-            meshes: HashMap::new(),
-            images_done: HashMap::new(),
+            stored,
+            warnings: Vec::new(),
             skipped_primitives: 0,
-            morphed_bytes: 0,
             camera: None,
         }
     }
@@ -86,7 +91,7 @@ impl<'a> Importer<'a> {
     }
 
     /// A warning, prefixed by the file's name, each said once.
-    pub(super) fn warn(&mut self, message: String) {
+    fn warn(&mut self, message: String) {
         let message = format!("{}: {message}", self.name);
         if !self.warnings.contains(&message) {
             self.warnings.push(message);
@@ -209,11 +214,11 @@ impl<'a> Importer<'a> {
                 primitive.index(),
                 weights.iter().map(|w| w.to_bits()).collect(),
             );
-            let index = match self.meshes.get(&key) {
+            let index = match self.stored.meshes.get(&key) {
                 Some(&i) => i,
                 None => {
                     let i = self.primitive(mesh, &primitive, &weights)?;
-                    self.meshes.insert(key, i);
+                    self.stored.meshes.insert(key, i);
                     i
                 }
             };
@@ -256,7 +261,7 @@ impl<'a> Importer<'a> {
             p,
             weights,
             buffers,
-            &mut self.morphed_bytes,
+            &mut self.stored.morphed_bytes,
             &mut warnings,
         )
         .map_err(ImportError::new)?;
@@ -271,7 +276,7 @@ impl<'a> Importer<'a> {
 
     /// A material, stored once with its texture.
     fn material(&mut self, m: &gltf::Material) -> Result<u32, ImportError> {
-        if let Some(&i) = self.materials.get(&m.index()) {
+        if let Some(&i) = self.stored.materials.get(&m.index()) {
             return Ok(i);
         }
         let material::Phong {
@@ -291,13 +296,13 @@ impl<'a> Importer<'a> {
             .material_names
             .push(format!("{}#{label}", self.name));
         let i = self.parts.materials.len() as u32 - 1;
-        self.materials.insert(m.index(), i);
+        self.stored.materials.insert(m.index(), i);
         Ok(i)
     }
 
     fn texture(&mut self, t: &gltf::Texture, label: &str) -> Result<u32, ImportError> {
         let source = t.source().index();
-        let image = match self.images_done.get(&source) {
+        let image = match self.stored.images.get(&source) {
             Some(&i) => i,
             None => {
                 let bytes = self.images.get(source).ok_or_else(|| {
@@ -312,7 +317,7 @@ impl<'a> Importer<'a> {
                     .map_err(|e| ImportError::new(format!("{}: {e}", self.name)))?;
                 self.parts.images.push(img);
                 let i = self.parts.images.len() as u32 - 1;
-                self.images_done.insert(source, i);
+                self.stored.images.insert(source, i);
                 i
             }
         };

@@ -14,7 +14,26 @@ use importer::Importer;
 use super::parts::Parts;
 use super::{Camera, Falloff, FovAxis, Light, RenderSettings, Scene, SceneError, Sources};
 use glam::{DAffine3, DMat4, DVec3};
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// The glTF files a scene has imported, each read once and kept with what of it is stored: a
+/// file imported many times (a forest of one tree) has its meshes, materials and images in the
+/// scene once, its instances and lights once per import. A file's bytes stay in memory until
+/// the scene is loaded (some 20 bytes a triangle, against the 171 its mesh takes).
+#[derive(Default)]
+pub struct Imports {
+    files: HashMap<PathBuf, File>,
+}
+
+/// A glTF file as read and checked, and what of it the parts hold.
+struct File {
+    name: String,
+    doc: gltf::Document,
+    buffers: Vec<bytes::Bytes>,
+    images: Vec<bytes::Bytes>,
+    stored: importer::Stored,
+}
 
 /// Whether `path` names a glTF file (by its extension).
 pub fn is_gltf(path: &Path) -> bool {
@@ -23,15 +42,52 @@ pub fn is_gltf(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
 }
 
-/// Imports the default scene of `path` into `parts`, every node placed by `placement` first.
-/// Returns the first perspective camera met (depth first, in node order), if any.
+/// Imports the default scene of `path` into `parts`, every node placed by `placement` first;
+/// the file is read the first time `imports` meets it. Returns the first perspective camera met
+/// (depth first, in node order), if any.
 pub fn import(
     path: &Path,
     placement: &DAffine3,
     parts: &mut Parts,
     warnings: &mut Vec<String>,
     sources: &mut Sources,
+    imports: &mut Imports,
 ) -> Result<Option<Camera>, ImportError> {
+    let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    if !imports.files.contains_key(&key) {
+        let file = read(path, warnings, sources)?;
+        imports.files.insert(key.clone(), file);
+    }
+    let File {
+        name,
+        doc,
+        buffers,
+        images,
+        stored,
+    } = imports.files.get_mut(&key).expect("read above");
+    let mut import = Importer::new(name, buffers, images, parts, stored);
+    let scene = doc.default_scene().or_else(|| doc.scenes().next());
+    import.nodes(
+        scene.expect("checked by read").nodes(),
+        DMat4::from(*placement),
+    )?;
+    let (camera, import_warnings) = import.finish();
+    // A file imported again says again what it said the first time: once is enough.
+    for w in import_warnings {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    }
+    Ok(camera)
+}
+
+/// A glTF file read and checked, its file-level warnings (nodes the format leaves to the reader,
+/// a GLB's length, the extensions it uses that traco ignores) added to `warnings`.
+fn read(
+    path: &Path,
+    warnings: &mut Vec<String>,
+    sources: &mut Sources,
+) -> Result<File, ImportError> {
     let bytes = crate::files::read_file(path)
         .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
     sources.read(path, &bytes);
@@ -141,10 +197,13 @@ pub fn import(
             sources.read(p, &b.data);
         }
     }
-    let mut import = Importer::new(&name, &buffers, &images, parts, node_warnings);
-    let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
+    if doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .is_none()
+    {
         return Err(ImportError::new(format!("{name}: the file has no scene")));
-    };
+    }
     // Extensions it may use without requiring them (a reader may ignore those): each named once,
     // with what ignoring it does to the image.
     for e in doc.extensions_used() {
@@ -158,12 +217,19 @@ pub fn import(
             "KHR_materials_emissive_strength" => "emission is ignored in any case",
             _ => "what it adds is not rendered",
         };
-        import.warn(format!("uses {e}, which traco does not read: {effect}"));
+        let w = format!("{name}: uses {e}, which traco does not read: {effect}");
+        if !node_warnings.contains(&w) {
+            node_warnings.push(w);
+        }
     }
-    import.nodes(scene.nodes(), DMat4::from(*placement))?;
-    let (camera, import_warnings) = import.finish();
-    warnings.extend(import_warnings);
-    Ok(camera)
+    warnings.extend(node_warnings);
+    Ok(File {
+        name,
+        doc,
+        buffers,
+        images,
+        stored: importer::Stored::default(),
+    })
 }
 
 /// `message` without the file name an import prefixes it with, where the file is the scene
@@ -190,6 +256,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         &mut parts,
         &mut warnings,
         &mut sources,
+        &mut Imports::default(),
     )
     .map_err(|e| SceneError {
         file: path.to_path_buf(),

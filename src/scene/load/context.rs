@@ -14,6 +14,8 @@ pub(super) struct Loader<'a> {
     pub(super) base_dir: &'a Path,
     pub(super) warnings: Vec<String>,
     pub(super) sources: Sources,
+    /// The glTF files `[[imports]]` read so far.
+    pub(super) imports: crate::scene::gltf::Imports,
 }
 
 /// Every step of loading fails with the one error that names the place in the file.

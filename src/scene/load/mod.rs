@@ -77,6 +77,7 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
             sources.read(file, text.as_bytes());
             sources
         },
+        imports: Default::default(),
     }
     .scene(raw)
 }

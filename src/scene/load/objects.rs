@@ -171,6 +171,7 @@ impl Loader<'_> {
             parts,
             &mut self.warnings,
             &mut self.sources,
+            &mut self.imports,
         )
         .map(|_camera| ())
         .or_else(|e| {
