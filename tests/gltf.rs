@@ -353,6 +353,19 @@ fn a_file_imported_twice_is_stored_once_and_placed_twice() {
     assert!(image.pixels.iter().any(|p| p[0] > 0.1), "a dark image");
     assert_eq!(image.pixels, cpu(&copies).pixels);
     assert_ne!(image.pixels, cpu(&scene("a.gltf", "a.gltf", 0.9)).pixels);
+    // Another spelling of the same path is the same file; a link to it from another folder,
+    // whose image beside it is another, is another file.
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let spelled = scene("a.gltf", "./sub/../a.gltf", 0.8);
+    assert_eq!((spelled.meshes.len(), spelled.images.len()), (1, 1));
+    std::os::unix::fs::symlink(dir.join("a.gltf"), dir.join("sub/a.gltf")).unwrap();
+    std::os::unix::fs::symlink(dir.join("a.bin"), dir.join("sub/a.bin")).unwrap();
+    image::RgbImage::from_pixel(4, 4, image::Rgb([200, 30, 30]))
+        .save(dir.join("sub/tex.png"))
+        .unwrap();
+    let linked = scene("a.gltf", "sub/a.gltf", 0.8);
+    assert_eq!((linked.meshes.len(), linked.images.len()), (2, 2));
+    assert_ne!(cpu(&linked).pixels, image.pixels);
 }
 
 /// A node of the wedge's faces over the positions accessor `pos`, in material `m`.
@@ -1357,6 +1370,32 @@ fn bad_gltf_input_is_one_clear_error() {
     let json_path = j.write_gltf(&dir, "json-in-glb");
     std::fs::copy(&json_path, dir.join("json-in-glb.glb")).unwrap();
     scene::load_file(&dir.join("json-in-glb.glb")).unwrap();
+    // A byte-order mark before the JSON, which the JSON parser refuses, is skipped.
+    let mut bom = b"\xef\xbb\xbf".to_vec();
+    bom.extend(std::fs::read(&json_path).unwrap());
+    for name in ["bom.gltf", "bom.glb"] {
+        std::fs::write(dir.join(name), &bom).unwrap();
+    }
+    scene::load_file(&dir.join("bom.gltf")).unwrap();
+    scene::load_file(&dir.join("bom.glb")).unwrap();
+    // A mesh no node of the scene uses is not read, nor are its accessors' types checked; the
+    // same mesh on a node is (the control).
+    let mut u = Gltf::new();
+    let used = u.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    let normals: Vec<f32> = [0.0, 1.0].repeat(4);
+    let unused = u.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+    let n = u.floats(&normals, "VEC2", false);
+    u.json["meshes"][unused]["primitives"][0]["attributes"]["NORMAL"] = json!(n);
+    u.root(json!({ "mesh": used }));
+    scene::load_file(&u.write_gltf(&dir, "unused-mesh")).unwrap();
+    u.root(json!({ "mesh": unused }));
+    let e = scene::load_file(&u.write_gltf(&dir, "used-mesh"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("mesh 1, primitive 0: NORMAL is a VEC2 of FLOAT, not a VEC3 of FLOAT"),
+        "{e}"
+    );
     g.json["asset"]["version"] = json!("3.0");
     let path = g.write_gltf(&dir, "v3");
     let e = scene::load_file(&path).unwrap_err().to_string();

@@ -15,7 +15,10 @@ for a in "${@:5}"; do
   case "$a" in
     --tile | --tile=* | --crop | --crop=* | -o | -o* | --output | --output=* | --threads | \
       --threads=* | --progress | --progress=*)
-      echo "submit.sh: ${a%%=*} is set by render.sbatch for each piece (its threads are the task's --cpus-per-task)" >&2
+      case "$a" in -o*) a=-o ;; esac
+      why=""
+      [ "${a%%=*}" = --threads ] && why=" (the task's --cpus-per-task)"
+      echo "submit.sh: ${a%%=*} is set by render.sbatch for each piece$why" >&2
       exit 2
       ;;
   esac

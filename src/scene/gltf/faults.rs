@@ -1,12 +1,9 @@
 //! Faults of a glTF file as a whole, in its own terms: nodes placed in ways the format leaves
 //! to the reader, and a GLB container's faults.
 
-/// Nodes whose placement the format leaves to the reader: a matrix beside translation,
-/// rotation or scale (glTF allows one; the matrix is taken), or a projective matrix (traco
-/// takes its affine part).
-pub(super) fn node_faults(root: &gltf::json::Root, file: &str) -> Vec<String> {
-    // Only the nodes of the scene rendered (the default, else the first). The indices are not
-    // validated yet: one out of range is the validation's to name, later.
+/// Which nodes the scene rendered (the default, else the first) reaches. The indices are not
+/// validated yet: one out of range is the validation's to name, later.
+pub(super) fn rendered_nodes(root: &gltf::json::Root) -> Vec<bool> {
     let mut shown = vec![false; root.nodes.len()];
     let scene = root.scene.map_or(0, |s| s.value());
     let mut pending: Vec<usize> = root
@@ -19,6 +16,14 @@ pub(super) fn node_faults(root: &gltf::json::Root, file: &str) -> Vec<String> {
             pending.extend(root.nodes[i].children.iter().flatten().map(|c| c.value()));
         }
     }
+    shown
+}
+
+/// Nodes whose placement the format leaves to the reader: a matrix beside translation,
+/// rotation or scale (glTF allows one; the matrix is taken), or a projective matrix (traco
+/// takes its affine part).
+pub(super) fn node_faults(root: &gltf::json::Root, file: &str) -> Vec<String> {
+    let shown = rendered_nodes(root);
     let mut out = Vec::new();
     for (i, n) in root.nodes.iter().enumerate().filter(|&(i, _)| shown[i]) {
         let Some(m) = n.matrix else { continue };

@@ -123,7 +123,7 @@ pub(super) fn convert<'a>(m: &gltf::Material<'a>) -> Phong<'a> {
         shininess: (2.0 / (alpha * alpha) - 2.0).min(MAX_SHININESS),
         reflection: metallic * (1.0 - roughness),
         // KHR_materials_transmission transmits through the dielectric share only: a metal
-        // is opaque. So kd + kt = 1 − metallic, and kr + kt never exceeds 1.
+        // is opaque. So kr + kt never exceeds 1.
         transmission: transmission * (1.0 - metallic),
         ior: if ior > 0.0 && ior.is_finite() {
             ior

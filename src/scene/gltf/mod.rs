@@ -53,7 +53,12 @@ pub fn import(
     sources: &mut Sources,
     imports: &mut Imports,
 ) -> Result<Option<Camera>, ImportError> {
-    let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    // By its folder and name as given: its buffers and images are found beside that spelling,
+    // so a link to the file from another folder is another file.
+    let folder = path.parent().filter(|p| !p.as_os_str().is_empty());
+    let key = std::fs::canonicalize(folder.unwrap_or(Path::new(".")))
+        .map(|f| f.join(path.file_name().unwrap_or_default()))
+        .unwrap_or_else(|_| path.to_path_buf());
     if !imports.files.contains_key(&key) {
         let file = read(path, warnings, sources)?;
         imports.files.insert(key.clone(), file);
@@ -105,8 +110,13 @@ fn read(
     let glb = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
-    let text = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(&bytes);
-    let json = text.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
+    // A byte-order mark before JSON, which the JSON parser refuses, is skipped.
+    let whole = bytes;
+    let bytes: &[u8] = match whole.strip_prefix(b"\xef\xbb\xbf") {
+        Some(rest) if !whole.starts_with(b"glTF") => rest,
+        _ => &whole,
+    };
+    let json = bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
     if glb && !json && !bytes.starts_with(b"glTF") {
         let start = String::from_utf8_lossy(&bytes[..bytes.len().min(4)]).into_owned();
         return Err(ImportError::new(format!(
@@ -131,7 +141,7 @@ fn read(
     let mut parsed = parse(&bytes[..within]);
     let mut understated = false;
     if within < bytes.len() && !matches!(&parsed, Ok(g) if g.blob.is_some()) {
-        if let Ok(whole) = parse(&bytes) {
+        if let Ok(whole) = parse(bytes) {
             if parsed.is_err() || whole.blob.is_some() {
                 understated = true;
                 parsed = Ok(whole);
@@ -177,7 +187,13 @@ fn read(
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
     // Each primitive's accessors of the types its reader takes, before the extents, which are
     // reckoned by those types (float indices would read as indices beyond their view).
-    primitive::check_types(&doc, &name).map_err(ImportError::new)?;
+    let shown = faults::rendered_nodes(doc.as_json());
+    let meshes: std::collections::HashSet<usize> = doc
+        .nodes()
+        .filter(|n| shown[n.index()])
+        .filter_map(|n| n.mesh().map(|m| m.index()))
+        .collect();
+    primitive::check_types(&doc, &name, &meshes).map_err(ImportError::new)?;
     bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
     bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;

@@ -185,10 +185,14 @@ pub(super) fn read(
     Ok(Some(built))
 }
 
-/// `check_accessors` for every primitive of triangles of the file: the first fault, named as
-/// `read` names it.
-pub(super) fn check_types(doc: &gltf::Document, file: &str) -> Result<(), String> {
-    for mesh in doc.meshes() {
+/// `check_accessors` for every primitive of triangles of the meshes the scene rendered uses
+/// (`used`; others may hold what traco never reads): the first fault, named as `read` would.
+pub(super) fn check_types(
+    doc: &gltf::Document,
+    file: &str,
+    used: &std::collections::HashSet<usize>,
+) -> Result<(), String> {
+    for mesh in doc.meshes().filter(|m| used.contains(&m.index())) {
         for p in mesh.primitives().filter(is_triangles) {
             check_accessors(&p).map_err(|what| {
                 format!(

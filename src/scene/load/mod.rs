@@ -236,6 +236,8 @@ impl Loader<'_> {
         for import in &raw.imports {
             self.import(import, &mut parts)?;
         }
+        // The imported files' bytes are not needed for the top-level BVH the scene builds.
+        drop(std::mem::take(&mut self.imports));
         Ok(parts.into_scene(self.file, render, camera, self.warnings, self.sources))
     }
 
