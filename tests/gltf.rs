@@ -1378,6 +1378,14 @@ fn bad_gltf_input_is_one_clear_error() {
     }
     scene::load_file(&dir.join("bom.gltf")).unwrap();
     scene::load_file(&dir.join("bom.glb")).unwrap();
+    // Before a binary GLB it is no JSON's: the file is not a GLB, and is named so.
+    let mut bom_glb = b"\xef\xbb\xbf".to_vec();
+    bom_glb.extend(&whole);
+    let e = glb_error(&bom_glb, "bom-binary.glb");
+    assert!(
+        e.contains("bom-binary.glb: not a GLB file (it begins"),
+        "{e}"
+    );
     // A mesh no node of the scene uses is not read, nor are its accessors' types checked; the
     // same mesh on a node is (the control).
     let mut u = Gltf::new();

@@ -1,8 +1,8 @@
 //! Faults of a glTF file as a whole, in its own terms: nodes placed in ways the format leaves
 //! to the reader, and a GLB container's faults.
 
-/// Which nodes the scene rendered (the default, else the first) reaches. The indices are not
-/// validated yet: one out of range is the validation's to name, later.
+/// Which nodes the scene rendered (the default, else the first) reaches. Indices out of range
+/// are passed over: before the validation (`node_faults`), they are the validation's to name.
 pub(super) fn rendered_nodes(root: &gltf::json::Root) -> Vec<bool> {
     let mut shown = vec![false; root.nodes.len()];
     let scene = root.scene.map_or(0, |s| s.value());

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 /// The glTF files a scene has imported, each read once and kept with what of it is stored: a
 /// file imported many times (a forest of one tree) has its meshes, materials and images in the
 /// scene once, its instances and lights once per import. A file's bytes stay in memory until
-/// the scene is loaded (some 20 bytes a triangle, against the 171 its mesh takes).
+/// the scene's imports are done (some 20 bytes a triangle, against the 171 its mesh takes).
 #[derive(Default)]
 pub struct Imports {
     files: HashMap<PathBuf, File>,
@@ -112,11 +112,12 @@ fn read(
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     // A byte-order mark before JSON, which the JSON parser refuses, is skipped.
     let whole = bytes;
+    let looks_json = |b: &[u8]| b.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
     let bytes: &[u8] = match whole.strip_prefix(b"\xef\xbb\xbf") {
-        Some(rest) if !whole.starts_with(b"glTF") => rest,
+        Some(rest) if looks_json(rest) => rest,
         _ => &whole,
     };
-    let json = bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
+    let json = looks_json(bytes);
     if glb && !json && !bytes.starts_with(b"glTF") {
         let start = String::from_utf8_lossy(&bytes[..bytes.len().min(4)]).into_owned();
         return Err(ImportError::new(format!(
@@ -185,8 +186,9 @@ fn read(
         });
     }
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
-    // Each primitive's accessors of the types its reader takes, before the extents, which are
-    // reckoned by those types (float indices would read as indices beyond their view).
+    // The accessors of each primitive the scene rendered uses of the types its reader takes,
+    // before the extents, which are reckoned by those types (float indices would read as
+    // indices beyond their view).
     let shown = faults::rendered_nodes(doc.as_json());
     let meshes: std::collections::HashSet<usize> = doc
         .nodes()

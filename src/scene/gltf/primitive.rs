@@ -18,7 +18,7 @@ pub(super) fn is_triangles(p: &gltf::Primitive) -> bool {
 /// `buffers`; None where no triangle has area (warned). `morphed` counts what the meshes of
 /// morph weights hold so far (nodes of one mesh with different weights each make a copy), and
 /// refuses what would outgrow memory. Errors name `file`, the mesh and the primitive. Its
-/// accessors are of the types its reader takes (`check_types`, for the whole file first).
+/// accessors are of the types its reader takes (`check_types`, for the scene's meshes first).
 pub(super) fn read(
     file: &str,
     mesh: &gltf::Mesh,
@@ -186,7 +186,7 @@ pub(super) fn read(
 }
 
 /// `check_accessors` for every primitive of triangles of the meshes the scene rendered uses
-/// (`used`; others may hold what traco never reads): the first fault, named as `read` would.
+/// (`used`; the types of others traco never reads): the first fault, named as `read` would.
 pub(super) fn check_types(
     doc: &gltf::Document,
     file: &str,
