@@ -187,6 +187,8 @@ pub enum OutputFormat {
 impl OutputFormat {
     /// Chosen by extension; an unknown one is an error before anything renders.
     pub fn of(path: &Path) -> Result<OutputFormat> {
+        let name = path.file_name().map(|n| n.to_string_lossy());
+        let hidden = name.as_deref().map(str::to_ascii_lowercase);
         match path
             .extension()
             .and_then(|e| e.to_str())
@@ -196,17 +198,11 @@ impl OutputFormat {
             Some("png") => Ok(OutputFormat::Png),
             Some("exr") => Ok(OutputFormat::Exr),
             // ".png" is a hidden file without an extension: most likely the name was left out.
-            None if path.file_name().is_some_and(|n| {
-                let n = n.to_string_lossy().to_ascii_lowercase();
-                n == ".png" || n == ".exr"
-            }) =>
-            {
-                bail!(
-                    "{}: the name is only an extension: name the file, as in out{}",
-                    path.display(),
-                    path.file_name().unwrap().to_string_lossy()
-                )
-            }
+            None if matches!(hidden.as_deref(), Some(".png" | ".exr")) => bail!(
+                "{}: the name is only an extension: name the file, as in out{}",
+                path.display(),
+                name.unwrap_or_default()
+            ),
             _ => bail!(
                 "{}: unknown output format (use .png or .exr)",
                 path.display()

@@ -105,7 +105,7 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     let instances = order
         .into_iter()
         .map(|inst| {
-            let fold = folds.of_instance(scene, inst, &view);
+            let (fold, to_view, from_view) = folds.of_instance(scene, inst, &view);
             let (shape, mesh) = match inst.shape {
                 Shape::Mesh { mesh } => {
                     let root = &scene.meshes[mesh as usize].bvh()[0];
@@ -123,7 +123,6 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
                 Shape::Box { min, max } => ([v4(min / fold, 0.0), v4(max / fold, 0.0)], 0),
                 Shape::Plane { point, normal } => ([v4(point / fold, 0.0), v4(normal, 0.0)], 0),
             };
-            let (to_view, from_view) = folded(&view, inst, fold);
             layout::Instance {
                 object_to_world: rows(&to_view),
                 world_to_object: rows(&from_view),
@@ -367,7 +366,13 @@ impl Folds {
         for inst in &scene.instances {
             if let Shape::Mesh { mesh } = inst.shape {
                 let fold = &mut meshes[mesh as usize];
-                if reads_object_space(scene, inst.material) || !fits(view, inst, *fold, scene) {
+                if *fold == 1.0 {
+                    continue;
+                }
+                let (to_view, from_view) = folded(view, inst, *fold);
+                let numbers = scene.object_reach(&inst.shape) / *fold;
+                if reads_object_space(scene, inst.material) || !fits(&to_view, &from_view, numbers)
+                {
                     *fold = 1.0;
                 }
             }
@@ -375,24 +380,35 @@ impl Folds {
         Folds { meshes }
     }
 
-    /// The power of two `inst`'s shape is divided by (1 for most). Only where its transforms
-    /// into and out of the view frame then stay within the kernel's f32 range: a speck 1e-30
-    /// across beside objects of size 1 is far smaller than the view frame in any space, and is
-    /// left as it was.
-    fn of_instance(&self, scene: &Scene, inst: &crate::scene::Instance, view: &DAffine3) -> f64 {
-        let to_view = *view * inst.transform.object_to_world();
+    /// The power of two `inst`'s shape is divided by (1 for most), and its transforms into and
+    /// out of the view frame folded by it. Only where those then stay within the kernel's f32
+    /// range (a mesh's fold was decided for all its instances): a speck 1e-30 across beside
+    /// objects of size 1 is far smaller than the view frame in any space, and is left as it was.
+    fn of_instance(
+        &self,
+        scene: &Scene,
+        inst: &crate::scene::Instance,
+        view: &DAffine3,
+    ) -> (f64, DAffine3, DAffine3) {
         let fold = match inst.shape {
             Shape::Mesh { mesh } => self.meshes[mesh as usize],
             _ if reads_object_space(scene, inst.material) => 1.0,
             Shape::Sphere { radius, .. } => fold_for(radius),
             Shape::Box { min, max } => fold_for((max - min).max_element()),
             // No size of its own: folded so that its linear map into the view frame is near 1.
-            Shape::Plane { .. } => fold_for(1.0 / largest_entry(&to_view.matrix3)),
+            Shape::Plane { .. } => {
+                let to_view = *view * inst.transform.object_to_world();
+                fold_for(1.0 / largest_entry(&to_view.matrix3))
+            }
         };
-        match inst.shape {
-            Shape::Mesh { .. } => fold,
-            _ if fits(view, inst, fold, scene) => fold,
-            _ => 1.0,
+        let (to_view, from_view) = folded(view, inst, fold);
+        let numbers = scene.object_reach(&inst.shape) / fold;
+        let mesh = matches!(inst.shape, Shape::Mesh { .. });
+        if fold == 1.0 || mesh || fits(&to_view, &from_view, numbers) {
+            (fold, to_view, from_view)
+        } else {
+            let (to_view, from_view) = folded(view, inst, 1.0);
+            (1.0, to_view, from_view)
         }
     }
 }
@@ -420,15 +436,10 @@ fn folded(view: &DAffine3, inst: &crate::scene::Instance, fold: f64) -> (DAffine
     )
 }
 
-/// Whether `inst`, folded by `fold`, keeps its transforms (linear parts and translations) and
-/// its shape's numbers within the kernel's f32 range; a fold that would leave it (a speck far
+/// Whether an instance's folded transforms (linear parts and translations) and its shape's
+/// folded numbers stay within the kernel's f32 range; a fold that would leave it (a speck far
 /// from its own origin) is not taken.
-fn fits(view: &DAffine3, inst: &crate::scene::Instance, fold: f64, scene: &Scene) -> bool {
-    if fold == 1.0 {
-        return true;
-    }
-    let (to_view, from_view) = folded(view, inst, fold);
-    let numbers = scene.object_reach(&inst.shape) / fold;
+fn fits(to_view: &DAffine3, from_view: &DAffine3, numbers: f64) -> bool {
     [
         largest_entry(&to_view.matrix3),
         largest_entry(&from_view.matrix3),

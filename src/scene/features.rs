@@ -9,22 +9,20 @@ impl Scene {
     /// sum, where a ray reflects or transmits (a material an object wears, `max_depth` above
     /// 0). Not among `warnings`, since the depth the render takes may be the command line's.
     pub fn energy_warnings(&self) -> Vec<String> {
+        if self.render.max_depth == 0 {
+            return Vec::new();
+        }
         let mut worn = vec![false; self.materials.len()];
         for inst in &self.instances {
             worn[inst.material as usize] = true;
         }
-        let adds = |(m, &worn): &(&Material, &bool)| worn && m.reflection + m.transmission > 1.0;
-        match self.render.max_depth {
-            0 => Vec::new(),
-            _ => self
-                .materials
-                .iter()
-                .zip(&worn)
-                .zip(&self.material_names)
-                .filter(|(m, _)| adds(m))
-                .map(|((m, _), name)| energy_warning(name, m))
-                .collect(),
-        }
+        self.materials
+            .iter()
+            .zip(&self.material_names)
+            .zip(worn)
+            .filter(|&((m, _), worn)| worn && m.reflection + m.transmission > 1.0)
+            .map(|((m, name), _)| energy_warning(name, m))
+            .collect()
     }
 }
 

@@ -30,6 +30,8 @@ pub struct Imports {
 struct File {
     name: String,
     doc: gltf::Document,
+    /// The scene rendered: the default, else the first.
+    scene: usize,
     buffers: Vec<bytes::Bytes>,
     images: Vec<bytes::Bytes>,
     stored: importer::Stored,
@@ -59,23 +61,21 @@ pub fn import(
     let key = std::fs::canonicalize(folder.unwrap_or(Path::new(".")))
         .map(|f| f.join(path.file_name().unwrap_or_default()))
         .unwrap_or_else(|_| path.to_path_buf());
-    if !imports.files.contains_key(&key) {
-        let file = read(path, warnings, sources)?;
-        imports.files.insert(key.clone(), file);
-    }
+    let file = match imports.files.entry(key) {
+        std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::hash_map::Entry::Vacant(e) => e.insert(read(path, warnings, sources)?),
+    };
     let File {
         name,
         doc,
+        scene,
         buffers,
         images,
         stored,
-    } = imports.files.get_mut(&key).expect("read above");
+    } = file;
     let mut import = Importer::new(name, buffers, images, parts, stored);
-    let scene = doc.default_scene().or_else(|| doc.scenes().next());
-    import.nodes(
-        scene.expect("checked by read").nodes(),
-        DMat4::from(*placement),
-    )?;
+    let roots = doc.scenes().nth(*scene).expect("chosen by read").nodes();
+    import.nodes(roots, DMat4::from(*placement))?;
     let (camera, import_warnings) = import.finish();
     // A file imported again says again what it said the first time: once is enough.
     for w in import_warnings {
@@ -215,13 +215,10 @@ fn read(
             sources.read(p, &b.data);
         }
     }
-    if doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .is_none()
-    {
+    let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
         return Err(ImportError::new(format!("{name}: the file has no scene")));
-    }
+    };
+    let scene = scene.index();
     // Extensions it may use without requiring them (a reader may ignore those): each named once,
     // with what ignoring it does to the image.
     for e in doc.extensions_used() {
@@ -244,6 +241,7 @@ fn read(
     Ok(File {
         name,
         doc,
+        scene,
         buffers,
         images,
         stored: importer::Stored::default(),

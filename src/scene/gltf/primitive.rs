@@ -31,7 +31,7 @@ pub(super) fn read(
     let label = mesh_label(mesh);
     let name = format!("{file}#{label}.{}", p.index());
     let mode = p.mode();
-    let bad = |what: &str| format!("{file}: mesh {label}, primitive {}: {what}", p.index());
+    let bad = |what: &str| fault(file, mesh, p, what);
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.data[..]));
     let mut positions: Vec<DVec3> = reader
         .read_positions()
@@ -185,6 +185,15 @@ pub(super) fn read(
     Ok(Some(built))
 }
 
+/// A fault of primitive `p` of `mesh` in `file`, as messages name it.
+fn fault(file: &str, mesh: &gltf::Mesh, p: &gltf::Primitive, what: &str) -> String {
+    format!(
+        "{file}: mesh {}, primitive {}: {what}",
+        mesh_label(mesh),
+        p.index()
+    )
+}
+
 /// `check_accessors` for every primitive of triangles of the meshes the scene rendered uses
 /// (`used`; the types of others traco never reads): the first fault, named as `read` would.
 pub(super) fn check_types(
@@ -194,13 +203,7 @@ pub(super) fn check_types(
 ) -> Result<(), String> {
     for mesh in doc.meshes().filter(|m| used.contains(&m.index())) {
         for p in mesh.primitives().filter(is_triangles) {
-            check_accessors(&p).map_err(|what| {
-                format!(
-                    "{file}: mesh {}, primitive {}: {what}",
-                    mesh_label(&mesh),
-                    p.index()
-                )
-            })?;
+            check_accessors(&p).map_err(|what| fault(file, &mesh, &p, &what))?;
         }
     }
     Ok(())
