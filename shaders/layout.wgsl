@@ -54,6 +54,12 @@ struct Instance {
     material: u32,
     // The material's kt, which shadow rays need for every instance they cross.
     transmission: f32,
+    // The instance's index in the scene's order (src/scene/tlas.rs), which exact ties in t go
+    // by: without the top-level BVH the host sorts instances by kind.
+    order: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 // Triangles and BVH nodes of one mesh, shared by all its instances.
@@ -122,6 +128,11 @@ fn kind_start() -> vec4<u32> {
         return FIXED_KIND_START;
     }
     return params.kind_start;
+}
+
+// Whether instance i comes before instance j in the scene's order, which exact ties in t go by.
+fn earlier_in_scene(i: u32, j: u32) -> bool {
+    return instances[i].order < instances[j].order;
 }
 
 fn instance_count() -> u32 {

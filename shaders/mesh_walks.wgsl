@@ -42,20 +42,33 @@ fn any_hit_push(owner: u32, node: BvhNode) {
 // per-instance loop's bit for bit.
 fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
     bvh_sp = 0u;
+    let first_mesh = kind_start().w;
+    // Bit i: mesh instance i wins an exact tie with the analytic shapes' hit (loops_bound); read
+    // only while that hit stands. i is below FIXED_COUNTS_LIMIT (32).
+    var earlier = 0u;
+    var shape_order = 0u;
+    if (*best).hit {
+        shape_order = instances[(*best).instance].order;
+    }
     // Highest instance pushed first, so that the lowest is walked first.
-    for (var j = instance_count(); j > kind_start().w; j--) {
+    for (var j = instance_count(); j > first_mesh; j--) {
         let i = j - 1u;
+        if instances[i].order < shape_order {
+            earlier |= 1u << i;
+        }
         let local = object_ray(i, ray);
         let root = mesh_root(i);
-        owned_push(i, root, node_entry(root, local.origin, local.dir, (*best).t));
+        let bound = select((*best).t, next_up((*best).t), ((earlier >> i) & 1u) != 0u);
+        owned_push(i, root, node_entry(root, local.origin, local.dir, bound));
     }
     while bvh_sp > 0u {
         count_loop();
         bvh_sp -= 1u;
         let i = owned_instance(bvh_owned[bvh_sp]);
-        // As intersect_mesh's hit_limit: ties only within the instance.
+        // As intersect_mesh's hit_limit and loops_bound: ties within the instance, and with an
+        // analytic shape's hit where the instance is earlier.
         let b = *best;
-        let limit = select(b.t, next_up(b.t), b.hit && b.instance == i);
+        let limit = select(b.t, next_up(b.t), b.hit && (b.instance == i || over_shape(b, i, earlier, first_mesh)));
         if bvh_entry[bvh_sp] >= limit {
             continue;
         }
@@ -71,7 +84,8 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
                 count_loop();
                 let h = mesh_triangle(mesh, k, o, sh);
                 let b = *best;
-                let tie = b.hit && b.instance == i && h.t == b.t && k < b.primitive;
+                // From the hit as it stands: a triangle of this mesh may have taken it already.
+                let tie = b.hit && h.t == b.t && ((b.instance == i && k < b.primitive) || over_shape(b, i, earlier, first_mesh));
                 if h.hit && h.t > 0.0 && (h.t < b.t || tie) {
                     *best = HitRecord(h.t, i, k, h.b1, h.b2, true);
                 }
@@ -90,6 +104,12 @@ fn intersect_meshes(best: ptr<function, HitRecord>, ray: Ray) {
             owned_push(i, r, er);
         }
     }
+}
+
+// Whether mesh instance i wins an exact tie with `best`: where `best` is an analytic shape's hit
+// and bit i of `earlier` says that i is earlier in the scene's order.
+fn over_shape(best: HitRecord, i: u32, earlier: u32, first_mesh: u32) -> bool {
+    return best.instance < first_mesh && ((earlier >> i) & 1u) != 0u;
 }
 
 // mesh_transmittance for every mesh instance of a FIXED_COUNTS scene in one traversal loop (as

@@ -2,7 +2,7 @@
 
 // Sample offsets for pixel i / samples, sample i % samples, for `sample_end` invocations (the
 // adaptive sampler's n-th sample in its stratum, as the kernel places it).
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(PROBE_GROUP, 1, 1)
 fn probe_samples(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.sample_end {
         return;
@@ -17,7 +17,7 @@ fn probe_samples(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 // offset_ray_origin of the point geometry[2i] along the normal geometry[2i + 1].
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(PROBE_GROUP, 1, 1)
 fn probe_offsets(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.sample_end {
         return;
@@ -27,7 +27,7 @@ fn probe_offsets(@builtin(global_invocation_id) id: vec3<u32>) {
 
 // closest_hit of the ray from accum[2i] along accum[2i + 1], written to accum[2i]: (t, 1) on a
 // hit, (t_max, 0) on a miss.
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(PROBE_GROUP, 1, 1)
 fn probe_hits(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.sample_end {
         return;

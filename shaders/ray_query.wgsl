@@ -1,7 +1,7 @@
 // Meshes through the adapter's ray queries (`--traversal hardware`): a BLAS per mesh and a TLAS
 // over the mesh instances, built by the host (src/gpu/accel.rs), each instance's custom data its
 // index in `instances`. GPU only: the CPU path walks its own BVHs. Analytic shapes stay in the
-// kernel's exact loops; the nearer hit wins. The hit goes on as the BVH walk's would: the
+// kernel's exact loops; the nearer hit wins, an exact tie the earlier in the scene's order. The hit goes on as the BVH walk's would: the
 // surface is rebuilt from the triangle's vertices and barycentrics, not from t.
 
 // The nearest mesh hit before best.t, taken into best.
@@ -12,8 +12,15 @@ fn query_closest_mesh(best: ptr<function, HitRecord>, ray: Ray) {
         count_loop();
     }
     let hit = rayQueryGetCommittedIntersection(&rq);
-    if hit.kind == RAY_QUERY_INTERSECTION_TRIANGLE && hit.t < (*best).t {
-        *best = HitRecord(hit.t, hit.instance_custom_data, hit.primitive_index, hit.barycentrics.x, hit.barycentrics.y, true);
+    if hit.kind == RAY_QUERY_INTERSECTION_TRIANGLE {
+        var wins = hit.t < (*best).t;
+        // An exact tie with an analytic shape's hit goes by the scene's order, as in the loops.
+        if !wins && (*best).hit && hit.t == (*best).t {
+            wins = earlier_in_scene(hit.instance_custom_data, (*best).instance);
+        }
+        if wins {
+            *best = HitRecord(hit.t, hit.instance_custom_data, hit.primitive_index, hit.barycentrics.x, hit.barycentrics.y, true);
+        }
     }
 }
 

@@ -129,7 +129,7 @@ fn closest_hit(ray: Ray, t_max: f32) -> HitRecord {
     } else if HAS_MESHES {
         for (var i = k.w; i < instance_count(); i++) {
             count_loop();
-            let hit = intersect_mesh(i, ray, best.t);
+            let hit = intersect_mesh(i, ray, loops_bound(best, i));
             if hit.hit {
                 best = hit;
             }
@@ -150,6 +150,14 @@ fn next_up(t: f32) -> f32 {
 // What a box must be entered before to hold a hit that can still win (ties included).
 fn hit_limit(best: HitRecord) -> f32 {
     return select(best.t, next_up(best.t), best.hit);
+}
+
+// hit_bound for the per-kind loops, whose instances are sorted by kind: by the scene's order.
+fn loops_bound(best: HitRecord, i: u32) -> f32 {
+    if best.hit && earlier_in_scene(i, best.instance) {
+        return next_up(best.t);
+    }
+    return best.t;
 }
 
 fn tlas_push(node: u32, entry: f32) {
@@ -200,6 +208,12 @@ fn take_nearest(best: ptr<function, HitRecord>, r: Roots, i: u32) {
     let t = select(r.far, r.near, r.near > 0.0);
     if r.hit && t > 0.0 && t < (*best).t {
         *best = HitRecord(t, i, 0u, 0.0, 0.0, true);
+    } else if r.hit && (*best).hit && t == (*best).t {
+        // An exact tie with another kind's instance (the loops meet kinds in turn): coincident
+        // faces only, so that no lane takes the gathers elsewhere.
+        if earlier_in_scene(i, (*best).instance) {
+            *best = HitRecord(t, i, 0u, 0.0, 0.0, true);
+        }
     }
 }
 

@@ -555,3 +555,97 @@ fn the_tree_or_the_loops_and_any_batching_give_the_same_bits() {
         common::differing_pixels(&loops, &render(&reseeded, 32, Batching::Lavapipe).film) > 100
     );
 }
+
+/// An exact tie in t between shapes of different kinds goes to the earlier instance in the scene's
+/// order on both paths, through the kernel's tree and through its per-kind loops (which meet the
+/// instances sorted by kind), specialised or not. coplanar.toml's thin box, whose top lies in the
+/// ground plane, is not seen: each image is bit for bit the one without it. A mesh quad in a box's
+/// top, the mesh first, is seen wherever f32 ties there (the specialised kernel's walk of every
+/// mesh at once, the generic kernel's loop over them). With ties to the earlier kind, as before,
+/// 420 of coplanar's pixels differ through the loops.
+#[test]
+fn exact_ties_between_kinds_go_by_the_scene_order_on_every_path() {
+    let gpu = device();
+    let small = |text: &str| {
+        let mut s = scene(text);
+        s.render.width = 160;
+        s.render.height = 120;
+        // The kernel's walks: an adapter's ray queries take the driver's t for triangles.
+        s.render.traversal = traco::scene::Traversal::Software;
+        s
+    };
+    let render = |scene: &traco::Scene, tlas_above: u32, specialize: bool| {
+        let facts = AdapterFacts {
+            tlas_above,
+            ..AdapterFacts::of(&gpu)
+        };
+        assert_eq!(
+            traco::gpu::plan::uses_tlas(scene, &facts),
+            tlas_above == 0,
+            "tlas_above {tlas_above}"
+        );
+        let options = traco::RenderOptions {
+            specialize,
+            ..Default::default()
+        };
+        let plan = Plan::new(scene, &options, &facts).unwrap();
+        let uploaded = UploadedScene::new(&gpu, &plan).unwrap();
+        let start = std::time::Instant::now();
+        tiles::render(&gpu, &uploaded, &plan, start, &|_| {})
+            .unwrap()
+            .film
+    };
+    let every_way = [(0, true), (32, true), (32, false)];
+    let text = std::fs::read_to_string(common::repo().join("scenes/stress/coplanar.toml")).unwrap();
+    let green_box = "[[objects]]\ntype = \"box\"\nmin = [-3.5, -0.2, 1.0]\nmax = [-2.0, 0.0, 2.5]\nmaterial = \"green\"\n";
+    assert!(text.contains(green_box));
+    let (tied, without) = (small(&text), small(&text.replace(green_box, "")));
+    let raised = small(&text.replace("max = [-2.0, 0.0, 2.5]", "max = [-2.0, 0.01, 2.5]"));
+    let cpu_differ = common::differing_pixels(&cpu(&tied), &cpu(&without));
+    assert_eq!(cpu_differ, 0, "CPU path: {cpu_differ} pixels differ");
+    let reference = render(&without, 32, true);
+    for (tlas_above, specialize) in every_way {
+        let differ = common::differing_pixels(&reference, &render(&tied, tlas_above, specialize));
+        assert_eq!(
+            differ, 0,
+            "tlas_above {tlas_above}, specialised {specialize}: {differ} pixels differ"
+        );
+    }
+    // Negative control: the box's top, raised out of the plane, is seen on both paths.
+    assert!(common::differing_pixels(&cpu(&without), &cpu(&raised)) > 100);
+    assert!(common::differing_pixels(&reference, &render(&raised, 32, true)) > 100);
+
+    // The mesh first, then the box: too few for a tree, which would order them by its leaves.
+    let quad = "[meshes.quad]\npositions = [[-0.5, 1.0, -0.5], [0.5, 1.0, -0.5], [0.5, 1.0, 0.5], [-0.5, 1.0, 0.5]]\n\
+                triangles = [[0, 2, 1], [0, 3, 2]]\n\
+                [materials.green]\ncolor = [0.2, 0.8, 0.3]\n[materials.red]\ncolor = [0.9, 0.2, 0.15]\n";
+    let mesh = "[[objects]]\ntype = \"mesh\"\nmesh = \"quad\"\nmaterial = \"green\"\n";
+    let cube = "[[objects]]\ntype = \"box\"\nmin = [-1.0, 0.0, -1.0]\nmax = [1.0, 1.0, 1.0]\nmaterial = \"red\"\n";
+    let head = common::camera("[0.3, 4.0, 3.0]", "[0.0, 1.0, 0.0]")
+        + &common::light("[-4.0, 7.0, 5.0]")
+        + quad;
+    let mesh_first = small(&format!("{head}{mesh}{cube}"));
+    let cube_first = small(&format!("{head}{cube}{mesh}"));
+    let first = render(&mesh_first, 32, true);
+    let differ = common::differing_pixels(&first, &render(&mesh_first, 32, false));
+    assert_eq!(
+        differ, 0,
+        "mesh first, generic kernel: {differ} pixels differ"
+    );
+    // The order decides where f32 ties: there the mesh first shows green, the box first red
+    // (negative control: ties exist, and go the right way).
+    let second = render(&cube_first, 32, true);
+    let tied: Vec<_> = first
+        .pixels
+        .iter()
+        .zip(&second.pixels)
+        .filter(|(a, b)| a != b)
+        .collect();
+    assert!(tied.len() > 100, "{} pixels tie", tied.len());
+    for (mesh, cube) in tied {
+        assert!(
+            mesh[1] > mesh[0] && cube[0] > cube[1],
+            "{mesh:?} against {cube:?}"
+        );
+    }
+}

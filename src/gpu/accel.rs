@@ -5,6 +5,7 @@
 use super::binding::byte_size;
 use super::device::Gpu;
 use super::interface::SceneArrays;
+use super::layout::Instance;
 use crate::scene::ShapeKind;
 use anyhow::{anyhow, Result};
 
@@ -18,6 +19,11 @@ pub struct MeshAccel {
 /// Ray queries report an instance's custom data in 24 bits.
 const MAX_CUSTOM_DATA: usize = 1 << 24;
 
+/// The mesh instances, with their indices in the kernel's `instances`: the TLAS's instances.
+fn mesh_instances(arrays: &SceneArrays) -> impl Iterator<Item = (usize, &Instance)> {
+    (arrays.instances.iter().enumerate()).filter(|(_, i)| i.kind == ShapeKind::Mesh as u32)
+}
+
 /// Whether the scene's meshes fit the adapter's ray queries as `build` makes them: one BLAS a
 /// mesh over the one vertex buffer, its indices a buffer of their own, and one TLAS over the
 /// mesh instances. The plan asks before it chooses them, so that `--traversal auto` can take the
@@ -29,14 +35,10 @@ pub fn fits(arrays: &SceneArrays, limits: &wgpu::Limits, device: &str) -> Result
             "the scene has {instances} instances, but ray queries address at most {MAX_CUSTOM_DATA}"
         ));
     }
-    let mesh_instances = arrays
-        .instances
-        .iter()
-        .filter(|i| i.kind == ShapeKind::Mesh as u32)
-        .count();
-    if mesh_instances as u64 > limits.max_tlas_instance_count as u64 {
+    let count = mesh_instances(arrays).count();
+    if count as u64 > limits.max_tlas_instance_count as u64 {
         return Err(format!(
-            "the scene has {mesh_instances} mesh instances, but {device}'s ray queries take at most {} in one TLAS",
+            "the scene has {count} mesh instances, but {device}'s ray queries take at most {} in one TLAS",
             limits.max_tlas_instance_count
         ));
     }
@@ -67,7 +69,8 @@ pub fn fits(arrays: &SceneArrays, limits: &wgpu::Limits, device: &str) -> Result
 }
 
 /// The acceleration structures, built inside one error scope: a buffer or structure the device
-/// cannot make is this render's error.
+/// cannot make is this render's error. What `fits` refuses is refused here too, for callers
+/// without a plan (the probes).
 pub fn build(gpu: &Gpu, arrays: &SceneArrays) -> Result<MeshAccel> {
     fits(arrays, &gpu.limits, &gpu.info.name).map_err(|e| anyhow!(e))?;
     gpu.scoped("building the ray-query acceleration structures", || {
@@ -117,19 +120,14 @@ fn build_in_scope(gpu: &Gpu, arrays: &SceneArrays) -> MeshAccel {
             )
         })
         .collect();
-    let mesh_instances: Vec<(usize, &super::layout::Instance)> = arrays
-        .instances
-        .iter()
-        .enumerate()
-        .filter(|(_, i)| i.kind == ShapeKind::Mesh as u32)
-        .collect();
+    let listed: Vec<(usize, &Instance)> = mesh_instances(arrays).collect();
     let mut tlas = device.create_tlas(&wgpu::CreateTlasDescriptor {
         label: Some("mesh TLAS"),
-        max_instances: mesh_instances.len().max(1) as u32,
+        max_instances: listed.len().max(1) as u32,
         flags: as_flags,
         update_mode: wgpu::AccelerationStructureUpdateMode::Build,
     });
-    for (slot, (index, inst)) in mesh_instances.iter().enumerate() {
+    for (slot, (index, inst)) in listed.iter().enumerate() {
         // The TLAS takes three rows of (linear part | translation), as `instances` holds them.
         let transform: [f32; 12] = bytemuck::cast(inst.object_to_world);
         tlas[slot] = Some(wgpu::TlasInstance::new(

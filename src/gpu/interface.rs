@@ -277,6 +277,8 @@ const _: () = assert!(
     BLOCK == 16,
     "render.wgsl's block layout covers 16 × 16 pixels"
 );
+/// Invocations per workgroup of the probes (shaders/probe.wgsl), one a case.
+pub const PROBE_GROUP: u32 = 64;
 /// Tiles of at most TILE×TILE pixels.
 pub const TILE: u32 = 256;
 /// Workgroups of a full tile.
@@ -304,6 +306,8 @@ pub const OWNER_BITS: u32 = 5;
 /// And none of their meshes may reach this many triangles (the count's share of that word).
 pub const FIXED_COUNTS_TRIANGLE_LIMIT: u32 = 1 << (32 - OWNER_BITS);
 const _: () = assert!(FIXED_COUNTS_LIMIT <= 1 << OWNER_BITS);
+// intersect_meshes keeps a bit per instance in one u32 (mesh_walks.wgsl, `earlier`).
+const _: () = assert!(FIXED_COUNTS_LIMIT <= 32);
 
 /// Bits of `Params::use_bvh`.
 pub const USE_MESH_BVH: u32 = 1;
@@ -351,6 +355,7 @@ pub fn constants() -> Vec<(String, Value)> {
         ("BLOCK", U32(BLOCK)),
         ("BLOCKS_PER_TILE", U32(BLOCKS_PER_TILE)),
         ("BLOCK_SCATTER", U32(BLOCK_SCATTER)),
+        ("PROBE_GROUP", U32(PROBE_GROUP)),
         ("LOOP_GUARD", U32(LOOP_GUARD)),
         ("BVH_STACK_SIZE", U32(crate::bvh::STACK_SIZE as u32)),
         ("OWNER_BITS", U32(OWNER_BITS)),

@@ -47,6 +47,10 @@ pub struct Instance {
     pub mesh: u32,
     pub material: u32,
     pub transmission: f32,
+    pub order: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 
 #[repr(C)]
@@ -153,7 +157,11 @@ pub fn declared_layouts() -> Vec<DeclaredLayout> {
             kind,
             mesh,
             material,
-            transmission
+            transmission,
+            order,
+            pad0,
+            pad1,
+            pad2
         }),
         layout!(Mesh {
             first_triangle,

@@ -84,9 +84,10 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     }
     // The top-level BVH's leaves index the scene's order. Without one, sorted by kind: the
     // kernel then runs one loop per kind instead of branching per instance.
-    let mut order: Vec<&crate::scene::Instance> = scene.instances.iter().collect();
+    let mut order: Vec<(u32, &crate::scene::Instance)> =
+        (0u32..).zip(scene.instances.iter()).collect();
     if !tlas {
-        order.sort_by_key(|inst| inst.shape.kind());
+        order.sort_by_key(|(_, inst)| inst.shape.kind());
     }
     let tlas_first_node = geometry.len() as u32;
     if tlas {
@@ -100,12 +101,12 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     for (k, start) in kind_start.iter_mut().enumerate() {
         *start = order
             .iter()
-            .filter(|i| (i.shape.kind() as usize) < k)
+            .filter(|(_, i)| (i.shape.kind() as usize) < k)
             .count() as u32;
     }
     let instances = order
         .into_iter()
-        .map(|inst| {
+        .map(|(index, inst)| {
             let (fold, to_view, from_view) = folds.of_instance(scene, inst, &view);
             let (shape, mesh) = match inst.shape {
                 Shape::Mesh { mesh } => {
@@ -132,6 +133,10 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
                 mesh,
                 material: inst.material,
                 transmission: scene.materials[inst.material as usize].transmission as f32,
+                order: index,
+                pad0: 0,
+                pad1: 0,
+                pad2: 0,
             }
         })
         .collect();

@@ -2,7 +2,8 @@
 
 use super::device::Gpu;
 use super::interface::{
-    array_binding, ACCUM_BINDING, COUNTERS_BINDING, MESH_TLAS_BINDING, PARAMS_BINDING, SCENE_ARRAYS,
+    array_binding, ACCUM_BINDING, COUNTERS_BINDING, MESH_TLAS_BINDING, PARAMS_BINDING, PROBE_GROUP,
+    SCENE_ARRAYS,
 };
 use super::kernel;
 use super::layout::Params;
@@ -12,7 +13,6 @@ use super::readback::read_back;
 use crate::scene::{RenderSettings, SamplerKind, Scene};
 use anyhow::Result;
 use bytemuck::Zeroable;
-use wgpu::util::DeviceExt;
 
 /// One probe dispatch: `invocations` runs of `entry`, reading and writing `io` (the `accum`
 /// binding) and reading the scene arrays given by name; the others are bound to zeros.
@@ -31,39 +31,37 @@ fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
     let mut config = kernel::KernelConfig::generic(1, probe.sampler);
     config.features.ray_query = probe.accel.is_some();
     let kernel = pipeline::kernel(gpu, config, probe.entry, || kernel::probe_source(&config))?;
-    let init = |label, bytes: &[u8], usage| {
-        gpu.device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytes,
-                usage,
+    // Made unmapped inside an error scope, as a render's are: a buffer the device cannot make
+    // is this probe's error, not a panic.
+    let (params, io, counters, arrays) = gpu.scoped("making the probe's buffers", || {
+        let init = |label, bytes: &[u8], usage| gpu.buffer_with(label, bytes, usage);
+        let storage = wgpu::BufferUsages::STORAGE;
+        let params = init(
+            "probe params",
+            bytemuck::bytes_of(&probe.params),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let io = init(
+            "probe io",
+            bytemuck::cast_slice(&probe.io),
+            storage | wgpu::BufferUsages::COPY_SRC,
+        );
+        let counters = init("probe counters", &[0; 16], storage);
+        let arrays: Vec<(u32, wgpu::Buffer)> = SCENE_ARRAYS
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let zeros = vec![0u8; a.element_size];
+                let bytes = probe
+                    .arrays
+                    .iter()
+                    .find(|(name, b)| *name == a.name && !b.is_empty())
+                    .map_or(zeros.as_slice(), |(_, b)| b);
+                (array_binding(i), init("probe input", bytes, storage))
             })
-    };
-    let storage = wgpu::BufferUsages::STORAGE;
-    let params = init(
-        "probe params",
-        bytemuck::bytes_of(&probe.params),
-        wgpu::BufferUsages::UNIFORM,
-    );
-    let io = init(
-        "probe io",
-        bytemuck::cast_slice(&probe.io),
-        storage | wgpu::BufferUsages::COPY_SRC,
-    );
-    let counters = init("probe counters", &[0; 16], storage);
-    let arrays: Vec<(u32, wgpu::Buffer)> = SCENE_ARRAYS
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            let zeros = vec![0u8; a.element_size];
-            let bytes = probe
-                .arrays
-                .iter()
-                .find(|(name, b)| *name == a.name && !b.is_empty())
-                .map_or(zeros.as_slice(), |(_, b)| b);
-            (array_binding(i), init("probe input", bytes, storage))
-        })
-        .collect();
+            .collect();
+        (params, io, counters, arrays)
+    })?;
     let mut buffers = vec![
         (PARAMS_BINDING, &params),
         (ACCUM_BINDING, &io),
@@ -77,7 +75,7 @@ fn run(gpu: &Gpu, probe: Probe) -> Result<Vec<[f32; 4]>> {
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_pipeline(&kernel.pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups(probe.invocations.div_ceil(64), 1, 1);
+        pass.dispatch_workgroups(probe.invocations.div_ceil(PROBE_GROUP), 1, 1);
     }
     gpu.queue.submit([encoder.finish()]);
     gpu.wait()?;

@@ -107,17 +107,7 @@ impl<'a> Batches<'a> {
         // Samples of this tile already reported: a tile rendered again reports none twice.
         let mut reported = begin;
         while begin < samples.end {
-            // A pass over entries traces one sample per invocation: lavapipe's loop budget, which
-            // is per invocation, does not grow with its batch, and a CPU has no watchdog, so there
-            // only the accumulator bounds it.
-            let batch = match (plan.batching, &entries) {
-                // The render's first dispatch (a tile's, on a CPU-based adapter) takes one
-                // sample a pixel, so that its first pixels show soon.
-                (Batching::Cpu, Some(_)) if self.dispatched == 0 => 1,
-                (Batching::Lavapipe | Batching::Cpu, Some(_)) => max_span,
-                (Batching::Lavapipe, None) => lavapipe.batch(),
-                (Batching::Cpu | Batching::Timed, _) => timed,
-            };
+            let batch = self.batch(entries.is_some(), &mut lavapipe, timed, max_span);
             let end = (begin + batch.min(max_span)).min(samples.end);
             if let Some(sums) = &entries {
                 seed_samples(gpu, scene, sums, end - begin);
@@ -141,20 +131,9 @@ impl<'a> Batches<'a> {
                 reported = end;
             }
             if plan.batching == Batching::Lavapipe && entries.is_none() {
-                // lavapipe's loop budget is only estimated from the kernel's own count, which
-                // misses the loops the compiler unrolls: a batch that lost camera rays is
-                // rendered again, from the tile's start.
-                let words: Vec<u32> =
-                    read_back_range(gpu, &scene.counters, slot_offset, slot_bytes)?;
-                let slots = words.chunks_exact(COUNTER_WORDS);
-                let traced: u64 = slots.clone().map(|c| Counter::Camera.of(c) as u64).sum();
-                let most = slots
-                    .map(|c| Counter::MostIterations.of(c))
-                    .max()
-                    .unwrap_or(0);
                 let expected = traced_per_sample * (end - samples.start) as u64;
                 let first = begin == samples.start;
-                if lavapipe.after(first, traced, expected, most) == Step::Restart {
+                if self.budget_step(&mut lavapipe, slot, first, expected)? == Step::Restart {
                     self.rerendered += 1;
                     begin = samples.start;
                     clear(gpu, scene, true, Some((slot_offset, slot_bytes)));
@@ -172,6 +151,50 @@ impl<'a> Batches<'a> {
             begin = end;
         }
         Ok(())
+    }
+
+    /// The next dispatch's samples a pixel, before the accumulator's bound (`max_span`). A pass
+    /// over entries (`refining`) traces one sample per invocation: lavapipe's loop budget, which
+    /// is per invocation, does not grow with its batch, and a CPU has no watchdog, so there only
+    /// the accumulator bounds it.
+    fn batch(
+        &self,
+        refining: bool,
+        lavapipe: &mut LavapipeBatches,
+        timed: u32,
+        max_span: u32,
+    ) -> u32 {
+        match (self.plan.batching, refining) {
+            // The render's first dispatch (a tile's, on a CPU-based adapter) takes one sample a
+            // pixel, so that its first pixels show soon.
+            (Batching::Cpu, true) if self.dispatched == 0 => 1,
+            (Batching::Lavapipe | Batching::Cpu, true) => max_span,
+            (Batching::Lavapipe, false) => lavapipe.batch(),
+            (Batching::Cpu | Batching::Timed, _) => timed,
+        }
+    }
+
+    /// Whether a tile's batch must be rendered again from the tile's start: lavapipe's loop
+    /// budget is only estimated from the kernel's own count, which misses the loops the compiler
+    /// unrolls, so a batch whose tile (counter slot `slot`) traced fewer camera rays than
+    /// `expected` lost some.
+    fn budget_step(
+        &self,
+        lavapipe: &mut LavapipeBatches,
+        slot: usize,
+        first: bool,
+        expected: u64,
+    ) -> Result<Step> {
+        let offset = slot as u64 * TILE_COUNTER_BYTES;
+        let words: Vec<u32> =
+            read_back_range(self.gpu, &self.scene.counters, offset, TILE_COUNTER_BYTES)?;
+        let slots = words.chunks_exact(COUNTER_WORDS);
+        let traced: u64 = slots.clone().map(|c| Counter::Camera.of(c) as u64).sum();
+        let most = slots
+            .map(|c| Counter::MostIterations.of(c))
+            .max()
+            .unwrap_or(0);
+        Ok(lavapipe.after(first, traced, expected, most))
     }
 
     /// Samples `samples` of the pixels `places` of `tile` (row-major places in it, and in

@@ -26,7 +26,11 @@ const PORTS: [(&str, Option<&str>); 18] = [
 ];
 
 /// Functions with no twin of the same name on the other side, and why.
-const UNPAIRED: [(&str, &str); 47] = [
+const UNPAIRED: [(&str, &str); 48] = [
+    (
+        "loops_bound",
+        "hit_bound by the scene's order for the kernel's per-kind loops; the CPU's instances keep that order",
+    ),
     (
         "far_factor",
         "a constant's formula: the kernel's FAR_FACTOR is generated from it (interface.rs)",

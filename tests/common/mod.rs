@@ -48,11 +48,7 @@ pub fn gpu(scene: &Scene) -> Film {
 }
 
 /// The hard configurations of scenes/stress/, with the agreement the GPU (f32) must reach with
-/// the CPU (f64) on each. Three cannot reach the cross-precision bar, for reasons of f32 itself:
-/// - coplanar: faces of different objects in one plane; which one is seen depends on the last
-///   bit of t, so the two precisions pick differently (as any renderer would "z-fight"), and
-///   where the two t are equal, the GPU's per-kind loops give the tie to the earlier kind, the
-///   CPU to the earlier object (docs/ARCHITECTURE.md, "Two levels of BVH");
+/// the CPU (f64) on each. Two cannot reach the cross-precision bar, for reasons of f32 itself:
 /// - planet: f32 resolves a sphere of radius 1e6 only to 0.06 units where the camera is, so the
 ///   offset that keeps its shadow rays off it lifts them above the unit objects' contact shadows;
 /// - nested-glass: chains of refraction amplify f32's direction error, and total internal
@@ -65,13 +61,9 @@ pub const HARD: [(&str, Tolerance); 9] = [
             max_flip_mean: 0.005,
         },
     ),
-    (
-        "coplanar",
-        Tolerance {
-            min_share_within: 0.97,
-            max_flip_mean: 0.03,
-        },
-    ),
+    // Faces of different objects in one plane: an exact tie in t goes by the scene's order on
+    // both paths (tests/gpu.rs); near ties, where f32 and f64 differ, are too few to miss the bar.
+    ("coplanar", Tolerance::CROSS_PRECISION),
     ("inside-glass", Tolerance::CROSS_PRECISION),
     ("lights-inside", Tolerance::CROSS_PRECISION),
     (
