@@ -2,8 +2,8 @@
 
 use crate::geometry::Crop;
 use anyhow::{bail, Context, Result};
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::Path;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Film {
@@ -61,33 +61,18 @@ impl Film {
     /// rendered it.
     pub fn write_framed(&self, path: &Path, framing: &Framing) -> Result<()> {
         let format = OutputFormat::of(path)?;
-        let tmp = temporary_path(path);
-        let result = (|| -> Result<()> {
-            let file = std::fs::File::create(&tmp)
-                .with_context(|| format!("cannot create {}", tmp.display()))?;
-            let mut out = BufWriter::new(file);
+        crate::outputs::write_whole(path, |out| {
             match format {
                 OutputFormat::Png => {
                     let img = image::RgbImage::from_raw(self.width, self.height, self.to_srgb8())
                         .expect("buffer size");
-                    img.write_to(&mut out, image::ImageFormat::Png)?;
+                    img.write_to(out, image::ImageFormat::Png)?;
                 }
                 // EXR needs a seekable writer: the BufWriter over a file is one.
-                OutputFormat::Exr => self.write_exr(&mut out, framing)?,
+                OutputFormat::Exr => self.write_exr(out, framing)?,
             }
-            out.flush()?;
             Ok(())
-        })();
-        match result {
-            Ok(()) => std::fs::rename(&tmp, path).or_else(|e| {
-                let _ = std::fs::remove_file(&tmp);
-                Err(e).with_context(|| format!("cannot write {}", path.display()))
-            }),
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(e.context(format!("cannot write {}", path.display())))
-            }
-        }
+        })
     }
 
     fn write_exr(&self, out: &mut (impl Write + std::io::Seek), framing: &Framing) -> Result<()> {
@@ -209,14 +194,6 @@ impl OutputFormat {
             ),
         }
     }
-}
-
-/// A hidden name beside `path` of bounded length (an output's own name may be as long as the
-/// file system allows), unique to this process and this write.
-fn temporary_path(path: &Path) -> PathBuf {
-    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    path.with_file_name(format!(".traco-{}-{n}.tmp", std::process::id()))
 }
 
 /// The exact piecewise sRGB curve, on [0, 1]-clamped linear values.

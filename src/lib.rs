@@ -33,6 +33,7 @@ pub mod gpu;
 pub mod measure;
 pub mod merge;
 pub mod options;
+pub mod outputs;
 pub mod piece;
 pub mod scene;
 

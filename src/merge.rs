@@ -235,8 +235,42 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
             }
         }
     }
+    // The pieces do not overlap, so their pixels add up to the frame's only where they cover
+    // it: told from their rectangles before the frame's film is made.
+    let covered: u64 = pieces.iter().map(|p| p.framing.crop.pixels()).sum();
+    let frame_pixels = frame.0 as u64 * frame.1 as u64;
+    if covered < frame_pixels {
+        let rows = 0..frame.1;
+        let (first, last) = rows
+            .clone()
+            .find_map(|y| uncovered_in_row(pieces, frame.0, y).map(|(x, _)| (x, y)))
+            .zip(
+                rows.rev()
+                    .find_map(|y| uncovered_in_row(pieces, frame.0, y).map(|(_, x)| (x, y))),
+            )
+            .unwrap_or_default();
+        return Err(format!(
+            "{} pixel(s) of the {}x{} frame are in no piece, from ({}, {}) to ({}, {})",
+            frame_pixels - covered,
+            frame.0,
+            frame.1,
+            first.0,
+            first.1,
+            last.0,
+            last.1
+        ));
+    }
+    // The film and its encoded copy, as `render` asks: one line, not an abort.
+    let film_bytes = frame_pixels.saturating_mul(2 * 12);
+    if !crate::files::can_allocate(film_bytes) {
+        return Err(format!(
+            "the {}x{} frame needs about {:.1} GiB for its film, which this machine cannot allocate",
+            frame.0,
+            frame.1,
+            film_bytes as f64 / (1u64 << 30) as f64
+        ));
+    }
     let mut film = Film::new(frame.0, frame.1);
-    let mut covered = vec![false; film.pixels.len()];
     for p in pieces {
         let c = p.framing.crop;
         let width = c.width() as usize;
@@ -244,23 +278,7 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
             let row = y as usize * frame.0 as usize + c.x0 as usize;
             let from = (y - c.y0) as usize * width;
             film.pixels[row..row + width].copy_from_slice(&p.film.pixels[from..from + width]);
-            covered[row..row + width].fill(true);
         }
-    }
-    let missing = covered.iter().filter(|&&c| !c).count();
-    if missing > 0 {
-        let w = frame.0 as usize;
-        let first = covered.iter().position(|&c| !c).unwrap_or(0);
-        let last = covered.iter().rposition(|&c| !c).unwrap_or(0);
-        return Err(format!(
-            "{missing} pixel(s) of the {}x{} frame are in no piece, from ({}, {}) to ({}, {})",
-            frame.0,
-            frame.1,
-            first % w,
-            first / w,
-            last % w,
-            last / w
-        ));
     }
     let whole = Crop::whole(frame.0, frame.1);
     let provenance = shared(&text(first)).join("\n") + &format!("\npiece: {whole}");
@@ -272,6 +290,26 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
             provenance: Some(provenance),
         },
     ))
+}
+
+/// The first and the last column of row `y` (of a frame `width` wide) that no piece covers.
+fn uncovered_in_row(pieces: &[Piece], width: u32, y: u32) -> Option<(u32, u32)> {
+    let mut spans: Vec<(u32, u32)> = (pieces.iter().map(|p| p.framing.crop))
+        .filter(|c| c.y0 <= y && y < c.y1)
+        .map(|c| (c.x0, c.x1))
+        .collect();
+    spans.sort_unstable();
+    let mut x = 0;
+    let mut first = None;
+    let mut last = None;
+    for (x0, x1) in spans.into_iter().chain([(width, width)]) {
+        if x0 > x {
+            first.get_or_insert(x);
+            last = Some(x0 - 1);
+        }
+        x = x.max(x1);
+    }
+    first.zip(last)
 }
 
 #[cfg(test)]

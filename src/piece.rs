@@ -9,10 +9,16 @@ use crate::scene::Scene;
 pub fn parse_tile(text: &str) -> Result<(u32, u32), String> {
     let bad = || format!("--tile {text}: expected I/N with 0 <= I < N");
     let (i, n) = text.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u32, u32) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
+    // A whole number beyond u32 is said to be one, not to break the rule it may well keep.
+    let number = |t: &str| {
+        t.trim().parse::<u32>().map_err(|e| match e.kind() {
+            std::num::IntErrorKind::PosOverflow => {
+                format!("--tile {text}: {} is beyond {}", t.trim(), u32::MAX)
+            }
+            _ => bad(),
+        })
+    };
+    let (i, n) = (number(i)?, number(n)?);
     if i >= n {
         return Err(bad());
     }
@@ -105,6 +111,15 @@ mod tests {
         for bad in ["8/8", "1", "a/2", "-1/2"] {
             assert!(parse_tile(bad).is_err(), "{bad}");
         }
+        // A number beyond u32 is said to be one (the rule 0 <= I < N is kept there).
+        assert_eq!(
+            parse_tile("0/99999999999"),
+            Err("--tile 0/99999999999: 99999999999 is beyond 4294967295".to_string())
+        );
+        assert_eq!(
+            parse_tile("9/8"),
+            Err("--tile 9/8: expected I/N with 0 <= I < N".to_string())
+        );
     }
 
     #[test]

@@ -651,3 +651,71 @@ fn merge_compares_the_whole_provenance_and_bounds_the_frame() {
     let e = read_piece(&huge).err().unwrap();
     assert!(e.contains("beyond"), "{e}");
 }
+
+/// Pixels in no piece are told from the pieces' rectangles, before the frame's film is made: a
+/// piece of one pixel of a 16384² frame is refused in one line under a 1.5 GB address-space cap
+/// (the frame's film alone would take 3 GiB), and the first and last pixels missing are found
+/// across rows and between pieces.
+#[test]
+fn missing_pixels_are_told_before_the_frames_film_is_made() {
+    use traco::film::Framing;
+    use traco::merge::{merge, read_piece};
+    let dir = temp_dir("missing-before-film");
+    let provenance = "traco: 0.1.0\nscene: 1\nsettings: s\nrenderer: cpu\n";
+    let piece = |name: &str, (x0, y0, x1, y1): (u32, u32, u32, u32), frame: (u32, u32)| {
+        let path = dir.join(name);
+        let crop = Crop { x0, y0, x1, y1 };
+        let framing = Framing {
+            frame,
+            crop,
+            provenance: Some(format!("{provenance}piece: {crop}")),
+        };
+        let film = Film::new(x1 - x0, y1 - y0);
+        film.write_framed(&path, &framing).unwrap();
+        path
+    };
+    // A 4×4 frame without (2, 1) and (1, 3).
+    let parts = [
+        ("a.exr", (0, 0, 4, 1)),
+        ("b.exr", (0, 1, 2, 2)),
+        ("c.exr", (3, 1, 4, 2)),
+        ("d.exr", (0, 2, 4, 3)),
+        ("e.exr", (0, 3, 1, 4)),
+        ("f.exr", (2, 3, 4, 4)),
+    ];
+    let pieces: Vec<_> = parts
+        .iter()
+        .map(|(name, crop)| read_piece(&piece(name, *crop, (4, 4))).unwrap())
+        .collect();
+    let e = merge(&pieces).err().unwrap();
+    assert!(
+        e.contains("2 pixel(s) of the 4x4 frame are in no piece, from (2, 1) to (1, 3)"),
+        "{e}"
+    );
+    // Negative control: the two missing pixels given, the frame merges.
+    let mut all = pieces;
+    all.push(read_piece(&piece("g.exr", (2, 1, 3, 2), (4, 4))).unwrap());
+    all.push(read_piece(&piece("h.exr", (1, 3, 2, 4), (4, 4))).unwrap());
+    assert!(merge(&all).is_ok());
+
+    let corner = piece("corner.exr", (0, 0, 1, 1), (16384, 16384));
+    let merged = dir.join("m.png");
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 1500000; exec '{}' merge -o '{}' '{}'",
+            env!("CARGO_BIN_EXE_traco"),
+            merged.display(),
+            corner.display()
+        ))
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.contains("268435455 pixel(s) of the 16384x16384 frame are in no piece, from (1, 0) to (16383, 16383)"),
+        "{e}"
+    );
+    assert!(!merged.exists());
+}

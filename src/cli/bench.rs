@@ -2,6 +2,7 @@
 
 use super::{whole, Failure};
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use traco::backend::{render, render_noting};
 use traco::measure::{machine, median};
@@ -204,8 +205,8 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     }
     super::print_out(&table);
     if let Some(path) = &args.out {
-        std::fs::write(path, &table)
-            .map_err(|e| Failure::Other(anyhow::anyhow!("cannot write {}: {e}", path.display())))?;
+        traco::outputs::write_whole(path, |out| Ok(out.write_all(table.as_bytes())?))
+            .map_err(Failure::Other)?;
     }
     Ok(())
 }

@@ -40,11 +40,35 @@ impl Mode {
 /// error): `kind: message`, or under `--progress json` an object, so that every line of a JSON
 /// log parses.
 pub fn say(mode: Mode, kind: &str, message: &str) {
+    let message = shown(message);
     if mode.json() {
         super::print_log(&serde_json::json!({ "event": kind, "message": message }).to_string());
     } else {
         super::print_log(&format!("{kind}: {message}"));
     }
+}
+
+/// The most characters of a message a line shows: a scene's 50 MB name is not echoed whole.
+const SHOWN_CHARS: usize = 2000;
+
+/// A message as one line of a terminal: control characters escaped (an ESC or a NUL from a
+/// scene's names would reach the terminal raw; a newline would split the line), and at most
+/// `SHOWN_CHARS` characters, the rest counted.
+fn shown(message: &str) -> String {
+    let mut out = String::new();
+    let mut chars = message.chars();
+    for c in chars.by_ref().take(SHOWN_CHARS) {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    let rest = chars.count();
+    if rest > 0 {
+        out += &format!(" … ({rest} more characters)");
+    }
+    out
 }
 
 /// A loaded scene's warnings (those of its materials at the render's depth last) and notices,
@@ -254,6 +278,22 @@ fn cost(weights: &[f64], region: &Crop, samples: u32) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::shown;
+
+    #[test]
+    fn a_message_is_shown_on_one_line_without_control_characters_and_bounded() {
+        assert_eq!(shown("x\u{1b}[2J y\nz\0"), "x\\u{1b}[2J y\\nz\\u{0}");
+        let long = "r".repeat(5000);
+        let line = shown(&format!("unknown material \"{long}\""));
+        assert!(
+            line.ends_with(" … (3019 more characters)"),
+            "{}",
+            &line[1900..]
+        );
+        // Negative control: a plain message, accents included, is shown as it is.
+        assert_eq!(shown("café: ok"), "café: ok");
+    }
+
     use super::{eta, eta_text};
 
     #[test]

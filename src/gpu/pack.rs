@@ -309,9 +309,14 @@ impl PackedScene {
             None
         };
         match bad {
+            Some("a material") => Err("a material has a value beyond 1e18 in magnitude, which \
+                the GPU path's f32 cannot square; the CPU path renders it"
+                .to_string()),
             Some(what) => Err(format!(
-                "{what} has a value beyond what the GPU path's f32 holds (1e18 in magnitude \
-                 after moving to the camera, so that squares stay finite)"
+                "{what} has a value beyond what the GPU path's f32 holds: in the camera's frame, \
+                 each object at its own scale, magnitudes stay within 1e18 so that squares stay \
+                 finite (an object far smaller or larger than the scene's extent breaks it); the \
+                 CPU path renders it"
             )),
             None => Ok(()),
         }

@@ -244,3 +244,66 @@ fn the_longest_output_name_is_written_and_a_longer_one_refused_first() {
         [longest.file_name().unwrap().to_str().unwrap(), "s.toml"]
     );
 }
+
+/// A render ended by SIGTERM (a farm's time limit) or SIGINT while it writes its output leaves
+/// neither the output nor its hidden temporary, and exits 128 + the signal, as the shell reports
+/// a process the signal ended. The signal is sent as soon as the temporary appears.
+#[cfg(unix)]
+#[test]
+fn a_signal_while_writing_leaves_no_file() {
+    let dir = temp_dir("signal-while-writing");
+    let scene = write(&dir, "s.toml", &small());
+    let hidden = |dir: &std::path::Path| -> Vec<String> {
+        let names = std::fs::read_dir(dir).unwrap().flatten();
+        let names = names.map(|e| e.file_name().to_string_lossy().into_owned());
+        names.filter(|n| n.starts_with(".traco-")).collect()
+    };
+    for (signal, code) in [("TERM", 143), ("INT", 130)] {
+        let out = dir.join(format!("{signal}.exr"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
+            .args([
+                "render",
+                scene.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "--quiet",
+            ])
+            .args([
+                "--width",
+                "4096",
+                "--height",
+                "4096",
+                "-o",
+                out.to_str().unwrap(),
+            ])
+            .spawn()
+            .unwrap();
+        // Negative control of the wait: the temporary is seen while it is written.
+        let start = std::time::Instant::now();
+        while hidden(&dir).is_empty() {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "it ended before writing"
+            );
+            assert!(
+                start.elapsed().as_secs() < 120,
+                "no temporary in two minutes"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        let pid = child.id().to_string();
+        assert!(Command::new("kill")
+            .args(["-s", signal, &pid])
+            .status()
+            .unwrap()
+            .success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(code), "SIG{signal}");
+        assert!(
+            hidden(&dir).is_empty(),
+            "SIG{signal}: {:?} left",
+            hidden(&dir)
+        );
+        assert!(!out.exists(), "SIG{signal}: a partial output");
+    }
+}
