@@ -1,6 +1,6 @@
 //! Every file traco writes is written whole or not at all: into a hidden temporary beside it,
 //! renamed over it once complete. A signal that ends traco (SIGINT, SIGTERM, SIGHUP: a farm's
-//! time limit, a Ctrl-C) removes the temporaries still open before it exits.
+//! time limit, a Ctrl-C, a closed terminal) removes the temporaries still open first.
 
 use anyhow::{Context, Result};
 use std::fs::File;
@@ -15,29 +15,46 @@ fn open() -> MutexGuard<'static, Vec<PathBuf>> {
     OPEN.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// A listed temporary: removed and unlisted when dropped, however the write ended (a panic
+/// included); after the rename there is no file of its name left to remove.
+struct Temporary(PathBuf);
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        let mut open = open();
+        let _ = std::fs::remove_file(&self.0);
+        open.retain(|p| *p != self.0);
+    }
+}
+
 /// Writes `path` through `write`, whole: nothing is left at `path` or beside it on failure, and
 /// an earlier file at `path` is replaced only by a complete one.
 pub fn write_whole(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<()>,
 ) -> Result<()> {
-    let tmp = temporary_path(path);
-    open().push(tmp.clone());
-    let result = (|| -> Result<()> {
-        let file =
-            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let name = temporary_path(path);
+    // Made and listed under the lock, so that a signal finds it either not made or listed.
+    let (file, temporary) = {
+        let mut open = open();
+        let file = File::create(&name)
+            .with_context(|| format!("cannot create {}", name.display()))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        open.push(name.clone());
+        (file, Temporary(name))
+    };
+    let mut result = (|| -> Result<()> {
         let mut out = BufWriter::new(file);
         write(&mut out)?;
         out.flush()?;
         Ok(())
     })();
-    // Under the lock, so that a signal meanwhile finds the temporary either open or renamed.
-    let mut open = open();
-    let result = result.and_then(|()| Ok(std::fs::rename(&tmp, path)?));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    if result.is_ok() {
+        // Under the lock, so that a signal meanwhile finds the temporary listed or renamed.
+        let _open = open();
+        result = std::fs::rename(&temporary.0, path).map_err(Into::into);
     }
-    open.retain(|p| *p != tmp);
+    drop(temporary);
     result.with_context(|| format!("cannot write {}", path.display()))
 }
 
@@ -49,23 +66,42 @@ fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".traco-{}-{n}.tmp", std::process::id()))
 }
 
-/// From now on, a signal that ends traco first removes the temporaries being written, then
-/// exits with 128 + the signal's number, as the shell reports a process the signal ended.
+/// From now on, a signal that ends traco first removes the temporaries being written, then ends
+/// it as the signal would have (a shell's loop stops at a Ctrl-C). A signal that traco's parent
+/// ignores (`nohup`, a script's background job) stays ignored.
 pub fn remove_temporaries_on_signals() {
     #[cfg(unix)]
     {
         use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        let taken: Vec<i32> = [SIGINT, SIGTERM, SIGHUP]
+            .into_iter()
+            .filter(|&s| !ignored(s))
+            .collect();
+        let Ok(mut signals) = signal_hook::iterator::Signals::new(&taken) else {
             return;
         };
         std::thread::spawn(move || {
             if let Some(signal) = signals.forever().next() {
-                for p in open().iter() {
+                // Held to the end, so that no write starts after the removal.
+                let open = open();
+                for p in open.iter() {
                     let _ = std::fs::remove_file(p);
                 }
+                let _ = signal_hook::low_level::emulate_default_handler(signal);
                 std::process::exit(128 + signal);
             }
         });
+    }
+}
+
+/// Whether the process ignores `signal` now (as it inherited it).
+#[cfg(unix)]
+fn ignored(signal: i32) -> bool {
+    // SAFETY: a query of the current action only: the new action is null.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(signal, std::ptr::null(), &mut old) == 0
+            && old.sa_sigaction == libc::SIG_IGN
     }
 }
 
@@ -85,12 +121,22 @@ mod tests {
         });
         assert!(failed.is_err());
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
-        // Negative control: a write that succeeds replaces the file; neither leaves a temporary.
+        // A writer that panics leaves nothing either.
+        let panicked = std::panic::catch_unwind(|| {
+            write_whole(&path, |w| {
+                w.write_all(b"half")?;
+                panic!("the writer panicked")
+            })
+        });
+        assert!(panicked.is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        // Negative control: a write that succeeds replaces the file; none leaves a temporary.
         write_whole(&path, |w| Ok(w.write_all(b"new")?)).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"new");
         let names: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().collect();
         assert_eq!(names.len(), 1, "{names:?}");
-        assert!(open().is_empty());
+        // Other tests of this binary write meanwhile: only this directory's are asked after.
+        assert!(!open().iter().any(|p| p.starts_with(&dir)));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

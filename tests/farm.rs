@@ -703,7 +703,8 @@ fn missing_pixels_are_told_before_the_frames_film_is_made() {
     let o = std::process::Command::new("sh")
         .arg("-c")
         .arg(format!(
-            "ulimit -v 1500000; exec '{}' merge -o '{}' '{}'",
+            // One reading thread: a many-core host's thread stacks stay out of the cap.
+            "ulimit -v 1500000; RAYON_NUM_THREADS=1 exec '{}' merge -o '{}' '{}'",
             env!("CARGO_BIN_EXE_traco"),
             merged.display(),
             corner.display()

@@ -245,42 +245,42 @@ fn the_longest_output_name_is_written_and_a_longer_one_refused_first() {
     );
 }
 
-/// A render ended by SIGTERM (a farm's time limit) or SIGINT while it writes its output leaves
-/// neither the output nor its hidden temporary, and exits 128 + the signal, as the shell reports
-/// a process the signal ended. The signal is sent as soon as the temporary appears.
+/// A render ended by SIGTERM (a farm's time limit), SIGINT or SIGHUP while it writes its output
+/// leaves neither the output nor its hidden temporary, and is ended by the signal, as without
+/// traco's handler. The signal is sent as soon as the temporary appears. A signal the parent
+/// ignores (`nohup`) stays ignored: the render finishes.
 #[cfg(unix)]
 #[test]
 fn a_signal_while_writing_leaves_no_file() {
+    use std::os::unix::process::ExitStatusExt;
     let dir = temp_dir("signal-while-writing");
     let scene = write(&dir, "s.toml", &small());
-    let hidden = |dir: &std::path::Path| -> Vec<String> {
+    let temporaries = |dir: &std::path::Path| -> Vec<String> {
         let names = std::fs::read_dir(dir).unwrap().flatten();
         let names = names.map(|e| e.file_name().to_string_lossy().into_owned());
-        names.filter(|n| n.starts_with(".traco-")).collect()
+        names.filter(|n| n.ends_with(".tmp")).collect()
     };
-    for (signal, code) in [("TERM", 143), ("INT", 130)] {
-        let out = dir.join(format!("{signal}.exr"));
-        let mut child = Command::new(env!("CARGO_BIN_EXE_traco"))
-            .args([
-                "render",
-                scene.to_str().unwrap(),
-                "--backend",
-                "cpu",
-                "--quiet",
-            ])
-            .args([
-                "--width",
-                "4096",
-                "--height",
-                "4096",
-                "-o",
-                out.to_str().unwrap(),
-            ])
+    let traco = env!("CARGO_BIN_EXE_traco");
+    for (signal, number, ignore) in [
+        ("TERM", 15, false),
+        ("INT", 2, false),
+        ("HUP", 1, false),
+        ("HUP", 1, true),
+    ] {
+        let out = dir.join(format!("{signal}-{ignore}.exr"));
+        let trap = if ignore { "trap '' HUP; " } else { "" };
+        let mut child = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "{trap}exec '{traco}' render '{}' --backend cpu --quiet --width 4096 --height 4096 -o '{}'",
+                scene.display(),
+                out.display()
+            ))
             .spawn()
             .unwrap();
         // Negative control of the wait: the temporary is seen while it is written.
         let start = std::time::Instant::now();
-        while hidden(&dir).is_empty() {
+        while temporaries(&dir).is_empty() {
             assert!(
                 child.try_wait().unwrap().is_none(),
                 "it ended before writing"
@@ -298,12 +298,17 @@ fn a_signal_while_writing_leaves_no_file() {
             .unwrap()
             .success());
         let status = child.wait().unwrap();
-        assert_eq!(status.code(), Some(code), "SIG{signal}");
+        if ignore {
+            assert!(status.success(), "SIG{signal} ignored: {status:?}");
+            assert!(out.exists(), "SIG{signal} ignored: no output");
+        } else {
+            assert_eq!(status.signal(), Some(number), "SIG{signal}: {status:?}");
+            assert!(!out.exists(), "SIG{signal}: a partial output");
+        }
         assert!(
-            hidden(&dir).is_empty(),
+            temporaries(&dir).is_empty(),
             "SIG{signal}: {:?} left",
-            hidden(&dir)
+            temporaries(&dir)
         );
-        assert!(!out.exists(), "SIG{signal}: a partial output");
     }
 }
