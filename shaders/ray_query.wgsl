@@ -1,8 +1,9 @@
 // Meshes through the adapter's ray queries (`--traversal hardware`): a BLAS per mesh and a TLAS
 // over the mesh instances, built by the host (src/gpu/accel.rs), each instance's custom data its
 // index in `instances`. GPU only: the CPU path walks its own BVHs. Analytic shapes stay in the
-// kernel's exact loops; the nearer hit wins, an exact tie the earlier in the scene's order. The hit goes on as the BVH walk's would: the
-// surface is rebuilt from the triangle's vertices and barycentrics, not from t.
+// kernel's exact loops; the nearer hit wins, an exact tie the earlier in the scene's order. The
+// hit goes on as the BVH walk's would: the surface is rebuilt from the triangle's vertices and
+// barycentrics, not from t.
 
 // The nearest mesh hit before best.t, taken into best.
 fn query_closest_mesh(best: ptr<function, HitRecord>, ray: Ray) {

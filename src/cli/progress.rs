@@ -278,7 +278,7 @@ fn cost(weights: &[f64], region: &Crop, samples: u32) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::shown;
+    use super::{eta, eta_text, shown};
 
     #[test]
     fn a_message_is_shown_on_one_line_without_control_characters_and_bounded() {
@@ -293,8 +293,6 @@ mod tests {
         // Negative control: a plain message, accents included, is shown as it is.
         assert_eq!(shown("café: ok"), "café: ok");
     }
-
-    use super::{eta, eta_text};
 
     #[test]
     fn the_eta_leaves_out_the_setup_before_the_first_piece_of_work() {
