@@ -13,15 +13,10 @@ fn query_closest_mesh(best: ptr<function, HitRecord>, ray: Ray) {
         count_loop();
     }
     let hit = rayQueryGetCommittedIntersection(&rq);
-    if hit.kind == RAY_QUERY_INTERSECTION_TRIANGLE {
-        var wins = hit.t < (*best).t;
-        // An exact tie with an analytic shape's hit goes by the scene's order, as in the loops.
-        if !wins && (*best).hit && hit.t == (*best).t {
-            wins = earlier_in_scene(hit.instance_custom_data, (*best).instance);
-        }
-        if wins {
-            *best = HitRecord(hit.t, hit.instance_custom_data, hit.primitive_index, hit.barycentrics.x, hit.barycentrics.y, true);
-        }
+    // An exact tie with an analytic shape's hit goes by the scene's order, as in the loops.
+    let i = hit.instance_custom_data;
+    if hit.kind == RAY_QUERY_INTERSECTION_TRIANGLE && hit.t < loops_bound(*best, i) {
+        *best = HitRecord(hit.t, i, hit.primitive_index, hit.barycentrics.x, hit.barycentrics.y, true);
     }
 }
 
