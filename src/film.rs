@@ -111,29 +111,15 @@ impl Film {
 
     /// Reads a PNG or JPEG (sRGB, decoded to linear) or EXR (linear) image, told by its contents.
     pub fn read(path: &Path) -> Result<Film> {
-        let (img, format) = crate::files::read_file(path)
-            .map_err(anyhow::Error::from)
-            .and_then(|bytes| {
-                let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
-                // What `render` writes is read back, whatever its size.
-                reader.limits(crate::files::image_limits(crate::scene::MAX_IMAGE_SIDE));
-                let reader = reader.with_guessed_format()?;
-                let format = reader.format();
-                Ok((reader.decode()?, format))
-            })
+        let bytes = crate::files::read_file(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        // Told by the contents, as any input is: EXR holds linear light, the rest sRGB.
-        let linear = format == Some(image::ImageFormat::OpenExr);
-        let rgb = img.to_rgb32f();
-        let (width, height) = rgb.dimensions();
-        let pixels = rgb
-            .pixels()
-            .map(|p| if linear { p.0 } else { p.0.map(srgb_to_linear) })
-            .collect();
+        // What `render` writes is read back, whatever its size.
+        let image = crate::images::decode(&bytes, crate::scene::MAX_IMAGE_SIDE, "pixels")
+            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
         Ok(Film {
-            width,
-            height,
-            pixels,
+            width: image.width,
+            height: image.height,
+            pixels: image.pixels,
         })
     }
 }
@@ -206,14 +192,6 @@ pub fn linear_to_srgb(c: f32) -> f32 {
     }
 }
 
-pub fn srgb_to_linear(s: f32) -> f32 {
-    if s <= 0.040_45 {
-        s / 12.92
-    } else {
-        ((s + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 /// 8-bit sRGB, rounded to nearest.
 pub fn srgb8(c: f32) -> u8 {
     (linear_to_srgb(c) * 255.0 + 0.5) as u8
@@ -238,7 +216,7 @@ mod tests {
         assert_eq!(srgb8(0.18), 118);
         assert!((linear_to_srgb(0.003_130_8) - 0.040_45).abs() < 1e-6);
         for s in [0.01f32, 0.2, 0.5, 0.9] {
-            assert!((linear_to_srgb(srgb_to_linear(s)) - s).abs() < 1e-6);
+            assert!((linear_to_srgb(crate::images::srgb_to_linear(s)) - s).abs() < 1e-6);
         }
     }
 

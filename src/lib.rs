@@ -30,6 +30,7 @@ pub mod files;
 pub mod film;
 pub mod geometry;
 pub mod gpu;
+pub mod images;
 pub mod measure;
 pub mod merge;
 pub mod options;

@@ -386,6 +386,19 @@ fn a_value_of_the_wrong_type_is_named_without_rust_types() {
             25,
             "invalid type: a table, expected a number",
         ),
+        // TOML's dates and times, which serde sees as tables.
+        (
+            "radius = 1.0",
+            "radius = 1979-05-27",
+            25,
+            "invalid type: a date or time `1979-05-27`, expected a number",
+        ),
+        (
+            "width = 32",
+            "width = 1979-05-27T07:32:00Z",
+            2,
+            "invalid type: a date or time `1979-05-27T07:32:00Z`, expected a whole number",
+        ),
     ];
     for (from, to, line, message) in cases {
         rejects(from, to, line, message);

@@ -7,7 +7,8 @@ use glam::{DVec2, DVec3};
 use std::path::Path;
 use traco::compare::{compare, Tolerance};
 use traco::cpu::camera::camera_ray;
-use traco::film::{srgb_to_linear, Film};
+use traco::film::Film;
+use traco::images::srgb_to_linear;
 use traco::scene::{self, Scene};
 
 /// A scene whose surfaces show their colour unlit: Cd × ka × A with ka = A = 1, no lights.

@@ -1,6 +1,6 @@
 //! `traco compare`: the image comparator of the tests, for any two renders.
 
-use super::Failure;
+use super::{progress, Failure};
 use std::path::PathBuf;
 use traco::compare::{compare, Tolerance};
 use traco::film::Film;
@@ -15,6 +15,14 @@ pub struct CompareArgs {
     #[arg(long)]
     pub diff: Option<PathBuf>,
 }
+
+/// What a comparison allocates beyond its two films, in bytes a pixel: 88 measured (peak
+/// resident memory of two 4096² images that differ everywhere, less the films' 24), with a margin.
+const COMPARE_BYTES_PER_PIXEL: u64 = 96;
+
+/// From 16 million pixels a comparison takes long enough (about 20 s on this project's 2-core
+/// test machines) to be told before it starts.
+const LONG_COMPARE_PIXELS: u64 = 1 << 24;
 
 /// Exit status 0 when the images agree within the CPU-versus-GPU tolerance, 1 when not.
 pub fn run(args: CompareArgs) -> Result<(), Failure> {
@@ -35,6 +43,30 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
             b.width,
             b.height
         )));
+    }
+    let pixels = a.width as u64 * a.height as u64;
+    // Beyond the two films: FLIP's maps and the list of differing pixels, asked of the
+    // allocator first, since FLIP's own allocations are not checked.
+    let need = pixels.saturating_mul(COMPARE_BYTES_PER_PIXEL);
+    if !traco::files::can_allocate(need) {
+        return Err(Failure::Other(anyhow::anyhow!(
+            "comparing two {}x{} images needs about {:.1} GiB more, which this machine cannot \
+             allocate",
+            a.width,
+            a.height,
+            need as f64 / (1u64 << 30) as f64
+        )));
+    }
+    if pixels >= LONG_COMPARE_PIXELS {
+        progress::say(
+            progress::Mode::Plain,
+            "notice",
+            &format!(
+                "comparing two {}x{} images: FLIP's error runs on one core, about a second a \
+                 million pixels",
+                a.width, a.height
+            ),
+        );
     }
     let c = compare(&a, &b);
     super::print_out(&c.to_string());

@@ -7,45 +7,79 @@ use super::interface::{
 use super::pack::PackedScene;
 use anyhow::Result;
 
-/// A scene array as the kernel binds it, with the bytes of each of its bindings.
-#[derive(Debug, Clone)]
+/// A scene array as the kernel binds it, and where each of its bindings' bytes lie in the
+/// packed array: ranges of it rather than copies, since ten million triangles or an 8192²
+/// texture are hundreds of MiB.
+#[derive(Debug, Clone, PartialEq)]
 pub struct BoundArray {
     pub binding: ArrayBinding,
     /// One entry unless split; never empty (wgpu cannot bind an empty buffer).
-    pub parts: Vec<Vec<u8>>,
+    pub parts: Vec<Part>,
+}
+
+/// One binding of a scene array: a range of the packed bytes, padded with zeros to `size`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    pub range: std::ops::Range<usize>,
+    pub size: u64,
+}
+
+impl Part {
+    /// The binding's bytes, of the packed array's `bytes`: borrowed unless padded (a uniform
+    /// array to a power of two, an empty one to one element: small either way).
+    pub fn bytes<'a>(&self, bytes: &'a [u8]) -> std::borrow::Cow<'a, [u8]> {
+        let data = &bytes[self.range.clone()];
+        match self.size as usize == data.len() {
+            true => std::borrow::Cow::Borrowed(data),
+            false => {
+                let mut padded = data.to_vec();
+                padded.resize(self.size as usize, 0);
+                std::borrow::Cow::Owned(padded)
+            }
+        }
+    }
 }
 
 pub fn counter_bytes(tiles: usize) -> u64 {
     tiles as u64 * TILE_COUNTER_BYTES
 }
 
-/// A scene array as the kernel binds it: a uniform array (padded to a power of two, so that few
-/// kernel variants exist) when it fits the uniform limit, else a storage array, in parts of at
-/// most `part_limit` bytes when it is splittable.
+/// A scene array of `len` bytes as the kernel binds it: a uniform array (padded to a power of
+/// two, so that few kernel variants exist) when it fits the uniform limit, else a storage
+/// array, in parts of at most `part_limit` bytes when it is splittable.
 fn bind_array(
-    bytes: &[u8],
+    len: usize,
     element: usize,
     uniform_limit: u64,
     part_limit: Option<u64>,
 ) -> BoundArray {
     // An empty array is bound as one zeroed element.
-    let zero = vec![0u8; element];
-    let bytes = if bytes.is_empty() { &zero[..] } else { bytes };
-    let length = (bytes.len() / element).next_power_of_two();
+    let length = (len / element).max(1).next_power_of_two();
     if (length * element) as u64 <= uniform_limit {
-        let mut padded = bytes.to_vec();
-        padded.resize(length * element, 0);
         return BoundArray {
             binding: ArrayBinding::Uniform(length as u32),
-            parts: vec![padded],
+            parts: vec![Part {
+                range: 0..len,
+                size: (length * element) as u64,
+            }],
         };
     }
-    // One copy of the bytes, however many parts: ten million triangles are hundreds of MiB.
     let chunk = part_limit.map_or(usize::MAX, |l| (l as usize / element).max(1));
-    let parts: Vec<Vec<u8>> = bytes
-        .chunks(chunk.saturating_mul(element))
-        .map(<[u8]>::to_vec)
-        .collect();
+    let step = chunk.saturating_mul(element);
+    let parts: Vec<Part> = match len {
+        0 => vec![Part {
+            range: 0..0,
+            size: element as u64,
+        }],
+        _ => (0..len)
+            .step_by(step)
+            .map(|start| {
+                let range = start..len.min(start.saturating_add(step));
+                let size = range.len() as u64;
+                Part { range, size }
+            })
+            .collect(),
+    };
     BoundArray {
         binding: match parts.len() {
             1 => ArrayBinding::Storage,
@@ -70,7 +104,7 @@ pub fn bind_arrays(
         let a = &SCENE_ARRAYS[i];
         let part = a.split_accessor.map(|_| part_limit);
         let uniform = part.map_or(uniform_limit, |p| p.min(uniform_limit));
-        bind_array(bytes[i], a.element_size, uniform, part)
+        bind_array(bytes[i].len(), a.element_size, uniform, part)
     })
 }
 
@@ -124,7 +158,7 @@ pub fn check_limits(
             continue;
         }
         let what = decl.what;
-        let size: u64 = array.parts.iter().map(|p| p.len() as u64).sum();
+        let size: u64 = array.parts.iter().map(|p| p.size).sum();
         if array.parts.len() as u32 > MAX_PARTS {
             beyond!(
                 "the {what} would take {}: more than {MAX_PARTS} storage buffers of {}",
@@ -132,7 +166,7 @@ pub fn check_limits(
                 byte_size(part_limit)
             );
         }
-        if array.parts.iter().any(|p| p.len() as u64 > limit) {
+        if array.parts.iter().any(|p| p.size > limit) {
             beyond!(
                 "the {what} would take {}, but {device} allows {} per storage buffer",
                 byte_size(size),
@@ -232,7 +266,7 @@ mod tests {
     fn split_arrays_keep_every_element_in_order() {
         let items: Vec<[f32; 4]> = (0..1000).map(|i| [i as f32; 4]).collect();
         let bytes: &[u8] = bytemuck::cast_slice(&items);
-        let a = bind_array(bytes, 16, 0, Some(16 * 300));
+        let a = bind_array(bytes.len(), 16, 0, Some(16 * 300));
         assert_eq!(
             a.binding,
             ArrayBinding::Split {
@@ -240,8 +274,13 @@ mod tests {
                 parts: 4
             }
         );
-        assert_eq!(a.parts.concat(), bytes);
-        let whole = bind_array(bytes, 16, 0, Some(16 * 1000));
+        let parts: Vec<_> = a.parts.iter().map(|p| p.bytes(bytes)).collect();
+        assert_eq!(parts.concat(), bytes);
+        // Borrowed, not copied.
+        assert!(parts
+            .iter()
+            .all(|p| matches!(p, std::borrow::Cow::Borrowed(_))));
+        let whole = bind_array(bytes.len(), 16, 0, Some(16 * 1000));
         assert_eq!(
             (whole.binding, whole.parts.len()),
             (ArrayBinding::Storage, 1)
@@ -250,11 +289,19 @@ mod tests {
 
     #[test]
     fn empty_arrays_are_bound_as_one_zeroed_element() {
-        let uniform = bind_array(&[], 48, 1 << 16, None);
+        let uniform = bind_array(0, 48, 1 << 16, None);
         assert_eq!(uniform.binding, ArrayBinding::Uniform(1));
-        assert_eq!(uniform.parts, vec![vec![0u8; 48]]);
-        let storage = bind_array(&[], 48, 0, None);
+        assert_eq!(uniform.parts[0].bytes(&[]), vec![0u8; 48]);
+        let storage = bind_array(0, 48, 0, None);
         assert_eq!(storage.binding, ArrayBinding::Storage);
-        assert_eq!(storage.parts, vec![vec![0u8; 48]]);
+        assert_eq!(storage.parts[0].bytes(&[]), vec![0u8; 48]);
+        // A uniform array is padded to a power of two of elements.
+        let three = bind_array(3 * 16, 16, 1 << 16, None);
+        assert_eq!(three.binding, ArrayBinding::Uniform(4));
+        let bytes = [7u8; 48];
+        assert_eq!(
+            three.parts[0].bytes(&bytes),
+            [&[7u8; 48][..], &[0; 16]].concat()
+        );
     }
 }

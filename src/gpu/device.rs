@@ -5,6 +5,9 @@ use anyhow::{anyhow, bail, Context, Result};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
+/// The most bytes `Gpu::buffer_with` stages at once.
+pub const WRITE_PIECE: usize = 64 << 20;
+
 pub const NO_ADAPTER_HINT: &str =
     "no GPU adapter found (for a CPU-based Vulkan device install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)";
 
@@ -170,7 +173,20 @@ impl Gpu {
             usage: usage | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        self.queue.write_buffer(&buffer, 0, contents);
+        // A piece at a time, each submitted and waited for: wgpu stages what is written in a
+        // copy of its own until then, so an array of hundreds of MiB is not held twice more.
+        for (k, piece) in contents.chunks(WRITE_PIECE).enumerate() {
+            self.queue
+                .write_buffer(&buffer, (k * WRITE_PIECE) as u64, piece);
+            if contents.len() > WRITE_PIECE {
+                self.queue.submit(None);
+                // A lost device is told by the error scope or the next wait.
+                let _ = self.device.poll(wgpu::PollType::Wait {
+                    submission_index: None,
+                    timeout: Some(std::time::Duration::from_secs(600)),
+                });
+            }
+        }
         buffer
     }
 

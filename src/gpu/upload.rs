@@ -1,7 +1,7 @@
 //! The scene on the GPU: its arrays uploaded, the kernel compiled and bound, and the tile's
 //! accumulator and the counters allocated. Built once per render; every tile reuses it.
 
-use super::device::Gpu;
+use super::device::{Gpu, WRITE_PIECE};
 use super::interface::{
     array_binding, part_binding, ArrayBinding, ACCUM_BINDING, COUNTERS_BINDING, MESH_TLAS_BINDING,
     PARAMS_BINDING,
@@ -30,6 +30,7 @@ impl UploadedScene {
     pub fn new(gpu: &Gpu, plan: &Plan) -> Result<UploadedScene> {
         let config = plan.config;
         let kernel = pipeline::kernel(gpu, config, ENTRY_POINT, || kernel::source(&config))?;
+        host_memory_for(gpu, plan)?;
         let (params, accum, counters, arrays) = gpu.scoped("uploading the scene", || {
             let storage = wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_SRC
@@ -50,8 +51,9 @@ impl UploadedScene {
             let accum = buffer("accum", plan.accum_bytes(), storage);
             let counters = buffer("counters", plan.counter_bytes(), storage);
             let mut arrays = Vec::new();
+            let packed = plan.packed.arrays.bytes();
             for (i, a) in plan.arrays.iter().enumerate() {
-                for (part, bytes) in a.parts.iter().enumerate() {
+                for (part, p) in a.parts.iter().enumerate() {
                     let binding = match part {
                         0 => array_binding(i),
                         p => part_binding(i, p as u32),
@@ -60,7 +62,7 @@ impl UploadedScene {
                         ArrayBinding::Uniform(_) => wgpu::BufferUsages::UNIFORM,
                         _ => wgpu::BufferUsages::STORAGE,
                     };
-                    let b = gpu.buffer_with("scene array", bytes, usage);
+                    let b = gpu.buffer_with("scene array", &p.bytes(packed[i]), usage);
                     arrays.push((binding, b));
                 }
             }
@@ -88,4 +90,26 @@ impl UploadedScene {
             _accel: accel,
         })
     }
+}
+
+/// The buffers, in this machine's memory where the device is its CPU (lavapipe), and wgpu's
+/// staging of the largest piece written at once, asked of the allocator first: where it cannot
+/// grant them, wgpu writes into a staging buffer that was not mapped, a segmentation fault.
+fn host_memory_for(gpu: &Gpu, plan: &Plan) -> Result<()> {
+    let parts = || plan.arrays.iter().flat_map(|a| &a.parts).map(|p| p.size);
+    let buffers = parts().sum::<u64>() + plan.accum_bytes() + plan.counter_bytes();
+    let staging = parts().max().unwrap_or(0).min(WRITE_PIECE as u64);
+    let host = match gpu.info.device_type {
+        wgpu::DeviceType::Cpu => buffers + 3 * staging,
+        _ => staging,
+    };
+    if !crate::files::can_allocate(host) {
+        anyhow::bail!(
+            "the scene's buffers need about {:.1} GiB of this machine's memory on {}, which it \
+             cannot allocate",
+            host as f64 / (1u64 << 30) as f64,
+            gpu.info.name
+        );
+    }
+    Ok(())
 }

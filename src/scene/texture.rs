@@ -1,9 +1,8 @@
 //! Textures: a colour at each surface point, from a solid checker or an image. The lookup
 //! itself is `cpu/texture.rs` (and `shaders/texture.wgsl`); this file holds what the loader
-//! builds and the decoding of image files to linear RGB.
+//! builds.
 
 use super::Transform;
-use crate::film::srgb_to_linear;
 use glam::DVec3;
 use std::path::Path;
 
@@ -83,44 +82,15 @@ impl Image {
 pub const MAX_TEXTURE_SIDE: u32 = super::MAX_IMAGE_SIDE;
 
 /// Decodes the PNG, JPEG or EXR file `path` whose contents are `bytes` (read once by the
-/// caller, which also fingerprints them); the format is told by the contents. 8- and 16-bit
-/// images are sRGB-encoded and decoded here; EXR is linear already. Alpha is ignored; grey
-/// images become grey RGB.
+/// caller, which also fingerprints them) to linear RGB (`images::decode`), and refuses a texel
+/// no surface can reflect.
 pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
-    let what = |e: &dyn std::fmt::Display| format!("cannot read image {}: {e}", path.display());
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| what(&e))?;
-    reader.limits(crate::files::image_limits(MAX_TEXTURE_SIDE));
-    let linear = reader.format() == Some(image::ImageFormat::OpenExr);
-    let refused = |e| match e {
-        image::ImageError::Limits(_) => what(&format!(
-            "wider or taller than {MAX_TEXTURE_SIDE} texels, or too large to decode"
-        )),
-        e => what(&e),
-    };
-    // The decoder reads the header once; its size is refused by name beyond the limit, and
-    // otherwise the decoded image (up to 16 bytes a texel), its f32 RGB copy and the texels (12
-    // each) are asked of the allocator first: a small file may hold a 16384² image of one colour.
-    let decoded = match reader.into_decoder() {
-        Ok(decoder) => {
-            let (w, h) = image::ImageDecoder::dimensions(&decoder);
-            let need = w as u64 * h as u64 * (16 + 12 + 12);
-            if !crate::files::can_allocate(need) {
-                return Err(what(&format!(
-                    "its {w}x{h} texels need about {:.1} GiB to decode, which this machine cannot allocate",
-                    need as f64 / (1u64 << 30) as f64
-                )));
-            }
-            image::DynamicImage::from_decoder(decoder).map_err(refused)
-        }
-        Err(e) => Err(refused(e)),
-    };
-    let image = match decoded {
-        Ok(decoded) => from_rgb32f(&decoded.to_rgb32f(), !linear),
-        // The image crate reads only RGB from EXR: a grey one (a Y channel) is read here.
-        Err(e) if linear => grey_exr(bytes).ok_or(e)?.map_err(|e| what(&e))?,
-        Err(e) => return Err(e),
+    let decoded = crate::images::decode(bytes, MAX_TEXTURE_SIDE, "texels")
+        .map_err(|e| format!("cannot read image {}: {e}", path.display()))?;
+    let image = Image {
+        width: decoded.width,
+        height: decoded.height,
+        texels: decoded.pixels,
     };
     if !image
         .texels
@@ -137,76 +107,10 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
     Ok(image)
 }
 
-/// A grey EXR, its `Y` channel as grey RGB; None where it has no `Y` channel.
-fn grey_exr(bytes: &[u8]) -> Option<Result<self::Image, String>> {
-    use exr::prelude::*;
-    if let Err(e) = crate::files::exr_within(bytes, MAX_TEXTURE_SIDE as usize) {
-        return Some(Err(e));
-    }
-    // Luminance and chroma (Y, RY, BY) is colour, which its Y channel alone would make grey.
-    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).ok()?;
-    let named = |name: &str| {
-        (meta.headers.iter().flat_map(|h| h.channels.list.iter()))
-            .any(|c| c.name.to_string() == name)
-    };
-    if !named("Y") {
-        return None;
-    }
-    if named("RY") || named("BY") {
-        return Some(Err(
-            "an EXR of luminance and chroma (Y, RY, BY), which traco does not read: save it as RGB"
-                .into(),
-        ));
-    }
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .specific_channels()
-        .required("Y")
-        .collect_pixels(
-            |size, _| (size.width(), vec![[0f32; 3]; size.area()]),
-            |(width, texels): &mut (usize, Vec<[f32; 3]>), p: Vec2<usize>, (y,): (f32,)| {
-                texels[p.y() * *width + p.x()] = [y; 3];
-            },
-        )
-        .first_valid_layer()
-        .all_attributes()
-        .from_buffered(std::io::Cursor::new(bytes));
-    let image = match image {
-        Ok(image) => image,
-        Err(e) => return Some(Err(e.to_string())),
-    };
-    // The image crate maps an RGB EXR by its display window: a grey one whose data window is
-    // another would be mapped otherwise, so it is refused.
-    let window = image.attributes.display_window;
-    let layer = &image.layer_data.attributes;
-    if window.position != layer.layer_position || window.size != image.layer_data.size {
-        return Some(Err(
-            "a grey EXR whose data window is not its display window, which traco does not read"
-                .into(),
-        ));
-    }
-    let size = image.layer_data.size;
-    Some(Ok(self::Image {
-        width: size.width() as u32,
-        height: size.height() as u32,
-        texels: image.layer_data.channel_data.pixels.1,
-    }))
-}
-
-/// From RGB in 0..=1 (`srgb`: encoded, decoded here) or linear.
-fn from_rgb32f(rgb: &image::Rgb32FImage, srgb: bool) -> Image {
-    let decode = |x: f32| if srgb { srgb_to_linear(x) } else { x };
-    Image {
-        width: rgb.width(),
-        height: rgb.height(),
-        texels: rgb.pixels().map(|p| p.0.map(decode)).collect(),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::images::srgb_to_linear;
 
     #[test]
     fn an_image_beyond_the_side_limit_is_refused_by_name() {

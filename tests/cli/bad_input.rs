@@ -1,7 +1,7 @@
 //! Bad scenes, overrides and usage, and sizes the machine cannot hold: exit 2, one line.
 
 use crate::common::{self, stderr, temp_dir, traco};
-use crate::run::{refused, render, small, write};
+use crate::run::{declared_png, refused, render, small, write};
 use std::process::Command;
 
 #[test]
@@ -259,40 +259,7 @@ fn bad_overrides_and_usage_exit_2() {
 #[test]
 fn a_texture_the_machine_cannot_hold_is_refused_before_decoding() {
     let dir = temp_dir("texture-memory");
-    // A PNG's signature, its header for 8192x8192 8-bit grey, the start of its image data
-    // and its end: the header gives the size.
-    let crc = |bytes: &[u8]| {
-        let mut c = !0u32;
-        for &b in bytes {
-            c ^= b as u32;
-            for _ in 0..8 {
-                c = if c & 1 == 1 {
-                    0xedb8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-        }
-        !c
-    };
-    let chunk = |kind: &[u8], data: &[u8]| {
-        let mut body = kind.to_vec();
-        body.extend_from_slice(data);
-        let mut out = (data.len() as u32).to_be_bytes().to_vec();
-        out.extend_from_slice(&body);
-        out.extend_from_slice(&crc(&body).to_be_bytes());
-        out
-    };
-    let side = 8192u32.to_be_bytes();
-    let header = [&side[..], &side[..], &[8, 0, 0, 0, 0]].concat();
-    let png = [
-        &b"\x89PNG\r\n\x1a\n"[..],
-        &chunk(b"IHDR", &header),
-        &chunk(b"IDAT", &[0x78, 0x9c]),
-        &chunk(b"IEND", &[]),
-    ]
-    .concat();
-    std::fs::write(dir.join("big.png"), png).unwrap();
+    std::fs::write(dir.join("big.png"), declared_png(8192, 8192)).unwrap();
     let textured = small().replace(
         "[[objects]]",
         "[textures.t]\ntype = \"image\"\nfile = \"big.png\"\n\
@@ -345,6 +312,83 @@ fn an_image_the_machine_cannot_hold_is_refused_before_any_work() {
         "{e}"
     );
     assert!(!out.exists());
+}
+
+/// A torus of the most triangles a line may ask for (16,777,216) is asked of the allocator
+/// before it is built: under `ulimit -v` of 1.5 GB one line at the line, exit 2, not an abort
+/// inside the BVH build.
+#[test]
+fn a_torus_the_machine_cannot_build_is_refused_at_its_line() {
+    let dir = temp_dir("torus-memory");
+    let torus = |size: &str| {
+        format!(
+            "[render]\nwidth = 16\nheight = 12\n{}{}[meshes.t]\ntorus = {size}\n\
+             [[objects]]\ntype = \"mesh\"\nmesh = \"t\"\n",
+            common::camera("[0.0, -3.0, 2.6]", "[0.0, 0.0, 0.0]"),
+            common::light("[2.0, -3.0, 5.0]")
+        )
+    };
+    let capped = |scene: &std::path::Path| {
+        Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -v 1500000 && exec \"$0\" check \"$1\"")
+            .arg(env!("CARGO_BIN_EXE_traco"))
+            .arg(scene)
+            .output()
+            .expect("run sh")
+    };
+    let big = write(&dir, "big.toml", &torus("[4096, 2048]"));
+    let e = refused(&capped(&big));
+    assert!(
+        e.contains("big.toml:") && e.contains("its 16777216 triangles need about 3.3 GiB to build"),
+        "{e}"
+    );
+    // Negative control: a torus of 20,000 triangles under the same cap is built.
+    let o = capped(&write(&dir, "small.toml", &torus("[100, 100]")));
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A scene whose GPU buffers the machine cannot hold (on lavapipe, the device's memory is the
+/// machine's) is one line and exit 1 before they are written, not a segmentation fault inside
+/// wgpu's write to a staging buffer that could not be mapped. An 8192² texture, 1 GiB once
+/// packed, under `ulimit -v` of 3.5 GB: its decoding fits, the upload does not.
+#[test]
+fn gpu_buffers_the_machine_cannot_hold_are_refused_before_upload() {
+    let dir = temp_dir("upload-memory");
+    image::RgbImage::from_pixel(8192, 8192, image::Rgb([200, 120, 40]))
+        .save(dir.join("big.png"))
+        .unwrap();
+    let textured = small().replace(
+        "[[objects]]",
+        "[textures.t]\ntype = \"image\"\nfile = \"big.png\"\n\
+         [materials.m]\ncolor_texture = \"t\"\n[[objects]]\nmaterial = \"m\"\n",
+    );
+    let scene = write(&dir, "s.toml", &textured);
+    let out = dir.join("s.png");
+    let capped = |cap: &str| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v {cap} && exec \"$0\" render \"$1\" --backend gpu -o \"$2\""
+            ))
+            .arg(env!("CARGO_BIN_EXE_traco"))
+            .arg(&scene)
+            .arg(&out)
+            .output()
+            .expect("run sh")
+    };
+    let o = capped("3500000");
+    let e = stderr(&o);
+    assert_eq!((o.status.code(), e.lines().count()), (Some(1), 1), "{e}");
+    assert!(
+        e.contains("the scene's buffers need about 1.2 GiB of this machine's memory"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    // Negative control: with a gigabyte more, it renders.
+    let o = capped("4500000");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.exists());
 }
 
 /// Inputs each within their bounds can multiply past f32's range: such an image is refused

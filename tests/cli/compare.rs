@@ -1,7 +1,7 @@
 //! `traco compare`: the same image accepted, a different one refused, each file named.
 
 use crate::common::{stderr, temp_dir, traco};
-use crate::run::{refused, render, small, write};
+use crate::run::{declared_png, refused, render, small, write};
 use std::process::Command;
 
 #[test]
@@ -116,5 +116,80 @@ fn compare_reads_a_jpeg_and_names_both_files_of_different_sizes() {
     assert!(
         e.contains("a.jpg is 4x4") && e.contains("b.png is 5x4"),
         "{e}"
+    );
+}
+
+/// Images the machine cannot decode, or compare once decoded, are one line and exit 1 before
+/// the work (under `ulimit -v` of 1.5 GB), not an abort inside the decoder or FLIP's C++; an
+/// image wider than the limit is refused by name; a comparison of 16 million pixels or more
+/// says first that it will take a while.
+#[test]
+fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
+    let dir = temp_dir("compare-memory");
+    let capped = |a: &std::path::Path, b: &std::path::Path| {
+        Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -v 1500000 && exec \"$0\" compare \"$1\" \"$2\"")
+            .arg(env!("CARGO_BIN_EXE_traco"))
+            .args([a, b])
+            .output()
+            .expect("run sh")
+    };
+    let one_colour = |name: &str, side: u32| {
+        let p = dir.join(name);
+        image::RgbImage::from_pixel(side, side, image::Rgb([120, 60, 30]))
+            .save(&p)
+            .unwrap();
+        p
+    };
+    // 4096²: the two films (0.4 GB) fit, FLIP's maps and the differences (1.5 GB more) do not.
+    let large = one_colour("large.png", 4096);
+    let o = capped(&large, &large);
+    let e = stderr(&o);
+    assert_eq!((o.status.code(), e.lines().count()), (Some(1), 1), "{e}");
+    assert!(
+        e.contains("comparing two 4096x4096 images needs about 1.5 GiB more"),
+        "{e}"
+    );
+    // Negative control: 1024² under the same cap is compared.
+    let small_image = one_colour("small.png", 1024);
+    let o = capped(&small_image, &small_image);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("notice"), "{}", stderr(&o));
+    // A header of 8192² with no pixel data: its decoding is asked of the allocator first.
+    let big = dir.join("big.png");
+    std::fs::write(&big, declared_png(8192, 8192)).unwrap();
+    let o = capped(&big, &big);
+    let e = stderr(&o);
+    assert_eq!((o.status.code(), e.lines().count()), (Some(2), 1), "{e}");
+    assert!(
+        e.contains("big.png: its 8192x8192 pixels need about 2.5 GiB to decode"),
+        "{e}"
+    );
+    // Negative control: with the memory, the same file is refused for what it lacks.
+    let e = refused(&traco(&[
+        "compare",
+        big.to_str().unwrap(),
+        big.to_str().unwrap(),
+    ]));
+    assert!(e.contains("big.png") && !e.contains("GiB"), "{e}");
+    let wide = dir.join("wide.png");
+    std::fs::write(&wide, declared_png(16385, 1)).unwrap();
+    let e = refused(&traco(&[
+        "compare",
+        wide.to_str().unwrap(),
+        wide.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("wide.png: wider or taller than 16384 pixels"),
+        "{e}"
+    );
+    // Uncapped, 4096² is compared, and said to take a while before it starts.
+    let o = traco(&["compare", large.to_str().unwrap(), large.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("notice: comparing two 4096x4096 images: FLIP's error runs"),
+        "{}",
+        stderr(&o)
     );
 }

@@ -88,8 +88,10 @@ fn interleaved_sparse_and_unindexed_data_and_strips_and_fans_read_as_plain_trian
     g.write_gltf(&dir, "fan");
     let s = same("fan.gltf", "fan and strip");
     assert!(
-        s.warnings
-            .contains(&"fan.gltf: skipped 1 primitive(s) of points or lines".to_string()),
+        s.warnings.contains(&format!(
+            "{}: skipped 1 primitive(s) of points or lines",
+            dir.join("fan.gltf").display()
+        )),
         "{:?}",
         s.warnings
     );

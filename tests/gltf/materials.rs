@@ -209,6 +209,9 @@ fn specular_glossiness_maps_as_its_metallic_roughness_twin() {
     assert!(s.materials[0].color_texture.is_some());
     assert_eq!(
         s.warnings,
-        ["textured.gltf: material \"0\" has a specular-glossiness texture, which traco ignores"]
+        [format!(
+            "{}: material \"0\" has a specular-glossiness texture, which traco ignores",
+            dir.join("textured.gltf").display()
+        )]
     );
 }

@@ -247,7 +247,11 @@ fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
     );
     assert_eq!(
         fallback.warnings,
-        ["fallback.gltf: material \"0\": its base colour texture reads TEXCOORD_1; traco reads TEXCOORD_0, without the texture's KHR_texture_transform"]
+        [format!(
+            "{}: material \"0\": its base colour texture reads TEXCOORD_1; traco reads \
+             TEXCOORD_0, without the texture's KHR_texture_transform",
+            dir.join("fallback.gltf").display()
+        )]
     );
     assert_same_image(&fallback, &transformed, "the exporter's fallback set");
     // The texture's own set 1, its transform not overriding it: TEXCOORD_0 is read as it is too.

@@ -46,7 +46,10 @@ pub(super) struct Stored {
 
 /// One import of a file under way.
 pub(super) struct Importer<'a> {
+    /// The file as messages name it.
     name: &'a str,
+    /// What names its materials and textures.
+    id: &'a str,
     buffers: &'a [Bytes],
     /// Each glTF image's encoded bytes, decoded when a texture first uses it.
     images: &'a [Bytes],
@@ -62,6 +65,7 @@ impl<'a> Importer<'a> {
     /// says what of it is there already.
     pub(super) fn new(
         name: &'a str,
+        id: &'a str,
         buffers: &'a [Bytes],
         images: &'a [Bytes],
         parts: &'a mut Parts,
@@ -69,6 +73,7 @@ impl<'a> Importer<'a> {
     ) -> Self {
         Importer {
             name,
+            id,
             buffers,
             images,
             parts,
@@ -294,7 +299,7 @@ impl<'a> Importer<'a> {
         self.parts.materials.push(material);
         self.parts
             .material_names
-            .push(format!("{}#{label}", self.name));
+            .push(format!("{}#{label}", self.id));
         let i = self.parts.materials.len() as u32 - 1;
         self.stored.materials.insert(m.index(), i);
         Ok(i)
@@ -339,7 +344,7 @@ impl<'a> Importer<'a> {
             _ => Wrap::Repeat,
         };
         self.parts.textures.push(Texture {
-            name: format!("{}#{label}", self.name),
+            name: format!("{}#{label}", self.id),
             kind: TextureKind::Image {
                 image,
                 mapping: Mapping::Uv,

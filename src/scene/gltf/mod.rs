@@ -28,7 +28,10 @@ pub struct Imports {
 
 /// A glTF file as read and checked, and what of it the parts hold.
 struct File {
+    /// The path read, which messages name it by, as they name every file traco reads.
     name: String,
+    /// The file's name, which names its materials and textures (`scene.gltf#0`).
+    id: String,
     doc: gltf::Document,
     /// The scene rendered: the default, else the first.
     scene: usize,
@@ -67,13 +70,14 @@ pub fn import(
     };
     let File {
         name,
+        id,
         doc,
         scene,
         buffers,
         images,
         stored,
     } = file;
-    let mut import = Importer::new(name, buffers, images, parts, stored);
+    let mut import = Importer::new(name, id, buffers, images, parts, stored);
     let roots = doc.scenes().nth(*scene).expect("chosen by read").nodes();
     import.nodes(roots, DMat4::from(*placement))?;
     let (camera, import_warnings) = import.finish();
@@ -96,7 +100,8 @@ fn read(
     let bytes = crate::files::read_file(path)
         .map_err(|e| ImportError::new(format!("cannot read {}: {e}", path.display())))?;
     sources.read(path, &bytes);
-    let name = path
+    let name = path.display().to_string();
+    let id = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     // The crate's own validation after the indices it trusts are checked; the buffers and images
@@ -240,6 +245,7 @@ fn read(
     warnings.extend(node_warnings);
     Ok(File {
         name,
+        id,
         doc,
         scene,
         buffers,
@@ -248,13 +254,10 @@ fn read(
     })
 }
 
-/// `message` without the file name an import prefixes it with, where the file is the scene
-/// and so named before it already.
+/// `message` without the path an import prefixes it with, where the file is the scene and so
+/// named before it already.
 fn unprefixed(path: &Path, message: &str) -> String {
-    let name = path
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    match message.strip_prefix(&format!("{name}: ")) {
+    match message.strip_prefix(&format!("{}: ", path.display())) {
         Some(rest) => rest.to_string(),
         None => message.to_string(),
     }

@@ -86,6 +86,20 @@ impl Loader<'_> {
                         ),
                     );
                 }
+                // A line of the scene may ask for 16 million triangles: their mesh and its BVH
+                // are asked of the allocator first, as a decoded texture is.
+                let triangles = 2 * (ring * tube) as u64;
+                let need = triangles * procedural::BUILD_BYTES_PER_TRIANGLE;
+                if !crate::files::can_allocate(need) {
+                    return self.err(
+                        t.span(),
+                        format!(
+                            "its {triangles} triangles need about {:.1} GiB to build, which this \
+                             machine cannot allocate",
+                            need as f64 / (1u64 << 30) as f64
+                        ),
+                    );
+                }
                 procedural::torus(ring as u32, tube as u32, smooth)
             }
             None => {

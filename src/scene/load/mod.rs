@@ -65,6 +65,7 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
         match e.span() {
             Some(span) => {
                 let message = needs(text, span.start, &message).unwrap_or(message);
+                let message = dated(text, span.clone(), &message).unwrap_or(message);
                 SceneError::at(file, text, span, message)
             }
             None => SceneError::new(file, message),
@@ -94,6 +95,16 @@ fn needs(text: &str, at: usize, message: &str) -> Option<String> {
     header
         .starts_with('[')
         .then(|| format!("`{header}` needs `{field}`"))
+}
+
+/// TOML's dates and times reach serde as tables of one private key, so a date where a number
+/// belongs (`radius = 1979-05-27`) would be called a table: it is named as what it is.
+fn dated(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<String> {
+    let rest = message.strip_prefix("invalid type: a table")?;
+    let value = text.get(span)?.trim();
+    value
+        .starts_with(|c: char| c.is_ascii_digit())
+        .then(|| format!("invalid type: a date or time `{value}`{rest}"))
 }
 
 /// A parse error in the scene format's words, not Rust's: serde names the field's Rust type

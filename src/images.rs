@@ -1,0 +1,130 @@
+//! Decoding the image files a user names, textures and images to compare, to linear RGB: the
+//! format told by the contents, the size limited, the memory asked of the allocator first.
+
+/// An image in linear RGB, row by row from the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linear {
+    pub width: u32,
+    pub height: u32,
+    /// `width × height` of them.
+    pub pixels: Vec<[f32; 3]>,
+}
+
+/// Decodes a PNG, JPEG or EXR file's contents, at most `side` pixels a side (`unit` names them
+/// in messages: "texels", "pixels"). 8- and 16-bit images are sRGB-encoded and decoded here;
+/// EXR is linear already. Alpha is ignored; grey images become grey RGB. The message names the
+/// reason alone, for the caller to name the file.
+pub fn decode(bytes: &[u8], side: u32, unit: &str) -> Result<Linear, String> {
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?;
+    reader.limits(crate::files::image_limits(side));
+    let linear = reader.format() == Some(image::ImageFormat::OpenExr);
+    let refused = |e| match e {
+        image::ImageError::Limits(_) => {
+            format!("wider or taller than {side} {unit}, or too large to decode")
+        }
+        e => e.to_string(),
+    };
+    // The decoder reads the header once; its size is refused by name beyond the limit, and
+    // otherwise the decoded image (up to 16 bytes a pixel), its f32 RGB copy and the linear
+    // pixels (12 each) are asked of the allocator first: a small file may hold a 16384² image
+    // of one colour.
+    let decoded = match reader.into_decoder() {
+        Ok(decoder) => {
+            let (w, h) = image::ImageDecoder::dimensions(&decoder);
+            let need = w as u64 * h as u64 * (16 + 12 + 12);
+            if !crate::files::can_allocate(need) {
+                return Err(format!(
+                    "its {w}x{h} {unit} need about {:.1} GiB to decode, which this machine \
+                     cannot allocate",
+                    need as f64 / (1u64 << 30) as f64
+                ));
+            }
+            image::DynamicImage::from_decoder(decoder).map_err(refused)
+        }
+        Err(e) => Err(refused(e)),
+    };
+    match decoded {
+        Ok(decoded) => Ok(from_rgb32f(&decoded.to_rgb32f(), !linear)),
+        // The image crate reads only RGB from EXR: a grey one (a Y channel) is read here.
+        Err(e) if linear => grey_exr(bytes, side).unwrap_or(Err(e)),
+        Err(e) => Err(e),
+    }
+}
+
+/// A grey EXR, its `Y` channel as grey RGB; None where it has no `Y` channel.
+fn grey_exr(bytes: &[u8], side: u32) -> Option<Result<Linear, String>> {
+    use exr::prelude::*;
+    if let Err(e) = crate::files::exr_within(bytes, side as usize) {
+        return Some(Err(e));
+    }
+    // Luminance and chroma (Y, RY, BY) is colour, which its Y channel alone would make grey.
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).ok()?;
+    let named = |name: &str| {
+        (meta.headers.iter().flat_map(|h| h.channels.list.iter()))
+            .any(|c| c.name.to_string() == name)
+    };
+    if !named("Y") {
+        return None;
+    }
+    if named("RY") || named("BY") {
+        return Some(Err(
+            "an EXR of luminance and chroma (Y, RY, BY), which traco does not read: save it as RGB"
+                .into(),
+        ));
+    }
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .specific_channels()
+        .required("Y")
+        .collect_pixels(
+            |size, _| (size.width(), vec![[0f32; 3]; size.area()]),
+            |(width, pixels): &mut (usize, Vec<[f32; 3]>), p: Vec2<usize>, (y,): (f32,)| {
+                pixels[p.y() * *width + p.x()] = [y; 3];
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes));
+    let image = match image {
+        Ok(image) => image,
+        Err(e) => return Some(Err(e.to_string())),
+    };
+    // The image crate maps an RGB EXR by its display window: a grey one whose data window is
+    // another would be mapped otherwise, so it is refused.
+    let window = image.attributes.display_window;
+    let layer = &image.layer_data.attributes;
+    if window.position != layer.layer_position || window.size != image.layer_data.size {
+        return Some(Err(
+            "a grey EXR whose data window is not its display window, which traco does not read"
+                .into(),
+        ));
+    }
+    let size = image.layer_data.size;
+    Some(Ok(Linear {
+        width: size.width() as u32,
+        height: size.height() as u32,
+        pixels: image.layer_data.channel_data.pixels.1,
+    }))
+}
+
+/// From RGB in 0..=1 (`srgb`: encoded, decoded here) or linear.
+fn from_rgb32f(rgb: &image::Rgb32FImage, srgb: bool) -> Linear {
+    let decode = |x: f32| if srgb { srgb_to_linear(x) } else { x };
+    Linear {
+        width: rgb.width(),
+        height: rgb.height(),
+        pixels: rgb.pixels().map(|p| p.0.map(decode)).collect(),
+    }
+}
+
+/// sRGB's decoding, from an encoded value in 0..=1 to linear light.
+pub fn srgb_to_linear(s: f32) -> f32 {
+    if s <= 0.040_45 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
