@@ -43,11 +43,8 @@ pub fn writable(output: &Path) -> Result<(), String> {
     let length = output.file_name().map_or(0, |n| n.len());
     name.extend(std::iter::repeat_n('x', length.saturating_sub(name.len())));
     let probe = dir.join(name);
-    match std::fs::File::create(&probe) {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-            Ok(())
-        }
+    match crate::outputs::can_create(&probe) {
+        Ok(()) => Ok(()),
         Err(e) => Err(format!(
             "{}: cannot write in {}: {e}",
             output.display(),
@@ -64,6 +61,11 @@ pub fn can_allocate(bytes: u64) -> bool {
         .is_some_and(|n| Vec::<u8>::new().try_reserve_exact(n).is_ok())
 }
 
+/// `bytes` in GiB, to a tenth, for the messages of what cannot be allocated.
+pub fn gib(bytes: u64) -> String {
+    format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
+}
+
 /// The image decoder's limits for an input of at most `side` pixels a side: the side is the
 /// rule, not the decoder's default allowance of 512 MiB (an 8192² RGB EXR needs more).
 pub fn image_limits(side: u32) -> image::Limits {
@@ -74,26 +76,30 @@ pub fn image_limits(side: u32) -> image::Limits {
     limits
 }
 
-/// Whether every layer of the EXR file `bytes` is at most `side` pixels a side, read from its
-/// headers alone: its decoder allocates a layer's pixels as soon as it has read them, so a
-/// header of a few bytes could ask for more memory than there is. Headers that do not parse
-/// pass, for the decoder to say why.
+/// Whether every layer of the EXR file `bytes` is at most `side` pixels a side, and its largest
+/// one's f32 RGB pixels can be allocated, read from its headers alone: its decoder allocates a
+/// layer's pixels as soon as it has read them, so a header of a few bytes could ask for more
+/// memory than there is. Headers that do not parse pass, for the decoder to say why.
 pub fn exr_within(bytes: &[u8], side: usize) -> Result<(), String> {
     let Ok(meta) = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
     else {
         return Ok(());
     };
-    match meta
-        .headers
-        .iter()
-        .map(|h| h.layer_size)
-        .find(|s| s.width() > side || s.height() > side)
-    {
-        Some(s) => Err(format!(
+    let sizes = || meta.headers.iter().map(|h| h.layer_size);
+    if let Some(s) = sizes().find(|s| s.width() > side || s.height() > side) {
+        return Err(format!(
             "a layer of {}x{} pixels, beyond {side} a side",
             s.width(),
             s.height()
+        ));
+    }
+    match sizes().max_by_key(|s| s.area()) {
+        Some(s) if !can_allocate(s.area() as u64 * 12) => Err(format!(
+            "a layer of {}x{} pixels needs about {} to read, which this machine cannot allocate",
+            s.width(),
+            s.height(),
+            gib(s.area() as u64 * 12)
         )),
-        None => Ok(()),
+        _ => Ok(()),
     }
 }

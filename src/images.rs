@@ -36,9 +36,9 @@ pub fn decode(bytes: &[u8], side: u32, unit: &str) -> Result<Linear, String> {
             let need = w as u64 * h as u64 * (16 + 12 + 12);
             if !crate::files::can_allocate(need) {
                 return Err(format!(
-                    "its {w}x{h} {unit} need about {:.1} GiB to decode, which this machine \
+                    "its {w}x{h} {unit} need about {} to decode, which this machine \
                      cannot allocate",
-                    need as f64 / (1u64 << 30) as f64
+                    crate::files::gib(need)
                 ));
             }
             image::DynamicImage::from_decoder(decoder).map_err(refused)

@@ -264,10 +264,10 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
     let film_bytes = frame_pixels.saturating_mul(2 * 12);
     if !crate::files::can_allocate(film_bytes) {
         return Err(format!(
-            "the {}x{} frame needs about {:.1} GiB for its film, which this machine cannot allocate",
+            "the {}x{} frame needs about {} for its film, which this machine cannot allocate",
             frame.0,
             frame.1,
-            film_bytes as f64 / (1u64 << 30) as f64
+            crate::files::gib(film_bytes)
         ));
     }
     let mut film = Film::new(frame.0, frame.1);

@@ -58,12 +58,32 @@ pub fn write_whole(
     result.with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Whether a file can be made at `path` (`files::writable`'s probe): made and removed under
+/// the lock, so that a signal meanwhile waits and then finds nothing to leave behind.
+pub fn can_create(path: &Path) -> std::io::Result<()> {
+    let _open = open();
+    File::create(path)?;
+    std::fs::remove_file(path)
+}
+
 /// A hidden name beside `path` of bounded length (an output's own name may be as long as the
 /// file system allows), unique to this process and this write.
 fn temporary_path(path: &Path) -> PathBuf {
     static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     path.with_file_name(format!(".traco-{}-{n}.tmp", std::process::id()))
+}
+
+/// What is said when a signal ends traco, once its temporaries are removed: the command line's
+/// last log line, so that a JSON log ends with an object that says why.
+type Saying = Box<dyn Fn(&str) + Send>;
+static ON_SIGNAL: Mutex<Option<Saying>> = Mutex::new(None);
+
+/// `say` is told the name of a signal that ends traco (`SIGTERM`).
+pub fn say_on_signal(say: impl Fn(&str) + Send + 'static) {
+    if let Ok(mut on) = ON_SIGNAL.lock() {
+        *on = Some(Box::new(say));
+    }
 }
 
 /// From now on, a signal that ends traco first removes the temporaries being written, then ends
@@ -86,6 +106,12 @@ pub fn remove_temporaries_on_signals() {
                 let open = open();
                 for p in open.iter() {
                     let _ = std::fs::remove_file(p);
+                }
+                if let Ok(on) = ON_SIGNAL.lock() {
+                    let name = signal_hook::low_level::signal_name(signal);
+                    if let (Some(say), Some(name)) = (on.as_ref(), name) {
+                        say(name);
+                    }
                 }
                 let _ = signal_hook::low_level::emulate_default_handler(signal);
                 std::process::exit(128 + signal);

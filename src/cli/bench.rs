@@ -196,7 +196,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 cold.first_pixel.as_secs_f64(),
                 median(&mut times.first)
             );
-            super::print_log(&row);
+            super::print_log(&super::progress::shown(&row));
             rows[line][column] = row;
         }
     }

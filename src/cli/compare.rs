@@ -49,12 +49,13 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
     // allocator first, since FLIP's own allocations are not checked.
     let need = pixels.saturating_mul(COMPARE_BYTES_PER_PIXEL);
     if !traco::files::can_allocate(need) {
-        return Err(Failure::Other(anyhow::anyhow!(
-            "comparing two {}x{} images needs about {:.1} GiB more, which this machine cannot \
+        // Exit status 2, as for images that cannot be read: 1 says they differ.
+        return Err(Failure::Input(format!(
+            "comparing two {}x{} images needs about {} more, which this machine cannot \
              allocate",
             a.width,
             a.height,
-            need as f64 / (1u64 << 30) as f64
+            traco::files::gib(need)
         )));
     }
     if pixels >= LONG_COMPARE_PIXELS {

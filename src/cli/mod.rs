@@ -204,7 +204,8 @@ pub fn main() -> ExitCode {
         Command::Render(a) if render::log_mode(a).json() => progress::Mode::Json,
         _ => progress::Mode::Plain,
     };
-    let error = |message: &str| progress::say(mode, "error", message);
+    let error = move |message: &str| progress::say(mode, "error", message);
+    traco::outputs::say_on_signal(move |name| error(&format!("ended by {name}")));
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Check { scene } => check::run(&scene),

@@ -52,14 +52,18 @@ pub fn say(mode: Mode, kind: &str, message: &str) {
 const SHOWN_CHARS: usize = 2000;
 
 /// A message as one line of a terminal: control characters escaped (an ESC or a NUL from a
-/// scene's names would reach the terminal raw; a newline would split the line), and at most
-/// `SHOWN_CHARS` characters, the rest counted.
-fn shown(message: &str) -> String {
+/// scene's names would reach the terminal raw; a newline would split the line), and so are the
+/// marks that reorder bidirectional text (a name could show its line's words in another order),
+/// and at most `SHOWN_CHARS` characters, the rest counted.
+pub fn shown(message: &str) -> String {
     let mut out = String::new();
     let mut chars = message.chars();
+    let reorders = |c: char| matches!(c, '\u{61c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
     for c in chars.by_ref().take(SHOWN_CHARS) {
         if c.is_control() {
             out.extend(c.escape_default());
+        } else if reorders(c) {
+            out.extend(c.escape_unicode());
         } else {
             out.push(c);
         }
@@ -283,6 +287,11 @@ mod tests {
     #[test]
     fn a_message_is_shown_on_one_line_without_control_characters_and_bounded() {
         assert_eq!(shown("x\u{1b}[2J y\nz\0"), "x\\u{1b}[2J y\\nz\\u{0}");
+        // A right-to-left override and an isolate, which would reorder what follows them.
+        assert_eq!(
+            shown("m\u{202e}txt.exe\u{2067}"),
+            "m\\u{202e}txt.exe\\u{2067}"
+        );
         let long = "r".repeat(5000);
         let line = shown(&format!("unknown material \"{long}\""));
         assert!(

@@ -79,10 +79,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let film_bytes = pixels.saturating_mul(2 * 12);
     if !traco::files::can_allocate(film_bytes) {
         return Err(Failure::Other(anyhow::anyhow!(
-            "{}: a {pixels}-pixel image needs about {:.1} GiB for its film, which this machine \
+            "{}: a {pixels}-pixel image needs about {} for its film, which this machine \
              cannot allocate (--tile renders it in pieces, each needing its share)",
             args.scene.display(),
-            film_bytes as f64 / (1u64 << 30) as f64
+            traco::files::gib(film_bytes)
         )));
     }
     // What each row costs (a coarse pass, 1/64 of the pixels at one sample), once: `--tile`
@@ -189,7 +189,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     match mode {
         Mode::None | Mode::QuietJson => {}
         Mode::Json => super::print_log(&summary_json(&scene, &out, &output).to_string()),
-        _ => super::print_log(&summary_line(&scene, &out, &output)),
+        _ => super::print_log(&progress::shown(&summary_line(&scene, &out, &output))),
     }
     Ok(())
 }

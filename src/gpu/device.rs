@@ -75,6 +75,8 @@ pub struct Gpu {
     /// The first error wgpu reported outside an error scope since the last `check`, or a lost
     /// device (which stays lost).
     failure: Arc<Mutex<Option<Failure>>>,
+    /// The bytes `buffer_with` has staged since it last waited for them.
+    staged: std::sync::atomic::AtomicU64,
     /// Tells devices apart, for the kernels compiled for each (`pipeline`).
     pub id: u64,
 }
@@ -123,6 +125,7 @@ impl Gpu {
             device,
             queue,
             failure,
+            staged: std::sync::atomic::AtomicU64::new(0),
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
                 NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
@@ -173,18 +176,22 @@ impl Gpu {
             usage: usage | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        // A piece at a time, each submitted and waited for: wgpu stages what is written in a
-        // copy of its own until then, so an array of hundreds of MiB is not held twice more.
+        // A piece at a time, submitted and waited for once a piece's worth is staged, over
+        // this buffer and the ones before: wgpu holds what is written in a copy of its own until
+        // then, so arrays of hundreds of MiB are not held twice more. At most two pieces staged.
+        use std::sync::atomic::Ordering::Relaxed;
         for (k, piece) in contents.chunks(WRITE_PIECE).enumerate() {
             self.queue
                 .write_buffer(&buffer, (k * WRITE_PIECE) as u64, piece);
-            if contents.len() > WRITE_PIECE {
+            let staged = self.staged.fetch_add(piece.len() as u64, Relaxed) + piece.len() as u64;
+            if staged >= WRITE_PIECE as u64 {
                 self.queue.submit(None);
                 // A lost device is told by the error scope or the next wait.
                 let _ = self.device.poll(wgpu::PollType::Wait {
                     submission_index: None,
                     timeout: Some(std::time::Duration::from_secs(600)),
                 });
+                self.staged.store(0, Relaxed);
             }
         }
         buffer

@@ -93,21 +93,22 @@ impl UploadedScene {
 }
 
 /// The buffers, in this machine's memory where the device is its CPU (lavapipe), and wgpu's
-/// staging of the largest piece written at once, asked of the allocator first: where it cannot
-/// grant them, wgpu writes into a staging buffer that was not mapped, a segmentation fault.
+/// staging (at most two pieces, `Gpu::buffer_with`), asked of the allocator first: where it
+/// cannot grant them, wgpu writes into a staging buffer that was not mapped, a segmentation
+/// fault. On a CPU device three pieces: with one, a cap 50 MB above the refusal still faulted.
 fn host_memory_for(gpu: &Gpu, plan: &Plan) -> Result<()> {
     let parts = || plan.arrays.iter().flat_map(|a| &a.parts).map(|p| p.size);
     let buffers = parts().sum::<u64>() + plan.accum_bytes() + plan.counter_bytes();
-    let staging = parts().max().unwrap_or(0).min(WRITE_PIECE as u64);
+    let piece = parts().max().unwrap_or(0).min(WRITE_PIECE as u64);
     let host = match gpu.info.device_type {
-        wgpu::DeviceType::Cpu => buffers + 3 * staging,
-        _ => staging,
+        wgpu::DeviceType::Cpu => buffers + 3 * piece,
+        _ => 2 * piece,
     };
     if !crate::files::can_allocate(host) {
         anyhow::bail!(
-            "the scene's buffers need about {:.1} GiB of this machine's memory on {}, which it \
+            "the scene's buffers need about {} of this machine's memory on {}, which it \
              cannot allocate",
-            host as f64 / (1u64 << 30) as f64,
+            crate::files::gib(host),
             gpu.info.name
         );
     }

@@ -81,7 +81,7 @@ pub fn icosphere(subdivisions: u32, smooth: bool) -> super::mesh::ObjData {
 /// The most triangles a torus may have: 2·ring·tube ≤ 16,777,216 (the 10-million-triangle scale
 /// scene fits).
 pub const MAX_TORUS_TRIANGLES: u64 = 1 << 24;
-/// What building a procedural mesh and its BVH takes at its peak, in bytes a triangle, measured
+/// What building a torus's mesh and its BVH takes at its peak, in bytes a triangle, measured
 /// with `traco check scenes/scale/torus-10m.toml`: 177 resident, but under `ulimit -v` it needs
 /// 1.9–2.0 GB of address space for ten million (the parallel build's threads and scratch).
 pub const BUILD_BYTES_PER_TRIANGLE: u64 = 210;

@@ -119,7 +119,7 @@ fn compare_reads_a_jpeg_and_names_both_files_of_different_sizes() {
     );
 }
 
-/// Images the machine cannot decode, or compare once decoded, are one line and exit 1 before
+/// Images the machine cannot decode, or compare once decoded, are one line and exit 2 before
 /// the work (under `ulimit -v` of 1.5 GB), not an abort inside the decoder or FLIP's C++; an
 /// image wider than the limit is refused by name; a comparison of 16 million pixels or more
 /// says first that it will take a while.
@@ -144,9 +144,7 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
     };
     // 4096²: the two films (0.4 GB) fit, FLIP's maps and the differences (1.5 GB more) do not.
     let large = one_colour("large.png", 4096);
-    let o = capped(&large, &large);
-    let e = stderr(&o);
-    assert_eq!((o.status.code(), e.lines().count()), (Some(1), 1), "{e}");
+    let e = refused(&capped(&large, &large));
     assert!(
         e.contains("comparing two 4096x4096 images needs about 1.5 GiB more"),
         "{e}"
@@ -184,6 +182,34 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
         e.contains("wide.png: wider or taller than 16384 pixels"),
         "{e}"
     );
+    // An EXR whose header declares 16384² (a 4×4 render's windows widened): its pixels, 3 GiB,
+    // are asked of the allocator from the header, before the decoder makes them.
+    let exr = dir.join("huge.exr");
+    let o = render(
+        &write(&dir, "s.toml", &small()),
+        &exr,
+        &["--width", "4", "--height", "4"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut bytes = std::fs::read(&exr).unwrap();
+    for name in [&b"dataWindow\0box2i\0"[..], b"displayWindow\0box2i\0"] {
+        let at = bytes.windows(name.len()).position(|w| w == name).unwrap() + name.len() + 4;
+        let window = [0i32, 0, 16383, 16383].map(i32::to_le_bytes).concat();
+        bytes[at..at + 16].copy_from_slice(&window);
+    }
+    std::fs::write(&exr, bytes).unwrap();
+    let e = refused(&capped(&exr, &exr));
+    assert!(
+        e.contains("huge.exr: a layer of 16384x16384 pixels needs about 3.0 GiB to read"),
+        "{e}"
+    );
+    // Negative control: with the memory, it is refused for its missing pixels.
+    let e = refused(&traco(&[
+        "compare",
+        exr.to_str().unwrap(),
+        exr.to_str().unwrap(),
+    ]));
+    assert!(e.contains("huge.exr") && !e.contains("GiB"), "{e}");
     // Uncapped, 4096² is compared, and said to take a while before it starts.
     let o = traco(&["compare", large.to_str().unwrap(), large.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -192,4 +218,43 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
         "{}",
         stderr(&o)
     );
+}
+
+/// Images to compare are read by the textures' decoder: a grey EXR (one Y channel) as grey RGB;
+/// and a pixel that is not finite is kept, for the comparison to count and fail.
+#[test]
+fn compare_reads_a_grey_exr_and_counts_pixels_that_are_not_finite() {
+    let dir = temp_dir("compare-grey");
+    let grey = dir.join("grey.exr");
+    let channels = exr::prelude::SpecificChannels::build()
+        .with_channel("Y")
+        .with_pixel_fn(|_| (0.25f32,));
+    exr::prelude::WritableImage::write(&exr::prelude::Image::from_channels((4, 4), channels))
+        .to_file(&grey)
+        .unwrap();
+    let rgb = |name: &str, value: [f32; 3]| {
+        let p = dir.join(name);
+        image::Rgb32FImage::from_pixel(4, 4, image::Rgb(value))
+            .save(&p)
+            .unwrap();
+        p
+    };
+    let same = rgb("same.exr", [0.25; 3]);
+    let o = traco(&["compare", grey.to_str().unwrap(), same.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Negative control: another grey differs.
+    let other = rgb("other.exr", [0.5; 3]);
+    let o = traco(&["compare", grey.to_str().unwrap(), other.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let mut nan = image::Rgb32FImage::from_pixel(4, 4, image::Rgb([0.25; 3]));
+    nan.put_pixel(1, 2, image::Rgb([f32::NAN, 0.25, 0.25]));
+    let nan_path = dir.join("nan.exr");
+    nan.save(&nan_path).unwrap();
+    let o = traco(&[
+        "compare",
+        same.to_str().unwrap(),
+        nan_path.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("non-finite 0+1"), "{}", stderr(&o));
 }

@@ -261,21 +261,23 @@ fn a_signal_while_writing_leaves_no_file() {
         names.filter(|n| n.ends_with(".tmp")).collect()
     };
     let traco = env!("CARGO_BIN_EXE_traco");
-    for (signal, number, ignore) in [
-        ("TERM", 15, false),
-        ("INT", 2, false),
-        ("HUP", 1, false),
-        ("HUP", 1, true),
+    for (signal, number, ignore, log) in [
+        ("TERM", 15, false, "plain"),
+        ("TERM", 15, false, "json"),
+        ("INT", 2, false, "plain"),
+        ("HUP", 1, false, "plain"),
+        ("HUP", 1, true, "plain"),
     ] {
-        let out = dir.join(format!("{signal}-{ignore}.exr"));
+        let out = dir.join(format!("{signal}-{ignore}-{log}.exr"));
         let trap = if ignore { "trap '' HUP; " } else { "" };
         let mut child = Command::new("sh")
             .arg("-c")
             .arg(format!(
-                "{trap}exec '{traco}' render '{}' --backend cpu --quiet --width 4096 --height 4096 -o '{}'",
+                "{trap}exec '{traco}' render '{}' --backend cpu --quiet --progress {log} --width 4096 --height 4096 -o '{}'",
                 scene.display(),
                 out.display()
             ))
+            .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
         // Negative control of the wait: the temporary is seen while it is written.
@@ -297,13 +299,22 @@ fn a_signal_while_writing_leaves_no_file() {
             .status()
             .unwrap()
             .success());
-        let status = child.wait().unwrap();
+        let ended = child.wait_with_output().unwrap();
+        let (status, log_text) = (ended.status, String::from_utf8_lossy(&ended.stderr));
+        // The log's last line says why it ended, in the log's own form.
+        let last = log_text.lines().last().unwrap_or("");
         if ignore {
             assert!(status.success(), "SIG{signal} ignored: {status:?}");
             assert!(out.exists(), "SIG{signal} ignored: no output");
+            assert!(!log_text.contains("ended by"), "{log_text}");
         } else {
             assert_eq!(status.signal(), Some(number), "SIG{signal}: {status:?}");
             assert!(!out.exists(), "SIG{signal}: a partial output");
+            let said = match log {
+                "json" => format!(r#"{{"event":"error","message":"ended by SIG{signal}"}}"#),
+                _ => format!("error: ended by SIG{signal}"),
+            };
+            assert_eq!(last, said, "{log_text}");
         }
         assert!(
             temporaries(&dir).is_empty(),

@@ -50,7 +50,10 @@ fn bad_gltf_input_is_one_clear_error() {
     // Imported, the error names the glTF file and the place in it, after the import's line.
     let e = import_error(&dir, "broken.gltf");
     assert!(
-        e.contains("t.toml:15:8: broken.gltf:3:") && e.contains("invalid glTF JSON"),
+        e.contains(&format!(
+            "t.toml:15:8: {}:3:",
+            dir.join("broken.gltf").display()
+        )) && e.contains("invalid glTF JSON"),
         "{e}"
     );
     let e = scene::load_file(&dir.join("absent.glb"))

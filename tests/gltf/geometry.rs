@@ -274,7 +274,9 @@ fn a_zero_normal_is_replaced_and_a_non_finite_one_refused() {
     );
     // The file is the scene, named before each warning: not again inside it.
     assert!(
-        !s.warnings.iter().any(|w| w.starts_with("zero.gltf: ")),
+        !s.warnings
+            .iter()
+            .any(|w| w.contains(&format!("{}: ", path.display()))),
         "{:?}",
         s.warnings
     );

@@ -97,9 +97,9 @@ pub fn check_extents(doc: &Document) -> Result<(), String> {
             let need = (a.count() as u64).saturating_mul(a.size() as u64 + 24);
             if !crate::files::can_allocate(need) {
                 return Err(format!(
-                    "{what} has {} elements and no buffer view: about {:.1} GiB to read, which this machine cannot allocate",
+                    "{what} has {} elements and no buffer view: about {} to read, which this machine cannot allocate",
                     a.count(),
-                    need as f64 / (1u64 << 30) as f64
+                    crate::files::gib(need)
                 ));
             }
         }

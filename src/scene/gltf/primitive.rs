@@ -169,8 +169,8 @@ pub(super) fn read(
         *morphed = morphed.saturating_add(bytes);
         if !crate::files::can_allocate(morphed.saturating_mul(2)) {
             return Err(bad(&format!(
-                    "the shapes its nodes' morph weights make, one mesh for each set of weights, need about {:.1} GiB together, which this machine cannot allocate",
-                    *morphed as f64 / (1u64 << 30) as f64
+                    "the shapes its nodes' morph weights make, one mesh for each set of weights, need about {} together, which this machine cannot allocate",
+                    crate::files::gib(*morphed)
                 )));
         }
     }

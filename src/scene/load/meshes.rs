@@ -94,9 +94,9 @@ impl Loader<'_> {
                     return self.err(
                         t.span(),
                         format!(
-                            "its {triangles} triangles need about {:.1} GiB to build, which this \
+                            "its {triangles} triangles need about {} to build, which this \
                              machine cannot allocate",
-                            need as f64 / (1u64 << 30) as f64
+                            crate::files::gib(need)
                         ),
                     );
                 }

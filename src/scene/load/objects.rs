@@ -178,7 +178,7 @@ impl Loader<'_> {
             // A located error (the JSON's) names the glTF file and its place in it; the others
             // name the file already.
             let message = match e.location {
-                Some((l, c)) => format!("{}:{l}:{c}: {}", raw.file.get_ref(), e.message),
+                Some((l, c)) => format!("{}:{l}:{c}: {}", path.display(), e.message),
                 None => e.message,
             };
             self.err(raw.file.span(), message)
