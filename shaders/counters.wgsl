@@ -4,9 +4,9 @@
 // this file or counters_subgroup.wgsl (src/gpu/kernel.rs); the CPU counts in RayCounts.
 
 fn add_counts(slot: u32, traced: u32) {
-    atomicAdd(&counters[slot + COUNTER_CAMERA], traced);
-    atomicAdd(&counters[slot + COUNTER_SHADOW], shadow_rays);
-    atomicAdd(&counters[slot + COUNTER_SECONDARY], secondary_rays);
+    add_carried(slot + COUNTER_CAMERA, slot + COUNTER_CAMERA_CARRY, traced);
+    add_carried(slot + COUNTER_SHADOW, slot + COUNTER_SHADOW_CARRY, shadow_rays);
+    add_carried(slot + COUNTER_SECONDARY, slot + COUNTER_SECONDARY_CARRY, secondary_rays);
     if COUNT_LOOPS {
         if loop_iterations >= LOOP_GUARD {
             atomicAdd(&counters[slot + COUNTER_NEAR_LOOP_LIMIT], 1u);

@@ -13,9 +13,9 @@ fn add_counts(slot: u32, traced: u32) {
     }
     // The first active invocation: pixels outside the tile have returned.
     if subgroupExclusiveAdd(1u) == 0u {
-        atomicAdd(&counters[slot + COUNTER_CAMERA], camera);
-        atomicAdd(&counters[slot + COUNTER_SHADOW], shadow);
-        atomicAdd(&counters[slot + COUNTER_SECONDARY], secondary);
+        add_carried(slot + COUNTER_CAMERA, slot + COUNTER_CAMERA_CARRY, camera);
+        add_carried(slot + COUNTER_SHADOW, slot + COUNTER_SHADOW_CARRY, shadow);
+        add_carried(slot + COUNTER_SECONDARY, slot + COUNTER_SECONDARY_CARRY, secondary);
         if COUNT_LOOPS {
             atomicAdd(&counters[slot + COUNTER_NEAR_LOOP_LIMIT], near_limit);
             atomicMax(&counters[slot + COUNTER_MOST_ITERATIONS], most);

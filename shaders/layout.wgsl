@@ -152,3 +152,11 @@ fn light_count() -> u32 {
 // The bindings (params, the scene arrays, accum and counters), the shape-kind ids (KIND_*),
 // the flag bits and the shared constants are declared in src/gpu/interface.rs, which generates
 // them into the kernel's prelude.
+
+// `n` added to the 64-bit count in counters[word] and counters[carry]: the add that passes 2³²
+// sees an old value above 2³² - 1 - n, and only it, however many invocations add at once.
+fn add_carried(word: u32, carry: u32, n: u32) {
+    if atomicAdd(&counters[word], n) > 0xffffffffu - n {
+        atomicAdd(&counters[carry], 1u);
+    }
+}

@@ -5,6 +5,7 @@ mod common;
 use common::{cpu, gpu, load_small, scene, shipped_scenes};
 use traco::compare::{compare, Tolerance};
 use traco::gpu::adapter::AdapterFacts;
+use traco::gpu::interface::Counter;
 use traco::gpu::plan::{Batching, Plan};
 use traco::gpu::{probe, tiles, upload::UploadedScene, Gpu};
 
@@ -225,6 +226,35 @@ fn sample_positions_match_the_cpu_bit_for_bit() {
             );
         }
     }
+}
+
+/// The ray counters are 64-bit: a word and its carry. 64 invocations adding at once to a count
+/// just below 2³² carry exactly once, whichever add passes it; the word keeps the rest.
+#[test]
+fn ray_counts_carry_past_two_to_the_thirty_two() {
+    let gpu = device();
+    let adds: Vec<u32> = (1..=64).map(|i| i * 1000 + i % 7).collect();
+    let total: u64 = adds.iter().map(|&n| n as u64).sum();
+    for start in [u32::MAX - 5, u32::MAX - 100_000, 0x8000_0000] {
+        let (word, carry) = probe::carried_sum(&gpu, start, &adds).unwrap();
+        let want = start as u64 + total;
+        assert_eq!(
+            (carry as u64) << 32 | word as u64,
+            want,
+            "from {start:#x}: word {word:#x}, carry {carry}"
+        );
+    }
+    // Negative control: far from 2³² nothing carries, and the word is the plain sum.
+    assert_eq!(
+        probe::carried_sum(&gpu, 7, &adds).unwrap(),
+        (7 + total as u32, 0)
+    );
+    // The readback joins them.
+    let mut slot = [0u32; traco::gpu::interface::COUNTER_WORDS];
+    slot[Counter::Shadow as usize] = 5;
+    slot[Counter::ShadowCarry as usize] = 2;
+    assert_eq!(Counter::Shadow.wide(&slot), (2 << 32) + 5);
+    assert_eq!(Counter::NearLoopLimit.wide(&slot), 0);
 }
 
 #[test]

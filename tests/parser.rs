@@ -399,6 +399,26 @@ fn a_value_of_the_wrong_type_is_named_without_rust_types() {
             2,
             "invalid type: a date or time `1979-05-27T07:32:00Z`, expected a whole number",
         ),
+        // A date where a table belongs, which serde sees as a table of one private key.
+        (
+            "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+            "transform = [ 1979-05-27 ]",
+            27,
+            "invalid type: a date or time `1979-05-27`, expected a table",
+        ),
+        // Where a name belongs: a date, a number.
+        (
+            "sampler = \"grid\"",
+            "sampler = 07:32:00",
+            5,
+            "invalid type: a date or time `07:32:00`, expected a name in quotes",
+        ),
+        (
+            "type = \"sphere\"",
+            "type = 5",
+            23,
+            "invalid type: `5`, expected a name in quotes",
+        ),
     ];
     for (from, to, line, message) in cases {
         rejects(from, to, line, message);

@@ -5,6 +5,10 @@ use anyhow::{anyhow, bail, Context, Result};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
+/// What opening a CPU device (lavapipe) is asked to leave free: the render of a sphere faulted
+/// in wgpu's device creation under `ulimit -v 900000` and ran under 1100000.
+const DEVICE_MARGIN: u64 = 576 << 20;
+
 /// The most bytes `Gpu::buffer_with` stages at once.
 pub const WRITE_PIECE: usize = 64 << 20;
 
@@ -87,6 +91,16 @@ impl Gpu {
         let adapter = select_adapter(name)?;
         let info = adapter.get_info();
         let limits = adapter.limits();
+        // Where the allocator cannot grant what opening a CPU device takes (its threads, wgpu's
+        // first staging buffers), wgpu writes into a staging buffer it could not map: a
+        // segmentation fault. So the margin is asked first (`DEVICE_MARGIN`).
+        if info.device_type == wgpu::DeviceType::Cpu && !crate::files::can_allocate(DEVICE_MARGIN) {
+            bail!(
+                "opening {} needs about {} more, which this machine cannot allocate",
+                info.name,
+                crate::files::gib(DEVICE_MARGIN)
+            );
+        }
         let wanted = wgpu::Features::SUBGROUP | wgpu::Features::EXPERIMENTAL_RAY_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("traco"),

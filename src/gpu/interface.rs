@@ -236,15 +236,23 @@ pub enum Counter {
     NearLoopLimit,
     /// The most loop iterations one sample took (an atomic maximum).
     MostIterations,
+    /// How many times each ray count passed 2³², in its own word (`add_carried`): a block's
+    /// count over a tile's samples can (256 pixels × 4096 samples × 4096 rays a sample).
+    CameraCarry,
+    ShadowCarry,
+    SecondaryCarry,
 }
 
 impl Counter {
-    pub const ALL: [Counter; 5] = [
+    pub const ALL: [Counter; 8] = [
         Counter::Camera,
         Counter::Shadow,
         Counter::Secondary,
         Counter::NearLoopLimit,
         Counter::MostIterations,
+        Counter::CameraCarry,
+        Counter::ShadowCarry,
+        Counter::SecondaryCarry,
     ];
 
     fn wgsl_name(self) -> &'static str {
@@ -254,6 +262,9 @@ impl Counter {
             Counter::Secondary => "COUNTER_SECONDARY",
             Counter::NearLoopLimit => "COUNTER_NEAR_LOOP_LIMIT",
             Counter::MostIterations => "COUNTER_MOST_ITERATIONS",
+            Counter::CameraCarry => "COUNTER_CAMERA_CARRY",
+            Counter::ShadowCarry => "COUNTER_SHADOW_CARRY",
+            Counter::SecondaryCarry => "COUNTER_SECONDARY_CARRY",
         }
     }
 
@@ -261,12 +272,23 @@ impl Counter {
     pub fn of(self, slot: &[u32]) -> u32 {
         slot[self as usize]
     }
+
+    /// A ray count with its carries, in one workgroup's slot.
+    pub fn wide(self, slot: &[u32]) -> u64 {
+        let carry = match self {
+            Counter::Camera => Counter::CameraCarry,
+            Counter::Shadow => Counter::ShadowCarry,
+            Counter::Secondary => Counter::SecondaryCarry,
+            _ => return self.of(slot) as u64,
+        };
+        (carry.of(slot) as u64) << 32 | self.of(slot) as u64
+    }
 }
 
 pub const COUNTER_WORDS: usize = Counter::ALL.len();
 // A counter added fails to compile in `wgsl_name`; it must also be in `ALL`, which gives its
 // word and its `COUNTER_*`.
-const _: () = assert!(COUNTER_WORDS == Counter::MostIterations as usize + 1);
+const _: () = assert!(COUNTER_WORDS == Counter::SecondaryCarry as usize + 1);
 /// Bytes of one tile's counters: a slot per workgroup (refining passes wrap theirs around).
 pub const TILE_COUNTER_BYTES: u64 = (BLOCKS_PER_TILE as usize * COUNTER_WORDS * 4) as u64;
 

@@ -42,9 +42,11 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     let view = view_transform(scene);
     let scale = view.matrix3.x_axis.x;
     let folds = Folds::of(scene, &view);
-    let mut geometry: Vec<[f32; 4]> = Vec::new();
+    // Made at their size, so that none grows to twice what it holds on the way.
+    let large = LargeArrays::of(scene);
+    let mut geometry: Vec<[f32; 4]> = Vec::with_capacity(large.geometry);
     let mut meshes = Vec::new();
-    let mut triangles = Vec::new();
+    let mut triangles = Vec::with_capacity(large.triangles);
     for (mesh, &fold) in scene.meshes.iter().zip(&folds.meshes) {
         let first_vertex = geometry.len() as u32;
         geometry.extend(mesh.positions().iter().map(|&p| v4(p / fold, 1.0)));
@@ -203,8 +205,38 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
 }
 
 /// Each texture with its object-to-texture map, and every image's texels once, in order.
+/// The elements of the packed arrays that grow with the scene: vertices, normals, uvs and BVH
+/// nodes (two each) in `geometry`, triangles, and texels, of 16 bytes each; known before they
+/// are made, so that a machine that cannot hold them is told so (`Plan::new`).
+pub struct LargeArrays {
+    pub geometry: usize,
+    pub triangles: usize,
+    pub texels: usize,
+}
+
+impl LargeArrays {
+    pub fn of(scene: &Scene) -> LargeArrays {
+        let meshes = scene.meshes.iter();
+        let per_mesh = |m: &crate::scene::Mesh| {
+            m.positions().len()
+                + m.normals().map_or(0, <[_]>::len)
+                + m.uvs().map_or(0, <[_]>::len)
+                + 2 * m.bvh().len()
+        };
+        LargeArrays {
+            geometry: meshes.clone().map(per_mesh).sum::<usize>() + 2 * scene.tlas().len(),
+            triangles: meshes.map(|m| m.triangles().len()).sum(),
+            texels: scene.images.iter().map(|i| i.texels.len()).sum(),
+        }
+    }
+
+    pub fn bytes(&self) -> u64 {
+        16 * (self.geometry + self.triangles + self.texels) as u64
+    }
+}
+
 fn pack_textures(scene: &Scene) -> (Vec<layout::Texture>, Vec<[f32; 4]>) {
-    let mut texels = Vec::new();
+    let mut texels = Vec::with_capacity(LargeArrays::of(scene).texels);
     let mut first = Vec::new();
     for img in &scene.images {
         first.push(texels.len() as u32);

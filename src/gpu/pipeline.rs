@@ -23,6 +23,10 @@ fn cache() -> &'static Mutex<HashMap<Key, Arc<Kernel>>> {
 }
 
 /// The kernel for `config` and `entry`, compiled from `source` on first use.
+/// What compiling a kernel on a CPU device is asked to leave free, measured under `ulimit -v`:
+/// lavapipe's compiler faulted where less was left.
+const COMPILE_MARGIN: u64 = 256 << 20;
+
 pub fn kernel(
     gpu: &Gpu,
     config: KernelConfig,
@@ -32,6 +36,16 @@ pub fn kernel(
     let key = (gpu.id, config, entry);
     if let Some(k) = cache().lock().unwrap().get(&key) {
         return Ok(k.clone());
+    }
+    // lavapipe compiles on this machine, and faults where its allocations fail: the margin is
+    // asked first (`COMPILE_MARGIN`).
+    if gpu.info.device_type == wgpu::DeviceType::Cpu && !crate::files::can_allocate(COMPILE_MARGIN)
+    {
+        anyhow::bail!(
+            "compiling the kernel on {} needs about {} more, which this machine cannot allocate",
+            gpu.info.name,
+            crate::files::gib(COMPILE_MARGIN)
+        );
     }
     let source = source();
     kernel::validate(&source, config.subgroups, config.features.ray_query)

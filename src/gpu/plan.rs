@@ -91,6 +91,15 @@ impl Plan {
         // The kernel's own top-level BVH holds meshes too: with ray queries the analytic shapes
         // go through the per-kind loops.
         let mut tlas = uses_tlas(scene, adapter) && !hardware;
+        // Asked of the allocator first, as the buffers they go into are (`upload`).
+        let large = super::pack::LargeArrays::of(scene).bytes();
+        if !crate::files::can_allocate(large) {
+            anyhow::bail!(
+                "the scene's meshes and textures need about {} packed for the GPU, which this \
+                 machine cannot allocate",
+                crate::files::gib(large)
+            );
+        }
         let mut packed = pack(scene, tlas);
         if hardware {
             if let Err(message) = accel::fits(&packed.arrays, &adapter.limits, &adapter.name) {

@@ -104,6 +104,29 @@ pub fn sample_offsets(gpu: &Gpu, render: &RenderSettings, pixels: u32) -> Result
     Ok(run(gpu, probe)?.iter().map(|v| [v[0], v[1]]).collect())
 }
 
+/// The kernel's `add_carried`: `adds` (each below 2²⁴, at most `PROBE_GROUP` of them) added at
+/// once by one workgroup to a count that starts at `start`, as its 32-bit word and carry.
+pub fn carried_sum(gpu: &Gpu, start: u32, adds: &[u32]) -> Result<(u32, u32)> {
+    assert!(adds.len() <= PROBE_GROUP as usize && adds.iter().all(|&n| n < 1 << 24));
+    let mut io = vec![[(start & 0xffff) as f32, (start >> 16) as f32, 0.0, 0.0]];
+    io.extend(adds.iter().map(|&n| [n as f32, 0.0, 0.0, 0.0]));
+    let params = Params {
+        sample_end: adds.len() as u32,
+        ..Params::zeroed()
+    };
+    let probe = Probe {
+        entry: "probe_carry",
+        sampler: SamplerKind::Uniform,
+        params,
+        arrays: Vec::new(),
+        io,
+        invocations: PROBE_GROUP,
+        accel: None,
+    };
+    let out = run(gpu, probe)?[0];
+    Ok((out[0] as u32 | (out[1] as u32) << 16, out[2] as u32))
+}
+
 /// The kernel's `offset_ray_origin` for each (point, normal).
 pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]>> {
     let geometry: Vec<[f32; 4]> = cases

@@ -189,7 +189,7 @@ impl<'a> Batches<'a> {
         let words: Vec<u32> =
             read_back_range(self.gpu, &self.scene.counters, offset, TILE_COUNTER_BYTES)?;
         let slots = words.chunks_exact(COUNTER_WORDS);
-        let traced: u64 = slots.clone().map(|c| Counter::Camera.of(c) as u64).sum();
+        let traced: u64 = slots.clone().map(|c| Counter::Camera.wide(c)).sum();
         let most = slots
             .map(|c| Counter::MostIterations.of(c))
             .max()
@@ -239,9 +239,9 @@ impl<'a> Batches<'a> {
         for c in words.chunks_exact(COUNTER_WORDS) {
             most_iterations = most_iterations.max(Counter::MostIterations.of(c));
             counts.add(&RayCounts {
-                camera: Counter::Camera.of(c) as u64,
-                shadow: Counter::Shadow.of(c) as u64,
-                secondary: Counter::Secondary.of(c) as u64,
+                camera: Counter::Camera.wide(c),
+                shadow: Counter::Shadow.wide(c),
+                secondary: Counter::Secondary.wide(c),
             });
             near_loop_limit += Counter::NearLoopLimit.of(c) as u64;
         }

@@ -348,14 +348,15 @@ fn a_torus_the_machine_cannot_build_is_refused_at_its_line() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
-/// A scene whose GPU buffers the machine cannot hold (on lavapipe, the device's memory is the
-/// machine's) is one line and exit 1 before they are written, not a segmentation fault inside
-/// wgpu's write to a staging buffer that could not be mapped. An 8192² texture, 1 GiB once
-/// packed, under `ulimit -v` of 3.5 GB: its decoding fits, the upload does not.
+/// A GPU render under any cap of the address space (`ulimit -v`) either finishes or is refused
+/// in one line (exit 1) by what it could not allocate, asked first: opening the device,
+/// compiling the kernel, packing the scene, its buffers (on lavapipe the device's memory is the
+/// machine's). Never a segmentation fault inside wgpu's writes to staging buffers it could not
+/// map, or inside lavapipe's compiler, as before. A 4096² texture, caps from 0.8 to 2.2 GB.
 #[test]
-fn gpu_buffers_the_machine_cannot_hold_are_refused_before_upload() {
+fn a_gpu_render_under_a_memory_cap_finishes_or_is_refused_in_one_line() {
     let dir = temp_dir("upload-memory");
-    image::RgbImage::from_pixel(8192, 8192, image::Rgb([200, 120, 40]))
+    image::RgbImage::from_pixel(4096, 4096, image::Rgb([200, 120, 40]))
         .save(dir.join("big.png"))
         .unwrap();
     let textured = small().replace(
@@ -365,30 +366,49 @@ fn gpu_buffers_the_machine_cannot_hold_are_refused_before_upload() {
     );
     let scene = write(&dir, "s.toml", &textured);
     let out = dir.join("s.png");
-    let capped = |cap: &str| {
-        Command::new("sh")
+    let refusals = [
+        "opening llvmpipe",
+        "compiling the kernel on",
+        "the scene's meshes and textures need about",
+        "the scene's buffers need about",
+    ];
+    let mut seen = std::collections::BTreeSet::new();
+    for cap in (800..=2200).step_by(100) {
+        let _ = std::fs::remove_file(&out);
+        let o = Command::new("sh")
             .arg("-c")
             .arg(format!(
-                "ulimit -v {cap} && exec \"$0\" render \"$1\" --backend gpu -o \"$2\""
+                "ulimit -v {cap}000 && exec \"$0\" render \"$1\" --backend gpu --quiet -o \"$2\""
             ))
             .arg(env!("CARGO_BIN_EXE_traco"))
             .arg(&scene)
             .arg(&out)
             .output()
-            .expect("run sh")
-    };
-    let o = capped("3500000");
-    let e = stderr(&o);
-    assert_eq!((o.status.code(), e.lines().count()), (Some(1), 1), "{e}");
+            .expect("run sh");
+        let e = stderr(&o);
+        if o.status.success() {
+            assert!(out.exists(), "cap {cap} MB: no output");
+            seen.insert("rendered");
+            continue;
+        }
+        assert_eq!(
+            (o.status.code(), e.lines().count()),
+            (Some(1), 1),
+            "cap {cap} MB: {e}"
+        );
+        let refusal = refusals.iter().find(|r| e.contains(*r));
+        assert!(
+            refusal.is_some() && e.contains("cannot allocate"),
+            "cap {cap} MB: {e}"
+        );
+        assert!(!out.exists(), "cap {cap} MB: an output beside a refusal");
+        seen.insert(refusal.unwrap());
+    }
+    // Negative control of the range: it reaches the last refusal and a render.
     assert!(
-        e.contains("the scene's buffers need about 1.2 GiB of this machine's memory"),
-        "{e}"
+        seen.contains("the scene's buffers need about") && seen.contains("rendered"),
+        "{seen:?}"
     );
-    assert!(!out.exists());
-    // Negative control: with a gigabyte more, it renders.
-    let o = capped("4500000");
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(out.exists());
 }
 
 /// Inputs each within their bounds can multiply past f32's range: such an image is refused

@@ -24,9 +24,11 @@ fn bad_gltf_input_is_one_clear_error() {
     assert!(e.line().is_some(), "{e}");
     assert!(
         e.to_string()
-            .contains("more than belongs here (an array too long, or text after the end) at line"),
+            .ends_with("more than belongs here (an array too long, or text after the end)"),
         "{e}"
     );
+    // The place once, before the message: not again inside it.
+    assert!(!e.to_string().contains(" at line "), "{e}");
     // An OBJ file imported, or a glTF file as a mesh's file, is named for what it is.
     std::fs::write(dir.join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let e = import_error(&dir, "m.obj");

@@ -86,7 +86,12 @@ pub(super) fn glb_fault(e: &gltf::binary::Error, len: usize) -> String {
 /// A JSON fault as the parser says it, but for "trailing characters", which it also says of an
 /// array longer than its type (a matrix of 17 numbers).
 pub(super) fn json_fault(e: &gltf::json::Error) -> String {
+    // The place is told as the message's line and column, before it: not again in it.
     let text = e.to_string();
+    let text = match text.rfind(" at line ") {
+        Some(at) => text[..at].to_string(),
+        None => text,
+    };
     match text.strip_prefix("trailing characters") {
         Some(rest) => {
             format!("more than belongs here (an array too long, or text after the end){rest}")

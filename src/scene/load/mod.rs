@@ -98,13 +98,31 @@ fn needs(text: &str, at: usize, message: &str) -> Option<String> {
 }
 
 /// TOML's dates and times reach serde as tables of one private key, so a date where a number
-/// belongs (`radius = 1979-05-27`) would be called a table: it is named as what it is.
+/// belongs (`radius = 1979-05-27`) would be called a table, and one where a table belongs would
+/// be an unknown field of that key's name: each is named as what it is. A value other than a
+/// string where a name belongs (`type = 5`) is named too: the parser says only "wanted string
+/// or table".
 fn dated(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<String> {
-    let rest = message.strip_prefix("invalid type: a table")?;
     let value = text.get(span)?.trim();
-    value
-        .starts_with(|c: char| c.is_ascii_digit())
-        .then(|| format!("invalid type: a date or time `{value}`{rest}"))
+    // 1979-05-27 or 07:32:00, and what follows them: never a number.
+    let b = value.as_bytes();
+    let date = b.first().is_some_and(u8::is_ascii_digit)
+        && (b.get(4) == Some(&b'-') || b.get(2) == Some(&b':'));
+    let what = match date {
+        true => format!("a date or time `{value}`"),
+        false => format!("`{value}`"),
+    };
+    if let Some(rest) = message
+        .strip_prefix("invalid type: a table")
+        .filter(|_| date)
+    {
+        return Some(format!("invalid type: {what}{rest}"));
+    }
+    if message.starts_with("unknown field `$__toml_private_datetime`") {
+        return Some(format!("invalid type: {what}, expected a table"));
+    }
+    (message == "wanted string or table")
+        .then(|| format!("invalid type: {what}, expected a name in quotes"))
 }
 
 /// A parse error in the scene format's words, not Rust's: serde names the field's Rust type
