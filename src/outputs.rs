@@ -107,12 +107,19 @@ pub fn remove_temporaries_on_signals() {
                 for p in open.iter() {
                     let _ = std::fs::remove_file(p);
                 }
-                if let Ok(on) = ON_SIGNAL.lock() {
-                    let name = signal_hook::low_level::signal_name(signal);
-                    if let (Some(say), Some(name)) = (on.as_ref(), name) {
-                        say(name);
+                // Said from a thread of its own, waited for briefly: a log that cannot be
+                // written now (a full pipe) must not keep traco from ending.
+                let (said, heard) = std::sync::mpsc::channel();
+                std::thread::spawn(move || {
+                    if let Ok(on) = ON_SIGNAL.lock() {
+                        let name = signal_hook::low_level::signal_name(signal);
+                        if let (Some(say), Some(name)) = (on.as_ref(), name) {
+                            say(name);
+                        }
                     }
-                }
+                    let _ = said.send(());
+                });
+                let _ = heard.recv_timeout(std::time::Duration::from_millis(500));
                 let _ = signal_hook::low_level::emulate_default_handler(signal);
                 std::process::exit(128 + signal);
             }

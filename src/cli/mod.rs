@@ -205,7 +205,13 @@ pub fn main() -> ExitCode {
         _ => progress::Mode::Plain,
     };
     let error = move |message: &str| progress::say(mode, "error", message);
-    traco::outputs::say_on_signal(move |name| error(&format!("ended by {name}")));
+    traco::outputs::say_on_signal(move |name| {
+        // On a terminal the line a progress bar was drawn on is cleared first.
+        if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            eprint!("\r\x1b[2K");
+        }
+        error(&format!("ended by {name}"));
+    });
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Check { scene } => check::run(&scene),

@@ -5,8 +5,8 @@ use anyhow::{anyhow, bail, Context, Result};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// What opening a CPU device (lavapipe) is asked to leave free: the render of a sphere faulted
-/// in wgpu's device creation under `ulimit -v 900000` and ran under 1100000.
+/// What opening a CPU device (lavapipe) is asked to leave free, measured on 2 cores: the render
+/// of a sphere faulted in wgpu's device creation under `ulimit -v 950000` and ran under 1000000.
 const DEVICE_MARGIN: u64 = 576 << 20;
 
 /// The most bytes `Gpu::buffer_with` stages at once.
@@ -80,7 +80,7 @@ pub struct Gpu {
     /// device (which stays lost).
     failure: Arc<Mutex<Option<Failure>>>,
     /// The bytes `buffer_with` has staged since it last waited for them.
-    staged: std::sync::atomic::AtomicU64,
+    staged: Mutex<u64>,
     /// Tells devices apart, for the kernels compiled for each (`pipeline`).
     pub id: u64,
 }
@@ -139,7 +139,7 @@ impl Gpu {
             device,
             queue,
             failure,
-            staged: std::sync::atomic::AtomicU64::new(0),
+            staged: Mutex::new(0),
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
                 NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
@@ -193,19 +193,20 @@ impl Gpu {
         // A piece at a time, submitted and waited for once a piece's worth is staged, over
         // this buffer and the ones before: wgpu holds what is written in a copy of its own until
         // then, so arrays of hundreds of MiB are not held twice more. At most two pieces staged.
-        use std::sync::atomic::Ordering::Relaxed;
+        // Under the lock, so that writes from several threads are counted together.
+        let mut staged = self.staged.lock().unwrap_or_else(|e| e.into_inner());
         for (k, piece) in contents.chunks(WRITE_PIECE).enumerate() {
             self.queue
                 .write_buffer(&buffer, (k * WRITE_PIECE) as u64, piece);
-            let staged = self.staged.fetch_add(piece.len() as u64, Relaxed) + piece.len() as u64;
-            if staged >= WRITE_PIECE as u64 {
+            *staged += piece.len() as u64;
+            if *staged >= WRITE_PIECE as u64 {
                 self.queue.submit(None);
                 // A lost device is told by the error scope or the next wait.
                 let _ = self.device.poll(wgpu::PollType::Wait {
                     submission_index: None,
                     timeout: Some(std::time::Duration::from_secs(600)),
                 });
-                self.staged.store(0, Relaxed);
+                *staged = 0;
             }
         }
         buffer

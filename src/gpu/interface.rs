@@ -237,7 +237,8 @@ pub enum Counter {
     /// The most loop iterations one sample took (an atomic maximum).
     MostIterations,
     /// How many times each ray count passed 2³², in its own word (`add_carried`): a block's
-    /// count over a tile's samples can (256 pixels × 4096 samples × 4096 rays a sample).
+    /// count over a tile's samples can (256 pixels × up to 65,536 samples × the rays of each).
+    /// An invocation's own count in one dispatch, and a subgroup's sum of them, stay 32-bit.
     CameraCarry,
     ShadowCarry,
     SecondaryCarry,

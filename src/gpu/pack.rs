@@ -181,7 +181,7 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
             }),
         })
         .collect();
-    let (textures, texels) = pack_textures(scene);
+    let (textures, texels) = pack_textures(scene, large.texels);
     let mut use_bvh = 0;
     if scene.render.bvh {
         use_bvh |= USE_MESH_BVH;
@@ -204,7 +204,6 @@ pub fn pack(scene: &Scene, tlas: bool) -> PackedScene {
     }
 }
 
-/// Each texture with its object-to-texture map, and every image's texels once, in order.
 /// The elements of the packed arrays that grow with the scene: vertices, normals, uvs and BVH
 /// nodes (two each) in `geometry`, triangles, and texels, of 16 bytes each; known before they
 /// are made, so that a machine that cannot hold them is told so (`Plan::new`).
@@ -235,8 +234,9 @@ impl LargeArrays {
     }
 }
 
-fn pack_textures(scene: &Scene) -> (Vec<layout::Texture>, Vec<[f32; 4]>) {
-    let mut texels = Vec::with_capacity(LargeArrays::of(scene).texels);
+/// Each texture with its object-to-texture map, and every image's texels once, in order.
+fn pack_textures(scene: &Scene, texel_count: usize) -> (Vec<layout::Texture>, Vec<[f32; 4]>) {
+    let mut texels = Vec::with_capacity(texel_count);
     let mut first = Vec::new();
     for img in &scene.images {
         first.push(texels.len() as u32);

@@ -22,11 +22,11 @@ fn cache() -> &'static Mutex<HashMap<Key, Arc<Kernel>>> {
     KERNELS.get_or_init(Default::default)
 }
 
-/// The kernel for `config` and `entry`, compiled from `source` on first use.
-/// What compiling a kernel on a CPU device is asked to leave free, measured under `ulimit -v`:
-/// lavapipe's compiler faulted where less was left.
+/// What compiling a kernel on a CPU device is asked to leave free, measured under `ulimit -v`
+/// on 2 cores: lavapipe's compiler faulted where less was left.
 const COMPILE_MARGIN: u64 = 256 << 20;
 
+/// The kernel for `config` and `entry`, compiled from `source` on first use.
 pub fn kernel(
     gpu: &Gpu,
     config: KernelConfig,

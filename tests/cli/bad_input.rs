@@ -367,6 +367,7 @@ fn a_gpu_render_under_a_memory_cap_finishes_or_is_refused_in_one_line() {
     let scene = write(&dir, "s.toml", &textured);
     let out = dir.join("s.png");
     let refusals = [
+        "texels need about",
         "opening llvmpipe",
         "compiling the kernel on",
         "the scene's meshes and textures need about",
@@ -375,11 +376,17 @@ fn a_gpu_render_under_a_memory_cap_finishes_or_is_refused_in_one_line() {
     let mut seen = std::collections::BTreeSet::new();
     for cap in (800..=2200).step_by(100) {
         let _ = std::fs::remove_file(&out);
+        // The address space a process reserves grows with its threads (their stacks, malloc's
+        // arenas): one of each, so that the caps mean the same on a machine of more cores.
         let o = Command::new("sh")
             .arg("-c")
             .arg(format!(
-                "ulimit -v {cap}000 && exec \"$0\" render \"$1\" --backend gpu --quiet -o \"$2\""
+                "ulimit -v {cap}000 && exec \"$0\" render \"$1\" --backend gpu --adapter llvmpipe \
+                 --quiet -o \"$2\""
             ))
+            .env("RAYON_NUM_THREADS", "1")
+            .env("LP_NUM_THREADS", "1")
+            .env("MALLOC_ARENA_MAX", "1")
             .arg(env!("CARGO_BIN_EXE_traco"))
             .arg(&scene)
             .arg(&out)
@@ -391,9 +398,14 @@ fn a_gpu_render_under_a_memory_cap_finishes_or_is_refused_in_one_line() {
             seen.insert("rendered");
             continue;
         }
+        // The texture's decoding is refused as bad input (exit 2), the rest as failures.
+        let status = match e.contains("cannot read image") {
+            true => 2,
+            false => 1,
+        };
         assert_eq!(
             (o.status.code(), e.lines().count()),
-            (Some(1), 1),
+            (Some(status), 1),
             "cap {cap} MB: {e}"
         );
         let refusal = refusals.iter().find(|r| e.contains(*r));

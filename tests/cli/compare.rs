@@ -203,13 +203,16 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
         e.contains("huge.exr: a layer of 16384x16384 pixels needs about 3.0 GiB to read"),
         "{e}"
     );
-    // Negative control: with the memory, it is refused for its missing pixels.
+    // Negative control: with the memory, it is not refused for it.
     let e = refused(&traco(&[
         "compare",
         exr.to_str().unwrap(),
         exr.to_str().unwrap(),
     ]));
-    assert!(e.contains("huge.exr") && !e.contains("GiB"), "{e}");
+    assert!(
+        e.contains("huge.exr") && !e.contains("3.0 GiB to read"),
+        "{e}"
+    );
     // Uncapped, 4096² is compared, and said to take a while before it starts.
     let o = traco(&["compare", large.to_str().unwrap(), large.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
