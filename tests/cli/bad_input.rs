@@ -1,8 +1,8 @@
 //! Bad scenes, overrides and usage, and sizes the machine cannot hold: exit 2, one line.
 
 use crate::common::{self, stderr, temp_dir, traco};
-use crate::run::{declared_png, refused, render, small, write};
-use std::process::Command;
+use crate::run::{capped, declared_png, refused, render, small, write};
+use std::ffi::OsStr;
 
 #[test]
 fn a_bad_scene_exits_2_with_one_located_line_and_writes_nothing() {
@@ -266,14 +266,8 @@ fn a_texture_the_machine_cannot_hold_is_refused_before_decoding() {
          [materials.m]\ncolor_texture = \"t\"\n[[objects]]\nmaterial = \"m\"\n",
     );
     let scene = write(&dir, "s.toml", &textured);
-    let o = Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -v 2000000 && exec \"$0\" check \"$1\"")
-        .arg(env!("CARGO_BIN_EXE_traco"))
-        .arg(&scene)
-        .output()
-        .expect("run sh");
-    let e = refused(&o);
+    let o = capped(2_000_000, &[OsStr::new("check"), scene.as_os_str()]).output();
+    let e = refused(&o.expect("run sh"));
     assert!(
         e.contains("big.png") && e.contains("8192x8192 texels need about 2.5 GiB"),
         "{e}"
@@ -296,14 +290,21 @@ fn an_image_the_machine_cannot_hold_is_refused_before_any_work() {
         &small().replace("width = 16\nheight = 12", "width = 16384\nheight = 16384"),
     );
     let out = dir.join("big.png");
-    let o = Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -v 3000000 && exec \"$0\" render \"$1\" --backend cpu -o \"$2\"")
-        .arg(env!("CARGO_BIN_EXE_traco"))
-        .arg(&scene)
-        .arg(&out)
-        .output()
-        .expect("run sh");
+    let args = [
+        OsStr::new("render"),
+        scene.as_os_str(),
+        OsStr::new("--backend"),
+    ];
+    let o = capped(
+        3_000_000,
+        &[
+            &args[..],
+            &[OsStr::new("cpu"), OsStr::new("-o"), out.as_os_str()],
+        ]
+        .concat(),
+    )
+    .output()
+    .expect("run sh");
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert_eq!(e.lines().count(), 1, "{e}");
@@ -328,23 +329,18 @@ fn a_torus_the_machine_cannot_build_is_refused_at_its_line() {
             common::light("[2.0, -3.0, 5.0]")
         )
     };
-    let capped = |scene: &std::path::Path| {
-        Command::new("sh")
-            .arg("-c")
-            .arg("ulimit -v 1500000 && exec \"$0\" check \"$1\"")
-            .arg(env!("CARGO_BIN_EXE_traco"))
-            .arg(scene)
-            .output()
-            .expect("run sh")
+    let check = |scene: &std::path::Path| {
+        let args = [OsStr::new("check"), scene.as_os_str()];
+        capped(1_500_000, &args).output().expect("run sh")
     };
     let big = write(&dir, "big.toml", &torus("[4096, 2048]"));
-    let e = refused(&capped(&big));
+    let e = refused(&check(&big));
     assert!(
         e.contains("big.toml:") && e.contains("its 16777216 triangles need about 3.3 GiB to build"),
         "{e}"
     );
     // Negative control: a torus of 20,000 triangles under the same cap is built.
-    let o = capped(&write(&dir, "small.toml", &torus("[100, 100]")));
+    let o = check(&write(&dir, "small.toml", &torus("[100, 100]")));
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -378,18 +374,17 @@ fn a_gpu_render_under_a_memory_cap_finishes_or_is_refused_in_one_line() {
         let _ = std::fs::remove_file(&out);
         // The address space a process reserves grows with its threads (their stacks, malloc's
         // arenas): one of each, so that the caps mean the same on a machine of more cores.
-        let o = Command::new("sh")
-            .arg("-c")
-            .arg(format!(
-                "ulimit -v {cap}000 && exec \"$0\" render \"$1\" --backend gpu --adapter llvmpipe \
-                 --quiet -o \"$2\""
-            ))
+        let args = [
+            OsStr::new("render"),
+            scene.as_os_str(),
+            OsStr::new("-o"),
+            out.as_os_str(),
+        ];
+        let gpu = ["--backend", "gpu", "--adapter", "llvmpipe", "--quiet"].map(OsStr::new);
+        let o = capped(cap * 1000, &[&args[..], &gpu].concat())
             .env("RAYON_NUM_THREADS", "1")
             .env("LP_NUM_THREADS", "1")
             .env("MALLOC_ARENA_MAX", "1")
-            .arg(env!("CARGO_BIN_EXE_traco"))
-            .arg(&scene)
-            .arg(&out)
             .output()
             .expect("run sh");
         let e = stderr(&o);

@@ -127,11 +127,12 @@ fn compare_reads_a_jpeg_and_names_both_files_of_different_sizes() {
 fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
     let dir = temp_dir("compare-memory");
     let capped = |a: &std::path::Path, b: &std::path::Path| {
-        Command::new("sh")
-            .arg("-c")
-            .arg("ulimit -v 1500000 && exec \"$0\" compare \"$1\" \"$2\"")
-            .arg(env!("CARGO_BIN_EXE_traco"))
-            .args([a, b])
+        let args = [
+            std::ffi::OsStr::new("compare"),
+            a.as_os_str(),
+            b.as_os_str(),
+        ];
+        crate::run::capped(1_500_000, &args)
             .output()
             .expect("run sh")
     };
