@@ -77,7 +77,7 @@ pub fn image_limits(side: u32) -> image::Limits {
 }
 
 /// Whether every layer of the EXR file `bytes` is at most `side` pixels a side, and its largest
-/// one's f32 RGB pixels can be allocated, read from its headers alone: its decoder allocates a
+/// one's f32 RGB pixels can be decoded, read from its headers alone: its decoder allocates a
 /// layer's pixels as soon as it has read them, so a header of a few bytes could ask for more
 /// memory than there is. Headers that do not parse pass, for the decoder to say why.
 pub fn exr_within(bytes: &[u8], side: usize) -> Result<(), String> {
@@ -93,12 +93,14 @@ pub fn exr_within(bytes: &[u8], side: usize) -> Result<(), String> {
             s.height()
         ));
     }
+    // Twice the f32 RGB pixels: the decoder's own buffers beside them (a 4096×2048 piece under
+    // `ulimit -v 400000` was granted its 12 bytes a pixel, then aborted while decoding).
     match sizes().max_by_key(|s| s.area()) {
-        Some(s) if !can_allocate(s.area() as u64 * 12) => Err(format!(
+        Some(s) if !can_allocate(s.area() as u64 * 24) => Err(format!(
             "a layer of {}x{} pixels needs about {} to read, which this machine cannot allocate",
             s.width(),
             s.height(),
-            gib(s.area() as u64 * 12)
+            gib(s.area() as u64 * 24)
         )),
         _ => Ok(()),
     }

@@ -720,3 +720,76 @@ fn missing_pixels_are_told_before_the_frames_film_is_made() {
     );
     assert!(!merged.exists());
 }
+
+/// `traco merge` under any cap of its address space merges or is refused in one line (exit 2)
+/// by what it could not allocate, asked first: a piece's pixels, from its header, with the
+/// decoder's buffers beside them, then the frame's film. Never an abort inside the EXR decoder,
+/// as a 4096×2048 piece under `ulimit -v 400000` was. Two halves of a 4096² frame, caps from 300
+/// to 800 MB.
+#[test]
+fn a_merge_under_a_memory_cap_merges_or_is_refused_in_one_line() {
+    let dir = temp_dir("merge-memory");
+    let scene = dir.join("s.toml");
+    let text = "[render]\nwidth = 16\nheight = 12\n".to_string()
+        + &common::camera("[0.0, 0.0, 3.0]", "[0.0, 0.0, 0.0]")
+        + &common::light("[1.0, 2.0, 3.0]")
+        + &common::sphere("[0.0, 0.0, 0.0]", "1.0");
+    std::fs::write(&scene, text).unwrap();
+    let pieces: Vec<_> = (0..2).map(|i| dir.join(format!("p{i}.exr"))).collect();
+    for (i, p) in pieces.iter().enumerate() {
+        let o = traco(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--width",
+            "4096",
+            "--height",
+            "4096",
+            "--samples",
+            "1",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--tile",
+            &format!("{i}/2"),
+            "-o",
+            p.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let merged = dir.join("m.exr");
+    let mut seen = std::collections::BTreeSet::new();
+    for cap in (300..=800).step_by(50) {
+        let _ = std::fs::remove_file(&merged);
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                // One reading thread: a many-core host's thread stacks stay out of the cap.
+                "ulimit -v {cap}000; RAYON_NUM_THREADS=1 exec '{}' merge -o '{}' '{}' '{}'",
+                env!("CARGO_BIN_EXE_traco"),
+                merged.display(),
+                pieces[0].display(),
+                pieces[1].display()
+            ))
+            .output()
+            .unwrap();
+        let e = stderr(&o);
+        if o.status.success() {
+            assert!(merged.exists(), "cap {cap} MB: no output");
+            seen.insert("merged");
+            continue;
+        }
+        assert_eq!(
+            (o.status.code(), e.lines().count()),
+            (Some(2), 1),
+            "cap {cap} MB: {e}"
+        );
+        assert!(e.contains("cannot allocate"), "cap {cap} MB: {e}");
+        assert!(!merged.exists(), "cap {cap} MB: an output beside a refusal");
+        seen.insert(match e.contains("for its film") {
+            true => "film",
+            false => "piece",
+        });
+    }
+    // Negative control of the range: it reaches the film's refusal and a merge.
+    assert!(seen.contains("film") && seen.contains("merged"), "{seen:?}");
+}

@@ -201,7 +201,7 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
     std::fs::write(&exr, bytes).unwrap();
     let e = refused(&capped(&exr, &exr));
     assert!(
-        e.contains("huge.exr: a layer of 16384x16384 pixels needs about 3.0 GiB to read"),
+        e.contains("huge.exr: a layer of 16384x16384 pixels needs about 6.0 GiB to read"),
         "{e}"
     );
     // Negative control: with the memory, it is not refused for it.
@@ -211,7 +211,7 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
         exr.to_str().unwrap(),
     ]));
     assert!(
-        e.contains("huge.exr") && !e.contains("3.0 GiB to read"),
+        e.contains("huge.exr") && !e.contains("6.0 GiB to read"),
         "{e}"
     );
     // Uncapped, 4096² is compared, and said to take a while before it starts.
