@@ -3,7 +3,8 @@
 //! decisions).
 
 mod common;
-use common::{load_small, stderr, temp_dir, traco};
+use common::{capped, load_small, stderr, temp_dir, traco};
+use std::ffi::OsStr;
 use traco::film::Film;
 use traco::piece::{self, Crop};
 use traco::scene::SamplerKind;
@@ -700,15 +701,15 @@ fn missing_pixels_are_told_before_the_frames_film_is_made() {
 
     let corner = piece("corner.exr", (0, 0, 1, 1), (16384, 16384));
     let merged = dir.join("m.png");
-    let o = std::process::Command::new("sh")
-        .arg("-c")
-        .arg(format!(
-            // One reading thread: a many-core host's thread stacks stay out of the cap.
-            "ulimit -v 1500000; RAYON_NUM_THREADS=1 exec '{}' merge -o '{}' '{}'",
-            env!("CARGO_BIN_EXE_traco"),
-            merged.display(),
-            corner.display()
-        ))
+    // One reading thread: a many-core host's thread stacks stay out of the cap.
+    let args = [
+        OsStr::new("merge"),
+        OsStr::new("-o"),
+        merged.as_os_str(),
+        corner.as_os_str(),
+    ];
+    let o = capped(1_500_000, &args)
+        .env("RAYON_NUM_THREADS", "1")
         .output()
         .unwrap();
     let e = stderr(&o);
@@ -760,16 +761,14 @@ fn a_merge_under_a_memory_cap_merges_or_is_refused_in_one_line() {
     let mut seen = std::collections::BTreeSet::new();
     for cap in (300..=800).step_by(50) {
         let _ = std::fs::remove_file(&merged);
-        let o = std::process::Command::new("sh")
-            .arg("-c")
-            .arg(format!(
-                // One reading thread: a many-core host's thread stacks stay out of the cap.
-                "ulimit -v {cap}000; RAYON_NUM_THREADS=1 exec '{}' merge -o '{}' '{}' '{}'",
-                env!("CARGO_BIN_EXE_traco"),
-                merged.display(),
-                pieces[0].display(),
-                pieces[1].display()
-            ))
+        // One reading thread: a many-core host's thread stacks stay out of the cap.
+        let args = ["merge".as_ref(), "-o".as_ref(), merged.as_os_str()];
+        let args: Vec<&OsStr> = args
+            .into_iter()
+            .chain(pieces.iter().map(|p| p.as_os_str()))
+            .collect();
+        let o = capped(cap * 1000, &args)
+            .env("RAYON_NUM_THREADS", "1")
             .output()
             .unwrap();
         let e = stderr(&o);

@@ -1,7 +1,8 @@
 //! Bad scenes, overrides and usage, and sizes the machine cannot hold: exit 2, one line.
 
+use crate::common::capped;
 use crate::common::{self, stderr, temp_dir, traco};
-use crate::run::{capped, declared_png, refused, render, small, write};
+use crate::run::{declared_png, refused, render, small, write};
 use std::ffi::OsStr;
 
 #[test]

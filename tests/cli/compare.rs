@@ -132,7 +132,7 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
             a.as_os_str(),
             b.as_os_str(),
         ];
-        crate::run::capped(1_500_000, &args)
+        crate::common::capped(1_500_000, &args)
             .output()
             .expect("run sh")
     };

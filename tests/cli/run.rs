@@ -2,7 +2,7 @@
 
 use crate::common::{self, stderr, traco};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// `traco render SCENE -o OUT ARGS…`.
 pub fn render(scene: &Path, out: &Path, args: &[&str]) -> Output {
@@ -22,17 +22,6 @@ pub fn refused(o: &Output) -> String {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     err
-}
-
-/// traco with `args` under `ulimit -v kb`: a cap of its address space, so that what it cannot
-/// allocate shows on a machine of any memory.
-pub fn capped<S: AsRef<std::ffi::OsStr>>(kb: u64, args: &[S]) -> Command {
-    let mut c = Command::new("sh");
-    c.arg("-c")
-        .arg(format!("ulimit -v {kb} && exec \"$0\" \"$@\""))
-        .arg(env!("CARGO_BIN_EXE_traco"))
-        .args(args);
-    c
 }
 
 /// A PNG of a few bytes that declares `w`×`h` 8-bit grey pixels: its signature, its header, the

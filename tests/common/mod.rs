@@ -7,6 +7,17 @@ use traco::film::Film;
 use traco::scene::{self, Scene};
 use traco::{render_cpu, RenderOptions};
 
+/// traco with `args` under `ulimit -v kb`: a cap of its address space, so that what it cannot
+/// allocate shows on a machine of any memory.
+pub fn capped<S: AsRef<std::ffi::OsStr>>(kb: u64, args: &[S]) -> std::process::Command {
+    let mut c = std::process::Command::new("sh");
+    c.arg("-c")
+        .arg(format!("ulimit -v {kb} && exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_traco"))
+        .args(args);
+    c
+}
+
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
