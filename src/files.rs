@@ -61,6 +61,19 @@ pub fn can_allocate(bytes: u64) -> bool {
         .is_some_and(|n| Vec::<u8>::new().try_reserve_exact(n).is_ok())
 }
 
+/// What the scene asks of this machine's memory beyond what it grants: the render's caller
+/// names the scene file before it, as for every other refusal of the scene.
+#[derive(Debug)]
+pub struct Unaffordable(pub String);
+
+impl std::fmt::Display for Unaffordable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Unaffordable {}
+
 /// `bytes` in GiB, to a tenth, for the messages of what cannot be allocated.
 pub fn gib(bytes: u64) -> String {
     format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)

@@ -156,6 +156,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             if let Some(limit) = e.downcast_ref::<traco::gpu::binding::BeyondAdapter>() {
                 return Err(Failure::Input(format!("{}: {limit}", args.scene.display())));
             }
+            if let Some(m) = e.downcast_ref::<traco::files::Unaffordable>() {
+                return Err(Failure::Other(anyhow::anyhow!(
+                    "{}: {m}",
+                    args.scene.display()
+                )));
+            }
             return Err(Failure::Other(e));
         }
     };

@@ -276,6 +276,23 @@ mod tests {
         assert!(sphere_roots(DVec3::new(0.0, 2.0, -5.0), DVec3::Z, DVec3::ZERO, 1.0).is_none());
     }
 
+    #[test]
+    fn sphere_roots_are_alike_for_either_zero_of_b() {
+        // From the centre b = f·d is a signed zero: copysign must not make q zero for either.
+        let up = DVec3::new(0.0, 0.0, 2.0);
+        let down = DVec3::new(-0.0, -0.0, -2.0);
+        assert!(DVec3::ZERO.dot(up).is_sign_positive());
+        assert!(DVec3::ZERO.dot(down).is_sign_negative());
+        for d in [up, down] {
+            assert_eq!(
+                sphere_roots(DVec3::ZERO, d, DVec3::ZERO, 1.0),
+                Some((-0.5, 0.5))
+            );
+        }
+        // A sphere of radius 0 seen from its centre has no distance to give.
+        assert_eq!(sphere_roots(DVec3::ZERO, down, DVec3::ZERO, 0.0), None);
+    }
+
     /// The slab test with `f64::min` and `max`, as it was: `box_slab` must give its distances.
     fn box_slab_by_min_and_max(o: DVec3, d: DVec3, min: DVec3, max: DVec3) -> Option<(f64, f64)> {
         let (mut near, mut far) = (f64::NEG_INFINITY, f64::INFINITY);

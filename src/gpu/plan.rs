@@ -94,11 +94,12 @@ impl Plan {
         // Asked of the allocator first, as the buffers they go into are (`upload`).
         let large = super::pack::LargeArrays::of(scene).bytes();
         if !crate::files::can_allocate(large) {
-            anyhow::bail!(
+            return Err(crate::files::Unaffordable(format!(
                 "the scene's meshes and textures need about {} packed for the GPU, which this \
                  machine cannot allocate",
                 crate::files::gib(large)
-            );
+            ))
+            .into());
         }
         let mut packed = pack(scene, tlas);
         if hardware {
@@ -109,6 +110,8 @@ impl Plan {
                 // `auto` takes the kernel's own walks where the ray queries cannot hold the scene.
                 hardware = false;
                 tlas = uses_tlas(scene, adapter);
+                // Let go of the first packing before the second: the ask above was for one.
+                drop(packed);
                 packed = pack(scene, tlas);
             }
         }

@@ -105,12 +105,13 @@ fn host_memory_for(gpu: &Gpu, plan: &Plan) -> Result<()> {
         _ => 2 * piece,
     };
     if !crate::files::can_allocate(host) {
-        anyhow::bail!(
+        return Err(crate::files::Unaffordable(format!(
             "the scene's buffers need about {} of this machine's memory on {}, which it \
              cannot allocate",
             crate::files::gib(host),
             gpu.info.name
-        );
+        ))
+        .into());
     }
     Ok(())
 }

@@ -410,6 +410,13 @@ fn a_gpu_render_under_a_memory_cap_finishes_or_is_refused_in_one_line() {
             "cap {cap} MB: {e}"
         );
         assert!(!out.exists(), "cap {cap} MB: an output beside a refusal");
+        // What the scene asks is told of the scene's file; the device's margins are the device's.
+        if refusal.unwrap().starts_with("the scene's") {
+            assert!(
+                e.starts_with(&format!("error: {}: ", scene.display())),
+                "cap {cap} MB: {e}"
+            );
+        }
         seen.insert(refusal.unwrap());
     }
     // Negative control of the range: it reaches the last refusal and a render.
