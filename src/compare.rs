@@ -39,18 +39,26 @@ pub struct Tolerance {
 
 impl std::fmt::Display for Tolerance {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        // 0.999 × 100 is 99.89999999999999 in f64: four decimals, trailing zeros cut.
-        let share = format!("{:.4}", self.min_share_within * 100.0);
-        let share = share.trim_end_matches('0').trim_end_matches('.');
         write!(
             f,
-            "(at least {share}% of pixels within 1/255, mean FLIP at most {}, every pixel finite)",
+            "(at least {}% of pixels within 1/255, mean FLIP at most {}, every pixel finite)",
+            self.share_percent(),
             self.max_flip_mean
         )
     }
 }
 
 impl Tolerance {
+    /// The share of pixels within 1/255 it asks, in percent as written: 0.999 × 100 is
+    /// 99.89999999999999 in f64, so four decimals, trailing zeros cut.
+    fn share_percent(&self) -> String {
+        let share = format!("{:.4}", self.min_share_within * 100.0);
+        share
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    }
+
     /// f32 against f64 differs only at silhouettes and shadow edges.
     pub const CROSS_PRECISION: Tolerance = Tolerance {
         min_share_within: 0.999,
@@ -135,15 +143,39 @@ impl Comparison {
     }
 
     pub fn check(&self, tol: Tolerance) -> Result<(), String> {
-        let fail = self.non_finite_reference > 0
-            || self.non_finite_test > 0
-            || self.share_within() < tol.min_share_within
-            || self.flip_mean > tol.max_flip_mean;
-        if fail {
-            Err(format!("images differ beyond tolerance {tol}: {self}"))
-        } else {
-            Ok(())
+        match self.missed(tol).is_empty() {
+            true => Ok(()),
+            false => Err(format!("images differ beyond tolerance {tol}: {self}")),
         }
+    }
+
+    /// Each part of `tol` the images miss, with the measure that misses it: what `traco
+    /// compare` says in its error, the whole comparison being its output already.
+    pub fn missed(&self, tol: Tolerance) -> Vec<String> {
+        let mut missed = Vec::new();
+        let share = self.share_within();
+        if share < tol.min_share_within {
+            missed.push(format!(
+                "{:.3}% of pixels within 1/255, not at least {}%",
+                100.0 * share,
+                tol.share_percent()
+            ));
+        }
+        if self.flip_mean > tol.max_flip_mean {
+            missed.push(format!(
+                "mean FLIP {:.5}, not at most {}",
+                self.flip_mean, tol.max_flip_mean
+            ));
+        }
+        for (count, image) in [
+            (self.non_finite_reference, "the first"),
+            (self.non_finite_test, "the second"),
+        ] {
+            if count > 0 {
+                missed.push(format!("{count} pixel(s) of {image} image not finite"));
+            }
+        }
+        missed
     }
 }
 

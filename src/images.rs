@@ -15,11 +15,25 @@ pub struct Linear {
 /// EXR is linear already. Alpha is ignored; grey images become grey RGB. The message names the
 /// reason alone, for the caller to name the file.
 pub fn decode(bytes: &[u8], side: u32, unit: &str) -> Result<Linear, String> {
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| e.to_string())?;
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| e.to_string())
+    };
+    // The size, from the header alone, named where it is beyond the side.
+    if let Ok((w, h)) = reader()?.into_dimensions() {
+        if w > side || h > side {
+            return Err(format!(
+                "its {w}x{h} {unit} are wider or taller than {side}"
+            ));
+        }
+    }
+    let mut reader = reader()?;
     reader.limits(crate::files::image_limits(side));
     let linear = reader.format() == Some(image::ImageFormat::OpenExr);
+    if linear {
+        whole_exr(bytes)?;
+    }
     let refused = |e| match e {
         image::ImageError::Limits(_) => {
             format!("wider or taller than {side} {unit}, or too large to decode")
@@ -92,22 +106,45 @@ fn grey_exr(bytes: &[u8], side: u32) -> Option<Result<Linear, String>> {
         Ok(image) => image,
         Err(e) => return Some(Err(e.to_string())),
     };
-    // The image crate maps an RGB EXR by its display window: a grey one whose data window is
-    // another would be mapped otherwise, so it is refused.
-    let window = image.attributes.display_window;
-    let layer = &image.layer_data.attributes;
-    if window.position != layer.layer_position || window.size != image.layer_data.size {
-        return Some(Err(
-            "a grey EXR whose data window is not its display window, which traco does not read"
-                .into(),
-        ));
-    }
     let size = image.layer_data.size;
     Some(Ok(Linear {
         width: size.width() as u32,
         height: size.height() as u32,
         pixels: image.layer_data.channel_data.pixels.1,
     }))
+}
+
+/// Refuses an EXR whose data window is not its display window (a piece of a frame that
+/// `render --tile` or `--crop` wrote, an overscan): the image crate maps it by its display
+/// window, black where there is no data, and a texture or an image to compare would be that.
+/// A header that cannot be read is left for the decoder to name.
+fn whole_exr(bytes: &[u8]) -> Result<(), String> {
+    let Ok(meta) = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+    else {
+        return Ok(());
+    };
+    let Some(header) = meta.headers.first() else {
+        return Ok(());
+    };
+    let (data, display) = (
+        header.data_window(),
+        header.shared_attributes.display_window,
+    );
+    if data == display {
+        return Ok(());
+    }
+    let bounds = |b: exr::meta::attribute::IntegerBounds| {
+        format!(
+            "{}x{} at ({}, {})",
+            b.size.0, b.size.1, b.position.0, b.position.1
+        )
+    };
+    Err(format!(
+        "an EXR whose data window ({}) is not its display window ({}), as a piece of a frame's \
+         is: traco reads whole images (`traco merge` joins pieces)",
+        bounds(data),
+        bounds(display)
+    ))
 }
 
 /// From RGB in 0..=1 (`srgb`: encoded, decoded here) or linear.

@@ -81,8 +81,15 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
         }
         diff.write(path)?;
     }
-    c.check(Tolerance::CROSS_PRECISION)
-        .map_err(|e| Failure::Other(anyhow::anyhow!(e)))
+    // The whole comparison is the output above: the error says what missed.
+    let missed = c.missed(Tolerance::CROSS_PRECISION);
+    match missed.is_empty() {
+        true => Ok(()),
+        false => Err(Failure::Other(anyhow::anyhow!(
+            "the images differ beyond tolerance: {}",
+            missed.join("; ")
+        ))),
+    }
 }
 
 /// The image at `path`. A piece of a frame (`render --crop` or `--tile`) is refused: read as an

@@ -128,7 +128,10 @@ mod tests {
         let e = decode_image(p, &encode(MAX_TEXTURE_SIDE + 1))
             .err()
             .unwrap();
-        assert!(e.contains("wider or taller than 16384 texels"), "{e}");
+        assert!(
+            e.contains("its 16385x1 texels are wider or taller than 16384"),
+            "{e}"
+        );
         // Negative control: at the limit it is read.
         assert_eq!(
             decode_image(p, &encode(MAX_TEXTURE_SIDE)).unwrap().width,
@@ -203,6 +206,49 @@ mod tests {
             e.contains("cannot read image") && !e.contains("rgb channels"),
             "{e}"
         );
+        // A piece of a frame (`render --tile`) would be the frame, black outside the piece: refused,
+        // RGB or grey. Control: the same film written as a whole frame is read.
+        let film = crate::film::Film {
+            width: 2,
+            height: 1,
+            pixels: vec![[0.5; 3]; 2],
+        };
+        let piece = dir.join("piece.exr");
+        let framing = |crop| crate::film::Framing {
+            frame: (2, 3),
+            crop,
+            provenance: None,
+        };
+        let crop = crate::geometry::Crop {
+            x0: 0,
+            y0: 1,
+            x1: 2,
+            y1: 2,
+        };
+        film.write_framed(&piece, &framing(crop)).unwrap();
+        let e = read_image(&piece).unwrap_err();
+        assert!(
+            e.contains("data window (2x1 at (0, 1)) is not its display window (2x3 at (0, 0))"),
+            "{e}"
+        );
+        let channels = exr::prelude::SpecificChannels::build()
+            .with_channel("Y")
+            .with_pixel_fn(|_| (0.5f32,));
+        let mut offset = exr::prelude::Image::from_channels((2, 1), channels);
+        offset.layer_data.attributes.layer_position = exr::prelude::Vec2(0, 1);
+        offset.attributes.display_window = exr::meta::attribute::IntegerBounds::new((0, 0), (2, 3));
+        exr::prelude::WritableImage::write(&offset)
+            .to_file(&grey)
+            .unwrap();
+        assert!(read_image(&grey)
+            .unwrap_err()
+            .contains("is not its display window"));
+        let whole = crate::film::Framing {
+            frame: (2, 1),
+            ..framing(crate::geometry::Crop::whole(2, 1))
+        };
+        film.write_framed(&piece, &whole).unwrap();
+        assert_eq!(read_image(&piece).unwrap().texel(1, 0), DVec3::splat(0.5));
         // Its size is read from the headers before its pixels are: a side beyond the limit is
         // refused with nothing allocated (here 2 texels against a limit of 1).
         let bytes = std::fs::read(&exr).unwrap();

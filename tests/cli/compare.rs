@@ -30,12 +30,17 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
     ]);
     assert_eq!(other.status.code(), Some(1));
     assert!(diff.exists());
-    // The failure says what the tolerance is, in words.
+    // The failure says, in words, which part of the tolerance missed and by what; the whole
+    // comparison is the output, not said again in the error.
     let e = stderr(&other);
     assert!(
-        e.contains("(at least 99.9% of pixels within 1/255, mean FLIP at most"),
+        e.starts_with("error: the images differ beyond tolerance: ")
+            && e.contains("% of pixels within 1/255, not at least 99.9%"),
         "{e}"
     );
+    assert!(!e.contains("steps of 255"), "{e}");
+    let out = String::from_utf8_lossy(&other.stdout);
+    assert!(out.contains("steps of 255"), "{out}");
     // A --diff that cannot be written is refused before comparing: exit 2, not 1.
     let nowhere = dir.join("missing-dir").join("d.png");
     let e = refused(&traco(&[
@@ -180,7 +185,7 @@ fn a_comparison_the_machine_cannot_hold_is_refused_before_it_starts() {
         wide.to_str().unwrap(),
     ]));
     assert!(
-        e.contains("wide.png: wider or taller than 16384 pixels"),
+        e.contains("wide.png: its 16385x1 pixels are wider or taller than 16384"),
         "{e}"
     );
     // An EXR whose header declares 16384² (a 4×4 render's windows widened): its pixels, 3 GiB,
@@ -260,5 +265,11 @@ fn compare_reads_a_grey_exr_and_counts_pixels_that_are_not_finite() {
         nan_path.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("non-finite 0+1"), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("non-finite 0+1"), "{out}");
+    assert!(
+        stderr(&o).contains("1 pixel(s) of the second image not finite"),
+        "{}",
+        stderr(&o)
+    );
 }
