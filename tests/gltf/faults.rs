@@ -201,6 +201,56 @@ fn bad_gltf_input_is_one_clear_error() {
 /// beyond their views, views beyond their buffers, an index it follows unchecked, URIs naming
 /// what is not there or not a file. Each is one line and exit 2, never a panic or an endless
 /// walk or read.
+/// What the glTF crate's validation finds is said in the file's names and in words, at the
+/// place of the path in the file: not its Rust field names and "Missing data;".
+#[test]
+fn a_fault_the_crate_finds_is_said_at_its_place_in_the_files_names() {
+    let dir = temp_dir("gltf-validation");
+    let wedge = || {
+        let mut g = Gltf::new();
+        let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+        g.root(json!({ "mesh": mesh }));
+        g
+    };
+    let mut g = wedge();
+    g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    g.json["extensions"] = json!({ "KHR_lights_punctual": { "lights": [
+        { "type": "point" }, { "type": "spot" }
+    ] } });
+    let path = g.write_gltf(&dir, "spot");
+    let e = scene::load_file(&path).unwrap_err();
+    let text = std::fs::read_to_string(&path).unwrap();
+    // The second light's object, in the pretty-printed file: the line holding its `{`.
+    let line = text.lines().position(|l| l.contains("\"spot\"")).unwrap();
+    assert_eq!(e.line(), Some(line), "{e}");
+    assert!(
+        e.to_string().ends_with(
+            "invalid glTF: extensions.KHR_lights_punctual.lights[1].spot: missing, and glTF requires it"
+        ),
+        "{e}"
+    );
+    let mut g = wedge();
+    g.json["extensionsRequired"] = json!(["EXT_foo"]);
+    g.json["extensionsUsed"] = json!(["EXT_foo"]);
+    let e = scene::load_file(&g.write_gltf(&dir, "required")).unwrap_err();
+    assert!(e.line().is_some(), "{e}");
+    assert!(
+        e.to_string().ends_with(
+            "invalid glTF: extensionsRequired[0] = \"EXT_foo\": a required extension traco does not read"
+        ),
+        "{e}"
+    );
+    // The same in a GLB: placed in its JSON chunk.
+    let e = scene::load_file(&g.write_glb(&dir, "required")).unwrap_err();
+    assert!(e.line().is_some(), "{e}");
+    // Negative control: the spot with its `spot` loads.
+    let mut g = wedge();
+    g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    g.json["extensions"] =
+        json!({ "KHR_lights_punctual": { "lights": [{ "type": "spot", "spot": {} }] } });
+    scene::load_file(&g.write_gltf(&dir, "spot-whole")).unwrap();
+}
+
 #[test]
 fn malformed_files_are_refused_without_a_panic() {
     let dir = temp_dir("gltf-malformed");
@@ -355,30 +405,47 @@ fn malformed_files_are_refused_without_a_panic() {
 #[test]
 fn what_traco_does_not_read_is_said() {
     let dir = temp_dir("gltf-unread");
-    let wedge = || {
+    let in_material = |material: Option<Value>| {
         let mut g = Gltf::new();
-        let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+        let m = material.map(|m| g.push("materials", m));
+        let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), m, 4);
         g.root(json!({ "mesh": mesh }));
         g
     };
+    let wedge = || in_material(Some(crate::builder::matte()));
     let warnings = |g: &mut Gltf, name: &str| {
         let path = g.write_gltf(&dir, name);
         scene::load_file(&path).unwrap().warnings
     };
     // Negative control: the plain wedge loads without a word.
     assert_eq!(warnings(&mut wedge(), "plain"), Vec::<String>::new());
+    // glTF's default material, a rough metal, keeps nothing of the Phong contract but the
+    // ambient term: said, as is any such material.
+    let dark = "keeps only the ambient term of traco's Phong mapping: it is black but for \
+                `ambient_light`";
+    assert_eq!(
+        warnings(&mut in_material(None), "default"),
+        [format!(
+            "the default material (metallic 1, roughness 1) {dark}"
+        )]
+    );
+    let metal = json!({ "pbrMetallicRoughness": { "roughnessFactor": 1.0 } });
+    assert_eq!(
+        warnings(&mut in_material(Some(metal)), "rough-metal"),
+        [format!("material 0 (metallic 1, roughness 1) {dark}")]
+    );
     // An emissive texture is scaled by its factor, glTF's default [0, 0, 0]: emission is said
     // to be ignored only where the factor gives some (its image, unread, may be missing).
     let emissive = |factor: Option<[f64; 3]>| {
         let mut g = wedge();
         g.push("images", json!({ "uri": "unread.png" }));
         g.push("textures", json!({ "source": 0 }));
-        let mut material = json!({ "emissiveTexture": { "index": 0 } });
+        let mut material = crate::builder::matte();
+        material["emissiveTexture"] = json!({ "index": 0 });
         if let Some(f) = factor {
             material["emissiveFactor"] = json!(f);
         }
-        let m = g.push("materials", material);
-        g.json["meshes"][0]["primitives"][0]["material"] = json!(m);
+        g.json["materials"][0] = material;
         g
     };
     assert_eq!(
@@ -391,7 +458,7 @@ fn what_traco_does_not_read_is_said() {
     );
     assert_eq!(
         warnings(&mut emissive(Some([0.0, 0.5, 0.0])), "emission"),
-        ["material \"0\" has emission, which traco ignores"]
+        ["material 0 has emission, which traco ignores"]
     );
     // A point light's range must be positive (the schema's rule): else it is said to be dropped.
     let ranged = |range: f64| {
@@ -503,7 +570,8 @@ fn what_traco_does_not_read_is_said() {
     );
     let mut g = Gltf::new();
     let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0, 1]).copied().collect();
-    let mesh = g.mesh(&WEDGE, None, None, Some(&faces), None, 4);
+    let m = g.push("materials", crate::builder::matte());
+    let mesh = g.mesh(&WEDGE, None, None, Some(&faces), Some(m), 4);
     g.root(json!({ "mesh": mesh }));
     assert_eq!(
         warnings(&mut g, "fourteen"),

@@ -114,7 +114,7 @@ fn metallic_roughness_maps_to_the_phong_contract() {
     // alpha of 0.5).
     let alpha: Vec<_> = s.warnings.iter().filter(|w| w.contains("alpha")).collect();
     assert!(
-        alpha.len() == 1 && alpha[0].contains("material \"1\" has alpha (alphaMode BLEND)"),
+        alpha.len() == 1 && alpha[0].contains("material 1 has alpha (alphaMode BLEND)"),
         "{:?}",
         s.warnings
     );
@@ -205,13 +205,23 @@ fn specular_glossiness_maps_as_its_metallic_roughness_twin() {
     let ext = &mut textured["extensions"]["KHR_materials_pbrSpecularGlossiness"];
     ext["diffuseTexture"] = json!({ "index": 0 });
     ext["specularGlossinessTexture"] = json!({ "index": 0 });
-    let s = file("textured", textured);
+    let s = file("textured", textured.clone());
     assert!(s.materials[0].color_texture.is_some());
     assert_eq!(
         s.warnings,
         [format!(
-            "{}: material \"0\" has a specular-glossiness texture, which traco ignores",
+            "{}: material 0 has a specular-glossiness texture, which traco ignores",
             dir.join("textured.gltf").display()
         )]
+    );
+    // A material with a name is named by it, in quotes.
+    textured["name"] = json!("Leaf");
+    let s = file("named", textured);
+    assert!(
+        s.warnings[0].ends_with(
+            ": material \"Leaf\" has a specular-glossiness texture, which traco ignores"
+        ),
+        "{:?}",
+        s.warnings
     );
 }

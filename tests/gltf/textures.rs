@@ -104,8 +104,8 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
         g.push("images", json!({ "uri": "gone.png" }));
         g.push("textures", json!({ "source": 0 }));
         g.push("textures", json!({ "source": 1 }));
-        let mut material =
-            json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } });
+        let mut material = json!({ "pbrMetallicRoughness": {
+            "baseColorTexture": { "index": 0 }, "metallicFactor": 0.0 } });
         match slot {
             "normal" => material["normalTexture"] = json!({ "index": 1 }),
             _ => material["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 1 }),
@@ -117,7 +117,7 @@ fn a_base_colour_texture_is_an_image_texture_on_texcoord_0() {
         scene::load_file(&dir.join(format!("{slot}.gltf")))
     };
     let w = missing("normal").unwrap().warnings;
-    assert_eq!(w, ["material \"0\" has a normal map, which traco ignores"]);
+    assert_eq!(w, ["material 0 has a normal map, which traco ignores"]);
     let e = missing("colour").unwrap_err().to_string();
     assert!(e.contains("gone.png"), "{e}");
     // A texture on a primitive without TEXCOORD_0 is refused.
@@ -248,7 +248,7 @@ fn a_texture_transform_maps_the_uvs_as_the_extension_says() {
     assert_eq!(
         fallback.warnings,
         [format!(
-            "{}: material \"0\": its base colour texture reads TEXCOORD_1; traco reads \
+            "{}: material 0: its base colour texture reads TEXCOORD_1; traco reads \
              TEXCOORD_0, without the texture's KHR_texture_transform",
             dir.join("fallback.gltf").display()
         )]

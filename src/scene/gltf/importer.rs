@@ -287,6 +287,7 @@ impl<'a> Importer<'a> {
         let material::Phong {
             mut material,
             label,
+            said,
             colour,
             warnings,
         } = material::convert(m);
@@ -294,7 +295,7 @@ impl<'a> Importer<'a> {
             self.warn(w);
         }
         if let Some(info) = colour {
-            material.color_texture = Some(self.texture(&info.texture(), &label)?);
+            material.color_texture = Some(self.texture(&info.texture(), &label, &said)?);
         }
         self.parts.materials.push(material);
         self.parts
@@ -305,7 +306,7 @@ impl<'a> Importer<'a> {
         Ok(i)
     }
 
-    fn texture(&mut self, t: &gltf::Texture, label: &str) -> Result<u32, ImportError> {
+    fn texture(&mut self, t: &gltf::Texture, label: &str, said: &str) -> Result<u32, ImportError> {
         let source = t.source().index();
         let image = match self.stored.images.get(&source) {
             Some(&i) => i,
@@ -335,8 +336,12 @@ impl<'a> Importer<'a> {
         let (s, tw) = (sampler.wrap_s(), sampler.wrap_t());
         if s != tw || s == WrappingMode::MirroredRepeat {
             self.warn(format!(
-                "material \"{label}\": its texture wraps {s:?} by {tw:?}; traco wraps both the same, {}",
-                if s == WrappingMode::ClampToEdge { "clamped" } else { "repeated" }
+                "{said}: its texture wraps {s:?} by {tw:?}; traco wraps both the same, {}",
+                if s == WrappingMode::ClampToEdge {
+                    "clamped"
+                } else {
+                    "repeated"
+                }
             ));
         }
         let wrap = match s {

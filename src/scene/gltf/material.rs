@@ -12,6 +12,9 @@ pub(super) struct Phong<'a> {
     pub material: Material,
     /// Its name, else its index, else "default".
     pub label: String,
+    /// How messages name it: `material "Red"`, `material 0` (it has no name), or `the default
+    /// material`.
+    pub said: String,
     pub colour: Option<gltf::texture::Info<'a>>,
     /// What it has that traco ignores, each a message.
     pub warnings: Vec<String>,
@@ -62,6 +65,11 @@ pub(super) fn convert<'a>(m: &gltf::Material<'a>) -> Phong<'a> {
         || m.index().map_or("default".into(), |i| i.to_string()),
         str::to_string,
     );
+    let said = match (m.name(), m.index()) {
+        (Some(name), _) => format!("material {name:?}"),
+        (None, Some(i)) => format!("material {i}"),
+        (None, None) => "the default material".into(),
+    };
     let colour = colour_texture(m);
     let mut warnings = Vec::new();
     let alpha_may_show = a < 1.0 || colour.is_some();
@@ -100,18 +108,20 @@ pub(super) fn convert<'a>(m: &gltf::Material<'a>) -> Phong<'a> {
     ];
     for (present, what) in ignored {
         if present {
-            warnings.push(format!(
-                "material \"{label}\" has {what}, which traco ignores"
-            ));
+            warnings.push(format!("{said} has {what}, which traco ignores"));
         }
     }
     if let Some(info) = &colour {
         let (set, transform) = colour_uvs(info);
         if set != 0 {
             warnings.push(format!(
-                    "material \"{label}\": its base colour texture reads TEXCOORD_{set}; traco reads TEXCOORD_0{}",
-                    if transform.is_some() { ", without the texture's KHR_texture_transform" } else { "" }
-                ));
+                "{said}: its base colour texture reads TEXCOORD_{set}; traco reads TEXCOORD_0{}",
+                if transform.is_some() {
+                    ", without the texture's KHR_texture_transform"
+                } else {
+                    ""
+                }
+            ));
         }
     }
     let material = Material {
@@ -132,9 +142,24 @@ pub(super) fn convert<'a>(m: &gltf::Material<'a>) -> Phong<'a> {
         },
         color_texture: None,
     };
+    // A rough metal (glTF's default material is one: metallic 1, roughness 1) keeps no term of
+    // the Phong contract but the ambient one, which the scene's `ambient_light` lights.
+    let dark = [
+        material.diffuse,
+        material.specular,
+        material.reflection,
+        material.transmission,
+    ];
+    if dark.iter().all(|&k| k == 0.0) {
+        warnings.push(format!(
+            "{said} (metallic {metallic}, roughness {roughness}) keeps only the ambient term of \
+             traco's Phong mapping: it is black but for `ambient_light`"
+        ));
+    }
     Phong {
         material,
         label,
+        said,
         colour,
         warnings,
     }

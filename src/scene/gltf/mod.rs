@@ -5,6 +5,7 @@
 mod bytes;
 mod faults;
 mod importer;
+mod json_path;
 mod material;
 mod primitive;
 
@@ -190,7 +191,24 @@ fn read(
             ),
         });
     }
-    let doc = gltf::Document::from_json(document.into_json()).map_err(|e| cannot(&e))?;
+    let doc = gltf::Document::from_json(document.into_json()).map_err(|e| match e {
+        gltf::Error::Validation(faults) => {
+            // The JSON the faults' paths lie in: a GLB's JSON chunk, or the file.
+            let chunk = gltf::binary::Glb::from_slice(bytes).ok().map(|g| g.json);
+            let text = match declared {
+                Some(_) => chunk.as_deref(),
+                None => Some(bytes),
+            };
+            match json_path::validation_fault(text, &faults) {
+                (message, Some(location)) => ImportError {
+                    message,
+                    location: Some(location),
+                },
+                (message, None) => cannot(&message),
+            }
+        }
+        e => cannot(&e),
+    })?;
     // The accessors of each primitive the scene rendered uses of the types its reader takes,
     // before the extents, which are reckoned by those types (float indices would read as
     // indices beyond their view).

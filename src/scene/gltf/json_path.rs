@@ -1,0 +1,239 @@
+//! The glTF crate's validation faults in the file's own terms: the JSON path as the file names
+//! it (the crate names extensions by its Rust fields, `khrLightsPunctual`), what is wrong in
+//! words, and the line and column where the path lies in the JSON.
+
+use gltf::json::validation::Error;
+
+/// One line for the crate's faults, and the place of the first: "lights[1].spot: missing".
+pub(super) fn validation_fault(
+    json: Option<&[u8]>,
+    faults: &[(gltf::json::Path, Error)],
+) -> (String, Option<(usize, usize)>) {
+    let said: Vec<String> = faults
+        .iter()
+        .map(|(path, e)| {
+            let what = match e {
+                Error::IndexOutOfBounds => "an index beyond its array",
+                Error::Invalid => "a value glTF does not allow here",
+                Error::Missing => "missing, and glTF requires it",
+                Error::Oversize => "a size beyond this machine's",
+                Error::Unsupported => "a required extension traco does not read",
+            };
+            format!("{}: {what}", file_path(&path.to_string()))
+        })
+        .collect();
+    let place = match (json, faults.first()) {
+        (Some(json), Some((path, _))) => locate(json, &file_path(&path.to_string())),
+        _ => None,
+    };
+    (format!("invalid glTF: {}", said.join("; ")), place)
+}
+
+/// The crate's name of an extension's field → the extension's name in the file.
+const EXTENSIONS: [(&str, &str); 10] = [
+    ("khrLightsPunctual", "KHR_lights_punctual"),
+    ("emissiveStrength", "KHR_materials_emissive_strength"),
+    ("ior", "KHR_materials_ior"),
+    (
+        "pbrSpecularGlossiness",
+        "KHR_materials_pbrSpecularGlossiness",
+    ),
+    ("specular", "KHR_materials_specular"),
+    ("transmission", "KHR_materials_transmission"),
+    ("unlit", "KHR_materials_unlit"),
+    ("khrMaterialsVariants", "KHR_materials_variants"),
+    ("volume", "KHR_materials_volume"),
+    ("textureTransform", "KHR_texture_transform"),
+];
+
+/// `path` with each key right after `extensions` named as the file names it.
+fn file_path(path: &str) -> String {
+    let mut out = String::new();
+    let mut after_extensions = false;
+    for (i, key) in path.split('.').enumerate() {
+        if i > 0 {
+            out.push('.');
+        }
+        let (name, rest) = key.split_at(key.find(['[', ' ']).unwrap_or(key.len()));
+        let named = EXTENSIONS.iter().find(|(field, _)| *field == name);
+        match named {
+            Some((_, file)) if after_extensions => out.push_str(file),
+            _ => out.push_str(name),
+        }
+        out.push_str(rest);
+        after_extensions = name == "extensions" && rest.is_empty();
+    }
+    out
+}
+
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// The keys and indices of a path (`a.b[2].c`), without what follows its value (` = "EXT_x"`).
+fn steps(path: &str) -> Vec<Step> {
+    let path = path.split(" = ").next().unwrap_or(path);
+    let mut steps = Vec::new();
+    for key in path.split('.') {
+        let mut parts = key.split('[');
+        if let Some(name) = parts.next().filter(|n| !n.is_empty()) {
+            steps.push(Step::Key(name.to_string()));
+        }
+        for index in parts {
+            if let Ok(i) = index.trim_end_matches(']').parse() {
+                steps.push(Step::Index(i));
+            }
+        }
+    }
+    steps
+}
+
+/// Line and column (from 1, in bytes) of the deepest value of `path` that `json` holds: a field
+/// that is missing is placed at the object that lacks it. The JSON has parsed already.
+fn locate(json: &[u8], path: &str) -> Option<(usize, usize)> {
+    let mut at = skip_space(json, 0);
+    for step in steps(path) {
+        match find(json, at, &step) {
+            Some(next) => at = next,
+            None => break,
+        }
+    }
+    let before = &json[..at.min(json.len())];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let column = at
+        - before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |n| n + 1)
+        + 1;
+    Some((line, column))
+}
+
+/// Where the value of `step` begins inside the object or array at `at`.
+fn find(json: &[u8], at: usize, step: &Step) -> Option<usize> {
+    let open = *json.get(at)?;
+    let mut i = skip_space(json, at + 1);
+    let mut index = 0;
+    loop {
+        match json.get(i)? {
+            b'}' | b']' => return None,
+            b',' => i = skip_space(json, i + 1),
+            _ => {}
+        }
+        let value = match (open, step) {
+            (b'{', Step::Key(want)) => {
+                let end = skip_string(json, i)?;
+                let key = json.get(i + 1..end - 1)?;
+                let colon = skip_space(json, end);
+                let value = skip_space(json, colon + 1);
+                if key == want.as_bytes() {
+                    return Some(value);
+                }
+                value
+            }
+            (b'[', Step::Index(want)) => {
+                if index == *want {
+                    return Some(i);
+                }
+                index += 1;
+                i
+            }
+            _ => return None,
+        };
+        i = skip_space(json, skip_value(json, value)?);
+    }
+}
+
+fn skip_space(json: &[u8], mut i: usize) -> usize {
+    while json.get(i).is_some_and(|b| b.is_ascii_whitespace()) {
+        i += 1;
+    }
+    i
+}
+
+/// Past the string that begins at `i`.
+fn skip_string(json: &[u8], mut i: usize) -> Option<usize> {
+    i += 1;
+    loop {
+        match json.get(i)? {
+            b'\\' => i += 2,
+            b'"' => return Some(i + 1),
+            _ => i += 1,
+        }
+    }
+}
+
+/// Past the value that begins at `i`.
+fn skip_value(json: &[u8], i: usize) -> Option<usize> {
+    match json.get(i)? {
+        b'"' => skip_string(json, i),
+        b'{' | b'[' => {
+            let (mut depth, mut j) = (0usize, i);
+            loop {
+                match json.get(j)? {
+                    b'"' => {
+                        j = skip_string(json, j)?;
+                        continue;
+                    }
+                    b'{' | b'[' => depth += 1,
+                    b'}' | b']' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            return Some(j + 1);
+                        }
+                    }
+                    _ => {}
+                }
+                j += 1;
+            }
+        }
+        _ => {
+            let mut j = i;
+            while json
+                .get(j)
+                .is_some_and(|b| !matches!(b, b',' | b'}' | b']') && !b.is_ascii_whitespace())
+            {
+                j += 1;
+            }
+            Some(j)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extension_fields_are_named_as_the_file_names_them() {
+        assert_eq!(
+            file_path("extensions.khrLightsPunctual.lights[1].spot"),
+            "extensions.KHR_lights_punctual.lights[1].spot"
+        );
+        assert_eq!(
+            file_path("materials[0].extensions.pbrSpecularGlossiness"),
+            "materials[0].extensions.KHR_materials_pbrSpecularGlossiness"
+        );
+        // Negative control: a key of that name elsewhere is the file's own.
+        assert_eq!(file_path("nodes[0].ior"), "nodes[0].ior");
+    }
+
+    #[test]
+    fn a_path_is_placed_at_its_deepest_value_in_the_json() {
+        let json = br#"{
+  "asset": {"version": "2.0"},
+  "lights": [ {"type": "point"}, {"a": [1, "x]}"], "type": "spot"} ],
+  "extensionsRequired": ["EXT_foo"]
+}"#;
+        // Line 3: the second light's object, which lacks `spot`.
+        assert_eq!(locate(json, "lights[1].spot"), Some((3, 34)));
+        assert_eq!(locate(json, "lights[1].type"), Some((3, 60)));
+        assert_eq!(
+            locate(json, "extensionsRequired[0] = \"EXT_foo\""),
+            Some((4, 26))
+        );
+        // Nothing of the path found: the document itself.
+        assert_eq!(locate(json, "cameras[0]"), Some((1, 1)));
+    }
+}
