@@ -168,7 +168,8 @@ fn auto_choice(adapter: &AdapterKind, pixel_samples: u64) -> Choice {
     let recent_lavapipe = adapter.recent_lavapipe;
     if recent_lavapipe && pixel_samples >= AUTO_LAVAPIPE_PIXEL_SAMPLES {
         return Choice::Gpu(format!(
-            ", which runs on the CPU but beats the CPU path from {} M pixel samples",
+            ", which runs on the CPU but was measured to win or tie against the CPU path on the \
+             shipped scenes from {} M pixel samples",
             AUTO_LAVAPIPE_PIXEL_SAMPLES / 1_000_000
         ));
     }

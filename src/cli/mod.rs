@@ -85,7 +85,7 @@ pub struct RenderArgs {
     /// Image height in pixels, 1..=16384 (default: the scene's).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub height: Option<u32>,
-    /// Samples per pixel.
+    /// Samples per pixel, 1..=65536 (default: the scene's).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
     pub samples: Option<u32>,
     /// uniform, stratified, grid or adaptive.
@@ -98,7 +98,8 @@ pub struct RenderArgs {
     /// Reflection and refraction bounces a ray may take, 0..=64 (0: direct light only).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, MAX_RAY_DEPTH))]
     pub max_depth: Option<u32>,
-    /// Seed of the samplers' hashed positions; the same seed gives the same image.
+    /// Seed of the samplers' hashed positions, 0..=4294967295; the same seed gives the same
+    /// image.
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, u32::MAX))]
     pub seed: Option<u32>,
     /// Secondary rays lighter than this are not traced (0: trace every ray to max depth).
@@ -107,7 +108,8 @@ pub struct RenderArgs {
     /// A linear factor on every pixel (for photometric lights, as glTF files have).
     #[arg(long, allow_negative_numbers = true, value_parser = number)]
     pub exposure: Option<f64>,
-    /// CPU worker threads (default: one per core).
+    /// CPU worker threads, 1..=1024 (default: one per core): the CPU path's, and on the GPU
+    /// path those of the coarse pass that weighs rows for `--tile` and the progress.
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_THREADS))]
     pub threads: Option<usize>,
     /// cpu, gpu or auto (a hardware GPU when there is one; else Mesa 25's lavapipe from 4 M pixel
@@ -259,6 +261,10 @@ pub fn one_line(e: &anyhow::Error) -> String {
 
 /// An image output: its format is known and it can be written (`check_writable`).
 pub fn check_writable_image(output: &Path) -> Result<(), Failure> {
+    // A directory is named so, even as `out/`, which has no extension to be unknown.
+    if output.is_dir() {
+        return check_writable(output);
+    }
     traco::film::OutputFormat::of(output).map_err(|e| Failure::Input(e.to_string()))?;
     check_writable(output)
 }
@@ -375,6 +381,35 @@ mod tests {
 
     fn args(line: &str) -> Vec<OsString> {
         line.split(' ').map(OsString::from).collect()
+    }
+
+    /// `render --help` names the range of each count its parser and the scene's rules take.
+    #[test]
+    fn render_help_states_the_ranges_the_rules_take() {
+        use clap::CommandFactory;
+        let cli = super::Cli::command();
+        let render = cli.find_subcommand("render").unwrap();
+        let help = |id: &str| {
+            let arg = render.get_arguments().find(|a| a.get_id() == id).unwrap();
+            arg.get_help().unwrap().to_string()
+        };
+        let side = super::MAX_IMAGE_SIDE;
+        for (id, lo, hi) in [
+            ("width", 1, side),
+            ("height", 1, side),
+            ("samples", 1, super::MAX_SAMPLES),
+            ("max_depth", 0, super::MAX_RAY_DEPTH),
+            ("seed", 0, u32::MAX),
+            ("threads", 1, super::MAX_THREADS),
+        ] {
+            assert!(
+                help(id).contains(&format!("{lo}..={hi}")),
+                "--{id}: {}",
+                help(id)
+            );
+        }
+        // Negative control: a range it does not take is not found.
+        assert!(!help("samples").contains("1..=65535"));
     }
 
     #[test]

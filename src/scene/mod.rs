@@ -297,7 +297,7 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
     }
     if render.max_depth > MAX_RAY_DEPTH {
         return Err(format!(
-            "max_depth must be at most {MAX_RAY_DEPTH}, not {}",
+            "max_depth must be in 0..={MAX_RAY_DEPTH}, not {}",
             render.max_depth
         ));
     }

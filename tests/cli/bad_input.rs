@@ -150,6 +150,8 @@ fn bad_overrides_and_usage_exit_2() {
     );
     let e = refused(&traco(&["check", "/dev/zero"]));
     assert!(e.contains("not a regular file"), "{e}");
+    let e = refused(&traco(&["check", "."]));
+    assert!(e.contains("it is a directory"), "{e}");
     // An adapter named and not there is refused, under `auto` too, not traded for the CPU.
     let out = temp_dir("no-adapter").join("out.png");
     for backend in ["auto", "gpu"] {

@@ -89,6 +89,37 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
     );
 }
 
+/// Where the log is a pipe, the plain line says its share is of the work, beside the count of
+/// pixel samples that may lag it (cheap rows of sky): `progress: 0% of the work (19520 of 76800
+/// pixel samples), 5.0 s elapsed, eta 1106 s`.
+#[test]
+fn a_plain_progress_line_names_the_share_of_the_work_and_the_pixel_samples() {
+    use std::io::{BufRead, BufReader};
+    let out = temp_dir("endless-plain").join("never.png");
+    let mut child = endless_render(&out, &["--threads", "1"]);
+    let stderr = child.0.stderr.take().unwrap();
+    let line = BufReader::new(stderr)
+        .lines()
+        .map_while(Result::ok)
+        .find(|l| l.starts_with("progress: "));
+    drop(child);
+    let line = line.expect("a progress line");
+    let (share, rest) = line["progress: ".len()..]
+        .split_once("% of the work (")
+        .unwrap();
+    let (done, rest) = rest.split_once(" of ").unwrap();
+    let (total, rest) = rest.split_once(" pixel samples), ").unwrap();
+    share.parse::<u32>().expect(&line);
+    assert!(
+        done.parse::<u64>().expect(&line) <= total.parse::<u64>().expect(&line),
+        "{line}"
+    );
+    // The scene's 320x240 pixels at one sample.
+    assert_eq!(total, "76800", "{line}");
+    assert!(rest.contains(" s elapsed, eta "), "{line}");
+    assert!(!out.exists());
+}
+
 /// The same endless render goes on saying that it runs: its coarse pass for the progress's row
 /// weights ends (each tree counted to a cap), and while no piece of work finishes a progress line
 /// still comes every second under `--progress json`, the same count of pixel samples with more

@@ -79,6 +79,12 @@ fn an_unwritable_output_is_refused_before_rendering() {
     let o = render(&scene, &taken, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a directory"), "{}", stderr(&o));
+    // Named as a directory (`out/`), it is one, not a name of unknown format.
+    let mut slashed = dir.clone().into_os_string();
+    slashed.push("/");
+    let o = render(&scene, std::path::Path::new(&slashed), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("it is a directory"), "{}", stderr(&o));
     // Under a file: that is no directory, not a missing one.
     let o = render(&scene, &taken.join("..").join("s.toml").join("x.png"), &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
