@@ -154,17 +154,19 @@ impl Comparison {
     pub fn missed(&self, tol: Tolerance) -> Vec<String> {
         let mut missed = Vec::new();
         let share = self.share_within();
+        // Rounded away from the bound, so that a miss never reads as the bound itself.
         if share < tol.min_share_within {
             missed.push(format!(
                 "{:.3}% of pixels within 1/255, not at least {}%",
-                100.0 * share,
+                (100_000.0 * share).floor() / 1000.0,
                 tol.share_percent()
             ));
         }
         if self.flip_mean > tol.max_flip_mean {
             missed.push(format!(
                 "mean FLIP {:.5}, not at most {}",
-                self.flip_mean, tol.max_flip_mean
+                (self.flip_mean as f64 * 1e5).ceil() / 1e5,
+                tol.max_flip_mean
             ));
         }
         for (count, image) in [

@@ -40,10 +40,10 @@ pub fn decode(bytes: &[u8], side: u32, unit: &str) -> Result<Linear, String> {
         }
         e => e.to_string(),
     };
-    // The decoder reads the header once; its size is refused by name beyond the limit, and
-    // otherwise the decoded image (up to 16 bytes a pixel), its f32 RGB copy and the linear
-    // pixels (12 each) are asked of the allocator first: a small file may hold a 16384² image
-    // of one colour.
+    // Within the side (checked above, and by the decoder's limits where the header could not
+    // be read alone), the decoded image (up to 16 bytes a pixel), its f32 RGB copy and the
+    // linear pixels (12 each) are asked of the allocator first: a small file may hold a 16384²
+    // image of one colour.
     let decoded = match reader.into_decoder() {
         Ok(decoder) => {
             let (w, h) = image::ImageDecoder::dimensions(&decoder);
@@ -123,16 +123,18 @@ fn whole_exr(bytes: &[u8]) -> Result<(), String> {
     else {
         return Ok(());
     };
-    let Some(header) = meta.headers.first() else {
+    // Every part: the decoders read the first with the channels they want, not the first.
+    let partial = meta
+        .headers
+        .iter()
+        .find(|h| h.data_window() != h.shared_attributes.display_window);
+    let Some(header) = partial else {
         return Ok(());
     };
     let (data, display) = (
         header.data_window(),
         header.shared_attributes.display_window,
     );
-    if data == display {
-        return Ok(());
-    }
     let bounds = |b: exr::meta::attribute::IntegerBounds| {
         format!(
             "{}x{} at ({}, {})",

@@ -265,6 +265,13 @@ pub fn check_writable_image(output: &Path) -> Result<(), Failure> {
     if output.is_dir() {
         return check_writable(output);
     }
+    if output.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        return Err(Failure::Input(format!(
+            "{}: names a directory, which does not exist: name the image, as in {}out.png",
+            output.display(),
+            output.display()
+        )));
+    }
     traco::film::OutputFormat::of(output).map_err(|e| Failure::Input(e.to_string()))?;
     check_writable(output)
 }
@@ -408,8 +415,8 @@ mod tests {
                 help(id)
             );
         }
-        // Negative control: a range it does not take is not found.
-        assert!(!help("samples").contains("1..=65535"));
+        // Negative control: a flag without a range gives none.
+        assert!(!help("exposure").contains("..="), "{}", help("exposure"));
     }
 
     #[test]

@@ -247,7 +247,8 @@ impl Reporter {
         } else {
             let eta = eta_text(eta);
             super::print_log(&format!(
-                "progress: {:.0}% of the work ({done} of {} pixel samples), {elapsed:.1} s elapsed, {eta}",
+                "progress: {:.0}% of the work ({done} of {} pixel samples), {elapsed:.1} s \
+                 elapsed, {eta}",
                 fraction * 100.0,
                 self.total
             ));

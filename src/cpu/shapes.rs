@@ -8,6 +8,9 @@ use crate::geometry::max_axis;
 use glam::DVec3;
 
 /// Both distances where the line meets the sphere, nearest first (Ray Tracing Gems, ch. 7).
+/// Inlined into the instance tests: as a call it took 16 % of the showcase's CPU time
+/// (docs/BENCHMARKS.md, "The sphere test inlined").
+#[inline(always)]
 pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f64, f64)> {
     let a = d.dot(d);
     // A direction whose square overflows or underflows (an instance scaled by 1e±150), or whose
@@ -17,16 +20,24 @@ pub fn sphere_roots(o: DVec3, d: DVec3, center: DVec3, radius: f64) -> Option<(f
     let holds = crate::geometry::square_holds;
     let r2 = radius * radius;
     if !holds(a) || !holds(a * r2) {
-        let m = d.abs().max_element();
-        if m == 0.0 || !m.is_finite() {
-            return None;
-        }
-        // Once, not recursively: at unit size a radius whose own square fails stays so.
-        let d = d / m;
-        let (t0, t1) = roots(o, d, d.dot(d), center, r2)?;
-        return Some((t0 / m, t1 / m));
+        return unit_sphere_roots(o, d, center, r2);
     }
     roots(o, d, a, center, r2)
+}
+
+/// `sphere_roots` of a direction whose square, or its square times the radius's, fails: out of
+/// line, since no ray of a scene within the kernel's bounds takes it.
+#[cold]
+#[inline(never)]
+fn unit_sphere_roots(o: DVec3, d: DVec3, center: DVec3, r2: f64) -> Option<(f64, f64)> {
+    let m = d.abs().max_element();
+    if m == 0.0 || !m.is_finite() {
+        return None;
+    }
+    // Once, not recursively: at unit size a radius whose own square fails stays so.
+    let d = d / m;
+    let (t0, t1) = roots(o, d, d.dot(d), center, r2)?;
+    Some((t0 / m, t1 / m))
 }
 
 /// `sphere_roots` by the kernel's formula, for a direction `d` whose square is `a` and a radius

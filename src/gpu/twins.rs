@@ -26,7 +26,7 @@ const PORTS: [(&str, Option<&str>); 18] = [
 ];
 
 /// Functions with no twin of the same name on the other side, and why.
-const UNPAIRED: [(&str, &str); 48] = [
+const UNPAIRED: [(&str, &str); 49] = [
     (
         "loops_bound",
         "hit_bound by the scene's order for the kernel's per-kind loops; the CPU's instances keep that order",
@@ -42,6 +42,10 @@ const UNPAIRED: [(&str, &str); 48] = [
     (
         "roots",
         "sphere_roots' formula, which the CPU also applies to a direction scaled to unit size (f64's squares near its limits)",
+    ),
+    (
+        "unit_sphere_roots",
+        "sphere_roots at unit size, out of line: the kernel's inputs are bounded (1e18)",
     ),
     (
         "lesser",

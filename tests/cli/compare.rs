@@ -249,6 +249,25 @@ fn compare_reads_a_grey_exr_and_counts_pixels_that_are_not_finite() {
         p
     };
     let same = rgb("same.exr", [0.25; 3]);
+    // An EXR of another writer whose data window is not its display window is no whole image.
+    let partial = dir.join("partial.exr");
+    let channels = exr::prelude::SpecificChannels::build()
+        .with_channel("Y")
+        .with_pixel_fn(|_| (0.25f32,));
+    let mut image = exr::prelude::Image::from_channels((4, 2), channels);
+    image.attributes.display_window = exr::meta::attribute::IntegerBounds::new((0, 0), (4, 4));
+    exr::prelude::WritableImage::write(&image)
+        .to_file(&partial)
+        .unwrap();
+    let e = refused(&traco(&[
+        "compare",
+        partial.to_str().unwrap(),
+        same.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("partial.exr: an EXR whose data window (4x2 at (0, 0)) is not its display window (4x4 at (0, 0))"),
+        "{e}"
+    );
     let o = traco(&["compare", grey.to_str().unwrap(), same.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     // Negative control: another grey differs.

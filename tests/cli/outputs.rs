@@ -85,6 +85,15 @@ fn an_unwritable_output_is_refused_before_rendering() {
     let o = render(&scene, std::path::Path::new(&slashed), &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("it is a directory"), "{}", stderr(&o));
+    let mut absent = dir.join("absent").into_os_string();
+    absent.push("/");
+    let o = render(&scene, std::path::Path::new(&absent), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("absent/: names a directory, which does not exist"),
+        "{}",
+        stderr(&o)
+    );
     // Under a file: that is no directory, not a missing one.
     let o = render(&scene, &taken.join("..").join("s.toml").join("x.png"), &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));

@@ -197,10 +197,6 @@ fn bad_gltf_input_is_one_clear_error() {
     assert!(!out.exists());
 }
 
-/// Files the `gltf` crate reads on trust: a cycle of nodes, accessors of the wrong type or
-/// beyond their views, views beyond their buffers, an index it follows unchecked, URIs naming
-/// what is not there or not a file. Each is one line and exit 2, never a panic or an endless
-/// walk or read.
 /// What the glTF crate's validation finds is said in the file's names and in words, at the
 /// place of the path in the file: not its Rust field names and "Missing data;".
 #[test]
@@ -220,9 +216,13 @@ fn a_fault_the_crate_finds_is_said_at_its_place_in_the_files_names() {
     let path = g.write_gltf(&dir, "spot");
     let e = scene::load_file(&path).unwrap_err();
     let text = std::fs::read_to_string(&path).unwrap();
-    // The second light's object, in the pretty-printed file: the line holding its `{`.
-    let line = text.lines().position(|l| l.contains("\"spot\"")).unwrap();
-    assert_eq!(e.line(), Some(line), "{e}");
+    // The second light's object, which lacks `spot`: pretty-printed, its `{` stands on the
+    // line before its `"type": "spot"`.
+    let lines: Vec<&str> = text.lines().collect();
+    let spot = lines.iter().position(|l| l.contains("\"spot\"")).unwrap();
+    assert_eq!(lines[spot - 1].trim(), "{");
+    let column = lines[spot - 1].find('{').unwrap() + 1;
+    assert_eq!(e.location, Some((spot, column)), "{e}");
     assert!(
         e.to_string().ends_with(
             "invalid glTF: extensions.KHR_lights_punctual.lights[1].spot: missing, and glTF requires it"
@@ -232,17 +232,31 @@ fn a_fault_the_crate_finds_is_said_at_its_place_in_the_files_names() {
     let mut g = wedge();
     g.json["extensionsRequired"] = json!(["EXT_foo"]);
     g.json["extensionsUsed"] = json!(["EXT_foo"]);
-    let e = scene::load_file(&g.write_gltf(&dir, "required")).unwrap_err();
-    assert!(e.line().is_some(), "{e}");
+    let path = g.write_gltf(&dir, "required");
+    let e = scene::load_file(&path).unwrap_err();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // extensionsRequired's entry, not extensionsUsed's of the same name.
+    let required = lines
+        .iter()
+        .position(|l| l.contains("\"extensionsRequired\""))
+        .unwrap();
+    let entry = (required..lines.len()).find(|&i| lines[i].trim() == "\"EXT_foo\"");
+    assert_eq!(e.line(), Some(entry.unwrap() + 1), "{e}");
     assert!(
         e.to_string().ends_with(
             "invalid glTF: extensionsRequired[0] = \"EXT_foo\": a required extension traco does not read"
         ),
         "{e}"
     );
-    // The same in a GLB: placed in its JSON chunk.
-    let e = scene::load_file(&g.write_glb(&dir, "required")).unwrap_err();
-    assert!(e.line().is_some(), "{e}");
+    // The same in a GLB: placed in its JSON chunk, one line, at the name's column.
+    let path = g.write_glb(&dir, "required");
+    let e = scene::load_file(&path).unwrap_err();
+    let bytes = std::fs::read(&path).unwrap();
+    let json = &bytes[20..20 + u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize];
+    let key = b"\"extensionsRequired\":[";
+    let column = json.windows(key.len()).position(|w| w == key).unwrap() + key.len() + 1;
+    assert_eq!(e.location, Some((1, column)), "{e}");
     // Negative control: the spot with its `spot` loads.
     let mut g = wedge();
     g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
@@ -251,6 +265,10 @@ fn a_fault_the_crate_finds_is_said_at_its_place_in_the_files_names() {
     scene::load_file(&g.write_gltf(&dir, "spot-whole")).unwrap();
 }
 
+/// Files the `gltf` crate reads on trust: a cycle of nodes, accessors of the wrong type or
+/// beyond their views, views beyond their buffers, an index it follows unchecked, URIs naming
+/// what is not there or not a file. Each is one line and exit 2, never a panic or an endless
+/// walk or read.
 #[test]
 fn malformed_files_are_refused_without_a_panic() {
     let dir = temp_dir("gltf-malformed");
@@ -421,18 +439,16 @@ fn what_traco_does_not_read_is_said() {
     assert_eq!(warnings(&mut wedge(), "plain"), Vec::<String>::new());
     // glTF's default material, a rough metal, keeps nothing of the Phong contract but the
     // ambient term: said, as is any such material.
-    let dark = "keeps only the ambient term of traco's Phong mapping: it is black but for \
-                `ambient_light`";
+    let dark = "a metal of roughness 1, keeps only the ambient term of traco's Phong mapping: \
+                it is black but for `ambient_light`";
     assert_eq!(
         warnings(&mut in_material(None), "default"),
-        [format!(
-            "the default material (metallic 1, roughness 1) {dark}"
-        )]
+        [format!("the default material, {dark}")]
     );
     let metal = json!({ "pbrMetallicRoughness": { "roughnessFactor": 1.0 } });
     assert_eq!(
         warnings(&mut in_material(Some(metal)), "rough-metal"),
-        [format!("material 0 (metallic 1, roughness 1) {dark}")]
+        [format!("material 0, {dark}")]
     );
     // An emissive texture is scaled by its factor, glTF's default [0, 0, 0]: emission is said
     // to be ignored only where the factor gives some (its image, unread, may be missing).

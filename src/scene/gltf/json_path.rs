@@ -29,20 +29,16 @@ pub(super) fn validation_fault(
     (format!("invalid glTF: {}", said.join("; ")), place)
 }
 
-/// The crate's name of an extension's field → the extension's name in the file.
-const EXTENSIONS: [(&str, &str); 10] = [
+/// The crate's name of an extension's field → the extension's name in the file, for the
+/// extensions Cargo.toml enables (the crate compiles the others' fields out).
+const EXTENSIONS: [(&str, &str); 5] = [
     ("khrLightsPunctual", "KHR_lights_punctual"),
-    ("emissiveStrength", "KHR_materials_emissive_strength"),
     ("ior", "KHR_materials_ior"),
     (
         "pbrSpecularGlossiness",
         "KHR_materials_pbrSpecularGlossiness",
     ),
-    ("specular", "KHR_materials_specular"),
     ("transmission", "KHR_materials_transmission"),
-    ("unlit", "KHR_materials_unlit"),
-    ("khrMaterialsVariants", "KHR_materials_variants"),
-    ("volume", "KHR_materials_volume"),
     ("textureTransform", "KHR_texture_transform"),
 ];
 

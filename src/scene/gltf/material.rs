@@ -152,8 +152,8 @@ pub(super) fn convert<'a>(m: &gltf::Material<'a>) -> Phong<'a> {
     ];
     if dark.iter().all(|&k| k == 0.0) {
         warnings.push(format!(
-            "{said} (metallic {metallic}, roughness {roughness}) keeps only the ambient term of \
-             traco's Phong mapping: it is black but for `ambient_light`"
+            "{said}, a metal of roughness 1, keeps only the ambient term of traco's Phong \
+             mapping: it is black but for `ambient_light`"
         ));
     }
     Phong {
