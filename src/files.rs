@@ -19,6 +19,12 @@ pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
 /// Whether `output` can be written: it is no directory, and its directory exists and takes a
 /// file. Checked before any work, so that none ends in "cannot write"; the message names both.
 pub fn writable(output: &Path) -> Result<(), String> {
+    // A device or FIFO is written in place; a link, where it leads.
+    let target = match crate::outputs::destination(output) {
+        crate::outputs::Destination::Stream(_) => return Ok(()),
+        crate::outputs::Destination::File(target) => target,
+    };
+    let output = target.as_path();
     if output.is_dir() {
         return Err(format!(
             "{}: cannot write: it is a directory",

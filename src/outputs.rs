@@ -1,5 +1,6 @@
 //! Every file traco writes is written whole or not at all: into a hidden temporary beside it,
-//! renamed over it once complete. A signal that ends traco (SIGINT, SIGTERM, SIGHUP: a farm's
+//! renamed over it once complete (through a symbolic link, beside and over its target; a device
+//! or FIFO is written in place). A signal that ends traco (SIGINT, SIGTERM, SIGHUP: a farm's
 //! time limit, a Ctrl-C, a closed terminal) removes the temporaries still open first.
 
 use anyhow::{Context, Result};
@@ -27,12 +28,63 @@ impl Drop for Temporary {
     }
 }
 
+/// Where a write to an output goes.
+#[derive(Debug, PartialEq)]
+pub enum Destination {
+    /// A file, written whole: the file a symbolic link names, so that the link is kept.
+    File(PathBuf),
+    /// A device, a FIFO or a socket (`--out /dev/null`): written in place, since a temporary
+    /// renamed over it would put a file where the node was.
+    Stream(PathBuf),
+}
+
+/// The symbolic links that `destination` follows at most, as the kernel's own limit.
+const MAX_LINKS: usize = 40;
+
+/// Where writing `path` goes (`Destination`).
+pub fn destination(path: &Path) -> Destination {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => {
+            Destination::File(std::fs::canonicalize(path).unwrap_or_else(|_| path.into()))
+        }
+        Ok(m) if m.is_dir() => Destination::File(path.into()),
+        Ok(_) => Destination::Stream(path.into()),
+        // Nothing there, or a link to nothing yet: the file the last link names.
+        Err(_) => {
+            let mut at = path.to_path_buf();
+            for _ in 0..MAX_LINKS {
+                let link = std::fs::symlink_metadata(&at).is_ok_and(|m| m.is_symlink());
+                let Some(to) = link.then(|| std::fs::read_link(&at).ok()).flatten() else {
+                    break;
+                };
+                at = at.parent().map_or(to.clone(), |dir| dir.join(&to));
+            }
+            Destination::File(at)
+        }
+    }
+}
+
 /// Writes `path` through `write`, whole: nothing is left at `path` or beside it on failure, and
-/// an earlier file at `path` is replaced only by a complete one.
+/// an earlier file at `path` is replaced only by a complete one. A device or FIFO is written in
+/// place (`Destination::Stream`).
 pub fn write_whole(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<()>,
 ) -> Result<()> {
+    let target = match destination(path) {
+        Destination::File(target) => target,
+        Destination::Stream(stream) => {
+            let written = (|| -> Result<()> {
+                let file = std::fs::OpenOptions::new().write(true).open(&stream)?;
+                let mut out = BufWriter::new(file);
+                write(&mut out)?;
+                out.flush()?;
+                Ok(())
+            })();
+            return written.with_context(|| format!("cannot write {}", path.display()));
+        }
+    };
+    let path = target.as_path();
     let name = temporary_path(path);
     // Made and listed under the lock, so that a signal finds it either not made or listed.
     let (file, temporary) = {

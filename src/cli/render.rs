@@ -54,6 +54,16 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let mode = log_mode(&args);
     let say = |kind: &str, message: &str| progress::say(mode, kind, message);
     progress::say_loaded(mode, &args.scene, &scene);
+    // Accepted, so that a farm's pieces may share one command line, but said.
+    if args.adaptive_threshold.is_some() && scene.render.sampler != scene::SamplerKind::Adaptive {
+        say(
+            "warning",
+            &format!(
+                "--adaptive-threshold: the {} sampler takes no threshold; it is ignored",
+                scene.render.sampler.name()
+            ),
+        );
+    }
     let r = &scene.render;
     let (w, h) = (r.width, r.height);
     let piece = match (&args.crop, &args.tile) {

@@ -66,7 +66,11 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     assert!(refused(&bench(&["--runs", "0"])).contains("--runs"));
     // Counts are refused by their flags' own rules, negative ones too.
     for (flag, value, rule) in [
-        ("--samples", "1,0", "samples must be in 1..=65536, not 0"),
+        (
+            "--samples",
+            "1,0",
+            "with the command line's settings: samples must be in 1..=65536, not 0",
+        ),
         ("--height", "0", "width and height must be in 1..=16384"),
         ("--width", "-1", "--width <WIDTH>': -1 is not in 1..=16384"),
         ("--runs", "-2", "--runs <RUNS>': -2 is not in 1..=1000"),

@@ -338,3 +338,59 @@ fn a_signal_while_writing_leaves_no_file() {
         );
     }
 }
+
+/// An output that is a FIFO or a device (`--out /dev/null`) is written in place, and one that
+/// is a symbolic link where it leads: a temporary renamed over either would put a file where
+/// the node or the link was (as root, `bench --out /dev/null` replaced the machine's
+/// /dev/null). A plain name is still written whole (the control).
+#[test]
+fn an_output_through_a_fifo_or_a_link_keeps_the_node_and_the_link() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = temp_dir("output-nodes");
+    let scene = write(&dir, "s.toml", &small());
+    let bench = |out: &std::path::Path| {
+        let o = traco(&[
+            "bench",
+            scene.to_str().unwrap(),
+            "--width",
+            "8",
+            "--height",
+            "6",
+            "--samples",
+            "1",
+            "--runs",
+            "1",
+            "--backends",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let fifo = dir.join("fifo.md");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success());
+    let reading = fifo.clone();
+    let reader = std::thread::spawn(move || std::fs::read_to_string(&reading).unwrap());
+    bench(&fifo);
+    // Before the reader is waited for: where the FIFO was renamed over, it waits for ever.
+    let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+    assert!(kind.is_fifo(), "{kind:?}");
+    let read = reader.join().unwrap();
+    assert!(read.contains("| cpu |"), "{read}");
+    // A link to a table, and a link to no file yet: the link stays, its target is written.
+    for (link, target) in [("old.md", "table.md"), ("new.md", "later.md")] {
+        let (link, target) = (dir.join(link), dir.join(target));
+        if link.ends_with("old.md") {
+            std::fs::write(&target, "old").unwrap();
+        }
+        std::os::unix::fs::symlink(target.file_name().unwrap(), &link).unwrap();
+        bench(&link);
+        assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+        let table = std::fs::read_to_string(&target).unwrap();
+        assert!(table.contains("| cpu |"), "{table}");
+    }
+    let plain = dir.join("plain.md");
+    bench(&plain);
+    assert!(std::fs::metadata(&plain).unwrap().is_file());
+}

@@ -72,6 +72,45 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
     // that varies at all.
     assert!((16 * 12..16 * 12 * 4).contains(&coarse), "{coarse}");
     assert!(coarse < own && own < fine, "{coarse} {own} {fine}");
+    // Under another sampler it is said to be ignored; under the adaptive one it is not (the
+    // runs above).
+    let o = render(
+        &scene,
+        &dir.join("b.exr"),
+        &[
+            "--backend",
+            "cpu",
+            "--sampler",
+            "grid",
+            "--samples",
+            "4",
+            "--adaptive-threshold",
+            "0.5",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "warning: --adaptive-threshold: the grid sampler takes no threshold; it is ignored"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let o = render(
+        &scene,
+        &dir.join("c.exr"),
+        &[
+            "--backend",
+            "cpu",
+            "--sampler",
+            "adaptive",
+            "--samples",
+            "16",
+            "--adaptive-threshold",
+            "0.5",
+        ],
+    );
+    assert!(!stderr(&o).contains("takes no threshold"), "{}", stderr(&o));
 }
 
 /// A material whose reflection and transmission add energy is warned of at the depth the
