@@ -59,6 +59,8 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
         let o = render(&scene, &out, &args);
         assert!(o.status.success(), "{}", stderr(&o));
         let err = stderr(&o);
+        // The adaptive sampler takes the threshold: no word of it being ignored.
+        assert!(!err.contains("takes no threshold"), "{err}");
         let rays = err.split("rays ").nth(1).and_then(|r| r.split(' ').next());
         rays.and_then(|r| r.parse::<u64>().ok()).expect(&err)
     };
@@ -72,8 +74,7 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
     // that varies at all.
     assert!((16 * 12..16 * 12 * 4).contains(&coarse), "{coarse}");
     assert!(coarse < own && own < fine, "{coarse} {own} {fine}");
-    // Under another sampler it is said to be ignored; under the adaptive one it is not (the
-    // runs above).
+    // Under another sampler it is said to be ignored (under the adaptive one it is not: above).
     let o = render(
         &scene,
         &dir.join("b.exr"),
@@ -96,21 +97,6 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
         "{}",
         stderr(&o)
     );
-    let o = render(
-        &scene,
-        &dir.join("c.exr"),
-        &[
-            "--backend",
-            "cpu",
-            "--sampler",
-            "adaptive",
-            "--samples",
-            "16",
-            "--adaptive-threshold",
-            "0.5",
-        ],
-    );
-    assert!(!stderr(&o).contains("takes no threshold"), "{}", stderr(&o));
 }
 
 /// A material whose reflection and transmission add energy is warned of at the depth the
