@@ -250,6 +250,39 @@ pub fn speckles(film: &Film) -> Vec<(u32, u32)> {
 mod tests {
     use super::*;
 
+    /// A miss just past the bound never reads as the bound: the share rounds down, FLIP up.
+    #[test]
+    fn a_miss_is_said_rounded_away_from_the_bound() {
+        let c = Comparison {
+            width: 4096,
+            height: 4096,
+            within: 16_760_438,
+            max_steps: 1,
+            max_linear: 0.0,
+            flip_mean: 0.0050004,
+            non_finite_reference: 0,
+            non_finite_test: 2,
+            differences: Vec::new(),
+        };
+        assert_eq!(
+            c.missed(Tolerance::CROSS_PRECISION),
+            [
+                "99.899% of pixels within 1/255, not at least 99.9%",
+                "mean FLIP 0.00501, not at most 0.005",
+                "2 pixel(s) of the second image not finite",
+            ]
+        );
+        // Control: at the bounds nothing is missed.
+        let at = Comparison {
+            within: 16_760_439,
+            flip_mean: 0.005,
+            non_finite_test: 0,
+            ..c
+        };
+        assert!(at.share_within() >= 0.999, "{}", at.share_within());
+        assert_eq!(at.missed(Tolerance::CROSS_PRECISION), Vec::<String>::new());
+    }
+
     fn gradient(w: u32, h: u32) -> Film {
         let mut f = Film::new(w, h);
         for (i, p) in f.pixels.iter_mut().enumerate() {

@@ -85,6 +85,34 @@ fn toml_syntax_errors_have_a_line_and_column() {
     assert_eq!(e.location.map(|l| l.0), Some(3), "{e}");
 }
 
+/// The parser's "duplicate key" names what is given twice: a table, or a key in one.
+#[test]
+fn a_table_or_key_given_twice_is_named() {
+    let e = try_scene(&format!("{VALID}\n[camera]\nfov = 30.0\n")).unwrap_err();
+    assert!(
+        e.to_string()
+            .ends_with("the table `camera` is given twice: its keys belong in one `[camera]`"),
+        "{e}"
+    );
+    let e = try_scene(&VALID.replacen("fov = 50.0", "fov = 50.0\nfov = 40.0", 1)).unwrap_err();
+    assert_eq!(e.location.map(|l| l.0), Some(11), "{e}");
+    assert!(
+        e.to_string()
+            .ends_with("the key `fov` is given twice in its table"),
+        "{e}"
+    );
+    let e = try_scene(&format!("{VALID}\n[materials.m]\ndiffuse = 0.5\n")).unwrap_err();
+    assert!(
+        e.to_string().ends_with(
+            "the table `materials.m` is given twice: its keys belong in one `[materials.m]`"
+        ),
+        "{e}"
+    );
+    // Control: another syntax error keeps the parser's words.
+    let e = try_scene(&VALID.replacen("height = 24", "height = = 24", 1)).unwrap_err();
+    assert!(!e.to_string().contains("given twice"), "{e}");
+}
+
 #[test]
 fn numbers_must_be_finite() {
     rejects("fov = 50.0", "fov = nan", 10, "fov must be a finite number");

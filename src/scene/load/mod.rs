@@ -55,6 +55,26 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
     load_str(&text, path, &base)
 }
 
+/// The parser's bare "duplicate key" with what is given twice: a table's header, or a key.
+fn duplicated(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<String> {
+    if message != "duplicate key" {
+        return None;
+    }
+    let key = text.get(span.clone())?.trim();
+    let start = text[..span.start].rfind('\n').map_or(0, |n| n + 1);
+    let line = text[start..].lines().next().unwrap_or("").trim();
+    // A header names its table whole (`[materials.m]`), where the span is its last key.
+    match line.strip_prefix('[').and_then(|l| l.split(']').next()) {
+        Some(header) => {
+            let table = header.trim();
+            Some(format!(
+                "the table `{table}` is given twice: its keys belong in one `[{table}]`"
+            ))
+        }
+        None => Some(format!("the key `{key}` is given twice in its table")),
+    }
+}
+
 /// `file` names the scene in messages; OBJ paths are resolved against `base_dir`.
 pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, SceneError> {
     let raw: RawScene = toml::from_str(text).map_err(|e| {
@@ -66,6 +86,7 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
             Some(span) => {
                 let message = needs(text, span.start, &message).unwrap_or(message);
                 let message = dated(text, span.clone(), &message).unwrap_or(message);
+                let message = duplicated(text, span.clone(), &message).unwrap_or(message);
                 SceneError::at(file, text, span, message)
             }
             None => SceneError::new(file, message),
