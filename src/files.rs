@@ -19,6 +19,13 @@ pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
 /// Whether `output` can be written: it is no directory, and its directory exists and takes a
 /// file. Checked before any work, so that none ends in "cannot write"; the message names both.
 pub fn writable(output: &Path) -> Result<(), String> {
+    if !output.is_dir() && output.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        return Err(format!(
+            "{}: names a directory, which does not exist: name the file, as in {}out.png",
+            output.display(),
+            output.display()
+        ));
+    }
     // A device or FIFO is written in place; a link, where it leads.
     let target = match crate::outputs::destination(output) {
         crate::outputs::Destination::Stream(_) => return Ok(()),

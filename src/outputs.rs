@@ -29,7 +29,7 @@ impl Drop for Temporary {
 }
 
 /// Where a write to an output goes.
-#[derive(Debug, PartialEq)]
+#[derive(Debug)]
 pub enum Destination {
     /// A file, written whole: the file a symbolic link names, so that the link is kept.
     File(PathBuf),
@@ -74,13 +74,11 @@ pub fn write_whole(
     let target = match destination(path) {
         Destination::File(target) => target,
         Destination::Stream(stream) => {
-            let written = (|| -> Result<()> {
-                let file = std::fs::OpenOptions::new().write(true).open(&stream)?;
-                let mut out = BufWriter::new(file);
-                write(&mut out)?;
-                out.flush()?;
-                Ok(())
-            })();
+            let written = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&stream)
+                .map_err(Into::into)
+                .and_then(|file| write_into(file, write));
             return written.with_context(|| format!("cannot write {}", path.display()));
         }
     };
@@ -95,12 +93,7 @@ pub fn write_whole(
         open.push(name.clone());
         (file, Temporary(name))
     };
-    let mut result = (|| -> Result<()> {
-        let mut out = BufWriter::new(file);
-        write(&mut out)?;
-        out.flush()?;
-        Ok(())
-    })();
+    let mut result = write_into(file, write);
     if result.is_ok() {
         // Under the lock, so that a signal meanwhile finds the temporary listed or renamed.
         let _open = open();
@@ -108,6 +101,14 @@ pub fn write_whole(
     }
     drop(temporary);
     result.with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// `write` through a buffer into `file`, flushed.
+fn write_into(file: File, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
+    let mut out = BufWriter::new(file);
+    write(&mut out)?;
+    out.flush()?;
+    Ok(())
 }
 
 /// Whether a file can be made at `path` (`files::writable`'s probe): made and removed under

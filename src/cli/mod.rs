@@ -262,15 +262,8 @@ pub fn one_line(e: &anyhow::Error) -> String {
 /// An image output: its format is known and it can be written (`check_writable`).
 pub fn check_writable_image(output: &Path) -> Result<(), Failure> {
     // A directory is named so, even as `out/`, which has no extension to be unknown.
-    if output.is_dir() {
+    if output.is_dir() || output.as_os_str().as_encoded_bytes().ends_with(b"/") {
         return check_writable(output);
-    }
-    if output.as_os_str().as_encoded_bytes().ends_with(b"/") {
-        return Err(Failure::Input(format!(
-            "{}: names a directory, which does not exist: name the image, as in {}out.png",
-            output.display(),
-            output.display()
-        )));
     }
     traco::film::OutputFormat::of(output).map_err(|e| Failure::Input(e.to_string()))?;
     check_writable(output)
