@@ -315,6 +315,64 @@ fn a_sphere_far_from_its_own_origin_keeps_no_acne_on_the_gpu_path() {
     assert!(c.share_within() >= 0.999, "{c}");
 }
 
+/// Objects of size 6e-3 and 0.8 placed 3e4 from the world's origin, seen and lit from close by
+/// (scenes the random sweep of docs/ROBUSTNESS.md drew): the CPU path carries a ray into object
+/// space as M⁻¹(o − T), exact where o lies near T; as M⁻¹o + t its two terms of 5e7 rounded by
+/// their ULPs in every turned object axis, beyond what a step of the point's own world ULPs
+/// covers where the normal lies across the large coordinate (467 and 1,107 of 19,200 pixels of
+/// acne, in bands, before).
+#[test]
+fn small_objects_far_from_the_origin_keep_no_acne_on_either_path() {
+    let sphere =
+        "[camera]\nposition = [0.06947157676892791, -30181.73905016016, 7.034930618771266]\n\
+         look_at = [0.06420236223992598, -30181.737029481937, 7.047454957851061]\n\
+         up = [-0.36609082928890935, 0.8262972365866361, -0.42803081842298146]\n\
+         fov = 12.933922914914337\n[[objects]]\ntype = \"sphere\"\n\
+         center = [-1.2874743027165367, -0.5392206382808973, -1.2479961267439585]\n\
+         radius = 9.81347573806398\ntransform = [ { rotate = { axis = [-0.817026292715696, \
+         -0.3985221326636272, -0.41671110710956577], degrees = -35.8480369647113 } }, \
+         { scale = [0.0006056015421602264, 0.0006056015421602264, 0.0006056015421602264] }, \
+         { rotate = { axis = [0.2967614377751935, 0.8744053717292788, -0.3838592123950938], \
+         degrees = -145.42892827136714 } }, \
+         { translate = [0.06101909213545944, -30181.735948082223, 7.05270070454608] } ]\n\
+         [[lights]]\nposition = [0.15865586968589893, -30181.580754728802, 7.063104604813169]\n\
+         color = [1.0, 0.0, 0.0]\nintensity = 3247.2618111401616\n";
+    let mesh =
+        "[camera]\nposition = [-30392.772962476352, -2.831462921615966, -2.0276065439167215]\n\
+         look_at = [-30392.91344484847, -2.9541856753702405, -1.7421504890257085]\n\
+         up = [0.7812198205308446, -0.4074632156896496, -0.4729369089737076]\n\
+         fov = 34.88084569477458\n[meshes.ico]\nicosphere = 3\n[[objects]]\ntype = \"mesh\"\n\
+         mesh = \"ico\"\ntransform = [ { rotate = { axis = [0.050968974473735454, \
+         -0.9914383346277867, 0.12021727110351697], degrees = 61.62172366083314 } }, \
+         { scale = [0.7619673294031223, 0.7619673294031223, 0.7619673294031223] }, \
+         { rotate = { axis = [0.6113376990797649, -0.3653700363823778, 0.7019764627092555], \
+         degrees = -164.821841736529 } }, \
+         { translate = [-30392.98547204054, -2.961778008829535, -0.9836330856966943] } ]\n\
+         [[lights]]\nposition = [-30377.740785293452, -2.084817179000054, -0.2954052322503604]\n\
+         color = [1.0, 0.0, 0.0]\nintensity = 254310.03150986676\n\
+         [[lights]]\nposition = [-30405.165043259356, 17.57311797877339, -13.150166205592754]\n\
+         color = [0.0, 1.0, 0.0]\nintensity = 34265.229970124405\n\
+         [[lights]]\nposition = [-30387.087685974908, -2.9229348984822185, -1.1993436987859587]\n\
+         color = [0.0, 0.0, 1.0]\nintensity = 2311.951643374476\n";
+    for (name, body) in [("sphere", sphere), ("mesh", mesh)] {
+        let scene = common::scene(&format!(
+            "[render]\nwidth = 160\nheight = 120\nsampler = \"grid\"\n{body}"
+        ));
+        let reference = common::cpu(&unshadowed(&scene));
+        let lit = reference
+            .pixels
+            .iter()
+            .filter(|p| p[0] + p[1] + p[2] > 0.2)
+            .count();
+        assert!(lit > 5000, "{name}: {lit} lit pixels");
+        let cpu = darker_pixels(&reference, &common::cpu(&scene));
+        let gpu = darker_pixels(&common::gpu(&unshadowed(&scene)), &common::gpu(&scene));
+        eprintln!("acne far {name}: cpu {cpu} px, gpu {gpu} px");
+        assert_eq!(cpu, 0, "{name}: acne on the CPU path");
+        assert_eq!(gpu, 0, "{name}: acne on the GPU path");
+    }
+}
+
 #[test]
 fn the_acne_count_sees_a_real_shadow() {
     let mut scene = grazing("sphere");

@@ -48,10 +48,10 @@ pub struct HitRecord {
 
 /// The ray in an instance's object space.
 pub fn object_ray(inst: &Instance, ray: &Ray) -> (DVec3, DVec3) {
-    let w2o = &inst.transform.world_to_object();
+    let t = &inst.transform;
     (
-        w2o.transform_point3(ray.origin),
-        w2o.transform_vector3(ray.dir),
+        t.point_to_object(ray.origin),
+        t.world_to_object().transform_vector3(ray.dir),
     )
 }
 

@@ -57,6 +57,14 @@ impl Transform {
         self.world_to_object
     }
 
+    /// World point `p` in object space, its offset from the object's origin taken first: near an
+    /// object far from the world's origin that difference is exact, where `M⁻¹p + t` rounds its
+    /// two large terms by the ULPs of the distance (in every object axis, once turned), more than
+    /// a ray offset of the point's own ULPs covers.
+    pub fn point_to_object(&self, p: DVec3) -> DVec3 {
+        self.world_to_object.matrix3 * (p - self.object_to_world.translation)
+    }
+
     /// Applies `step` after the transforms already in `self`.
     pub fn then(self, step: DAffine3) -> Result<Transform, Unplaceable> {
         Transform::new(step * self.object_to_world)
