@@ -2,12 +2,20 @@
 // ch. 6): ported to the CPU as src/cpu/offset.rs, whose f32 version gives the same bits.
 
 // OFFSET_ORIGIN, OFFSET_FLOAT_SCALE and OFFSET_INT_SCALE: the published constants, generated into
-// the prelude from src/cpu/offset.rs.
+// the prelude from src/cpu/offset.rs, as is OFFSET_MIN_ULPS.
 
 fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let of_i = vec3<i32>(OFFSET_INT_SCALE * n);
+    let of_i = step_ulps(vec3<i32>(OFFSET_INT_SCALE * n), n);
     let p_i = bitcast<vec3<f32>>(bitcast<vec3<i32>>(p) + select(of_i, -of_i, p < vec3<f32>(0.0)));
     return select(p_i, p + OFFSET_FLOAT_SCALE * n, abs(p) < vec3<f32>(OFFSET_ORIGIN));
+}
+
+// `ulps`, at least OFFSET_MIN_ULPS to the side of each component of `n` that is not 0: truncated,
+// a component below 1/256 moved its coordinate by none (src/cpu/offset.rs).
+fn step_ulps(ulps: vec3<i32>, n: vec3<f32>) -> vec3<i32> {
+    let least = vec3<i32>(i32(OFFSET_MIN_ULPS));
+    let short = abs(ulps) < least & n != vec3<f32>(0.0);
+    return select(ulps, select(-least, least, n > vec3<f32>(0.0)), short);
 }
 
 fn offset_in_frame(p: vec3<f32>, n: vec3<f32>, anchor: vec3<f32>, scale: f32) -> vec3<f32> {

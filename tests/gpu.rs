@@ -279,6 +279,13 @@ fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
         .normalize_or(glam::Vec3::Y);
         cases.push((p, n.to_array()));
     }
+    // Normals with components below 1/256 (moved by OFFSET_MIN_ULPS) and of zero, either sign.
+    for k in 0..256 {
+        let p = cases[k].0;
+        let small = (k as f32 + 1.0) * 1e-5 * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let n = [[1.0, small, 0.0], [small, -0.0, -1.0], [-small, 1.0, small]][k % 3];
+        cases.push((p, glam::Vec3::from_array(n).normalize().to_array()));
+    }
     let got = probe::offsets(&gpu, &cases).unwrap();
     for ((p, n), g) in cases.iter().zip(&got) {
         let want = traco::cpu::offset::offset_ray_origin_f32(*p, *n);

@@ -320,7 +320,9 @@ fn a_sphere_far_from_its_own_origin_keeps_no_acne_on_the_gpu_path() {
 /// space as M⁻¹(o − T), exact where o lies near T; as M⁻¹o + t its two terms of 5e7 rounded by
 /// their ULPs in every turned object axis, beyond what a step of the point's own world ULPs
 /// covers where the normal lies across the large coordinate (467 and 1,107 of 19,200 pixels of
-/// acne, in bands, before).
+/// acne, in bands, before). And a sphere 4e-4 across at y = -8.3e4 (`traco-harness acne`, seed
+/// 11): where the normal's y was below 1/256, y moved by no ULP though its rounding erred along
+/// the normal by more than x's and z's steps (1 pixel with M⁻¹(o − T) alone, 259 before it).
 #[test]
 fn small_objects_far_from_the_origin_keep_no_acne_on_either_path() {
     let sphere =
@@ -354,7 +356,34 @@ fn small_objects_far_from_the_origin_keep_no_acne_on_either_path() {
          color = [0.0, 1.0, 0.0]\nintensity = 34265.229970124405\n\
          [[lights]]\nposition = [-30387.087685974908, -2.9229348984822185, -1.1993436987859587]\n\
          color = [0.0, 0.0, 1.0]\nintensity = 2311.951643374476\n";
-    for (name, body) in [("sphere", sphere), ("mesh", mesh)] {
+    let stretched = "[camera]\n\
+         position = [-0.05507998574079135, -83480.11052782193, 1.6655580167493877]\n\
+         look_at = [-0.055483946145094616, -83480.1105277854, 1.665601224067877]\n\
+         up = [0.7908640935763004, 0.3418890288701256, 0.5075882952058483]\n\
+         fov = 46.31548760913546\n\
+         [[objects]]\n\
+         type = \"sphere\"\n\
+         center = [0.0, 0.0, 0.0]\n\
+         radius = 1.0\n\
+         transform = [ { rotate = { axis = [0.1919515392768674, 0.3119243897223907, \
+         0.9305147938993528], degrees = -114.81106179963672 } }, { scale = \
+         [0.00039124397556266217, 0.00044569054207961465, 0.00044632949136578327] }, \
+         { rotate = { axis = [0.8804079777439933, 0.3871746985101821, 0.2738202796694973], \
+         degrees = 67.29078483609925 } }, \
+         { translate = [-0.05578802596590476, -83480.11045331386, 1.6658776051537858] } ]\n\
+         [[lights]]\n\
+         position = [-0.05949313579201784, -83480.1120998071, 1.6606049416237711]\n\
+         color = [1.0, 0.0, 0.0]\n\
+         intensity = 15608.838828216098\n\
+         [[lights]]\n\
+         position = [-0.0557023202249096, -83480.10992350533, 1.6652489841364684]\n\
+         color = [0.0, 1.0, 0.0]\n\
+         intensity = 11491.199824214935\n";
+    for (name, body) in [
+        ("sphere", sphere),
+        ("mesh", mesh),
+        ("stretched sphere", stretched),
+    ] {
         let scene = common::scene(&format!(
             "[render]\nwidth = 160\nheight = 120\nsampler = \"grid\"\n{body}"
         ));

@@ -4,6 +4,7 @@
 //! the BVHs and by brute force. Each writes DIR/NAME.{md,csv,svg,png}. `adapter-facts`: what the
 //! kernel's design assumes of a Vulkan adapter, measured.
 
+mod acne;
 mod adapter_facts;
 mod plot;
 mod report;
@@ -28,6 +29,8 @@ enum Command {
     Scaling(scaling::ScalingArgs),
     /// What the kernel's design assumes of an adapter, each measured by a small shader.
     AdapterFacts(adapter_facts::AdapterFactsArgs),
+    /// Acne: random scenes of one convex shape lit at grazing angles, with shadow rays and without.
+    Acne(acne::AcneArgs),
 }
 
 /// Bad arguments or a bad scene: exit status 2, as with `traco` itself; anything else is 1.
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
         Command::Tradeoff(args) => tradeoff::run(args),
         Command::Scaling(args) => scaling::run(args),
         Command::AdapterFacts(args) => adapter_facts::run_all(args),
+        Command::Acne(args) => acne::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -197,7 +197,10 @@ fn bad_input_is_exit_2_with_nothing_written() {
     let out = dir.join("report");
     let scene = repo().join("scenes/seed-room.toml");
     let scene = scene.to_str().unwrap();
-    let cases: [&[&str]; 6] = [
+    let cases: [&[&str]; 9] = [
+        &["acne", "--seeds", "9..3"],
+        &["acne", "--seeds", "12"],
+        &["acne", "--backends", "tpu"],
         &["scaling", "--runs", "0"],
         &["scaling", "--backends", "tpu"],
         &["tradeoff", "--scenes", "no/such/scene.toml"],
@@ -250,6 +253,32 @@ fn bad_input_is_exit_2_with_nothing_written() {
 
 /// `traco-harness adapter-facts` measures every fact on the adapter; each shader pair's results
 /// agree, or it fails.
+/// `traco-harness acne` renders its seeds on both paths and writes its table, a row a shape;
+/// none of these scenes has acne, so it writes no scene (`acne::tests` has the count's control).
+#[test]
+fn acne_writes_its_table() {
+    let dir = temp_dir("acne");
+    let o = harness(&["acne", "--seeds", "0..12", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(dir.join("acne.md")).unwrap();
+    for row in [
+        "| sphere |",
+        "| box |",
+        "| plane |",
+        "| mesh |",
+        "| all | 12 | 0 | 0 | 0 | 0 |",
+    ] {
+        assert!(table.contains(row), "{row} in {table}");
+    }
+    assert!(!dir.join("scenes").exists());
+    // An --out that cannot be written is refused before any render.
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let o = harness(&["acne", "--out", file.join("report").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+}
+
 #[test]
 fn adapter_facts_measure_each_fact() {
     let dir = temp_dir("facts");

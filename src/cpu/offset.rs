@@ -41,8 +41,28 @@ fn offset_f64(p: f64, n: f64, size: f64) -> f64 {
     if p.abs() < ORIGIN_F64 * size {
         return p + FLOAT_SCALE_F64 * size * n;
     }
-    let of_i = (INT_SCALE_F64 * n) as i64;
+    let of_i = step_ulps((INT_SCALE_F64 * n) as i64, n);
     f64::from_bits((p.to_bits() as i64 + if p < 0.0 { -of_i } else { of_i }) as u64)
+}
+
+/// The least ULPs a coordinate moves by where its normal component is not 0. Truncated, `256 n`
+/// gave none below 1/256, yet that coordinate's rounding still erred along the normal by its
+/// share, which the other axes' steps, in the ULPs of far smaller coordinates, did not cover (a
+/// sphere 4e-4 across at y = -8e4 and x = -0.06; docs/ROBUSTNESS.md).
+pub const MIN_ULPS: u32 = 4;
+
+/// `ulps`, at least `MIN_ULPS` to the side of a component `n` that is not 0 (a NaN takes none).
+fn step_ulps(ulps: i64, n: f64) -> i64 {
+    let least = MIN_ULPS as i64;
+    if ulps.abs() < least && n.abs() > 0.0 {
+        if n > 0.0 {
+            least
+        } else {
+            -least
+        }
+    } else {
+        ulps
+    }
 }
 
 /// `offset_ray_origin` in a frame centred on `anchor` and scaled by the power of two `scale`
@@ -65,7 +85,7 @@ fn offset_f32(p: f32, n: f32) -> f32 {
     if p.abs() < ORIGIN {
         return p + FLOAT_SCALE * n;
     }
-    let of_i = (INT_SCALE * n) as i32;
+    let of_i = step_ulps((INT_SCALE * n) as i64, n as f64) as i32;
     f32::from_bits((p.to_bits() as i32).wrapping_add(if p < 0.0 { -of_i } else { of_i }) as u32)
 }
 
@@ -85,6 +105,22 @@ mod tests {
                 assert!(r[0] < p.x as f32, "scale {scale}");
             }
         }
+    }
+
+    #[test]
+    fn a_component_below_1_256_moves_its_coordinate_by_the_least_ulps() {
+        let p = DVec3::new(0.06, -83480.1, 1.67);
+        let n = DVec3::new(1.0, -1e-3, 0.0).normalize();
+        let q = offset_ray_origin(p, n);
+        let ulps = |a: f64, b: f64| b.to_bits() as i64 - a.to_bits() as i64;
+        // y is negative, so moving down (n.y < 0) is up in its bits.
+        assert_eq!(ulps(p.y, q.y), MIN_ULPS as i64);
+        assert_eq!(ulps(p.x, q.x), 255);
+        assert_eq!(q.z, p.z, "a zero component moves nothing");
+        let r = offset_ray_origin_f32([1000.0, -1000.0, 5.0], [-1e-3, 1e-3, 0.0]);
+        assert_eq!(1000f32.to_bits() - r[0].to_bits(), MIN_ULPS);
+        assert_eq!(1000f32.to_bits() - (-r[1]).to_bits(), MIN_ULPS);
+        assert_eq!(r[2], 5.0);
     }
 
     #[test]
