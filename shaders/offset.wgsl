@@ -11,10 +11,11 @@ fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 }
 
 // `ulps`, at least OFFSET_MIN_ULPS to the side of each component of `n` that is not 0: truncated,
-// a component below 1/256 moved its coordinate by none (src/cpu/offset.rs).
+// a component below 1/256 moved its coordinate by none (src/cpu/offset.rs). A subnormal one counts
+// as 0, as a device that flushes it sees it. (The prelude's constants are u32 or f32: hence i32().)
 fn step_ulps(ulps: vec3<i32>, n: vec3<f32>) -> vec3<i32> {
     let least = vec3<i32>(i32(OFFSET_MIN_ULPS));
-    let short = abs(ulps) < least & n != vec3<f32>(0.0);
+    let short = (abs(ulps) < least) & (abs(n) >= vec3<f32>(F32_MIN_NORMAL));
     return select(ulps, select(-least, least, n > vec3<f32>(0.0)), short);
 }
 

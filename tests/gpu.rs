@@ -279,10 +279,17 @@ fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
         .normalize_or(glam::Vec3::Y);
         cases.push((p, n.to_array()));
     }
-    // Normals with components below 1/256 (moved by OFFSET_MIN_ULPS) and of zero, either sign.
+    // Normals with components below 4/256 (moved by OFFSET_MIN_ULPS), subnormal (0 on a device
+    // that flushes them) and zero, of either sign.
     for k in 0..256 {
         let p = cases[k].0;
-        let small = (k as f32 + 1.0) * 1e-5 * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        let small = sign
+            * if k % 16 == 5 {
+                1e-40
+            } else {
+                (k as f32 + 1.0) * 6e-5
+            };
         let n = [[1.0, small, 0.0], [small, -0.0, -1.0], [-small, 1.0, small]][k % 3];
         cases.push((p, glam::Vec3::from_array(n).normalize().to_array()));
     }

@@ -320,7 +320,7 @@ fn a_sphere_far_from_its_own_origin_keeps_no_acne_on_the_gpu_path() {
 /// space as M⁻¹(o − T), exact where o lies near T; as M⁻¹o + t its two terms of 5e7 rounded by
 /// their ULPs in every turned object axis, beyond what a step of the point's own world ULPs
 /// covers where the normal lies across the large coordinate (467 and 1,107 of 19,200 pixels of
-/// acne, in bands, before). And a sphere 4e-4 across at y = -8.3e4 (`traco-harness acne`, seed
+/// acne, in bands, before). And a sphere of radius 4e-4 at y = -8.3e4 (`traco-harness acne`, seed
 /// 11): where the normal's y was below 1/256, y moved by no ULP though its rounding erred along
 /// the normal by more than x's and z's steps (1 pixel with M⁻¹(o − T) alone, 259 before it).
 #[test]

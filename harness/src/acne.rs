@@ -41,7 +41,7 @@ fn seeds(text: &str) -> Result<Range<u64>, String> {
     }
 }
 
-pub const KINDS: [&str; 4] = ["sphere", "box", "plane", "mesh"];
+const KINDS: [&str; 4] = ["sphere", "box", "plane", "mesh"];
 
 /// One scene's acne: pixels darker with shadow rays than without, per backend.
 struct Found {
@@ -56,6 +56,15 @@ pub fn run(args: AcneArgs) -> anyhow::Result<()> {
     }
     crate::report::check_dir(&args.out, "--out")?;
     let scenes_dir = args.out.join("scenes");
+    // A rerun lists only its own scenes: those an earlier run wrote go first.
+    if let Ok(entries) = std::fs::read_dir(&scenes_dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with("seed-") && name.ends_with(".toml") {
+                std::fs::remove_file(e.path())?;
+            }
+        }
+    }
     let mut found = Vec::new();
     let started = std::time::Instant::now();
     for seed in args.seeds.clone() {
@@ -101,7 +110,7 @@ fn load(text: &str) -> anyhow::Result<Scene> {
         .map_err(|e| anyhow::anyhow!("a generated scene does not load: {e}"))
 }
 
-pub fn darker_pixels(reference: &Film, test: &Film) -> usize {
+fn darker_pixels(reference: &Film, test: &Film) -> usize {
     let (a, b) = (reference.to_srgb8(), test.to_srgb8());
     a.chunks(3)
         .zip(b.chunks(3))
@@ -268,7 +277,7 @@ fn v3(v: V) -> String {
 }
 
 /// Scene `seed`'s shape kind and text, `shadows = SHADOWS` standing for either setting.
-pub fn scene_text(seed: u64) -> (&'static str, String) {
+fn scene_text(seed: u64) -> (&'static str, String) {
     let r = &mut Rng(seed ^ 0x5eed_acde_0000_0000);
     let kind = KINDS[r.below(4)];
     // The shape in its own space (its text, centre, extent and, for a box, half-sizes), and
@@ -493,7 +502,8 @@ mod tests {
                     [[lights]]\nposition = [0.0, 0.0, 4.0]\nintensity = 20.0\n";
         let (lit, shadowed) = (cpu(&with(text, false)), cpu(&with(text, true)));
         assert!(darker_pixels(&lit, &shadowed) > 50);
-        assert_eq!(darker_pixels(&lit, &lit), 0);
+        assert_eq!(darker_pixels(&lit, &cpu(&with(text, false))), 0);
+        assert_eq!(darker_pixels(&shadowed, &lit), 0, "lighter is not darker");
     }
 
     #[test]

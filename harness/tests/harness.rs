@@ -251,8 +251,6 @@ fn bad_input_is_exit_2_with_nothing_written() {
     }
 }
 
-/// `traco-harness adapter-facts` measures every fact on the adapter; each shader pair's results
-/// agree, or it fails.
 /// `traco-harness acne` renders its seeds on both paths and writes its table, a row a shape;
 /// none of these scenes has acne, so it writes no scene (`acne::tests` has the count's control).
 #[test]
@@ -261,15 +259,18 @@ fn acne_writes_its_table() {
     let o = harness(&["acne", "--seeds", "0..12", "--out", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = std::fs::read_to_string(dir.join("acne.md")).unwrap();
-    for row in [
-        "| sphere |",
-        "| box |",
-        "| plane |",
-        "| mesh |",
-        "| all | 12 | 0 | 0 | 0 | 0 |",
-    ] {
-        assert!(table.contains(row), "{row} in {table}");
-    }
+    // Each shape's row counts its scenes; together they are the seeds.
+    let scenes = |shape: &str| -> usize {
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {shape} |")));
+        row.and_then(|r| r.split('|').nth(2)?.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no row for {shape} in {table}"))
+    };
+    let each: Vec<usize> = ["sphere", "box", "plane", "mesh"].map(scenes).into();
+    assert_eq!(each.iter().sum::<usize>(), 12, "{table}");
+    assert!(each.iter().filter(|&&n| n > 0).count() >= 3, "{table}");
+    assert!(table.contains("| all | 12 | 0 | 0 | 0 | 0 |"), "{table}");
     assert!(!dir.join("scenes").exists());
     // An --out that cannot be written is refused before any render.
     let file = dir.join("a-file");
@@ -279,6 +280,8 @@ fn acne_writes_its_table() {
     assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
 }
 
+/// `traco-harness adapter-facts` measures every fact on the adapter; each shader pair's results
+/// agree, or it fails.
 #[test]
 fn adapter_facts_measure_each_fact() {
     let dir = temp_dir("facts");

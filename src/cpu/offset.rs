@@ -48,10 +48,11 @@ fn offset_f64(p: f64, n: f64, size: f64) -> f64 {
 /// The least ULPs a coordinate moves by where its normal component is not 0. Truncated, `256 n`
 /// gave none below 1/256, yet that coordinate's rounding still erred along the normal by its
 /// share, which the other axes' steps, in the ULPs of far smaller coordinates, did not cover (a
-/// sphere 4e-4 across at y = -8e4 and x = -0.06; docs/ROBUSTNESS.md).
+/// sphere of radius 4e-4 at y = -8e4 and x = -0.06; docs/ROBUSTNESS.md).
 pub const MIN_ULPS: u32 = 4;
 
-/// `ulps`, at least `MIN_ULPS` to the side of a component `n` that is not 0 (a NaN takes none).
+/// `ulps`, at least `MIN_ULPS` to the side of a component `n` that is not 0. A NaN normal takes
+/// none here; on the GPU it is outside the contract (WGSL's `i32(NaN)` is undefined).
 fn step_ulps(ulps: i64, n: f64) -> i64 {
     let least = MIN_ULPS as i64;
     if ulps.abs() < least && n.abs() > 0.0 {
@@ -85,6 +86,8 @@ fn offset_f32(p: f32, n: f32) -> f32 {
     if p.abs() < ORIGIN {
         return p + FLOAT_SCALE * n;
     }
+    // A subnormal component counts as 0, as on a device that flushes it (lavapipe does).
+    let n = if n.abs() < f32::MIN_POSITIVE { 0.0 } else { n };
     let of_i = step_ulps((INT_SCALE * n) as i64, n as f64) as i32;
     f32::from_bits((p.to_bits() as i32).wrapping_add(if p < 0.0 { -of_i } else { of_i }) as u32)
 }

@@ -142,6 +142,41 @@ pub fn matrix(rows: [[f64; 4]; 4]) -> DAffine3 {
 mod tests {
     use super::*;
 
+    /// Near an object far from the world's origin, a point comes back to object space off by its
+    /// own world coordinates' rounding only; `M⁻¹p + t` rounds its two terms of 2e8 as well.
+    #[test]
+    fn a_point_near_a_far_object_comes_to_object_space_by_its_offset_first() {
+        let m = DAffine3::from_scale_rotation_translation(
+            DVec3::new(4e-4, 4.5e-4, 4.4e-4),
+            glam::DQuat::from_axis_angle(DVec3::new(0.2, 0.3, 0.9).normalize(), 1.1),
+            DVec3::new(-0.056, -83480.1, 1.67),
+        );
+        let t = Transform::new(m).unwrap();
+        let inverse = t.world_to_object().matrix3;
+        let ulp = |x: f64| f64::from_bits(x.abs().to_bits() + 1) - x.abs();
+        let (mut within, mut affine_within) = (0, 0);
+        for k in 0..200 {
+            let a = k as f64 * 0.37;
+            let p = DVec3::new(a.sin(), (1.7 * a).cos(), (0.3 * a).sin() * 0.9);
+            let w = m.transform_point3(p);
+            // w's rounding, and its product's, carried back by |M⁻¹|.
+            let ulps = |v: DVec3| DVec3::from_array(v.to_array().map(ulp));
+            let err = ulps(w) * 0.5 + ulps(m.matrix3 * p);
+            let bound = DMat3::from_cols(
+                inverse.x_axis.abs(),
+                inverse.y_axis.abs(),
+                inverse.z_axis.abs(),
+            ) * err
+                * 1.01;
+            let fits = |q: DVec3| (q - p).abs().cmple(bound).all();
+            within += fits(t.point_to_object(w)) as usize;
+            affine_within += fits(t.world_to_object().transform_point3(w)) as usize;
+        }
+        assert_eq!(within, 200);
+        // The control: the bound is tight enough to see the affine form's error.
+        assert!(affine_within < 20, "{affine_within} of 200");
+    }
+
     #[test]
     fn rotation_is_right_handed() {
         // A quarter turn about +z takes +x to +y.
