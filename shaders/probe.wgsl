@@ -16,13 +16,15 @@ fn probe_samples(@builtin(global_invocation_id) id: vec3<u32>) {
     accum[id.x] = vec4<f32>(o, 0.0, 0.0);
 }
 
-// offset_ray_origin of the point geometry[2i] along the normal geometry[2i + 1].
+// offset_from_terms of the point geometry[3i] along the normal geometry[3i + 1], of the terms
+// geometry[3i + 2] (zero: offset_ray_origin's offset).
 @compute @workgroup_size(PROBE_GROUP, 1, 1)
 fn probe_offsets(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.sample_end {
         return;
     }
-    accum[id.x] = vec4<f32>(offset_ray_origin(geometry[2u * id.x].xyz, geometry[2u * id.x + 1u].xyz), 0.0);
+    let k = 3u * id.x;
+    accum[id.x] = vec4<f32>(offset_from_terms(geometry[k].xyz, geometry[k + 1u].xyz, geometry[k + 2u].xyz), 0.0);
 }
 
 // closest_hit of the ray from accum[2i] along accum[2i + 1], written to accum[2i]: (t, 1) on a

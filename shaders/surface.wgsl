@@ -85,8 +85,9 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
     let to_world = instances[i].object_to_world;
     let point = transform_point(to_world, p);
     let n = safe_normalize(ng);
-    let above = spawn_point(point, geometric_normal, transform_point(to_world, offset_in_frame(p, n, anchor, size)));
-    let below = spawn_point(point, -geometric_normal, transform_point(to_world, offset_in_frame(p, -n, anchor, size)));
+    let terms = transform_terms(to_world, p);
+    let above = spawn_point(point, geometric_normal, transform_point(to_world, offset_in_frame(p, n, anchor, size)), terms);
+    let below = spawn_point(point, -geometric_normal, transform_point(to_world, offset_in_frame(p, -n, anchor, size)), terms);
     return Surface(point, geometric_normal, shading_normal, p, uv, above, below);
 }
 
@@ -104,15 +105,22 @@ fn plane_frame_size(i: u32, on: vec3<f32>, d: vec3<f32>, n: vec3<f32>) -> f32 {
 }
 
 // `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)
-// when that moved it farther.
-fn spawn_point(point: vec3<f32>, n: vec3<f32>, shape: vec3<f32>) -> vec3<f32> {
-    let world = offset_ray_origin(point, n);
+// when that moved it farther; `terms`, the magnitudes of the point's transform products.
+fn spawn_point(point: vec3<f32>, n: vec3<f32>, shape: vec3<f32>, terms: vec3<f32>) -> vec3<f32> {
+    let world = offset_from_terms(point, n, terms);
     let ds = shape - point;
     let dw = world - point;
     if dot(ds, ds) > dot(dw, dw) {
-        return offset_ray_origin(shape, n);
+        return offset_from_terms(shape, n, terms);
     }
     return world;
+}
+
+// The magnitudes |M| |p| + |t| that m p + t sums per coordinate: where they exceed the result
+// (a huge box's face seen near the camera, its origin far), it rounds by their ULPs.
+fn transform_terms(m: array<vec4<f32>, 3>, p: vec3<f32>) -> vec3<f32> {
+    let a = abs(p);
+    return vec3<f32>(dot(abs(m[0].xyz), a) + abs(m[0].w), dot(abs(m[1].xyz), a) + abs(m[1].w), dot(abs(m[2].xyz), a) + abs(m[2].w));
 }
 
 // Through the inverse transpose: the transpose of world_to_object's linear part.

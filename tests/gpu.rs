@@ -277,12 +277,12 @@ fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
             traco::cpu::sampler::unit_f32(next()) - 0.5
         }))
         .normalize_or(glam::Vec3::Y);
-        cases.push((p, n.to_array()));
+        cases.push([p, n.to_array(), [0.0; 3]]);
     }
     // Normals with components below 4/256 (moved by OFFSET_MIN_ULPS), subnormal (0 on a device
     // that flushes them) and zero, of either sign.
     for k in 0..256 {
-        let p = cases[k].0;
+        let p = cases[k][0];
         let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
         let small = sign
             * if k % 16 == 5 {
@@ -291,17 +291,32 @@ fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
                 (k as f32 + 1.0) * 6e-5
             };
         let n = [[1.0, small, 0.0], [small, -0.0, -1.0], [-small, 1.0, small]][k % 3];
-        cases.push((p, glam::Vec3::from_array(n).normalize().to_array()));
+        cases.push([
+            p,
+            glam::Vec3::from_array(n).normalize().to_array(),
+            [0.0; 3],
+        ]);
+    }
+    // Terms from 1/8 to 64 times each coordinate (offset_from_terms steps by their ULPs from
+    // OFFSET_TERMS_RATIO on, off the absolute step's region).
+    for k in 0..1024 {
+        let [p, n, _] = cases[k];
+        let terms = p.map(|x| x.abs() * 2f32.powf(((next() % 10) as f32) - 3.0));
+        cases.push([p, n, terms]);
     }
     let got = probe::offsets(&gpu, &cases).unwrap();
-    for ((p, n), g) in cases.iter().zip(&got) {
-        let want = traco::cpu::offset::offset_ray_origin_f32(*p, *n);
+    let plain = |[p, n, _]: [[f32; 3]; 3]| traco::cpu::offset::offset_ray_origin_f32(p, n);
+    let mut by_terms = 0;
+    for (&[p, n, terms], g) in cases.iter().zip(&got) {
+        let want = traco::cpu::offset::offset_from_terms_f32(p, n, terms);
+        by_terms += (want != plain([p, n, terms])) as usize;
         assert_eq!(
             g.map(f32::to_bits),
             want.map(f32::to_bits),
-            "p {p:?} n {n:?}"
+            "p {p:?} n {n:?} terms {terms:?}"
         );
     }
+    assert!(by_terms > 100, "{by_terms} cases stepped by their terms");
 }
 
 /// ≥ 10,000 instances, and a ≥ 100,000-triangle mesh instanced several times, on both paths.

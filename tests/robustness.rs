@@ -402,6 +402,84 @@ fn small_objects_far_from_the_origin_keep_no_acne_on_either_path() {
     }
 }
 
+/// Scenes whose transform's products dwarf the point they make (`traco-harness acne`, seeds 1323
+/// and 5946): a box stretched to 881 × 162,524 × 2,630 whose face is seen from 500 while its
+/// origin lies 2.5e5 from the camera, and a sphere stretched 500 to 1. In the GPU's view frame
+/// the point is M p + t with terms near 1.8e5 summing to 500 (or products 500 times the point),
+/// so f32 rounds it by their ULPs; such a coordinate now steps by them (`offset_from_terms`):
+/// 765 and 62 of 19,200 pixels of acne on the GPU path before.
+#[test]
+fn points_made_of_far_larger_terms_keep_no_acne_on_either_path() {
+    let stretched_box = "[camera]\n\
+         position = [-184341.76980576484, 174403.2702933908, -67539.09739384447]\n\
+         look_at = [-184560.42350006252, 174803.7088243673, -67865.3965526502]\n\
+         up = [0.20294545700828684, 0.5522060462162478, 0.8086294726275544]\n\
+         fov = 40.40868601069871\n\
+         [[objects]]\n\
+         type = \"box\"\n\
+         min = [-0.2132317473229292, -0.6740256773763769, -0.6816647265548144]\n\
+         max = [-0.09117958176899553, 1.7309110901016507, 1.0213798348411156]\n\
+         transform = [ { rotate = { axis = [0.05060743743268668, 0.6699980725346252, \
+         -0.7406358552462767], degrees = -11.812338916722922 } }, { scale = [881.1610868923003, \
+         162524.13631764366, 2629.722536446231] }, { rotate = { axis = [-0.5148071279507078, \
+         0.6843920528709797, 0.516314961024944], degrees = 66.8664619384931 } }, \
+         { translate = [-4718.397250518529, 0.9794981796076271, -18.06390483204773] } ]\n\
+         [[lights]]\n\
+         position = [-548842.3755080209, -444294.77415534493, -578861.1285344628]\n\
+         color = [1.0, 0.0, 0.0]\n\
+         intensity = 70049.43446464479\n\
+         [[lights]]\n\
+         position = [2796940.021847228, -3956377.2944200695, 591348.1177864908]\n\
+         color = [0.0, 1.0, 0.0]\n\
+         intensity = 91873.33866600526\n\
+        ";
+    let stretched_sphere = "[camera]\n\
+         position = [-42.82126547692487, 4.30283589106281, -122.48019134754395]\n\
+         look_at = [-42.82126617149559, 4.302844805082721, -122.4801981630021]\n\
+         up = [-0.36937491451228266, -0.8632162417868425, 0.34412191508888684]\n\
+         fov = 12.130707618442816\n\
+         [[objects]]\n\
+         type = \"sphere\"\n\
+         center = [0.578411156549155, 0.7831543529735319, -0.9138700804270354]\n\
+         radius = 1.0\n\
+         transform = [ { rotate = { axis = [0.6700653665836672, 0.1557313023061043, \
+         -0.7257824508674346], degrees = 29.016085703776042 } }, \
+         { scale = [0.007790074972699564, 0.0008447699851249519, 1.5310378749107622e-5] }, \
+         { rotate = { axis = [0.7850280177265055, -0.6094442121664178, 0.11094486757506007], \
+         degrees = -86.0694643215757 } }, { translate = [-42.82798718412219, 4.308678612590895, \
+         -122.47460785479508] } ]\n\
+         [[lights]]\n\
+         position = [-42.80813660943489, 4.287850562724455, -122.44255571762864]\n\
+         color = [1.0, 0.0, 0.0]\n\
+         intensity = 33581.75844664357\n\
+         [[lights]]\n\
+         position = [-42.856659882606166, 4.357807595339557, -122.78381409884474]\n\
+         color = [0.0, 1.0, 0.0]\n\
+         intensity = 22912.118685793197\n\
+         [[lights]]\n\
+         position = [-42.969934711148966, 4.456942720839919, -122.71951206385678]\n\
+         color = [0.0, 0.0, 1.0]\n\
+         intensity = 27669.234249964822\n\
+        ";
+    for (name, body) in [("box", stretched_box), ("sphere", stretched_sphere)] {
+        let scene = common::scene(&format!(
+            "[render]\nwidth = 160\nheight = 120\nsampler = \"grid\"\n{body}"
+        ));
+        let reference = common::gpu(&unshadowed(&scene));
+        let lit = reference
+            .pixels
+            .iter()
+            .filter(|p| p[0] + p[1] + p[2] > 0.2)
+            .count();
+        assert!(lit > 2000, "{name}: {lit} lit pixels");
+        let gpu = darker_pixels(&reference, &common::gpu(&scene));
+        let cpu = darker_pixels(&common::cpu(&unshadowed(&scene)), &common::cpu(&scene));
+        eprintln!("acne terms {name}: cpu {cpu} px, gpu {gpu} px");
+        assert_eq!(cpu, 0, "{name}: acne on the CPU path");
+        assert_eq!(gpu, 0, "{name}: acne on the GPU path");
+    }
+}
+
 #[test]
 fn the_acne_count_sees_a_real_shadow() {
     let mut scene = grazing("sphere");

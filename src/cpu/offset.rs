@@ -51,6 +51,9 @@ fn offset_f64(p: f64, n: f64, size: f64) -> f64 {
 /// sphere of radius 4e-4 at y = -8e4 and x = -0.06; docs/ROBUSTNESS.md).
 pub const MIN_ULPS: u32 = 4;
 
+/// How many times a coordinate's terms must exceed it before it steps by their ULPs.
+pub const TERMS_RATIO: f32 = 16.0;
+
 /// `ulps`, at least `MIN_ULPS` to the side of a component `n` that is not 0. A NaN normal takes
 /// none here; on the GPU it is outside the contract (WGSL's `i32(NaN)` is undefined).
 fn step_ulps(ulps: i64, n: f64) -> i64 {
@@ -63,6 +66,45 @@ fn step_ulps(ulps: i64, n: f64) -> i64 {
         }
     } else {
         ulps
+    }
+}
+
+/// `offset_near_origin`, but each coordinate off the absolute step's region whose `terms` (the
+/// magnitudes it was summed from, `Transform::terms`) exceed it `TERMS_RATIO`-fold steps by their
+/// ULPs: it rounds by them, not by its own (a face of a box 4e5 long seen from 500, its origin
+/// 2.5e5 away; docs/ROBUSTNESS.md).
+pub fn offset_from_terms(p: DVec3, n: DVec3, terms: DVec3, size: f64) -> DVec3 {
+    let plain = offset_near_origin(p, n, size);
+    DVec3::from_array(std::array::from_fn(|i| {
+        if p[i].abs() >= ORIGIN_F64 * size && terms[i] > TERMS_RATIO as f64 * p[i].abs() {
+            let ulp = f64::from_bits(terms[i].to_bits() & 0x7ff0_0000_0000_0000) * f64::EPSILON;
+            p[i] + step_ulps((INT_SCALE_F64 * n[i]) as i64, n[i]) as f64 * ulp
+        } else {
+            plain[i]
+        }
+    }))
+}
+
+/// `offset_from_terms` as the kernel runs it, bit for bit (checked on the GPU by a test).
+pub fn offset_from_terms_f32(p: [f32; 3], n: [f32; 3], terms: [f32; 3]) -> [f32; 3] {
+    let plain = offset_ray_origin_f32(p, n);
+    std::array::from_fn(|i| {
+        if p[i].abs() >= ORIGIN && terms[i] > TERMS_RATIO * p[i].abs() {
+            let n = flushed(n[i]);
+            let ulp = f32::from_bits(terms[i].to_bits() & 0x7f80_0000) * f32::EPSILON;
+            p[i] + step_ulps((INT_SCALE * n) as i64, n as f64) as f32 * ulp
+        } else {
+            plain[i]
+        }
+    })
+}
+
+/// A subnormal component as 0, as on a device that flushes it (lavapipe does).
+fn flushed(n: f32) -> f32 {
+    if n.abs() < f32::MIN_POSITIVE {
+        0.0
+    } else {
+        n
     }
 }
 
@@ -86,8 +128,7 @@ fn offset_f32(p: f32, n: f32) -> f32 {
     if p.abs() < ORIGIN {
         return p + FLOAT_SCALE * n;
     }
-    // A subnormal component counts as 0, as on a device that flushes it (lavapipe does).
-    let n = if n.abs() < f32::MIN_POSITIVE { 0.0 } else { n };
+    let n = flushed(n);
     let of_i = step_ulps((INT_SCALE * n) as i64, n as f64) as i32;
     f32::from_bits((p.to_bits() as i32).wrapping_add(if p < 0.0 { -of_i } else { of_i }) as u32)
 }

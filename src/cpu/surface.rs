@@ -1,7 +1,7 @@
 //! The surface at a hit, rebuilt from the shape itself, with the origins of the rays that leave
 //! it: the CPU port of `shaders/surface.wgsl`.
 
-use super::offset::{offset_in_frame, offset_near_origin};
+use super::offset::{offset_from_terms, offset_in_frame};
 use super::shapes::box_normal;
 use super::traverse::{object_ray, HitRecord};
 use crate::geometry::{cross_direction, max_axis, power_of_two_near, unit, Ray};
@@ -64,7 +64,8 @@ fn origin_on_side(point: DVec3, p: DVec3, normal: DVec3, f: &SpawnFrame, above: 
     let shape = f
         .to_world
         .transform_point3(offset_in_frame(p, side * f.n, f.anchor, f.size));
-    spawn_point(point, side * normal, shape, f.world_size)
+    let terms = transform_terms(&f.to_world, p);
+    spawn_point(point, side * normal, shape, terms, f.world_size)
 }
 
 pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
@@ -190,12 +191,28 @@ fn plane_frame_size(t: &Transform, on: DVec3, d: DVec3, n: DVec3) -> f64 {
 }
 
 /// `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)
-/// when that moved it farther.
-pub fn spawn_point(point: DVec3, n: DVec3, shape: DVec3, world_size: f64) -> DVec3 {
-    let world = offset_near_origin(point, n, world_size);
+/// when that moved it farther; `terms`, the magnitudes of the point's transform products.
+pub fn spawn_point(point: DVec3, n: DVec3, shape: DVec3, terms: DVec3, world_size: f64) -> DVec3 {
+    let world = offset_from_terms(point, n, terms, world_size);
     if (shape - point).length_squared() > (world - point).length_squared() {
-        offset_near_origin(shape, n, world_size)
+        offset_from_terms(shape, n, terms, world_size)
     } else {
         world
     }
+}
+
+/// The magnitudes |M| |p| + |t| that M p + t sums per coordinate: where they exceed the result
+/// (a huge box's face seen near the camera, its origin far), it rounds by their ULPs.
+fn transform_terms(m: &DAffine3, p: DVec3) -> DVec3 {
+    let a = p.abs();
+    let row = |i: usize| {
+        DVec3::new(
+            m.matrix3.x_axis[i],
+            m.matrix3.y_axis[i],
+            m.matrix3.z_axis[i],
+        )
+    };
+    DVec3::from_array(std::array::from_fn(|i| {
+        row(i).abs().dot(a) + m.translation[i].abs()
+    }))
 }

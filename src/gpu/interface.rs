@@ -394,6 +394,8 @@ pub fn constants() -> Vec<(String, Value)> {
         ("OFFSET_FLOAT_SCALE", F32(crate::cpu::offset::FLOAT_SCALE)),
         ("OFFSET_INT_SCALE", F32(crate::cpu::offset::INT_SCALE)),
         ("OFFSET_MIN_ULPS", U32(crate::cpu::offset::MIN_ULPS)),
+        ("OFFSET_TERMS_RATIO", F32(crate::cpu::offset::TERMS_RATIO)),
+        ("F32_EPSILON", F32(f32::EPSILON)),
         (
             "PLANE_FRAME_FLOOR",
             F32(crate::cpu::surface::PLANE_FRAME_FLOOR as f32),

@@ -127,11 +127,12 @@ pub fn carried_sum(gpu: &Gpu, start: u32, adds: &[u32]) -> Result<(u32, u32)> {
     Ok((out[0] as u32 | (out[1] as u32) << 16, out[2] as u32))
 }
 
-/// The kernel's `offset_ray_origin` for each (point, normal).
-pub fn offsets(gpu: &Gpu, cases: &[([f32; 3], [f32; 3])]) -> Result<Vec<[f32; 3]>> {
+/// The kernel's `offset_from_terms` for each (point, normal, terms); zero terms give
+/// `offset_ray_origin`'s offset.
+pub fn offsets(gpu: &Gpu, cases: &[[[f32; 3]; 3]]) -> Result<Vec<[f32; 3]>> {
     let geometry: Vec<[f32; 4]> = cases
         .iter()
-        .flat_map(|(p, n)| [[p[0], p[1], p[2], 0.0], [n[0], n[1], n[2], 0.0]])
+        .flat_map(|c| c.map(|v| [v[0], v[1], v[2], 0.0]))
         .collect();
     let params = Params {
         sample_end: cases.len() as u32,

@@ -26,7 +26,7 @@ const PORTS: [(&str, Option<&str>); 18] = [
 ];
 
 /// Functions with no twin of the same name on the other side, and why.
-const UNPAIRED: [(&str, &str); 49] = [
+const UNPAIRED: [(&str, &str); 51] = [
     (
         "loops_bound",
         "hit_bound by the scene's order for the kernel's per-kind loops; the CPU's instances keep that order",
@@ -98,6 +98,11 @@ const UNPAIRED: [(&str, &str); 49] = [
         "offset_ray_origin_f32",
         "the f32 twin that tests compare the kernel's bits with",
     ),
+    (
+        "offset_from_terms_f32",
+        "the f32 twin that tests compare the kernel's bits with",
+    ),
+    ("flushed", "a device that flushes subnormals does it unasked"),
     ("power_of_two_near", "shared with the host: src/geometry.rs"),
     ("axis_vector", "one-hot axes: the CPU indexes components"),
     ("max_axis", "src/geometry.rs"),
