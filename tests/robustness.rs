@@ -384,22 +384,25 @@ fn small_objects_far_from_the_origin_keep_no_acne_on_either_path() {
         ("mesh", mesh),
         ("stretched sphere", stretched),
     ] {
-        let scene = common::scene(&format!(
-            "[render]\nwidth = 160\nheight = 120\nsampler = \"grid\"\n{body}"
-        ));
-        let reference = common::cpu(&unshadowed(&scene));
-        let lit = reference
-            .pixels
-            .iter()
-            .filter(|p| p[0] + p[1] + p[2] > 0.2)
-            .count();
-        assert!(lit > 5000, "{name}: {lit} lit pixels");
-        let cpu = darker_pixels(&reference, &common::cpu(&scene));
-        let gpu = darker_pixels(&common::gpu(&unshadowed(&scene)), &common::gpu(&scene));
-        eprintln!("acne far {name}: cpu {cpu} px, gpu {gpu} px");
-        assert_eq!(cpu, 0, "{name}: acne on the CPU path");
-        assert_eq!(gpu, 0, "{name}: acne on the GPU path");
+        assert_no_acne_on_either_path(name, body, 5000);
     }
+}
+
+/// A one-shape scene (160×120, grid) from `body`, its camera, object and lights: rendered with
+/// shadow rays, no pixel on either path is darker than without them, and more than `lit` are lit.
+fn assert_no_acne_on_either_path(name: &str, body: &str, lit: usize) {
+    let scene = common::scene(&format!(
+        "[render]\nwidth = 160\nheight = 120\nsampler = \"grid\"\n{body}"
+    ));
+    let reference = common::cpu(&unshadowed(&scene));
+    let bright = |p: &&[f32; 3]| p[0] + p[1] + p[2] > 0.2;
+    let count = reference.pixels.iter().filter(bright).count();
+    assert!(count > lit, "{name}: {count} lit pixels");
+    let cpu = darker_pixels(&reference, &common::cpu(&scene));
+    let gpu = darker_pixels(&common::gpu(&unshadowed(&scene)), &common::gpu(&scene));
+    eprintln!("acne {name}: cpu {cpu} px, gpu {gpu} px");
+    assert_eq!(cpu, 0, "{name}: acne on the CPU path");
+    assert_eq!(gpu, 0, "{name}: acne on the GPU path");
 }
 
 /// Scenes whose transform's products dwarf the point they make (`traco-harness acne`, seeds 1323
@@ -462,21 +465,7 @@ fn points_made_of_far_larger_terms_keep_no_acne_on_either_path() {
          intensity = 27669.234249964822\n\
         ";
     for (name, body) in [("box", stretched_box), ("sphere", stretched_sphere)] {
-        let scene = common::scene(&format!(
-            "[render]\nwidth = 160\nheight = 120\nsampler = \"grid\"\n{body}"
-        ));
-        let reference = common::gpu(&unshadowed(&scene));
-        let lit = reference
-            .pixels
-            .iter()
-            .filter(|p| p[0] + p[1] + p[2] > 0.2)
-            .count();
-        assert!(lit > 2000, "{name}: {lit} lit pixels");
-        let gpu = darker_pixels(&reference, &common::gpu(&scene));
-        let cpu = darker_pixels(&common::cpu(&unshadowed(&scene)), &common::cpu(&scene));
-        eprintln!("acne terms {name}: cpu {cpu} px, gpu {gpu} px");
-        assert_eq!(cpu, 0, "{name}: acne on the CPU path");
-        assert_eq!(gpu, 0, "{name}: acne on the GPU path");
+        assert_no_acne_on_either_path(name, body, 2000);
     }
 }
 
