@@ -105,15 +105,13 @@ fn plane_frame_size(i: u32, on: vec3<f32>, d: vec3<f32>, n: vec3<f32>) -> f32 {
 }
 
 // `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)
-// when that moved it farther; `terms`, the magnitudes of the point's transform products.
+// when that moved it farther than the plain world step; `terms`, the magnitudes of the point's
+// transform products, may lengthen either step (compared with the longer one, the shape's step
+// could lose where it won before).
 fn spawn_point(point: vec3<f32>, n: vec3<f32>, shape: vec3<f32>, terms: vec3<f32>) -> vec3<f32> {
-    let world = offset_from_terms(point, n, terms);
     let ds = shape - point;
-    let dw = world - point;
-    if dot(ds, ds) > dot(dw, dw) {
-        return offset_from_terms(shape, n, terms);
-    }
-    return world;
+    let dw = offset_ray_origin(point, n) - point;
+    return offset_from_terms(select(point, shape, dot(ds, ds) > dot(dw, dw)), n, terms);
 }
 
 // The magnitudes |M| |p| + |t| that m p + t sums per coordinate: where they exceed the result

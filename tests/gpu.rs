@@ -297,12 +297,15 @@ fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
             [0.0; 3],
         ]);
     }
-    // Terms from 1/8 to 64 times each coordinate (offset_from_terms steps by their ULPs from
-    // OFFSET_TERMS_RATIO on, off the absolute step's region).
+    // Terms from 1/8 to 64 times each coordinate, of random significands (offset_from_terms steps
+    // by their ULPs above OFFSET_TERMS_RATIO times it, off the absolute step's region), and 0.
     for k in 0..1024 {
         let [p, n, _] = cases[k];
-        let terms = p.map(|x| x.abs() * 2f32.powf(((next() % 10) as f32) - 3.0));
-        cases.push([p, n, terms]);
+        let terms = p.map(|x| {
+            let m = 1.0 + traco::cpu::sampler::unit_f32(next());
+            x.abs() * m * 2f32.powi((next() % 10) as i32 - 4)
+        });
+        cases.push([p, n, if k % 64 == 0 { [0.0; 3] } else { terms }]);
     }
     let got = probe::offsets(&gpu, &cases).unwrap();
     let plain = |[p, n, _]: [[f32; 3]; 3]| traco::cpu::offset::offset_ray_origin_f32(p, n);

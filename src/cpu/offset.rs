@@ -70,9 +70,9 @@ fn step_ulps(ulps: i64, n: f64) -> i64 {
 }
 
 /// `offset_near_origin`, but each coordinate off the absolute step's region whose `terms` (the
-/// magnitudes it was summed from, `Transform::terms`) exceed it `TERMS_RATIO`-fold steps by their
-/// ULPs: it rounds by them, not by its own (a face of a box 4e5 long seen from 500, its origin
-/// 2.5e5 away; docs/ROBUSTNESS.md).
+/// magnitudes it was summed from, `surface::transform_terms`) exceed it more than `TERMS_RATIO`-fold
+/// steps by their ULPs: it rounds by them, not by its own (a face of a box 4e5 long seen from 500,
+/// its origin 2.5e5 away; docs/ROBUSTNESS.md).
 pub fn offset_from_terms(p: DVec3, n: DVec3, terms: DVec3, size: f64) -> DVec3 {
     let plain = offset_near_origin(p, n, size);
     DVec3::from_array(std::array::from_fn(|i| {
@@ -90,6 +90,7 @@ pub fn offset_from_terms_f32(p: [f32; 3], n: [f32; 3], terms: [f32; 3]) -> [f32;
     let plain = offset_ray_origin_f32(p, n);
     std::array::from_fn(|i| {
         if p[i].abs() >= ORIGIN && terms[i] > TERMS_RATIO * p[i].abs() {
+            // Flushed only for step_ulps' test of 0: 256 times a subnormal truncates to 0 anyway.
             let n = flushed(n[i]);
             let ulp = f32::from_bits(terms[i].to_bits() & 0x7f80_0000) * f32::EPSILON;
             p[i] + step_ulps((INT_SCALE * n) as i64, n as f64) as f32 * ulp

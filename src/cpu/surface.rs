@@ -1,7 +1,7 @@
 //! The surface at a hit, rebuilt from the shape itself, with the origins of the rays that leave
 //! it: the CPU port of `shaders/surface.wgsl`.
 
-use super::offset::{offset_from_terms, offset_in_frame};
+use super::offset::{offset_from_terms, offset_in_frame, offset_near_origin};
 use super::shapes::box_normal;
 use super::traverse::{object_ray, HitRecord};
 use crate::geometry::{cross_direction, max_axis, power_of_two_near, unit, Ray};
@@ -191,14 +191,17 @@ fn plane_frame_size(t: &Transform, on: DVec3, d: DVec3, n: DVec3) -> f64 {
 }
 
 /// `point` offset along `n` in world space, from `shape` (the point offset in its shape's frame)
-/// when that moved it farther; `terms`, the magnitudes of the point's transform products.
+/// when that moved it farther than the plain world step; `terms`, the magnitudes of the point's
+/// transform products, may lengthen either step (compared with the longer one, the shape's step
+/// could lose where it won before).
 pub fn spawn_point(point: DVec3, n: DVec3, shape: DVec3, terms: DVec3, world_size: f64) -> DVec3 {
-    let world = offset_from_terms(point, n, terms, world_size);
-    if (shape - point).length_squared() > (world - point).length_squared() {
-        offset_from_terms(shape, n, terms, world_size)
+    let plain = offset_near_origin(point, n, world_size);
+    let from = if (shape - point).length_squared() > (plain - point).length_squared() {
+        shape
     } else {
-        world
-    }
+        point
+    };
+    offset_from_terms(from, n, terms, world_size)
 }
 
 /// The magnitudes |M| |p| + |t| that M p + t sums per coordinate: where they exceed the result
