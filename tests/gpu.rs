@@ -297,7 +297,7 @@ fn ray_offsets_match_the_cpu_f32_version_bit_for_bit() {
             [0.0; 3],
         ]);
     }
-    // Terms from 1/8 to 64 times each coordinate, of random significands (offset_from_terms steps
+    // Terms from 1/16 to 64 times each coordinate, of random significands (offset_from_terms steps
     // by their ULPs above OFFSET_TERMS_RATIO times it, off the absolute step's region), and 0.
     for k in 0..1024 {
         let [p, n, _] = cases[k];
