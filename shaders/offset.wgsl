@@ -19,14 +19,14 @@ fn step_ulps(ulps: vec3<i32>, n: vec3<f32>) -> vec3<i32> {
     return select(ulps, select(-least, least, n > vec3<f32>(0.0)), short);
 }
 
-// `p` offset as offset_ray_origin offsets it, but each coordinate off the absolute step's region
-// whose `terms` (the magnitudes it was summed from) exceed it OFFSET_TERMS_RATIO-fold steps by
-// their ULPs: it rounds by them, not by its own (src/cpu/offset.rs).
-fn offset_from_terms(p: vec3<f32>, n: vec3<f32>, terms: vec3<f32>) -> vec3<f32> {
+// `p` offset as `plain` (offset_ray_origin(p, n), which the caller has), but each coordinate off
+// the absolute step's region whose `terms` (the magnitudes it was summed from) exceed it
+// OFFSET_TERMS_RATIO-fold steps by their ULPs: it rounds by them, not by its own (src/cpu/offset.rs).
+fn offset_from_terms(p: vec3<f32>, n: vec3<f32>, terms: vec3<f32>, plain: vec3<f32>) -> vec3<f32> {
     let ulp = bitcast<vec3<f32>>(bitcast<vec3<u32>>(terms) & vec3<u32>(0x7f800000u)) * F32_EPSILON;
     let by_terms = p + vec3<f32>(step_ulps(vec3<i32>(OFFSET_INT_SCALE * n), n)) * ulp;
     let wide = (terms > OFFSET_TERMS_RATIO * abs(p)) & (abs(p) >= vec3<f32>(OFFSET_ORIGIN));
-    return select(offset_ray_origin(p, n), by_terms, wide);
+    return select(plain, by_terms, wide);
 }
 
 fn offset_in_frame(p: vec3<f32>, n: vec3<f32>, anchor: vec3<f32>, scale: f32) -> vec3<f32> {

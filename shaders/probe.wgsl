@@ -24,7 +24,9 @@ fn probe_offsets(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let k = 3u * id.x;
-    accum[id.x] = vec4<f32>(offset_from_terms(geometry[k].xyz, geometry[k + 1u].xyz, geometry[k + 2u].xyz), 0.0);
+    let p = geometry[k].xyz;
+    let n = geometry[k + 1u].xyz;
+    accum[id.x] = vec4<f32>(offset_from_terms(p, n, geometry[k + 2u].xyz, offset_ray_origin(p, n)), 0.0);
 }
 
 // closest_hit of the ray from accum[2i] along accum[2i + 1], written to accum[2i]: (t, 1) on a

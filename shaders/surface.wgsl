@@ -95,10 +95,9 @@ fn surface_at(ray: Ray, hit: HitRecord) -> Surface {
 // instance `i`: the projection's and the transform's rounding along the normal, not the distance
 // (as on the CPU); where that is 0, no step of its own.
 fn plane_frame_size(i: u32, on: vec3<f32>, d: vec3<f32>, n: vec3<f32>) -> f32 {
-    let m = instances[i].object_to_world;
-    let o = abs(on);
+    let r = abs_products(instances[i].object_to_world, on);
     let w = abs(normal_to_world(i, n));
-    let placed = w.x * dot(abs(m[0].xyz), o) + w.y * dot(abs(m[1].xyz), o) + w.z * dot(abs(m[2].xyz), o);
+    let placed = w.x * r.x + w.y * r.y + w.z * r.z;
     let a = abs(d);
     let along = max(dot(a, abs(n)) + placed, max(a.x, max(a.y, a.z)) * PLANE_FRAME_FLOOR);
     return select(F32_MIN_NORMAL, power_of_two_near(along), along > 0.0);
@@ -109,16 +108,25 @@ fn plane_frame_size(i: u32, on: vec3<f32>, d: vec3<f32>, n: vec3<f32>) -> f32 {
 // transform products, may lengthen either step (compared with the longer one, the shape's step
 // could lose where it won before).
 fn spawn_point(point: vec3<f32>, n: vec3<f32>, shape: vec3<f32>, terms: vec3<f32>) -> vec3<f32> {
+    let world = offset_ray_origin(point, n);
     let ds = shape - point;
-    let dw = offset_ray_origin(point, n) - point;
-    return offset_from_terms(select(point, shape, dot(ds, ds) > dot(dw, dw)), n, terms);
+    let dw = world - point;
+    if dot(ds, ds) > dot(dw, dw) {
+        return offset_from_terms(shape, n, terms, offset_ray_origin(shape, n));
+    }
+    return offset_from_terms(point, n, terms, world);
 }
 
 // The magnitudes |M| |p| + |t| that m p + t sums per coordinate: where they exceed the result
 // (a huge box's face seen near the camera, its origin far), it rounds by their ULPs.
 fn transform_terms(m: array<vec4<f32>, 3>, p: vec3<f32>) -> vec3<f32> {
+    return abs_products(m, p) + abs(vec3<f32>(m[0].w, m[1].w, m[2].w));
+}
+
+// |M| |p| for the rows of an affine map: the magnitudes of the products M p sums per coordinate.
+fn abs_products(m: array<vec4<f32>, 3>, p: vec3<f32>) -> vec3<f32> {
     let a = abs(p);
-    return vec3<f32>(dot(abs(m[0].xyz), a) + abs(m[0].w), dot(abs(m[1].xyz), a) + abs(m[1].w), dot(abs(m[2].xyz), a) + abs(m[2].w));
+    return vec3<f32>(dot(abs(m[0].xyz), a), dot(abs(m[1].xyz), a), dot(abs(m[2].xyz), a));
 }
 
 // Through the inverse transpose: the transpose of world_to_object's linear part.

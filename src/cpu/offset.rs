@@ -69,12 +69,12 @@ fn step_ulps(ulps: i64, n: f64) -> i64 {
     }
 }
 
-/// `offset_near_origin`, but each coordinate off the absolute step's region whose `terms` (the
+/// `p` offset as `plain` (`offset_near_origin(p, n, size)`, which the caller has), but each
+/// coordinate off the absolute step's region whose `terms` (the
 /// magnitudes it was summed from, `surface::transform_terms`) exceed it more than `TERMS_RATIO`-fold
 /// steps by their ULPs: it rounds by them, not by its own (a face of a box 4e5 long seen from 500,
 /// its origin 2.5e5 away; docs/ROBUSTNESS.md).
-pub fn offset_from_terms(p: DVec3, n: DVec3, terms: DVec3, size: f64) -> DVec3 {
-    let plain = offset_near_origin(p, n, size);
+pub fn offset_from_terms(p: DVec3, n: DVec3, terms: DVec3, plain: DVec3, size: f64) -> DVec3 {
     DVec3::from_array(std::array::from_fn(|i| {
         if p[i].abs() >= ORIGIN_F64 * size && terms[i] > TERMS_RATIO as f64 * p[i].abs() {
             let ulp = f64::from_bits(terms[i].to_bits() & 0x7ff0_0000_0000_0000) * f64::EPSILON;
@@ -85,7 +85,8 @@ pub fn offset_from_terms(p: DVec3, n: DVec3, terms: DVec3, size: f64) -> DVec3 {
     }))
 }
 
-/// `offset_from_terms` as the kernel runs it, bit for bit (checked on the GPU by a test).
+/// `offset_from_terms` as the kernel runs it, its plain offset `offset_ray_origin_f32`'s, bit for
+/// bit (checked on the GPU by a test).
 pub fn offset_from_terms_f32(p: [f32; 3], n: [f32; 3], terms: [f32; 3]) -> [f32; 3] {
     let plain = offset_ray_origin_f32(p, n);
     std::array::from_fn(|i| {

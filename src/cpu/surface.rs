@@ -178,9 +178,10 @@ pub const PLANE_FRAME_FLOOR: f64 = 1.0 / (1u64 << 60) as f64;
 /// transform stretches and turns): not by the distance, for along an axis the projection is
 /// exact however far the point lies. Where that is 0, the least normal f64: no step of its own.
 fn plane_frame_size(t: &Transform, on: DVec3, d: DVec3, n: DVec3) -> f64 {
-    let m = t.object_to_world().matrix3;
-    let m = DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
-    let placed = t.normal_to_world(n).abs().dot(m * on.abs());
+    let placed = t
+        .normal_to_world(n)
+        .abs()
+        .dot(abs_products(&t.object_to_world().matrix3, on));
     let d = d.abs();
     let along = (d.dot(n.abs()) + placed).max(d.max_element() * PLANE_FRAME_FLOOR);
     if along > 0.0 {
@@ -195,27 +196,22 @@ fn plane_frame_size(t: &Transform, on: DVec3, d: DVec3, n: DVec3) -> f64 {
 /// transform products, may lengthen either step (compared with the longer one, the shape's step
 /// could lose where it won before).
 pub fn spawn_point(point: DVec3, n: DVec3, shape: DVec3, terms: DVec3, world_size: f64) -> DVec3 {
-    let plain = offset_near_origin(point, n, world_size);
-    let from = if (shape - point).length_squared() > (plain - point).length_squared() {
-        shape
+    let world = offset_near_origin(point, n, world_size);
+    if (shape - point).length_squared() > (world - point).length_squared() {
+        let plain = offset_near_origin(shape, n, world_size);
+        offset_from_terms(shape, n, terms, plain, world_size)
     } else {
-        point
-    };
-    offset_from_terms(from, n, terms, world_size)
+        offset_from_terms(point, n, terms, world, world_size)
+    }
 }
 
 /// The magnitudes |M| |p| + |t| that M p + t sums per coordinate: where they exceed the result
 /// (a huge box's face seen near the camera, its origin far), it rounds by their ULPs.
 fn transform_terms(m: &DAffine3, p: DVec3) -> DVec3 {
-    let a = p.abs();
-    let row = |i: usize| {
-        DVec3::new(
-            m.matrix3.x_axis[i],
-            m.matrix3.y_axis[i],
-            m.matrix3.z_axis[i],
-        )
-    };
-    DVec3::from_array(std::array::from_fn(|i| {
-        row(i).abs().dot(a) + m.translation[i].abs()
-    }))
+    abs_products(&m.matrix3, p) + m.translation.abs()
+}
+
+/// |M| |p|: the magnitudes of the products M p sums per coordinate.
+fn abs_products(m: &DMat3, p: DVec3) -> DVec3 {
+    DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs()) * p.abs()
 }
