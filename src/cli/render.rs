@@ -164,7 +164,14 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             reporter.abandon();
             // A scene or setting beyond the adapter is the input's fault.
             if let Some(limit) = e.downcast_ref::<traco::gpu::binding::BeyondAdapter>() {
-                return Err(Failure::Input(format!("{}: {limit}", args.scene.display())));
+                let at = match limit.place {
+                    Some((line, column)) => format!(":{line}:{column}"),
+                    None => String::new(),
+                };
+                return Err(Failure::Input(format!(
+                    "{}{at}: {limit}",
+                    args.scene.display()
+                )));
             }
             if let Some(m) = e.downcast_ref::<traco::files::Unaffordable>() {
                 return Err(Failure::Other(anyhow::anyhow!(

@@ -24,45 +24,66 @@ fn mesh_instances(arrays: &SceneArrays) -> impl Iterator<Item = (usize, &Instanc
     (arrays.instances.iter().enumerate()).filter(|(_, i)| i.kind == ShapeKind::Mesh as u32)
 }
 
+/// Why the ray queries cannot hold a scene, and the mesh that goes beyond, where one does.
+#[derive(Debug)]
+pub struct Unfit {
+    pub message: String,
+    pub mesh: Option<usize>,
+}
+
 /// Whether the scene's meshes fit the adapter's ray queries as `build` makes them: one BLAS a
 /// mesh over the one vertex buffer, its indices a buffer of their own, and one TLAS over the
 /// mesh instances. The plan asks before it chooses them, so that `--traversal auto` can take the
 /// kernel's own walks instead and `hardware` is refused as beyond the adapter.
-pub fn fits(arrays: &SceneArrays, limits: &wgpu::Limits, device: &str) -> Result<(), String> {
+pub fn fits(
+    arrays: &SceneArrays,
+    limits: &wgpu::Limits,
+    device: &str,
+    mesh_name: &dyn Fn(usize) -> String,
+) -> Result<(), Unfit> {
+    let whole = |message| {
+        Err(Unfit {
+            message,
+            mesh: None,
+        })
+    };
     let instances = arrays.instances.len();
     if instances > MAX_CUSTOM_DATA {
-        return Err(format!(
+        return whole(format!(
             "the scene has {instances} instances, but ray queries address at most {MAX_CUSTOM_DATA}"
         ));
     }
     let count = mesh_instances(arrays).count();
     if count as u64 > limits.max_tlas_instance_count as u64 {
-        return Err(format!(
+        return whole(format!(
             "the scene has {count} mesh instances, but {device}'s ray queries take at most {} in one TLAS",
             limits.max_tlas_instance_count
         ));
     }
     if !arrays.meshes.is_empty() && limits.max_blas_geometry_count == 0 {
-        return Err(format!("{device}'s ray queries take no BLAS geometry"));
+        return whole(format!("{device}'s ray queries take no BLAS geometry"));
     }
     let vertices = std::mem::size_of_val(arrays.geometry.as_slice()) as u64;
     if vertices > limits.max_buffer_size || arrays.geometry.len() > u32::MAX as usize {
-        return Err(format!(
+        return whole(format!(
             "the ray queries' vertex buffer would take {}, but {device} allows {} per buffer",
             byte_size(vertices),
             byte_size(limits.max_buffer_size)
         ));
     }
-    for m in &arrays.meshes {
+    for (i, m) in arrays.meshes.iter().enumerate() {
         let indices = m.triangle_count as u64 * 12;
         if m.triangle_count > limits.max_blas_primitive_count || indices > limits.max_buffer_size {
-            return Err(format!(
-                "a mesh of {} triangles, but {device}'s ray queries take at most {} in one BLAS",
-                m.triangle_count,
-                limits
-                    .max_blas_primitive_count
-                    .min((limits.max_buffer_size / 12).min(u32::MAX as u64) as u32)
-            ));
+            let most = (limits.max_blas_primitive_count)
+                .min((limits.max_buffer_size / 12).min(u32::MAX as u64) as u32);
+            return Err(Unfit {
+                message: format!(
+                    "{} has {} triangles, but {device}'s ray queries take at most {most} in one BLAS",
+                    mesh_name(i),
+                    m.triangle_count,
+                ),
+                mesh: Some(i),
+            });
         }
     }
     Ok(())
@@ -72,7 +93,8 @@ pub fn fits(arrays: &SceneArrays, limits: &wgpu::Limits, device: &str) -> Result
 /// cannot make is this render's error. What `fits` refuses is refused here too, for callers
 /// without a plan (the probes).
 pub fn build(gpu: &Gpu, arrays: &SceneArrays) -> Result<MeshAccel> {
-    fits(arrays, &gpu.limits, &gpu.info.name).map_err(|e| anyhow!(e))?;
+    let mesh_name = |i| format!("mesh {i}");
+    fits(arrays, &gpu.limits, &gpu.info.name, &mesh_name).map_err(|e| anyhow!(e.message))?;
     gpu.scoped("building the ray-query acceleration structures", || {
         build_in_scope(gpu, arrays)
     })

@@ -124,6 +124,8 @@ pub struct BeyondAdapter {
     /// Beyond the GPU path's f32, which the scene alone decides (not the adapter, not the
     /// piece): `auto` may then take the CPU path, every piece of a frame alike.
     pub beyond_f32: bool,
+    /// The scene file's line and column of what goes beyond, where one thing does (a mesh).
+    pub place: Option<(usize, usize)>,
 }
 
 impl BeyondAdapter {
@@ -131,6 +133,7 @@ impl BeyondAdapter {
         BeyondAdapter {
             message,
             beyond_f32: false,
+            place: None,
         }
     }
 }

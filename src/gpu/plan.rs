@@ -103,9 +103,16 @@ impl Plan {
         }
         let mut packed = pack(scene, tlas);
         if hardware {
-            if let Err(message) = accel::fits(&packed.arrays, &adapter.limits, &adapter.name) {
+            // Packed in the scene's order, so a mesh's index names it.
+            let mesh_name = |i: usize| format!("mesh \"{}\"", scene.meshes[i].name);
+            let fits = accel::fits(&packed.arrays, &adapter.limits, &adapter.name, &mesh_name);
+            if let Err(unfit) = fits {
                 if r.traversal == Traversal::Hardware {
-                    return Err(BeyondAdapter::limit(message).into());
+                    return Err(BeyondAdapter {
+                        place: unfit.mesh.and_then(|i| scene.meshes[i].place),
+                        ..BeyondAdapter::limit(unfit.message)
+                    }
+                    .into());
                 }
                 // `auto` takes the kernel's own walks where the ray queries cannot hold the scene.
                 hardware = false;
@@ -118,6 +125,7 @@ impl Plan {
         packed.check_f32_range().map_err(|message| BeyondAdapter {
             message,
             beyond_f32: true,
+            place: None,
         })?;
         let crop = options.crop.unwrap_or(Crop::whole(r.width, r.height));
         let tiles = tiles(&crop);
@@ -393,12 +401,19 @@ mod tests {
         let beyond = e
             .downcast_ref::<BeyondAdapter>()
             .expect("beyond the adapter");
-        assert!(
-            beyond
-                .message
-                .ends_with("but test's ray queries take at most 100 in one BLAS"),
-            "{e}"
+        // The mesh is named as the scene names it: the showcase's only one beyond 100.
+        assert_eq!(
+            beyond.message,
+            "mesh \"smooth_ball\" has 320 triangles, but test's ray queries take at most 100 in one BLAS",
         );
+        // At its table in the scene file, `[meshes.smooth_ball]`.
+        let table = std::fs::read_to_string("scenes/showcase.toml").unwrap();
+        let line = table
+            .lines()
+            .position(|l| l == "[meshes.smooth_ball]")
+            .unwrap()
+            + 1;
+        assert_eq!(beyond.place, Some((line, 9)));
     }
 
     #[test]

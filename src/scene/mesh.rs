@@ -108,6 +108,7 @@ pub fn build(
     let triangles: Vec<[u32; 3]> = order.iter().map(|&i| triangles[i as usize]).collect();
     let mesh = Mesh {
         name: name.to_string(),
+        place: None,
         positions,
         normals,
         uvs,
@@ -217,6 +218,7 @@ impl Mesh {
         crate::bvh::validate(&bvh, &bounds)?;
         Ok(Mesh {
             name: name.to_string(),
+            place: None,
             positions,
             normals: None,
             uvs: None,

@@ -389,6 +389,9 @@ pub struct Light {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
     pub name: String,
+    /// Where the scene file gives it (its table, or the import that brought it), 1-based line
+    /// and column, for what refuses the mesh after loading.
+    pub place: Option<(usize, usize)>,
     positions: Vec<DVec3>,
     /// Per-vertex normals for smooth shading, parallel to `positions`.
     normals: Option<Vec<DVec3>>,

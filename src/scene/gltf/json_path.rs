@@ -85,7 +85,7 @@ fn steps(path: &str) -> Vec<Step> {
     steps
 }
 
-/// Line and column (from 1, in bytes) of the deepest value of `path` that `json` holds: a field
+/// Line and column (from 1, in characters) of the deepest value of `path` that `json` holds: a field
 /// that is missing is placed at the object that lacks it. The JSON has parsed already.
 fn locate(json: &[u8], path: &str) -> Option<(usize, usize)> {
     let mut at = skip_space(json, 0);
@@ -97,13 +97,32 @@ fn locate(json: &[u8], path: &str) -> Option<(usize, usize)> {
     }
     let before = &json[..at.min(json.len())];
     let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-    let column = at
-        - before
-            .iter()
-            .rposition(|&b| b == b'\n')
-            .map_or(0, |n| n + 1)
-        + 1;
-    Some((line, column))
+    let start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |n| n + 1);
+    Some((line, characters(&before[start..]) + 1))
+}
+
+/// serde_json's place of a fault, whose column counts the line's bytes through the one at
+/// fault, with the column in characters as the scene files' messages count it.
+pub(super) fn parser_place(json: Option<&[u8]>, line: usize, byte_column: usize) -> (usize, usize) {
+    let column = json
+        .and_then(|json| {
+            let mut start = 0;
+            for _ in 1..line {
+                start += json.get(start..)?.iter().position(|&b| b == b'\n')? + 1;
+            }
+            let end = (start + byte_column).min(json.len());
+            Some(characters(&json[start..end]))
+        })
+        .unwrap_or(byte_column);
+    (line, column.max(1))
+}
+
+/// Characters in `bytes`, a sequence that is not UTF-8 counted as one.
+fn characters(bytes: &[u8]) -> usize {
+    String::from_utf8_lossy(bytes).chars().count()
 }
 
 /// Where the value of `step` begins inside the object or array at `at`.
@@ -231,5 +250,21 @@ mod tests {
         );
         // Nothing of the path found: the document itself.
         assert_eq!(locate(json, "cameras[0]"), Some((1, 1)));
+    }
+
+    #[test]
+    fn columns_count_characters_not_bytes() {
+        // "é" and "→" are two and three bytes: the columns that follow them count one each.
+        let json = "{\n  \"nodes\": [{\"name\": \"café→\", \"mesh\": x}]\n}".as_bytes();
+        assert_eq!(locate(json, "nodes[0].mesh"), Some((2, 39)));
+        let Err(gltf::Error::Deserialize(e)) = gltf::Gltf::from_slice(json) else {
+            panic!("the JSON is invalid at its x");
+        };
+        assert_eq!(parser_place(Some(json), e.line(), e.column()), (2, 39));
+        // Negative control: the parser's own column counts the three bytes more.
+        assert_eq!((e.line(), e.column()), (2, 42));
+        // Without the text, or at a line the text lacks, the parser's column stands.
+        assert_eq!(parser_place(None, 2, 42), (2, 42));
+        assert_eq!(parser_place(Some(json), 9, 5), (9, 5));
     }
 }

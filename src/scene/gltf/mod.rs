@@ -155,7 +155,11 @@ fn read(
     let gltf::Gltf { document, blob } = parsed.map_err(|e| match e {
         gltf::Error::Deserialize(j) => ImportError {
             message: format!("invalid glTF JSON: {}", faults::json_fault(&j)),
-            location: Some((j.line(), j.column())),
+            location: Some(json_path::parser_place(
+                json_text(bytes, declared),
+                j.line(),
+                j.column(),
+            )),
         },
         gltf::Error::Binary(b) => {
             ImportError::new(format!("{name}: {}", faults::glb_fault(&b, bytes.len())))
@@ -190,13 +194,7 @@ fn read(
     }
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| match e {
         gltf::Error::Validation(faults) => {
-            // The JSON the faults' paths lie in: a GLB's JSON chunk, or the file.
-            let chunk = gltf::binary::Glb::from_slice(bytes).ok().map(|g| g.json);
-            let text = match declared {
-                Some(_) => chunk.as_deref(),
-                None => Some(bytes),
-            };
-            match json_path::validation_fault(text, &faults) {
+            match json_path::validation_fault(json_text(bytes, declared), &faults) {
                 (message, Some(location)) => ImportError {
                     message,
                     location: Some(location),
@@ -271,6 +269,19 @@ fn read(
 
 /// `message` without the path an import prefixes it with, where the file is the scene and so
 /// named before it already.
+/// The JSON that faults' places lie in: a GLB's JSON chunk, or the file.
+fn json_text(bytes: &[u8], declared: Option<u32>) -> Option<&[u8]> {
+    match declared {
+        Some(_) => gltf::binary::Glb::from_slice(bytes)
+            .ok()
+            .and_then(|g| match g.json {
+                std::borrow::Cow::Borrowed(json) => Some(json),
+                std::borrow::Cow::Owned(_) => None,
+            }),
+        None => Some(bytes),
+    }
+}
+
 fn unprefixed(path: &Path, message: &str) -> String {
     match message.strip_prefix(&format!("{}: ", path.display())) {
         Some(rest) => rest.to_string(),

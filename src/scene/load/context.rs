@@ -30,6 +30,11 @@ impl Loader<'_> {
         Err(SceneError::at(self.file, self.text, span, message))
     }
 
+    /// The 1-based line and column of `span`'s start.
+    pub(super) fn place(&self, span: std::ops::Range<usize>) -> (usize, usize) {
+        crate::scene::error::line_column(self.text, span.start)
+    }
+
     /// Warnings of what the scene file says at `span` (a mesh, a file it names), each said once:
     /// a file imported again says nothing new.
     pub(super) fn warn_at(

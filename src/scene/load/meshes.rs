@@ -224,7 +224,8 @@ impl Loader<'_> {
         uvs: Option<Vec<DVec2>>,
         triangles: Vec<[u32; 3]>,
     ) -> LoadResult<Mesh> {
-        let (mesh, cleaned) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
+        let (mut mesh, cleaned) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
+        mesh.place = Some(self.place(name.span()));
         self.warn_at(name.span(), cleaned.warnings(name.get_ref()));
         if mesh.triangles().is_empty() {
             return self.err(

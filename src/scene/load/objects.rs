@@ -166,6 +166,7 @@ impl Loader<'_> {
             );
         }
         let mut warnings = Vec::new();
+        let first_mesh = parts.meshes.len();
         let imported = crate::scene::gltf::import(
             &path,
             &placement.object_to_world(),
@@ -175,6 +176,10 @@ impl Loader<'_> {
             &mut self.imports,
         );
         self.warn_at(raw.file.span(), warnings);
+        let place = self.place(raw.file.span());
+        for mesh in &mut parts.meshes[first_mesh..] {
+            mesh.place = Some(place);
+        }
         imported.map(|_camera| ()).or_else(|e| {
             // A located error (the JSON's) names the glTF file and its place in it; the others
             // name the file already.
