@@ -521,6 +521,14 @@ fn used_materials_must_exist() {
         26,
         "unknown material \"steel\"",
     );
+    // A name is quoted as the file writes it, its quotes and backslashes escaped, so that the
+    // message's own quotes stay the name's bounds.
+    rejects(
+        "material = \"m\"\ntransform",
+        "material = 'st\"e\\el'\ntransform",
+        26,
+        "unknown material \"st\\\"e\\\\el\"",
+    );
 }
 
 #[test]

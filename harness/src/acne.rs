@@ -66,13 +66,15 @@ pub fn run(args: AcneArgs) -> anyhow::Result<()> {
         }
     }
     let mut found = Vec::new();
+    // Each renderer as the render names it (a GPU's adapter and driver), once.
+    let mut renderers = std::collections::BTreeSet::new();
     let started = std::time::Instant::now();
     for seed in args.seeds.clone() {
         let (kind, text) = scene_text(seed);
         let darker = args
             .backends
             .iter()
-            .map(|&b| acne_pixels(&text, b))
+            .map(|&b| acne_pixels(&text, b, &mut renderers))
             .collect::<anyhow::Result<Vec<_>>>()?;
         if darker.iter().any(|&d| d > 0) {
             eprintln!("seed {seed} ({kind}): {darker:?} pixels of acne");
@@ -84,7 +86,7 @@ pub fn run(args: AcneArgs) -> anyhow::Result<()> {
         }
         found.push(Found { seed, kind, darker });
     }
-    let table = report(&args, &found, started.elapsed().as_secs_f64());
+    let table = report(&args, &found, &renderers, started.elapsed().as_secs_f64());
     std::fs::create_dir_all(&args.out)?;
     std::fs::write(args.out.join("acne.md"), &table)?;
     print!("{table}");
@@ -97,12 +99,19 @@ fn with(text: &str, shadows: bool) -> String {
 }
 
 /// Pixels of the render with shadow rays darker, in a channel's 8-bit value, than without.
-fn acne_pixels(text: &str, backend: Backend) -> anyhow::Result<usize> {
-    let film = |shadows: bool| -> anyhow::Result<Film> {
+fn acne_pixels(
+    text: &str,
+    backend: Backend,
+    renderers: &mut std::collections::BTreeSet<String>,
+) -> anyhow::Result<usize> {
+    let mut film = |shadows: bool| -> anyhow::Result<Film> {
         let s = load(&with(text, shadows))?;
-        Ok(render(&s, backend, &RenderOptions::default(), &|_| {})?.film)
+        let out = render(&s, backend, &RenderOptions::default(), &|_| {})?;
+        renderers.insert(out.renderer);
+        Ok(out.film)
     };
-    Ok(darker_pixels(&film(false)?, &film(true)?))
+    let without = film(false)?;
+    Ok(darker_pixels(&without, &film(true)?))
 }
 
 fn load(text: &str) -> anyhow::Result<Scene> {
@@ -118,20 +127,26 @@ fn darker_pixels(reference: &Film, test: &Film) -> usize {
         .count()
 }
 
-fn report(args: &AcneArgs, found: &[Found], seconds: f64) -> String {
+fn report(
+    args: &AcneArgs,
+    found: &[Found],
+    renderers: &std::collections::BTreeSet<String>,
+    seconds: f64,
+) -> String {
     let names: Vec<String> = args.backends.iter().map(|b| format!("{b:?}")).collect();
     let mut t = String::new();
     let _ = writeln!(
         t,
         "# Acne: {} random scenes of one convex shape lit at grazing angles\n\n\
-         `traco-harness acne --seeds {}..{} --backends {}` ({}; {:.0} s). A pixel darker with \
-         shadow rays than without, in a channel's 8-bit value, is acne.\n",
+         `traco-harness acne --seeds {}..{} --backends {}` ({}; {:.0} s; renderers: {}). A \
+         pixel darker with shadow rays than without, in a channel's 8-bit value, is acne.\n",
         found.len(),
         args.seeds.start,
         args.seeds.end,
         names.join(",").to_lowercase(),
         machine(),
-        seconds
+        seconds,
+        renderers.iter().cloned().collect::<Vec<_>>().join("; ")
     );
     let _ = write!(t, "| shape | scenes |");
     for n in &names {

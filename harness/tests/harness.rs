@@ -271,6 +271,8 @@ fn acne_writes_its_table() {
     assert_eq!(each.iter().sum::<usize>(), 12, "{table}");
     assert!(each.iter().filter(|&&n| n > 0).count() >= 3, "{table}");
     assert!(table.contains("| all | 12 | 0 | 0 | 0 | 0 |"), "{table}");
+    // The caption names both renderers, the GPU's by its adapter and driver.
+    assert!(table.contains("; renderers: cpu; gpu "), "{table}");
     assert!(!dir.join("scenes").exists());
     // An --out that cannot be written is refused before any render.
     let file = dir.join("a-file");

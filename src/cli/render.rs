@@ -164,14 +164,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             reporter.abandon();
             // A scene or setting beyond the adapter is the input's fault.
             if let Some(limit) = e.downcast_ref::<traco::gpu::binding::BeyondAdapter>() {
-                let at = match limit.place {
-                    Some((line, column)) => format!(":{line}:{column}"),
-                    None => String::new(),
-                };
-                return Err(Failure::Input(format!(
-                    "{}{at}: {limit}",
-                    args.scene.display()
-                )));
+                return Err(Failure::Input(limit.in_file(&args.scene)));
             }
             if let Some(m) = e.downcast_ref::<traco::files::Unaffordable>() {
                 return Err(Failure::Other(anyhow::anyhow!(

@@ -136,6 +136,14 @@ impl BeyondAdapter {
             place: None,
         }
     }
+
+    /// One line for the scene file `file`: at the place where there is one, as load errors are.
+    pub fn in_file(&self, file: &std::path::Path) -> String {
+        match self.place {
+            Some((line, column)) => format!("{}:{line}:{column}: {self}", file.display()),
+            None => format!("{}: {self}", file.display()),
+        }
+    }
 }
 
 /// Returns the error of a limit the scene goes beyond.

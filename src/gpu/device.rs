@@ -52,9 +52,7 @@ pub fn select_adapter(name: Option<&str>) -> Result<wgpu::Adapter> {
             let names: Vec<String> = all.iter().map(|a| a.get_info().name).collect();
             all.into_iter()
                 .find(|a| a.get_info().name.to_lowercase().contains(&lower))
-                .ok_or_else(|| {
-                    anyhow!("no adapter matches \"{want}\" (have: {})", names.join(", "))
-                })
+                .ok_or_else(|| anyhow!("no adapter matches {want:?} (have: {})", names.join(", ")))
         }
     }
 }

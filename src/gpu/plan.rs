@@ -104,7 +104,7 @@ impl Plan {
         let mut packed = pack(scene, tlas);
         if hardware {
             // Packed in the scene's order, so a mesh's index names it.
-            let mesh_name = |i: usize| format!("mesh \"{}\"", scene.meshes[i].name);
+            let mesh_name = |i: usize| format!("mesh {:?}", scene.meshes[i].name);
             let fits = accel::fits(&packed.arrays, &adapter.limits, &adapter.name, &mesh_name);
             if let Err(unfit) = fits {
                 if r.traversal == Traversal::Hardware {
@@ -414,6 +414,14 @@ mod tests {
             .unwrap()
             + 1;
         assert_eq!(beyond.place, Some((line, 9)));
+        let file = std::path::Path::new("showcase.toml");
+        assert_eq!(
+            beyond.in_file(file),
+            format!("showcase.toml:{line}:9: {}", beyond.message)
+        );
+        // A limit of no one place is said after the file's name alone.
+        let whole = BeyondAdapter::limit("too many".to_string());
+        assert_eq!(whole.in_file(file), "showcase.toml: too many");
     }
 
     #[test]

@@ -39,7 +39,7 @@ fn energy_warning(name: &str, m: &Material) -> String {
             .trim_end_matches('.')
             .to_string()
     };
-    format!("material \"{name}\": reflection + transmission = {sum} > 1 adds energy")
+    format!("material {name:?}: reflection + transmission = {sum} > 1 adds energy")
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]

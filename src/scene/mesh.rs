@@ -29,25 +29,25 @@ impl Cleaned {
         let mut out = Vec::new();
         if self.dropped > 0 {
             out.push(format!(
-                "mesh \"{name}\": dropped {} zero-area triangle(s)",
+                "mesh {name:?}: dropped {} zero-area triangle(s)",
                 self.dropped
             ));
         }
         if self.overflowed > 0 {
             out.push(format!(
-                "mesh \"{name}\": dropped {} triangle(s) whose area overflows f64",
+                "mesh {name:?}: dropped {} triangle(s) whose area overflows f64",
                 self.overflowed
             ));
         }
         if self.underflowed > 0 {
             out.push(format!(
-                "mesh \"{name}\": dropped {} triangle(s) too small for f64's products ({UNDERFLOW_HINT})",
+                "mesh {name:?}: dropped {} triangle(s) too small for f64's products ({UNDERFLOW_HINT})",
                 self.underflowed
             ));
         }
         if self.repaired_normals > 0 {
             out.push(format!(
-                "mesh \"{name}\": {} zero-length vertex normal(s) replaced by their faces' normal",
+                "mesh {name:?}: {} zero-length vertex normal(s) replaced by their faces' normal",
                 self.repaired_normals
             ));
         }

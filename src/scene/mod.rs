@@ -159,7 +159,7 @@ impl std::str::FromStr for Traversal {
             .find(|t| t.name() == name)
             .ok_or_else(|| {
                 format!(
-                    "unknown traversal \"{name}\" (expected one of {})",
+                    "unknown traversal {name:?} (expected one of {})",
                     Traversal::NAMES.join(", ")
                 )
             })
@@ -243,7 +243,7 @@ impl std::str::FromStr for SamplerKind {
             .find(|k| k.name() == name)
             .ok_or_else(|| {
                 format!(
-                    "unknown sampler \"{name}\" (expected one of {})",
+                    "unknown sampler {name:?} (expected one of {})",
                     SamplerKind::NAMES.join(", ")
                 )
             })
@@ -268,7 +268,7 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
     }
     if render.sampler.needs_square() && grid_side(render.samples).is_none() {
         return Err(format!(
-            "sampler \"{}\" needs a perfect square number of samples, not {}",
+            "sampler {:?} needs a perfect square number of samples, not {}",
             render.sampler.name(),
             render.samples
         ));

@@ -451,7 +451,7 @@ impl<'a> Importer<'a> {
 
 fn node_name(node: &gltf::Node) -> String {
     match node.name() {
-        Some(n) => format!("\"{n}\""),
+        Some(n) => format!("{n:?}"),
         None => node.index().to_string(),
     }
 }

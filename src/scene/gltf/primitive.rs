@@ -178,7 +178,7 @@ pub(super) fn read(
     warnings.extend(cleaned.warnings(&name));
     if built.triangles().is_empty() {
         warnings.push(format!(
-            "mesh \"{name}\" has no triangle of non-zero, finite area: skipped"
+            "mesh {name:?} has no triangle of non-zero, finite area: skipped"
         ));
         return Ok(None);
     }

@@ -41,7 +41,7 @@ impl Loader<'_> {
                 Some(t) => match textures.get(t.get_ref()) {
                     Some(&i) => Some(i),
                     None => {
-                        return self.err(t.span(), format!("unknown texture \"{}\"", t.get_ref()))
+                        return self.err(t.span(), format!("unknown texture {:?}", t.get_ref()))
                     }
                 },
             },

@@ -45,7 +45,7 @@ impl Loader<'_> {
                 return self.err(
                     m.span(),
                     format!(
-                        "mesh \"{}\" needs exactly one of `file`, `icosphere`, `torus`, or both `positions` and `triangles`",
+                        "mesh {:?} needs exactly one of `file`, `icosphere`, `torus`, or both `positions` and `triangles`",
                         name.get_ref()
                     ),
                 )
@@ -231,7 +231,7 @@ impl Loader<'_> {
             return self.err(
                 name.span(),
                 format!(
-                    "mesh \"{}\" has no triangle of non-zero, finite area{}",
+                    "mesh {:?} has no triangle of non-zero, finite area{}",
                     name.get_ref(),
                     if cleaned.underflowed > 0 {
                         format!(" f64 can intersect ({})", mesh::UNDERFLOW_HINT)

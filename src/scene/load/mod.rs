@@ -261,7 +261,7 @@ impl Loader<'_> {
                     None => {
                         return self.err(
                             name.span(),
-                            format!("unknown material \"{}\"", name.get_ref()),
+                            format!("unknown material {:?}", name.get_ref()),
                         )
                     }
                 },

@@ -141,7 +141,7 @@ impl Loader<'_> {
         let name = self.required(o, &o.get_ref().mesh, "mesh")?;
         match mesh_index.get(name.get_ref()) {
             Some(&mesh) => Ok(Shape::Mesh { mesh }),
-            None => self.err(name.span(), format!("unknown mesh \"{}\"", name.get_ref())),
+            None => self.err(name.span(), format!("unknown mesh {:?}", name.get_ref())),
         }
     }
 

@@ -95,7 +95,7 @@ impl Loader<'_> {
                     let Some(file) = &r.file else {
                         return self.err(
                             t.span(),
-                            format!("image texture \"{}\" needs `file`", name.get_ref()),
+                            format!("image texture {:?} needs `file`", name.get_ref()),
                         );
                     };
                     let path = self.base_dir.join(file.get_ref());
@@ -159,7 +159,7 @@ impl Loader<'_> {
         let what = match instance.shape {
             Shape::Mesh { mesh } if meshes[mesh as usize].uvs().is_some() => return Ok(()),
             Shape::Mesh { mesh } => format!(
-                "mesh \"{}\", which has no texture coordinates (one for every vertex)",
+                "mesh {:?}, which has no texture coordinates (one for every vertex)",
                 meshes[mesh as usize].name
             ),
             other => format!(
@@ -170,7 +170,7 @@ impl Loader<'_> {
         self.err(
             o.span(),
             format!(
-                "texture \"{}\" has mapping = \"uv\" but is on {what} (give it `mapping = \"planar\"` or \"spherical\", or a mesh with uvs)",
+                "texture {:?} has mapping = \"uv\" but is on {what} (give it `mapping = \"planar\"` or \"spherical\", or a mesh with uvs)",
                 texture.name
             ),
         )
@@ -190,16 +190,16 @@ impl Loader<'_> {
                 .collect();
             if on.is_empty() {
                 self.warnings.push(Warning::new(format!(
-                    "texture \"{}\" is on no material",
+                    "texture {:?} is on no material",
                     t.name
                 )));
             } else if !on.iter().any(|&m| worn[m]) {
                 let names: Vec<String> = on
                     .iter()
-                    .map(|&m| format!("\"{}\"", material_names[m]))
+                    .map(|&m| format!("{:?}", material_names[m]))
                     .collect();
                 self.warnings.push(Warning::new(format!(
-                    "texture \"{}\" is on material {}, which no object uses",
+                    "texture {:?} is on material {}, which no object uses",
                     t.name,
                     names.join(", ")
                 )));
