@@ -16,6 +16,24 @@ fn bad_gltf_input_is_one_clear_error() {
     let e = scene::load_file(&dir.join("broken.gltf")).unwrap_err();
     assert_eq!(e.line(), Some(3), "{e}");
     assert!(e.to_string().contains("invalid glTF JSON"), "{e}");
+    // The column counts characters, in a .gltf and in a GLB's JSON chunk alike: "é" is two
+    // bytes, and the `}` at fault is the line's 40th character, its 41st byte.
+    let json = "{\n  \"asset\": {\"version\": \"2.0\"},\n  \"nodes\": [ { \"name\": \"café\", \"mesh\": } ]\n}\n";
+    std::fs::write(dir.join("named.gltf"), json).unwrap();
+    let mut chunk = json.as_bytes().to_vec();
+    chunk.resize(chunk.len().next_multiple_of(4), b' ');
+    let mut glb = b"glTF".to_vec();
+    glb.extend(2u32.to_le_bytes());
+    glb.extend((20 + chunk.len() as u32).to_le_bytes());
+    glb.extend((chunk.len() as u32).to_le_bytes());
+    glb.extend(b"JSON");
+    glb.extend(&chunk);
+    std::fs::write(dir.join("named.glb"), glb).unwrap();
+    for file in ["named.gltf", "named.glb"] {
+        let e = scene::load_file(&dir.join(file)).unwrap_err().to_string();
+        let at = format!("{}:3:40: invalid glTF JSON", dir.join(file).display());
+        assert!(e.starts_with(&at), "{e}");
+    }
     // A matrix of 17 numbers: the parser's "trailing characters", at its place, said plainly.
     let mut g = Gltf::new();
     let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
@@ -635,6 +653,16 @@ fn warnings_are_said_at_the_place_in_the_scene_file_they_are_of() {
                 [[imports]]\nfile = \"lines.gltf\"\n";
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, text).unwrap();
+    // Each mesh keeps its place for what refuses it after loading (the ray queries' limits):
+    // its table, or the first import that brought it.
+    let loaded = scene::load_file(&scene).unwrap();
+    let places: Vec<_> = loaded.meshes.iter().map(|m| m.place).collect();
+    assert!(places.len() >= 3, "{places:?}");
+    assert_eq!(places[..2], [Some((6, 9)), Some((9, 9))]);
+    assert!(
+        places[2..].iter().all(|&p| p == Some((18, 8))),
+        "{places:?}"
+    );
     let out = traco(&["check", scene.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     let said: Vec<String> = stderr(&out)

@@ -3,7 +3,7 @@
 
 use super::bytes::Bytes;
 use super::material;
-use super::primitive::{self, mesh_label};
+use super::primitive::{self, mesh_said};
 use crate::scene::parts::Parts;
 use crate::scene::texture::{self, Filter, Mapping, Texture, TextureKind, Wrap};
 use crate::scene::transform::Unplaceable;
@@ -204,7 +204,7 @@ impl<'a> Importer<'a> {
                 "{}: node {}: morph weight {k} of mesh {} is beyond f32's range (glTF's numbers are f32)",
                 self.name,
                 node_name(node),
-                mesh_label(mesh)
+                mesh_said(mesh)
             )));
         }
         for primitive in mesh.primitives() {
@@ -234,7 +234,7 @@ impl<'a> Importer<'a> {
                 return Err(ImportError::new(format!(
                     "{}: mesh {} has a base colour texture but no TEXCOORD_0",
                     self.name,
-                    mesh_label(mesh)
+                    mesh_said(mesh)
                 )));
             }
             self.parts.instances.push(Instance {

@@ -266,5 +266,11 @@ mod tests {
         // Without the text, or at a line the text lacks, the parser's column stands.
         assert_eq!(parser_place(None, 2, 42), (2, 42));
         assert_eq!(parser_place(Some(json), 9, 5), (9, 5));
+        // The end of the text: the parser's column 0 of the line after the last newline.
+        let Err(gltf::Error::Deserialize(e)) = gltf::Gltf::from_slice(b"{\n") else {
+            panic!("the JSON ends inside its object");
+        };
+        assert_eq!((e.line(), e.column()), (2, 0));
+        assert_eq!(parser_place(Some(b"{\n"), 2, 0), (2, 1));
     }
 }

@@ -155,8 +155,9 @@ fn read(
     let gltf::Gltf { document, blob } = parsed.map_err(|e| match e {
         gltf::Error::Deserialize(j) => ImportError {
             message: format!("invalid glTF JSON: {}", faults::json_fault(&j)),
+            // The parse that failed read the bytes the header declares.
             location: Some(json_path::parser_place(
-                json_text(bytes, declared),
+                json_text(&bytes[..within], declared.is_some()),
                 j.line(),
                 j.column(),
             )),
@@ -194,7 +195,8 @@ fn read(
     }
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| match e {
         gltf::Error::Validation(faults) => {
-            match json_path::validation_fault(json_text(bytes, declared), &faults) {
+            let read = if understated { bytes } else { &bytes[..within] };
+            match json_path::validation_fault(json_text(read, declared.is_some()), &faults) {
                 (message, Some(location)) => ImportError {
                     message,
                     location: Some(location),
@@ -267,21 +269,21 @@ fn read(
     })
 }
 
-/// `message` without the path an import prefixes it with, where the file is the scene and so
-/// named before it already.
-/// The JSON that faults' places lie in: a GLB's JSON chunk, or the file.
-fn json_text(bytes: &[u8], declared: Option<u32>) -> Option<&[u8]> {
-    match declared {
-        Some(_) => gltf::binary::Glb::from_slice(bytes)
+/// The JSON that faults' places lie in: the JSON chunk of the GLB that `read` is, or `read`.
+fn json_text(read: &[u8], glb: bool) -> Option<&[u8]> {
+    match glb {
+        true => gltf::binary::Glb::from_slice(read)
             .ok()
             .and_then(|g| match g.json {
                 std::borrow::Cow::Borrowed(json) => Some(json),
                 std::borrow::Cow::Owned(_) => None,
             }),
-        None => Some(bytes),
+        false => Some(read),
     }
 }
 
+/// `message` without the path an import prefixes it with, where the file is the scene and so
+/// named before it already.
 fn unprefixed(path: &Path, message: &str) -> String {
     match message.strip_prefix(&format!("{}: ", path.display())) {
         Some(rest) => rest.to_string(),

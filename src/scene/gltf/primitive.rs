@@ -149,7 +149,8 @@ pub(super) fn read(
         _ => {
             if !indices.len().is_multiple_of(3) {
                 warnings.push(format!(
-                        "mesh {label}, primitive {}: {} vertices for a triangle list, not a multiple of 3: the {} left over are ignored",
+                        "mesh {}, primitive {}: {} vertices for a triangle list, not a multiple of 3: the {} left over are ignored",
+                        mesh_said(mesh),
                         p.index(),
                         indices.len(),
                         indices.len() % 3
@@ -189,7 +190,7 @@ pub(super) fn read(
 fn fault(file: &str, mesh: &gltf::Mesh, p: &gltf::Primitive, what: &str) -> String {
     format!(
         "{file}: mesh {}, primitive {}: {what}",
-        mesh_label(mesh),
+        mesh_said(mesh),
         p.index()
     )
 }
@@ -305,4 +306,13 @@ fn dimensions_name(d: gltf::accessor::Dimensions) -> &'static str {
 pub(super) fn mesh_label(mesh: &gltf::Mesh) -> String {
     mesh.name()
         .map_or_else(|| mesh.index().to_string(), str::to_string)
+}
+
+/// The mesh as messages name it: its name quoted (so that a mesh named "3" is not mesh 3), or
+/// its index.
+pub(super) fn mesh_said(mesh: &gltf::Mesh) -> String {
+    match mesh.name() {
+        Some(n) => format!("{n:?}"),
+        None => mesh.index().to_string(),
+    }
 }
