@@ -36,6 +36,7 @@ pub mod merge;
 pub mod options;
 pub mod outputs;
 pub mod piece;
+pub mod rng;
 pub mod scene;
 
 pub use backend::{render, render_cpu};

@@ -5,28 +5,10 @@ mod common;
 use glam::{DAffine3, DVec3};
 use traco::cpu::traverse::{closest_hit, new_bvh_stack};
 use traco::geometry::Ray;
+use traco::rng::SplitMix64 as Rng;
 use traco::scene::Scene;
 
 const RAYS: usize = 1_000_000;
-
-/// A small deterministic generator (SplitMix64), so that every run casts the same rays.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
 
 /// A scene holding one mesh, seen from a camera at the origin (so the GPU's camera-relative frame
 /// is the world frame).

@@ -12,6 +12,7 @@ use traco::backend::render;
 use traco::film::Film;
 use traco::measure::machine;
 use traco::options::{Backend, RenderOptions};
+use traco::rng::SplitMix64 as Rng;
 use traco::scene::{self, Scene};
 
 #[derive(clap::Args)]
@@ -183,42 +184,13 @@ fn report(
     t
 }
 
-/// SplitMix64: a seeded stream that is the same on every machine.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.unit()
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-
-    fn chance(&mut self, p: f64) -> bool {
-        self.unit() < p
-    }
-
-    fn direction(&mut self) -> V {
-        loop {
-            let v = [0; 3].map(|_| self.uniform(-1.0, 1.0));
-            let l = dot(v, v);
-            if l > 1e-4 && l <= 1.0 {
-                return scale(v, 1.0 / l.sqrt());
-            }
+/// A direction drawn uniformly over the sphere (by rejection).
+fn direction(r: &mut Rng) -> V {
+    loop {
+        let v = [0; 3].map(|_| r.uniform(-1.0, 1.0));
+        let l = dot(v, v);
+        if l > 1e-4 && l <= 1.0 {
+            return scale(v, 1.0 / l.sqrt());
         }
     }
 }
@@ -347,7 +319,7 @@ fn scene_text(seed: u64) -> (&'static str, String) {
     let sample = |r: &mut Rng| -> (V, V) {
         match kind {
             "sphere" => {
-                let n = r.direction();
+                let n = direction(r);
                 (add(centre, scale(n, extent)), n)
             }
             "box" => {
@@ -366,14 +338,14 @@ fn scene_text(seed: u64) -> (&'static str, String) {
             ),
             // Just outside the icosphere's facets: only to place camera and lights.
             _ => {
-                let n = r.direction();
+                let n = direction(r);
                 (n, n)
             }
         }
     };
     // Turn, scale by axis (spread up to 1e3 between axes), turn, move.
-    let (a1, d1) = (r.direction(), r.uniform(-180.0, 180.0));
-    let (a2, d2) = (r.direction(), r.uniform(-180.0, 180.0));
+    let (a1, d1) = (direction(r), r.uniform(-180.0, 180.0));
+    let (a2, d2) = (direction(r), r.uniform(-180.0, 180.0));
     let spread = [0.0, r.uniform(0.0, 1.0), r.uniform(0.0, 3.0), 3.0][r.below(4)];
     let u = [0; 3].map(|_| r.uniform(0.0, spread));
     let mean = (u[0] + u[1] + u[2]) / 3.0;
@@ -406,7 +378,7 @@ fn scene_text(seed: u64) -> (&'static str, String) {
     let (p, n) = (apply(&m, p0), normal_to_world(&m, n0));
     let largest = s.iter().fold(0.0f64, |a, &b| a.max(b)) * extent;
     let smallest = s.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * extent;
-    let tangent = unit(cross(n, r.direction()));
+    let tangent = unit(cross(n, direction(r)));
     let whole = r.below(3) == 0 && kind != "plane";
     let (camera, look, fov) = if whole {
         let c = apply(&m, centre);
@@ -423,9 +395,9 @@ fn scene_text(seed: u64) -> (&'static str, String) {
         (add(p, scale(towards, distance)), p, r.uniform(5.0, 60.0))
     };
     let view = unit(add(look, scale(camera, -1.0)));
-    let mut up = r.direction();
+    let mut up = direction(r);
     while dot(up, view).abs() > 0.9 {
-        up = r.direction();
+        up = direction(r);
     }
     // One to three lights, one channel each, grazing the point or another facing the camera.
     let mut lights = String::new();
@@ -443,7 +415,7 @@ fn scene_text(seed: u64) -> (&'static str, String) {
                 (q, nq) = (q1, nq1);
             }
         }
-        let tq = unit(cross(nq, r.direction()));
+        let tq = unit(cross(nq, direction(r)));
         let angle = 10f64.powf(r.uniform(-2.0, 2f64.log10())).to_radians();
         let distance = largest * 10f64.powf(r.uniform(0.2, 2.0));
         let at = add(

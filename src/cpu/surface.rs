@@ -34,6 +34,8 @@ struct SpawnFrame {
     anchor: DVec3,
     size: f64,
     to_world: DAffine3,
+    /// The magnitudes of the point's transform products (`transform_terms`), both sides'.
+    terms: DVec3,
     /// The scene's `offset_size`, for the world step near the origin.
     world_size: f64,
 }
@@ -64,8 +66,7 @@ fn origin_on_side(point: DVec3, p: DVec3, normal: DVec3, f: &SpawnFrame, above: 
     let shape = f
         .to_world
         .transform_point3(offset_in_frame(p, side * f.n, f.anchor, f.size));
-    let terms = transform_terms(&f.to_world, p);
-    spawn_point(point, side * normal, shape, terms, f.world_size)
+    spawn_point(point, side * normal, shape, f.terms, f.world_size)
 }
 
 pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
@@ -148,6 +149,7 @@ pub fn surface_at(scene: &Scene, ray: &Ray, hit: &HitRecord) -> Surface {
         anchor,
         size,
         to_world,
+        terms: transform_terms(&to_world, p),
         world_size: scene.offset_size(),
     };
     let facing_above = geometric_normal.dot(ray.dir) <= 0.0;
