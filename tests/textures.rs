@@ -444,3 +444,67 @@ fn a_texture_transform_beyond_f32_is_refused_by_the_gpu_path_only() {
         "{e}"
     );
 }
+
+/// Drawn byte edits of a PNG and an EXR texture (most in their headers, where the sizes and
+/// channel lists are): each scene loads, or is refused in one line at the texture's `file`;
+/// no decoder panics or allocates what a header claims without bound.
+#[test]
+fn mutated_texture_images_load_or_are_refused_in_one_line() {
+    const CASES: u64 = 300;
+    let dir = temp_dir("mutated-textures");
+    let mut film = Film::new(64, 48);
+    for (i, p) in film.pixels.iter_mut().enumerate() {
+        *p = [(i % 7) as f32 / 7.0, (i % 5) as f32 / 5.0, 0.5];
+    }
+    let camera = common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]");
+    for ext in ["png", "exr"] {
+        let original = dir.join(format!("original.{ext}"));
+        film.write(&original).unwrap();
+        let original = std::fs::read(&original).unwrap();
+        // Cases whose image decodes: those that load and those refused for their texels.
+        let (mut decoded, mut refused) = (0, 0);
+        for case in 0..CASES {
+            let mut rng = traco::rng::SplitMix64(case);
+            let mut bytes = original.clone();
+            for _ in 0..1 + rng.below(3) {
+                let within = if rng.chance(0.5) { 400 } else { bytes.len() };
+                let at = rng.below(within.min(bytes.len()) - 4);
+                match rng.below(4) {
+                    0 => bytes[at] = rng.next_u64() as u8,
+                    1 => {
+                        let word = [0u32, 1, u32::MAX, 1 << 31, 1 << 16, 1 << 24][rng.below(6)];
+                        bytes[at..at + 4].copy_from_slice(&word.to_le_bytes());
+                    }
+                    2 => drop(bytes.drain(at..at + 1 + rng.below(4))),
+                    _ => bytes.insert(at, rng.next_u64() as u8),
+                }
+            }
+            let file = format!("case-{case}.{ext}");
+            std::fs::write(dir.join(&file), &bytes).unwrap();
+            let text = format!(
+                "{camera}[textures.t]\ntype = \"image\"\nfile = \"{file}\"\n\
+                 [materials.m]\ncolor_texture = \"t\"\n\
+                 [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n"
+            );
+            match try_load(&text, &dir) {
+                Ok(_) => decoded += 1,
+                Err(e) => {
+                    let said = e.to_string();
+                    assert!(
+                        said.contains("t.toml:6:8: ") && said.lines().count() == 1,
+                        "{file}: {said}"
+                    );
+                    refused += 1;
+                    decoded += said.contains("has a texel that is") as u64;
+                }
+            }
+        }
+        // Edits that broke nothing would prove nothing, and so would edits that all broke the
+        // decoder's first check. A PNG's small deflate stream refuses nearly every edit; an
+        // EXR's edits also reach its texels (38 of the 300 cases).
+        assert!(refused >= CASES / 10, "{ext}: {refused} refused");
+        if ext == "exr" {
+            assert!(decoded >= CASES / 50, "{ext}: {decoded} decoded");
+        }
+    }
+}

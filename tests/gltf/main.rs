@@ -8,6 +8,7 @@ mod builder;
 mod faults;
 mod geometry;
 mod materials;
+mod mutations;
 mod nodes;
 mod standalone;
 mod textures;
