@@ -1,6 +1,6 @@
 //! What a scene actually uses, so that renderers can skip the rest.
 
-use super::{Material, Scene, ShapeKind};
+use super::{Instance, Material, Scene, ShapeKind};
 use std::collections::BTreeSet;
 use std::fmt;
 
@@ -12,18 +12,23 @@ impl Scene {
         if self.render.max_depth == 0 {
             return Vec::new();
         }
-        let mut worn = vec![false; self.materials.len()];
-        for inst in &self.instances {
-            worn[inst.material as usize] = true;
-        }
         self.materials
             .iter()
             .zip(&self.material_names)
-            .zip(worn)
+            .zip(worn(self.materials.len(), &self.instances))
             .filter(|&((m, _), worn)| worn && m.reflection + m.transmission > 1.0)
             .map(|((m, name), _)| energy_warning(name, m))
             .collect()
     }
+}
+
+/// Which of `count` materials an object of `instances` wears.
+pub(super) fn worn(count: usize, instances: &[Instance]) -> Vec<bool> {
+    let mut worn = vec![false; count];
+    for inst in instances {
+        worn[inst.material as usize] = true;
+    }
+    worn
 }
 
 /// The warning of a material whose reflection and transmission add up to more than 1.

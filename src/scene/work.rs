@@ -1,7 +1,7 @@
 //! How much work a render can be, worst case, from the scene's features alone: so that a render
 //! that cannot finish in reasonable time is said to be one before it starts.
 
-use super::Scene;
+use super::{features::worn, Scene};
 
 /// The rays one camera ray can become, worst case, and the render's total.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,11 +31,26 @@ impl WorstCase {
         let r = &scene.render;
         let depth = scene.features().depth;
         let lights = if r.shadows { scene.lights.len() } else { 0 } as f64;
-        let hits = scene
-            .instances
+        // A tree grows with either weight, so only the pairs of weights that objects wear and
+        // no other worn pair exceeds in both need theirs: one tree, of 66³ cells at depth 64,
+        // for a crowd of one glass, not one per instance.
+        let mut weights: Vec<(f64, f64)> = scene
+            .materials
             .iter()
-            .map(|i| &scene.materials[i.material as usize])
-            .map(|m| tree_hits(m.reflection, m.transmission, depth, r.min_weight))
+            .zip(worn(scene.materials.len(), &scene.instances))
+            .filter(|&(_, worn)| worn)
+            .map(|(m, _)| (m.reflection, m.transmission))
+            .collect();
+        weights.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
+        let mut most_kt = f64::NEG_INFINITY;
+        weights.retain(|&(_, kt)| {
+            let beyond = kt > most_kt;
+            most_kt = most_kt.max(kt);
+            beyond
+        });
+        let hits = weights
+            .iter()
+            .map(|&(kr, kt)| tree_hits(kr, kt, depth, r.min_weight))
             .fold(1.0, f64::max);
         let rays_per_sample = hits * (1.0 + lights);
         WorstCase {
@@ -153,9 +168,12 @@ fn tree_hits(kr: f64, kt: f64, depth: u32, min_weight: f64) -> f64 {
     // total internal reflections: the most hits below it depend on (a, b, c) alone.
     let n = d + 2;
     let mut memo = vec![f64::NAN; n * n * n];
+    // k^i for i in 0..n, each made once: the weights are the products the walk below made with
+    // `powi` in each cell, the same bits.
+    let powers = |k: f64| (0..n as i32).map(|i| k.powi(i)).collect::<Vec<f64>>();
     fn below(
         abc: [usize; 3],
-        k: [f64; 3],
+        k: &[Vec<f64>; 3],
         d: usize,
         min_weight: f64,
         memo: &mut [f64],
@@ -171,17 +189,15 @@ fn tree_hits(kr: f64, kt: f64, depth: u32, min_weight: f64) -> f64 {
             let mut child = |step: usize, exists: bool| {
                 let mut next = abc;
                 next[step] += 1;
-                let weight = k[0].powi(next[0] as i32)
-                    * k[1].powi(next[1] as i32)
-                    * k[2].powi(next[2] as i32);
+                let weight = k[0][next[0]] * k[1][next[1]] * k[2][next[2]];
                 if exists && weight >= min_weight && weight > 0.0 {
                     below(next, k, d, min_weight, memo, n)
                 } else {
                     0.0
                 }
             };
-            let split = child(0, k[0] > 0.0) + child(1, k[1] > 0.0);
-            let total_internal = child(2, k[1] > 0.0);
+            let split = child(0, k[0][1] > 0.0) + child(1, k[1][1] > 0.0);
+            let total_internal = child(2, k[1][1] > 0.0);
             most += split.max(total_internal);
         }
         memo[at] = most;
@@ -190,7 +206,8 @@ fn tree_hits(kr: f64, kt: f64, depth: u32, min_weight: f64) -> f64 {
     // An energy-adding material (kr + kt > 1) would let a totally reflected ray grow without
     // bound; its weight is counted as at most 1, as any ray's that reflects or transmits alone.
     let total = (kr + kt).min(1.0).max(kr).max(kt);
-    below([0, 0, 0], [kr, kt, total], d, min_weight, &mut memo, n)
+    let k = [powers(kr), powers(kt), powers(total)];
+    below([0, 0, 0], &k, d, min_weight, &mut memo, n)
 }
 
 /// 42 s, 3.5 h, 12 days, 4e9 years.
@@ -225,6 +242,82 @@ mod tests {
         let split = 57.0; // the paths of weight ≥ 0.05 from kr = 0.1, kt = 0.9
         assert!(tree_hits(0.1, 0.9, 64, 0.05) > split);
         assert!(tree_hits(0.1, 0.9, 64, 0.05) >= 64.0);
+    }
+
+    /// What lets the worst case skip every pair of weights that another exceeds in both.
+    #[test]
+    fn a_tree_grows_with_either_weight() {
+        let ks = [0.0, 0.05, 0.1, 0.25, 0.5, 0.7, 0.9, 1.0, 1.5];
+        for (depth, min_weight) in [(5, 0.0), (12, 0.01), (64, 0.05), (64, 1.0 / 1024.0)] {
+            for (kr, kt) in ks.iter().flat_map(|&a| ks.iter().map(move |&b| (a, b))) {
+                let at = tree_hits(kr, kt, depth, min_weight);
+                for &(more_r, more_t) in &[(kr + 0.05, kt), (kr, kt + 0.05), (kr * 2.0, kt * 2.0)] {
+                    let more = tree_hits(more_r, more_t, depth, min_weight);
+                    assert!(
+                        more >= at,
+                        "({kr}, {kt}) {at} > ({more_r}, {more_t}) {more}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// A scene of `count` spheres, sphere i wearing material `wears(i)` of `materials`.
+    fn spheres(materials: &[(f64, f64)], count: usize, wears: impl Fn(usize) -> usize) -> Scene {
+        let mut text = String::from(
+            "[render]\nwidth = 64\nheight = 36\nmax_depth = 64\nmin_weight = 0.001\n\
+             [camera]\nposition = [0.0, 0.0, 50.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+             [[lights]]\nposition = [2.0, 4.0, 30.0]\n",
+        );
+        for (i, (kr, kt)) in materials.iter().enumerate() {
+            text += &format!("[materials.m{i}]\nreflection = {kr}\ntransmission = {kt}\n");
+        }
+        for i in 0..count {
+            text += &format!(
+                "[[objects]]\ntype = \"sphere\"\ncenter = [{}.0, {}.0, 0.0]\nradius = 0.3\n\
+                 material = \"m{}\"\n",
+                i % 60,
+                i / 60,
+                wears(i)
+            );
+        }
+        let dir = std::path::Path::new(".");
+        crate::scene::load_str(&text, &dir.join("t.toml"), dir).unwrap()
+    }
+
+    #[test]
+    fn the_worst_case_is_the_largest_tree_of_a_worn_material() {
+        // Each worn pair exceeds none of the others in both weights but (0.05, 0.5), which
+        // (0.1, 0.9) does; (0.6, 0.6) is worn by nothing and would be the largest.
+        let materials = [(0.1, 0.9), (0.5, 0.5), (0.9, 0.1), (0.05, 0.5), (0.6, 0.6)];
+        let scene = spheres(&materials, 40, |i| i % 4);
+        let one_by_one = scene
+            .instances
+            .iter()
+            .map(|i| &scene.materials[i.material as usize])
+            .map(|m| tree_hits(m.reflection, m.transmission, 64, 0.001))
+            .fold(1.0, f64::max);
+        assert_eq!(WorstCase::of(&scene).hits_per_sample, one_by_one);
+        let unworn = tree_hits(0.6, 0.6, 64, 0.001);
+        assert!(unworn > one_by_one, "{unworn} {one_by_one}");
+        // The control: once an object wears it, it is the worst case.
+        let worn = spheres(&materials, 40, |i| i % 5);
+        assert_eq!(WorstCase::of(&worn).hits_per_sample, unworn);
+    }
+
+    /// 3,000 glass spheres of as many weights, each below the next, at depth 64: one tree of
+    /// 66³ cells, where one a sphere took 19 s.
+    #[test]
+    fn a_crowd_of_glass_is_one_tree() {
+        let materials: Vec<(f64, f64)> = (0..3000)
+            .map(|i| (0.1, 0.5 + i as f64 / 10_000.0))
+            .collect();
+        let scene = spheres(&materials, 3000, |i| i);
+        let start = std::time::Instant::now();
+        let w = WorstCase::of(&scene);
+        let seconds = start.elapsed().as_secs_f64();
+        assert_eq!(w.hits_per_sample, tree_hits(0.1, 0.7999, 64, 0.001));
+        assert!(seconds < 2.0, "{seconds} s");
     }
 
     /// The nested-glass scene as shipped, and at depth 64 without pruning.

@@ -283,10 +283,7 @@ impl Loader<'_> {
             instances.push(instance);
         }
         // Which materials an object wears: a texture or a material no object wears shows nothing.
-        let mut worn = vec![false; materials.len()];
-        for inst in &instances {
-            worn[inst.material as usize] = true;
-        }
+        let worn = super::features::worn(materials.len(), &instances);
         self.warn_of_unused_textures(&textures, &materials, &worn, &material_names);
         let mut parts = Parts {
             materials,
