@@ -23,8 +23,13 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(desc)
 }
 
+/// Every adapter, enumerated once a process: `auto`'s choice, the device it then opens and
+/// `traco info` ask alike, and each enumeration loads every Vulkan driver again (0.05 s of a
+/// render's start on lavapipe).
 pub fn adapters() -> Vec<wgpu::Adapter> {
-    pollster::block_on(instance().enumerate_adapters(wgpu::Backends::PRIMARY))
+    static ALL: OnceLock<Vec<wgpu::Adapter>> = OnceLock::new();
+    ALL.get_or_init(|| pollster::block_on(instance().enumerate_adapters(wgpu::Backends::PRIMARY)))
+        .clone()
 }
 
 /// Discrete first, then integrated, virtual, and CPU-based devices such as lavapipe.
