@@ -106,11 +106,7 @@ fn main() {
     println!("|---:|---|---:|---:|---:|---:|---:|");
     for (ring, tube) in [(100, 50), (316, 158), (1000, 500)] {
         let data = procedural::torus(ring, tube, false);
-        let bounds: Vec<Aabb> = data
-            .triangles
-            .iter()
-            .map(|t| Aabb::of_points(t.map(|v| data.positions[v as usize])))
-            .collect();
+        let bounds = Aabb::of_triangles(&data.positions, &data.triangles);
         let (build, (nodes, order)) = timed(runs, || {
             traco::bvh::build(&bounds, traco::bvh::TRIANGLE_LEAVES)
         });

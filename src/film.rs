@@ -14,6 +14,12 @@ pub struct Film {
 }
 
 impl Film {
+    /// Bytes a film of `pixels` and its encoded copy take at most (f32 RGB each): what a render
+    /// or a merge asks of the allocator before it starts.
+    pub fn bytes_for(pixels: u64) -> u64 {
+        pixels.saturating_mul(2 * 12)
+    }
+
     pub fn new(width: u32, height: u32) -> Film {
         Film {
             width,

@@ -29,6 +29,14 @@ impl Aabb {
         )
     }
 
+    /// Each triangle's bounds: what a mesh's BVH is built over.
+    pub fn of_triangles(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<Aabb> {
+        triangles
+            .iter()
+            .map(|t| Aabb::of_points(t.map(|i| positions[i as usize])))
+            .collect()
+    }
+
     pub fn union(&self, other: &Aabb) -> Aabb {
         Aabb {
             min: self.min.min(other.min),
@@ -199,6 +207,11 @@ impl Crop {
         *self == Crop::whole(width, height)
     }
 
+    /// Whether the crop is not empty and lies inside a `width` × `height` image.
+    pub fn fits(&self, width: u32, height: u32) -> bool {
+        self.x0 < self.x1 && self.y0 < self.y1 && self.x1 <= width && self.y1 <= height
+    }
+
     /// `X0,Y0,X1,Y1` inside a `width` × `height` image, not empty.
     pub fn parse(text: &str, width: u32, height: u32) -> Result<Crop, String> {
         let numbers: Vec<u32> = text
@@ -211,12 +224,13 @@ impl Crop {
                 "--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"
             ));
         };
-        if x0 >= x1 || y0 >= y1 || x1 > width || y1 > height {
+        let crop = Crop { x0, y0, x1, y1 };
+        if !crop.fits(width, height) {
             return Err(format!(
                 "--crop {text}: needs X0 < X1 <= {width} and Y0 < Y1 <= {height} (the image is {width}x{height})"
             ));
         }
-        Ok(Crop { x0, y0, x1, y1 })
+        Ok(crop)
     }
 
     /// The crop grown by `margin` pixels on every side, within the image.

@@ -261,7 +261,7 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
         ));
     }
     // The film and its encoded copy, as `render` asks: one line, not an abort.
-    let film_bytes = frame_pixels.saturating_mul(2 * 12);
+    let film_bytes = Film::bytes_for(frame_pixels);
     if !crate::files::can_allocate(film_bytes) {
         return Err(format!(
             "the {}x{} frame needs about {} for its film, which this machine cannot allocate",

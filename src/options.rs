@@ -63,7 +63,7 @@ impl RenderOptions {
     pub fn checked_crop(&self, scene: &crate::scene::Scene) -> anyhow::Result<Crop> {
         let (w, h) = (scene.render.width, scene.render.height);
         let crop = self.crop.unwrap_or(Crop::whole(w, h));
-        if crop.x0 >= crop.x1 || crop.y0 >= crop.y1 || crop.x1 > w || crop.y1 > h {
+        if !crop.fits(w, h) {
             anyhow::bail!("crop {crop} is empty or outside the {w}x{h} image");
         }
         Ok(crop)

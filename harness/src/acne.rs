@@ -134,7 +134,7 @@ fn report(
     renderers: &std::collections::BTreeSet<String>,
     seconds: f64,
 ) -> String {
-    let names: Vec<String> = args.backends.iter().map(|b| format!("{b:?}")).collect();
+    let names: Vec<&str> = args.backends.iter().map(|b| b.name()).collect();
     let mut t = String::new();
     let _ = writeln!(
         t,
@@ -144,7 +144,7 @@ fn report(
         found.len(),
         args.seeds.start,
         args.seeds.end,
-        names.join(",").to_lowercase(),
+        names.join(","),
         machine(),
         seconds,
         renderers.iter().cloned().collect::<Vec<_>>().join("; ")

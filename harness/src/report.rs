@@ -27,8 +27,7 @@ pub fn check_dir(dir: &Path, flag: &str) -> anyhow::Result<()> {
         )));
     }
     let probe = existing.join(format!(".traco-harness-write-test.{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .and_then(|()| std::fs::remove_file(&probe))
+    traco::outputs::can_create(&probe)
         .map_err(|e| crate::input(format!("{flag} {}: cannot write there: {e}", dir.display())))
 }
 

@@ -134,11 +134,7 @@ fn timed(runs: usize, mut f: impl FnMut()) -> f64 {
 fn build_seconds(scene: &Scene, runs: usize) -> f64 {
     match scene.meshes.first() {
         Some(mesh) => {
-            let bounds: Vec<traco::geometry::Aabb> = mesh
-                .triangles()
-                .iter()
-                .map(|t| traco::geometry::Aabb::of_points(t.map(|v| mesh.positions()[v as usize])))
-                .collect();
+            let bounds = traco::geometry::Aabb::of_triangles(mesh.positions(), mesh.triangles());
             timed(runs, || {
                 drop(traco::bvh::build(&bounds, traco::bvh::TRIANGLE_LEAVES))
             })

@@ -185,7 +185,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             };
             let row = format!(
                 "| {} | {} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",
-                format!("{backend:?}").to_lowercase(),
+                backend.name(),
                 cold.device,
                 traversal,
                 spp,

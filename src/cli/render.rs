@@ -86,7 +86,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     // The film and its encoded copy (f32 RGB each, at most), asked of the allocator first: a
     // machine that cannot hold them gets one line, not an abort in the middle of the render.
-    let film_bytes = pixels.saturating_mul(2 * 12);
+    let film_bytes = traco::film::Film::bytes_for(pixels);
     if !traco::files::can_allocate(film_bytes) {
         return Err(Failure::Other(anyhow::anyhow!(
             "{}: a {pixels}-pixel image needs about {} for its film, which this machine \

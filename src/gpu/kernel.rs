@@ -180,7 +180,9 @@ pub struct FixedCounts {
 }
 
 impl KernelConfig {
-    /// The generic kernel for `sampler`, with every array in storage.
+    /// The generic kernel for `sampler`, with every array in storage: the tests' and probes'
+    /// (a render's generic kernel keeps its plan's bindings).
+    #[cfg(any(test, feature = "probe"))]
     pub fn generic(stack_size: u32, sampler: SamplerKind) -> Self {
         KernelConfig {
             stack_size,

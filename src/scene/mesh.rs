@@ -99,10 +99,7 @@ pub fn build(
         }
         None => (None, 0),
     };
-    let tri_bounds: Vec<Aabb> = triangles
-        .iter()
-        .map(|t| Aabb::of_points(t.iter().map(|&i| positions[i as usize])))
-        .collect();
+    let tri_bounds = Aabb::of_triangles(&positions, &triangles);
     let (bvh, order) = crate::bvh::build(&tri_bounds, crate::bvh::TRIANGLE_LEAVES);
     // Stored in BVH order, so that each leaf is a contiguous run of triangles.
     let triangles: Vec<[u32; 3]> = order.iter().map(|&i| triangles[i as usize]).collect();
@@ -211,10 +208,7 @@ impl Mesh {
         {
             return Err(format!("triangle index {t} out of range"));
         }
-        let bounds: Vec<Aabb> = triangles
-            .iter()
-            .map(|t| Aabb::of_points(t.iter().map(|&i| positions[i as usize])))
-            .collect();
+        let bounds = Aabb::of_triangles(&positions, &triangles);
         crate::bvh::validate(&bvh, &bounds)?;
         Ok(Mesh {
             name: name.to_string(),

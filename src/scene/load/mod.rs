@@ -332,28 +332,19 @@ impl Loader<'_> {
             traversal: r.traversal.as_ref().map_or(d.traversal, |t| *t.get_ref()),
             exposure: match &r.exposure {
                 None => d.exposure,
-                Some(e) => {
-                    let x = self.finite(e, "exposure")?;
-                    // As `check_settings` bounds it, placed at the key.
-                    if !(1e-18..=MAX_RADIANCE).contains(&x) {
-                        return self.err(
-                            e.span(),
-                            format!(
-                                "exposure must be positive, from 1e-18 to {MAX_RADIANCE:e}, not {x:?}"
-                            ),
-                        );
-                    }
-                    x
-                }
+                Some(e) => self.finite(e, "exposure")?,
             },
         };
         if let Err(message) = check_settings(&settings) {
-            // Ranges were checked above but the tops of min_weight and adaptive_threshold: what
-            // is left is one of those or a sample count that does not suit the sampler.
+            // Ranges were checked above but the tops of min_weight and adaptive_threshold and
+            // the range of exposure: what is left is one of those or a sample count that does
+            // not suit the sampler.
             let span = if settings.min_weight > 1.0 {
                 r.min_weight.as_ref().map(|s| s.span())
             } else if settings.adaptive_threshold > 1.0 {
                 r.adaptive_threshold.as_ref().map(|s| s.span())
+            } else if !(1e-18..=MAX_RADIANCE).contains(&settings.exposure) {
+                r.exposure.as_ref().map(|s| s.span())
             } else {
                 r.samples
                     .as_ref()
