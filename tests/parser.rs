@@ -634,6 +634,44 @@ fn bvh_and_the_adaptive_sampler_are_render_settings() {
     );
 }
 
+/// Where two settings are at fault, the one said is the one placed: the first in
+/// `check_settings`' order, at its own key.
+#[test]
+fn of_two_faulty_settings_the_one_said_is_at_its_key() {
+    let settings = |extra: &str| format!("width = 32\n{extra}");
+    rejects(
+        "width = 32",
+        &settings("min_weight = 2.0\nexposure = 0.0"),
+        4,
+        "exposure must be positive",
+    );
+    rejects(
+        "width = 32",
+        &settings("exposure = 0.0\nmin_weight = 2.0"),
+        3,
+        "exposure must be positive",
+    );
+    rejects(
+        "samples = 4",
+        "samples = 3\nexposure = 0.0",
+        4,
+        "needs a perfect square number of samples, not 3",
+    );
+    rejects(
+        "width = 32",
+        &settings("max_depth = 65\nmin_weight = 2.0"),
+        3,
+        "max_depth must be in 0..=64",
+    );
+    // Each alone, as the control: the other is said at its own line.
+    rejects(
+        "width = 32",
+        &settings("min_weight = 2.0"),
+        3,
+        "min_weight must be in 0..=1",
+    );
+}
+
 #[test]
 fn matrices_must_be_affine_and_invertible() {
     let m = "transform = [ { matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.5, 1.0]] } ]";

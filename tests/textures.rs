@@ -461,8 +461,9 @@ fn mutated_texture_images_load_or_are_refused_in_one_line() {
         let original = dir.join(format!("original.{ext}"));
         film.write(&original).unwrap();
         let original = std::fs::read(&original).unwrap();
-        // Cases whose image decodes: those that load and those refused for their texels.
-        let (mut decoded, mut refused) = (0, 0);
+        // Cases whose image decodes (those that load and those refused for their texels), and
+        // refusals past the format's signature.
+        let (mut decoded, mut refused, mut past_signature) = (0, 0, 0);
         for case in 0..CASES {
             let mut rng = traco::rng::SplitMix64(case);
             let mut bytes = original.clone();
@@ -486,7 +487,9 @@ fn mutated_texture_images_load_or_are_refused_in_one_line() {
                  [materials.m]\ncolor_texture = \"t\"\n\
                  [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n"
             );
-            match try_load(&text, &dir) {
+            // A panic is the case's: its number names a case that fails everywhere.
+            let loaded = std::panic::catch_unwind(|| try_load(&text, &dir));
+            match loaded.unwrap_or_else(|_| panic!("{file}: the loader panicked")) {
                 Ok(_) => decoded += 1,
                 Err(e) => {
                     let said = e.to_string();
@@ -496,13 +499,21 @@ fn mutated_texture_images_load_or_are_refused_in_one_line() {
                     );
                     refused += 1;
                     decoded += said.contains("has a texel that is") as u64;
+                    past_signature += !said.contains("format could not be determined") as u64;
                 }
             }
         }
-        // Edits that broke nothing would prove nothing, and so would edits that all broke the
-        // decoder's first check. A PNG's small deflate stream refuses nearly every edit; an
-        // EXR's edits also reach its texels (38 of the 300 cases).
+        eprintln!(
+            "{ext}: {decoded} decoded, {refused} refused, {past_signature} past the signature"
+        );
+        // Edits that broke nothing would prove nothing, and so would edits that all stopped at
+        // the format's signature. A PNG's edits break its deflate stream or its rows' filters,
+        // so that none decodes; an EXR's also reach its texels (38 of the 300 cases).
         assert!(refused >= CASES / 10, "{ext}: {refused} refused");
+        assert!(
+            past_signature >= CASES / 10,
+            "{ext}: {past_signature} past the signature"
+        );
         if ext == "exr" {
             assert!(decoded >= CASES / 50, "{ext}: {decoded} decoded");
         }

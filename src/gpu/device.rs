@@ -23,13 +23,19 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(desc)
 }
 
-/// Every adapter, enumerated once a process: `auto`'s choice, the device it then opens and
-/// `traco info` ask alike, and each enumeration loads every Vulkan driver again (0.05 s of a
-/// render's start on lavapipe).
+/// The adapters enumerated last, until a device is opened on one of them: each enumeration
+/// loads every Vulkan driver again (0.05 s of a render's start on lavapipe), so `auto`'s choice
+/// and the device it then opens, or `traco info`'s list and choice, share one. wgpu lets an
+/// adapter open one device, so opening one forgets them (`adapter_to_open`).
+static SEEN: Mutex<Option<Vec<wgpu::Adapter>>> = Mutex::new(None);
+
+fn enumerate() -> Vec<wgpu::Adapter> {
+    pollster::block_on(instance().enumerate_adapters(wgpu::Backends::PRIMARY))
+}
+
 pub fn adapters() -> Vec<wgpu::Adapter> {
-    static ALL: OnceLock<Vec<wgpu::Adapter>> = OnceLock::new();
-    ALL.get_or_init(|| pollster::block_on(instance().enumerate_adapters(wgpu::Backends::PRIMARY)))
-        .clone()
+    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+    seen.get_or_insert_with(enumerate).clone()
 }
 
 /// Discrete first, then integrated, virtual, and CPU-based devices such as lavapipe.
@@ -43,9 +49,18 @@ fn rank(t: wgpu::DeviceType) -> u32 {
     }
 }
 
-/// The best adapter, or the first whose name contains `name` (case-insensitive).
+/// The best adapter, or the first whose name contains `name` (case-insensitive), to look at.
 pub fn select_adapter(name: Option<&str>) -> Result<wgpu::Adapter> {
-    let mut all = adapters();
+    choose(adapters(), name)
+}
+
+/// `select_adapter`'s, to open a device on: taken from those seen, which are then forgotten.
+fn adapter_to_open(name: Option<&str>) -> Result<wgpu::Adapter> {
+    let seen = SEEN.lock().unwrap_or_else(|e| e.into_inner()).take();
+    choose(seen.unwrap_or_else(enumerate), name)
+}
+
+fn choose(mut all: Vec<wgpu::Adapter>, name: Option<&str>) -> Result<wgpu::Adapter> {
     if all.is_empty() {
         bail!(NO_ADAPTER_HINT);
     }
@@ -91,7 +106,7 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the adapter with its real limits (not wgpu's defaults), so that large scenes fit.
     fn open(name: Option<&str>) -> Result<Gpu> {
-        let adapter = select_adapter(name)?;
+        let adapter = adapter_to_open(name)?;
         let info = adapter.get_info();
         let limits = adapter.limits();
         // Where the allocator cannot grant what opening a CPU device takes (its threads, wgpu's

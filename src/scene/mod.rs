@@ -252,59 +252,98 @@ impl std::str::FromStr for SamplerKind {
 
 /// Checks settings that overrides can change after loading: the same rules as the file's.
 pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
-    if !(1..=MAX_IMAGE_SIDE).contains(&render.width)
-        || !(1..=MAX_IMAGE_SIDE).contains(&render.height)
-    {
-        return Err(format!(
-            "width and height must be in 1..={MAX_IMAGE_SIDE}, not {}x{}",
-            render.width, render.height
+    settings_fault(render).map_err(|(_, message)| message)
+}
+
+/// The `[render]` setting a fault of `settings_fault` is of, so that a scene file's is placed
+/// at its key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting {
+    Size,
+    Samples,
+    /// A sample count the sampler cannot take: placed at `samples`, or at `sampler` without it.
+    SamplesForSampler,
+    AdaptiveThreshold,
+    Exposure,
+    MaxDepth,
+    MinWeight,
+}
+
+/// `check_settings`, with the setting at fault: the first, in this order.
+pub fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, String)> {
+    let side = 1..=MAX_IMAGE_SIDE;
+    if !side.contains(&render.width) || !side.contains(&render.height) {
+        return Err((
+            Setting::Size,
+            format!(
+                "width and height must be in 1..={MAX_IMAGE_SIDE}, not {}x{}",
+                render.width, render.height
+            ),
         ));
     }
     if render.samples == 0 || render.samples > MAX_SAMPLES {
-        return Err(format!(
-            "samples must be in 1..={MAX_SAMPLES}, not {}",
-            render.samples
+        return Err((
+            Setting::Samples,
+            format!(
+                "samples must be in 1..={MAX_SAMPLES}, not {}",
+                render.samples
+            ),
         ));
     }
     if render.sampler.needs_square() && grid_side(render.samples).is_none() {
-        return Err(format!(
-            "sampler {:?} needs a perfect square number of samples, not {}",
-            render.sampler.name(),
-            render.samples
+        return Err((
+            Setting::SamplesForSampler,
+            format!(
+                "sampler {:?} needs a perfect square number of samples, not {}",
+                render.sampler.name(),
+                render.samples
+            ),
         ));
     }
     if render.sampler == SamplerKind::Adaptive
         && grid_side(render.samples).is_some_and(|k| k % 2 == 1)
     {
-        return Err(format!(
-            "sampler \"adaptive\" needs samples = (2m)², such as 4, 16 or 64, not {}",
-            render.samples
+        return Err((
+            Setting::SamplesForSampler,
+            format!(
+                "sampler \"adaptive\" needs samples = (2m)², such as 4, 16 or 64, not {}",
+                render.samples
+            ),
         ));
     }
     if !(0.0..=1.0).contains(&render.adaptive_threshold) {
-        return Err(format!(
-            "adaptive_threshold must be in 0..=1, not {}",
-            render.adaptive_threshold
+        return Err((
+            Setting::AdaptiveThreshold,
+            format!(
+                "adaptive_threshold must be in 0..=1, not {}",
+                render.adaptive_threshold
+            ),
         ));
     }
     // Bounded below as above, so that it is a normal f32 (the film is exposed in f32): 1e-320
     // is positive but would make every pixel black.
     if !(render.exposure >= 1e-18 && render.exposure <= MAX_RADIANCE) {
-        return Err(format!(
-            "exposure must be positive, from 1e-18 to {MAX_RADIANCE:e}, not {:?}",
-            render.exposure
+        return Err((
+            Setting::Exposure,
+            format!(
+                "exposure must be positive, from 1e-18 to {MAX_RADIANCE:e}, not {:?}",
+                render.exposure
+            ),
         ));
     }
     if render.max_depth > MAX_RAY_DEPTH {
-        return Err(format!(
-            "max_depth must be in 0..={MAX_RAY_DEPTH}, not {}",
-            render.max_depth
+        return Err((
+            Setting::MaxDepth,
+            format!(
+                "max_depth must be in 0..={MAX_RAY_DEPTH}, not {}",
+                render.max_depth
+            ),
         ));
     }
     if !(0.0..=1.0).contains(&render.min_weight) {
-        return Err(format!(
-            "min_weight must be in 0..=1, not {}",
-            render.min_weight
+        return Err((
+            Setting::MinWeight,
+            format!("min_weight must be in 0..=1, not {}", render.min_weight),
         ));
     }
     Ok(())

@@ -32,8 +32,8 @@ impl WorstCase {
         let depth = scene.features().depth;
         let lights = if r.shadows { scene.lights.len() } else { 0 } as f64;
         // A tree grows with either weight, so only the pairs of weights that objects wear and
-        // no other worn pair exceeds in both need theirs: one tree, of 66³ cells at depth 64,
-        // for a crowd of one glass, not one per instance.
+        // that no other worn pair matches or exceeds in both need theirs: one tree, of 66³ cells
+        // at depth 64, for a crowd of one glass, not one per instance.
         let mut weights: Vec<(f64, f64)> = scene
             .materials
             .iter()
@@ -168,8 +168,8 @@ fn tree_hits(kr: f64, kt: f64, depth: u32, min_weight: f64) -> f64 {
     // total internal reflections: the most hits below it depend on (a, b, c) alone.
     let n = d + 2;
     let mut memo = vec![f64::NAN; n * n * n];
-    // k^i for i in 0..n, each made once: the weights are the products the walk below made with
-    // `powi` in each cell, the same bits.
+    // k^i for i in 0..n, each made once: `k[j][i]` is `k_j.powi(i)`, so a weight is the
+    // product of three `powi`s, in every cell the same bits.
     let powers = |k: f64| (0..n as i32).map(|i| k.powi(i)).collect::<Vec<f64>>();
     fn below(
         abc: [usize; 3],
@@ -306,7 +306,7 @@ mod tests {
     }
 
     /// 3,000 glass spheres of as many weights, each below the next, at depth 64: one tree of
-    /// 66³ cells, where one a sphere took 19 s.
+    /// 66³ cells. A tree a sphere, or a sweep that kept each pair, takes seconds.
     #[test]
     fn a_crowd_of_glass_is_one_tree() {
         let materials: Vec<(f64, f64)> = (0..3000)

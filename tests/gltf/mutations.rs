@@ -135,12 +135,15 @@ fn mutated_gltf_files_load_or_are_refused_in_one_line() {
         };
         // Now and then a GLB's header or chunk lengths lie too.
         if as_glb && rng.chance(0.2) {
-            let at = [8, 12, 20 + bytes[12] as usize][rng.below(3)].min(bytes.len() - 4);
+            let json_length = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+            let at = [8, 12, 20 + json_length][rng.below(3)].min(bytes.len() - 4);
             let lie = [0u32, 1, 7, u32::MAX, bytes.len() as u32 + 4][rng.below(5)];
             bytes[at..at + 4].copy_from_slice(&lie.to_le_bytes());
         }
         std::fs::write(&path, &bytes).unwrap();
-        match scene::load_file(&path) {
+        // A panic is the case's: its number names a case that fails everywhere.
+        let loaded_file = std::panic::catch_unwind(|| scene::load_file(&path));
+        match loaded_file.unwrap_or_else(|_| panic!("case {case}: the loader panicked")) {
             Ok(_) => loaded += 1,
             Err(e) => {
                 let said = e.to_string();
@@ -154,6 +157,7 @@ fn mutated_gltf_files_load_or_are_refused_in_one_line() {
             }
         }
     }
+    eprintln!("{loaded} loaded, {refused} refused of {CASES}");
     // The mutations reach both ends: an edit that broke nothing, or one that broke every file
     // at its first byte, would make this sweep prove nothing.
     assert!(

@@ -10,8 +10,8 @@ mod textures;
 use super::parts::Parts;
 use super::raw::*;
 use super::{
-    check_settings, Camera, FovAxis, Material, RenderSettings, Scene, SceneError, MAX_IMAGE_SIDE,
-    MAX_RADIANCE, MAX_RAY_DEPTH, MAX_SAMPLES,
+    settings_fault, Camera, FovAxis, Material, RenderSettings, Scene, SceneError, Setting,
+    MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES,
 };
 use context::{LoadResult, Loader};
 use glam::DVec3;
@@ -335,21 +335,19 @@ impl Loader<'_> {
                 Some(e) => self.finite(e, "exposure")?,
             },
         };
-        if let Err(message) = check_settings(&settings) {
-            // Ranges were checked above but the tops of min_weight and adaptive_threshold and
-            // the range of exposure: what is left is one of those or a sample count that does
-            // not suit the sampler.
-            let span = if settings.min_weight > 1.0 {
-                r.min_weight.as_ref().map(|s| s.span())
-            } else if settings.adaptive_threshold > 1.0 {
-                r.adaptive_threshold.as_ref().map(|s| s.span())
-            } else if !(1e-18..=MAX_RADIANCE).contains(&settings.exposure) {
-                r.exposure.as_ref().map(|s| s.span())
-            } else {
-                r.samples
-                    .as_ref()
-                    .map(|s| s.span())
-                    .or_else(|| r.sampler.as_ref().map(|s| s.span()))
+        if let Err((setting, message)) = settings_fault(&settings) {
+            let at = |key: &Option<Spanned<f64>>| key.as_ref().map(|s| s.span());
+            let at_int = |key: &Option<Spanned<i64>>| key.as_ref().map(|s| s.span());
+            let span = match setting {
+                Setting::Size => at_int(&r.width).or_else(|| at_int(&r.height)),
+                Setting::Samples => at_int(&r.samples),
+                Setting::SamplesForSampler => {
+                    at_int(&r.samples).or_else(|| r.sampler.as_ref().map(|s| s.span()))
+                }
+                Setting::AdaptiveThreshold => at(&r.adaptive_threshold),
+                Setting::Exposure => at(&r.exposure),
+                Setting::MaxDepth => at_int(&r.max_depth),
+                Setting::MinWeight => at(&r.min_weight),
             };
             return self.err(span.unwrap_or(0..0), message);
         }
