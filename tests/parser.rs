@@ -659,11 +659,18 @@ fn of_two_faulty_settings_the_one_said_is_at_its_key() {
     );
     rejects(
         "width = 32",
-        &settings("max_depth = 65\nmin_weight = 2.0"),
-        3,
-        "max_depth must be in 0..=64",
+        &settings("min_weight = 2.0\nadaptive_threshold = 2.0"),
+        4,
+        "adaptive_threshold must be in 0..=1",
     );
-    // Each alone, as the control: the other is said at its own line.
+    // Without `samples`, a sample count the sampler cannot take is said at `sampler`.
+    rejects(
+        "samples = 4\nsampler = \"grid\"",
+        "sampler = \"adaptive\"\nexposure = 0.0",
+        4,
+        "needs samples = (2m)²",
+    );
+    // min_weight alone, as the control: at its own line.
     rejects(
         "width = 32",
         &settings("min_weight = 2.0"),

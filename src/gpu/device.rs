@@ -23,16 +23,17 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(desc)
 }
 
-/// The adapters enumerated last, until a device is opened on one of them: each enumeration
-/// loads every Vulkan driver again (0.05 s of a render's start on lavapipe), so `auto`'s choice
-/// and the device it then opens, or `traco info`'s list and choice, share one. wgpu lets an
-/// adapter open one device, so opening one forgets them (`adapter_to_open`).
+/// The adapters enumerated last, until a device is opened (or tried) on one of them: each
+/// enumeration loads every Vulkan driver again (0.05 s of a render's start on lavapipe), so
+/// `auto`'s choice and the device it then opens, or `traco info`'s list and choice, share one.
+/// wgpu lets an adapter open one device, so opening one forgets them (`adapter_to_open`).
 static SEEN: Mutex<Option<Vec<wgpu::Adapter>>> = Mutex::new(None);
 
 fn enumerate() -> Vec<wgpu::Adapter> {
     pollster::block_on(instance().enumerate_adapters(wgpu::Backends::PRIMARY))
 }
 
+/// Every adapter, to look at: no device may be opened on these (`Gpu::get` opens them).
 pub fn adapters() -> Vec<wgpu::Adapter> {
     let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
     seen.get_or_insert_with(enumerate).clone()
@@ -49,7 +50,8 @@ fn rank(t: wgpu::DeviceType) -> u32 {
     }
 }
 
-/// The best adapter, or the first whose name contains `name` (case-insensitive), to look at.
+/// The best adapter, or the first whose name contains `name` (case-insensitive), to look at:
+/// no device may be opened on it (`Gpu::get` opens one).
 pub fn select_adapter(name: Option<&str>) -> Result<wgpu::Adapter> {
     choose(adapters(), name)
 }
@@ -168,7 +170,11 @@ impl Gpu {
     /// The shared device for `name` (None: the best adapter), opened on first use.
     pub fn get(name: Option<&str>) -> Result<Arc<Gpu>> {
         static OPEN: OnceLock<Mutex<HashMap<Option<String>, Arc<Gpu>>>> = OnceLock::new();
-        let mut open = OPEN.get_or_init(Default::default).lock().unwrap();
+        // A panic while a device opened (wgpu documents some) leaves the map whole.
+        let mut open = OPEN
+            .get_or_init(Default::default)
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         let key = name.map(str::to_lowercase);
         if let Some(gpu) = open.get(&key) {
             return Ok(gpu.clone());

@@ -258,7 +258,7 @@ pub fn check_settings(render: &RenderSettings) -> Result<(), String> {
 /// The `[render]` setting a fault of `settings_fault` is of, so that a scene file's is placed
 /// at its key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Setting {
+pub(crate) enum Setting {
     Size,
     Samples,
     /// A sample count the sampler cannot take: placed at `samples`, or at `sampler` without it.
@@ -270,7 +270,7 @@ pub enum Setting {
 }
 
 /// `check_settings`, with the setting at fault: the first, in this order.
-pub fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, String)> {
+pub(crate) fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, String)> {
     let side = 1..=MAX_IMAGE_SIDE;
     if !side.contains(&render.width) || !side.contains(&render.height) {
         return Err((

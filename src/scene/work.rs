@@ -32,8 +32,8 @@ impl WorstCase {
         let depth = scene.features().depth;
         let lights = if r.shadows { scene.lights.len() } else { 0 } as f64;
         // A tree grows with either weight, so only the pairs of weights that objects wear and
-        // that no other worn pair matches or exceeds in both need theirs: one tree, of 66³ cells
-        // at depth 64, for a crowd of one glass, not one per instance.
+        // that no other worn pair matches or exceeds in both (one of equal pairs) need theirs:
+        // one tree, of 66³ cells at depth 64, for a crowd of one glass, not one per instance.
         let mut weights: Vec<(f64, f64)> = scene
             .materials
             .iter()

@@ -338,6 +338,7 @@ impl Loader<'_> {
         if let Err((setting, message)) = settings_fault(&settings) {
             let at = |key: &Option<Spanned<f64>>| key.as_ref().map(|s| s.span());
             let at_int = |key: &Option<Spanned<i64>>| key.as_ref().map(|s| s.span());
+            // Width, height, samples and max_depth were range-checked at their keys above.
             let span = match setting {
                 Setting::Size => at_int(&r.width).or_else(|| at_int(&r.height)),
                 Setting::Samples => at_int(&r.samples),
