@@ -78,9 +78,7 @@ pub fn render_noting(
         Backend::Cpu => render_cpu(scene, options, progress),
         Backend::Gpu => crate::gpu::render(scene, options, progress),
         Backend::Auto => match crate::gpu::device::select_adapter(options.adapter.as_deref()) {
-            Ok(a) => {
-                let info = a.get_info();
-                drop(a);
+            Ok(info) => {
                 let adapter = AdapterKind {
                     name: &info.name,
                     cpu_based: info.device_type == wgpu::DeviceType::Cpu,

@@ -13,6 +13,6 @@ pub fn run() -> Result<(), Failure> {
         super::print_out(&device::describe(a));
     }
     let best = device::select_adapter(None)?;
-    super::print_out(&format!("--backend gpu uses: {}", best.get_info().name));
+    super::print_out(&format!("--backend gpu uses: {}", best.name));
     Ok(())
 }

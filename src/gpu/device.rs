@@ -50,10 +50,10 @@ fn rank(t: wgpu::DeviceType) -> u32 {
     }
 }
 
-/// The best adapter, or the first whose name contains `name` (case-insensitive), to look at:
-/// no device may be opened on it (`Gpu::get` opens one).
-pub fn select_adapter(name: Option<&str>) -> Result<wgpu::Adapter> {
-    choose(adapters(), name)
+/// What the best adapter is, or the first whose name contains `name` (case-insensitive): its
+/// info only, since a device is opened by `Gpu::get` alone.
+pub fn select_adapter(name: Option<&str>) -> Result<wgpu::AdapterInfo> {
+    choose(adapters(), name).map(|a| a.get_info())
 }
 
 /// `select_adapter`'s, to open a device on: taken from those seen, which are then forgotten.

@@ -302,7 +302,8 @@ fn dimensions_name(d: gltf::accessor::Dimensions) -> &'static str {
     }
 }
 
-/// A mesh as messages name it: its name, else its index.
+/// A mesh's part of its primitives' mesh names (`file#label.primitive`): its name, else its
+/// index.
 pub(super) fn mesh_label(mesh: &gltf::Mesh) -> String {
     mesh.name()
         .map_or_else(|| mesh.index().to_string(), str::to_string)
