@@ -55,6 +55,20 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
     let bytes = crate::files::read_file(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
     let side = crate::scene::MAX_IMAGE_SIDE as usize;
     crate::files::exr_within(&bytes, side).map_err(|e| format!("{name}: {e}"))?;
+    // Told by the header alone, so that an EXR traco did not write is not decoded twice by
+    // `traco compare`, which reads it as an image next.
+    let no_provenance =
+        || format!("{name}: no `{PROVENANCE_ATTRIBUTE}` attribute: not a piece rendered by traco");
+    if let Ok(meta) = MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false) {
+        let key = Text::from(PROVENANCE_ATTRIBUTE);
+        if !meta
+            .headers
+            .iter()
+            .any(|h| h.own_attributes.other.contains_key(&key))
+        {
+            return Err(no_provenance());
+        }
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -77,11 +91,7 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
         .get(&Text::from(PROVENANCE_ATTRIBUTE))
     {
         Some(AttributeValue::Text(t)) => t.to_string(),
-        _ => {
-            return Err(format!(
-                "{name}: no `{PROVENANCE_ATTRIBUTE}` attribute: not a piece rendered by traco"
-            ))
-        }
+        _ => return Err(no_provenance()),
     };
     let display = image.attributes.display_window;
     let position = layer.attributes.layer_position;

@@ -230,12 +230,17 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
     render(&["--crop", "0,10,96,30"], "overlap.exr");
     std::fs::write(path("corrupt.exr"), b"not an exr").unwrap();
     let png_piece = path("whole.png");
+    // An EXR of another writer: told by its header, without decoding its pixels.
+    let foreign = path("foreign.exr");
+    image::Rgb32FImage::from_pixel(96, 54, image::Rgb([0.25; 3]))
+        .save(&foreign)
+        .unwrap();
     let (overlap, other_seed, corrupt) = (
         path("overlap.exr"),
         path("other-seed.exr"),
         path("corrupt.exr"),
     );
-    let cases: [(&str, Vec<&str>, &str); 6] = [
+    let cases: [(&str, Vec<&str>, &str); 7] = [
         (
             "another renderer",
             vec![&pieces[0], &gpu_piece, &pieces[2]],
@@ -259,6 +264,11 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
             "not a readable EXR piece",
         ),
         ("not a piece", vec![&png_piece], "not a readable EXR piece"),
+        (
+            "another writer's EXR",
+            vec![&pieces[0], &foreign],
+            "foreign.exr: no `traco` attribute: not a piece rendered by traco",
+        ),
     ];
     for (what, files, why) in cases {
         let out = path("bad.png");

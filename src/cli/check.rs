@@ -9,17 +9,17 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     let scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
     progress::say_loaded(Mode::Plain, path, &scene);
     let probed = probe(&scene, None);
-    super::print_out(&summary(&scene, &probed));
-    let r = &scene.render;
-    let pixels = r.width as u64 * r.height as u64;
-    if let Some(w) = unbounded_work(&scene, pixels, None, Some(probed)) {
+    let worst = scene::WorstCase::of(&scene);
+    super::print_out(&summary(&scene, &worst, &probed));
+    if let Some(w) = unbounded_work(&scene, worst, None, Some(probed)) {
         progress::say(Mode::Plain, "warning", &w);
     }
     Ok(())
 }
 
-/// The scene's contents and features, and what its render costs (`probed`: `probe`'s).
-pub fn summary(scene: &scene::Scene, probed: &scene::Probed) -> String {
+/// The scene's contents and features, and what its render costs (`worst`: the scene's
+/// `WorstCase`; `probed`: `probe`'s).
+pub fn summary(scene: &scene::Scene, worst: &scene::WorstCase, probed: &scene::Probed) -> String {
     let count = |k: ShapeKind| {
         scene
             .instances
@@ -87,15 +87,12 @@ pub fn summary(scene: &scene::Scene, probed: &scene::Probed) -> String {
             )
         ),
         format!("  features   {}", scene.features()),
-        {
-            let w = scene::WorstCase::of(scene);
-            format!(
-                "  work       at most {:.3e} rays per sample, {:.3e} in all; {}",
-                w.rays_per_sample,
-                w.rays,
-                probe_line(probed)
-            )
-        },
+        format!(
+            "  work       at most {:.3e} rays per sample, {:.3e} in all; {}",
+            worst.rays_per_sample,
+            worst.rays,
+            probe_line(probed)
+        ),
     ]
     .join("\n")
 }
@@ -126,19 +123,18 @@ fn probe(scene: &scene::Scene, threads: Option<usize>) -> scene::Probed {
     }
 }
 
-/// What `check` and `render` warn of before any work when a render of `pixels` (the frame's,
-/// or a piece's) on `threads` (default: every core) cannot finish in reasonable time: by the
-/// worst case of its features, unless a probe of its trees (`known`, or one made here) says the
-/// render does not come near it.
+/// What `check` and `render` warn of before any work when a render on `threads` (default:
+/// every core) cannot finish in reasonable time: by `worst`, the worst case of its features
+/// for its pixels (the frame's, or a piece's), unless a probe of its trees (`known`, or one
+/// made here) says the render does not come near it.
 pub fn unbounded_work(
     scene: &scene::Scene,
-    pixels: u64,
+    worst: scene::WorstCase,
     threads: Option<usize>,
     known: Option<scene::Probed>,
 ) -> Option<String> {
     let cores =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let worst = scene::WorstCase::of(scene).for_pixels(pixels);
     // The probe only where the worst case alone would warn: elsewhere it could not matter.
     if !worst.is_long(cores) {
         return None;

@@ -81,7 +81,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Piece::Tile(_, n) => (w as u64 * h as u64).div_ceil(n as u64),
         Piece::Whole => w as u64 * h as u64,
     };
-    if let Some(w) = super::check::unbounded_work(&scene, pixels, args.threads, None) {
+    let worst = traco::scene::WorstCase::of(&scene).for_pixels(pixels);
+    if let Some(w) = super::check::unbounded_work(&scene, worst, args.threads, None) {
         say("warning", &w);
     }
     // The film and its encoded copy (f32 RGB each, at most), asked of the allocator first: a
