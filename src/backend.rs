@@ -83,7 +83,7 @@ pub fn render_noting(
                     name: &info.name,
                     cpu_based: info.device_type == wgpu::DeviceType::Cpu,
                     recent_lavapipe: crate::gpu::adapter::is_recent_lavapipe(&info),
-                    named: options.adapter.is_some(),
+                    asked: gpu_asked(scene, options),
                 };
                 match auto_choice(&adapter, pixel_samples(scene)) {
                     Choice::Gpu(why) => {
@@ -135,6 +135,21 @@ fn beyond_f32<'e>(scene: &Scene, options: &RenderOptions, e: &'e anyhow::Error) 
         .map(|b| b.message.as_str())
 }
 
+/// What the GPU path alone was asked for, which `auto` then takes on any adapter: an adapter by
+/// name, a traversal, or the generic kernel. On the CPU path they would be ignored unseen, as
+/// `--backend cpu` refuses them.
+fn gpu_asked(scene: &Scene, options: &RenderOptions) -> Option<String> {
+    use crate::scene::Traversal;
+    if let Some(name) = &options.adapter {
+        return Some(format!("--adapter {name}"));
+    }
+    match scene.render.traversal {
+        Traversal::Auto if options.specialize => None,
+        Traversal::Auto => Some("--no-specialize".into()),
+        t => Some(format!("traversal \"{}\"", t.name())),
+    }
+}
+
 /// The whole frame's, even for a piece: every piece of a frame must choose the same renderer,
 /// or their bits (and `traco merge`) would not agree.
 fn pixel_samples(scene: &Scene) -> u64 {
@@ -155,13 +170,18 @@ struct AdapterKind<'a> {
     cpu_based: bool,
     /// lavapipe from Mesa 25 on.
     recent_lavapipe: bool,
-    /// Named by `--adapter`: the user chose it.
-    named: bool,
+    /// What the GPU path alone was asked for (`gpu_asked`): the user chose it.
+    asked: Option<String>,
 }
 
 fn auto_choice(adapter: &AdapterKind, pixel_samples: u64) -> Choice {
-    if !adapter.cpu_based || adapter.named {
+    if !adapter.cpu_based {
         return Choice::Gpu(String::new());
+    }
+    if let Some(asked) = &adapter.asked {
+        return Choice::Gpu(format!(
+            ", which runs on the CPU, as {asked} asks for the GPU path"
+        ));
     }
     let recent_lavapipe = adapter.recent_lavapipe;
     if recent_lavapipe && pixel_samples >= AUTO_LAVAPIPE_PIXEL_SAMPLES {
@@ -189,20 +209,57 @@ fn auto_choice(adapter: &AdapterKind, pixel_samples: u64) -> Choice {
 mod tests {
     use super::*;
 
+    /// An adapter, a traversal or the generic kernel asked for is the GPU path's, and nothing
+    /// else is.
+    #[test]
+    fn the_gpu_paths_own_options_are_what_it_was_asked_for() {
+        let path = std::path::Path::new("x.toml");
+        let scene = crate::scene::load_str(
+            "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n",
+            path,
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let options = RenderOptions::default();
+        assert_eq!(gpu_asked(&scene, &options), None);
+        let named = RenderOptions {
+            adapter: Some("llvmpipe".into()),
+            ..RenderOptions::default()
+        };
+        assert_eq!(
+            gpu_asked(&scene, &named).as_deref(),
+            Some("--adapter llvmpipe")
+        );
+        let generic = RenderOptions {
+            specialize: false,
+            ..RenderOptions::default()
+        };
+        assert_eq!(
+            gpu_asked(&scene, &generic).as_deref(),
+            Some("--no-specialize")
+        );
+        let mut hardware = scene.clone();
+        hardware.render.traversal = crate::scene::Traversal::Hardware;
+        assert_eq!(
+            gpu_asked(&hardware, &options).as_deref(),
+            Some("traversal \"hardware\"")
+        );
+    }
+
     #[test]
     fn auto_takes_hardware_then_recent_lavapipe_for_large_renders_then_the_cpu() {
-        let adapter = |cpu_based, recent_lavapipe, named| AdapterKind {
+        let adapter = |cpu_based, recent_lavapipe, asked: bool| AdapterKind {
             name: "x",
             cpu_based,
             recent_lavapipe,
-            named,
+            asked: asked.then(|| "--adapter x".into()),
         };
         let big = AUTO_LAVAPIPE_PIXEL_SAMPLES;
         let is_gpu = |a: &AdapterKind, n| matches!(auto_choice(a, n), Choice::Gpu(_));
         assert!(is_gpu(&adapter(false, false, false), 1));
         assert!(
             is_gpu(&adapter(true, false, true), 1),
-            "--adapter is the user's choice"
+            "the GPU path's own options are the user's choice"
         );
         assert!(is_gpu(&adapter(true, true, false), big));
         assert!(!is_gpu(&adapter(true, true, false), big - 1));

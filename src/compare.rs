@@ -149,23 +149,32 @@ impl Comparison {
         }
     }
 
+    /// The share within 1/255 in percent as said, to 3 decimals, and the mean FLIP, to 5: each
+    /// rounded away from its bound, so that a miss never reads as the bound itself, and said
+    /// alike in the summary and in what missed.
+    fn shown_percent_within(&self) -> f64 {
+        (100_000.0 * self.share_within()).floor() / 1000.0
+    }
+
+    fn shown_flip_mean(&self) -> f64 {
+        (self.flip_mean as f64 * 1e5).ceil() / 1e5
+    }
+
     /// Each part of `tol` the images miss, with the measure that misses it: what `traco
     /// compare` says in its error, the whole comparison being its output already.
     pub fn missed(&self, tol: Tolerance) -> Vec<String> {
         let mut missed = Vec::new();
-        let share = self.share_within();
-        // Rounded away from the bound, so that a miss never reads as the bound itself.
-        if share < tol.min_share_within {
+        if self.share_within() < tol.min_share_within {
             missed.push(format!(
                 "{:.3}% of pixels within 1/255, not at least {}%",
-                (100_000.0 * share).floor() / 1000.0,
+                self.shown_percent_within(),
                 tol.share_percent()
             ));
         }
         if self.flip_mean > tol.max_flip_mean {
             missed.push(format!(
                 "mean FLIP {:.5}, not at most {}",
-                (self.flip_mean as f64 * 1e5).ceil() / 1e5,
+                self.shown_flip_mean(),
                 tol.max_flip_mean
             ));
         }
@@ -186,7 +195,7 @@ impl fmt::Display for Comparison {
         write!(
             f,
             "{:.3}% within 1/255 ({} of {} differ), max {} steps of 255 once clamped and encoded, max {} in linear light, mean FLIP {:.5}, non-finite {}+{}",
-            100.0 * self.share_within(),
+            self.shown_percent_within(),
             self.differences.len(),
             self.width * self.height,
             self.max_steps,
@@ -195,7 +204,7 @@ impl fmt::Display for Comparison {
                 true => format!("{:.2e}", self.max_linear),
                 false => "not finite".to_string(),
             },
-            self.flip_mean,
+            self.shown_flip_mean(),
             self.non_finite_reference,
             self.non_finite_test
         )?;
@@ -272,6 +281,10 @@ mod tests {
                 "2 pixel(s) of the second image not finite",
             ]
         );
+        // The summary says the same figures.
+        let summary = c.to_string();
+        assert!(summary.starts_with("99.899% within 1/255"), "{summary}");
+        assert!(summary.contains("mean FLIP 0.00501,"), "{summary}");
         // Control: at the bounds nothing is missed.
         let at = Comparison {
             within: 16_760_439,

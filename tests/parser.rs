@@ -325,6 +325,43 @@ fn a_table_header_of_the_wrong_kind_is_named() {
     }
 }
 
+/// A value TOML cannot read is named as written, not by the parser's grammar ("invalid float,
+/// expected `nan`", "string values must be quoted, expected literal string").
+#[test]
+fn a_value_toml_cannot_read_is_named_as_written() {
+    let not_a_number = "is not a number: written like `1.5`, `-2` or `1e-3`";
+    for (to, message) in [
+        (
+            "fov = nope",
+            format!("test.toml:10:7: `nope` {not_a_number}"),
+        ),
+        ("fov = infinity", format!("`infinity` {not_a_number}")),
+        ("fov = 1.2.3", format!("`1.2.3` {not_a_number}")),
+        ("fov =", "test.toml:10:6: a key without a value".into()),
+        ("fov = # degrees", "a key without a value".into()),
+        (
+            "fov = 55 deg",
+            "`55 deg` is not a value: a number stands alone (`1.5`), text is quoted \
+             (`\"55 deg\"`), a boolean is `true` or `false`"
+                .into(),
+        ),
+        (
+            "fov = 50.0\nup = [0.0, yes, 0.0]",
+            "`yes` is not a value".into(),
+        ),
+    ] {
+        let line = if to.contains("up =") { 11 } else { 10 };
+        rejects("fov = 50.0", to, line, &message);
+    }
+    // Control: a number the parser reads is not said to be unreadable.
+    rejects(
+        "fov = 50.0",
+        "fov = 500.0",
+        10,
+        "fov must be between 0 and 180",
+    );
+}
+
 #[test]
 fn camera_up_must_not_be_parallel_to_the_view() {
     rejects(

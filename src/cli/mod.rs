@@ -47,12 +47,12 @@ enum Command {
     Merge(merge::MergeArgs),
 }
 
-/// The most CPU worker threads `--threads` takes.
+/// The most CPU worker threads `--threads` takes: more only cost their start (100,000 took
+/// minutes for a tiny image).
 pub const MAX_THREADS: u32 = 1024;
 
-/// A whole number for a flag whose rule is `lo..=hi`: one beyond the flag's type (a sign, or
-/// too many digits) is refused here by that rule, not by the type's range; one within the type
-/// is left to the settings' check, which names the rule too.
+/// A whole number for a flag whose rule is `lo..=hi`, refused by that rule at the flag
+/// (`--width 0`, a sign, too many digits), not by the type's range or as the scene's setting.
 pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, String> + Clone {
     move |text| {
         let rule = format!("{lo}..={hi}");
@@ -60,7 +60,10 @@ pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, S
             .trim()
             .parse()
             .map_err(|_| format!("not a whole number in {rule}"))?;
-        T::try_from(v).map_err(|_| format!("{v} is not in {rule}"))
+        match (lo as i128..=hi as i128).contains(&v) {
+            true => T::try_from(v).map_err(|_| format!("{v} is not in {rule}")),
+            false => Err(format!("{v} is not in {rule}")),
+        }
     }
 }
 

@@ -242,13 +242,6 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     r.bvh &= !args.no_bvh;
     r.sampler = args.sampler.unwrap_or(r.sampler);
     r.adaptive_threshold = args.adaptive_threshold.unwrap_or(r.adaptive_threshold);
-    // More threads than this only cost their start (100,000 took minutes for a tiny image).
-    let most = super::MAX_THREADS as usize;
-    if let Some(n) = args.threads.filter(|n| !(1..=most).contains(n)) {
-        return Err(Failure::Input(format!(
-            "--threads must be in 1..={most}, not {n}"
-        )));
-    }
     scene::check_settings(r).map_err(|e| Failure::of_command_line(&args.scene, e))
 }
 

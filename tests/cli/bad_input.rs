@@ -110,11 +110,23 @@ fn bad_overrides_and_usage_exit_2() {
         eprintln!("{args:?}");
         refused(&traco(&args));
     }
-    // The message says where the fault is: the command line, not the scene it overrides.
-    let e = refused(&traco(&["render", s, "--width", "0"]));
-    assert!(e.contains("with the command line's settings: width"), "{e}");
-    // A value beyond the flag's type (a sign, too many digits) is refused by the flag's rule.
+    // A value beyond the flag's rule (zero, a sign, too many digits) is refused at the flag, not
+    // as the scene's setting.
     for (flag, value, rule) in [
+        (
+            "--width",
+            "0",
+            "'0' for '--width <WIDTH>': 0 is not in 1..=16384",
+        ),
+        ("--height", "16385", "16385 is not in 1..=16384"),
+        (
+            "--samples",
+            "0",
+            "'0' for '--samples <SAMPLES>': 0 is not in 1..=65536",
+        ),
+        ("--max-depth", "65", "65 is not in 0..=64"),
+        ("--threads", "0", "0 is not in 1..=1024"),
+        ("--threads", "100000", "100000 is not in 1..=1024"),
         ("--samples", "-1", "-1 is not in 1..=65536"),
         (
             "--samples",
@@ -143,11 +155,6 @@ fn bad_overrides_and_usage_exit_2() {
         let e = refused(&traco(&["render", s, flag, value]));
         assert!(e.contains(rule), "{flag} {value}: {e}");
     }
-    let e = refused(&traco(&["render", s, "--threads", "100000"]));
-    assert!(
-        e.contains("--threads must be in 1..=1024, not 100000"),
-        "{e}"
-    );
     let e = refused(&traco(&["check", "/dev/zero"]));
     assert!(e.contains("not a regular file"), "{e}");
     let e = refused(&traco(&["check", "."]));
@@ -221,8 +228,6 @@ fn bad_overrides_and_usage_exit_2() {
     let e = refused(&traco(&["merge", "a.exr"]));
     assert!(e.contains("--output <OUTPUT>"), "{e}");
     // An override's error gives the value; a negative exposure is a value, not a flag.
-    let e = refused(&traco(&["render", s, "--width", "16385"]));
-    assert!(e.contains("not 16385x12"), "{e}");
     let e = refused(&traco(&["render", s, "--exposure", "-1"]));
     assert!(e.contains("exposure must be positive"), "{e}");
     // Positive but no normal f32: every pixel would be black.

@@ -69,9 +69,13 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
         (
             "--samples",
             "1,0",
-            "with the command line's settings: samples must be in 1..=65536, not 0",
+            "'0' for '--samples <SAMPLES>': 0 is not in 1..=65536",
         ),
-        ("--height", "0", "width and height must be in 1..=16384"),
+        (
+            "--height",
+            "0",
+            "'0' for '--height <HEIGHT>': 0 is not in 1..=16384",
+        ),
         ("--width", "-1", "--width <WIDTH>': -1 is not in 1..=16384"),
         ("--runs", "-2", "--runs <RUNS>': -2 is not in 1..=1000"),
     ] {

@@ -36,10 +36,10 @@ fn info_lists_the_lavapipe_adapter() {
 }
 
 /// `--backend auto` without a hardware GPU: the CPU path for small renders, and Mesa 25's
-/// lavapipe from `AUTO_LAVAPIPE_PIXEL_SAMPLES` on (older lavapipe: the CPU path always). The
-/// notice says which.
+/// lavapipe from `AUTO_LAVAPIPE_PIXEL_SAMPLES` on (older lavapipe: the CPU path always), and
+/// lavapipe for any render asked a traversal or the generic kernel. The notice says which.
 #[test]
-fn auto_takes_recent_lavapipe_only_for_large_renders() {
+fn auto_takes_recent_lavapipe_for_large_renders_and_what_only_the_gpu_path_does() {
     let gpu = traco::gpu::Gpu::get(None).expect("an adapter");
     assert_eq!(
         gpu.info.device_type,
@@ -49,21 +49,32 @@ fn auto_takes_recent_lavapipe_only_for_large_renders() {
     let recent = !traco::gpu::adapter::has_loop_budget(&gpu.info);
     let dir = temp_dir("auto");
     let scene = write(&dir, "s.toml", &small());
-    let notice = |size: &str| {
-        let out = dir.join(format!("{size}.png"));
-        let o = render(
-            &scene,
-            &out,
-            &["--width", size, "--height", size, "--quiet"],
-        );
+    let notice_with = |size: &str, more: &[&str]| {
+        let out = dir.join(format!("{size}{}.png", more.len()));
+        let mut args = vec!["--width", size, "--height", size, "--quiet"];
+        args.extend(more);
+        let o = render(&scene, &out, &args);
         assert!(o.status.success(), "{}", stderr(&o));
         stderr(&o).lines().next().unwrap_or("").to_string()
     };
+    let notice = |size: &str| notice_with(size, &[]);
     let small_render = notice("64");
     assert!(
         small_render.contains("rendering on the CPU path"),
         "{small_render}"
     );
+    // What only the GPU path takes is not ignored: the small render goes to it.
+    for (more, asked) in [
+        (&["--traversal", "software"][..], "traversal \"software\""),
+        (&["--no-specialize"][..], "--no-specialize"),
+    ] {
+        let n = notice_with("64", more);
+        assert!(n.contains("rendering on the GPU"), "{more:?}: {n}");
+        assert!(
+            n.contains(&format!("as {asked} asks for the GPU path")),
+            "{n}"
+        );
+    }
     // 2000 × 2000 × 1 sample: at the threshold.
     assert_eq!(traco::backend::AUTO_LAVAPIPE_PIXEL_SAMPLES, 4_000_000);
     let large = notice("2000");

@@ -87,6 +87,7 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
                 let message = needs(text, span.start, &message).unwrap_or(message);
                 let message = dated(text, span.clone(), &message).unwrap_or(message);
                 let message = duplicated(text, span.clone(), &message).unwrap_or(message);
+                let message = unreadable(text, span.start, &message).unwrap_or(message);
                 SceneError::at(file, text, span, message)
             }
             None => SceneError::new(file, message),
@@ -105,6 +106,43 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
         imports: Default::default(),
     }
     .scene(raw)
+}
+
+/// TOML's parser names a value it cannot read by its grammar's cases ("invalid float, expected
+/// `nan`" for `fov = nope`, "string values must be quoted, expected literal string" for
+/// `fov = 55 deg` or `fov =`): said instead as what was written, and what a value is.
+fn unreadable(text: &str, at: usize, message: &str) -> Option<String> {
+    let rest = text.get(at..)?.lines().next()?;
+    let rest = rest.split('#').next()?.trim_end();
+    if message.starts_with("string values must be quoted") {
+        let value = rest.split([',', ']', '}']).next()?.trim();
+        return Some(match value.is_empty() {
+            true => "a key without a value: write one after `=`".to_string(),
+            false => format!(
+                "`{value}` is not a value: a number stands alone (`1.5`), text is quoted \
+                 (`\"{value}\"`), a boolean is `true` or `false`"
+            ),
+        });
+    }
+    if !(message.starts_with("invalid float") || message.starts_with("invalid integer")) {
+        return None;
+    }
+    // The parser may stop inside the number (`1.2.3` at its second dot): the whole word.
+    let word = |c: char| !(c.is_whitespace() || "=,[]{}#".contains(c));
+    let line_start = text.get(..at)?.rfind('\n').map_or(0, |n| n + 1);
+    let before = text.get(line_start..at)?;
+    let start = before
+        .rfind(|c: char| !word(c))
+        .map_or(line_start, |k| line_start + k + 1);
+    let end = at
+        + text
+            .get(at..)?
+            .find(|c: char| !word(c))
+            .unwrap_or(text.len() - at);
+    let value = text.get(start..end)?;
+    Some(format!(
+        "`{value}` is not a number: written like `1.5`, `-2` or `1e-3`"
+    ))
 }
 
 /// serde's "missing field `position`" for a table, said as objects say theirs ("sphere needs
