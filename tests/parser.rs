@@ -362,6 +362,37 @@ fn a_value_toml_cannot_read_is_named_as_written() {
     );
 }
 
+/// Of faults in two named tables, the one said is the first in the file, not the first by name:
+/// serde's (an unknown key) and the loader's (a value out of range) alike, in materials,
+/// textures and meshes.
+#[test]
+fn of_faults_in_two_named_tables_the_first_in_the_file_is_said() {
+    let camera = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n";
+    let table = |kind: &str, name: &str, body: &str| format!("[{kind}.{name}]\n{body}\n");
+    for (kind, fault, good) in [
+        ("materials", "colr = 1.0", "color = [1.0, 1.0, 1.0]"),
+        ("materials", "ambient = -1.0", "ambient = 0.5"),
+        ("textures", "type = \"checker\"\nscale = 2.0", "type = \"checker\""),
+        (
+            "meshes",
+            "positions = [[0.0, 0.0, 0.0]]\ntriangles = [[0, 1, 2]]",
+            "positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]",
+        ),
+    ] {
+        let faulty = |name| table(kind, name, fault);
+        // Both names in both orders: the first table in the file is at line 4.
+        for (first, second) in [("zinc", "alpha"), ("alpha", "zinc")] {
+            let text = format!("{camera}{}{}", faulty(first), faulty(second));
+            let e = try_scene(&text).map(|_| ()).unwrap_err();
+            assert_eq!(e.line().map(|l| l <= 4 + fault.lines().count()), Some(true), "{kind}, {first} first: {e}");
+        }
+        // Control: with the first table right, the second's fault is said, at its own line.
+        let text = format!("{camera}{}{}", table(kind, "zinc", good), faulty("alpha"));
+        let e = try_scene(&text).map(|_| ()).unwrap_err();
+        assert!(e.line().unwrap() > 4 + good.lines().count(), "{kind}: {e}");
+    }
+}
+
 #[test]
 fn camera_up_must_not_be_parallel_to_the_view() {
     rejects(

@@ -49,6 +49,14 @@ impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exact<T, N> 
     }
 }
 
+/// Named tables (`[materials.NAME]`) in the order the file gives them, not by name as the map
+/// keeps them: of two faults the first in the file is said, and the scene's lists follow it.
+pub fn in_file_order<V>(map: &BTreeMap<Spanned<String>, V>) -> Vec<(&Spanned<String>, &V)> {
+    let mut named: Vec<_> = map.iter().collect();
+    named.sort_by_key(|(name, _)| name.span().start);
+    named
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawScene {

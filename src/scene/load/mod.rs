@@ -271,7 +271,7 @@ impl Loader<'_> {
         let mut materials = Vec::new();
         let mut material_names = Vec::new();
         let mut material_index = HashMap::new();
-        for (name, m) in &raw.materials {
+        for (name, m) in in_file_order(&raw.materials) {
             material_index.insert(name.get_ref().clone(), materials.len() as u32);
             materials.push(self.material(m, &textures.index)?);
             material_names.push(name.get_ref().clone());
@@ -285,7 +285,7 @@ impl Loader<'_> {
 
         let mut meshes = Vec::new();
         let mut mesh_index = HashMap::new();
-        for (name, m) in &raw.meshes {
+        for (name, m) in in_file_order(&raw.meshes) {
             mesh_index.insert(name.get_ref().clone(), meshes.len() as u32);
             meshes.push(self.mesh(name, m)?);
         }

@@ -31,7 +31,7 @@ impl Loader<'_> {
             index: HashMap::new(),
         };
         let mut files: HashMap<PathBuf, u32> = HashMap::new();
-        for (name, t) in raw {
+        for (name, t) in in_file_order(raw) {
             let r = t.get_ref();
             let kind = *r.kind.get_ref();
             let foreign = match kind {
