@@ -409,10 +409,16 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
             l["fraction"].as_f64().unwrap(),
             l["elapsed_s"].as_f64().unwrap(),
         );
-        let (started, f0) = (
-            l["started_s"].as_f64().unwrap(),
-            l["started_fraction"].as_f64().unwrap(),
-        );
+        // Null before the first piece of work is done, and the eta with them.
+        let (Some(started), Some(f0)) = (l["started_s"].as_f64(), l["started_fraction"].as_f64())
+        else {
+            assert!(
+                l["started_s"].is_null() && l["started_fraction"].is_null(),
+                "{l}"
+            );
+            assert!(l["eta_s"].is_null(), "{l}");
+            continue;
+        };
         assert!(started <= elapsed && f0 <= f && f0 < 1.0, "{l}");
         // Unknown (null) while the first piece of work is all there is.
         if f == f0 {

@@ -240,16 +240,7 @@ impl Reporter {
         let (started, started_fraction) = first.unwrap_or((0.0, 0.0));
         let eta = eta(elapsed, fraction, started, started_fraction);
         if self.mode == Mode::Json {
-            let line = serde_json::json!({
-                "event": "progress",
-                "fraction": fraction,
-                "pixel_samples": done,
-                "total_pixel_samples": self.total,
-                "elapsed_s": elapsed,
-                "started_s": started,
-                "started_fraction": started_fraction,
-                "eta_s": if eta.is_finite() { Some(eta) } else { None },
-            });
+            let line = json_line(done, self.total, fraction, elapsed, first);
             super::print_log(&line.to_string());
         } else {
             let eta = eta_text(eta);
@@ -271,6 +262,29 @@ fn eta_text(eta: f64) -> String {
     }
 }
 
+/// A JSON progress line: `done` of `total` pixel samples, `fraction` of the work, at `elapsed`
+/// seconds, the first piece of work done at `first` (seconds, fraction) if it is. Before it,
+/// its time and fraction are null, not work done at 0 s, and so is the eta.
+fn json_line(
+    done: u64,
+    total: u64,
+    fraction: f64,
+    elapsed: f64,
+    first: Option<(f64, f64)>,
+) -> serde_json::Value {
+    let eta = first.map(|(t, f)| eta(elapsed, fraction, t, f));
+    serde_json::json!({
+        "event": "progress",
+        "fraction": fraction,
+        "pixel_samples": done,
+        "total_pixel_samples": total,
+        "elapsed_s": elapsed,
+        "started_s": first.map(|f| f.0),
+        "started_fraction": first.map(|f| f.1),
+        "eta_s": eta.filter(|e| e.is_finite()),
+    })
+}
+
 /// Seconds left at `fraction` done after `elapsed`, by the rate since the first piece of work
 /// (`started_fraction` done at `started`); unknown (NaN) while that piece is all there is, since
 /// its time holds the setup too (a GPU's first tile with a cold shader cache: 4 s for 0.8 %).
@@ -290,7 +304,7 @@ fn cost(weights: &[f64], region: &Crop, samples: u32) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{eta, eta_text, shown};
+    use super::{eta, eta_text, json_line, shown};
 
     #[test]
     fn a_message_is_shown_on_one_line_without_control_characters_and_bounded() {
@@ -325,5 +339,21 @@ mod tests {
         // The bar and the plain lines say so, rather than a bar's own "0s".
         assert_eq!(eta_text(f64::NAN), "eta not yet known");
         assert_eq!(eta_text(2.4), "eta 2 s");
+    }
+
+    #[test]
+    fn a_json_line_before_any_work_says_no_start() {
+        let before = json_line(0, 100, 0.0, 1.04, None);
+        for key in ["started_s", "started_fraction", "eta_s"] {
+            assert!(before[key].is_null(), "{key}: {before}");
+        }
+        // Control: once a piece is done its time is said, and after a second the eta.
+        let after = json_line(50, 100, 0.5, 5.0, Some((3.2, 0.05)));
+        assert_eq!(after["started_s"].as_f64(), Some(3.2));
+        assert_eq!(after["started_fraction"].as_f64(), Some(0.05));
+        assert!(
+            (after["eta_s"].as_f64().unwrap() - 2.0).abs() < 1e-12,
+            "{after}"
+        );
     }
 }
