@@ -822,6 +822,8 @@ fn energy_adding_materials_are_warned_about() {
         s.energy_warnings(),
         vec!["material \"m\": reflection + transmission = 1.3 > 1 adds energy".to_string()]
     );
+    // At the material's name in its table's header, `[materials.m]` on line 12.
+    assert_eq!(s.energy_warnings()[0].location, Some((12, 12)));
     assert_eq!(s.warnings, Vec::<String>::new());
     // Without secondary rays, or on a material no object wears, it adds nothing: no warning.
     let flat = VALID

@@ -78,15 +78,12 @@ pub fn shown(message: &str) -> String {
 /// A loaded scene's warnings (those of its materials at the render's depth last) and notices,
 /// each after the path it was loaded from.
 pub fn say_loaded(mode: Mode, path: &std::path::Path, scene: &traco::scene::Scene) {
-    for w in &scene.warnings {
+    for w in scene.warnings.iter().chain(&scene.energy_warnings()) {
         let place = match w.location {
             Some((line, column)) => format!("{}:{line}:{column}", path.display()),
             None => path.display().to_string(),
         };
         say(mode, "warning", &format!("{place}: {}", w.text));
-    }
-    for w in scene.energy_warnings() {
-        say(mode, "warning", &format!("{}: {w}", path.display()));
     }
     for n in &scene.notices {
         say(mode, "notice", &format!("{}: {n}", path.display()));

@@ -8,16 +8,19 @@ impl Scene {
     /// A warning for each material that adds energy: reflection and transmission above 1 in
     /// sum, where a ray reflects or transmits (a material an object wears, `max_depth` above
     /// 0). Not among `warnings`, since the depth the render takes may be the command line's.
-    pub fn energy_warnings(&self) -> Vec<String> {
+    pub fn energy_warnings(&self) -> Vec<super::Warning> {
         if self.render.max_depth == 0 {
             return Vec::new();
         }
         self.materials
             .iter()
-            .zip(&self.material_names)
+            .zip(self.material_names.iter().zip(&self.material_places))
             .zip(worn(self.materials.len(), &self.instances))
             .filter(|&((m, _), worn)| worn && m.reflection + m.transmission > 1.0)
-            .map(|((m, name), _)| energy_warning(name, m))
+            .map(|((m, (name, &location)), _)| super::Warning {
+                text: energy_warning(name, m),
+                location,
+            })
             .collect()
     }
 }

@@ -39,6 +39,9 @@ pub struct Scene {
     pub camera: Camera,
     pub materials: Vec<Material>,
     pub material_names: Vec<String>,
+    /// Where each material is named in the scene file (1-based line and column), for its
+    /// warnings; none for the default material and glTF files' ones.
+    pub material_places: Vec<Option<(usize, usize)>>,
     /// What materials' `color_texture` index.
     pub textures: Vec<Texture>,
     /// The decoded images that image textures index, each file once.

@@ -10,6 +10,7 @@ use std::path::Path;
 pub struct Parts {
     pub materials: Vec<Material>,
     pub material_names: Vec<String>,
+    pub material_places: Vec<Option<(usize, usize)>>,
     pub textures: Vec<Texture>,
     pub images: Vec<Image>,
     pub meshes: Vec<Mesh>,
@@ -33,6 +34,7 @@ impl Parts {
             camera,
             materials: self.materials,
             material_names: self.material_names,
+            material_places: self.material_places,
             textures: self.textures,
             images: self.images,
             lights: self.lights,

@@ -301,6 +301,7 @@ impl<'a> Importer<'a> {
         self.parts
             .material_names
             .push(format!("{}#{label}", self.id));
+        self.parts.material_places.push(None);
         let i = self.parts.materials.len() as u32 - 1;
         self.stored.materials.insert(m.index(), i);
         Ok(i)

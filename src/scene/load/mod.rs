@@ -270,11 +270,16 @@ impl Loader<'_> {
 
         let mut materials = Vec::new();
         let mut material_names = Vec::new();
+        let mut material_places = Vec::new();
         let mut material_index = HashMap::new();
         for (name, m) in in_file_order(&raw.materials) {
             material_index.insert(name.get_ref().clone(), materials.len() as u32);
             materials.push(self.material(m, &textures.index)?);
             material_names.push(name.get_ref().clone());
+            material_places.push(Some(super::error::line_column(
+                self.text,
+                name.span().start,
+            )));
         }
 
         let lights = raw
@@ -307,6 +312,7 @@ impl Loader<'_> {
                 None => *default_material.get_or_insert_with(|| {
                     materials.push(Material::default());
                     material_names.push("(default)".to_string());
+                    material_places.push(None);
                     materials.len() as u32 - 1
                 }),
             };
@@ -326,6 +332,7 @@ impl Loader<'_> {
         let mut parts = Parts {
             materials,
             material_names,
+            material_places,
             textures: textures.textures,
             images: textures.images,
             meshes,
