@@ -146,10 +146,24 @@ fn fields_that_differ(a: &str, b: &str) -> (String, String) {
     if fa.len() == fb.len() {
         let (x, y): (Vec<&str>, Vec<&str>) = fa.into_iter().zip(fb).filter(|(x, y)| x != y).unzip();
         if !x.is_empty() {
-            return (x.join(", "), y.join(", "));
+            let worded = |f: Vec<&str>| f.into_iter().map(in_scene_words).collect::<Vec<_>>();
+            return (worded(x).join(", "), worded(y).join(", "));
         }
     }
     (a.to_string(), b.to_string())
+}
+
+/// A settings field as the scene format writes it, not as Rust's `Debug` (which the provenance
+/// keeps, so that every field is in it): `sampler: grid`, not `Grid`; `background: [0.1, 0.1,
+/// 0.1]`, not `DVec3(0.1, 0.1, 0.1)`.
+fn in_scene_words(field: &str) -> String {
+    if let Some((key @ ("sampler" | "traversal"), value)) = field.split_once(": ") {
+        return format!("{key}: {}", value.to_lowercase());
+    }
+    match field.split_once(": DVec3(") {
+        Some((key, v)) => format!("{key}: [{}]", v.trim_end_matches(')')),
+        None => field.to_string(),
+    }
 }
 
 /// A provenance line's fields inside its outer braces; commas inside brackets or parentheses
@@ -489,10 +503,14 @@ mod tests {
         let c = "settings: S { width: 32, background: DVec3(0.1, 0.5, 0.3), samples: 1 }";
         assert_eq!(
             fields_that_differ(a, c),
-            pair(
-                "background: DVec3(0.1, 0.2, 0.3)",
-                "background: DVec3(0.1, 0.5, 0.3)"
-            )
+            pair("background: [0.1, 0.2, 0.3]", "background: [0.1, 0.5, 0.3]")
+        );
+        // In the scene format's words, not Rust's.
+        let g = "settings: S { width: 32, sampler: Grid, seed: 0 }";
+        let u = "settings: S { width: 32, sampler: Uniform, seed: 5 }";
+        assert_eq!(
+            fields_that_differ(g, u),
+            pair("sampler: grid, seed: 0", "sampler: uniform, seed: 5")
         );
         let d = "settings: S { width: 64, background: DVec3(0.1, 0.2, 0.3), samples: 1 }";
         assert_eq!(fields_that_differ(a, d), pair("width: 32", "width: 64"));

@@ -88,9 +88,9 @@ pub fn summary(scene: &scene::Scene, worst: &scene::WorstCase, probed: &scene::P
         ),
         format!("  features   {}", scene.features()),
         format!(
-            "  work       at most {:.3e} rays per sample, {:.3e} in all; {}",
-            worst.rays_per_sample,
-            worst.rays,
+            "  work       at most {} rays per sample, {} in all; {}",
+            scene::shown_amount(worst.rays_per_sample),
+            scene::shown_amount(worst.rays),
             probe_line(probed)
         ),
     ]

@@ -110,10 +110,10 @@ impl WorstCase {
         } else {
             ("a sample is", "fewer pixels or samples bound it")
         };
-        let worst = format!("{cause} {:.3e} rays", self.rays_per_sample);
+        let worst = format!("{cause} {} rays", shown_amount(self.rays_per_sample));
         let start = "this render may not finish in reasonable time";
         let Some(p) = probed.filter(|p| p.traced() > 0) else {
-            let all = format!("{:.3e} in all, {}", self.rays, at(self.rays));
+            let all = format!("{} in all, {}", shown_amount(self.rays), at(self.rays));
             return Some(format!("{start}: {worst} ({all}); {remedy}"));
         };
         let per_sample =
@@ -122,12 +122,13 @@ impl WorstCase {
         if rays / rate <= WARN_SECONDS {
             return None;
         }
-        let all = format!("{rays:.3e} in all, {}", at(rays));
+        let all = format!("{} in all, {}", shown_amount(rays), at(rays));
         Some(if p.capped == 0 {
             format!(
-                "{start}: a probe of {} pixels traced {per_sample:.3e} rays per sample ({all}); \
-                 fewer pixels or samples bound it",
-                p.pixels
+                "{start}: a probe of {} pixels traced {} rays per sample ({all}); fewer pixels \
+                 or samples bound it",
+                p.pixels,
+                shown_amount(per_sample)
             )
         } else {
             format!(
@@ -136,6 +137,16 @@ impl WorstCase {
                 p.pixels, p.capped, p.tree_cap
             )
         })
+    }
+}
+
+/// A number of rays as a reader takes it: whole below a million (`126`, a mean `5.5`), beyond
+/// in exponent form with three decimals (`1.161e8`).
+pub fn shown_amount(v: f64) -> String {
+    match v < 1e6 {
+        true if v.fract() == 0.0 => format!("{v:.0}"),
+        true => format!("{v:.1}"),
+        false => format!("{v:.3e}"),
     }
 }
 
@@ -224,6 +235,16 @@ fn duration(seconds: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn amounts_are_whole_below_a_million_and_in_exponent_form_beyond() {
+        assert_eq!(shown_amount(126.0), "126");
+        assert_eq!(shown_amount(5.46), "5.5");
+        assert_eq!(shown_amount(999_999.0), "999999");
+        assert_eq!(shown_amount(1.161e8), "1.161e8");
+        // Control: a million is no longer written whole.
+        assert_eq!(shown_amount(1e6), "1.000e6");
+    }
 
     #[test]
     fn the_tree_counts_every_path_within_depth_and_weight() {

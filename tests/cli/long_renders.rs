@@ -81,7 +81,10 @@ fn a_render_that_cannot_finish_is_warned_of_before_it_starts() {
     // The bound is the scene's worst case, as the library works it out (its rule is tested
     // beside it, in scene::work); here, that `check` prints it and the probe.
     let worst = traco::scene::WorstCase::of(&traco::scene::load_file(&mirrors).unwrap());
-    let bound = format!("{:.3e} rays per sample", worst.rays_per_sample);
+    let bound = format!(
+        "{} rays per sample",
+        traco::scene::shown_amount(worst.rays_per_sample)
+    );
     assert!(worst.rays_per_sample > 1e5, "{bound}");
     assert!(
         out.contains(&bound) && out.contains("a probe of 1024 pixels traced"),
