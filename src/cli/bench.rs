@@ -23,7 +23,9 @@ pub struct BenchArgs {
     pub width: u32,
     #[arg(long, default_value_t = 720, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub height: u32,
-    /// Sample counts to time, comma-separated.
+    /// Sample counts to time, comma-separated. One the scene's sampler cannot take (the grid
+    /// and stratified samplers need a square) is timed with the uniform sampler, as a notice
+    /// and its row say.
     #[arg(long, value_delimiter = ',', default_value = "1,9,16", allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
     pub samples: Vec<u32>,
     /// Backends to time, comma-separated (cpu, gpu, auto).
@@ -138,8 +140,15 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         .map(|&samples| {
             let mut s = base.clone();
             s.render.samples = samples;
-            if scene::check_settings(&s.render).is_err() {
+            if let Err(e) = scene::check_settings(&s.render) {
                 s.render.sampler = scene::SamplerKind::Uniform;
+                if scene::check_settings(&s.render).is_ok() {
+                    super::progress::say(
+                        super::progress::Mode::Plain,
+                        "notice",
+                        &format!("{samples} samples timed with the uniform sampler: {e}"),
+                    );
+                }
             }
             scene::check_settings(&s.render)
                 .map(|()| s)

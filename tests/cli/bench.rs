@@ -132,4 +132,15 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
         table.contains("| 4 |") && table.contains("| 5 (uniform) |"),
         "{table}"
     );
+    // And a notice says so, of that count alone.
+    let log = stderr(&o);
+    let notices: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("timed with the uniform sampler"))
+        .collect();
+    assert_eq!(notices.len(), 1, "{log}");
+    assert!(
+        notices[0].starts_with("notice: 5 samples timed"),
+        "{notices:?}"
+    );
 }
