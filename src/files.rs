@@ -62,6 +62,13 @@ pub fn writable(output: &Path) -> Result<(), String> {
     let probe = dir.join(name);
     match crate::outputs::can_create(&probe) {
         Ok(()) => Ok(()),
+        // A directory that is there but takes no new files (/proc): the system's "No such file
+        // or directory" alone would read as though it were missing.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(format!(
+            "{}: cannot write in {}: it takes no new files ({e})",
+            output.display(),
+            dir.display()
+        )),
         Err(e) => Err(format!(
             "{}: cannot write in {}: {e}",
             output.display(),

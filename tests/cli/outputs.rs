@@ -233,6 +233,32 @@ fn a_lost_log_keeps_the_image_and_lost_output_is_status_1() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
+/// A directory that is there but takes no new files (/proc) is said to be one, not missing.
+#[test]
+fn a_directory_that_takes_no_files_is_named_for_it() {
+    let dir = temp_dir("proc");
+    let scene = write(&dir, "s.toml", &small());
+    let e = refused(&render(
+        &scene,
+        std::path::Path::new("/proc/x.png"),
+        &["--backend", "cpu"],
+    ));
+    assert!(
+        e.contains("/proc/x.png: cannot write in /proc: it takes no new files"),
+        "{e}"
+    );
+    // Control: a directory that is missing is said to be missing.
+    let e = refused(&render(
+        &scene,
+        &dir.join("no/x.png"),
+        &["--backend", "cpu"],
+    ));
+    assert!(
+        e.contains("does not exist") && !e.contains("takes no new files"),
+        "{e}"
+    );
+}
+
 /// An output name as long as the file system allows (255 bytes) is written, through a
 /// temporary of its own bounded name; a longer one is refused before any work, nothing left.
 #[test]
