@@ -52,7 +52,7 @@ pub const AUTO_LAVAPIPE_PIXEL_SAMPLES: u64 = 4_000_000;
 
 /// Renders with the chosen backend. `auto` takes a hardware GPU when there is one; without one,
 /// lavapipe from Mesa 25 on for renders of `AUTO_LAVAPIPE_PIXEL_SAMPLES` or more, and otherwise
-/// the CPU path. It says on stderr which one it took (`render_noting` says it elsewhere).
+/// the CPU path; and any adapter where only the GPU path can do what was asked (`gpu_asked`). It says on stderr which one it took (`render_noting` says it elsewhere).
 pub fn render(
     scene: &Scene,
     backend: Backend,
@@ -136,8 +136,8 @@ fn beyond_f32<'e>(scene: &Scene, options: &RenderOptions, e: &'e anyhow::Error) 
 }
 
 /// What the GPU path alone was asked for, which `auto` then takes on any adapter: an adapter by
-/// name, a traversal, or the generic kernel. On the CPU path they would be ignored unseen, as
-/// `--backend cpu` refuses them.
+/// name, a traversal (the command line's or the scene's), or the generic kernel. On the CPU
+/// path they would be ignored unseen (`--backend cpu` refuses the flags).
 fn gpu_asked(scene: &Scene, options: &RenderOptions) -> Option<String> {
     use crate::scene::Traversal;
     if let Some(name) = &options.adapter {

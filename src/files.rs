@@ -116,11 +116,12 @@ pub fn image_limits(side: u32) -> image::Limits {
 /// Whether every layer of the EXR file `bytes` is at most `side` pixels a side, and its largest
 /// one's f32 RGB pixels can be decoded, read from its headers alone: its decoder allocates a
 /// layer's pixels as soon as it has read them, so a header of a few bytes could ask for more
-/// memory than there is. Headers that do not parse pass, for the decoder to say why.
-pub fn exr_within(bytes: &[u8], side: usize) -> Result<(), String> {
+/// memory than there is. Headers that do not parse pass, for the decoder to say why. The
+/// headers, where they parse, for the caller to read further.
+pub fn exr_within(bytes: &[u8], side: usize) -> Result<Option<exr::meta::MetaData>, String> {
     let Ok(meta) = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
     else {
-        return Ok(());
+        return Ok(None);
     };
     let sizes = || meta.headers.iter().map(|h| h.layer_size);
     if let Some(s) = sizes().find(|s| s.width() > side || s.height() > side) {
@@ -139,6 +140,6 @@ pub fn exr_within(bytes: &[u8], side: usize) -> Result<(), String> {
             s.height(),
             gib(s.area() as u64 * 24)
         )),
-        _ => Ok(()),
+        _ => Ok(Some(meta)),
     }
 }

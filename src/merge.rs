@@ -54,12 +54,12 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
     let name = path.display();
     let bytes = crate::files::read_file(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
     let side = crate::scene::MAX_IMAGE_SIDE as usize;
-    crate::files::exr_within(&bytes, side).map_err(|e| format!("{name}: {e}"))?;
+    let meta = crate::files::exr_within(&bytes, side).map_err(|e| format!("{name}: {e}"))?;
     // Told by the header alone, so that an EXR traco did not write is not decoded twice by
     // `traco compare`, which reads it as an image next.
     let no_provenance =
         || format!("{name}: no `{PROVENANCE_ATTRIBUTE}` attribute: not a piece rendered by traco");
-    if let Ok(meta) = MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false) {
+    if let Some(meta) = meta {
         let key = Text::from(PROVENANCE_ATTRIBUTE);
         if !meta
             .headers

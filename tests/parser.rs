@@ -331,12 +331,14 @@ fn a_table_header_of_the_wrong_kind_is_named() {
 fn a_value_toml_cannot_read_is_named_as_written() {
     let not_a_number = "is not a number: written like `1.5`, `-2` or `1e-3`";
     for (to, message) in [
+        // A word is text left unquoted, though the parser tried `nan` or `inf` for it.
+        ("fov = nope", "test.toml:10:7: `nope` is not a value".into()),
+        ("fov = infinity", "`infinity` is not a value".into()),
         (
-            "fov = nope",
-            format!("test.toml:10:7: `nope` {not_a_number}"),
+            "fov = 1.2.3",
+            format!("test.toml:10:7: `1.2.3` {not_a_number}"),
         ),
-        ("fov = infinity", format!("`infinity` {not_a_number}")),
-        ("fov = 1.2.3", format!("`1.2.3` {not_a_number}")),
+        ("fov = -1..5", format!("`-1..5` {not_a_number}")),
         ("fov =", "test.toml:10:6: a key without a value".into()),
         ("fov = # degrees", "a key without a value".into()),
         (
@@ -353,6 +355,28 @@ fn a_value_toml_cannot_read_is_named_as_written() {
         let line = if to.contains("up =") { 11 } else { 10 };
         rejects("fov = 50.0", to, line, &message);
     }
+    // A name left unquoted is text, whichever letter it begins with: the parser tries `inf` or
+    // `nan` for one beginning with i or n, `true` or `false` for t or f.
+    for (from, word, line) in [
+        ("type = \"sphere\"", "torus", 23),
+        ("type = \"sphere\"", "nothing", 23),
+        ("material = \"m\"\ntransform", "ivory", 26),
+    ] {
+        let to = from.replacen(
+            &from[from.find('"').unwrap()..from.rfind('"').unwrap() + 1],
+            word,
+            1,
+        );
+        let message = format!(
+            "`{word}` is not a value: a number stands alone (`1.5`), text is quoted (`\"{word}\"`)"
+        );
+        rejects(from, &to, line, &message);
+    }
+    // At the file's very end, with no newline after it, a key without a value is said so.
+    let e = try_scene(&format!("{VALID}[[lights]]\nposition ="))
+        .map(|_| ())
+        .unwrap_err();
+    assert!(e.to_string().contains("a key without a value"), "{e}");
     // Control: a number the parser reads is not said to be unreadable.
     rejects(
         "fov = 50.0",

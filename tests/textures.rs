@@ -362,10 +362,19 @@ fn textures_that_cannot_show_are_warned_about() {
         ),
         &dir,
     );
-    let said = |text: &str| s.warnings.iter().any(|w| w == text);
-    assert!(said("texture \"lonely\" is on no material"));
+    // Each at its texture's name, as other warnings are at their place.
+    let said = |text: &str, line: usize| {
+        s.warnings
+            .iter()
+            .any(|w| w == text && w.location.is_some_and(|(l, _)| l == line))
+    };
+    let lines = common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]")
+        .lines()
+        .count();
+    assert!(said("texture \"lonely\" is on no material", lines + 1));
     assert!(said(
-        "texture \"hidden\" is on material \"unused\", which no object uses"
+        "texture \"hidden\" is on material \"unused\", which no object uses",
+        lines + 3
     ));
 }
 

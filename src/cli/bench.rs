@@ -23,9 +23,9 @@ pub struct BenchArgs {
     pub width: u32,
     #[arg(long, default_value_t = 720, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub height: u32,
-    /// Sample counts to time, comma-separated. One the scene's sampler cannot take (the grid
-    /// and stratified samplers need a square) is timed with the uniform sampler, as a notice
-    /// and its row say.
+    /// Sample counts to time, comma-separated. One the scene's sampler cannot take (every
+    /// sampler but uniform needs a square, the adaptive one an even number's square) is timed
+    /// with the uniform sampler, as a notice and its row say.
     #[arg(long, value_delimiter = ',', default_value = "1,9,16", allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
     pub samples: Vec<u32>,
     /// Backends to time, comma-separated (cpu, gpu, auto).
@@ -57,12 +57,6 @@ struct Times {
 pub fn run(args: BenchArgs) -> Result<(), Failure> {
     if let Some(path) = &args.out {
         super::check_writable(path)?;
-    }
-    if !(1..=MAX_RUNS).contains(&args.runs) {
-        return Err(Failure::Input(format!(
-            "--runs must be in 1..={MAX_RUNS}, not {}",
-            args.runs
-        )));
     }
     // The CPU path has one traversal and no kernel: asked of it alone, either would be timed
     // as something it is not.

@@ -116,7 +116,8 @@ pub struct RenderArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_THREADS))]
     pub threads: Option<usize>,
     /// cpu, gpu or auto (a hardware GPU when there is one; else Mesa 25's lavapipe from 4 M pixel
-    /// samples on, and the CPU path below).
+    /// samples on, and the CPU path below; the GPU path on any adapter for --adapter,
+    /// --traversal or the scene's traversal other than auto, or --no-specialize).
     #[arg(long, default_value = "auto")]
     pub backend: Backend,
     /// Use the GPU adapter whose name contains this text (case-insensitive).

@@ -171,9 +171,8 @@ impl Reporter {
         state.cost += cost(&self.weights, &done.region, done.samples);
         let fraction = (state.cost / self.total_cost).min(1.0);
         let elapsed = self.start.elapsed().as_secs_f64();
-        state.first.get_or_insert((elapsed, fraction));
+        let &mut (started, started_fraction) = state.first.get_or_insert((elapsed, fraction));
         if let Some(bar) = &self.bar {
-            let (started, started_fraction) = state.first.unwrap_or((0.0, 0.0));
             bar.set_message(eta_text(eta(elapsed, fraction, started, started_fraction)));
             bar.set_position((fraction * BAR_STEPS as f64) as u64);
             return;
@@ -234,13 +233,11 @@ impl Reporter {
 
     fn line(&self, done: u64, fraction: f64, first: Option<(f64, f64)>) {
         let elapsed = self.start.elapsed().as_secs_f64();
-        let (started, started_fraction) = first.unwrap_or((0.0, 0.0));
-        let eta = eta(elapsed, fraction, started, started_fraction);
         if self.mode == Mode::Json {
             let line = json_line(done, self.total, fraction, elapsed, first);
             super::print_log(&line.to_string());
         } else {
-            let eta = eta_text(eta);
+            let eta = eta_text(first.map_or(f64::NAN, |(t, f)| eta(elapsed, fraction, t, f)));
             super::print_log(&format!(
                 "progress: {:.0}% of the work ({done} of {} pixel samples), {elapsed:.1} s \
                  elapsed, {eta}",

@@ -28,6 +28,9 @@ impl Parts {
         warnings: Vec<super::Warning>,
         sources: Sources,
     ) -> Scene {
+        // Warnings zip the names and places with the materials: one each.
+        debug_assert_eq!(self.material_names.len(), self.materials.len());
+        debug_assert_eq!(self.material_places.len(), self.materials.len());
         let mut scene = Scene {
             source: source.to_path_buf(),
             render,

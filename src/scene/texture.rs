@@ -252,7 +252,7 @@ mod tests {
         // Its size is read from the headers before its pixels are: a side beyond the limit is
         // refused with nothing allocated (here 2 texels against a limit of 1).
         let bytes = std::fs::read(&exr).unwrap();
-        assert_eq!(crate::files::exr_within(&bytes, 2), Ok(()));
+        assert!(crate::files::exr_within(&bytes, 2).is_ok_and(|m| m.is_some()));
         let e = crate::files::exr_within(&bytes, 0).unwrap_err();
         assert_eq!(e, "a layer of 1x1 pixels, beyond 0 a side");
         // 16-bit PNG: sRGB too, at 16-bit resolution.

@@ -680,7 +680,7 @@ fn warnings_are_said_at_the_place_in_the_scene_file_they_are_of() {
                 "warning: {s}:10:8: OBJ file {}: skipped statements traco does not render: 1 `l`",
                 dir.join("a.obj").display()
             ),
-            format!("warning: {s}: texture \"lonely\" is on no material"),
+            format!("warning: {s}:4:11: texture \"lonely\" is on no material"),
             format!(
                 "warning: {s}:18:8: {}: skipped 1 primitive(s) of points or lines",
                 gltf.display()

@@ -87,8 +87,10 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
                 let message = needs(text, span.start, &message).unwrap_or(message);
                 let message = dated(text, span.clone(), &message).unwrap_or(message);
                 let message = duplicated(text, span.clone(), &message).unwrap_or(message);
-                let message = unreadable(text, span.start, &message).unwrap_or(message);
-                SceneError::at(file, text, span, message)
+                match unreadable(text, span.start, &message) {
+                    Some((at, message)) => SceneError::at(file, text, at..at, message),
+                    None => SceneError::at(file, text, span, message),
+                }
             }
             None => SceneError::new(file, message),
         }
@@ -109,40 +111,55 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
 }
 
 /// TOML's parser names a value it cannot read by its grammar's cases ("invalid float, expected
-/// `nan`" for `fov = nope`, "string values must be quoted, expected literal string" for
-/// `fov = 55 deg` or `fov =`): said instead as what was written, and what a value is.
-fn unreadable(text: &str, at: usize, message: &str) -> Option<String> {
-    let rest = text.get(at..)?.lines().next()?;
-    let rest = rest.split('#').next()?.trim_end();
-    if message.starts_with("string values must be quoted") {
-        let value = rest.split([',', ']', '}']).next()?.trim();
-        return Some(match value.is_empty() {
-            true => "a key without a value: write one after `=`".to_string(),
-            false => format!(
-                "`{value}` is not a value: a number stands alone (`1.5`), text is quoted \
-                 (`\"{value}\"`), a boolean is `true` or `false`"
-            ),
-        });
-    }
-    if !(message.starts_with("invalid float") || message.starts_with("invalid integer")) {
+/// `nan`" for `fov = nope` or `material = ivory`, "invalid boolean" for `type = torus`, "string
+/// values must be quoted, expected literal string" for `fov = 55 deg` or `fov =`): said instead
+/// as what was written, and what a value is, at where it begins.
+fn unreadable(text: &str, at: usize, message: &str) -> Option<(usize, String)> {
+    let grammar = [
+        "invalid float",
+        "invalid fraction",
+        "invalid exponent",
+        "invalid mantissa",
+        "invalid integer",
+        "invalid boolean",
+    ];
+    let unquoted = message.starts_with("string values must be quoted");
+    if !unquoted && !grammar.iter().any(|g| message.starts_with(g)) {
         return None;
     }
-    // The parser may stop inside the number (`1.2.3` at its second dot): the whole word.
-    let word = |c: char| !(c.is_whitespace() || "=,[]{}#".contains(c));
-    let line_start = text.get(..at)?.rfind('\n').map_or(0, |n| n + 1);
-    let before = text.get(line_start..at)?;
-    let start = before
-        .rfind(|c: char| !word(c))
-        .map_or(line_start, |k| line_start + k + 1);
-    let end = at
-        + text
-            .get(at..)?
-            .find(|c: char| !word(c))
-            .unwrap_or(text.len() - at);
-    let value = text.get(start..end)?;
-    Some(format!(
-        "`{value}` is not a number: written like `1.5`, `-2` or `1e-3`"
-    ))
+    // The rest of the line, to its end or comment (at the file's end, nothing).
+    let rest = text.get(at..)?.lines().next().unwrap_or("");
+    let rest = rest.split('#').next().unwrap_or("").trim_end();
+    let (start, value) = match unquoted {
+        true => (at, rest.split([',', ']', '}']).next().unwrap_or("").trim()),
+        // The parser may stop inside the word (`1.2.3` at its second dot): the whole word.
+        false => {
+            let word = |c: char| !(c.is_whitespace() || "=,[]{}#".contains(c));
+            let line_start = text.get(..at)?.rfind('\n').map_or(0, |n| n + 1);
+            let start = text
+                .get(line_start..at)?
+                .char_indices()
+                .rev()
+                .find(|&(_, c)| !word(c))
+                .map_or(line_start, |(k, c)| line_start + k + c.len_utf8());
+            let end = at + rest.find(|c: char| !word(c)).unwrap_or(rest.len());
+            (start, text.get(start..end)?)
+        }
+    };
+    let message = if value.is_empty() {
+        "a key without a value: write one after `=`".to_string()
+    } else if !unquoted && value.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) {
+        // One word that begins as a number does: a digit, a sign or a point.
+        format!("`{value}` is not a number: written like `1.5`, `-2` or `1e-3`")
+    } else {
+        // Any other word, or words (`55 deg`), is text left unquoted or a number with more:
+        // quoted here as every message quotes a name.
+        format!(
+            "`{value}` is not a value: a number stands alone (`1.5`), text is quoted \
+             (`{value:?}`), a boolean is `true` or `false`"
+        )
+    };
+    Some((start, message))
 }
 
 /// serde's "missing field `position`" for a table, said as objects say theirs ("sphere needs

@@ -15,6 +15,8 @@ use super::context::{LoadResult, Loader};
 /// The textures and the images they read, with the index of each texture's name.
 pub(super) struct Textures {
     pub(super) textures: Vec<Texture>,
+    /// Where each texture is named in the scene file (a byte offset), for its warnings.
+    places: Vec<usize>,
     pub(super) images: Vec<Image>,
     pub(super) index: HashMap<String, u32>,
 }
@@ -27,6 +29,7 @@ impl Loader<'_> {
     ) -> LoadResult<Textures> {
         let mut out = Textures {
             textures: Vec::new(),
+            places: Vec::new(),
             images: Vec::new(),
             index: HashMap::new(),
         };
@@ -132,6 +135,7 @@ impl Loader<'_> {
                 kind,
                 transform: self.transform(&r.transform)?,
             });
+            out.places.push(name.span().start);
         }
         Ok(out)
     }
@@ -184,25 +188,30 @@ impl Loader<'_> {
         worn: &[bool],
         material_names: &[String],
     ) {
-        for (i, t) in textures.textures.iter().enumerate() {
+        for (i, (t, &at)) in textures.textures.iter().zip(&textures.places).enumerate() {
             let on: Vec<usize> = (0..materials.len())
                 .filter(|&m| materials[m].color_texture == Some(i as u32))
                 .collect();
             if on.is_empty() {
-                self.warnings.push(Warning::new(format!(
-                    "texture {:?} is on no material",
-                    t.name
-                )));
+                self.warnings.push(Warning::at(
+                    self.text,
+                    at..at,
+                    format!("texture {:?} is on no material", t.name),
+                ));
             } else if !on.iter().any(|&m| worn[m]) {
                 let names: Vec<String> = on
                     .iter()
                     .map(|&m| format!("{:?}", material_names[m]))
                     .collect();
-                self.warnings.push(Warning::new(format!(
-                    "texture {:?} is on material {}, which no object uses",
-                    t.name,
-                    names.join(", ")
-                )));
+                self.warnings.push(Warning::at(
+                    self.text,
+                    at..at,
+                    format!(
+                        "texture {:?} is on material {}, which no object uses",
+                        t.name,
+                        names.join(", ")
+                    ),
+                ));
             }
         }
     }
