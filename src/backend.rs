@@ -52,7 +52,8 @@ pub const AUTO_LAVAPIPE_PIXEL_SAMPLES: u64 = 4_000_000;
 
 /// Renders with the chosen backend. `auto` takes a hardware GPU when there is one; without one,
 /// lavapipe from Mesa 25 on for renders of `AUTO_LAVAPIPE_PIXEL_SAMPLES` or more, and otherwise
-/// the CPU path; and any adapter where only the GPU path can do what was asked (`gpu_asked`). It says on stderr which one it took (`render_noting` says it elsewhere).
+/// the CPU path; and any adapter where only the GPU path can do what was asked (`gpu_asked`).
+/// It says on stderr which one it took (`render_noting` says it elsewhere).
 pub fn render(
     scene: &Scene,
     backend: Backend,

@@ -339,6 +339,13 @@ fn a_value_toml_cannot_read_is_named_as_written() {
             format!("test.toml:10:7: `1.2.3` {not_a_number}"),
         ),
         ("fov = -1..5", format!("`-1..5` {not_a_number}")),
+        // The parser takes `55mm` as text, `55deg` as a float: both are one word begun as a
+        // number.
+        (
+            "fov = 55mm",
+            format!("test.toml:10:7: `55mm` {not_a_number}"),
+        ),
+        ("fov = 55deg", format!("`55deg` {not_a_number}")),
         ("fov =", "test.toml:10:6: a key without a value".into()),
         ("fov = # degrees", "a key without a value".into()),
         (
@@ -372,6 +379,13 @@ fn a_value_toml_cannot_read_is_named_as_written() {
         );
         rejects(from, &to, line, &message);
     }
+    // In an inline table a key without a value is said so too.
+    rejects(
+        "transform = [ { translate = [0.0, 0.5, 0.0] } ]",
+        "transform = [ { scale = } ]",
+        27,
+        "test.toml:27:25: a key without a value",
+    );
     // At the file's very end, with no newline after it, a key without a value is said so.
     let e = try_scene(&format!("{VALID}[[lights]]\nposition ="))
         .map(|_| ())
@@ -391,7 +405,7 @@ fn a_value_toml_cannot_read_is_named_as_written() {
 /// textures and meshes.
 #[test]
 fn of_faults_in_two_named_tables_the_first_in_the_file_is_said() {
-    let camera = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n";
+    let camera = common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]");
     let table = |kind: &str, name: &str, body: &str| format!("[{kind}.{name}]\n{body}\n");
     for (kind, fault, good) in [
         ("materials", "colr = 1.0", "color = [1.0, 1.0, 1.0]"),

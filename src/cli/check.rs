@@ -47,7 +47,7 @@ pub fn summary(scene: &scene::Scene, worst: &scene::WorstCase, probed: &scene::P
             if r.exposure == 1.0 {
                 String::new()
             } else {
-                // Shortest form: 1e-18, not eighteen decimals.
+                // Small values in exponent form: 1e-18, not eighteen decimals.
                 format!(", exposure {:?}", r.exposure)
             }
         ),

@@ -112,8 +112,9 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
 
 /// TOML's parser names a value it cannot read by its grammar's cases ("invalid float, expected
 /// `nan`" for `fov = nope` or `material = ivory`, "invalid boolean" for `type = torus`, "string
-/// values must be quoted, expected literal string" for `fov = 55 deg` or `fov =`): said instead
-/// as what was written, and what a value is, at where it begins.
+/// values must be quoted, expected literal string" for `fov = 55 deg`, `fov = 55mm` or `fov =`,
+/// "invalid literal string" for `{ scale = }`): said instead as what was written, and what a
+/// value is, at where it begins.
 fn unreadable(text: &str, at: usize, message: &str) -> Option<(usize, String)> {
     let grammar = [
         "invalid float",
@@ -123,13 +124,16 @@ fn unreadable(text: &str, at: usize, message: &str) -> Option<(usize, String)> {
         "invalid integer",
         "invalid boolean",
     ];
-    let unquoted = message.starts_with("string values must be quoted");
-    if !unquoted && !grammar.iter().any(|g| message.starts_with(g)) {
-        return None;
-    }
     // The rest of the line, to its end or comment (at the file's end, nothing).
     let rest = text.get(at..)?.lines().next().unwrap_or("");
     let rest = rest.split('#').next().unwrap_or("").trim_end();
+    // An inline table's key without a value reads to the parser as an empty literal string.
+    let empty = message.starts_with("invalid literal string")
+        && (rest.trim().is_empty() || rest.trim_start().starts_with(['}', ',']));
+    let unquoted = empty || message.starts_with("string values must be quoted");
+    if !unquoted && !grammar.iter().any(|g| message.starts_with(g)) {
+        return None;
+    }
     let (start, value) = match unquoted {
         true => (at, rest.split([',', ']', '}']).next().unwrap_or("").trim()),
         // The parser may stop inside the word (`1.2.3` at its second dot): the whole word.
@@ -148,8 +152,11 @@ fn unreadable(text: &str, at: usize, message: &str) -> Option<(usize, String)> {
     };
     let message = if value.is_empty() {
         "a key without a value: write one after `=`".to_string()
-    } else if !unquoted && value.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) {
-        // One word that begins as a number does: a digit, a sign or a point.
+    } else if !value.contains(char::is_whitespace)
+        && value.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c))
+    {
+        // One word that begins as a number does (a digit, a sign or a point), whichever way
+        // the parser took it (`55deg` as a float, `55mm` as text).
         format!("`{value}` is not a number: written like `1.5`, `-2` or `1e-3`")
     } else {
         // Any other word, or words (`55 deg`), is text left unquoted or a number with more:
