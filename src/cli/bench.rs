@@ -134,21 +134,20 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         .map(|&samples| {
             let mut s = base.clone();
             s.render.samples = samples;
-            if let Err(e) = scene::check_settings(&s.render) {
-                s.render.sampler = scene::SamplerKind::Uniform;
-                if scene::check_settings(&s.render).is_ok() {
-                    super::progress::say(
-                        super::progress::Mode::Plain,
-                        "notice",
-                        &format!("{samples} samples timed with the uniform sampler: {e}"),
-                    );
-                }
-            }
+            let Err(why) = scene::check_settings(&s.render) else {
+                return Ok(s);
+            };
+            s.render.sampler = scene::SamplerKind::Uniform;
             scene::check_settings(&s.render)
-                .map(|()| s)
-                .map_err(|e| Failure::of_command_line(&args.scene, e))
+                .map_err(|e| Failure::of_command_line(&args.scene, e))?;
+            super::progress::say(
+                super::progress::Mode::Plain,
+                "notice",
+                &format!("{samples} samples timed with the uniform sampler: {why}"),
+            );
+            Ok(s)
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, Failure>>()?;
     // Each sample count's runs go in rounds over its rows, so that the machine's drift, which
     // moves whole minutes of runs on shared cores, stays out of the rows' ratios.
     for (column, (&samples, at)) in args.samples.iter().zip(&scenes).enumerate() {

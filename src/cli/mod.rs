@@ -60,9 +60,9 @@ pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, S
             .trim()
             .parse()
             .map_err(|_| format!("not a whole number in {rule}"))?;
-        match (lo as i128..=hi as i128).contains(&v) {
-            true => T::try_from(v).map_err(|_| format!("{v} is not in {rule}")),
-            false => Err(format!("{v} is not in {rule}")),
+        match T::try_from(v) {
+            Ok(t) if (lo as i128..=hi as i128).contains(&v) => Ok(t),
+            _ => Err(format!("{v} is not in {rule}")),
         }
     }
 }
