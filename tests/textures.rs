@@ -313,7 +313,15 @@ fn bad_textures_are_one_clear_error_at_their_place() {
     // transform on a planar one loads (the control).
     let e = err("[textures.p]\ntype = \"image\"\nfile = \"photo.png\"\nmapping = \"uv\"\ntransform = [{ scale = 2.0 }]\n");
     assert!(
-        e.contains("t.toml:8:14: key `transform` does not belong to a uv-mapped texture"),
+        e.contains("t.toml:8:13: key `transform` does not belong to a uv-mapped texture"),
+        "{e}"
+    );
+    // An empty list is still the key: said, not ignored.
+    let e = err(
+        "[textures.p]\ntype = \"image\"\nfile = \"photo.png\"\nmapping = \"uv\"\ntransform = []\n",
+    );
+    assert!(
+        e.contains("t.toml:8:13: key `transform` does not belong to a uv-mapped texture"),
         "{e}"
     );
     try_load(

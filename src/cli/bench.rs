@@ -61,15 +61,14 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
     // The CPU path has one traversal and no kernel: asked of it alone, either would be timed
     // as something it is not.
     let cpu_only = args.backends.iter().all(|&b| b == Backend::Cpu);
-    if cpu_only && args.traversal != [scene::Traversal::Auto] {
-        return Err(Failure::Input(
-            "--traversal is the GPU path's: --backends cpu has none to choose".into(),
-        ));
-    }
-    if cpu_only && args.no_specialize {
-        return Err(Failure::Input(
-            "--no-specialize is the GPU path's: --backends cpu has no kernel".into(),
-        ));
+    let gpu_flag = super::gpu_flag(
+        args.traversal != [scene::Traversal::Auto],
+        args.no_specialize,
+    );
+    if let (true, Some(flag)) = (cpu_only, gpu_flag) {
+        return Err(Failure::Input(format!(
+            "{flag} is the GPU path's, and --backends cpu times the CPU path alone"
+        )));
     }
     // A list naming one thing twice would time it twice, as two rows.
     if let Some(twice) = twice(&args.samples)

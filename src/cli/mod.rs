@@ -153,6 +153,18 @@ pub struct RenderArgs {
     pub quiet: bool,
 }
 
+/// The first of the GPU path's own flags given, which the CPU path would ignore unseen (an
+/// adapter aside: each command words its own refusal of that). `backend::gpu_asked` is the
+/// same list, read from the scene and options once loaded.
+fn gpu_flag(traversal: bool, no_specialize: bool) -> Option<&'static str> {
+    [
+        (traversal, "--traversal"),
+        (no_specialize, "--no-specialize"),
+    ]
+    .into_iter()
+    .find_map(|(given, flag)| given.then_some(flag))
+}
+
 /// Exit status 2: the input was wrong (usage or scene); 1: anything else failed.
 pub enum Failure {
     Input(String),

@@ -24,11 +24,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     // The GPU path's own options, likewise: a CPU piece recording one would not merge with one
     // rendered without it.
     let cpu = args.backend == traco::options::Backend::Cpu;
-    if cpu && (args.traversal.is_some() || args.no_specialize) {
-        let flag = match args.traversal {
-            Some(_) => "--traversal",
-            None => "--no-specialize",
-        };
+    if let (true, Some(flag)) = (
+        cpu,
+        super::gpu_flag(args.traversal.is_some(), args.no_specialize),
+    ) {
         return Err(Failure::Input(format!(
             "{flag}: it is the GPU path's, and --backend cpu takes the CPU path (leave out one of the two)"
         )));

@@ -124,11 +124,9 @@ fn pruned_depth(scene: &Scene) -> u32 {
         })
         .fold(0.0, f64::max);
     let w = scene.render.min_weight;
+    // Called only where some surface reflects or transmits, so r > 0 and ln r is finite.
     if w <= 0.0 || r >= 1.0 {
         return u32::MAX;
-    }
-    if r == 0.0 {
-        return 0;
     }
     (w.ln() / r.ln()).floor().min(u32::MAX as f64 - 1.0) as u32 + 1
 }

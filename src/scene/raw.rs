@@ -140,8 +140,8 @@ pub struct RawTexture {
     pub mapping: Option<Spanned<Mapping>>,
     pub filter: Option<Spanned<Filter>>,
     pub wrap: Option<Spanned<Wrap>>,
-    #[serde(default)]
-    pub transform: Vec<Spanned<RawTransformStep>>,
+    // Spanned as a whole so that even `transform = []` on a uv texture can be refused where it is.
+    pub transform: Option<Spanned<Vec<Spanned<RawTransformStep>>>>,
 }
 
 #[derive(Deserialize)]

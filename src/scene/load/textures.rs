@@ -89,9 +89,9 @@ impl Loader<'_> {
                         .mapping
                         .as_ref()
                         .is_some_and(|m| *m.get_ref() == Mapping::Uv);
-                    if let (true, Some(step)) = (uv, r.transform.first()) {
+                    if let (true, Some(steps)) = (uv, &r.transform) {
                         return self.err(
-                            step.span(),
+                            steps.span(),
                             "key `transform` does not belong to a uv-mapped texture: it reads the mesh's texture coordinates as they are".to_string(),
                         );
                     }
@@ -133,7 +133,7 @@ impl Loader<'_> {
             out.textures.push(Texture {
                 name: name.get_ref().clone(),
                 kind,
-                transform: self.transform(&r.transform)?,
+                transform: self.transform(r.transform.as_ref().map_or(&[], |t| t.get_ref()))?,
             });
             out.places.push(name.span().start);
         }
