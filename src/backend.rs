@@ -78,50 +78,70 @@ pub fn render_noting(
     match backend {
         Backend::Cpu => render_cpu(scene, options, progress),
         Backend::Gpu => crate::gpu::render(scene, options, progress),
-        Backend::Auto => match crate::gpu::device::select_adapter(options.adapter.as_deref()) {
-            Ok(info) => {
-                let adapter = AdapterKind {
-                    name: &info.name,
-                    cpu_based: info.device_type == wgpu::DeviceType::Cpu,
-                    recent_lavapipe: crate::gpu::adapter::is_recent_lavapipe(&info),
-                    asked: gpu_asked(scene, options),
-                };
-                match auto_choice(&adapter, pixel_samples(scene)) {
-                    Choice::Gpu(why) => {
-                        let on_gpu = || {
-                            notice(&format!("rendering on the GPU ({}){why}", info.name));
-                        };
-                        let out = crate::gpu::render_planned(scene, options, progress, &on_gpu);
-                        // A scene beyond the GPU path (a value past f32's range) is the CPU
-                        // path's, unless the user chose the adapter or its ray queries. The
-                        // scene decides it, so every piece of a frame decides alike.
-                        match out
-                            .as_ref()
-                            .err()
-                            .and_then(|e| beyond_f32(scene, options, e))
-                        {
-                            Some(why) => {
-                                notice(&format!(
+        Backend::Auto => {
+            // The choice (probing the adapters, a GPU attempt that fell back) is part of the
+            // render's time, as opening the device is of `--backend gpu`'s: one clock with the
+            // progress lines'.
+            let start = Instant::now();
+            let mut out = render_auto(scene, options, progress, notice)?;
+            let total = start.elapsed();
+            out.first_pixel += total.saturating_sub(out.elapsed);
+            out.elapsed = total;
+            Ok(out)
+        }
+    }
+}
+
+/// `render_noting` for `auto`: the choice, then the render.
+fn render_auto(
+    scene: &Scene,
+    options: &RenderOptions,
+    progress: Progress,
+    notice: &dyn Fn(&str),
+) -> Result<RenderOutput> {
+    match crate::gpu::device::select_adapter(options.adapter.as_deref()) {
+        Ok(info) => {
+            let adapter = AdapterKind {
+                name: &info.name,
+                cpu_based: info.device_type == wgpu::DeviceType::Cpu,
+                recent_lavapipe: crate::gpu::adapter::is_recent_lavapipe(&info),
+                asked: gpu_asked(scene, options),
+            };
+            match auto_choice(&adapter, pixel_samples(scene)) {
+                Choice::Gpu(why) => {
+                    let on_gpu = || {
+                        notice(&format!("rendering on the GPU ({}){why}", info.name));
+                    };
+                    let out = crate::gpu::render_planned(scene, options, progress, &on_gpu);
+                    // A scene beyond the GPU path (a value past f32's range) is the CPU
+                    // path's, unless the user chose the adapter or its ray queries. The
+                    // scene decides it, so every piece of a frame decides alike.
+                    match out
+                        .as_ref()
+                        .err()
+                        .and_then(|e| beyond_f32(scene, options, e))
+                    {
+                        Some(why) => {
+                            notice(&format!(
                                     "the GPU path cannot render this scene ({why}); rendering on the CPU path"
                                 ));
-                                render_cpu(scene, options, progress)
-                            }
-                            None => out,
+                            render_cpu(scene, options, progress)
                         }
-                    }
-                    Choice::Cpu(why) => {
-                        notice(&format!("{why}; rendering on the CPU path"));
-                        render_cpu(scene, options, progress)
+                        None => out,
                     }
                 }
+                Choice::Cpu(why) => {
+                    notice(&format!("{why}; rendering on the CPU path"));
+                    render_cpu(scene, options, progress)
+                }
             }
-            // An adapter the user named is not traded for the CPU path.
-            Err(e) if options.adapter.is_some() => Err(e),
-            Err(e) => {
-                notice(&format!("no GPU ({e}); rendering on the CPU path"));
-                render_cpu(scene, options, progress)
-            }
-        },
+        }
+        // An adapter the user named is not traded for the CPU path.
+        Err(e) if options.adapter.is_some() => Err(e),
+        Err(e) => {
+            notice(&format!("no GPU ({e}); rendering on the CPU path"));
+            render_cpu(scene, options, progress)
+        }
     }
 }
 

@@ -438,6 +438,35 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
         total < 2.5 || checked > 0,
         "no eta checked in a render of {total:.1} s"
     );
+    // One clock for the lines and the summary under `auto` too, whose choice of backend (tens
+    // of milliseconds probing the adapters) is part of the render's time: the last line's
+    // elapsed is not past the summary's seconds (the reporter starts a moment before the render).
+    let o = traco(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--width",
+        "16",
+        "--height",
+        "9",
+        "--samples",
+        "1",
+        "--progress",
+        "json",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = stderr(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
+        .collect();
+    let last = lines.iter().rfind(|l| l["event"] == "progress").unwrap();
+    let done = lines.last().unwrap();
+    let (elapsed, seconds) = (
+        last["elapsed_s"].as_f64().unwrap(),
+        done["seconds"].as_f64().unwrap(),
+    );
+    assert!(elapsed <= seconds + 0.01, "{last} then {done}");
 }
 
 /// A farm's log under `--progress json` parses line by line to its end: a tile's rows, `auto`'s

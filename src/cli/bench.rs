@@ -125,6 +125,7 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
         ..RenderOptions::default()
     };
     let mut rows = vec![vec![String::new(); args.samples.len()]; setups.len()];
+    let failed = |e| Failure::of_render(&args.scene, e, "--backends cpu");
     // Every sample count is checked before anything is timed. One that the scene's sampler
     // cannot take is timed with the uniform sampler; any other bad setting is the user's to fix.
     let scenes = args
@@ -161,12 +162,12 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             let mut s = at.clone();
             s.render.traversal = traversal;
             // `auto` says which backend it took in the cold run of each row, not at every run.
-            let cold = render(&s, backend, &options, &|_| {})?;
+            let cold = render(&s, backend, &options, &|_| {}).map_err(failed)?;
             timed.push((s, backend, traversal, cold, Times::default()));
         }
         for _ in 0..args.runs {
             for (s, backend, _, _, times) in &mut timed {
-                let out = render_noting(s, *backend, &options, &|_| {}, &|_| {})?;
+                let out = render_noting(s, *backend, &options, &|_| {}, &|_| {}).map_err(failed)?;
                 let seconds = out.elapsed.as_secs_f64();
                 times.wall.push(seconds);
                 times.first.push(out.first_pixel.as_secs_f64());

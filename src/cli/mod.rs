@@ -180,6 +180,19 @@ impl Failure {
             scene.display()
         ))
     }
+
+    /// A render of `scene` that failed: beyond the adapter, the input's fault, said at the
+    /// scene file with `cpu`, the command's way to the CPU path; too large for this machine, said
+    /// of the scene.
+    pub fn of_render(scene: &std::path::Path, e: anyhow::Error, cpu: &str) -> Self {
+        if let Some(limit) = e.downcast_ref::<traco::gpu::binding::BeyondAdapter>() {
+            return Failure::Input(limit.in_file(scene, cpu));
+        }
+        if let Some(m) = e.downcast_ref::<traco::files::Unaffordable>() {
+            return Failure::Other(anyhow::anyhow!("{}: {m}", scene.display()));
+        }
+        Failure::Other(e)
+    }
 }
 
 impl From<anyhow::Error> for Failure {

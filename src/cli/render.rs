@@ -162,17 +162,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
         Err(e) => {
             reporter.abandon();
-            // A scene or setting beyond the adapter is the input's fault.
-            if let Some(limit) = e.downcast_ref::<traco::gpu::binding::BeyondAdapter>() {
-                return Err(Failure::Input(limit.in_file(&args.scene)));
-            }
-            if let Some(m) = e.downcast_ref::<traco::files::Unaffordable>() {
-                return Err(Failure::Other(anyhow::anyhow!(
-                    "{}: {m}",
-                    args.scene.display()
-                )));
-            }
-            return Err(Failure::Other(e));
+            return Err(Failure::of_render(&args.scene, e, "--backend cpu"));
         }
     };
     if out.near_loop_limit > 0 {

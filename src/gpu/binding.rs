@@ -137,12 +137,18 @@ impl BeyondAdapter {
         }
     }
 
-    /// One line for the scene file `file`: at the place where there is one, as load errors are.
-    pub fn in_file(&self, file: &std::path::Path) -> String {
-        match self.place {
-            Some((line, column)) => format!("{}:{line}:{column}: {self}", file.display()),
-            None => format!("{}: {self}", file.display()),
-        }
+    /// One line for the scene file `file`: at the place where there is one, as load errors are,
+    /// with `cpu`, the command's way to the CPU path, where that path renders it.
+    pub fn in_file(&self, file: &std::path::Path, cpu: &str) -> String {
+        let at = match self.place {
+            Some((line, column)) => format!("{}:{line}:{column}", file.display()),
+            None => file.display().to_string(),
+        };
+        let hint = match self.beyond_f32 {
+            true => format!("; use {cpu}"),
+            false => String::new(),
+        };
+        format!("{at}: {}{hint}", self.message)
     }
 }
 

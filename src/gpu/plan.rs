@@ -416,12 +416,24 @@ mod tests {
         assert_eq!(beyond.place, Some((line, 9)));
         let file = std::path::Path::new("showcase.toml");
         assert_eq!(
-            beyond.in_file(file),
+            beyond.in_file(file, "--backend cpu"),
             format!("showcase.toml:{line}:9: {}", beyond.message)
         );
         // A limit of no one place is said after the file's name alone.
         let whole = BeyondAdapter::limit("too many".to_string());
-        assert_eq!(whole.in_file(file), "showcase.toml: too many");
+        assert_eq!(
+            whole.in_file(file, "--backend cpu"),
+            "showcase.toml: too many"
+        );
+        // Beyond f32, the CPU path renders it: said in the command's words.
+        let f32 = BeyondAdapter {
+            beyond_f32: true,
+            ..BeyondAdapter::limit("too far".to_string())
+        };
+        assert_eq!(
+            f32.in_file(file, "--backends cpu"),
+            "showcase.toml: too far; use --backends cpu"
+        );
     }
 
     #[test]

@@ -85,8 +85,15 @@ pub const MAX_TEXTURE_SIDE: u32 = super::MAX_IMAGE_SIDE;
 /// caller, which also fingerprints them) to linear RGB (`images::decode`), and refuses a texel
 /// no surface can reflect.
 pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
+    let image = format!("image {}", path.display());
+    decode_named(&image, &format!("cannot read {image}"), bytes)
+}
+
+/// `decode_image` for an image that messages call `named`, and whose undecodable bytes they
+/// say so of as `unreadable` (a glTF file's image, which may have no file of its own).
+pub fn decode_named(named: &str, unreadable: &str, bytes: &[u8]) -> Result<Image, String> {
     let decoded = crate::images::decode(bytes, MAX_TEXTURE_SIDE, "texels")
-        .map_err(|e| format!("cannot read image {}: {e}", path.display()))?;
+        .map_err(|e| format!("{unreadable}: {e}"))?;
     let image = Image {
         width: decoded.width,
         height: decoded.height,
@@ -99,8 +106,7 @@ pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<Image, String> {
         .all(|&x| x.is_finite() && (0.0..=super::MAX_RADIANCE as f32).contains(&x))
     {
         return Err(format!(
-            "image {} has a texel that is negative, not finite or above {:e}",
-            path.display(),
+            "{named} has a texel that is negative, not finite or above {:e}",
             super::MAX_RADIANCE
         ));
     }

@@ -219,6 +219,18 @@ fn bad_overrides_and_usage_exit_2() {
         e.contains("photo.PNG: not a scene (.toml, .glb or .gltf) but an image"),
         "{e}"
     );
+    // glTF JSON under another name is said to be read as TOML by its name; a TOML scene under
+    // another name loads (the control).
+    let json = dir.join("lit.txt");
+    std::fs::write(&json, "\n  { \"asset\": { \"version\": \"2.0\" } }\n").unwrap();
+    let e = refused(&traco(&["check", json.to_str().unwrap()]));
+    assert!(
+        e.contains("lit.txt:2:3: read as a TOML scene, which cannot begin with `{`: a glTF file is read as one when its name ends in .gltf or .glb"),
+        "{e}"
+    );
+    let toml = write(&dir, "scene.txt", &small());
+    let o = traco(&["check", toml.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
     // A missing argument is named, with the usage, in the one line.
     let e = refused(&traco(&["render"]));
     assert!(

@@ -93,6 +93,34 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     assert!(e.contains("--traversal is the GPU path's"), "{e}");
     let e = refused(&bench(&["--backends", "cpu", "--no-specialize"]));
     assert!(e.contains("--no-specialize is the GPU path's"), "{e}");
+    // A scene beyond the GPU path's f32 is the input's fault, said of the scene in bench's own
+    // words; the CPU path alone times it (the control).
+    let far = write(
+        &dir,
+        "far.toml",
+        &small().replace("[1.0, 2.0, 3.0]", "[1e39, 2.0, 3.0]"),
+    );
+    let far_bench = |backends: &str| {
+        traco(&[
+            "bench",
+            far.to_str().unwrap(),
+            "--width",
+            "4",
+            "--height",
+            "3",
+            "--samples",
+            "1",
+            "--runs",
+            "1",
+            "--backends",
+            backends,
+        ])
+    };
+    let e = refused(&far_bench("cpu,gpu"));
+    assert!(e.starts_with(&format!("error: {}: ", far.display())), "{e}");
+    assert!(e.trim_end().ends_with("; use --backends cpu"), "{e}");
+    let o = far_bench("cpu");
+    assert!(o.status.success(), "{}", stderr(&o));
     // A list naming one thing twice would time it twice.
     for (flag, list, what) in [
         ("--samples", "1,4,1", "--samples names 1 twice"),

@@ -172,6 +172,24 @@ fn bad_gltf_input_is_one_clear_error() {
         e.contains("a glTF file of version \"3.0\"; traco reads glTF 2"),
         "{e}"
     );
+    // A later minor version loads, unless its minVersion says a 2.0 reader may not read it.
+    let versioned = |version: &str, min: Option<&str>| {
+        let mut g = Gltf::new();
+        let mesh = g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+        g.root(json!({ "mesh": mesh }));
+        g.json["asset"]["version"] = json!(version);
+        if let Some(min) = min {
+            g.json["asset"]["minVersion"] = json!(min);
+        }
+        scene::load_file(&g.write_gltf(&dir, &format!("v{version}-min{}", min.unwrap_or("none"))))
+    };
+    versioned("2.1", None).unwrap();
+    versioned("2.1", Some("2.0")).unwrap();
+    let e = versioned("2.1", Some("2.1")).unwrap_err().to_string();
+    assert!(
+        e.contains("a glTF file whose minVersion is \"2.1\"; traco reads glTF 2.0"),
+        "{e}"
+    );
     // Float indices are named as such, not as indices beyond their view (their extent reckoned
     // at four bytes each).
     let mut g = Gltf::new();
@@ -281,6 +299,27 @@ fn a_fault_the_crate_finds_is_said_at_its_place_in_the_files_names() {
     g.json["extensions"] =
         json!({ "KHR_lights_punctual": { "lights": [{ "type": "spot", "spot": {} }] } });
     scene::load_file(&g.write_gltf(&dir, "spot-whole")).unwrap();
+    // A camera without its projection is said so, at the camera (the crate's path stops there);
+    // with one it loads (the control).
+    let camera = |projection: Option<Value>| {
+        let mut g = wedge();
+        let mut c = json!({ "type": "perspective" });
+        if let Some(p) = projection {
+            c["perspective"] = p;
+        }
+        g.json["cameras"] = json!([c]);
+        g.root(json!({ "camera": 0 }));
+        g
+    };
+    let e = scene::load_file(&camera(None).write_gltf(&dir, "no-projection")).unwrap_err();
+    assert!(
+        e.to_string().ends_with(
+            "invalid glTF: cameras[0]: neither `perspective` nor `orthographic`, one of which glTF requires"
+        ),
+        "{e}"
+    );
+    let p = json!({ "yfov": 0.8, "znear": 0.1 });
+    scene::load_file(&camera(Some(p)).write_gltf(&dir, "projection")).unwrap();
 }
 
 /// Files the `gltf` crate reads on trust: a cycle of nodes, accessors of the wrong type or
@@ -298,7 +337,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 18] = [
+    let cases: [Case; 21] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -318,6 +357,12 @@ fn malformed_files_are_refused_without_a_panic() {
             "beyond",
             |j| j["accessors"][0]["count"] = json!(400),
             "accessor 0 (400 elements of 12 bytes from byte 0) ends beyond buffer view 0's",
+        ),
+        (
+            // The elements fit packed; spaced by a stride they do not, and the stride is said.
+            "stride-beyond",
+            |j| j["bufferViews"][0]["byteStride"] = json!(16),
+            "elements of 12 bytes from byte 0, 16 apart by the view's byteStride: ",
         ),
         (
             "indices-beyond",
@@ -415,6 +460,17 @@ fn malformed_files_are_refused_without_a_panic() {
             |j| coloured_by(j, json!({})),
             "image 0 has neither a uri nor a bufferView",
         ),
+        // Bytes that are no image: said as a file that cannot be read is, or of the bytes.
+        (
+            "undecodable-image",
+            |j| coloured_by(j, json!({ "uri": "undecodable-image.bin" })),
+            "undecodable-image.bin: ",
+        ),
+        (
+            "undecodable-data",
+            |j| coloured_by(j, json!({ "uri": "data:image/png;base64,AAAA" })),
+            "image 0: cannot decode its bytes: ",
+        ),
     ];
     for (name, break_it, want) in cases {
         let mut g = wedge();
@@ -511,6 +567,22 @@ fn what_traco_does_not_read_is_said() {
         ["node 1: a point light's range of 0 is not positive: the light reaches everywhere"]
     );
     assert_eq!(s.lights[0].range, None);
+    // A light placed beyond f32 (1e39 reads as infinity) is skipped as such a mesh is, and said;
+    // the same light placed within range is kept (the control).
+    let mut far = ranged(2.0);
+    far.json["nodes"][1]["translation"] = json!([1e39, 0.0, 0.0]);
+    let path = far.write_gltf(&dir, "far-light");
+    let s = scene::load_file(&path).unwrap();
+    assert_eq!(
+        s.warnings,
+        ["node 1 has a transform with a number beyond f32's range or a product that overflows: its light is skipped"]
+    );
+    // Only the light that shines from the camera when a file has none.
+    assert_eq!(s.lights.len(), 1);
+    assert_eq!(s.lights[0].position, s.camera.position);
+    let mut near = ranged(2.0);
+    near.json["nodes"][1]["translation"] = json!([1e30, 0.0, 0.0]);
+    assert_eq!(warnings(&mut near, "near-light"), Vec::<String>::new());
     let mut g = wedge();
     // Named once however often the file lists it.
     g.json["extensionsUsed"] = json!([

@@ -75,9 +75,17 @@ pub fn check_extents(doc: &Document) -> Result<(), String> {
             .and_then(|s| s.checked_add(offset))
             .and_then(|s| s.checked_add(size));
         if end.is_none_or(|end| end > view.length()) {
+            // The stride, where it spaces the elements, is what makes them not fit: said.
+            let spacing = match stride == size {
+                true => String::new(),
+                false => {
+                    let need = (count as u128 - 1) * stride as u128 + offset as u128 + size as u128;
+                    format!(", {stride} apart by the view's byteStride: {need} bytes")
+                }
+            };
             return Err(format!(
-                "{what} ({count} elements of {size} bytes from byte {offset}) ends beyond buffer \
-                 view {}'s {} bytes",
+                "{what} ({count} elements of {size} bytes from byte {offset}{spacing}) ends \
+                 beyond buffer view {}'s {} bytes",
                 view.index(),
                 view.length()
             ));

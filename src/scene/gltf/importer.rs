@@ -12,6 +12,10 @@ use glam::{DAffine3, DMat4, DVec3};
 use gltf::khr_lights_punctual::Kind as LightKind;
 use std::collections::HashMap;
 
+/// What a node's world transform has when it overflows. glTF's numbers are f32: 1e39 reads as
+/// infinity.
+const OVERFLOWS: &str = "a transform with a number beyond f32's range or a product that overflows";
+
 /// A failed import: the message, and the place in the glTF's JSON where it has one.
 #[derive(Debug)]
 pub struct ImportError {
@@ -142,10 +146,7 @@ impl<'a> Importer<'a> {
                     "node {} has {}: its mesh is skipped",
                     node_name(node),
                     match why {
-                        // glTF's numbers are f32: 1e39 reads as infinity.
-                        Unplaceable::Overflows => {
-                            "a transform with a number beyond f32's range or a product that overflows"
-                        }
+                        Unplaceable::Overflows => OVERFLOWS,
                         Unplaceable::Singular => "a singular transform",
                         Unplaceable::InverseOverflows => "a transform whose inverse overflows f64",
                     }
@@ -315,12 +316,14 @@ impl<'a> Importer<'a> {
                 let bytes = self.images.get(source).ok_or_else(|| {
                     ImportError::new(format!("{}: image {source} is missing", self.name))
                 })?;
-                // Messages name the image's file, or the image within this glTF file.
-                let named = match &bytes.path {
-                    Some(p) => p.clone(),
-                    None => format!("#{source}").into(),
+                // Messages name the image within this glTF file, and its own file if it has one,
+                // as they do when that file cannot be read.
+                let image = format!("image {source}");
+                let unreadable = match &bytes.path {
+                    Some(p) => format!("{image}: cannot read {}", p.display()),
+                    None => format!("{image}: cannot decode its bytes"),
                 };
-                let img = texture::decode_image(&named, &bytes.data)
+                let img = texture::decode_named(&image, &unreadable, &bytes.data)
                     .map_err(|e| ImportError::new(format!("{}: {e}", self.name)))?;
                 self.parts.images.push(img);
                 let i = self.parts.images.len() as u32 - 1;
@@ -405,8 +408,16 @@ impl<'a> Importer<'a> {
             }
             r => r,
         };
+        let position = to_world.transform_point3(DVec3::ZERO);
+        if !position.is_finite() {
+            self.warn(format!(
+                "node {} has {OVERFLOWS}: its light is skipped",
+                node_name(node)
+            ));
+            return;
+        }
         self.parts.lights.push(Light {
-            position: to_world.transform_point3(DVec3::ZERO),
+            position,
             emission,
             falloff: Falloff::InverseSquare,
             range,

@@ -12,9 +12,20 @@ pub(super) fn validation_fault(
     let said: Vec<String> = faults
         .iter()
         .map(|(path, e)| {
+            // The crate reports a camera without its projection at the camera itself.
+            let camera = path
+                .to_string()
+                .strip_prefix("cameras[")
+                .is_some_and(|rest| {
+                    rest.strip_suffix(']')
+                        .is_some_and(|i| i.bytes().all(|b| b.is_ascii_digit()))
+                });
             let what = match e {
                 Error::IndexOutOfBounds => "an index beyond its array",
                 Error::Invalid => "a value glTF does not allow here",
+                Error::Missing if camera => {
+                    "neither `perspective` nor `orthographic`, one of which glTF requires"
+                }
                 Error::Missing => "missing, and glTF requires it",
                 Error::Oversize => "a size beyond this machine's",
                 Error::Unsupported => "a required extension traco does not read",

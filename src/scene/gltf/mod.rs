@@ -170,14 +170,19 @@ fn read(
     // Prefixed by the file's name, which `load` strips where the error names the file already.
     let cannot = |e: &dyn std::fmt::Display| ImportError::new(format!("{name}: {e}"));
     bytes::check_indices(document.as_json()).map_err(|e| cannot(&e))?;
-    // glTF 2.x files may be read by any 2.x reader; another major version may not.
+    // glTF 2.x files may be read by any 2.x reader, unless their minVersion asks for a later
+    // minor version than 2.0, which traco reads; another major version may not be read.
     let asset = &document.as_json().asset;
-    for version in std::iter::once(&asset.version).chain(&asset.min_version) {
-        if version.split('.').next() != Some("2") {
-            return Err(cannot(&format!(
-                "a glTF file of version {version:?}; traco reads glTF 2"
-            )));
-        }
+    if asset.version.split('.').next() != Some("2") {
+        return Err(cannot(&format!(
+            "a glTF file of version {:?}; traco reads glTF 2",
+            asset.version
+        )));
+    }
+    if let Some(min) = asset.min_version.as_ref().filter(|m| m.as_str() != "2.0") {
+        return Err(cannot(&format!(
+            "a glTF file whose minVersion is {min:?}; traco reads glTF 2.0"
+        )));
     }
     let mut node_warnings = faults::node_faults(document.as_json(), &name);
     if let Some(length) = declared.filter(|&l| (l as usize) < bytes.len()) {

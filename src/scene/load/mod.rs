@@ -51,6 +51,18 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
         let before = std::str::from_utf8(&e.as_bytes()[..at]).expect("valid up to there");
         SceneError::at(path, before, at..at, "not UTF-8 text")
     })?;
+    // glTF JSON under another name (.json, .txt) would fail on its first `{` with a TOML
+    // message: what traco reads by the name is said instead.
+    let json = text.trim_start().starts_with('{');
+    if json && ext.as_deref() != Some("toml") {
+        let at = text.len() - text.trim_start().len();
+        return Err(SceneError::at(
+            path,
+            &text,
+            at..at,
+            "read as a TOML scene, which cannot begin with `{`: a glTF file is read as one when its name ends in .gltf or .glb",
+        ));
+    }
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     load_str(&text, path, &base)
 }
