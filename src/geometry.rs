@@ -214,21 +214,33 @@ impl Crop {
 
     /// `X0,Y0,X1,Y1` inside a `width` × `height` image, not empty.
     pub fn parse(text: &str, width: u32, height: u32) -> Result<Crop, String> {
-        let numbers: Vec<u32> = text
-            .split(',')
-            .map(|v| v.trim().parse::<u32>())
+        let shape = || format!("--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)");
+        let outside = || {
+            format!(
+                "--crop {text}: needs X0 < X1 <= {width} and Y0 < Y1 <= {height} (the image is {width}x{height})"
+            )
+        };
+        // A whole number, negative or too large for any image included, is a bound out of
+        // range, not text of the wrong shape.
+        let whole = |v: &str| {
+            let digits = v.strip_prefix('-').unwrap_or(v);
+            !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())
+        };
+        let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+        if parts.len() != 4 || !parts.iter().all(|v| whole(v)) {
+            return Err(shape());
+        }
+        let numbers: Vec<u32> = parts
+            .iter()
+            .map(|v| v.parse::<u32>())
             .collect::<Result<_, _>>()
-            .map_err(|_| format!("--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"))?;
+            .map_err(|_| outside())?;
         let [x0, y0, x1, y1] = numbers[..] else {
-            return Err(format!(
-                "--crop {text}: expected X0,Y0,X1,Y1 (four pixel bounds)"
-            ));
+            return Err(shape());
         };
         let crop = Crop { x0, y0, x1, y1 };
         if !crop.fits(width, height) {
-            return Err(format!(
-                "--crop {text}: needs X0 < X1 <= {width} and Y0 < Y1 <= {height} (the image is {width}x{height})"
-            ));
+            return Err(outside());
         }
         Ok(crop)
     }

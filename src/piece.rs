@@ -107,6 +107,19 @@ mod tests {
         ] {
             assert!(Crop::parse(bad, 64, 48).is_err(), "{bad}");
         }
+        // Text of the wrong shape is said so; whole numbers out of range, however far, are
+        // bounds out of range.
+        for (text, said) in [
+            ("1,2,3", "expected X0,Y0,X1,Y1"),
+            ("1,2,x,4", "expected X0,Y0,X1,Y1"),
+            ("1,2,-,4", "expected X0,Y0,X1,Y1"),
+            ("0,0,99999999999,9", "needs X0 < X1 <= 64"),
+            ("-1,0,10,10", "needs X0 < X1 <= 64"),
+            ("0,0,65,10", "needs X0 < X1 <= 64"),
+        ] {
+            let e = Crop::parse(text, 64, 48).unwrap_err();
+            assert!(e.starts_with(&format!("--crop {text}: {said}")), "{e}");
+        }
         assert_eq!(parse_tile("3/8"), Ok((3, 8)));
         for bad in ["8/8", "1", "a/2", "-1/2"] {
             assert!(parse_tile(bad).is_err(), "{bad}");

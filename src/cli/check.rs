@@ -11,7 +11,8 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     let probed = probe(&scene, None);
     let worst = scene::WorstCase::of(&scene);
     super::print_out(&summary(&scene, &worst, &probed));
-    if let Some(w) = unbounded_work(&scene, worst, None, Some(probed)) {
+    // `check` takes no --max-depth or --min-weight: the remedy is the scene's keys.
+    if let Some(w) = unbounded_work(&scene, worst, None, Some(probed), false) {
         progress::say(Mode::Plain, "warning", &w);
     }
     Ok(())
@@ -35,12 +36,13 @@ pub fn summary(scene: &scene::Scene, worst: &scene::WorstCase, probed: &scene::P
     [
         format!("{}: ok", scene.source.display()),
         format!(
-            "  image      {}x{}, {} ({}), max depth {}, min weight {}, seed {}{}{}",
+            "  image      {}x{}, {} ({}), max depth {}, min weight {:?}, seed {}{}{}",
             r.width,
             r.height,
             counted(r.samples as u64, "sample"),
             r.sampler.name(),
             r.max_depth,
+            // Shortest form: 1e-300, not three hundred decimals.
             r.min_weight,
             r.seed,
             if r.shadows { "" } else { ", no shadows" },
@@ -101,15 +103,28 @@ pub fn summary(scene: &scene::Scene, worst: &scene::WorstCase, probed: &scene::P
 /// What a probe found, in words.
 fn probe_line(p: &scene::Probed) -> String {
     let mean = p.rays as f64 / p.finished.max(1) as f64;
-    let mut line = format!(
-        "a probe of {} pixels traced {mean:.1} rays per sample",
-        p.pixels
-    );
-    if p.capped > 0 {
-        line += &format!(
-            " in {} trees, {} passed {} rays",
-            p.finished, p.capped, p.tree_cap
+    let left = p.pixels - p.traced();
+    if p.capped == 0 && left == 0 {
+        return format!(
+            "a probe of {} pixels traced {mean:.1} rays per sample",
+            p.pixels
         );
+    }
+    // Each of the probe's pixels is one of three: traced whole, past the cap, or left when
+    // the probe's budget ran out.
+    let mut line = format!(
+        "a probe of {} pixels traced {} whole",
+        p.pixels,
+        counted(p.finished, "tree")
+    );
+    if p.finished > 0 {
+        line += &format!(", {mean:.1} rays per sample");
+    }
+    if p.capped > 0 {
+        line += &format!("; {} passed {} rays", p.capped, p.tree_cap);
+    }
+    if left > 0 {
+        line += &format!("; {left} were left when its budget of rays ran out");
     }
     line
 }
@@ -133,6 +148,7 @@ pub fn unbounded_work(
     worst: scene::WorstCase,
     threads: Option<usize>,
     known: Option<scene::Probed>,
+    flags: bool,
 ) -> Option<String> {
     let cores =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -141,6 +157,40 @@ pub fn unbounded_work(
         return None;
     }
     worst
-        .warning(cores, Some(&known.unwrap_or_else(|| probe(scene, threads))))
+        .warning(
+            cores,
+            Some(&known.unwrap_or_else(|| probe(scene, threads))),
+            flags,
+        )
         .map(|w| format!("{}: {w}", scene.source.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::probe_line;
+    use traco::scene::Probed;
+
+    #[test]
+    fn a_probe_line_accounts_for_every_pixel() {
+        let p = |finished, rays, capped| Probed {
+            pixels: 1024,
+            tree_cap: 16384,
+            finished,
+            rays,
+            capped,
+        };
+        assert_eq!(
+            probe_line(&p(1024, 5120, 0)),
+            "a probe of 1024 pixels traced 5.0 rays per sample"
+        );
+        assert_eq!(
+            probe_line(&p(1000, 5000, 24)),
+            "a probe of 1024 pixels traced 1000 trees whole, 5.0 rays per sample; 24 passed 16384 rays"
+        );
+        // Past the cap and left by the budget: the three counts make the pixels.
+        assert_eq!(
+            probe_line(&p(0, 0, 128)),
+            "a probe of 1024 pixels traced 0 trees whole; 128 passed 16384 rays; 896 were left when its budget of rays ran out"
+        );
+    }
 }

@@ -282,8 +282,11 @@ fn json_line(
 /// Seconds left at `fraction` done after `elapsed`, by the rate since the first piece of work
 /// (`started_fraction` done at `started`); unknown (NaN) while that piece is all there is, since
 /// its time holds the setup too (a GPU's first tile with a cold shader cache: 4 s for 0.8 %).
+/// Done, nothing is left, whether it took one piece or many.
 pub fn eta(elapsed: f64, fraction: f64, started: f64, started_fraction: f64) -> f64 {
-    if fraction > started_fraction {
+    if fraction >= 1.0 {
+        0.0
+    } else if fraction > started_fraction {
         (elapsed - started) * (1.0 - fraction) / (fraction - started_fraction)
     } else {
         f64::NAN
@@ -330,6 +333,9 @@ mod tests {
         // Before a second piece the rate is not known.
         assert!(eta(3.2, 0.05, 3.2, 0.05).is_nan());
         assert!(eta(1.0, 0.0, 0.0, 0.0).is_nan());
+        // A render done in its first piece has nothing left, as one done in many.
+        assert_eq!(eta(0.4, 1.0, 0.4, 1.0), 0.0);
+        assert_eq!(eta(9.0, 1.0, 0.4, 0.05), 0.0);
         // The bar and the plain lines say so, rather than a bar's own "0s".
         assert_eq!(eta_text(f64::NAN), "eta not yet known");
         assert_eq!(eta_text(2.4), "eta 2 s");

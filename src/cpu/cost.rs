@@ -150,7 +150,7 @@ mod tests {
         // of a second rendered.
         let mirrors = load_file(Path::new("scenes/stress/mirrors.toml")).unwrap();
         let worst = WorstCase::of(&mirrors);
-        assert!(worst.warning(2, None).is_some());
+        assert!(worst.warning(2, None, true).is_some());
         let p = on_threads(2, &mirrors, PROBE_BUDGET);
         assert!(
             p.pixels == 1024 && p.finished == 1024 && p.capped == 0,
@@ -158,12 +158,12 @@ mod tests {
         );
         let per_sample = p.rays as f64 / p.finished as f64;
         assert!(per_sample > 2.0 && per_sample < 100.0, "{p:?}");
-        assert_eq!(worst.warning(2, Some(&p)), None);
+        assert_eq!(worst.warning(2, Some(&p), true), None);
         // The same trees over a frame a million times larger are warned of, by pixels and
         // samples, not by depth.
         let mut huge = mirrors.clone();
         huge.render.samples = 1 << 20;
-        let big = WorstCase::of(&huge).warning(2, Some(&p)).unwrap();
+        let big = WorstCase::of(&huge).warning(2, Some(&p), true).unwrap();
         assert!(
             big.contains("a probe of 1024 pixels traced") && big.contains("fewer pixels"),
             "{big}"
@@ -172,16 +172,18 @@ mod tests {
         // rendered, seconds (a few trees are large).
         let deep = nested_at(20);
         let worst = WorstCase::of(&deep);
-        assert!(worst.warning(2, None).is_some());
+        assert!(worst.warning(2, None, true).is_some());
         let p = on_threads(2, &deep, PROBE_BUDGET);
-        assert_eq!(worst.warning(2, Some(&p)), None, "{p:?}");
+        assert_eq!(worst.warning(2, Some(&p), true), None, "{p:?}");
         // To depth 64 the trees beyond the cap count at 2⁶⁵ hits: warned of, the same way on
         // one thread and on two.
         let endless = nested_at(64);
         let cut = on_threads(2, &endless, PROBE_BUDGET);
         assert!(cut.capped > 0, "{cut:?}");
         assert_eq!(on_threads(1, &endless, PROBE_BUDGET), cut);
-        let said = WorstCase::of(&endless).warning(2, Some(&cut)).unwrap();
+        let said = WorstCase::of(&endless)
+            .warning(2, Some(&cut), true)
+            .unwrap();
         assert!(said.contains("ray trees passed 16384 rays"), "{said}");
         assert!(
             said.contains("years") && said.contains("--max-depth"),

@@ -88,16 +88,13 @@ impl WorstCase {
     /// A warning when the worst case takes longer than `WARN_SECONDS` on `cores`, unless a
     /// probe of the render's trees (`cpu::cost::probe`) says that the render itself does not:
     /// the worst case assumes every surface is the most branching material, which scenes seldom
-    /// come near. The probe's trees count as traced, those beyond its cap at the worst case.
-    pub fn warning(&self, cores: usize, probed: Option<&Probed>) -> Option<String> {
+    /// come near. The probe's trees count as traced, those beyond its cap at the worst case,
+    /// and at least at the cap for the least the render can take. `flags`: the command takes
+    /// `--max-depth` and `--min-weight`, else the remedy names the scene's keys.
+    pub fn warning(&self, cores: usize, probed: Option<&Probed>, flags: bool) -> Option<String> {
         let rate = RAYS_PER_SECOND_PER_CORE * cores.max(1) as f64;
-        let at = |rays: f64| {
-            let m = rate / 1e6;
-            format!(
-                "{} at {m} M rays/s on {cores} core(s)",
-                duration(rays / rate)
-            )
-        };
+        let speed = format!("at {} M rays/s on {cores} core(s)", rate / 1e6);
+        let at = |rays: f64| format!("{} {speed}", duration(rays / rate));
         if !self.is_long(cores) {
             return None;
         }
@@ -105,7 +102,10 @@ impl WorstCase {
         let (cause, remedy) = if self.hits_per_sample > 1.0 {
             (
                 "every reflection and refraction kept, a sample can become",
-                "a lower --max-depth or a higher --min-weight bounds it",
+                match flags {
+                    true => "a lower --max-depth or a higher --min-weight bounds it",
+                    false => "a lower max_depth or a higher min_weight in [render] bounds it",
+                },
             )
         } else {
             ("a sample is", "fewer pixels or samples bound it")
@@ -122,8 +122,8 @@ impl WorstCase {
         if rays / rate <= WARN_SECONDS {
             return None;
         }
-        let all = format!("{} in all, {}", shown_amount(rays), at(rays));
         Some(if p.capped == 0 {
+            let all = format!("{} in all, {}", shown_amount(rays), at(rays));
             format!(
                 "{start}: a probe of {} pixels traced {} rays per sample ({all}); fewer pixels \
                  or samples bound it",
@@ -131,10 +131,22 @@ impl WorstCase {
                 shown_amount(per_sample)
             )
         } else {
+            // Those trees hold more than the cap and at most the worst case: the render's work
+            // lies between, and both ends are said.
+            let least = (p.rays as f64 + p.capped as f64 * (p.tree_cap + 1) as f64)
+                / p.traced() as f64
+                * self.pixel_samples();
             format!(
                 "{start}: in a probe of {} pixels {} ray trees passed {} rays, and {worst}; \
-                 counting those at that, {all}; {remedy}",
-                p.pixels, p.capped, p.tree_cap
+                 counting those at the cap, at least {} in all, and at that, up to {}: {} to \
+                 {} {speed}; {remedy}",
+                p.pixels,
+                p.capped,
+                p.tree_cap,
+                shown_amount(least),
+                shown_amount(rays),
+                duration(least / rate),
+                duration(rays / rate),
             )
         })
     }
@@ -357,20 +369,26 @@ mod tests {
         let (nested, deep) = nested_and_deep();
         let w = WorstCase::of(&deep);
         assert!(w.rays_per_sample > 1e18, "{w:?}");
-        let warning = w.warning(2, None).unwrap();
+        let warning = w.warning(2, None, true).unwrap();
         assert!(warning.contains("years") && warning.contains("a lower --max-depth"));
-        assert!(WorstCase::of(&nested).warning(2, None).is_none());
+        // A command without those flags names the scene's keys.
+        let keys = w.warning(2, None, false).unwrap();
+        assert!(
+            keys.contains("a lower max_depth or a higher min_weight in [render]"),
+            "{keys}"
+        );
+        assert!(WorstCase::of(&nested).warning(2, None, true).is_none());
         // Without secondary rays depth is no remedy: the pixels and samples are.
         let mut flat = nested.clone();
         flat.render.max_depth = 0;
         flat.render.samples = 65536;
         flat.render.width = 16384;
         flat.render.height = 16384;
-        let warning = WorstCase::of(&flat).warning(2, None).unwrap();
+        let warning = WorstCase::of(&flat).warning(2, None, true).unwrap();
         assert!(warning.contains("fewer pixels or samples"), "{warning}");
         let showcase =
             crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
-        assert!(WorstCase::of(&showcase).warning(2, None).is_none());
+        assert!(WorstCase::of(&showcase).warning(2, None, true).is_none());
     }
 
     #[test]
@@ -385,30 +403,40 @@ mod tests {
             capped,
         };
         // Ten rays a sample: the render is seconds, whatever the worst case.
-        assert_eq!(w.warning(2, Some(&probed(10_240, 0))), None);
+        assert_eq!(w.warning(2, Some(&probed(10_240, 0)), true), None);
         // Trees that fill more than the hour: warned of, by what the probe found.
         let pixel_samples = (deep.render.width * deep.render.height) as f64;
         let per_sample = 2.0 * WARN_SECONDS * RAYS_PER_SECOND_PER_CORE * 2.0 / pixel_samples;
-        let heavy = w.warning(2, Some(&probed((per_sample * 1024.0) as u64, 0)));
+        let heavy = w.warning(2, Some(&probed((per_sample * 1024.0) as u64, 0)), true);
         let heavy = heavy.unwrap();
         assert!(heavy.contains("a probe of 1024 pixels traced") && heavy.contains("2.0 h"));
         assert!(heavy.contains("fewer pixels or samples"), "{heavy}");
         // One tree past the cap counts at 2⁶⁵ hits: the worst case stands.
-        let cut = w.warning(2, Some(&probed(10_000, 1))).unwrap();
+        let cut = w.warning(2, Some(&probed(10_000, 1)), true).unwrap();
         assert!(
             cut.contains("1 ray trees passed 16384 rays") && cut.contains("years"),
+            "{cut}"
+        );
+        // And at least at the cap: (10,000 + 16,385) / 1024 a sample over the frame's pixel
+        // samples, the least the render can take.
+        let least = (10_000.0 + 16_385.0) / 1024.0 * w.pixel_samples();
+        assert!(
+            cut.contains(&format!(
+                "at the cap, at least {} in all",
+                shown_amount(least)
+            )),
             "{cut}"
         );
         assert!(cut.contains("a lower --max-depth"), "{cut}");
         // A probe never warns of a render whose worst case does not.
         let light = WorstCase::of(&nested);
-        assert_eq!(light.warning(2, Some(&probed(10_000, 1))), None);
+        assert_eq!(light.warning(2, Some(&probed(10_000, 1)), true), None);
         // Nothing probed: the worst case alone.
         let none = probed(0, 0);
         let none = Probed {
             finished: 0,
             ..none
         };
-        assert_eq!(w.warning(2, Some(&none)), w.warning(2, None));
+        assert_eq!(w.warning(2, Some(&none), true), w.warning(2, None, true));
     }
 }
