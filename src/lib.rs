@@ -28,6 +28,7 @@ pub mod compare;
 pub mod cpu;
 pub mod files;
 pub mod film;
+pub mod flags;
 pub mod geometry;
 pub mod gpu;
 pub mod images;

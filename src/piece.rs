@@ -41,7 +41,7 @@ pub fn split(row_cost: &[f64], width: u32, n: u32) -> Result<Vec<Crop>, String> 
     let (w, h) = (width, row_cost.len() as u32);
     if n == 0 || n > h {
         return Err(format!(
-            "--tile: {n} pieces of an image of {h} rows (bands of whole rows: at most {h})"
+            "{n} pieces of an image of {h} rows (bands of whole rows: at most {h})"
         ));
     }
     let total: f64 = row_cost.iter().sum();

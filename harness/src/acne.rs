@@ -20,8 +20,8 @@ pub struct AcneArgs {
     /// The scenes' seeds, as FIRST..END (END not included).
     #[arg(long, default_value = "0..400", value_parser = seeds)]
     pub seeds: Range<u64>,
-    /// Backends to render on, comma-separated (cpu, gpu).
-    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+    /// Paths to render on, comma-separated (cpu, gpu).
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu", value_parser = crate::path)]
     pub backends: Vec<Backend>,
     /// Directory for acne.md and the scenes with acne (scenes/seed-N.toml).
     #[arg(long, default_value = "docs/acne")]
@@ -55,6 +55,7 @@ pub fn run(args: AcneArgs) -> anyhow::Result<()> {
     if args.backends.is_empty() {
         return Err(input("--backends names no backend"));
     }
+    crate::once("--backends", &args.backends, |b| b.name().to_string())?;
     crate::report::check_dir(&args.out, "--out")?;
     let scenes_dir = args.out.join("scenes");
     // A rerun lists only its own scenes: those an earlier run wrote go first.

@@ -9,6 +9,7 @@ use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
+use traco::flags::{whole, MAX_RUNS};
 use traco::gpu::Gpu;
 use traco::measure::median;
 use wgpu::util::DeviceExt;
@@ -22,11 +23,11 @@ pub struct AdapterFactsArgs {
     /// Use the adapter whose name contains this text (default: the one `--backend gpu` takes).
     #[arg(long)]
     pub adapter: Option<String>,
-    /// Timed dispatches of each shader after one warm-up.
-    #[arg(long, default_value_t = 5)]
+    /// Timed dispatches of each shader after one warm-up, 1..=1000.
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_RUNS))]
     pub runs: usize,
-    /// Invocations of each timed dispatch.
-    #[arg(long, default_value_t = 1 << 16)]
+    /// Invocations of each timed dispatch, 64..=16777216.
+    #[arg(long, default_value_t = 1 << 16, allow_negative_numbers = true, value_parser = whole::<u32>(64, MAX_INVOCATIONS))]
     pub invocations: u32,
     /// Also write the table to this Markdown file.
     #[arg(long)]
@@ -216,11 +217,6 @@ struct Row {
 }
 
 pub fn run_all(args: AdapterFactsArgs) -> anyhow::Result<()> {
-    if args.runs == 0 || !(64..=MAX_INVOCATIONS).contains(&args.invocations) {
-        return Err(input(format!(
-            "--runs must be at least 1 and --invocations in 64..={MAX_INVOCATIONS}"
-        )));
-    }
     if let Some(path) = &args.out {
         crate::report::check_file(path, "--out")?;
     }

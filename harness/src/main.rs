@@ -49,6 +49,30 @@ pub fn input(message: impl Into<String>) -> anyhow::Error {
     InputError(message.into()).into()
 }
 
+/// One of the two paths, for `--backends`: each is a row or column of its own, which `auto`,
+/// the choice of one, is not.
+pub fn path(text: &str) -> Result<traco::options::Backend, String> {
+    use traco::options::Backend;
+    match text.trim() {
+        "cpu" => Ok(Backend::Cpu),
+        "gpu" => Ok(Backend::Gpu),
+        other => Err(format!("{other:?} is not a path: cpu or gpu")),
+    }
+}
+
+/// A list that names nothing twice, which would be measured twice, as two rows; `shown` is
+/// how the flag's value writes an item.
+pub fn once<T: PartialEq>(
+    flag: &str,
+    list: &[T],
+    shown: impl Fn(&T) -> String,
+) -> anyhow::Result<()> {
+    match (list.iter().enumerate()).find(|(i, x)| list[..*i].contains(x)) {
+        Some((_, x)) => Err(input(format!("{flag} names {} twice", shown(x)))),
+        None => Ok(()),
+    }
+}
+
 fn main() -> ExitCode {
     // Mesa's Wayland probe prints an error per adapter when this is unset; any directory quiets it.
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {

@@ -8,38 +8,48 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use traco::backend::render;
+use traco::flags::{whole, MAX_RUNS};
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
-use traco::scene::{self, Scene};
+use traco::scene::procedural::MAX_TORUS_TRIANGLES;
+use traco::scene::{self, Scene, MAX_IMAGE_SIDE};
+
+/// The most spheres a lattice may have: its scene's text is some 100 bytes a sphere.
+const MAX_LATTICE: u32 = 1_000_000;
 
 #[derive(clap::Args)]
 pub struct ScalingArgs {
-    /// Triangle counts of the torus, comma-separated (each reached to within a few percent).
+    /// Triangle counts of the torus, comma-separated, each in 18..=16777216 (each reached to
+    /// within a few percent).
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "1000,10000,100000,1000000"
+        default_value = "1000,10000,100000,1000000",
+        allow_negative_numbers = true,
+        value_parser = whole::<u64>(18, MAX_TORUS_TRIANGLES as u32)
     )]
     pub triangles: Vec<u64>,
-    /// Sphere counts of the lattice, comma-separated.
+    /// Sphere counts of the lattice, comma-separated, each in 1..=1000000.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "1,10,100,1000,10000,100000"
+        default_value = "1,10,100,1000,10000,100000",
+        allow_negative_numbers = true,
+        value_parser = whole::<u64>(1, MAX_LATTICE)
     )]
     pub instances: Vec<u64>,
-    /// Width and height of the (square) image; one sample per pixel.
-    #[arg(long, default_value_t = 96)]
+    /// Width and height of the (square) image, 1..=16384; one sample per pixel.
+    #[arg(long, default_value_t = 96, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub width: u32,
     /// Brute force is not run above this many triangles or instances (at a million it takes
     /// minutes a run here).
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, allow_negative_numbers = true, value_parser = whole::<u64>(0, u32::MAX))]
     pub brute_force_limit: u64,
-    /// Timed runs after one warm-up run.
-    #[arg(long, default_value_t = 5)]
+    /// Timed runs after one warm-up run, 1..=1000.
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_RUNS))]
     pub runs: usize,
-    /// Backends to time, comma-separated (cpu, gpu).
-    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+    /// Paths to time, comma-separated (cpu, gpu).
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu", value_parser = crate::path)]
     pub backends: Vec<Backend>,
     /// Directory for scaling.md, scaling.csv, scaling.svg and scaling.png.
     #[arg(long, default_value = "docs/scaling")]
@@ -147,30 +157,10 @@ fn build_seconds(scene: &Scene, runs: usize) -> f64 {
 }
 
 pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
-    if args.runs == 0 {
-        return Err(input("--runs must be at least 1"));
-    }
     crate::report::check_dir(&args.out, "--out")?;
-    // Each count is a scene of its own, reached to within a few percent: 0 is none, and the
-    // smallest torus has 18 triangles.
-    if let Some(n) = args.triangles.iter().find(|&&n| n < 18) {
-        return Err(input(format!("--triangles {n}: the smallest torus has 18")));
-    }
-    if args.instances.contains(&0) {
-        return Err(input("--instances 0: a lattice of no spheres"));
-    }
-    if !(1..=traco::scene::MAX_IMAGE_SIDE).contains(&args.width) {
-        return Err(input(format!(
-            "--width {}: not in 1..={}",
-            args.width,
-            traco::scene::MAX_IMAGE_SIDE
-        )));
-    }
-    if args.backends.contains(&Backend::Auto) {
-        return Err(input(
-            "--backends: cpu, gpu or both (each is a column of its own)",
-        ));
-    }
+    crate::once("--triangles", &args.triangles, u64::to_string)?;
+    crate::once("--instances", &args.instances, u64::to_string)?;
+    crate::once("--backends", &args.backends, |b| b.name().to_string())?;
     let gpu = args
         .backends
         .contains(&Backend::Gpu)
@@ -192,8 +182,13 @@ pub fn run(args: ScalingArgs) -> anyhow::Result<()> {
             "torus" => torus(n, args.width),
             _ => lattice(n, args.width),
         };
+        // The scene is made here, not a file: a fault in it is the flag's that sized it.
+        let flag = match series {
+            "torus" => "--triangles",
+            _ => "--instances",
+        };
         let base = scene::load_str(&text, Path::new("scaling.toml"), Path::new("."))
-            .map_err(|e| input(format!("--triangles or --instances {n}: {e}")))?;
+            .map_err(|e| input(format!("{flag} {n}: {}", e.message)))?;
         let size = match series {
             "torus" => base.triangle_count() as u64,
             _ => base.instances.len() as u64,

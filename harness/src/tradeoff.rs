@@ -13,9 +13,10 @@ use std::path::{Path, PathBuf};
 use traco::backend::render;
 use traco::compare::{flip_mean, psnr, rmse};
 use traco::film::Film;
+use traco::flags::{number, whole, MAX_RUNS};
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
-use traco::scene::{self, SamplerKind, Scene};
+use traco::scene::{self, SamplerKind, Scene, MAX_IMAGE_SIDE, MAX_SAMPLES};
 
 #[derive(clap::Args)]
 pub struct TradeoffArgs {
@@ -26,17 +27,17 @@ pub struct TradeoffArgs {
         default_value = "scenes/showcase.toml,scenes/seed-room.toml,scenes/refraction.toml,scenes/instancing.toml"
     )]
     pub scenes: Vec<PathBuf>,
-    /// Image width; the height keeps each scene's aspect ratio.
-    #[arg(long, default_value_t = 160)]
+    /// Image width, 1..=16384; the height keeps each scene's aspect ratio.
+    #[arg(long, default_value_t = 160, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub width: u32,
     /// Samples per pixel along each line, comma-separated (perfect squares).
-    #[arg(long, value_delimiter = ',', default_value = "1,4,16,64")]
+    #[arg(long, value_delimiter = ',', default_value = "1,4,16,64", allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
     pub samples: Vec<u32>,
-    /// Timed runs after one warm-up run.
-    #[arg(long, default_value_t = 5)]
+    /// Timed runs after one warm-up run, 1..=1000.
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_RUNS))]
     pub runs: usize,
-    /// Samples of the reference (grid sampler, CPU path, f64).
-    #[arg(long, default_value_t = 256)]
+    /// Samples of the reference (grid sampler, CPU path, f64): a perfect square.
+    #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
     pub reference_samples: u32,
     /// Where the references are cached, under a hash of the scene and settings.
     #[arg(long, default_value = "target/traco-references")]
@@ -47,7 +48,7 @@ pub struct TradeoffArgs {
     pub configs: Option<String>,
     /// The adaptive sampler's thresholds (`[render] adaptive_threshold`), comma-separated: the
     /// adaptive configurations run at each; without, at each scene's own.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, value_parser = number)]
     pub adaptive_threshold: Vec<f64>,
     /// Directory for tradeoff.md, tradeoff.csv, tradeoff.svg and tradeoff.png.
     #[arg(long, default_value = "docs/tradeoff")]
@@ -273,10 +274,13 @@ fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> anyhow::Result<F
 }
 
 pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
-    if args.runs == 0 {
-        return Err(input("--runs must be at least 1"));
-    }
     crate::report::check_dir(&args.out, "--out")?;
+    crate::once("--samples", &args.samples, u32::to_string)?;
+    crate::once(
+        "--adaptive-threshold",
+        &args.adaptive_threshold,
+        f64::to_string,
+    )?;
     crate::report::check_dir(&args.cache, "--cache")?;
     for &t in &args.adaptive_threshold {
         let render = scene::RenderSettings {
@@ -296,6 +300,12 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
         Some(text) => config_names(text).map_err(|e| input(format!("--configs: {e}")))?,
         None => Vec::new(),
     };
+    // Given and empty is not "all": that is leaving the flag out.
+    if args.configs.is_some() && wanted.is_empty() {
+        return Err(input(
+            "--configs names no configuration; leave it out for all of them",
+        ));
+    }
     let configs: Vec<Config> = CONFIGS
         .into_iter()
         .filter(|k| wanted.is_empty() || wanted.contains(&k.name))
@@ -309,6 +319,28 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
         return Err(input(
             "--samples: the adaptive configurations need at least 4 samples, and no other configuration was asked for",
         ));
+    }
+    // Every sample count each sampler is asked for, and the reference's, before any render:
+    // the references take minutes.
+    let reference_settings = scene::RenderSettings {
+        samples: args.reference_samples,
+        sampler: SamplerKind::Grid,
+        ..Default::default()
+    };
+    scene::check_settings(&reference_settings)
+        .map_err(|e| input(format!("--reference-samples: {e}")))?;
+    for config in &configs {
+        for &samples in &args.samples {
+            if config.sampler == SamplerKind::Adaptive && samples < 4 {
+                continue;
+            }
+            let settings = scene::RenderSettings {
+                samples,
+                sampler: config.sampler,
+                ..Default::default()
+            };
+            scene::check_settings(&settings).map_err(|e| input(format!("--samples: {e}")))?;
+        }
     }
     // Scenes are named by their file's stem in the report: two of one stem would be one.
     for (i, a) in args.scenes.iter().enumerate() {

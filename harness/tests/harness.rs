@@ -197,16 +197,26 @@ fn bad_input_is_exit_2_with_nothing_written() {
     let out = dir.join("report");
     let scene = repo().join("scenes/seed-room.toml");
     let scene = scene.to_str().unwrap();
-    let cases: [&[&str]; 9] = [
+    let cases: [&[&str]; 18] = [
         &["acne", "--seeds", "9..3"],
         &["acne", "--seeds", "12"],
         &["acne", "--backends", "tpu"],
+        &["acne", "--backends", "cpu,cpu"],
         &["scaling", "--runs", "0"],
         &["scaling", "--backends", "tpu"],
+        &["scaling", "--backends", "auto"],
+        &["scaling", "--triangles", "99999999999"],
+        &["scaling", "--instances", "10,10"],
         &["tradeoff", "--scenes", "no/such/scene.toml"],
         &["tradeoff", "--configs", "cpu stratified,cpu halton"],
+        &["tradeoff", "--configs", ""],
         &["tradeoff", "--adaptive-threshold", "2"],
+        &["tradeoff", "--adaptive-threshold", "abc"],
         &["tradeoff", "--scenes", scene, "--width", "0"],
+        // Refused before the reference, which would fill the cache first.
+        &["tradeoff", "--scenes", scene, "--samples", "5"],
+        &["tradeoff", "--runs", "-1"],
+        &["adapter-facts", "--invocations", "63"],
     ];
     let cache = dir.join("cache");
     let elsewhere = [
@@ -232,7 +242,57 @@ fn bad_input_is_exit_2_with_nothing_written() {
         stderr(&with(&["tradeoff", "--scenes", "no/such/scene.toml"]))
             .contains("no/such/scene.toml")
     );
-    assert!(stderr(&with(&["tradeoff", "--scenes", scene, "--width", "0"])).contains("--width:"));
+    // Each said by the flag's own rule, in the words `traco` uses.
+    for (args, said) in [
+        (
+            &["tradeoff", "--scenes", scene, "--width", "0"][..],
+            "'0' for '--width <WIDTH>': 0 is not in 1..=16384",
+        ),
+        (
+            &["tradeoff", "--runs", "-1"],
+            "'-1' for '--runs <RUNS>': -1 is not in 1..=1000",
+        ),
+        (
+            &["tradeoff", "--adaptive-threshold", "abc"],
+            "--adaptive-threshold <ADAPTIVE_THRESHOLD>': not a number",
+        ),
+        (
+            &["tradeoff", "--scenes", scene, "--samples", "5"],
+            "--samples: sampler \"stratified\" needs a perfect square",
+        ),
+        (
+            &["tradeoff", "--configs", ""],
+            "--configs names no configuration",
+        ),
+        (
+            &["scaling", "--triangles", "99999999999"],
+            "'99999999999' for '--triangles <TRIANGLES>': 99999999999 is not in 18..=16777216",
+        ),
+        (
+            &["scaling", "--backends", "auto"],
+            "\"auto\" is not a path: cpu or gpu",
+        ),
+        (
+            &["scaling", "--instances", "10,10"],
+            "--instances names 10 twice",
+        ),
+        (
+            &["acne", "--backends", "cpu,cpu"],
+            "--backends names cpu twice",
+        ),
+        (
+            &["adapter-facts", "--invocations", "63"],
+            "'63' for '--invocations <INVOCATIONS>': 63 is not in 64..=16777216",
+        ),
+    ] {
+        let mut args = args.to_vec();
+        args.extend(["--out", out.to_str().unwrap()]);
+        if args[0] == "tradeoff" {
+            args.extend(["--cache", cache.to_str().unwrap()]);
+        }
+        let e = stderr(&harness(&args));
+        assert!(e.contains(said), "{args:?}: {e}");
+    }
     // An --out that cannot be written is refused before the minutes of measuring, not after:
     // the error is the only line, where a measurement would have said what it renders.
     let file = dir.join("a-file");

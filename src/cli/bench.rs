@@ -1,18 +1,16 @@
 //! `traco bench`: medians of warm runs for each backend and sample count, as a Markdown table.
 
-use super::{whole, Failure};
+use super::Failure;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use traco::backend::{render, render_noting};
+use traco::flags::{whole, MAX_RUNS};
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene::{self, MAX_IMAGE_SIDE, MAX_SAMPLES};
 
 const DEFAULT_SCENE: &str = "scenes/showcase.toml";
-
-/// The most timed runs a row may take.
-const MAX_RUNS: usize = 1000;
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -32,7 +30,7 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     pub backends: Vec<Backend>,
     /// Timed runs after one warm-up run (at least 5 for a meaningful median).
-    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_RUNS as u32))]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_RUNS))]
     pub runs: usize,
     /// How the GPU path traces meshes, each timed on its own row, comma-separated (auto,
     /// software, hardware).

@@ -13,6 +13,7 @@ mod render;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use traco::flags::{number, whole};
 use traco::options::Backend;
 use traco::scene::{MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
 
@@ -50,28 +51,6 @@ enum Command {
 /// The most CPU worker threads `--threads` takes: more only cost their start (100,000 took
 /// minutes for a tiny image).
 pub const MAX_THREADS: u32 = 1024;
-
-/// A whole number for a flag whose rule is `lo..=hi`, refused by that rule at the flag
-/// (`--width 0`, a sign, too many digits), not by the type's range or as the scene's setting.
-pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, String> + Clone {
-    move |text| {
-        let rule = format!("{lo}..={hi}");
-        let v: i128 = text
-            .trim()
-            .parse()
-            .map_err(|_| format!("not a whole number in {rule}"))?;
-        match T::try_from(v) {
-            Ok(t) if (lo as i128..=hi as i128).contains(&v) => Ok(t),
-            _ => Err(format!("{v} is not in {rule}")),
-        }
-    }
-}
-
-/// A number: "not a number" rather than the parser's "invalid float literal". Its range is
-/// the setting's, checked with the scene's own.
-pub fn number(text: &str) -> Result<f64, String> {
-    text.trim().parse().map_err(|_| "not a number".to_string())
-}
 
 #[derive(clap::Args)]
 // Numbers take a sign (`--seed -1`): a negative value is then refused as a value, with the

@@ -112,7 +112,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let crop = match piece {
         Piece::Crop(c) => Some(c),
         Piece::Tile(i, n) => {
-            let crop = piece::split(&weights, w, n).map_err(Failure::Input)?[i as usize];
+            let crop = piece::split(&weights, w, n)
+                .map_err(|e| Failure::Input(format!("--tile {i}/{n}: {e}")))?[i as usize];
             if mode.shows_progress() {
                 say("piece", &format!(
                     "tile {i}/{n} is rows {}..{} of {h}: bands of whole rows, each holding about 1/{n} of a coarse render's rays",

@@ -147,9 +147,25 @@ fn bad_overrides_and_usage_exit_2() {
         ("--adaptive-threshold", "", "not a number"),
         ("--tile", "-1/4", "--tile -1/4: expected I/N"),
         (
+            "--tile",
+            "0/91",
+            "--tile 0/91: 91 pieces of an image of 12 rows",
+        ),
+        // A bound out of range, negative or far too large, is said to be one.
+        (
             "--crop",
             "-1,0,4,4",
-            "--crop -1,0,4,4: expected X0,Y0,X1,Y1",
+            "--crop -1,0,4,4: needs X0 < X1 <= 16",
+        ),
+        (
+            "--crop",
+            "0,0,99999999999,4",
+            "--crop 0,0,99999999999,4: needs X0 < X1 <= 16",
+        ),
+        (
+            "--crop",
+            "a,0,4,4",
+            "--crop a,0,4,4: expected X0,Y0,X1,Y1",
         ),
     ] {
         let e = refused(&traco(&["render", s, flag, value]));
