@@ -20,10 +20,15 @@ pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, S
     }
 }
 
-/// A number: "not a number" rather than the parser's "invalid float literal". Its range is
-/// the setting's, checked with the scene's own.
+/// A number: "not a number" rather than the parser's "invalid float literal"; a finite one,
+/// as every number in a scene is (`1e400` and `inf` read as infinity). Its range is the
+/// setting's, checked with the scene's own.
 pub fn number(text: &str) -> Result<f64, String> {
-    text.trim().parse().map_err(|_| "not a number".to_string())
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) if v.is_infinite() => Err(format!("{} is beyond f64's range", text.trim())),
+        _ => Err("not a number".to_string()),
+    }
 }
 
 #[cfg(test)]
@@ -46,5 +51,8 @@ mod tests {
         assert_eq!(number("0.5"), Ok(0.5));
         assert_eq!(number("1e-3"), Ok(1e-3));
         assert_eq!(number("x"), Err("not a number".into()));
+        assert_eq!(number("1e400"), Err("1e400 is beyond f64's range".into()));
+        assert_eq!(number("-inf"), Err("-inf is beyond f64's range".into()));
+        assert_eq!(number("NaN"), Err("not a number".into()));
     }
 }

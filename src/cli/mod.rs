@@ -84,10 +84,12 @@ pub struct RenderArgs {
     /// image.
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, u32::MAX))]
     pub seed: Option<u32>,
-    /// Secondary rays lighter than this are not traced (0: trace every ray to max depth).
+    /// Secondary rays lighter than this, in 0..=1, are not traced (0: trace every ray to max
+    /// depth).
     #[arg(long, allow_negative_numbers = true, value_parser = number)]
     pub min_weight: Option<f64>,
-    /// A linear factor on every pixel (for photometric lights, as glTF files have).
+    /// A linear factor on every pixel, from 1e-18 to 1e18 (for photometric lights, as glTF
+    /// files have).
     #[arg(long, allow_negative_numbers = true, value_parser = number)]
     pub exposure: Option<f64>,
     /// CPU worker threads, 1..=1024 (default: one per core): the CPU path's, and on the GPU

@@ -318,7 +318,7 @@ pub(crate) fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, St
         return Err((
             Setting::AdaptiveThreshold,
             format!(
-                "adaptive_threshold must be in 0..=1, not {}",
+                "adaptive_threshold must be in 0..=1, not {:?}",
                 render.adaptive_threshold
             ),
         ));
@@ -346,7 +346,8 @@ pub(crate) fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, St
     if !(0.0..=1.0).contains(&render.min_weight) {
         return Err((
             Setting::MinWeight,
-            format!("min_weight must be in 0..=1, not {}", render.min_weight),
+            // Shortest form, as exposure's: 1e-300 or 2.0, never hundreds of digits.
+            format!("min_weight must be in 0..=1, not {:?}", render.min_weight),
         ));
     }
     Ok(())

@@ -144,6 +144,8 @@ fn bad_overrides_and_usage_exit_2() {
             "'abc' for '--exposure <EXPOSURE>': not a number",
         ),
         ("--min-weight", "1/2", "not a number"),
+        // Infinity once read: said at the flag, not as the setting's "not inf".
+        ("--exposure", "1e400", "1e400 is beyond f64's range"),
         ("--adaptive-threshold", "", "not a number"),
         ("--tile", "-1/4", "--tile -1/4: expected I/N"),
         (
@@ -152,21 +154,13 @@ fn bad_overrides_and_usage_exit_2() {
             "--tile 0/91: 91 pieces of an image of 12 rows",
         ),
         // A bound out of range, negative or far too large, is said to be one.
-        (
-            "--crop",
-            "-1,0,4,4",
-            "--crop -1,0,4,4: needs X0 < X1 <= 16",
-        ),
+        ("--crop", "-1,0,4,4", "--crop -1,0,4,4: needs X0 < X1 <= 16"),
         (
             "--crop",
             "0,0,99999999999,4",
             "--crop 0,0,99999999999,4: needs X0 < X1 <= 16",
         ),
-        (
-            "--crop",
-            "a,0,4,4",
-            "--crop a,0,4,4: expected X0,Y0,X1,Y1",
-        ),
+        ("--crop", "a,0,4,4", "--crop a,0,4,4: expected X0,Y0,X1,Y1"),
     ] {
         let e = refused(&traco(&["render", s, flag, value]));
         assert!(e.contains(rule), "{flag} {value}: {e}");
