@@ -63,6 +63,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             ),
         );
     }
+    if args.seed.is_some() && scene.render.sampler == scene::SamplerKind::Grid {
+        say(
+            "warning",
+            "--seed: the grid sampler draws no positions, so no seed changes its image; it is ignored",
+        );
+    }
     let r = &scene.render;
     let (w, h) = (r.width, r.height);
     let piece = match (&args.crop, &args.tile) {

@@ -97,6 +97,29 @@ fn the_adaptive_threshold_can_be_set_on_the_command_line() {
         "{}",
         stderr(&o)
     );
+    // So is a seed under the grid sampler, which draws nothing; under the others it is not.
+    let seeded = |sampler: &str| {
+        let args = [
+            "--backend",
+            "cpu",
+            "--sampler",
+            sampler,
+            "--samples",
+            "4",
+            "--seed",
+            "7",
+        ];
+        let o = render(&scene, &dir.join("c.exr"), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    assert!(
+        seeded("grid").contains("warning: --seed: the grid sampler draws no positions"),
+        "{}",
+        seeded("grid")
+    );
+    let e = seeded("stratified");
+    assert!(!e.contains("--seed:"), "{e}");
 }
 
 /// A material whose reflection and transmission add energy is warned of at the depth the
