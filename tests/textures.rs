@@ -384,6 +384,36 @@ fn textures_that_cannot_show_are_warned_about() {
         "texture \"hidden\" is on material \"unused\", which no object uses",
         lines + 3
     ));
+    // So is the material itself, at its table, and a mesh no object uses; those an object
+    // uses are not (the control).
+    assert!(said("material \"unused\" is worn by no object", lines + 5));
+    let s = load(
+        &format!(
+            "{}[materials.worn]
+[materials.spare]
+[meshes.ico]
+icosphere = 1
+[meshes.spare]
+icosphere = 1
+             [[objects]]
+type = \"mesh\"
+mesh = \"ico\"
+material = \"worn\"
+",
+            common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]")
+        ),
+        &dir,
+    );
+    let texts: Vec<&str> = s.warnings.iter().map(|w| w.text.as_str()).collect();
+    assert_eq!(
+        texts,
+        [
+            "material \"spare\" is worn by no object",
+            "mesh \"spare\" is used by no object: it is built all the same"
+        ]
+    );
+    assert_eq!(s.warnings[0].location.map(|l| l.0), Some(lines + 2));
+    assert_eq!(s.warnings[1].location.map(|l| l.0), Some(lines + 5));
 }
 
 #[test]

@@ -10,7 +10,7 @@ mod textures;
 use super::parts::Parts;
 use super::raw::*;
 use super::{
-    settings_fault, Camera, FovAxis, Material, RenderSettings, Scene, SceneError, Setting,
+    settings_fault, Camera, FovAxis, Material, RenderSettings, Scene, SceneError, Setting, Warning,
     MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES,
 };
 use context::{LoadResult, Loader};
@@ -326,9 +326,11 @@ impl Loader<'_> {
 
         let mut meshes = Vec::new();
         let mut mesh_index = HashMap::new();
+        let mut mesh_names = Vec::new();
         for (name, m) in in_file_order(&raw.meshes) {
             mesh_index.insert(name.get_ref().clone(), meshes.len() as u32);
             meshes.push(self.mesh(name, m)?);
+            mesh_names.push(name);
         }
 
         let mut instances = Vec::new();
@@ -365,6 +367,32 @@ impl Loader<'_> {
         // Which materials an object wears: a texture or a material no object wears shows nothing.
         let worn = super::features::worn(materials.len(), &instances);
         self.warn_of_unused_textures(&textures, &materials, &worn, &material_names);
+        // A material or mesh no object uses shows nothing, as such a texture does: likely a
+        // name mistyped at the object, said at the table.
+        for (i, name) in material_names.iter().enumerate() {
+            if let (false, Some(at)) = (worn[i], material_places[i]) {
+                self.warnings.push(Warning {
+                    text: format!("material {name:?} is worn by no object"),
+                    location: Some(at),
+                });
+            }
+        }
+        for (i, name) in mesh_names.iter().enumerate() {
+            let used = instances
+                .iter()
+                .any(|o| matches!(o.shape, super::Shape::Mesh { mesh } if mesh as usize == i));
+            if !used {
+                let at = name.span().start;
+                self.warnings.push(Warning::at(
+                    self.text,
+                    at..at,
+                    format!(
+                        "mesh {:?} is used by no object: it is built all the same",
+                        name.get_ref()
+                    ),
+                ));
+            }
+        }
         let mut parts = Parts {
             materials,
             material_names,
