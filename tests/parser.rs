@@ -882,6 +882,39 @@ fn energy_adding_materials_are_warned_about() {
     );
 }
 
+/// A light shut inside an opaque sphere or box, where it lights only the inside, is warned of
+/// at the light; one inside glass, on a surface or outside is not.
+#[test]
+fn a_light_shut_in_an_opaque_shape_is_warned_of() {
+    let scene = |light: &str, object: &str| {
+        let text = format!(
+            "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+             [materials.glass]\ntransmission = 0.5\n\
+             [[lights]]\nposition = {light}\n[[objects]]\n{object}\n"
+        );
+        let mut w = try_scene(&text).unwrap().warnings;
+        // The glass is worn in one case only.
+        w.retain(|w| w.contains("light"));
+        w
+    };
+    let sphere = "type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0";
+    let w = scene("[0.0, 0.5, 0.0]", sphere);
+    assert_eq!(
+        w,
+        ["the light is inside the opaque sphere at line 8: it lights only the sphere's inside"]
+    );
+    assert_eq!(w[0].location, Some((6, 1)));
+    // A box placed by a transform: inside once moved there.
+    let moved = "type = \"box\"\nmin = [-1.0, -1.0, -1.0]\nmax = [1.0, 1.0, 1.0]\n\
+                 transform = [{ scale = 0.5 }, { translate = [3.0, 0.0, 0.0] }]";
+    assert_eq!(scene("[3.2, 0.0, 0.0]", moved).len(), 1);
+    // Controls: outside it, on the sphere's surface, and inside glass.
+    assert_eq!(scene("[0.2, 0.0, 0.0]", moved), Vec::<String>::new());
+    assert_eq!(scene("[0.0, 1.0, 0.0]", sphere), Vec::<String>::new());
+    let glass = format!("{sphere}\nmaterial = \"glass\"");
+    assert_eq!(scene("[0.0, 0.5, 0.0]", &glass), Vec::<String>::new());
+}
+
 #[test]
 fn a_missing_obj_file_names_the_file() {
     let text = VALID.replacen(

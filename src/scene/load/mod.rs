@@ -377,6 +377,7 @@ impl Loader<'_> {
                 });
             }
         }
+        self.warn_of_shut_lights(&raw.lights, &raw.objects, &lights, &instances, &materials);
         for (i, name) in mesh_names.iter().enumerate() {
             let used = instances
                 .iter()
@@ -409,6 +410,49 @@ impl Loader<'_> {
         // The imported files' bytes are not needed for the top-level BVH the scene builds.
         drop(std::mem::take(&mut self.imports));
         Ok(parts.into_scene(self.file, render, camera, self.warnings, self.sources))
+    }
+
+    /// A light shut inside an opaque sphere or box lights only its inside: likely a light
+    /// misplaced, said at the light. One on the surface is not inside (a margin of 1e-9 of the
+    /// shape's size keeps the transform's rounding from putting it there).
+    fn warn_of_shut_lights(
+        &mut self,
+        raw_lights: &[Spanned<RawLight>],
+        objects: &[Spanned<RawObject>],
+        lights: &[super::Light],
+        instances: &[super::Instance],
+        materials: &[Material],
+    ) {
+        use super::Shape;
+        for (l, light) in raw_lights.iter().zip(lights) {
+            let shut = (objects.iter().zip(instances)).find(|(_, inst)| {
+                let p = inst.transform.point_to_object(light.position);
+                let opaque = materials[inst.material as usize].transmission == 0.0;
+                opaque
+                    && match inst.shape {
+                        Shape::Sphere { center, radius } => {
+                            (p - center).length() < radius * (1.0 - 1e-9)
+                        }
+                        Shape::Box { min, max } => {
+                            let margin = (max - min) * 1e-9;
+                            p.cmpgt(min + margin).all() && p.cmplt(max - margin).all()
+                        }
+                        _ => false,
+                    }
+            });
+            if let Some((o, inst)) = shut {
+                let (line, _) = super::error::line_column(self.text, o.span().start);
+                let at = l.span().start;
+                self.warnings.push(Warning::at(
+                    self.text,
+                    at..at,
+                    format!(
+                        "the light is inside the opaque {0} at line {line}: it lights only the {0}'s inside",
+                        inst.shape.kind().name()
+                    ),
+                ));
+            }
+        }
     }
 
     fn render(&self, raw: Option<RawRender>) -> LoadResult<RenderSettings> {
