@@ -123,8 +123,8 @@ fn render_auto(
                     {
                         Some(why) => {
                             notice(&format!(
-                                    "the GPU path cannot render this scene ({why}); rendering on the CPU path"
-                                ));
+                                "the GPU path cannot render this scene ({why}); rendering on the CPU path"
+                            ));
                             render_cpu(scene, options, progress)
                         }
                         None => out,

@@ -220,23 +220,23 @@ impl Crop {
                 "--crop {text}: needs X0 < X1 <= {width} and Y0 < Y1 <= {height} (the image is {width}x{height})"
             )
         };
-        // A whole number, negative or too large for any image included, is a bound out of
-        // range, not text of the wrong shape.
+        // A whole number with or without its sign, negative or too large for any image
+        // included, is a bound (out of range), not text of the wrong shape.
         let whole = |v: &str| {
-            let digits = v.strip_prefix('-').unwrap_or(v);
+            let digits = v.strip_prefix(['-', '+']).unwrap_or(v);
             !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())
         };
         let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-        if parts.len() != 4 || !parts.iter().all(|v| whole(v)) {
+        let Ok::<[&str; 4], _>(parts) = parts.try_into() else {
+            return Err(shape());
+        };
+        if !parts.iter().all(|v| whole(v)) {
             return Err(shape());
         }
-        let numbers: Vec<u32> = parts
-            .iter()
-            .map(|v| v.parse::<u32>())
-            .collect::<Result<_, _>>()
-            .map_err(|_| outside())?;
-        let [x0, y0, x1, y1] = numbers[..] else {
-            return Err(shape());
+        // Past i128, digits are out of range all the same.
+        let bound = |v: &str| v.parse::<i128>().ok().and_then(|n| u32::try_from(n).ok());
+        let [Some(x0), Some(y0), Some(x1), Some(y1)] = parts.map(bound) else {
+            return Err(outside());
         };
         let crop = Crop { x0, y0, x1, y1 };
         if !crop.fits(width, height) {

@@ -116,10 +116,24 @@ mod tests {
             ("0,0,99999999999,9", "needs X0 < X1 <= 64"),
             ("-1,0,10,10", "needs X0 < X1 <= 64"),
             ("0,0,65,10", "needs X0 < X1 <= 64"),
+            (
+                "0,0,999999999999999999999999999999999999999999,4",
+                "needs X0 < X1 <= 64",
+            ),
         ] {
             let e = Crop::parse(text, 64, 48).unwrap_err();
             assert!(e.starts_with(&format!("--crop {text}: {said}")), "{e}");
         }
+        // A sign is part of a whole number: +1 and -0 are bounds in range.
+        assert_eq!(
+            Crop::parse("+1,-0,30,40", 64, 48),
+            Ok(Crop {
+                x0: 1,
+                y0: 0,
+                x1: 30,
+                y1: 40
+            })
+        );
         assert_eq!(parse_tile("3/8"), Ok((3, 8)));
         for bad in ["8/8", "1", "a/2", "-1/2"] {
             assert!(parse_tile(bad).is_err(), "{bad}");

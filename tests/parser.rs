@@ -913,6 +913,12 @@ fn a_light_shut_in_an_opaque_shape_is_warned_of() {
     assert_eq!(scene("[0.0, 1.0, 0.0]", sphere), Vec::<String>::new());
     let glass = format!("{sphere}\nmaterial = \"glass\"");
     assert_eq!(scene("[0.0, 0.5, 0.0]", &glass), Vec::<String>::new());
+    // Nor without shadow rays, where a light shines through every surface.
+    let text = format!(
+        "[render]\nshadows = false\n[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+         [[lights]]\nposition = [0.0, 0.5, 0.0]\n[[objects]]\n{sphere}\n"
+    );
+    assert_eq!(try_scene(&text).unwrap().warnings, Vec::<String>::new());
 }
 
 #[test]

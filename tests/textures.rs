@@ -381,7 +381,7 @@ fn textures_that_cannot_show_are_warned_about() {
         .count();
     assert!(said("texture \"lonely\" is on no material", lines + 1));
     assert!(said(
-        "texture \"hidden\" is on material \"unused\", which no object uses",
+        "texture \"hidden\" is on material \"unused\", which no object wears",
         lines + 3
     ));
     // So is the material itself, at its table, and a mesh no object uses; those an object

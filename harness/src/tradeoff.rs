@@ -235,6 +235,44 @@ fn equal_error(points: &[Point]) -> Vec<EqualError<'_>> {
         .collect()
 }
 
+/// The reference's settings: the grid sampler at `samples`, every ray kept; checked.
+fn reference_settings(
+    render: &scene::RenderSettings,
+    samples: u32,
+) -> anyhow::Result<scene::RenderSettings> {
+    let s = scene::RenderSettings {
+        samples,
+        sampler: SamplerKind::Grid,
+        min_weight: 0.0,
+        ..render.clone()
+    };
+    scene::check_settings(&s).map_err(|e| input(format!("--reference-samples: {e}")))?;
+    Ok(s)
+}
+
+/// `render` as `config` renders it at `samples` (and `threshold`, if given), checked; None
+/// where the adaptive sampler is asked for fewer than the 4 its first pass alone takes.
+fn case_settings(
+    render: &scene::RenderSettings,
+    config: &Config,
+    samples: u32,
+    threshold: Option<f64>,
+) -> anyhow::Result<Option<scene::RenderSettings>> {
+    if config.sampler == SamplerKind::Adaptive && samples < 4 {
+        return Ok(None);
+    }
+    let s = scene::RenderSettings {
+        samples,
+        sampler: config.sampler,
+        min_weight: config.min_weight,
+        bvh: config.bvh,
+        adaptive_threshold: threshold.unwrap_or(render.adaptive_threshold),
+        ..render.clone()
+    };
+    scene::check_settings(&s).map_err(|e| input(format!("--samples: {e}")))?;
+    Ok(Some(s))
+}
+
 /// The reference image: cached under a hash of the scene file, the settings and traco's version.
 fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> anyhow::Result<Film> {
     let text = std::fs::read(path).with_context(|| path.display().to_string())?;
@@ -257,10 +295,7 @@ fn reference(path: &Path, base: &Scene, args: &TradeoffArgs) -> anyhow::Result<F
         return Ok(film);
     }
     let mut s = base.clone();
-    s.render.samples = args.reference_samples;
-    s.render.sampler = SamplerKind::Grid;
-    s.render.min_weight = 0.0;
-    scene::check_settings(&s.render).map_err(|e| input(format!("--reference-samples: {e}")))?;
+    s.render = reference_settings(&base.render, args.reference_samples)?;
     eprintln!(
         "tradeoff: rendering the reference of {} ({} spp)",
         path.display(),
@@ -322,24 +357,11 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
     }
     // Every sample count each sampler is asked for, and the reference's, before any render:
     // the references take minutes.
-    let reference_settings = scene::RenderSettings {
-        samples: args.reference_samples,
-        sampler: SamplerKind::Grid,
-        ..Default::default()
-    };
-    scene::check_settings(&reference_settings)
-        .map_err(|e| input(format!("--reference-samples: {e}")))?;
+    let defaults = scene::RenderSettings::default();
+    reference_settings(&defaults, args.reference_samples)?;
     for config in &configs {
         for &samples in &args.samples {
-            if config.sampler == SamplerKind::Adaptive && samples < 4 {
-                continue;
-            }
-            let settings = scene::RenderSettings {
-                samples,
-                sampler: config.sampler,
-                ..Default::default()
-            };
-            scene::check_settings(&settings).map_err(|e| input(format!("--samples: {e}")))?;
+            case_settings(&defaults, config, samples, None)?;
         }
     }
     // Scenes are named by their file's stem in the report: two of one stem would be one.
@@ -383,18 +405,12 @@ pub fn run(args: TradeoffArgs) -> anyhow::Result<()> {
         });
         for (config, threshold) in runs {
             for &samples in &args.samples {
+                let Some(settings) = case_settings(&base.render, &config, samples, threshold)?
+                else {
+                    continue;
+                };
                 let mut s = base.clone();
-                if let Some(t) = threshold {
-                    s.render.adaptive_threshold = t;
-                }
-                s.render.samples = samples;
-                s.render.sampler = config.sampler;
-                s.render.min_weight = config.min_weight;
-                s.render.bvh = config.bvh;
-                if config.sampler == SamplerKind::Adaptive && samples < 4 {
-                    continue; // its first pass alone takes 4
-                }
-                scene::check_settings(&s.render).map_err(|e| input(format!("--samples: {e}")))?;
+                s.render = settings;
                 let options = RenderOptions {
                     specialize: config.specialize,
                     ..RenderOptions::default()

@@ -12,7 +12,7 @@ pub fn run(path: &Path) -> Result<(), Failure> {
     let worst = scene::WorstCase::of(&scene);
     super::print_out(&summary(&scene, &worst, &probed));
     // `check` takes no --max-depth or --min-weight: the remedy is the scene's keys.
-    if let Some(w) = unbounded_work(&scene, worst, None, Some(probed), false) {
+    if let Some(w) = unbounded_work(&scene, worst, None, Some(probed), scene::Remedy::SceneKeys) {
         progress::say(Mode::Plain, "warning", &w);
     }
     Ok(())
@@ -124,7 +124,8 @@ fn probe_line(p: &scene::Probed) -> String {
         line += &format!("; {} passed {} rays", p.capped, p.tree_cap);
     }
     if left > 0 {
-        line += &format!("; {left} were left when its budget of rays ran out");
+        let were = if left == 1 { "was" } else { "were" };
+        line += &format!("; {left} {were} left when its budget of rays ran out");
     }
     line
 }
@@ -148,7 +149,7 @@ pub fn unbounded_work(
     worst: scene::WorstCase,
     threads: Option<usize>,
     known: Option<scene::Probed>,
-    flags: bool,
+    remedy: scene::Remedy,
 ) -> Option<String> {
     let cores =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -160,7 +161,7 @@ pub fn unbounded_work(
         .warning(
             cores,
             Some(&known.unwrap_or_else(|| probe(scene, threads))),
-            flags,
+            remedy,
         )
         .map(|w| format!("{}: {w}", scene.source.display()))
 }

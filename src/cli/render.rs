@@ -87,7 +87,9 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         Piece::Whole => w as u64 * h as u64,
     };
     let worst = traco::scene::WorstCase::of(&scene).for_pixels(pixels);
-    if let Some(w) = super::check::unbounded_work(&scene, worst, args.threads, None, true) {
+    if let Some(w) =
+        super::check::unbounded_work(&scene, worst, args.threads, None, scene::Remedy::Flags)
+    {
         say("warning", &w);
     }
     // The film and its encoded copy (f32 RGB each, at most), asked of the allocator first: a

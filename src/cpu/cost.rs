@@ -126,7 +126,7 @@ fn tree_rays(scene: &Scene, ray: Ray, ws: &mut Workspace, cap: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{load_file, WorstCase};
+    use crate::scene::{load_file, Remedy, WorstCase};
     use std::path::Path;
 
     fn on_threads(n: usize, scene: &Scene, budget: u64) -> Probed {
@@ -150,7 +150,7 @@ mod tests {
         // of a second rendered.
         let mirrors = load_file(Path::new("scenes/stress/mirrors.toml")).unwrap();
         let worst = WorstCase::of(&mirrors);
-        assert!(worst.warning(2, None, true).is_some());
+        assert!(worst.warning(2, None, Remedy::Flags).is_some());
         let p = on_threads(2, &mirrors, PROBE_BUDGET);
         assert!(
             p.pixels == 1024 && p.finished == 1024 && p.capped == 0,
@@ -158,12 +158,14 @@ mod tests {
         );
         let per_sample = p.rays as f64 / p.finished as f64;
         assert!(per_sample > 2.0 && per_sample < 100.0, "{p:?}");
-        assert_eq!(worst.warning(2, Some(&p), true), None);
+        assert_eq!(worst.warning(2, Some(&p), Remedy::Flags), None);
         // The same trees over a frame a million times larger are warned of, by pixels and
         // samples, not by depth.
         let mut huge = mirrors.clone();
         huge.render.samples = 1 << 20;
-        let big = WorstCase::of(&huge).warning(2, Some(&p), true).unwrap();
+        let big = WorstCase::of(&huge)
+            .warning(2, Some(&p), Remedy::Flags)
+            .unwrap();
         assert!(
             big.contains("a probe of 1024 pixels traced") && big.contains("fewer pixels"),
             "{big}"
@@ -172,9 +174,9 @@ mod tests {
         // rendered, seconds (a few trees are large).
         let deep = nested_at(20);
         let worst = WorstCase::of(&deep);
-        assert!(worst.warning(2, None, true).is_some());
+        assert!(worst.warning(2, None, Remedy::Flags).is_some());
         let p = on_threads(2, &deep, PROBE_BUDGET);
-        assert_eq!(worst.warning(2, Some(&p), true), None, "{p:?}");
+        assert_eq!(worst.warning(2, Some(&p), Remedy::Flags), None, "{p:?}");
         // To depth 64 the trees beyond the cap count at 2⁶⁵ hits: warned of, the same way on
         // one thread and on two.
         let endless = nested_at(64);
@@ -182,7 +184,7 @@ mod tests {
         assert!(cut.capped > 0, "{cut:?}");
         assert_eq!(on_threads(1, &endless, PROBE_BUDGET), cut);
         let said = WorstCase::of(&endless)
-            .warning(2, Some(&cut), true)
+            .warning(2, Some(&cut), Remedy::Flags)
             .unwrap();
         assert!(said.contains("ray trees passed 16384 rays"), "{said}");
         assert!(

@@ -118,7 +118,8 @@ pub fn binding_limit(limits: &wgpu::Limits) -> u64 {
 /// A scene or setting beyond what the adapter offers (its limits, f32, ray queries): bad input
 /// (exit status 2), not a failure of traco's.
 #[derive(Debug, thiserror::Error)]
-#[error("{message}{}", if *.beyond_f32 { "; use --backend cpu" } else { "" })]
+// The message alone: the way to the CPU path is the command's to say (`in_file`).
+#[error("{message}")]
 pub struct BeyondAdapter {
     pub message: String,
     /// Beyond the GPU path's f32, which the scene alone decides (not the adapter, not the

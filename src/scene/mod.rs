@@ -26,7 +26,7 @@ pub use load::{load_file, load_str};
 pub use texture::{Filter, Image, Mapping, Texture, TextureKind, Wrap};
 pub use tlas::TLAS_MIN_INSTANCES;
 pub use transform::Transform;
-pub use work::{shown_amount, Probed, WorstCase};
+pub use work::{shown_amount, Probed, Remedy, WorstCase};
 
 use glam::{DVec2, DVec3};
 use std::path::{Path, PathBuf};

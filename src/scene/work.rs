@@ -17,6 +17,17 @@ pub struct WorstCase {
     pub rays: f64,
     /// Samples per pixel.
     pub samples: f64,
+    /// The fewest samples a pixel may take: 1 under the adaptive sampler (its first pass), else
+    /// `samples`.
+    pub fewest_samples: f64,
+}
+
+/// How a warning's reader bounds the work: by the command's flags (`render`), or by the
+/// scene's keys (`check`, which takes no such flags).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Remedy {
+    Flags,
+    SceneKeys,
 }
 
 /// Rays per second that a warning's time estimate assumes: the CPU path's rate on the showcase
@@ -58,6 +69,10 @@ impl WorstCase {
             rays_per_sample,
             rays: rays_per_sample * r.width as f64 * r.height as f64 * r.samples as f64,
             samples: r.samples as f64,
+            fewest_samples: match r.sampler {
+                crate::scene::SamplerKind::Adaptive => 1.0,
+                _ => r.samples as f64,
+            },
         }
     }
 
@@ -88,10 +103,11 @@ impl WorstCase {
     /// A warning when the worst case takes longer than `WARN_SECONDS` on `cores`, unless a
     /// probe of the render's trees (`cpu::cost::probe`) says that the render itself does not:
     /// the worst case assumes every surface is the most branching material, which scenes seldom
-    /// come near. The probe's trees count as traced, those beyond its cap at the worst case,
-    /// and at least at the cap for the least the render can take. `flags`: the command takes
-    /// `--max-depth` and `--min-weight`, else the remedy names the scene's keys.
-    pub fn warning(&self, cores: usize, probed: Option<&Probed>, flags: bool) -> Option<String> {
+    /// come near. The probe's trees count as traced, those beyond its cap at the worst case;
+    /// counted just past the cap instead (and each pixel at its fewest samples), they give an
+    /// estimate of the least, said beside it: the probe sees sample 0 of a grid of pixels, so
+    /// neither end is a bound.
+    pub fn warning(&self, cores: usize, probed: Option<&Probed>, remedy: Remedy) -> Option<String> {
         let rate = RAYS_PER_SECOND_PER_CORE * cores.max(1) as f64;
         let speed = format!("at {} M rays/s on {cores} core(s)", rate / 1e6);
         let at = |rays: f64| format!("{} {speed}", duration(rays / rate));
@@ -102,9 +118,11 @@ impl WorstCase {
         let (cause, remedy) = if self.hits_per_sample > 1.0 {
             (
                 "every reflection and refraction kept, a sample can become",
-                match flags {
-                    true => "a lower --max-depth or a higher --min-weight bounds it",
-                    false => "a lower max_depth or a higher min_weight in [render] bounds it",
+                match remedy {
+                    Remedy::Flags => "a lower --max-depth or a higher --min-weight bounds it",
+                    Remedy::SceneKeys => {
+                        "a lower max_depth or a higher min_weight in [render] bounds it"
+                    }
                 },
             )
         } else {
@@ -131,15 +149,16 @@ impl WorstCase {
                 shown_amount(per_sample)
             )
         } else {
-            // Those trees hold more than the cap and at most the worst case: the render's work
-            // lies between, and both ends are said.
+            // Those trees hold more than the cap and at most the worst case: the probe says
+            // the render's work lies about between, and both ends are said.
             let least = (p.rays as f64 + p.capped as f64 * (p.tree_cap + 1) as f64)
                 / p.traced() as f64
-                * self.pixel_samples();
+                * self.pixel_samples()
+                * (self.fewest_samples / self.samples);
             format!(
                 "{start}: in a probe of {} pixels {} ray trees passed {} rays, and {worst}; \
-                 counting those at the cap, at least {} in all, and at that, up to {}: {} to \
-                 {} {speed}; {remedy}",
+                 counting those just past the cap, about {} in all, and at that, up to {}: {} \
+                 to {} {speed}; {remedy}",
                 p.pixels,
                 p.capped,
                 p.tree_cap,
@@ -369,26 +388,32 @@ mod tests {
         let (nested, deep) = nested_and_deep();
         let w = WorstCase::of(&deep);
         assert!(w.rays_per_sample > 1e18, "{w:?}");
-        let warning = w.warning(2, None, true).unwrap();
+        let warning = w.warning(2, None, Remedy::Flags).unwrap();
         assert!(warning.contains("years") && warning.contains("a lower --max-depth"));
         // A command without those flags names the scene's keys.
-        let keys = w.warning(2, None, false).unwrap();
+        let keys = w.warning(2, None, Remedy::SceneKeys).unwrap();
         assert!(
             keys.contains("a lower max_depth or a higher min_weight in [render]"),
             "{keys}"
         );
-        assert!(WorstCase::of(&nested).warning(2, None, true).is_none());
+        assert!(WorstCase::of(&nested)
+            .warning(2, None, Remedy::Flags)
+            .is_none());
         // Without secondary rays depth is no remedy: the pixels and samples are.
         let mut flat = nested.clone();
         flat.render.max_depth = 0;
         flat.render.samples = 65536;
         flat.render.width = 16384;
         flat.render.height = 16384;
-        let warning = WorstCase::of(&flat).warning(2, None, true).unwrap();
+        let warning = WorstCase::of(&flat)
+            .warning(2, None, Remedy::Flags)
+            .unwrap();
         assert!(warning.contains("fewer pixels or samples"), "{warning}");
         let showcase =
             crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
-        assert!(WorstCase::of(&showcase).warning(2, None, true).is_none());
+        assert!(WorstCase::of(&showcase)
+            .warning(2, None, Remedy::Flags)
+            .is_none());
     }
 
     #[test]
@@ -403,40 +428,57 @@ mod tests {
             capped,
         };
         // Ten rays a sample: the render is seconds, whatever the worst case.
-        assert_eq!(w.warning(2, Some(&probed(10_240, 0)), true), None);
+        assert_eq!(w.warning(2, Some(&probed(10_240, 0)), Remedy::Flags), None);
         // Trees that fill more than the hour: warned of, by what the probe found.
         let pixel_samples = (deep.render.width * deep.render.height) as f64;
         let per_sample = 2.0 * WARN_SECONDS * RAYS_PER_SECOND_PER_CORE * 2.0 / pixel_samples;
-        let heavy = w.warning(2, Some(&probed((per_sample * 1024.0) as u64, 0)), true);
+        let heavy = w.warning(
+            2,
+            Some(&probed((per_sample * 1024.0) as u64, 0)),
+            Remedy::Flags,
+        );
         let heavy = heavy.unwrap();
         assert!(heavy.contains("a probe of 1024 pixels traced") && heavy.contains("2.0 h"));
         assert!(heavy.contains("fewer pixels or samples"), "{heavy}");
         // One tree past the cap counts at 2⁶⁵ hits: the worst case stands.
-        let cut = w.warning(2, Some(&probed(10_000, 1)), true).unwrap();
+        let cut = w
+            .warning(2, Some(&probed(10_000, 1)), Remedy::Flags)
+            .unwrap();
         assert!(
             cut.contains("1 ray trees passed 16384 rays") && cut.contains("years"),
             "{cut}"
         );
-        // And at least at the cap: (10,000 + 16,385) / 1024 a sample over the frame's pixel
-        // samples, the least the render can take.
+        // And just past the cap: (10,000 + 16,385) / 1024 a sample over the frame's pixel
+        // samples, the probe's estimate of the least.
         let least = (10_000.0 + 16_385.0) / 1024.0 * w.pixel_samples();
-        assert!(
-            cut.contains(&format!(
-                "at the cap, at least {} in all",
-                shown_amount(least)
-            )),
-            "{cut}"
-        );
+        let about = |least: f64| format!("just past the cap, about {} in all", shown_amount(least));
+        assert!(cut.contains(&about(least)), "{cut}");
+        // Under the adaptive sampler a pixel may take one sample of its 16: the least is 1/16.
+        let mut adaptive = deep.clone();
+        adaptive.render.sampler = crate::scene::SamplerKind::Adaptive;
+        adaptive.render.samples = 16;
+        let a = WorstCase::of(&adaptive);
+        let cut = a
+            .warning(2, Some(&probed(10_000, 1)), Remedy::Flags)
+            .unwrap();
+        assert!(cut.contains(&about(least)), "{cut}");
+        assert_eq!(a.pixel_samples(), 16.0 * w.pixel_samples());
         assert!(cut.contains("a lower --max-depth"), "{cut}");
         // A probe never warns of a render whose worst case does not.
         let light = WorstCase::of(&nested);
-        assert_eq!(light.warning(2, Some(&probed(10_000, 1)), true), None);
+        assert_eq!(
+            light.warning(2, Some(&probed(10_000, 1)), Remedy::Flags),
+            None
+        );
         // Nothing probed: the worst case alone.
         let none = probed(0, 0);
         let none = Probed {
             finished: 0,
             ..none
         };
-        assert_eq!(w.warning(2, Some(&none), true), w.warning(2, None, true));
+        assert_eq!(
+            w.warning(2, Some(&none), Remedy::Flags),
+            w.warning(2, None, Remedy::Flags)
+        );
     }
 }

@@ -185,6 +185,7 @@ fn bad_gltf_input_is_one_clear_error() {
     };
     versioned("2.1", None).unwrap();
     versioned("2.1", Some("2.0")).unwrap();
+    versioned("2.0", Some("1.0")).unwrap();
     let e = versioned("2.1", Some("2.1")).unwrap_err().to_string();
     assert!(
         e.contains("a glTF file whose minVersion is \"2.1\"; traco reads glTF 2.0"),

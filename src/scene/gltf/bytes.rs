@@ -75,7 +75,7 @@ pub fn check_extents(doc: &Document) -> Result<(), String> {
             .and_then(|s| s.checked_add(offset))
             .and_then(|s| s.checked_add(size));
         if end.is_none_or(|end| end > view.length()) {
-            // The stride, where it spaces the elements, is what makes them not fit: said.
+            // Where a stride spaces the elements, the bytes they need by it are said.
             let spacing = match stride == size {
                 true => String::new(),
                 false => {

@@ -318,10 +318,15 @@ impl<'a> Importer<'a> {
                 })?;
                 // Messages name the image within this glTF file, and its own file if it has one,
                 // as they do when that file cannot be read.
-                let image = format!("image {source}");
-                let unreadable = match &bytes.path {
-                    Some(p) => format!("{image}: cannot read {}", p.display()),
-                    None => format!("{image}: cannot decode its bytes"),
+                let (image, unreadable) = match &bytes.path {
+                    Some(p) => (
+                        format!("image {source} ({})", p.display()),
+                        format!("image {source}: cannot read {}", p.display()),
+                    ),
+                    None => (
+                        format!("image {source}"),
+                        format!("image {source}: cannot decode its bytes"),
+                    ),
                 };
                 let img = texture::decode_named(&image, &unreadable, &bytes.data)
                     .map_err(|e| ImportError::new(format!("{}: {e}", self.name)))?;
@@ -394,6 +399,14 @@ impl<'a> Importer<'a> {
             ));
             return;
         }
+        let position = to_world.transform_point3(DVec3::ZERO);
+        if !position.is_finite() {
+            self.warn(format!(
+                "node {} has {OVERFLOWS}: its light is skipped",
+                node_name(node)
+            ));
+            return;
+        }
         // KHR_lights_punctual: the range, like the intensity, is not scaled by the node's
         // transform; the schema wants it positive, and without one (or beyond f32, infinite)
         // the light reaches everywhere.
@@ -408,14 +421,6 @@ impl<'a> Importer<'a> {
             }
             r => r,
         };
-        let position = to_world.transform_point3(DVec3::ZERO);
-        if !position.is_finite() {
-            self.warn(format!(
-                "node {} has {OVERFLOWS}: its light is skipped",
-                node_name(node)
-            ));
-            return;
-        }
         self.parts.lights.push(Light {
             position,
             emission,

@@ -179,7 +179,15 @@ fn read(
             asset.version
         )));
     }
-    if let Some(min) = asset.min_version.as_ref().filter(|m| m.as_str() != "2.0") {
+    // As numbers: "1.0" or "2.0" asks nothing more of a 2.0 reader; "2.1" or "3.0" does.
+    let later = |v: &str| {
+        let mut parts = v.split('.').map(|p| p.trim().parse::<u64>().ok());
+        match (parts.next().flatten(), parts.next().flatten(), parts.next()) {
+            (Some(major), Some(minor), None) => (major, minor) > (2, 0),
+            _ => true,
+        }
+    };
+    if let Some(min) = asset.min_version.as_ref().filter(|m| later(m)) {
         return Err(cannot(&format!(
             "a glTF file whose minVersion is {min:?}; traco reads glTF 2.0"
         )));

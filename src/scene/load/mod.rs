@@ -377,7 +377,10 @@ impl Loader<'_> {
                 });
             }
         }
-        self.warn_of_shut_lights(&raw.lights, &raw.objects, &lights, &instances, &materials);
+        // Without shadow rays a light shines through every surface: none is shut in.
+        if render.shadows {
+            self.warn_of_shut_lights(&raw.lights, &raw.objects, &lights, &instances, &materials);
+        }
         for (i, name) in mesh_names.iter().enumerate() {
             let used = instances
                 .iter()

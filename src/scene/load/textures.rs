@@ -180,7 +180,7 @@ impl Loader<'_> {
         )
     }
 
-    /// Textures that cannot show: on no material, or only on materials no object uses.
+    /// Textures that cannot show: on no material, or only on materials no object wears.
     pub(super) fn warn_of_unused_textures(
         &mut self,
         textures: &Textures,
@@ -207,7 +207,7 @@ impl Loader<'_> {
                     self.text,
                     at..at,
                     format!(
-                        "texture {:?} is on material {}, which no object uses",
+                        "texture {:?} is on material {}, which no object wears",
                         t.name,
                         names.join(", ")
                     ),
