@@ -359,27 +359,26 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
     let dir = temp_dir("json");
     let out = dir.join("p.png");
     let scene = common::repo().join("scenes/showcase.toml");
-    let o = traco(&[
-        "render",
-        scene.to_str().unwrap(),
+    // The showcase's JSON log at this size, each line parsed.
+    let json_log = |args: &[&str]| -> Vec<serde_json::Value> {
+        let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
+        let base = ["render", s, "--progress", "json", "-o", o, "--samples"];
+        let o = traco(&[&base[..], args].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
+            .collect()
+    };
+    let lines = json_log(&[
+        "16",
         "--backend",
         "cpu",
         "--width",
         "640",
         "--height",
         "360",
-        "--samples",
-        "16",
-        "--progress",
-        "json",
-        "-o",
-        out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let lines: Vec<serde_json::Value> = stderr(&o)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
-        .collect();
     let progress: Vec<&serde_json::Value> =
         lines.iter().filter(|l| l["event"] == "progress").collect();
     let fractions: Vec<f64> = progress
@@ -441,25 +440,7 @@ fn json_progress_lines_parse_reach_one_and_extrapolate_the_eta() {
     // One clock for the lines and the summary under `auto` too, whose choice of backend (tens
     // of milliseconds probing the adapters) is part of the render's time: the last line's
     // elapsed is not past the summary's seconds (the reporter starts a moment before the render).
-    let o = traco(&[
-        "render",
-        scene.to_str().unwrap(),
-        "--width",
-        "16",
-        "--height",
-        "9",
-        "--samples",
-        "1",
-        "--progress",
-        "json",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let lines: Vec<serde_json::Value> = stderr(&o)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
-        .collect();
+    let lines = json_log(&["1", "--width", "16", "--height", "9"]);
     let last = lines.iter().rfind(|l| l["event"] == "progress").unwrap();
     let done = lines.last().unwrap();
     let (elapsed, seconds) = (

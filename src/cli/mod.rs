@@ -429,8 +429,19 @@ mod tests {
                 help(id)
             );
         }
+        // The numbers' ranges, which the scene's rules check: in their own words.
+        assert!(
+            help("min_weight").contains("in 0..=1"),
+            "{}",
+            help("min_weight")
+        );
+        assert!(
+            help("exposure").contains("from 1e-18 to 1e18"),
+            "{}",
+            help("exposure")
+        );
         // Negative control: a flag without a range gives none.
-        assert!(!help("exposure").contains("..="), "{}", help("exposure"));
+        assert!(!help("adapter").contains("..="), "{}", help("adapter"));
     }
 
     #[test]

@@ -338,7 +338,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 21] = [
+    let cases: [Case; 23] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -471,6 +471,17 @@ fn malformed_files_are_refused_without_a_panic() {
             "undecodable-data",
             |j| coloured_by(j, json!({ "uri": "data:image/png;base64,AAAA" })),
             "image 0: cannot decode its bytes: ",
+        ),
+        // A data URI not in base64, and base64 that is not: said as such, in a clause.
+        (
+            "plain-data",
+            |j| coloured_by(j, json!({ "uri": "data:image/png,abc" })),
+            "image 0's data URI is not base64 (`data:TYPE;base64,…`)",
+        ),
+        (
+            "bad-base64",
+            |j| coloured_by(j, json!({ "uri": "data:image/png;base64,!!!!" })),
+            "image 0's data URI: invalid byte 33, offset 0",
         ),
     ];
     for (name, break_it, want) in cases {

@@ -267,9 +267,25 @@ pub fn images(
 /// too) against `base`, the glTF file's directory, never the working directory.
 fn uri_bytes(base: &Path, uri: &str, label: String) -> Result<Bytes, String> {
     if uri.starts_with("data:") {
-        // The crate decodes data URIs itself (base64), without touching the file system.
-        let data = gltf::buffer::Data::from_source(Source::Uri(uri), None)
-            .map_err(|e| format!("{label}'s data URI: {e}"))?;
+        // The crate would decode any other data URI as base64 too, and fail in its words.
+        if !uri.contains(";base64,") {
+            return Err(format!(
+                "{label}'s data URI is not base64 (`data:TYPE;base64,…`), the one encoding glTF's are in"
+            ));
+        }
+        // The crate decodes data URIs itself (base64), without touching the file system; its
+        // message is a sentence ("Invalid byte 33, offset 0."), said here as a clause.
+        let data = gltf::buffer::Data::from_source(Source::Uri(uri), None).map_err(|e| {
+            let text = e.to_string();
+            let text = text.trim_end_matches('.');
+            let mut chars = text.chars();
+            let first = chars.next().map(|c| c.to_lowercase().to_string());
+            format!(
+                "{label}'s data URI: {}{}",
+                first.unwrap_or_default(),
+                chars.as_str()
+            )
+        })?;
         return Ok(Bytes {
             label,
             path: None,
