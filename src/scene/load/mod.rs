@@ -381,21 +381,22 @@ impl Loader<'_> {
         if render.shadows {
             self.warn_of_shut_lights(&raw.lights, &raw.objects, &lights, &instances, &materials);
         }
-        for (i, name) in mesh_names.iter().enumerate() {
-            let used = instances
-                .iter()
-                .any(|o| matches!(o.shape, super::Shape::Mesh { mesh } if mesh as usize == i));
-            if !used {
-                let at = name.span().start;
-                self.warnings.push(Warning::at(
-                    self.text,
-                    at..at,
-                    format!(
-                        "mesh {:?} is used by no object: it is built all the same",
-                        name.get_ref()
-                    ),
-                ));
+        let mut used = vec![false; mesh_names.len()];
+        for o in &instances {
+            if let super::Shape::Mesh { mesh } = o.shape {
+                used[mesh as usize] = true;
             }
+        }
+        for (name, _) in mesh_names.iter().zip(&used).filter(|(_, &u)| !u) {
+            let at = name.span().start;
+            self.warnings.push(Warning::at(
+                self.text,
+                at..at,
+                format!(
+                    "mesh {:?} is used by no object: it is built all the same",
+                    name.get_ref()
+                ),
+            ));
         }
         let mut parts = Parts {
             materials,
