@@ -31,6 +31,11 @@ pub fn number(text: &str) -> Result<f64, String> {
     }
 }
 
+/// The first item of a list flag that an earlier one equals: measured twice, as two rows.
+pub fn twice<T: PartialEq + Copy>(list: &[T]) -> Option<T> {
+    (list.iter().enumerate()).find_map(|(i, x)| list[..i].contains(x).then_some(*x))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

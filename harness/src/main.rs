@@ -53,22 +53,21 @@ pub fn input(message: impl Into<String>) -> anyhow::Error {
 /// the choice of one, is not.
 pub fn path(text: &str) -> Result<traco::options::Backend, String> {
     use traco::options::Backend;
-    match text.trim() {
-        "cpu" => Ok(Backend::Cpu),
-        "gpu" => Ok(Backend::Gpu),
-        other => Err(format!("{other:?} is not a path: cpu or gpu")),
-    }
+    [Backend::Cpu, Backend::Gpu]
+        .into_iter()
+        .find(|b| b.name() == text.trim())
+        .ok_or_else(|| format!("{:?} is not a path: cpu or gpu", text.trim()))
 }
 
-/// A list that names nothing twice, which would be measured twice, as two rows; `shown` is
-/// how the flag's value writes an item.
-pub fn once<T: PartialEq>(
+/// A list that names nothing twice (`traco::flags::twice`); `shown` is how the flag's value
+/// writes an item.
+pub fn once<T: PartialEq + Copy>(
     flag: &str,
     list: &[T],
     shown: impl Fn(&T) -> String,
 ) -> anyhow::Result<()> {
-    match (list.iter().enumerate()).find(|(i, x)| list[..*i].contains(x)) {
-        Some((_, x)) => Err(input(format!("{flag} names {} twice", shown(x)))),
+    match traco::flags::twice(list) {
+        Some(x) => Err(input(format!("{flag} names {} twice", shown(&x)))),
         None => Ok(()),
     }
 }

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use traco::backend::{render, render_noting};
-use traco::flags::{whole, MAX_RUNS};
+use traco::flags::{twice, whole, MAX_RUNS};
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene::{self, MAX_IMAGE_SIDE, MAX_SAMPLES};
@@ -209,9 +209,4 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
             .map_err(Failure::Other)?;
     }
     Ok(())
-}
-
-/// The first item of `list` that an earlier one equals.
-fn twice<T: PartialEq + Copy>(list: &[T]) -> Option<T> {
-    (list.iter().enumerate()).find_map(|(i, x)| list[..i].contains(x).then_some(*x))
 }
