@@ -21,14 +21,55 @@ pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, S
 }
 
 /// A number: "not a number" rather than the parser's "invalid float literal"; a finite one,
-/// as every number in a scene is (`1e400` and `inf` read as infinity). Its range is the
-/// setting's, checked with the scene's own.
+/// as every number in a scene is (`1e400` and `inf` read as infinity).
 pub fn number(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(v) if v.is_infinite() => Err(format!("{} is beyond f64's range", text.trim())),
         _ => Err("not a number".to_string()),
     }
+}
+
+/// A number for a flag whose rule is `range` (the scene setting's own, declared once in
+/// `traco::scene`), refused at the flag in the rule's words: "2 is not in 0..=1".
+pub fn number_in(
+    range: std::ops::RangeInclusive<f64>,
+) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |text| {
+        let v = number(text)?;
+        match range.contains(&v) {
+            true => Ok(v),
+            false => Err(format!("{} is not in {}", text.trim(), rule(&range))),
+        }
+    }
+}
+
+/// A range as its settings' messages write it: `0..=1`, `1e-18..=1e18`.
+pub fn rule(range: &std::ops::RangeInclusive<f64>) -> String {
+    let short = |v: f64| {
+        let s = format!("{v:?}");
+        s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+    };
+    format!("{}..={}", short(*range.start()), short(*range.end()))
+}
+
+/// One of a choice flag's names (`--backend`, `--sampler`, `--progress`), an unknown one
+/// answered alike for every such flag: `unknown backend "x" (expected one of cpu, gpu, auto)`.
+pub fn choice<T: Copy>(
+    what: &str,
+    all: &[T],
+    name: fn(T) -> &'static str,
+    text: &str,
+) -> Result<T, String> {
+    (all.iter().copied())
+        .find(|&t| name(t) == text)
+        .ok_or_else(|| {
+            let names: Vec<&str> = all.iter().map(|&t| name(t)).collect();
+            format!(
+                "unknown {what} {text:?} (expected one of {})",
+                names.join(", ")
+            )
+        })
 }
 
 /// The first item of a list flag that an earlier one equals: measured twice, as two rows.
@@ -59,5 +100,24 @@ mod tests {
         assert_eq!(number("1e400"), Err("1e400 is beyond f64's range".into()));
         assert_eq!(number("-inf"), Err("-inf is beyond f64's range".into()));
         assert_eq!(number("NaN"), Err("not a number".into()));
+        let fraction = number_in(0.0..=1.0);
+        assert_eq!(fraction("1"), Ok(1.0));
+        assert_eq!(fraction("0"), Ok(0.0));
+        assert_eq!(fraction("2"), Err("2 is not in 0..=1".into()));
+        assert_eq!(fraction("-1e-300"), Err("-1e-300 is not in 0..=1".into()));
+        assert_eq!(fraction("nan"), Err("not a number".into()));
+        let exposure = number_in(1e-18..=1e18);
+        assert_eq!(exposure("0"), Err("0 is not in 1e-18..=1e18".into()));
+        assert_eq!(exposure("1e18"), Ok(1e18));
+    }
+
+    #[test]
+    fn an_unknown_choice_is_answered_with_the_names() {
+        let names = |b: bool| if b { "yes" } else { "no" };
+        assert_eq!(choice("answer", &[true, false], names, "no"), Ok(false));
+        assert_eq!(
+            choice("answer", &[true, false], names, "No"),
+            Err("unknown answer \"No\" (expected one of yes, no)".into())
+        );
     }
 }

@@ -29,13 +29,7 @@ impl std::str::FromStr for Backend {
     type Err = String;
 
     fn from_str(name: &str) -> Result<Backend, String> {
-        Backend::ALL
-            .into_iter()
-            .find(|b| b.name() == name)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Backend::ALL.iter().map(|b| b.name()).collect();
-                format!("expected one of {}", names.join(", "))
-            })
+        crate::flags::choice("backend", &Backend::ALL, Backend::name, name)
     }
 }
 

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use traco::backend::render;
 use traco::compare::{flip_mean, psnr, rmse};
 use traco::film::Film;
-use traco::flags::{number, whole, MAX_RUNS};
+use traco::flags::{number_in, whole, MAX_RUNS};
 use traco::measure::{machine, median};
 use traco::options::{Backend, RenderOptions};
 use traco::scene::{self, SamplerKind, Scene, MAX_IMAGE_SIDE, MAX_SAMPLES};
@@ -48,7 +48,7 @@ pub struct TradeoffArgs {
     pub configs: Option<String>,
     /// The adaptive sampler's thresholds (`[render] adaptive_threshold`), comma-separated: the
     /// adaptive configurations run at each; without, at each scene's own.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, value_parser = number_in(scene::FRACTION))]
     pub adaptive_threshold: Vec<f64>,
     /// Directory for tradeoff.md, tradeoff.csv, tradeoff.svg and tradeoff.png.
     #[arg(long, default_value = "docs/tradeoff")]

@@ -13,9 +13,9 @@ mod render;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use traco::flags::{number, whole};
+use traco::flags::{number_in, whole};
 use traco::options::Backend;
-use traco::scene::{MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
+use traco::scene::{EXPOSURE, FRACTION, MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
 
 #[derive(Parser)]
 #[command(
@@ -75,7 +75,7 @@ pub struct RenderArgs {
     pub sampler: Option<traco::scene::SamplerKind>,
     /// The adaptive sampler's threshold, in 0..=1: how far apart (sRGB-encoded) samples or
     /// neighbouring pixels may be before a pixel gets more samples.
-    #[arg(long, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, allow_negative_numbers = true, value_parser = number_in(FRACTION))]
     pub adaptive_threshold: Option<f64>,
     /// Reflection and refraction bounces a ray may take, 0..=64 (0: direct light only).
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, MAX_RAY_DEPTH))]
@@ -86,11 +86,11 @@ pub struct RenderArgs {
     pub seed: Option<u32>,
     /// Secondary rays lighter than this, in 0..=1, are not traced (0: trace every ray to max
     /// depth).
-    #[arg(long, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, allow_negative_numbers = true, value_parser = number_in(FRACTION))]
     pub min_weight: Option<f64>,
     /// A linear factor on every pixel, from 1e-18 to 1e18 (for photometric lights, as glTF
     /// files have).
-    #[arg(long, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, allow_negative_numbers = true, value_parser = number_in(EXPOSURE))]
     pub exposure: Option<f64>,
     /// CPU worker threads, 1..=1024 (default: one per core): the CPU path's, and on the GPU
     /// path those of the coarse pass that weighs rows for `--tile` and the progress.
@@ -126,7 +126,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
     pub tile: Option<String>,
     /// auto (a bar on a terminal, else a line every 5 s), plain, json or none.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, default_value = "auto")]
     pub progress: progress::Mode,
     /// No progress, tile line or summary: only warnings, notices and errors, as lines (whatever
     /// `--progress` says) or, with `--progress json`, as JSON events.

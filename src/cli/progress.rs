@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use traco::options::Done;
 use traco::piece::Crop;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
     /// A bar on a terminal; elsewhere a plain line every few seconds.
     Auto,
@@ -20,11 +20,24 @@ pub enum Mode {
     /// No progress and no summary: only warnings, notices and errors.
     None,
     /// `--quiet` with `--progress json`: only warnings, notices and errors, each an object.
-    #[value(skip)]
     QuietJson,
 }
 
+/// For `--progress`: the modes a user names (QuietJson is `--quiet` with `json`).
+impl std::str::FromStr for Mode {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Mode, String> {
+        let all = [Mode::Auto, Mode::Plain, Mode::Json, Mode::None];
+        traco::flags::choice("progress mode", &all, Mode::name, name)
+    }
+}
+
 impl Mode {
+    fn name(self) -> &'static str {
+        ["auto", "plain", "json", "none", "quiet json"][self as usize]
+    }
+
     /// Whether the log's lines are JSON objects.
     pub fn json(self) -> bool {
         matches!(self, Mode::Json | Mode::QuietJson)

@@ -29,6 +29,7 @@ pub use transform::Transform;
 pub use work::{shown_amount, Probed, Remedy, WorstCase};
 
 use glam::{DVec2, DVec3};
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone)]
@@ -157,15 +158,8 @@ impl std::str::FromStr for Traversal {
     type Err = String;
 
     fn from_str(name: &str) -> Result<Self, String> {
-        [Traversal::Auto, Traversal::Software, Traversal::Hardware]
-            .into_iter()
-            .find(|t| t.name() == name)
-            .ok_or_else(|| {
-                format!(
-                    "unknown traversal {name:?} (expected one of {})",
-                    Traversal::NAMES.join(", ")
-                )
-            })
+        let all = [Traversal::Auto, Traversal::Software, Traversal::Hardware];
+        crate::flags::choice("traversal", &all, Traversal::name, name)
     }
 }
 
@@ -241,15 +235,7 @@ impl std::str::FromStr for SamplerKind {
     type Err = String;
 
     fn from_str(name: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == name)
-            .ok_or_else(|| {
-                format!(
-                    "unknown sampler {name:?} (expected one of {})",
-                    SamplerKind::NAMES.join(", ")
-                )
-            })
+        crate::flags::choice("sampler", &Self::ALL, SamplerKind::name, name)
     }
 }
 
@@ -314,22 +300,23 @@ pub(crate) fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, St
             ),
         ));
     }
-    if !(0.0..=1.0).contains(&render.adaptive_threshold) {
+    if !FRACTION.contains(&render.adaptive_threshold) {
         return Err((
             Setting::AdaptiveThreshold,
             format!(
-                "adaptive_threshold must be in 0..=1, not {:?}",
+                "adaptive_threshold must be in {}, not {:?}",
+                crate::flags::rule(&FRACTION),
                 render.adaptive_threshold
             ),
         ));
     }
-    // Bounded below as above, so that it is a normal f32 (the film is exposed in f32): 1e-320
-    // is positive but would make every pixel black.
-    if !(render.exposure >= 1e-18 && render.exposure <= MAX_RADIANCE) {
+    if !EXPOSURE.contains(&render.exposure) {
         return Err((
             Setting::Exposure,
             format!(
-                "exposure must be positive, from 1e-18 to {MAX_RADIANCE:e}, not {:?}",
+                "exposure must be positive, from {:e} to {:e}, not {:?}",
+                EXPOSURE.start(),
+                EXPOSURE.end(),
                 render.exposure
             ),
         ));
@@ -343,16 +330,25 @@ pub(crate) fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, St
             ),
         ));
     }
-    if !(0.0..=1.0).contains(&render.min_weight) {
+    if !FRACTION.contains(&render.min_weight) {
         return Err((
             Setting::MinWeight,
             // Shortest form, as exposure's: 1e-300 or 2.0, never hundreds of digits.
-            format!("min_weight must be in 0..=1, not {:?}", render.min_weight),
+            format!(
+                "min_weight must be in {}, not {:?}",
+                crate::flags::rule(&FRACTION),
+                render.min_weight
+            ),
         ));
     }
     Ok(())
 }
 
+/// The range of `adaptive_threshold` and `min_weight`, in the scene and at their flags.
+pub const FRACTION: RangeInclusive<f64> = 0.0..=1.0;
+/// The range of `exposure`: bounded below so that it is a normal f32 (the film is exposed in
+/// f32; 1e-320 is positive but would make every pixel black).
+pub const EXPOSURE: RangeInclusive<f64> = 1e-18..=MAX_RADIANCE;
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// 256×256: enough for any reference image, and it keeps sample indices far from overflow.
 pub const MAX_SAMPLES: u32 = 65536;

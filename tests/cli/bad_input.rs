@@ -249,12 +249,38 @@ fn bad_overrides_and_usage_exit_2() {
     );
     let e = refused(&traco(&["merge", "a.exr"]));
     assert!(e.contains("--output <OUTPUT>"), "{e}");
-    // An override's error gives the value; a negative exposure is a value, not a flag.
+    // A number out of its setting's range is refused at the flag, by the scene's own rule; a
+    // negative exposure is a value, not a flag.
     let e = refused(&traco(&["render", s, "--exposure", "-1"]));
-    assert!(e.contains("exposure must be positive"), "{e}");
+    assert!(
+        e.contains("invalid value '-1' for '--exposure <EXPOSURE>': -1 is not in 1e-18..=1e18"),
+        "{e}"
+    );
     // Positive but no normal f32: every pixel would be black.
     let e = refused(&traco(&["render", s, "--exposure", "1e-320"]));
-    assert!(e.contains("from 1e-18 to 1e18, not 1e-320"), "{e}");
+    assert!(e.contains("1e-320 is not in 1e-18..=1e18"), "{e}");
+    let e = refused(&traco(&["render", s, "--min-weight", "2"]));
+    assert!(
+        e.contains("'--min-weight <MIN_WEIGHT>': 2 is not in 0..=1"),
+        "{e}"
+    );
+    let e = refused(&traco(&["render", s, "--adaptive-threshold", "-0.1"]));
+    assert!(e.contains("-0.1 is not in 0..=1"), "{e}");
+    // Every choice flag answers an unknown name in the same words, with the names it takes.
+    for (flag, what, names) in [
+        ("--backend", "backend", "cpu, gpu, auto"),
+        (
+            "--sampler",
+            "sampler",
+            "uniform, stratified, grid, adaptive",
+        ),
+        ("--traversal", "traversal", "auto, software, hardware"),
+        ("--progress", "progress mode", "auto, plain, json, none"),
+    ] {
+        let e = refused(&traco(&["render", s, flag, "Fast"]));
+        let said = format!("unknown {what} \"Fast\" (expected one of {names})");
+        assert!(e.contains(&said), "{flag}: {e}");
+    }
     // A negative number is a value too: the rule it breaks is named.
     let e = refused(&traco(&["render", s, "--seed", "-1"]));
     assert!(e.contains("invalid value '-1' for '--seed"), "{e}");
