@@ -113,6 +113,19 @@ pub fn image_limits(side: u32) -> image::Limits {
     limits
 }
 
+/// An EXR decoder's fault in words: an empty file, or one cut short (a copy or transfer that
+/// stopped), said as such, not as the decoder's "reference to missing bytes".
+pub fn exr_fault(e: impl std::fmt::Display, len: usize) -> String {
+    let said = e.to_string();
+    if len == 0 {
+        "the file is empty".to_string()
+    } else if said.contains("missing bytes") || said.contains("fill whole buffer") {
+        format!("cut short: its {len} bytes end before its pixels do")
+    } else {
+        said
+    }
+}
+
 /// Whether every layer of the EXR file `bytes` is at most `side` pixels a side, and its largest
 /// one's f32 RGB pixels can be decoded, read from its headers alone: its decoder allocates a
 /// layer's pixels as soon as it has read them, so a header of a few bytes could ask for more
@@ -141,5 +154,23 @@ pub fn exr_within(bytes: &[u8], side: usize) -> Result<Option<exr::meta::MetaDat
             gib(s.area() as u64 * 24)
         )),
         _ => Ok(Some(meta)),
+    }
+}
+
+/// Whether `a` and `b` name one file that exists (through symbolic and hard links and `..`).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    // By device and inode where there are such, so that a hard link counts too.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
     }
 }

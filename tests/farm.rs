@@ -229,6 +229,14 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
     assert!(traco(&args).status.success());
     render(&["--crop", "0,10,96,30"], "overlap.exr");
     std::fs::write(path("corrupt.exr"), b"not an exr").unwrap();
+    // A piece whose copy stopped part way, and one that never began.
+    let whole_piece = std::fs::read(&pieces[1]).unwrap();
+    std::fs::write(path("cut.exr"), &whole_piece[..whole_piece.len() / 2]).unwrap();
+    std::fs::write(path("empty.exr"), b"").unwrap();
+    let (cut, empty) = (path("cut.exr"), path("empty.exr"));
+    // Another spelling of t1.exr (`.` would be read away as a path's component).
+    let up = dir.file_name().unwrap().to_str().unwrap();
+    let same = format!("{}/../{up}/t1.exr", dir.display());
     let png_piece = path("whole.png");
     // An EXR of another writer: told by its header, without decoding its pixels.
     let foreign = path("foreign.exr");
@@ -240,7 +248,23 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
         path("other-seed.exr"),
         path("corrupt.exr"),
     );
-    let cases: [(&str, Vec<&str>, &str); 7] = [
+    let cases: [(&str, Vec<&str>, &str); 11] = [
+        (
+            "cut short",
+            vec![&pieces[0], &cut, &pieces[2]],
+            "cut.exr: not a readable EXR piece (cut short: its ",
+        ),
+        ("empty", vec![&pieces[0], &empty], "(the file is empty)"),
+        (
+            "named twice",
+            vec![&pieces[0], &pieces[1], &pieces[1], &pieces[2]],
+            "t1.exr is named twice",
+        ),
+        (
+            "one file by two names",
+            vec![&pieces[0], &pieces[1], &same, &pieces[2]],
+            "are one file, named twice",
+        ),
         (
             "another renderer",
             vec![&pieces[0], &gpu_piece, &pieces[2]],

@@ -24,7 +24,8 @@ const COMPARE_BYTES_PER_PIXEL: u64 = 96;
 /// test machines) to be told before it starts.
 const LONG_COMPARE_PIXELS: u64 = 1 << 24;
 
-/// Exit status 0 when the images agree within the CPU-versus-GPU tolerance, 1 when not.
+/// Exit status 0 when the images agree within the CPU-versus-GPU tolerance, 1 when not, 2 when
+/// an image cannot be read or the diff written.
 pub fn run(args: CompareArgs) -> Result<(), Failure> {
     if let Some(path) = &args.diff {
         super::check_writable_image(path)?;
@@ -79,7 +80,9 @@ pub fn run(args: CompareArgs) -> Result<(), Failure> {
         for d in &c.differences {
             diff.pixels[(d.y * a.width + d.x) as usize] = [1.0, 0.0, 0.0];
         }
-        diff.write(path)?;
+        // Exit status 2, as for an image that cannot be read: 1 says the images differ.
+        diff.write(path)
+            .map_err(|e| Failure::Input(super::one_line(&e)))?;
     }
     // The whole comparison is the output above: the error says what missed.
     let missed = c.missed(Tolerance::CROSS_PRECISION);

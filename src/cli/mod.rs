@@ -42,7 +42,8 @@ enum Command {
     /// Time renders on each backend: medians of warm runs, as a Markdown table.
     Bench(bench::BenchArgs),
     /// Compare two images as the CPU-versus-GPU tests do: exit 0 when at least 99.9 % of the
-    /// pixels are within 1/255 and the mean FLIP is at most 0.005, 1 when not.
+    /// pixels are within 1/255 and the mean FLIP is at most 0.005, 1 when not, 2 when an image
+    /// cannot be read or the diff written.
     Compare(compare::CompareArgs),
     /// Merge the EXR pieces of a frame (`render --tile` or `--crop`) into the frame.
     Merge(merge::MergeArgs),
@@ -290,24 +291,6 @@ pub fn check_writable_image(output: &Path) -> Result<(), Failure> {
     check_writable(output)
 }
 
-/// Whether `a` and `b` name one file that exists (through symbolic and hard links and `..`).
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    // By device and inode where there are such, so that a hard link counts too.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        match (std::fs::metadata(a), std::fs::metadata(b)) {
-            (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
-            _ => false,
-        }
-    }
-    #[cfg(not(unix))]
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    }
-}
-
 /// `output` names none of `inputs` (`what` they are, for the message): writing over one would
 /// lose it. `flag` is the option that named the output.
 pub fn not_over<'p>(
@@ -316,7 +299,10 @@ pub fn not_over<'p>(
     inputs: impl IntoIterator<Item = &'p Path>,
     what: &str,
 ) -> Result<(), Failure> {
-    match inputs.into_iter().find(|p| same_file(p, output)) {
+    match inputs
+        .into_iter()
+        .find(|p| traco::files::same_file(p, output))
+    {
         Some(p) => Err(Failure::Input(format!(
             "{flag} {} is one of {what} ({}): name another output",
             output.display(),

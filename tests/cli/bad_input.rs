@@ -224,6 +224,13 @@ fn bad_overrides_and_usage_exit_2() {
         e.contains("crate.obj: not a scene (.toml, .glb or .gltf) but a mesh"),
         "{e}"
     );
+    // A directory is one, whatever its name says.
+    std::fs::create_dir_all(dir.join("shots.png")).unwrap();
+    let e = refused(&traco(&["check", dir.join("shots.png").to_str().unwrap()]));
+    assert!(
+        e.contains("shots.png: cannot read scene: it is a directory"),
+        "{e}"
+    );
     let e = refused(&traco(&["render", "photo.PNG"]));
     assert!(
         e.contains("photo.PNG: not a scene (.toml, .glb or .gltf) but an image"),

@@ -51,6 +51,33 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
         nowhere.to_str().unwrap(),
     ]));
     assert!(e.contains("does not exist"), "{e}");
+    // An image cut short, or empty, is said to be so, not in the decoder's words.
+    let bytes = std::fs::read(&a).unwrap();
+    let cut = write(&dir, "cut.exr", "");
+    for (len, said) in [
+        (bytes.len() / 2, "cut.exr: cut short: its "),
+        (0, "the file is empty"),
+    ] {
+        std::fs::write(&cut, &bytes[..len]).unwrap();
+        let e = refused(&traco(&[
+            "compare",
+            a.to_str().unwrap(),
+            cut.to_str().unwrap(),
+        ]));
+        assert!(e.contains(said), "{e}");
+    }
+    // One that fails as it is written (a full disk): exit 2 too, the images' verdict printed.
+    let full = dir.join("full.png");
+    std::os::unix::fs::symlink("/dev/full", &full).unwrap();
+    let o = traco(&[
+        "compare",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "--diff",
+        full.to_str().unwrap(),
+    ]);
+    let e = refused(&o);
+    assert!(e.contains("No space left on device"), "{e}");
     // A piece of a frame is no whole image: refused, not compared as black outside it.
     let piece = dir.join("piece.exr");
     let o = render(&scene, &piece, &["--backend", "cpu", "--crop", "3,2,10,5"]);

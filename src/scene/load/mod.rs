@@ -37,7 +37,8 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
         }
         _ => None,
     };
-    if let Some(what) = what {
+    // A directory is said to be one by the read below, whatever its name.
+    if let Some(what) = what.filter(|_| !path.is_dir()) {
         return Err(SceneError::new(
             path,
             format!("not a scene (.toml, .glb or .gltf) but {what}"),
