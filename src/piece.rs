@@ -34,16 +34,22 @@ pub fn bands(scene: &Scene, n: u32) -> Result<Vec<Crop>, String> {
     split(&row_weights(scene), scene.render.width, n)
 }
 
+/// Whether an image of `h` rows has `n` bands of whole rows, told before any row is weighed.
+pub fn bands_fit(n: u32, h: u32) -> Result<(), String> {
+    match n == 0 || n > h {
+        true => Err(format!(
+            "{n} pieces of an image of {h} rows (bands of whole rows: at most {h})"
+        )),
+        false => Ok(()),
+    }
+}
+
 /// `n` bands of whole rows of an image `width` wide whose rows cost `row_cost` (one entry per
 /// row, `row_weights`), cut where the cost of the rows above reaches k/n of the whole:
 /// deterministic, so every task of a farm computes the same split.
 pub fn split(row_cost: &[f64], width: u32, n: u32) -> Result<Vec<Crop>, String> {
     let (w, h) = (width, row_cost.len() as u32);
-    if n == 0 || n > h {
-        return Err(format!(
-            "{n} pieces of an image of {h} rows (bands of whole rows: at most {h})"
-        ));
-    }
+    bands_fit(n, h)?;
     let total: f64 = row_cost.iter().sum();
     // Cut before row y when the rows above reach the next band's share of the cost, or when
     // every row left must start a band of its own.

@@ -41,6 +41,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         traco::gpu::device::select_adapter(Some(name))
             .map_err(|e| Failure::Input(format!("--adapter {name}: {e}")))?;
     }
+    // The command line against the file's settings before the scene is built: on a farm a
+    // mistyped crop or sample count fails at once, not after every task has loaded the scene.
+    if let Some(mut settings) = scene::settings_file(&args.scene) {
+        override_settings(&mut settings, &args)?;
+        piece_of(&args, settings.width, settings.height)?;
+    }
     let mut scene = scene::load_file(&args.scene).map_err(|e| Failure::Input(e.to_string()))?;
     // Not over a file the scene reads (its texture, say).
     super::not_over(
@@ -49,7 +55,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         scene.inputs.iter().map(PathBuf::as_path),
         "the files the scene reads",
     )?;
-    apply_overrides(&mut scene, &args)?;
+    override_settings(&mut scene.render, &args)?;
     let mode = log_mode(&args);
     let say = |kind: &str, message: &str| progress::say(mode, kind, message);
     progress::say_loaded(mode, &args.scene, &scene);
@@ -71,14 +77,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     let r = &scene.render;
     let (w, h) = (r.width, r.height);
-    let piece = match (&args.crop, &args.tile) {
-        (Some(text), _) => Piece::Crop(Crop::parse(text, w, h).map_err(Failure::Input)?),
-        (None, Some(text)) => {
-            let (i, n) = piece::parse_tile(text).map_err(Failure::Input)?;
-            Piece::Tile(i, n)
-        }
-        (None, None) => Piece::Whole,
-    };
+    let piece = piece_of(&args, w, h)?;
     // Before any work, the coarse pass below included: a render that cannot finish is said to
     // be one (for a tile, its share of the frame).
     let pixels = match piece {
@@ -227,8 +226,20 @@ enum Piece {
     Whole,
 }
 
-fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
-    let r = &mut scene.render;
+/// The piece of the `w`×`h` frame that `--crop` or `--tile` asks for.
+fn piece_of(args: &RenderArgs, w: u32, h: u32) -> Result<Piece, Failure> {
+    Ok(match (&args.crop, &args.tile) {
+        (Some(text), _) => Piece::Crop(Crop::parse(text, w, h).map_err(Failure::Input)?),
+        (None, Some(text)) => {
+            let (i, n) = piece::parse_tile(text).map_err(Failure::Input)?;
+            piece::bands_fit(n, h).map_err(|e| Failure::Input(format!("--tile {text}: {e}")))?;
+            Piece::Tile(i, n)
+        }
+        (None, None) => Piece::Whole,
+    })
+}
+
+fn override_settings(r: &mut scene::RenderSettings, args: &RenderArgs) -> Result<(), Failure> {
     r.width = args.width.unwrap_or(r.width);
     r.height = args.height.unwrap_or(r.height);
     r.samples = args.samples.unwrap_or(r.samples);

@@ -22,7 +22,7 @@ mod work;
 pub use camera::{Camera, CameraFrame, FovAxis};
 pub use error::{SceneError, Warning};
 pub use features::Features;
-pub use load::{load_file, load_str};
+pub use load::{load_file, load_str, settings_file};
 pub use texture::{Filter, Image, Mapping, Texture, TextureKind, Wrap};
 pub use tlas::TLAS_MIN_INSTANCES;
 pub use transform::Transform;

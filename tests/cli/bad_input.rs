@@ -514,3 +514,38 @@ fn an_image_whose_light_overflows_is_refused_and_nothing_written() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.exists());
 }
+
+/// A piece or a setting the command line gets wrong is refused from the file's `[render]`
+/// alone, before the scene is built: on a farm a 10-million-triangle mesh takes each task
+/// seconds and gigabytes. A mesh file that is missing shows the order: its error would come
+/// from building.
+#[test]
+fn a_bad_piece_or_setting_is_refused_before_the_scene_is_built() {
+    let dir = temp_dir("before-building");
+    let text = small() + "[meshes.m]\nfile = \"missing.obj\"\n";
+    let scene = write(&dir, "s.toml", &text);
+    let s = scene.to_str().unwrap();
+    let out = dir.join("out.png");
+    let o = out.to_str().unwrap();
+    for (args, said) in [
+        (
+            vec!["--crop", "0,0,99,1"],
+            "--crop 0,0,99,1: needs X0 < X1 <= 16",
+        ),
+        (
+            vec!["--tile", "0/13"],
+            "--tile 0/13: 13 pieces of an image of 12 rows",
+        ),
+        (
+            vec!["--sampler", "grid", "--samples", "5"],
+            "s.toml with the command line's settings: sampler \"grid\" needs a perfect square",
+        ),
+        // The overrides come first: 12 rows, then 13 by --height.
+        (vec!["--tile", "0/13", "--height", "13"], "missing.obj"),
+        (vec![], "missing.obj"),
+    ] {
+        let e = refused(&traco(&[&["render", s, "-o", o][..], &args].concat()));
+        assert!(e.contains(said), "{args:?}: {e}");
+        assert!(!out.exists());
+    }
+}

@@ -68,6 +68,27 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
     load_str(&text, path, &base)
 }
 
+/// The `[render]` settings of the TOML scene at `path`, read without building the scene (a
+/// 10-million-triangle mesh takes seconds), so that a command line can be checked against them
+/// first. None for a glTF file, or where the file does not read: its load says why.
+pub fn settings_file(path: &Path) -> Option<RenderSettings> {
+    let ext = path.extension().and_then(|e| e.to_str());
+    if ext.is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb")) {
+        return None;
+    }
+    let text = String::from_utf8(crate::files::read_file(path).ok()?).ok()?;
+    let raw: RawScene = toml::from_str(&text).ok()?;
+    let loader = Loader {
+        file: path,
+        text: &text,
+        base_dir: Path::new("."),
+        warnings: Vec::new(),
+        sources: Default::default(),
+        imports: Default::default(),
+    };
+    loader.render(raw.render).ok()
+}
+
 /// The parser's bare "duplicate key" with what is given twice: a table's header, or a key.
 fn duplicated(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<String> {
     if message != "duplicate key" {
