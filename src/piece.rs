@@ -31,7 +31,7 @@ const COARSE: u32 = 8;
 
 /// The `n` bands of whole rows covering the image that `--tile I/N` takes one of (see `split`).
 pub fn bands(scene: &Scene, n: u32) -> Result<Vec<Crop>, String> {
-    split(&row_weights(scene), scene.render.width, n)
+    split(&row_weights(scene, None), scene.render.width, n)
 }
 
 /// Whether an image of `h` rows has `n` bands of whole rows, told before any row is weighed.
@@ -78,13 +78,25 @@ pub fn split(row_cost: &[f64], width: u32, n: u32) -> Result<Vec<Crop>, String> 
 /// What one sample of one pixel costs in each row of the image, in the units of
 /// `cpu::cost::row_costs`: read from a render at 1/8 of the resolution and one sample, so the
 /// same on every machine. For splitting a frame into pieces of equal cost, and for progress
-/// that weighs each finished row by what it cost.
-pub fn row_weights(scene: &Scene) -> Vec<f64> {
+/// that weighs each finished row by what it cost. Within `crop` only, where given (a crop's
+/// progress needs no other pixel: a 1×1 crop of a 16384² frame took 3 s of coarse pass over the
+/// whole frame); its rows outside weigh 0.
+pub fn row_weights(scene: &Scene, crop: Option<Crop>) -> Vec<f64> {
     let (w, h) = (scene.render.width, scene.render.height);
     let (cw, ch) = (w.div_ceil(COARSE), h.div_ceil(COARSE));
-    let coarse = crate::cpu::cost::row_costs(scene, cw, ch);
+    let c = crop.unwrap_or(Crop::whole(w, h));
+    let coarse = Crop {
+        x0: c.x0 / COARSE,
+        y0: c.y0 / COARSE,
+        x1: c.x1.div_ceil(COARSE),
+        y1: c.y1.div_ceil(COARSE),
+    };
+    let costs = crate::cpu::cost::row_costs(scene, cw, ch, coarse);
     (0..h)
-        .map(|y| coarse[(y / COARSE) as usize] as f64 / cw as f64)
+        .map(|y| match (c.y0..c.y1).contains(&y) {
+            true => costs[(y / COARSE - coarse.y0) as usize] as f64 / coarse.width() as f64,
+            false => 0.0,
+        })
         .collect()
 }
 
@@ -175,5 +187,38 @@ mod tests {
         // The showcase's sky is cheap: equal-cost bands are not equal-height bands.
         let four = bands(&scene, 4).unwrap();
         assert!(four.iter().any(|b| b.height() != 45), "{four:?}");
+    }
+
+    #[test]
+    fn a_crops_row_weights_are_its_own_pixels_costs() {
+        let mut scene =
+            crate::scene::load_file(std::path::Path::new("scenes/showcase.toml")).unwrap();
+        scene.render.width = 320;
+        scene.render.height = 180;
+        let whole = row_weights(&scene, None);
+        // Whole rows, from one coarse row to another: the whole frame's weights there.
+        let rows = Crop::parse("0,40,320,120", 320, 180).unwrap();
+        let within = row_weights(&scene, Some(rows));
+        assert_eq!(within.len(), 180);
+        for y in 0..180 {
+            let expected = if (40..120).contains(&y) {
+                whole[y]
+            } else {
+                0.0
+            };
+            assert_eq!(within[y], expected, "row {y}");
+        }
+        // The same rows' left and right halves: each weighs its own columns, so one differs
+        // from the whole row and their mean is the whole row's.
+        let left = row_weights(&scene, Some(Crop::parse("0,40,160,120", 320, 180).unwrap()));
+        let right = row_weights(
+            &scene,
+            Some(Crop::parse("160,40,320,120", 320, 180).unwrap()),
+        );
+        assert!((40..120).any(|y| left[y] != whole[y]));
+        for y in 40..120 {
+            let mean = (left[y] + right[y]) / 2.0;
+            assert!((mean - whole[y]).abs() <= 1e-12 * whole[y], "row {y}");
+        }
     }
 }

@@ -103,17 +103,22 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         )));
     }
     // What each row costs (a coarse pass, 1/64 of the pixels at one sample), once: `--tile`
-    // splits by it and the progress weighs finished rows by it. On the cores the render may use.
+    // splits by it and the progress weighs finished rows by it (a crop's, over the crop alone).
+    // On the cores the render may use.
     let weights = if !mode.shows_progress() && args.tile.is_none() {
         vec![1.0; h as usize]
     } else {
+        let within = match piece {
+            Piece::Crop(c) => Some(c),
+            _ => None,
+        };
         match args.threads {
             Some(n) => rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()
                 .map_err(|e| Failure::Other(e.into()))?
-                .install(|| piece::row_weights(&scene)),
-            None => piece::row_weights(&scene),
+                .install(|| piece::row_weights(&scene, within)),
+            None => piece::row_weights(&scene, within),
         }
     };
     let crop = match piece {
