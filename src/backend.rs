@@ -35,6 +35,7 @@ pub fn render_cpu(
             if threads == 1 { "" } else { "s" }
         ),
         renderer: "cpu".into(),
+        ray_queries: false,
         elapsed: start.elapsed(),
         first_pixel: first.get().copied().unwrap_or_default(),
         near_loop_limit: 0,

@@ -113,16 +113,26 @@ pub fn image_limits(side: u32) -> image::Limits {
     limits
 }
 
-/// An EXR decoder's fault in words: an empty file, or one cut short (a copy or transfer that
-/// stopped), said as such, not as the decoder's "reference to missing bytes".
-pub fn exr_fault(e: impl std::fmt::Display, len: usize) -> String {
+/// An empty file, refused as one before any decoder names it by what it lacks.
+pub fn not_empty(bytes: &[u8]) -> Result<(), String> {
+    match bytes.is_empty() {
+        true => Err("the file is empty".to_string()),
+        false => Ok(()),
+    }
+}
+
+/// An EXR decoder's fault in words: an EXR (by its magic number) whose pixels reach past its
+/// end, a copy that stopped or a damaged offset table, said as such, not as the decoder's
+/// "reference to missing bytes"; any other fault in the decoder's words.
+pub fn exr_fault(e: impl std::fmt::Display, bytes: &[u8]) -> String {
     let said = e.to_string();
-    if len == 0 {
-        "the file is empty".to_string()
-    } else if said.contains("missing bytes") || said.contains("fill whole buffer") {
-        format!("cut short: its {len} bytes end before its pixels do")
-    } else {
-        said
+    let exr = bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]);
+    match exr && (said.contains("missing bytes") || said.contains("fill whole buffer")) {
+        true => format!(
+            "cut short or damaged: its {} bytes end before its pixels do",
+            bytes.len()
+        ),
+        false => said,
     }
 }
 
@@ -157,20 +167,54 @@ pub fn exr_within(bytes: &[u8], side: usize) -> Result<Option<exr::meta::MetaDat
     }
 }
 
-/// Whether `a` and `b` name one file that exists (through symbolic and hard links and `..`).
-pub fn same_file(a: &Path, b: &Path) -> bool {
+/// What tells the file at `path` from every other, through symbolic and hard links and `..`;
+/// None where it does not exist.
+pub fn file_id(path: &Path) -> Option<FileId> {
     // By device and inode where there are such, so that a hard link counts too.
     #[cfg(unix)]
     {
         use std::os::unix::fs::MetadataExt;
-        match (std::fs::metadata(a), std::fs::metadata(b)) {
-            (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
-            _ => false,
-        }
+        let m = std::fs::metadata(path).ok()?;
+        Some(FileId::Inode(m.dev(), m.ino()))
     }
     #[cfg(not(unix))]
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
+    path.canonicalize().ok().map(FileId::Path)
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum FileId {
+    Inode(u64, u64),
+    Path(std::path::PathBuf),
+}
+
+/// Whether `a` and `b` name one file that exists (`file_id`).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    file_id(a).is_some_and(|id| file_id(b) == Some(id))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_an_exr_that_ends_before_its_pixels_is_said_to_be_cut_short() {
+        let magic = [0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0];
+        let missing = "invalid: reference to missing bytes";
+        assert_eq!(
+            exr_fault(missing, &magic),
+            "cut short or damaged: its 8 bytes end before its pixels do"
+        );
+        // Not an EXR by its first bytes (two bytes named .exr), or another fault: the
+        // decoder's words.
+        assert_eq!(
+            exr_fault("failed to fill whole buffer", b"ab"),
+            "failed to fill whole buffer"
+        );
+        assert_eq!(
+            exr_fault("invalid: channel name", &magic),
+            "invalid: channel name"
+        );
+        assert_eq!(not_empty(b""), Err("the file is empty".to_string()));
+        assert_eq!(not_empty(b"x"), Ok(()));
     }
 }

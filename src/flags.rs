@@ -22,7 +22,7 @@ pub fn whole<T: TryFrom<i128>>(lo: u32, hi: u32) -> impl Fn(&str) -> Result<T, S
 
 /// A number: "not a number" rather than the parser's "invalid float literal"; a finite one,
 /// as every number in a scene is (`1e400` and `inf` read as infinity).
-pub fn number(text: &str) -> Result<f64, String> {
+fn number(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(v) if v.is_infinite() => Err(format!("{} is beyond f64's range", text.trim())),

@@ -15,9 +15,7 @@ pub struct Linear {
 /// EXR is linear already. Alpha is ignored; grey images become grey RGB. The message names the
 /// reason alone, for the caller to name the file.
 pub fn decode(bytes: &[u8], side: u32, unit: &str) -> Result<Linear, String> {
-    if bytes.is_empty() {
-        return Err("the file is empty".to_string());
-    }
+    crate::files::not_empty(bytes)?;
     let reader = || {
         image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
@@ -41,7 +39,7 @@ pub fn decode(bytes: &[u8], side: u32, unit: &str) -> Result<Linear, String> {
         image::ImageError::Limits(_) => {
             format!("wider or taller than {side} {unit}, or too large to decode")
         }
-        e if linear => crate::files::exr_fault(e, bytes.len()),
+        e if linear => crate::files::exr_fault(e, bytes),
         e => e.to_string(),
     };
     // Within the side (checked above, and by the decoder's limits where the header could not

@@ -53,7 +53,8 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
     use exr::prelude::*;
     let name = path.display();
     let bytes = crate::files::read_file(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
-    let (side, len) = (crate::scene::MAX_IMAGE_SIDE as usize, bytes.len());
+    crate::files::not_empty(&bytes).map_err(|e| format!("{name}: not an EXR piece: {e}"))?;
+    let side = crate::scene::MAX_IMAGE_SIDE as usize;
     let meta = crate::files::exr_within(&bytes, side).map_err(|e| format!("{name}: {e}"))?;
     // Told by the header alone, so that an EXR traco did not write is not decoded twice by
     // `traco compare`, which reads it as an image next.
@@ -82,11 +83,14 @@ pub fn read_piece(path: &Path) -> Result<Piece, String> {
         )
         .first_valid_layer()
         .all_attributes()
-        .from_buffered(std::io::Cursor::new(bytes))
+        .from_buffered(std::io::Cursor::new(bytes.as_slice()))
         .map_err(|e| {
-            let fault = crate::files::exr_fault(e, len);
+            let fault = crate::files::exr_fault(e, &bytes);
             format!("{name}: not a readable EXR piece ({fault})")
         })?;
+    // The file's bytes go before its pixels are copied out: a piece under a memory cap holds
+    // one copy at a time.
+    drop(bytes);
     let layer = &image.layer_data;
     let provenance = match layer
         .attributes
@@ -251,16 +255,6 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
     }
     for (i, a) in pieces.iter().enumerate() {
         for b in &pieces[i + 1..] {
-            if crate::files::same_file(&a.path, &b.path) {
-                return Err(match a.path == b.path {
-                    true => format!("{} is named twice", a.path.display()),
-                    false => format!(
-                        "{} and {} are one file, named twice",
-                        a.path.display(),
-                        b.path.display()
-                    ),
-                });
-            }
             if a.framing.crop.overlaps(&b.framing.crop) {
                 return Err(format!(
                     "{} ({}) and {} ({}) overlap",

@@ -116,6 +116,9 @@ pub struct RenderOutput {
     /// What the pixels' bits depend on: `cpu`, or the GPU adapter with its driver. Pieces of a
     /// frame are merged only when theirs agree.
     pub renderer: String,
+    /// Whether meshes were traced by the adapter's ray queries (`--traversal auto` may take
+    /// them or not, by the host: `gpu::plan::hardware_traversal`); false on the CPU path.
+    pub ray_queries: bool,
     pub elapsed: Duration,
     /// Until the first rows (CPU) or the first tile (GPU) were done: on the GPU this includes
     /// opening the device and the driver's shader compile.

@@ -220,5 +220,15 @@ mod tests {
             let mean = (left[y] + right[y]) / 2.0;
             assert!((mean - whole[y]).abs() <= 1e-12 * whole[y], "row {y}");
         }
+        // Crops off the coarse grid: the last row and column (of a partial coarse row: 180 is
+        // not a multiple of 8), one pixel, one row. Each row inside weighs something.
+        for text in ["317,179,320,180", "5,3,6,4", "0,179,320,180", "1,7,9,9"] {
+            let c = Crop::parse(text, 320, 180).unwrap();
+            let w = row_weights(&scene, Some(c));
+            assert_eq!(w.len(), 180, "{text}");
+            for (y, &weight) in (0u32..).zip(&w) {
+                assert_eq!(weight > 0.0, (c.y0..c.y1).contains(&y), "{text}: row {y}");
+            }
+        }
     }
 }

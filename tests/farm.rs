@@ -237,6 +237,8 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
     // Another spelling of t1.exr (`.` would be read away as a path's component).
     let up = dir.file_name().unwrap().to_str().unwrap();
     let same = format!("{}/../{up}/t1.exr", dir.display());
+    let linked = path("linked.exr");
+    std::fs::hard_link(&pieces[1], &linked).unwrap();
     let png_piece = path("whole.png");
     // An EXR of another writer: told by its header, without decoding its pixels.
     let foreign = path("foreign.exr");
@@ -248,13 +250,22 @@ fn tiles_merge_to_the_whole_renders_bytes_and_bad_sets_are_refused() {
         path("other-seed.exr"),
         path("corrupt.exr"),
     );
-    let cases: [(&str, Vec<&str>, &str); 11] = [
+    let cases: [(&str, Vec<&str>, &str); 12] = [
+        (
+            "one file by a hard link",
+            vec![&pieces[0], &pieces[1], &linked, &pieces[2]],
+            "linked.exr are one file, named twice",
+        ),
         (
             "cut short",
             vec![&pieces[0], &cut, &pieces[2]],
-            "cut.exr: not a readable EXR piece (cut short: its ",
+            "cut.exr: not a readable EXR piece (cut short or damaged: its ",
         ),
-        ("empty", vec![&pieces[0], &empty], "(the file is empty)"),
+        (
+            "empty",
+            vec![&pieces[0], &empty],
+            "empty.exr: not an EXR piece: the file is empty",
+        ),
         (
             "named twice",
             vec![&pieces[0], &pieces[1], &pieces[1], &pieces[2]],

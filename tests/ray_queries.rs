@@ -15,7 +15,10 @@ fn gpu_with(scene: &Scene, traversal: Traversal) -> traco::RenderOutput {
 }
 
 fn hardware(scene: &Scene) -> Film {
-    gpu_with(scene, Traversal::Hardware).film
+    let out = gpu_with(scene, Traversal::Hardware);
+    // Said of the render, as `traco bench` shows it, for a scene with meshes.
+    assert_eq!(out.ray_queries, has_meshes(scene));
+    out.film
 }
 
 fn has_meshes(s: &Scene) -> bool {
@@ -49,7 +52,9 @@ fn every_shipped_scene_with_meshes_matches_the_cpu_reference_through_ray_queries
         }
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let reference = cpu(&scene);
-        let software = compare(&reference, &gpu_with(&scene, Traversal::Software).film);
+        let walked = gpu_with(&scene, Traversal::Software);
+        assert!(!walked.ray_queries, "{name}");
+        let software = compare(&reference, &walked.film);
         let c = compare(&reference, &hardware(&scene));
         eprintln!("{name}: ray queries {c}; the kernel's walk {software}");
         assert_eq!(c.non_finite_test, 0, "{name}");

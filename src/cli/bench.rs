@@ -177,11 +177,13 @@ pub fn run(args: BenchArgs) -> Result<(), Failure> {
                 times.wall.iter().cloned().fold(f64::INFINITY, f64::min),
                 times.wall.iter().cloned().fold(0.0, f64::max),
             );
-            // A row of `auto` that took the CPU path has no traversal to name.
-            let traversal = if cold.device.starts_with("cpu") {
-                "–"
-            } else {
-                traversal.name()
+            // A row of `auto` that took the CPU path has no traversal to name; `auto` on the
+            // GPU path names what it took, which depends on the host (plan::hardware_traversal).
+            let traversal = match (cold.device.starts_with("cpu"), traversal) {
+                (true, _) => "–",
+                (false, scene::Traversal::Auto) if cold.ray_queries => "auto: hardware",
+                (false, scene::Traversal::Auto) => "auto: software",
+                (false, t) => t.name(),
             };
             let row = format!(
                 "| {} | {} | {} | {} | {:.3} | {:.3} / {:.3} | {:.2} | {:.3} | {:.3} |",

@@ -25,7 +25,7 @@ const COMPARE_BYTES_PER_PIXEL: u64 = 96;
 const LONG_COMPARE_PIXELS: u64 = 1 << 24;
 
 /// Exit status 0 when the images agree within the CPU-versus-GPU tolerance, 1 when not, 2 when
-/// an image cannot be read or the diff written.
+/// an image cannot be read or the diff or the summary written (`main`).
 pub fn run(args: CompareArgs) -> Result<(), Failure> {
     if let Some(path) = &args.diff {
         super::check_writable_image(path)?;

@@ -20,6 +20,7 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
     // Not over a piece: it would be lost, and with it the merge's own check of that piece.
     let pieces = args.pieces.iter().map(PathBuf::as_path);
     super::not_over("-o", &args.output, pieces, "the pieces")?;
+    named_once(&args.pieces)?;
     let pieces = args
         .pieces
         .iter()
@@ -36,5 +37,27 @@ pub fn run(args: MergeArgs) -> Result<(), Failure> {
         pieces.len(),
         if pieces.len() == 1 { "" } else { "s" }
     ));
+    Ok(())
+}
+
+/// Each piece named once, told before any is read (a piece named twice would be decoded twice,
+/// then refused as overlapping itself): by the file, however it is spelled or linked.
+fn named_once(pieces: &[PathBuf]) -> Result<(), Failure> {
+    let mut seen = std::collections::HashMap::new();
+    for p in pieces {
+        let Some(id) = traco::files::file_id(p) else {
+            continue;
+        };
+        if let Some(first) = seen.insert(id, p) {
+            return Err(Failure::Input(match first == p {
+                true => format!("{} is named twice", p.display()),
+                false => format!(
+                    "{} and {} are one file, named twice",
+                    first.display(),
+                    p.display()
+                ),
+            }));
+        }
+    }
     Ok(())
 }

@@ -43,7 +43,7 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Compare two images as the CPU-versus-GPU tests do: exit 0 when at least 99.9 % of the
     /// pixels are within 1/255 and the mean FLIP is at most 0.005, 1 when not, 2 when an image
-    /// cannot be read or the diff written.
+    /// cannot be read or the diff or the summary written.
     Compare(compare::CompareArgs),
     /// Merge the EXR pieces of a frame (`render --tile` or `--crop`) into the frame.
     Merge(merge::MergeArgs),
@@ -236,6 +236,11 @@ pub fn main() -> ExitCode {
         }
         error(&format!("ended by {name}"));
     });
+    // `compare`'s 1 says the images differ: its other failures are 2.
+    let failed = match cli.command {
+        Command::Compare(_) => 2,
+        _ => 1,
+    };
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Check { scene } => check::run(&scene),
@@ -248,7 +253,7 @@ pub fn main() -> ExitCode {
     match (result, lost) {
         (Ok(()), Some(lost)) => {
             error(&format!("cannot write the output to stdout: {lost}"));
-            ExitCode::from(1)
+            ExitCode::from(failed)
         }
         (Ok(()), None) => ExitCode::SUCCESS,
         (Err(Failure::Input(message)), _) => {

@@ -35,7 +35,13 @@ impl std::str::FromStr for Mode {
 
 impl Mode {
     fn name(self) -> &'static str {
-        ["auto", "plain", "json", "none", "quiet json"][self as usize]
+        match self {
+            Mode::Auto => "auto",
+            Mode::Plain => "plain",
+            Mode::Json => "json",
+            Mode::None => "none",
+            Mode::QuietJson => "json, quiet",
+        }
     }
 
     /// Whether the log's lines are JSON objects.

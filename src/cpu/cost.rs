@@ -23,12 +23,12 @@ pub const PROBE_BUDGET: u64 = 1 << 21;
 /// at most a few hundred.
 pub const PROBE_TREE_CAP: u64 = 1 << 14;
 
-/// The cost of each row of `within`, a piece of a `width` × `height` render of `scene` at one
+/// The cost of each row of `crop`, a piece of a `width` × `height` render of `scene` at one
 /// sample per pixel (its pixels only), in units of a camera ray that meets nothing: each
 /// shadow or secondary ray counts 8 (measured on the showcase: docs/FARM.md). A tree is counted
 /// up to `PROBE_TREE_CAP` rays, so that this pass ends, and the render after it shows its
 /// progress, where trees do not.
-pub fn row_costs(scene: &Scene, width: u32, height: u32, within: Crop) -> Vec<u64> {
+pub fn row_costs(scene: &Scene, width: u32, height: u32, crop: Crop) -> Vec<u64> {
     let mut coarse = scene.clone();
     coarse.render.width = width;
     coarse.render.height = height;
@@ -39,7 +39,6 @@ pub fn row_costs(scene: &Scene, width: u32, height: u32, within: Crop) -> Vec<u6
     coarse.render.seed = 0;
     let frame = coarse.camera.frame(width, height);
     let sampler = SamplerSettings::of(&coarse.render);
-    let crop = within;
     let mut rays = vec![0u64; crop.pixels() as usize];
     for_each_row(&coarse, &crop, &mut rays, |ws, y, row, _| {
         for (x, out) in (crop.x0..).zip(row.iter_mut()) {

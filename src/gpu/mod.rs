@@ -62,6 +62,7 @@ pub(crate) fn render_planned(
         }
     })??;
     out.film.expose(scene.render.exposure);
+    let ray_queries = plan.config.features.ray_query;
     Ok(RenderOutput {
         film: out.film,
         crop: plan.crop,
@@ -74,12 +75,13 @@ pub(crate) fn render_planned(
             gpu.info.name,
             gpu.info.driver,
             gpu.info.driver_info,
-            if plan.config.features.ray_query {
+            if ray_queries {
                 "ray queries"
             } else {
                 "the kernel's walks"
             }
         ),
+        ray_queries,
         elapsed: start.elapsed(),
         first_pixel: out.first_pixel,
         near_loop_limit: out.near_loop_limit,

@@ -314,9 +314,8 @@ pub(crate) fn settings_fault(render: &RenderSettings) -> Result<(), (Setting, St
         return Err((
             Setting::Exposure,
             format!(
-                "exposure must be positive, from {:e} to {:e}, not {:?}",
-                EXPOSURE.start(),
-                EXPOSURE.end(),
+                "exposure must be positive, in {}, not {:?}",
+                crate::flags::rule(&EXPOSURE),
                 render.exposure
             ),
         ));

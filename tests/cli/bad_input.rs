@@ -548,4 +548,15 @@ fn a_bad_piece_or_setting_is_refused_before_the_scene_is_built() {
         assert!(e.contains(said), "{args:?}: {e}");
         assert!(!out.exists());
     }
+    // A glTF file as the scene has its settings only once loaded: its own fault comes first.
+    let glb = write(&dir, "s.glb", "gltf");
+    let e = refused(&traco(&[
+        "render",
+        glb.to_str().unwrap(),
+        "-o",
+        o,
+        "--crop",
+        "0,0,99,1",
+    ]));
+    assert!(e.contains("s.glb: not a GLB file"), "{e}");
 }

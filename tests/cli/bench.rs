@@ -53,6 +53,11 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     for row in table.lines().filter(|l| l.starts_with("| cpu")) {
         assert_eq!(row.split('|').nth(3).map(str::trim), Some("–"), "{row}");
     }
+    // `auto` on the GPU path names what it took: without meshes, the kernel's own walks.
+    for row in table.lines().filter(|l| l.starts_with("| gpu")) {
+        let traversal = row.split('|').nth(3).map(str::trim);
+        assert_eq!(traversal, Some("auto: software"), "{row}");
+    }
     assert!(
         table.contains("(LLVM ") || !table.contains("llvmpipe"),
         "{table}"

@@ -55,7 +55,7 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
     let bytes = std::fs::read(&a).unwrap();
     let cut = write(&dir, "cut.exr", "");
     for (len, said) in [
-        (bytes.len() / 2, "cut.exr: cut short: its "),
+        (bytes.len() / 2, "cut.exr: cut short or damaged: its "),
         (0, "the file is empty"),
     ] {
         std::fs::write(&cut, &bytes[..len]).unwrap();
@@ -78,6 +78,16 @@ fn compare_accepts_the_same_image_and_rejects_a_different_one() {
     ]);
     let e = refused(&o);
     assert!(e.contains("No space left on device"), "{e}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("100.000% within 1/255"), "{out}");
+    // So is a summary lost on the way to stdout.
+    let o = Command::new(env!("CARGO_BIN_EXE_traco"))
+        .args(["compare", a.to_str().unwrap(), a.to_str().unwrap()])
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .output()
+        .unwrap();
+    let e = refused(&o);
+    assert!(e.contains("cannot write the output to stdout"), "{e}");
     // A piece of a frame is no whole image: refused, not compared as black outside it.
     let piece = dir.join("piece.exr");
     let o = render(&scene, &piece, &["--backend", "cpu", "--crop", "3,2,10,5"]);

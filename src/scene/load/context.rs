@@ -21,7 +21,21 @@ pub(super) struct Loader<'a> {
 /// Every step of loading fails with the one error that names the place in the file.
 pub(super) type LoadResult<T> = Result<T, SceneError>;
 
-impl Loader<'_> {
+impl<'a> Loader<'a> {
+    /// A loader of the TOML `text` of `file`, whose files it names are found from `base_dir`.
+    pub(super) fn new(file: &'a Path, text: &'a str, base_dir: &'a Path) -> Loader<'a> {
+        let mut sources = Sources::default();
+        sources.read(file, text.as_bytes());
+        Loader {
+            file,
+            text,
+            base_dir,
+            warnings: Vec::new(),
+            sources,
+            imports: Default::default(),
+        }
+    }
+
     pub(super) fn err<T>(
         &self,
         span: std::ops::Range<usize>,

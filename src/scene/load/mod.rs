@@ -24,6 +24,28 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
     if super::gltf::is_gltf(path) {
         return super::gltf::load(path);
     }
+    let text = scene_text(path)?;
+    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    load_str(&text, path, &base)
+}
+
+/// The `[render]` settings of the TOML scene at `path`, read without building the scene (a
+/// 10-million-triangle mesh takes seconds), so that a command line can be checked against them
+/// first. None for a glTF file, or where the file does not read: its load says why.
+pub fn settings_file(path: &Path) -> Option<RenderSettings> {
+    if super::gltf::is_gltf(path) {
+        return None;
+    }
+    let text = scene_text(path).ok()?;
+    let raw: RawScene = toml::from_str(&text).ok()?;
+    Loader::new(path, &text, Path::new("."))
+        .render(raw.render)
+        .ok()
+}
+
+/// The text of the TOML scene at `path`: refused where it is a mesh, an image, not UTF-8 or
+/// glTF JSON under another name.
+fn scene_text(path: &Path) -> Result<String, SceneError> {
     // A mesh or an image given as the scene would be read as TOML and fail on its first line
     // with a TOML message; say what it is instead.
     let ext = path
@@ -64,29 +86,7 @@ pub fn load_file(path: &Path) -> Result<Scene, SceneError> {
             "read as a TOML scene, which cannot begin with `{`: a glTF file is read as one when its name ends in .gltf or .glb",
         ));
     }
-    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    load_str(&text, path, &base)
-}
-
-/// The `[render]` settings of the TOML scene at `path`, read without building the scene (a
-/// 10-million-triangle mesh takes seconds), so that a command line can be checked against them
-/// first. None for a glTF file, or where the file does not read: its load says why.
-pub fn settings_file(path: &Path) -> Option<RenderSettings> {
-    let ext = path.extension().and_then(|e| e.to_str());
-    if ext.is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb")) {
-        return None;
-    }
-    let text = String::from_utf8(crate::files::read_file(path).ok()?).ok()?;
-    let raw: RawScene = toml::from_str(&text).ok()?;
-    let loader = Loader {
-        file: path,
-        text: &text,
-        base_dir: Path::new("."),
-        warnings: Vec::new(),
-        sources: Default::default(),
-        imports: Default::default(),
-    };
-    loader.render(raw.render).ok()
+    Ok(text)
 }
 
 /// The parser's bare "duplicate key" with what is given twice: a table's header, or a key.
@@ -129,19 +129,7 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
             None => SceneError::new(file, message),
         }
     })?;
-    Loader {
-        file,
-        text,
-        base_dir,
-        warnings: Vec::new(),
-        sources: {
-            let mut sources = super::Sources::default();
-            sources.read(file, text.as_bytes());
-            sources
-        },
-        imports: Default::default(),
-    }
-    .scene(raw)
+    Loader::new(file, text, base_dir).scene(raw)
 }
 
 /// TOML's parser names a value it cannot read by its grammar's cases ("invalid float, expected
