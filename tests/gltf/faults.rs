@@ -338,7 +338,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 23] = [
+    let cases: [Case; 24] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -428,6 +428,17 @@ fn malformed_files_are_refused_without_a_panic() {
                     "values": { "bufferView": 0 } })
             },
             "accessor 0's sparse index 3 is beyond its 3 elements",
+        ),
+        (
+            // Indices 0, 2, 1 from the faces: each inside, but not increasing, as glTF's are.
+            "sparse-order",
+            |j| {
+                j["accessors"][0]["count"] = json!(3);
+                j["accessors"][0]["sparse"] = json!({ "count": 3,
+                    "indices": { "bufferView": 2, "componentType": 5123 },
+                    "values": { "bufferView": 0 } })
+            },
+            "accessor 0's sparse indices do not increase: 1 follows 2",
         ),
         (
             // No view: 2⁴⁰ zeros, which the reader would make, from a file of a few bytes.

@@ -177,8 +177,9 @@ fn view_bytes<'b>(
     b.data.get(start..start.checked_add(len)?)
 }
 
-/// Every sparse accessor's substitutes no more than its elements and its indices inside their
-/// count: the crate's reader drops a substitute whose index lies beyond, without a word. It
+/// Every sparse accessor's substitutes no more than its elements, its indices inside their
+/// count and increasing: the crate's reader drops a substitute whose index lies beyond, without
+/// a word, and of two for one index keeps one. It
 /// reads the indices, so it runs once the buffers are read.
 pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), String> {
     use gltf::accessor::sparse::IndexType;
@@ -200,6 +201,7 @@ pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), Str
                     a.index()
                 )
             })?;
+        let mut last = None;
         for chunk in bytes.chunks_exact(size) {
             let index = match indices.index_type() {
                 IndexType::U8 => chunk[0] as usize,
@@ -215,6 +217,14 @@ pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), Str
                     a.count()
                 ));
             }
+            // glTF's rule: an index given twice has two substitutes, one of them dropped.
+            if let Some(before) = last.filter(|&l| index <= l) {
+                return Err(format!(
+                    "accessor {}'s sparse indices do not increase: {index} follows {before}",
+                    a.index()
+                ));
+            }
+            last = Some(index);
         }
     }
     Ok(())
