@@ -17,11 +17,13 @@ pub struct BenchArgs {
     /// The scene to time.
     #[arg(default_value = DEFAULT_SCENE)]
     pub scene: PathBuf,
+    /// Image width in pixels, 1..=16384.
     #[arg(long, default_value_t = 1280, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub width: u32,
+    /// Image height in pixels, 1..=16384.
     #[arg(long, default_value_t = 720, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
     pub height: u32,
-    /// Sample counts to time, comma-separated. One the scene's sampler cannot take (every
+    /// Sample counts to time, comma-separated, each 1..=65536. One the scene's sampler cannot take (every
     /// sampler but uniform needs a square, the adaptive one an even number's square) is timed
     /// with the uniform sampler, as a notice and its row say.
     #[arg(long, value_delimiter = ',', default_value = "1,9,16", allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
@@ -29,7 +31,7 @@ pub struct BenchArgs {
     /// Backends to time, comma-separated (cpu, gpu, auto).
     #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     pub backends: Vec<Backend>,
-    /// Timed runs after one warm-up run (at least 5 for a meaningful median).
+    /// Timed runs after one warm-up run, 1..=1000 (at least 5 for a meaningful median).
     #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_RUNS))]
     pub runs: usize,
     /// How the GPU path traces meshes, each timed on its own row, comma-separated (auto,
@@ -39,7 +41,7 @@ pub struct BenchArgs {
     /// Time the generic GPU kernel instead of the one specialised to the scene.
     #[arg(long)]
     pub no_specialize: bool,
-    /// Also write the table to this Markdown file.
+    /// Also write the table to this Markdown file (not an image: `render -o` writes those).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -54,6 +56,13 @@ struct Times {
 
 pub fn run(args: BenchArgs) -> Result<(), Failure> {
     if let Some(path) = &args.out {
+        // An image's name is a mix-up with `render -o`: the table would be text under it.
+        if traco::film::OutputFormat::of(path).is_ok() {
+            return Err(Failure::Input(format!(
+                "--out {}: the table is Markdown text, not an image: name a .md file",
+                path.display()
+            )));
+        }
         super::check_writable(path)?;
     }
     // The CPU path has one traversal and no kernel: asked of it alone, either would be timed

@@ -94,6 +94,14 @@ fn bench_times_every_backend_and_sample_count_in_rounds() {
     assert!(std::fs::read_to_string(&scene)
         .unwrap()
         .starts_with("[render]"));
+    // An image's name is refused before any run: the table is text.
+    let png = dir.join("table.png");
+    let e = refused(&bench(&["--out", png.to_str().unwrap()]));
+    assert!(
+        e.contains("the table is Markdown text, not an image"),
+        "{e}"
+    );
+    assert!(!png.exists());
     let e = refused(&bench(&["--backends", "cpu", "--traversal", "hardware"]));
     assert!(e.contains("--traversal is the GPU path's"), "{e}");
     let e = refused(&bench(&["--backends", "cpu", "--no-specialize"]));
