@@ -921,6 +921,58 @@ fn a_light_shut_in_an_opaque_shape_is_warned_of() {
     assert_eq!(try_scene(&text).unwrap().warnings, Vec::<String>::new());
 }
 
+/// What renders black though the file seems to ask for light is said: a light of colour or
+/// intensity 0, a scene nothing lights, a material of the ambient term alone without
+/// `ambient_light`.
+#[test]
+fn what_renders_black_unlit_is_warned_of() {
+    let scene = |render: &str, lights: &str, material: &str| {
+        let text = format!(
+            "[render]\n{render}\n[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+             [materials.m]\n{material}\n{lights}\n[[objects]]\ntype = \"sphere\"\n\
+             center = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n"
+        );
+        let s = try_scene(&text).unwrap();
+        s.warnings
+            .iter()
+            .map(|w| (w.text.clone(), w.location))
+            .collect::<Vec<_>>()
+    };
+    let lit = "[[lights]]\nposition = [1.0, 2.0, 3.0]";
+    let nothing = "nothing lights the scene: no light gives light and `ambient_light` is 0, so \
+                   every surface is black but for the background it reflects or transmits";
+    assert_eq!(scene("", "", ""), [(nothing.to_string(), None)]);
+    let dark = format!("{lit}\nintensity = 0.0");
+    assert_eq!(
+        scene("", &dark, ""),
+        [
+            (
+                "the light's color × intensity is 0: it lights nothing".to_string(),
+                Some((8, 1))
+            ),
+            (nothing.to_string(), None)
+        ]
+    );
+    let black = format!("{lit}\ncolor = [0.0, 0.0, 0.0]");
+    assert_eq!(scene("", &black, "").len(), 2);
+    let glow = "ambient = 1.0\ndiffuse = 0.0";
+    assert_eq!(
+        scene("", lit, glow),
+        [(
+            "material \"m\" has only an ambient term, and `ambient_light` is 0: it is black \
+             (give [render] an ambient_light)"
+                .to_string(),
+            Some((6, 12))
+        )]
+    );
+    // Controls: an ambient light lights either; a light and a diffuse material; a dark light
+    // beside a bright one is said alone.
+    let ambient = "ambient_light = [0.2, 0.2, 0.2]";
+    assert_eq!(scene(ambient, "", glow), []);
+    assert_eq!(scene("", lit, ""), []);
+    assert_eq!(scene("", &format!("{dark}\n{lit}"), "").len(), 1);
+}
+
 #[test]
 fn a_missing_obj_file_names_the_file() {
     let text = VALID.replacen(

@@ -399,8 +399,9 @@ icosphere = 1
 type = \"mesh\"
 mesh = \"ico\"
 material = \"worn\"
-",
-            common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]")
+{}",
+            common::camera("[0.0, 0.0, 5.0]", "[0.0, 0.0, 0.0]"),
+            common::light("[1.0, 2.0, 3.0]")
         ),
         &dir,
     );

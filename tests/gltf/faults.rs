@@ -745,7 +745,8 @@ fn warnings_are_said_at_the_place_in_the_scene_file_they_are_of() {
                 [[objects]]\ntype = \"mesh\"\nmesh = \"flat\"\n\
                 [[objects]]\ntype = \"mesh\"\nmesh = \"obj\"\n\
                 [[imports]]\nfile = \"lines.gltf\"\n\
-                [[imports]]\nfile = \"lines.gltf\"\n";
+                [[imports]]\nfile = \"lines.gltf\"\n\
+                [[lights]]\nposition = [1.0, 2.0, 3.0]\n";
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, text).unwrap();
     // Each mesh keeps its place for what refuses it after loading (the ray queries' limits):

@@ -421,9 +421,63 @@ impl Loader<'_> {
         for import in &raw.imports {
             self.import(import, &mut parts)?;
         }
+        self.warn_of_darkness(&raw.lights, &parts, &render);
         // The imported files' bytes are not needed for the top-level BVH the scene builds.
         drop(std::mem::take(&mut self.imports));
         Ok(parts.into_scene(self.file, render, camera, self.warnings, self.sources))
+    }
+
+    /// What renders black though the file seems to ask for light: a light of no light (colour
+    /// or intensity 0), a scene that nothing lights (no such light, no `ambient_light`), and
+    /// where lights there are, a material of the ambient term alone while `ambient_light` is 0.
+    fn warn_of_darkness(
+        &mut self,
+        raw_lights: &[Spanned<RawLight>],
+        parts: &Parts,
+        render: &RenderSettings,
+    ) {
+        for (l, light) in raw_lights.iter().zip(&parts.lights) {
+            if light.emission == DVec3::ZERO {
+                let at = l.span().start;
+                self.warnings.push(Warning::at(
+                    self.text,
+                    at..at,
+                    "the light's color × intensity is 0: it lights nothing",
+                ));
+            }
+        }
+        let unlit = render.ambient_light == DVec3::ZERO;
+        let lit = parts.lights.iter().any(|l| l.emission != DVec3::ZERO);
+        if !lit && unlit && !parts.instances.is_empty() {
+            self.warnings.push(Warning {
+                text: "nothing lights the scene: no light gives light and `ambient_light` is 0, so every \
+                       surface is black but for the background it reflects or transmits"
+                    .to_string(),
+                location: None,
+            });
+            return;
+        }
+        let worn = super::features::worn(parts.materials.len(), &parts.instances);
+        for (i, m) in parts.materials.iter().enumerate() {
+            let only_ambient = [m.diffuse, m.specular, m.reflection, m.transmission]
+                .iter()
+                .all(|&k| k == 0.0);
+            if let (true, true, true, Some(at)) = (
+                worn[i],
+                unlit,
+                only_ambient && m.ambient > 0.0,
+                parts.material_places[i],
+            ) {
+                self.warnings.push(Warning {
+                    text: format!(
+                        "material {:?} has only an ambient term, and `ambient_light` is 0: it is \
+                         black (give [render] an ambient_light)",
+                        parts.material_names[i]
+                    ),
+                    location: Some(at),
+                });
+            }
+        }
     }
 
     /// A light shut inside an opaque sphere or box lights only its inside: likely a light
