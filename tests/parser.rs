@@ -921,6 +921,40 @@ fn a_light_shut_in_an_opaque_shape_is_warned_of() {
     assert_eq!(try_scene(&text).unwrap().warnings, Vec::<String>::new());
 }
 
+/// A message says what is wrong, not what follows from it: an up of zero is no direction (not
+/// one parallel to the view), a mesh without triangles has none (not none of non-zero area),
+/// an empty file name names no file (not the folder).
+#[test]
+fn a_message_says_what_is_wrong_not_what_follows() {
+    let camera = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n";
+    let e = try_scene(&format!("{camera}up = [0.0, 0.0, 0.0]\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("4:6: camera up must be non-zero"), "{e}");
+    let e = try_scene(&format!("{camera}up = [0.0, 0.0, 1.0]\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("camera up must not be parallel"), "{e}");
+    let mesh = "[meshes.m]\npositions = [[0.0, 0.0, 0.0]]\ntriangles = []\n";
+    let e = try_scene(&format!("{camera}{mesh}"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("4:9: mesh \"m\" has no triangles"), "{e}");
+    for table in [
+        "[meshes.m]\nfile = \"\"\n",
+        "[textures.t]\ntype = \"image\"\nfile = \" \"\n",
+        "[[imports]]\nfile = \"\"\n",
+    ] {
+        let e = try_scene(&format!("{camera}{table}"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`file` is empty: name a file, from the scene's folder"),
+            "{table}: {e}"
+        );
+    }
+}
+
 /// What renders black though the file seems to ask for light is said: a light of colour or
 /// intensity 0, a scene nothing lights, a material of the ambient term alone without
 /// `ambient_light`.

@@ -356,7 +356,10 @@ fn bad_textures_are_one_clear_error_at_their_place() {
         "[meshes.t]\npositions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\n\
                  triangles = [[0, 1, 2]]\nuvs = [[0.0, 0.0]]\n",
     );
-    assert!(e.contains("mesh has 3 positions but 1 uvs"), "{e}");
+    assert!(
+        e.contains("mesh has 3 positions but 1 uv: one for every position"),
+        "{e}"
+    );
 }
 
 #[test]

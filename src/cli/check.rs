@@ -30,7 +30,7 @@ pub fn summary(scene: &scene::Scene, worst: &scene::WorstCase, probed: &scene::P
     };
     let kinds: Vec<String> = ShapeKind::ALL
         .iter()
-        .map(|&k| format!("{} {}", count(k), k.name()))
+        .map(|&k| of_kind(count(k) as u64, k))
         .collect();
     let r = &scene.render;
     [
@@ -166,10 +166,33 @@ pub fn unbounded_work(
         .map(|w| format!("{}: {w}", scene.source.display()))
 }
 
+/// "1 box", "2 boxes", "3 spheres": a count of shapes of one kind, in words.
+fn of_kind(n: u64, kind: ShapeKind) -> String {
+    match kind {
+        ShapeKind::Box | ShapeKind::Mesh if n != 1 => format!("{n} {}es", kind.name()),
+        _ => counted(n, kind.name()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::probe_line;
-    use traco::scene::Probed;
+    use super::{of_kind, probe_line};
+    use traco::scene::{Probed, ShapeKind};
+
+    #[test]
+    fn shapes_are_counted_in_words() {
+        let said = [
+            of_kind(1, ShapeKind::Box),
+            of_kind(2, ShapeKind::Box),
+            of_kind(3, ShapeKind::Mesh),
+            of_kind(0, ShapeKind::Sphere),
+            of_kind(1, ShapeKind::Plane),
+        ];
+        assert_eq!(
+            said,
+            ["1 box", "2 boxes", "3 meshes", "0 spheres", "1 plane"]
+        );
+    }
 
     #[test]
     fn a_probe_line_accounts_for_every_pixel() {

@@ -48,7 +48,7 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
             continue;
         }
         reader.line(&statement).map_err(|(at, fault)| {
-            format!("OBJ file {name}: {}: {fault}", reader.place(&statement, at))
+            format!("OBJ file {name}:{}: {fault}", reader.place(&statement, at))
         })?;
         statement.clear();
         reader.parts.clear();
@@ -64,7 +64,7 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
             if *index as usize > counts[k] {
                 let kind = ["vertex", "texture coordinate", "normal"][k];
                 return Err(format!(
-                    "OBJ file {name}: {place}: face {kind} {text:?} is not one of the {} the file defines",
+                    "OBJ file {name}:{place}: face {kind} {text:?} is not one of the {} the file defines",
                     counts[k]
                 ));
             }
@@ -173,13 +173,14 @@ struct Reader {
 type Fault = (usize, String);
 
 impl Reader {
-    /// "line L, column C" of byte `at` of the statement `line`.
+    /// "L:C", the line and column of byte `at` of the statement `line`: after the file's name,
+    /// as every other place traco names.
     fn place(&self, line: &[u8], at: usize) -> String {
         let &(number, start) = (self.parts.iter())
             .rfind(|&&(_, start)| start <= at)
             .unwrap_or(&(0, 0));
         let column = column(&line[start.min(line.len())..], at.saturating_sub(start));
-        format!("line {number}, column {column}")
+        format!("{number}:{column}")
     }
 
     fn line(&mut self, line: &[u8]) -> Result<(), Fault> {
@@ -506,72 +507,73 @@ mod tests {
         let e = fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1 2 3\nf 1//1 2//1  4//1\n");
         assert_eq!(
             e,
-            "OBJ file m.obj: line 6, column 14: face vertex \"4\" is not one of the 3 the file defines"
+            "OBJ file m.obj:6:14: face vertex \"4\" is not one of the 3 the file defines"
         );
         let e = fault(b"v 0 0 0\nv 1 0 0\nf 1 2\n");
-        assert!(e.contains("line 3, column 1: a face of 2 vertices"), "{e}");
+        assert!(e.contains(":3:1: a face of 2 vertices"), "{e}");
         let e = fault(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n");
         assert!(e.contains("face texture coordinate \"1\""), "{e}");
         // Indices of texture coordinates or normals in a file that defines none.
         for (face, at) in [
-            ("1//7 2//7 3//7", "column 6: face normal \"7\""),
-            ("1/5 2/5 3/5", "column 5: face texture coordinate \"5\""),
+            ("1//7 2//7 3//7", "6: face normal \"7\""),
+            ("1/5 2/5 3/5", "5: face texture coordinate \"5\""),
         ] {
             let e = fault(format!("{TRIANGLE}f {face}\n").as_bytes());
-            let want = format!("OBJ file m.obj: line 4, {at} is not one of the");
+            let want = format!("OBJ file m.obj:4:{at} is not one of the");
             assert!(e.starts_with(&want), "{e}");
         }
         // What is no index at all is named so.
         for (face, at) in [
-            ("0 1 2", "column 3: face vertex \"0\""),
-            ("1/x 2 3", "column 5: face texture coordinate \"x\""),
-            ("//1 2 3", "column 3: face vertex \"//1\""),
-            ("1.5 2 3", "column 3: face vertex \"1.5\""),
+            ("0 1 2", "3: face vertex \"0\""),
+            ("1/x 2 3", "5: face texture coordinate \"x\""),
+            ("//1 2 3", "3: face vertex \"//1\""),
+            ("1.5 2 3", "3: face vertex \"1.5\""),
         ] {
             let e = fault(format!("{TRIANGLE}f {face}\n").as_bytes());
-            let want = format!("OBJ file m.obj: line 4, {at} is not an index");
+            let want = format!("OBJ file m.obj:4:{at} is not an index");
             assert!(e.starts_with(&want), "{e}");
         }
         let e = fault(format!("{TRIANGLE}f 1 2 18446744073709551616\n").as_bytes());
         assert!(
             e.contains(
-                "column 7: face vertex \"18446744073709551616\" is beyond any index a mesh holds"
+                ":4:7: face vertex \"18446744073709551616\" is beyond any index a mesh holds"
             ),
             "{e}"
         );
         // An index beyond what a mesh holds is beyond the file.
         let e = fault(format!("{TRIANGLE}f 1 2 99999999999999\n").as_bytes());
         assert!(
-            e.contains(
-                "column 7: face vertex \"99999999999999\" is not one of the 3 the file defines"
-            ),
+            e.contains(":4:7: face vertex \"99999999999999\" is not one of the 3 the file defines"),
             "{e}"
         );
         let e = fault(format!("{TRIANGLE}f 1/1/1/1 2 3\n").as_bytes());
         assert!(
-            e.contains("column 3: face vertex \"1/1/1/1\" has more than three"),
+            e.contains(":4:3: face vertex \"1/1/1/1\" has more than three"),
             "{e}"
         );
         // A number that is none, or not finite, too few or too many numbers, bytes that are
         // not text.
         let e = fault(b"v 0 0 0\nv 0 0 zz\n");
-        assert_eq!(
-            e,
-            "OBJ file m.obj: line 2, column 7: position \"zz\" is not a number"
-        );
+        assert_eq!(e, "OBJ file m.obj:2:7: position \"zz\" is not a number");
         for (obj, message) in [
-            (&b"v 0 0 0\nvn inf 0 1\n"[..], "line 2, column 4: normal \"inf\" is not a finite number"),
-            (b"v 0 0 0\nvn 0 1\n", "line 2, column 1: a normal of 2 numbers, not 3"),
-            (b"v 0 0 0 1 1\n", "line 1, column 1: a position of 5 numbers, not 3 (x y z), 4 (with w) or 6 (with a colour)"),
+            (
+                &b"v 0 0 0\nvn inf 0 1\n"[..],
+                ":2:4: normal \"inf\" is not a finite number",
+            ),
+            (b"v 0 0 0\nvn 0 1\n", ":2:1: a normal of 2 numbers, not 3"),
+            (
+                b"v 0 0 0 1 1\n",
+                ":1:1: a position of 5 numbers, not 3 (x y z), 4 (with w) or 6 (with a colour)",
+            ),
         ] {
             let e = fault(obj);
             assert!(e.ends_with(message), "{e}");
         }
         let e = fault(b"v 0 0 0\nv 1 \xff 0\n");
-        assert!(e.ends_with("line 2, column 5: not UTF-8 text"), "{e}");
+        assert!(e.ends_with(":2:5: not UTF-8 text"), "{e}");
         let e = fault(b"v 0 0 0\r\nvt 0 0 0 0\r\n");
         assert!(
-            e.ends_with("line 2, column 1: a texture coordinate of 4 numbers, not 1 to 3"),
+            e.ends_with(":2:1: a texture coordinate of 4 numbers, not 1 to 3"),
             "{e}"
         );
     }
@@ -588,11 +590,11 @@ mod tests {
         let e = fault(b"v 0 0 0\nv 1 0 0\nf 1 \\\n  2 x\n");
         assert_eq!(
             e,
-            "OBJ file m.obj: line 4, column 5: face vertex \"x\" is not an index (a whole number: from 1, or back from -1)"
+            "OBJ file m.obj:4:5: face vertex \"x\" is not an index (a whole number: from 1, or back from -1)"
         );
         let e = fault(format!("{TRIANGLE}f 1 2 \\\n\\\n 9\n").as_bytes());
         assert!(
-            e.starts_with("OBJ file m.obj: line 6, column 2: face vertex \"9\""),
+            e.starts_with("OBJ file m.obj:6:2: face vertex \"9\""),
             "{e}"
         );
     }
@@ -672,14 +674,12 @@ mod tests {
         let e = fault(format!("f 1 2 9\nf 1 2 4\n{TRIANGLE}").as_bytes());
         assert_eq!(
             e,
-            "OBJ file m.obj: line 1, column 7: face vertex \"9\" is not one of the 3 the file defines"
+            "OBJ file m.obj:1:7: face vertex \"9\" is not one of the 3 the file defines"
         );
         // Negative indices count back from the face, so none may reach ahead.
         let e = fault(format!("f -1 -2 -3\n{TRIANGLE}").as_bytes());
         assert!(
-            e.contains(
-                "line 1, column 3: face vertex \"-1\" is not one of the 0 defined before it"
-            ),
+            e.contains(":1:3: face vertex \"-1\" is not one of the 0 defined before it"),
             "{e}"
         );
     }
@@ -765,7 +765,7 @@ f 1 2 3 4 5 6
         );
         // A statement whose name is no word is no OBJ: a binary file, say.
         let e = fault(b"v 0 0 0\n\x89PNG\r\n");
-        assert_eq!(e, "OBJ file m.obj: line 2, column 1: not an OBJ statement");
+        assert_eq!(e, "OBJ file m.obj:2:1: not an OBJ statement");
     }
 
     #[test]
@@ -792,7 +792,7 @@ f 1 2 3 4 5 6
         let e = fault(format!("{TRIANGLE}vn nan 0 0\nvn 0 0 1\nf 1//1 2//2 3//2\n").as_bytes());
         assert_eq!(
             e,
-            "OBJ file m.obj: line 4, column 4: normal \"nan\" is not a finite number"
+            "OBJ file m.obj:4:4: normal \"nan\" is not a finite number"
         );
     }
 }

@@ -44,6 +44,18 @@ impl<'a> Loader<'a> {
         Err(SceneError::at(self.file, self.text, span, message))
     }
 
+    /// The file a `file` key names, found from the scene's folder; an empty name refused at
+    /// it, not read as the folder itself ("cannot read image : …").
+    pub(super) fn named_file(&self, file: &Spanned<String>) -> LoadResult<std::path::PathBuf> {
+        match file.get_ref().trim().is_empty() {
+            true => self.err(
+                file.span(),
+                "`file` is empty: name a file, from the scene's folder",
+            ),
+            false => Ok(self.base_dir.join(file.get_ref())),
+        }
+    }
+
     /// The 1-based line and column of `span`'s start.
     pub(super) fn place(&self, span: std::ops::Range<usize>) -> (usize, usize) {
         crate::scene::error::line_column(self.text, span.start)

@@ -119,7 +119,7 @@ impl Loader<'_> {
                 "normals come from the OBJ file when `file` is given",
             );
         }
-        let path: PathBuf = self.base_dir.join(file.get_ref());
+        let path: PathBuf = self.named_file(file)?;
         if crate::scene::gltf::is_gltf(&path) {
             return self.err(
                 file.span(),
@@ -172,14 +172,7 @@ impl Loader<'_> {
             None => None,
             Some(uvs) => {
                 if uvs.get_ref().len() != p.len() {
-                    return self.err(
-                        uvs.span(),
-                        format!(
-                            "mesh has {} positions but {} uvs",
-                            p.len(),
-                            uvs.get_ref().len()
-                        ),
-                    );
+                    return self.err(uvs.span(), per_position(p.len(), uvs.get_ref().len(), "uv"));
                 }
                 let mut out = Vec::with_capacity(p.len());
                 for uv in uvs.get_ref() {
@@ -198,11 +191,7 @@ impl Loader<'_> {
         if normals.get_ref().len() != p.len() {
             return self.err(
                 normals.span(),
-                format!(
-                    "mesh has {} positions but {} normals",
-                    p.len(),
-                    normals.get_ref().len()
-                ),
+                per_position(p.len(), normals.get_ref().len(), "normal"),
             );
         }
         let mut n = Vec::with_capacity(p.len());
@@ -224,6 +213,12 @@ impl Loader<'_> {
         uvs: Option<Vec<DVec2>>,
         triangles: Vec<[u32; 3]>,
     ) -> LoadResult<Mesh> {
+        if triangles.is_empty() {
+            return self.err(
+                name.span(),
+                format!("mesh {:?} has no triangles", name.get_ref()),
+            );
+        }
         let (mut mesh, cleaned) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
         mesh.place = Some(self.place(name.span()));
         self.warn_at(name.span(), cleaned.warnings(name.get_ref()));
@@ -243,4 +238,10 @@ impl Loader<'_> {
         }
         Ok(mesh)
     }
+}
+
+/// A mesh's list of `noun`s that is not one for every position.
+fn per_position(positions: usize, n: usize, noun: &str) -> String {
+    let s = if n == 1 { "" } else { "s" };
+    format!("mesh has {positions} positions but {n} {noun}{s}: one for every position")
 }

@@ -596,7 +596,10 @@ impl Loader<'_> {
             );
         };
         let up_span = raw.up.as_ref().map_or(c.span(), |u| u.span());
-        let right = crate::geometry::unit(up).map_or(DVec3::ZERO, |u| forward.cross(u));
+        let Some(up_dir) = crate::geometry::unit(up) else {
+            return self.err(up_span, "camera up must be non-zero");
+        };
+        let right = forward.cross(up_dir);
         if right.length() < 1e-9 {
             return self.err(
                 up_span,

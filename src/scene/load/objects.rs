@@ -154,7 +154,7 @@ impl Loader<'_> {
     ) -> LoadResult<()> {
         let raw = import.get_ref();
         let placement = self.transform(&raw.transform)?;
-        let path = self.base_dir.join(raw.file.get_ref());
+        let path = self.named_file(&raw.file)?;
         // Read by its contents (a .vrm is a GLB); only an OBJ file is told by its name.
         if (path.extension()).is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
             return self.err(

@@ -101,7 +101,7 @@ impl Loader<'_> {
                             format!("image texture {:?} needs `file`", name.get_ref()),
                         );
                     };
-                    let path = self.base_dir.join(file.get_ref());
+                    let path = self.named_file(file)?;
                     let image = match files.get(&path) {
                         Some(&i) => i,
                         None => {
@@ -163,7 +163,7 @@ impl Loader<'_> {
         let what = match instance.shape {
             Shape::Mesh { mesh } if meshes[mesh as usize].uvs().is_some() => return Ok(()),
             Shape::Mesh { mesh } => format!(
-                "mesh {:?}, which has no texture coordinates (one for every vertex)",
+                "mesh {:?}, which has no texture coordinates, one for every vertex",
                 meshes[mesh as usize].name
             ),
             other => format!(
