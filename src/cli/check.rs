@@ -1,17 +1,23 @@
 //! `traco check`: validate a scene and summarise it.
 
 use super::progress::{self, Mode};
+use super::settings::SettingArgs;
 use super::{counted, Failure};
 use std::path::Path;
 use traco::scene::{self, ShapeKind};
 
-pub fn run(path: &Path) -> Result<(), Failure> {
-    let scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
+pub fn run(path: &Path, settings: &SettingArgs) -> Result<(), Failure> {
+    let mut scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
+    settings.apply(&mut scene.render);
+    scene::check_settings(&scene.render).map_err(|e| Failure::of_command_line(path, e))?;
     progress::say_loaded(Mode::Plain, path, &scene);
+    for w in settings.ignored(&scene.render) {
+        progress::say(Mode::Plain, "warning", &w);
+    }
     let probed = probe(&scene, None);
     let worst = scene::WorstCase::of(&scene);
     super::print_out(&summary(&scene, &worst, &probed));
-    // `check` takes no --max-depth or --min-weight: the remedy is the scene's keys.
+    // Said as the scene's keys: `check` is of the scene, whose flags a render may not repeat.
     if let Some(w) = unbounded_work(&scene, worst, None, Some(probed), scene::Remedy::SceneKeys) {
         progress::say(Mode::Plain, "warning", &w);
     }

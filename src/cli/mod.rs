@@ -9,13 +9,13 @@ mod info;
 mod merge;
 mod progress;
 mod render;
+mod settings;
 
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use traco::flags::{number_in, whole};
+use traco::flags::whole;
 use traco::options::Backend;
-use traco::scene::{EXPOSURE, FRACTION, MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
 
 #[derive(Parser)]
 #[command(
@@ -36,6 +36,9 @@ enum Command {
     Check {
         /// The scene file (TOML), or a glTF file (.glb, .gltf).
         scene: PathBuf,
+        /// The settings a render's command line would change, checked as it would be.
+        #[command(flatten)]
+        settings: settings::SettingArgs,
     },
     /// List the GPU adapters wgpu can see.
     Info,
@@ -62,37 +65,9 @@ pub struct RenderArgs {
     /// Output image, .png or .exr (default: next to the scene, with its name and .png).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Image width in pixels, 1..=16384 (default: the scene's).
-    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
-    pub width: Option<u32>,
-    /// Image height in pixels, 1..=16384 (default: the scene's).
-    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_IMAGE_SIDE))]
-    pub height: Option<u32>,
-    /// Samples per pixel, 1..=65536 (default: the scene's).
-    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(1, MAX_SAMPLES))]
-    pub samples: Option<u32>,
-    /// uniform, stratified, grid or adaptive.
-    #[arg(long)]
-    pub sampler: Option<traco::scene::SamplerKind>,
-    /// The adaptive sampler's threshold, in 0..=1: how far apart (sRGB-encoded) samples or
-    /// neighbouring pixels may be before a pixel gets more samples.
-    #[arg(long, allow_negative_numbers = true, value_parser = number_in(FRACTION))]
-    pub adaptive_threshold: Option<f64>,
-    /// Reflection and refraction bounces a ray may take, 0..=64 (0: direct light only).
-    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, MAX_RAY_DEPTH))]
-    pub max_depth: Option<u32>,
-    /// Seed of the samplers' hashed positions, 0..=4294967295; the same seed gives the same
-    /// image.
-    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u32>(0, u32::MAX))]
-    pub seed: Option<u32>,
-    /// Secondary rays lighter than this, in 0..=1, are not traced (0: trace every ray to max
-    /// depth).
-    #[arg(long, allow_negative_numbers = true, value_parser = number_in(FRACTION))]
-    pub min_weight: Option<f64>,
-    /// A linear factor on every pixel, from 1e-18 to 1e18 (for photometric lights, as glTF
-    /// files have).
-    #[arg(long, allow_negative_numbers = true, value_parser = number_in(EXPOSURE))]
-    pub exposure: Option<f64>,
+    /// The scene's settings the command line changes.
+    #[command(flatten)]
+    pub settings: settings::SettingArgs,
     /// CPU worker threads, 1..=1024 (default: one per core): the CPU path's, and on the GPU
     /// path those of the coarse pass that weighs rows for `--tile` and the progress.
     #[arg(long, allow_negative_numbers = true, value_parser = whole::<usize>(1, MAX_THREADS))]
@@ -243,7 +218,7 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Render(args) => render::run(args),
-        Command::Check { scene } => check::run(&scene),
+        Command::Check { scene, settings } => check::run(&scene, &settings),
         Command::Info => info::run(),
         Command::Bench(args) => bench::run(args),
         Command::Compare(args) => compare::run(args),
@@ -405,12 +380,13 @@ mod tests {
             let arg = render.get_arguments().find(|a| a.get_id() == id).unwrap();
             arg.get_help().unwrap().to_string()
         };
-        let side = super::MAX_IMAGE_SIDE;
+        use traco::scene::{MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
+        let side = MAX_IMAGE_SIDE;
         for (id, lo, hi) in [
             ("width", 1, side),
             ("height", 1, side),
-            ("samples", 1, super::MAX_SAMPLES),
-            ("max_depth", 0, super::MAX_RAY_DEPTH),
+            ("samples", 1, MAX_SAMPLES),
+            ("max_depth", 0, MAX_RAY_DEPTH),
             ("seed", 0, u32::MAX),
             ("threads", 1, super::MAX_THREADS),
         ] {

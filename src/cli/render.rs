@@ -59,21 +59,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let mode = log_mode(&args);
     let say = |kind: &str, message: &str| progress::say(mode, kind, message);
     progress::say_loaded(mode, &args.scene, &scene);
-    // Accepted, so that a farm's pieces may share one command line, but said.
-    if args.adaptive_threshold.is_some() && scene.render.sampler != scene::SamplerKind::Adaptive {
-        say(
-            "warning",
-            &format!(
-                "--adaptive-threshold: the {} sampler takes no threshold; it is ignored",
-                scene.render.sampler.name()
-            ),
-        );
-    }
-    if args.seed.is_some() && scene.render.sampler == scene::SamplerKind::Grid {
-        say(
-            "warning",
-            "--seed: the grid sampler draws no positions, so no seed changes its image; it is ignored",
-        );
+    for w in args.settings.ignored(&scene.render) {
+        say("warning", &w);
     }
     let r = &scene.render;
     let (w, h) = (r.width, r.height);
@@ -245,17 +232,9 @@ fn piece_of(args: &RenderArgs, w: u32, h: u32) -> Result<Piece, Failure> {
 }
 
 fn override_settings(r: &mut scene::RenderSettings, args: &RenderArgs) -> Result<(), Failure> {
-    r.width = args.width.unwrap_or(r.width);
-    r.height = args.height.unwrap_or(r.height);
-    r.samples = args.samples.unwrap_or(r.samples);
-    r.max_depth = args.max_depth.unwrap_or(r.max_depth);
-    r.seed = args.seed.unwrap_or(r.seed);
-    r.min_weight = args.min_weight.unwrap_or(r.min_weight);
-    r.exposure = args.exposure.unwrap_or(r.exposure);
+    args.settings.apply(r);
     r.traversal = args.traversal.unwrap_or(r.traversal);
     r.bvh &= !args.no_bvh;
-    r.sampler = args.sampler.unwrap_or(r.sampler);
-    r.adaptive_threshold = args.adaptive_threshold.unwrap_or(r.adaptive_threshold);
     scene::check_settings(r).map_err(|e| Failure::of_command_line(&args.scene, e))
 }
 

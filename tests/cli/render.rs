@@ -1,7 +1,7 @@
 //! Rendering and checking: the outputs, the summary, and the flags that change a render.
 
 use crate::common::{self, stderr, temp_dir, traco};
-use crate::run::{render, small, write};
+use crate::run::{refused, render, small, write};
 use std::path::Path;
 
 #[test]
@@ -145,6 +145,42 @@ fn the_energy_warning_follows_the_depth_of_the_render() {
     assert!(!warned(&flat, &[]));
     assert!(warned(&flat, &["--max-depth", "3"]));
     assert!(!warned(&deep, &["--max-depth", "0"]));
+    // `check` takes a render's settings and says what that render would be told.
+    let checked = |scene: &Path, args: &[&str]| {
+        let o = traco(&[&["check", scene.to_str().unwrap()][..], args].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        (String::from_utf8_lossy(&o.stdout).into_owned(), stderr(&o))
+    };
+    let (_, said) = checked(&flat, &["--max-depth", "3"]);
+    assert!(said.contains("adds energy"), "{said}");
+    let (out, said) = checked(&deep, &["--max-depth", "0", "--width", "40"]);
+    assert!(!said.contains("adds energy"), "{said}");
+    assert!(
+        out.contains("40x12,") && out.contains("max depth 0"),
+        "{out}"
+    );
+    let (_, said) = checked(
+        &deep,
+        &["--sampler", "grid", "--samples", "4", "--seed", "3"],
+    );
+    assert!(
+        said.contains("--seed: the grid sampler draws no positions"),
+        "{said}"
+    );
+    let e = refused(&traco(&[
+        "check",
+        deep.to_str().unwrap(),
+        "--sampler",
+        "grid",
+        "--samples",
+        "5",
+    ]));
+    assert!(
+        e.contains(
+            "d1.toml with the command line's settings: sampler \"grid\" needs a perfect square"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -155,7 +191,7 @@ fn check_summarises_the_showcase() {
     let text = String::from_utf8_lossy(&o.stdout);
     for want in [
         "1 plane",
-        "3 mesh",
+        "3 meshes",
         "lights     2",
         "reflection",
         "refraction",
