@@ -942,7 +942,7 @@ fn a_message_says_what_is_wrong_not_what_follows() {
     assert!(e.contains("4:9: mesh \"m\" has no triangles"), "{e}");
     for table in [
         "[meshes.m]\nfile = \"\"\n",
-        "[textures.t]\ntype = \"image\"\nfile = \" \"\n",
+        "[textures.t]\ntype = \"image\"\nfile = \"\"\n",
         "[[imports]]\nfile = \"\"\n",
     ] {
         let e = try_scene(&format!("{camera}{table}"))
@@ -988,7 +988,24 @@ fn what_renders_black_unlit_is_warned_of() {
         ]
     );
     let black = format!("{lit}\ncolor = [0.0, 0.0, 0.0]");
-    assert_eq!(scene("", &black, "").len(), 2);
+    let said: Vec<String> = scene("", &black, "").into_iter().map(|w| w.0).collect();
+    assert_eq!(
+        said,
+        [
+            "the light's color × intensity is 0: it lights nothing",
+            nothing
+        ]
+    );
+    // Lights a glTF import brings light the scene (still-life.glb has two).
+    let text = "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+                [[imports]]\nfile = \"still-life.glb\"\n";
+    let imported = try_scene(text).unwrap();
+    assert_eq!(imported.lights.len(), 2);
+    assert!(
+        !imported.warnings.iter().any(|w| w.contains("light")),
+        "{:?}",
+        imported.warnings
+    );
     let glow = "ambient = 1.0\ndiffuse = 0.0";
     assert_eq!(
         scene("", lit, glow),

@@ -7,9 +7,12 @@ use std::path::Path;
 use traco::scene::{self, ShapeKind};
 
 pub fn run(path: &Path, settings: &SettingArgs) -> Result<(), Failure> {
+    // Before the scene is built, as `render` checks them.
+    if let Some(mut early) = scene::settings_file(path) {
+        settings.apply_checked(path, &mut early)?;
+    }
     let mut scene = scene::load_file(path).map_err(|e| Failure::Input(e.to_string()))?;
-    settings.apply(&mut scene.render);
-    scene::check_settings(&scene.render).map_err(|e| Failure::of_command_line(path, e))?;
+    settings.apply_checked(path, &mut scene.render)?;
     progress::say_loaded(Mode::Plain, path, &scene);
     for w in settings.ignored(&scene.render) {
         progress::say(Mode::Plain, "warning", &w);
@@ -17,8 +20,12 @@ pub fn run(path: &Path, settings: &SettingArgs) -> Result<(), Failure> {
     let probed = probe(&scene, None);
     let worst = scene::WorstCase::of(&scene);
     super::print_out(&summary(&scene, &worst, &probed));
-    // Said as the scene's keys: `check` is of the scene, whose flags a render may not repeat.
-    if let Some(w) = unbounded_work(&scene, worst, None, Some(probed), scene::Remedy::SceneKeys) {
+    // Bounded by the flags where the depth or the weight came from them.
+    let remedy = match settings.max_depth.is_some() || settings.min_weight.is_some() {
+        true => scene::Remedy::Flags,
+        false => scene::Remedy::SceneKeys,
+    };
+    if let Some(w) = unbounded_work(&scene, worst, None, Some(probed), remedy) {
         progress::say(Mode::Plain, "warning", &w);
     }
     Ok(())

@@ -36,7 +36,7 @@ enum Command {
     Check {
         /// The scene file (TOML), or a glTF file (.glb, .gltf).
         scene: PathBuf,
-        /// The settings a render's command line would change, checked as it would be.
+        // The settings a render's command line would change, checked as it would be.
         #[command(flatten)]
         settings: settings::SettingArgs,
     },
@@ -65,7 +65,7 @@ pub struct RenderArgs {
     /// Output image, .png or .exr (default: next to the scene, with its name and .png).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// The scene's settings the command line changes.
+    // The scene's settings the command line changes (flattened: clap shows their own help).
     #[command(flatten)]
     pub settings: settings::SettingArgs,
     /// CPU worker threads, 1..=1024 (default: one per core): the CPU path's, and on the GPU
@@ -375,11 +375,26 @@ mod tests {
     fn render_help_states_the_ranges_the_rules_take() {
         use clap::CommandFactory;
         let cli = super::Cli::command();
-        let render = cli.find_subcommand("render").unwrap();
-        let help = |id: &str| {
-            let arg = render.get_arguments().find(|a| a.get_id() == id).unwrap();
+        let help_of = |command: &str, id: &str| {
+            let c = cli.find_subcommand(command).unwrap();
+            let arg = c.get_arguments().find(|a| a.get_id() == id).unwrap();
             arg.get_help().unwrap().to_string()
         };
+        let help = |id: &str| help_of("render", id);
+        // `check` takes the scene's settings as `render` does, in the same words; `bench` gives
+        // its own ranges too.
+        for id in ["width", "samples", "max_depth", "min_weight", "exposure"] {
+            assert_eq!(help_of("check", id), help(id), "--{id}");
+        }
+        let side = traco::scene::MAX_IMAGE_SIDE;
+        for (id, rule) in [
+            ("width", format!("1..={side}")),
+            ("height", format!("1..={side}")),
+            ("samples", format!("1..={}", traco::scene::MAX_SAMPLES)),
+            ("runs", format!("1..={}", traco::flags::MAX_RUNS)),
+        ] {
+            assert!(help_of("bench", id).contains(&rule), "bench --{id}");
+        }
         use traco::scene::{MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
         let side = MAX_IMAGE_SIDE;
         for (id, lo, hi) in [

@@ -231,11 +231,13 @@ fn piece_of(args: &RenderArgs, w: u32, h: u32) -> Result<Piece, Failure> {
     })
 }
 
+/// The command line's settings over the scene's: `check`'s, then the GPU path's traversal and
+/// the BVHs, which no setting's rule reads.
 fn override_settings(r: &mut scene::RenderSettings, args: &RenderArgs) -> Result<(), Failure> {
-    args.settings.apply(r);
+    args.settings.apply_checked(&args.scene, r)?;
     r.traversal = args.traversal.unwrap_or(r.traversal);
     r.bvh &= !args.no_bvh;
-    scene::check_settings(r).map_err(|e| Failure::of_command_line(&args.scene, e))
+    Ok(())
 }
 
 fn summary_line(scene: &Scene, out: &RenderOutput, path: &std::path::Path) -> String {

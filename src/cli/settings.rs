@@ -1,6 +1,8 @@
 //! The scene's settings a command line changes, for `render` and for `check`, which checks
 //! them as a render would: the same flags, rules and warnings.
 
+use super::Failure;
+use std::path::Path;
 use traco::flags::{number_in, whole};
 use traco::scene::{
     self, RenderSettings, EXPOSURE, FRACTION, MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES,
@@ -55,6 +57,12 @@ impl SettingArgs {
         r.exposure = self.exposure.unwrap_or(r.exposure);
         r.sampler = self.sampler.unwrap_or(r.sampler);
         r.adaptive_threshold = self.adaptive_threshold.unwrap_or(r.adaptive_threshold);
+    }
+
+    /// The settings given, over the scene's, refused as the scene's own rules refuse them.
+    pub fn apply_checked(&self, scene: &Path, r: &mut RenderSettings) -> Result<(), Failure> {
+        self.apply(r);
+        scene::check_settings(r).map_err(|e| Failure::of_command_line(scene, e))
     }
 
     /// The settings given that change nothing under `r`'s sampler: accepted, so that a farm's

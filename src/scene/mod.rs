@@ -386,6 +386,21 @@ pub struct Material {
     pub color_texture: Option<u32>,
 }
 
+impl Material {
+    /// Whether only the ambient term can light it: no diffuse, specular, reflection or
+    /// transmission, so that without `ambient_light` it is black.
+    pub fn only_ambient(&self) -> bool {
+        [
+            self.diffuse,
+            self.specular,
+            self.reflection,
+            self.transmission,
+        ]
+        .iter()
+        .all(|&k| k == 0.0)
+    }
+}
+
 impl Default for Material {
     fn default() -> Self {
         Material {

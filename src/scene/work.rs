@@ -22,8 +22,8 @@ pub struct WorstCase {
     pub fewest_samples: f64,
 }
 
-/// How a warning's reader bounds the work: by the command's flags (`render`), or by the
-/// scene's keys (`check`, which takes no such flags).
+/// How a warning's reader bounds the work: by the command's flags (`render`, and `check` given
+/// `--max-depth` or `--min-weight`), or by the scene's keys.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Remedy {
     Flags,

@@ -548,6 +548,9 @@ fn a_bad_piece_or_setting_is_refused_before_the_scene_is_built() {
         assert!(e.contains(said), "{args:?}: {e}");
         assert!(!out.exists());
     }
+    // `check` checks a render's settings as early.
+    let e = refused(&traco(&["check", s, "--sampler", "grid", "--samples", "5"]));
+    assert!(e.contains("needs a perfect square"), "{e}");
     // A glTF file as the scene has its settings only once loaded: its own fault comes first.
     let glb = write(&dir, "s.glb", "gltf");
     let e = refused(&traco(&[

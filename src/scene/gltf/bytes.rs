@@ -178,9 +178,10 @@ fn view_bytes<'b>(
 }
 
 /// Every sparse accessor's substitutes no more than its elements, its indices inside their
-/// count and increasing: the crate's reader drops a substitute whose index lies beyond, without
-/// a word, and of two for one index keeps one. It
-/// reads the indices, so it runs once the buffers are read.
+/// count and strictly increasing (glTF's rule): the crate's reader drops a substitute whose
+/// index lies beyond, and matches indices in order, so from the first that does not increase
+/// it drops every later substitute, without a word. It reads the indices, so it runs once the
+/// buffers are read.
 pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), String> {
     use gltf::accessor::sparse::IndexType;
     for a in doc.accessors() {
@@ -217,7 +218,7 @@ pub fn check_sparse_indices(doc: &Document, buffers: &[Bytes]) -> Result<(), Str
                     a.count()
                 ));
             }
-            // glTF's rule: an index given twice has two substitutes, one of them dropped.
+            // Out of order, this and every later substitute would be dropped by the reader.
             if let Some(before) = last.filter(|&l| index <= l) {
                 return Err(format!(
                     "accessor {}'s sparse indices do not increase: {index} follows {before}",

@@ -144,13 +144,7 @@ pub(super) fn convert<'a>(m: &gltf::Material<'a>) -> Phong<'a> {
     };
     // A rough metal (glTF's default material is one: metallic 1, roughness 1) keeps no term of
     // the Phong contract but the ambient one, which the scene's `ambient_light` lights.
-    let dark = [
-        material.diffuse,
-        material.specular,
-        material.reflection,
-        material.transmission,
-    ];
-    if dark.iter().all(|&k| k == 0.0) {
+    if material.only_ambient() {
         warnings.push(format!(
             "{said}, a metal of roughness 1, keeps only the ambient term of traco's Phong \
              mapping: it is black but for `ambient_light`"

@@ -47,7 +47,7 @@ impl<'a> Loader<'a> {
     /// The file a `file` key names, found from the scene's folder; an empty name refused at
     /// it, not read as the folder itself ("cannot read image : …").
     pub(super) fn named_file(&self, file: &Spanned<String>) -> LoadResult<std::path::PathBuf> {
-        match file.get_ref().trim().is_empty() {
+        match file.get_ref().is_empty() {
             true => self.err(
                 file.span(),
                 "`file` is empty: name a file, from the scene's folder",

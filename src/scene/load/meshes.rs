@@ -242,6 +242,10 @@ impl Loader<'_> {
 
 /// A mesh's list of `noun`s that is not one for every position.
 fn per_position(positions: usize, n: usize, noun: &str) -> String {
-    let s = if n == 1 { "" } else { "s" };
-    format!("mesh has {positions} positions but {n} {noun}{s}: one for every position")
+    let plural = |k: usize| if k == 1 { "" } else { "s" };
+    format!(
+        "mesh has {positions} position{} but {n} {noun}{}: one for every position",
+        plural(positions),
+        plural(n)
+    )
 }

@@ -459,13 +459,10 @@ impl Loader<'_> {
         }
         let worn = super::features::worn(parts.materials.len(), &parts.instances);
         for (i, m) in parts.materials.iter().enumerate() {
-            let only_ambient = [m.diffuse, m.specular, m.reflection, m.transmission]
-                .iter()
-                .all(|&k| k == 0.0);
             if let (true, true, true, Some(at)) = (
                 worn[i],
                 unlit,
-                only_ambient && m.ambient > 0.0,
+                m.only_ambient() && m.ambient > 0.0,
                 parts.material_places[i],
             ) {
                 self.warnings.push(Warning {
