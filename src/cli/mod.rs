@@ -374,6 +374,7 @@ mod tests {
     #[test]
     fn render_help_states_the_ranges_the_rules_take() {
         use clap::CommandFactory;
+        use traco::scene::{MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
         let cli = super::Cli::command();
         let help_of = |command: &str, id: &str| {
             let c = cli.find_subcommand(command).unwrap();
@@ -386,17 +387,15 @@ mod tests {
         for id in ["width", "samples", "max_depth", "min_weight", "exposure"] {
             assert_eq!(help_of("check", id), help(id), "--{id}");
         }
-        let side = traco::scene::MAX_IMAGE_SIDE;
+        let side = MAX_IMAGE_SIDE;
         for (id, rule) in [
             ("width", format!("1..={side}")),
             ("height", format!("1..={side}")),
-            ("samples", format!("1..={}", traco::scene::MAX_SAMPLES)),
+            ("samples", format!("1..={MAX_SAMPLES}")),
             ("runs", format!("1..={}", traco::flags::MAX_RUNS)),
         ] {
             assert!(help_of("bench", id).contains(&rule), "bench --{id}");
         }
-        use traco::scene::{MAX_IMAGE_SIDE, MAX_RAY_DEPTH, MAX_SAMPLES};
-        let side = MAX_IMAGE_SIDE;
         for (id, lo, hi) in [
             ("width", 1, side),
             ("height", 1, side),

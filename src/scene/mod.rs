@@ -147,6 +147,8 @@ pub enum Traversal {
 }
 
 impl Traversal {
+    /// Every traversal, in the order of `NAMES`.
+    pub const ALL: [Traversal; 3] = [Traversal::Auto, Traversal::Software, Traversal::Hardware];
     pub const NAMES: [&'static str; 3] = ["auto", "software", "hardware"];
 
     pub fn name(self) -> &'static str {
@@ -158,8 +160,7 @@ impl std::str::FromStr for Traversal {
     type Err = String;
 
     fn from_str(name: &str) -> Result<Self, String> {
-        let all = [Traversal::Auto, Traversal::Software, Traversal::Hardware];
-        crate::flags::choice("traversal", &all, Traversal::name, name)
+        crate::flags::choice("traversal", &Self::ALL, Traversal::name, name)
     }
 }
 

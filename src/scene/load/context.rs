@@ -70,10 +70,14 @@ impl<'a> Loader<'a> {
     ) {
         for text in texts {
             if !self.warnings.iter().any(|w| w.text == text) {
-                self.warnings
-                    .push(Warning::at(self.text, span.clone(), text));
+                self.warn(span.clone(), text);
             }
         }
+    }
+
+    /// A warning at where `span` begins in the file.
+    pub(super) fn warn(&mut self, span: std::ops::Range<usize>, text: impl Into<String>) {
+        self.warnings.push(Warning::at(self.text, span, text));
     }
 
     pub(super) fn finite(&self, v: &Spanned<f64>, what: &str) -> LoadResult<f64> {

@@ -398,15 +398,13 @@ impl Loader<'_> {
             }
         }
         for (name, _) in mesh_names.iter().zip(&used).filter(|(_, &u)| !u) {
-            let at = name.span().start;
-            self.warnings.push(Warning::at(
-                self.text,
-                at..at,
+            self.warn(
+                name.span(),
                 format!(
                     "mesh {:?} is used by no object: it is built all the same",
                     name.get_ref()
                 ),
-            ));
+            );
         }
         let mut parts = Parts {
             materials,
@@ -438,12 +436,10 @@ impl Loader<'_> {
     ) {
         for (l, light) in raw_lights.iter().zip(&parts.lights) {
             if light.emission == DVec3::ZERO {
-                let at = l.span().start;
-                self.warnings.push(Warning::at(
-                    self.text,
-                    at..at,
+                self.warn(
+                    l.span(),
                     "the light's color × intensity is 0: it lights nothing",
-                ));
+                );
             }
         }
         let unlit = render.ambient_light == DVec3::ZERO;
@@ -507,15 +503,13 @@ impl Loader<'_> {
             });
             if let Some((o, inst)) = shut {
                 let (line, _) = super::error::line_column(self.text, o.span().start);
-                let at = l.span().start;
-                self.warnings.push(Warning::at(
-                    self.text,
-                    at..at,
+                self.warn(
+                    l.span(),
                     format!(
                         "the light is inside the opaque {0} at line {line}: it lights only the {0}'s inside",
                         inst.shape.kind().name()
                     ),
-                ));
+                );
             }
         }
     }

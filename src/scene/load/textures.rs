@@ -4,7 +4,7 @@ use crate::scene::raw::*;
 use crate::scene::texture::{
     self, Filter, Image, Mapping, Texture, TextureKind, TextureType, Wrap,
 };
-use crate::scene::{Instance, Material, Mesh, Shape, Warning, MAX_RADIANCE};
+use crate::scene::{Instance, Material, Mesh, Shape, MAX_RADIANCE};
 use glam::DVec3;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -193,25 +193,20 @@ impl Loader<'_> {
                 .filter(|&m| materials[m].color_texture == Some(i as u32))
                 .collect();
             if on.is_empty() {
-                self.warnings.push(Warning::at(
-                    self.text,
-                    at..at,
-                    format!("texture {:?} is on no material", t.name),
-                ));
+                self.warn(at..at, format!("texture {:?} is on no material", t.name));
             } else if !on.iter().any(|&m| worn[m]) {
                 let names: Vec<String> = on
                     .iter()
                     .map(|&m| format!("{:?}", material_names[m]))
                     .collect();
-                self.warnings.push(Warning::at(
-                    self.text,
+                self.warn(
                     at..at,
                     format!(
                         "texture {:?} is on material {}, which no object wears",
                         t.name,
                         names.join(", ")
                     ),
-                ));
+                );
             }
         }
     }
