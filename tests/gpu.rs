@@ -387,13 +387,24 @@ fn every_specialised_kernel_renders_what_the_generic_kernel_renders() {
         ..Default::default()
     };
     for path in shipped_scenes() {
-        let scene = load_small(&path, 96);
-        let a = gpu(&scene);
-        let b = traco::gpu::render(&scene, &generic, &|_| {}).unwrap().film;
-        let c = compare(&a, &b);
-        // The same f32 arithmetic in both: any difference is a specialisation bug.
-        assert_eq!(c.within, a.pixels.len(), "{}: {c}", path.display());
-        assert!(c.max_linear < 1e-5, "{}: {c}", path.display());
+        let deep = load_small(&path, 96);
+        // At depth 0 the specialised kernel drops reflection and refraction but keeps the
+        // shadows through glass.
+        let mut flat = deep.clone();
+        flat.render.max_depth = 0;
+        for (scene, depth) in [(deep, "its depth"), (flat, "depth 0")] {
+            let a = gpu(&scene);
+            let b = traco::gpu::render(&scene, &generic, &|_| {}).unwrap().film;
+            let c = compare(&a, &b);
+            // The same f32 arithmetic in both: any difference is a specialisation bug.
+            assert_eq!(
+                c.within,
+                a.pixels.len(),
+                "{} at {depth}: {c}",
+                path.display()
+            );
+            assert!(c.max_linear < 1e-5, "{} at {depth}: {c}", path.display());
+        }
     }
 }
 

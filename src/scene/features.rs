@@ -58,8 +58,12 @@ pub struct Features {
     /// Rays go through the mesh BVHs (`[render] bvh`); else every triangle is tested.
     pub bvh: bool,
     pub smooth_normals: bool,
+    /// Reflected and refracted rays are traced: a worn material reflects or transmits and the
+    /// depth that can matter is above 0 (at `max_depth = 0` none is, and the kernel drops them).
     pub reflection: bool,
     pub transmission: bool,
+    /// Shadow rays pass through transmissive surfaces (which they do whatever the depth).
+    pub transmissive_shadows: bool,
     pub highlight: bool,
     /// A material some object uses has a colour texture; `image_textures`: an image one.
     pub textures: bool,
@@ -81,6 +85,7 @@ impl Features {
             smooth_normals: false,
             reflection: false,
             transmission: false,
+            transmissive_shadows: false,
             highlight: false,
             textures: false,
             image_textures: false,
@@ -105,9 +110,12 @@ impl Features {
                 );
             }
         }
+        f.transmissive_shadows = f.shadows && f.transmission;
         if f.reflection || f.transmission {
             f.depth = scene.render.max_depth.min(pruned_depth(scene));
         }
+        f.reflection &= f.depth > 0;
+        f.transmission &= f.depth > 0;
         f
     }
 }
@@ -153,7 +161,7 @@ impl fmt::Display for Features {
             (self.reflection, "reflection"),
             (self.transmission, "refraction"),
             // A transmissive surface between a point and a light lets light through.
-            (self.transmission, "transmissive shadows"),
+            (self.transmissive_shadows, "transmissive shadows"),
         ] {
             if on {
                 used.push(name.to_string());
@@ -190,5 +198,37 @@ mod tests {
         assert_eq!(depth(20, 0.0, 0.5), 20);
         assert_eq!(depth(20, 1.0 / 1024.0, 1.0), 20);
         assert_eq!(depth(20, 1.0 / 1024.0, 0.0), 0);
+    }
+
+    fn features(max_depth: u32, shadows: bool) -> String {
+        let text = format!(
+            "[render]\nmax_depth = {max_depth}\nshadows = {shadows}\n\
+             [camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+             [[lights]]\nposition = [0.0, 5.0, 5.0]\n\
+             [materials.glass]\nreflection = 0.1\ntransmission = 0.9\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"glass\"\n"
+        );
+        let scene = load_str(&text, Path::new("t.toml"), Path::new(".")).unwrap();
+        scene.features().to_string()
+    }
+
+    #[test]
+    fn secondary_rays_only_where_the_depth_lets_them_matter() {
+        let deep = features(5, true);
+        assert!(
+            deep.contains("reflection, refraction, transmissive shadows"),
+            "{deep}"
+        );
+        assert!(deep.ends_with("secondary depth 5"), "{deep}");
+        // At depth 0 no ray reflects or refracts, but shadow rays still cross the glass.
+        let flat = features(0, true);
+        assert!(
+            !flat.contains("reflection") && !flat.contains("refraction"),
+            "{flat}"
+        );
+        assert!(flat.contains("shadows, transmissive shadows"), "{flat}");
+        assert!(flat.ends_with("secondary depth 0"), "{flat}");
+        let unshadowed = features(5, false);
+        assert!(!unshadowed.contains("shadows"), "{unshadowed}");
     }
 }
