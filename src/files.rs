@@ -30,6 +30,13 @@ pub fn writable(output: &Path) -> Result<(), String> {
     let target = match crate::outputs::destination(output) {
         crate::outputs::Destination::Stream(_) => return Ok(()),
         crate::outputs::Destination::File(target) => target,
+        crate::outputs::Destination::Nowhere => {
+            return Err(format!(
+                "{}: cannot write: {}",
+                output.display(),
+                crate::outputs::links_loop()
+            ))
+        }
     };
     let output = target.as_path();
     if output.is_dir() {

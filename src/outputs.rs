@@ -36,6 +36,13 @@ pub enum Destination {
     /// A device, a FIFO or a socket (`--out /dev/null`): written in place, since a temporary
     /// renamed over it would put a file where the node was.
     Stream(PathBuf),
+    /// Nowhere: symbolic links that loop, or more of them in a chain than the kernel follows.
+    Nowhere,
+}
+
+/// Why `Destination::Nowhere` is nowhere, as `open` would say (ELOOP).
+pub fn links_loop() -> String {
+    format!("its symbolic links loop (or chain more than {MAX_LINKS} deep): it leads to no file")
 }
 
 /// The symbolic links that `destination` follows at most, as the kernel's own limit.
@@ -59,7 +66,11 @@ pub fn destination(path: &Path) -> Destination {
                 };
                 at = at.parent().map_or(to.clone(), |dir| dir.join(&to));
             }
-            Destination::File(at)
+            // Replacing the last link read with a file would end the loop the user made.
+            match std::fs::symlink_metadata(&at).is_ok_and(|m| m.is_symlink()) {
+                true => Destination::Nowhere,
+                false => Destination::File(at),
+            }
         }
     }
 }
@@ -81,6 +92,7 @@ pub fn write_whole(
                 .and_then(|file| write_into(file, write));
             return written.with_context(|| format!("cannot write {}", path.display()));
         }
+        Destination::Nowhere => anyhow::bail!("cannot write {}: {}", path.display(), links_loop()),
     };
     let path = target.as_path();
     let name = temporary_path(path);

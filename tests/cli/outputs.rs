@@ -420,3 +420,27 @@ fn an_output_through_a_fifo_or_a_link_keeps_the_node_and_the_link() {
     bench(&plain);
     assert!(std::fs::metadata(&plain).unwrap().is_file());
 }
+
+/// An output whose symbolic links loop leads to no file: refused before the render, as `open`
+/// would refuse it, and the links left as they were (a temporary renamed over the last link
+/// read would have ended the loop with a file).
+#[test]
+fn an_output_through_links_that_loop_is_refused_and_the_links_kept() {
+    let dir = temp_dir("output-loops");
+    let scene = write(&dir, "s.toml", &small());
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    std::os::unix::fs::symlink("a.png", &a).unwrap();
+    std::os::unix::fs::symlink("b2.png", &b).unwrap();
+    std::os::unix::fs::symlink("b.png", dir.join("b2.png")).unwrap();
+    for link in [&a, &b] {
+        let err = refused(&render(&scene, link, &["--backend", "cpu"]));
+        assert!(err.contains("symbolic links loop"), "{err}");
+        assert!(std::fs::symlink_metadata(link).unwrap().is_symlink());
+    }
+    // The control: a link to no file yet is written where it leads.
+    let c = dir.join("c.png");
+    std::os::unix::fs::symlink("d.png", &c).unwrap();
+    let o = render(&scene, &c, &["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::metadata(dir.join("d.png")).unwrap().is_file());
+}

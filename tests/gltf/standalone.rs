@@ -102,6 +102,41 @@ fn without_a_camera_or_a_light_traco_frames_the_scene_and_lights_it_from_the_cam
     assert_eq!(stderr(&o).matches("notice: ").count(), 2, "{}", stderr(&o));
 }
 
+/// A camera traco cannot use is named by its fault, and the scene framed without it.
+#[test]
+fn a_camera_with_a_field_of_view_beyond_its_range_is_named_for_it() {
+    let dir = temp_dir("gltf-bad-camera");
+    let path = lit_file(&dir, true, true);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.matches("\"yfov\": 0.8").count(), 1, "{text}");
+    for yfov in ["0.8", "-1.0", "3.5"] {
+        std::fs::write(
+            &path,
+            text.replace("\"yfov\": 0.8", &format!("\"yfov\": {yfov}")),
+        )
+        .unwrap();
+        let s = scene::load_file(&path).unwrap();
+        let named = s.warnings.iter().any(|w| {
+            w.contains(&format!(
+                "a camera with yfov {}, not in (0, π): not used",
+                yfov.trim_end_matches(".0")
+            ))
+        });
+        let framed = s
+            .notices
+            .iter()
+            .any(|n| n.contains("no perspective camera"));
+        // The control: the file's own field of view is its camera's.
+        assert_eq!(
+            (named, framed),
+            (yfov != "0.8", yfov != "0.8"),
+            "{yfov}: {:?} {:?}",
+            s.warnings,
+            s.notices
+        );
+    }
+}
+
 #[test]
 fn exposure_scales_every_pixel_on_both_paths() {
     let dir = temp_dir("gltf-exposure");

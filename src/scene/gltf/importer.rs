@@ -444,14 +444,19 @@ impl<'a> Importer<'a> {
         let forward = to_world.transform_vector3(DVec3::NEG_Z);
         let up = to_world.transform_vector3(DVec3::Y);
         let fov = (p.yfov() as f64).to_degrees();
-        let ok = position.is_finite()
-            && forward.length_squared() > 0.0
-            && forward.cross(up).length_squared() > 0.0
-            && fov > 0.0
-            && fov < 180.0;
-        if !ok {
+        // The first fault found, in the words of what the user would mend.
+        let fault = if !(fov > 0.0 && fov < 180.0) {
+            Some(format!("with yfov {}, not in (0, π)", p.yfov()))
+        } else if !position.is_finite() {
+            Some("that its node's transform puts at no finite place".to_string())
+        } else if forward.length_squared() == 0.0 || forward.cross(up).length_squared() == 0.0 {
+            Some("whose view its node's transform flattens (no direction, or up along it)".into())
+        } else {
+            None
+        };
+        if let Some(fault) = fault {
             self.warn(format!(
-                "node {}: a degenerate camera: not used",
+                "node {}: a camera {fault}: not used",
                 node_name(node)
             ));
             return;
