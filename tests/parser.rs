@@ -484,6 +484,19 @@ fn a_value_of_the_wrong_type_is_named_without_rust_types() {
             2,
             "invalid type: string \"x\", expected a whole number",
         ),
+        // A long value is said short: 1e300 in full is 301 digits.
+        (
+            "width = 32",
+            "width = 1e300",
+            2,
+            "invalid type: floating point `1e300`, expected a whole number",
+        ),
+        (
+            "width = 32",
+            &format!("width = \"{}\"", "x".repeat(5000)),
+            2,
+            "invalid type: string \"xxxxxxxxxxxxxxxx…xxxxxxxx\", expected a whole number",
+        ),
         (
             "width = 32",
             "width = 99999999999999999999",

@@ -704,7 +704,7 @@ fn what_traco_does_not_read_is_said() {
     g.root(json!({ "mesh": mesh }));
     assert_eq!(
         warnings(&mut g, "fourteen"),
-        ["mesh 0, primitive 0: 14 vertices for a triangle list, not a multiple of 3: the 2 left over are ignored"]
+        ["mesh 0, primitive 0: 14 vertices for a triangle list, not a multiple of 3: the last two are ignored"]
     );
     // Nothing left to render: the error holds the warnings that say why.
     let mut g = wedge();

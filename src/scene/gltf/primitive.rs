@@ -148,13 +148,14 @@ pub(super) fn read(
             .collect(),
         _ => {
             if !indices.len().is_multiple_of(3) {
+                let (n, left) = (indices.len(), indices.len() % 3);
                 warnings.push(format!(
-                        "mesh {}, primitive {}: {} vertices for a triangle list, not a multiple of 3: the {} left over are ignored",
-                        mesh_said(mesh),
-                        p.index(),
-                        indices.len(),
-                        indices.len() % 3
-                    ));
+                    "mesh {}, primitive {}: {n} {} for a triangle list, not a multiple of 3: {} ignored",
+                    mesh_said(mesh),
+                    p.index(),
+                    if n == 1 { "vertex" } else { "vertices" },
+                    if left == 1 { "the last one is" } else { "the last two are" }
+                ));
             }
             indices
                 .chunks_exact(3)

@@ -261,7 +261,48 @@ fn plain_types(message: &str) -> String {
     ] {
         m = m.replace(rust, words);
     }
-    m
+    shortened_literals(&m)
+}
+
+/// serde echoes a value it refuses in full between backticks (1e300 as 301 digits): a long
+/// number is said in scientific notation, any other long literal cut in the middle. The column
+/// still points at the value itself.
+fn shortened_literals(message: &str) -> String {
+    // A string is echoed in double quotes: `invalid type: string "…", expected …`.
+    let string = "invalid type: string \"";
+    if let (Some(rest), Some(end)) = (message.strip_prefix(string), message.rfind("\", expected")) {
+        if end >= string.len() {
+            let value = &rest[..end - string.len()];
+            return format!("{string}{}{}", shortened(value), &message[end..]);
+        }
+    }
+    let parts: Vec<&str> = message.split('`').collect();
+    let short = parts.iter().enumerate().map(|(k, part)| {
+        let inside = k % 2 == 1 && k + 1 < parts.len();
+        match inside {
+            true => shortened(part),
+            false => part.to_string(),
+        }
+    });
+    short.collect::<Vec<_>>().join("`")
+}
+
+/// `literal` as it is up to 32 characters; beyond, a number in scientific notation and
+/// anything else cut in the middle.
+fn shortened(literal: &str) -> String {
+    const LONGEST: usize = 32;
+    let chars: Vec<char> = literal.chars().collect();
+    if chars.len() <= LONGEST {
+        return literal.to_string();
+    }
+    match literal.parse::<f64>() {
+        Ok(v) => format!("{v:e}"),
+        Err(_) => {
+            let head: String = chars[..LONGEST / 2].iter().collect();
+            let tail: String = chars[chars.len() - LONGEST / 4..].iter().collect();
+            format!("{head}…{tail}")
+        }
+    }
 }
 
 /// In a scene that does not parse, a table header of the wrong kind, which serde would report
