@@ -160,6 +160,41 @@ fn fields_that_differ(a: &str, b: &str) -> (String, String) {
     (a.to_string(), b.to_string())
 }
 
+/// The first provenance line of two pieces that differ, matched by key (`settings`, `renderer`)
+/// so that a line one piece lacks is named as missing, not set against the next line; each said
+/// short, as a damaged piece's line may be of any length.
+fn first_difference(a: &[&str], b: &[&str]) -> (String, String) {
+    let key = |line: &str| line.split_once(": ").map_or(line, |(k, _)| k).to_string();
+    let find = |lines: &[&str], k: &str| lines.iter().find(|l| key(l) == k).map(|l| l.to_string());
+    let missing = |k: &str| format!("(no {k} line)");
+    let short = |line: String| crate::scene::shortened(&line, 100);
+    for l in a {
+        match find(b, &key(l)) {
+            None => return (short(l.to_string()), missing(&key(l))),
+            Some(r) if r != *l => {
+                let (x, y) = fields_that_differ(l, &r);
+                return (short(x), short(y));
+            }
+            Some(_) => {}
+        }
+    }
+    if let Some(r) = b.iter().find(|r| find(a, &key(r)).is_none()) {
+        return (missing(&key(r)), short(r.to_string()));
+    }
+    // The same lines by key, but one piece has one twice.
+    let twice = |lines: &[&str]| {
+        lines
+            .iter()
+            .find(|l| lines.iter().filter(|m| m == l).count() > 1)
+            .map(|l| l.to_string())
+    };
+    match (twice(a), twice(b)) {
+        (Some(l), _) => (format!("{} twice", short(l)), "once".into()),
+        (None, Some(r)) => ("once".into(), format!("{} twice", short(r))),
+        (None, None) => (a.join(", "), b.join(", ")),
+    }
+}
+
 /// A settings field as the scene format writes it, not as Rust's `Debug` (which the provenance
 /// keeps, so that every field is in it): `sampler: grid`, not `Grid`; `background: [0.1, 0.1,
 /// 0.1]`, not `DVec3(0.1, 0.1, 0.1)`.
@@ -228,17 +263,7 @@ pub fn merge(pieces: &[Piece]) -> Result<(Film, Framing), String> {
         let (a, b) = (text(first), text(p));
         let (x, y) = (shared(&a), shared(&b));
         if x != y {
-            let (x, y) = x.iter().zip(&y).find(|(l, r)| l != r).map_or_else(
-                // The shared lines agree, so one piece has lines the other lacks.
-                || {
-                    let extra = |a: &[&str], n: usize| {
-                        a.get(n).map_or("(no line)".into(), |l| l.to_string())
-                    };
-                    let n = x.len().min(y.len());
-                    (extra(&x, n), extra(&y, n))
-                },
-                |(l, r)| fields_that_differ(l, r),
-            );
+            let (x, y) = first_difference(&x, &y);
             return Err(format!(
                 "{} and {} are pieces of different renders: `{x}` against `{y}`",
                 first.path.display(),
@@ -345,9 +370,62 @@ fn uncovered_in_row(pieces: &[Piece], width: u32, y: u32) -> Option<(u32, u32)> 
 
 #[cfg(test)]
 mod tests {
-    use super::{deciding, fields_that_differ, read_piece};
+    use super::{deciding, fields_that_differ, first_difference, read_piece};
     use crate::film::{Film, Framing};
     use crate::scene::{RenderSettings, SamplerKind, Traversal};
+
+    /// Provenance lines are matched by key: a damaged piece's missing, extra or repeated line
+    /// is named as such, and a long line said short.
+    #[test]
+    fn the_first_difference_of_two_provenances_is_named_by_key() {
+        let full = [
+            "traco: 1",
+            "scene: 5",
+            "settings: S { seed: 0 }",
+            "renderer: cpu",
+        ];
+        let said = |b: &[&str]| first_difference(&full, b);
+        // The control: one value changed, named as itself.
+        let other = [
+            "traco: 1",
+            "scene: 6",
+            "settings: S { seed: 0 }",
+            "renderer: cpu",
+        ];
+        assert_eq!(said(&other), ("scene: 5".into(), "scene: 6".into()));
+        let without = ["traco: 1", "scene: 5", "renderer: cpu"];
+        assert_eq!(
+            said(&without),
+            (
+                "settings: S { seed: 0 }".into(),
+                "(no settings line)".into()
+            )
+        );
+        let extra = [
+            "traco: 1",
+            "scene: 5",
+            "settings: S { seed: 0 }",
+            "renderer: cpu",
+            "x: 1",
+        ];
+        assert_eq!(said(&extra), ("(no x line)".into(), "x: 1".into()));
+        let twice = [
+            "traco: 1",
+            "scene: 5",
+            "scene: 5",
+            "settings: S { seed: 0 }",
+            "renderer: cpu",
+        ];
+        assert_eq!(said(&twice), ("once".into(), "scene: 5 twice".into()));
+        let long = format!("renderer: {}", "g".repeat(1000));
+        let damaged = ["traco: 1", "scene: 5", "settings: S { seed: 0 }", &long];
+        let (x, y) = said(&damaged);
+        assert_eq!(x, "renderer: cpu");
+        assert!(
+            y.starts_with("renderer: ggg") && y.contains('…') && y.chars().count() < 100,
+            "{y}"
+        );
+    }
 
     /// Settings that change no pixel under the others are recorded at fixed values; those
     /// that do are recorded as they are.
@@ -488,7 +566,7 @@ mod tests {
         let Err(e) = super::merge(&[a, b]) else {
             panic!("pieces of different renders merged");
         };
-        assert!(e.contains("`(no line)` against `note: more`"), "{e}");
+        assert!(e.contains("`(no note line)` against `note: more`"), "{e}");
         // Negative control: with the same lines they merge.
         let (a, b) = (
             piece("a.exr", 0, "note: more\n"),

@@ -105,6 +105,24 @@ impl fmt::Display for Warning {
     }
 }
 
+/// `literal` as a message says it: as it is up to `longest` characters; beyond, a number in
+/// scientific notation and anything else cut in the middle (a refused value is echoed, and
+/// may be of any length).
+pub fn shortened(literal: &str, longest: usize) -> String {
+    let chars: Vec<char> = literal.chars().collect();
+    if chars.len() <= longest {
+        return literal.to_string();
+    }
+    match literal.parse::<f64>() {
+        Ok(v) => format!("{v:e}"),
+        Err(_) => {
+            let head: String = chars[..longest / 2].iter().collect();
+            let tail: String = chars[chars.len() - longest / 4..].iter().collect();
+            format!("{head}…{tail}")
+        }
+    }
+}
+
 /// 1-based line and column (in characters) of a byte offset.
 pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let mut offset = offset.min(text.len());
@@ -128,6 +146,15 @@ mod tests {
         assert_eq!(line_column(text, 6), (2, 1));
         assert_eq!(line_column(text, 8), (2, 3));
         assert_eq!(line_column(text, 999), (3, 1));
+    }
+
+    #[test]
+    fn long_literals_are_said_short() {
+        assert_eq!(shortened("12345", 4), "1e4");
+        assert_eq!(shortened("1234", 4), "1234");
+        assert_eq!(shortened(&"ab".repeat(10), 8), "abab…ab");
+        // A character is one, whatever its bytes.
+        assert_eq!(shortened(&"é".repeat(9), 8), "éééé…éé");
     }
 
     #[test]

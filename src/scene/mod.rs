@@ -20,7 +20,7 @@ mod transform;
 mod work;
 
 pub use camera::{Camera, CameraFrame, FovAxis};
-pub use error::{SceneError, Warning};
+pub use error::{shortened, SceneError, Warning};
 pub use features::Features;
 pub use load::{load_file, load_str, settings_file};
 pub use texture::{Filter, Image, Mapping, Texture, TextureKind, Wrap};

@@ -273,36 +273,22 @@ fn shortened_literals(message: &str) -> String {
     if let (Some(rest), Some(end)) = (message.strip_prefix(string), message.rfind("\", expected")) {
         if end >= string.len() {
             let value = &rest[..end - string.len()];
-            return format!("{string}{}{}", shortened(value), &message[end..]);
+            return format!(
+                "{string}{}{}",
+                crate::scene::shortened(value, 32),
+                &message[end..]
+            );
         }
     }
     let parts: Vec<&str> = message.split('`').collect();
     let short = parts.iter().enumerate().map(|(k, part)| {
         let inside = k % 2 == 1 && k + 1 < parts.len();
         match inside {
-            true => shortened(part),
+            true => crate::scene::shortened(part, 32),
             false => part.to_string(),
         }
     });
     short.collect::<Vec<_>>().join("`")
-}
-
-/// `literal` as it is up to 32 characters; beyond, a number in scientific notation and
-/// anything else cut in the middle.
-fn shortened(literal: &str) -> String {
-    const LONGEST: usize = 32;
-    let chars: Vec<char> = literal.chars().collect();
-    if chars.len() <= LONGEST {
-        return literal.to_string();
-    }
-    match literal.parse::<f64>() {
-        Ok(v) => format!("{v:e}"),
-        Err(_) => {
-            let head: String = chars[..LONGEST / 2].iter().collect();
-            let tail: String = chars[chars.len() - LONGEST / 4..].iter().collect();
-            format!("{head}…{tail}")
-        }
-    }
 }
 
 /// In a scene that does not parse, a table header of the wrong kind, which serde would report
