@@ -10,6 +10,21 @@ pub struct Linear {
     pub pixels: Vec<[f32; 3]>,
 }
 
+/// The PNG decoder names a chunk by Rust's `Debug` of its type (`ChunkType { type: IHDR,
+/// critical: true, … }`): said by its four letters, as the PNG format names it.
+fn png_chunks_named(message: &str) -> String {
+    let mut out = message.to_string();
+    while let Some(at) = out.find("ChunkType { type: ") {
+        let rest = &out[at + "ChunkType { type: ".len()..];
+        let (Some(comma), Some(end)) = (rest.find(','), rest.find('}')) else {
+            break;
+        };
+        let name = rest[..comma.min(end)].trim().to_string();
+        out = format!("{}{name}{}", &out[..at], &rest[end + 1..]);
+    }
+    out
+}
+
 /// Decodes a PNG, JPEG or EXR file's contents, at most `side` pixels a side (`unit` names them
 /// in messages: "texels", "pixels"). 8- and 16-bit images are sRGB-encoded and decoded here;
 /// EXR is linear already. Alpha is ignored; grey images become grey RGB. The message names the
@@ -40,7 +55,7 @@ pub fn decode(bytes: &[u8], side: u32, unit: &str) -> Result<Linear, String> {
             format!("wider or taller than {side} {unit}, or too large to decode")
         }
         e if linear => crate::files::exr_fault(e, bytes),
-        e => e.to_string(),
+        e => png_chunks_named(&e.to_string()),
     };
     // Within the side (checked above, and by the decoder's limits where the header could not
     // be read alone), the decoded image (up to 16 bytes a pixel), its f32 RGB copy and the

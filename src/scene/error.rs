@@ -123,6 +123,29 @@ pub fn shortened(literal: &str, longest: usize) -> String {
     }
 }
 
+/// serde echoes a value it refuses in full between backticks (1e300 as 301 digits): a long
+/// number is said in scientific notation, any other long literal cut in the middle. The column
+/// still points at the value itself.
+pub(super) fn shortened_literals(message: &str) -> String {
+    // A string is echoed in double quotes: `invalid type: string "…", expected …`.
+    let string = "invalid type: string \"";
+    if let (Some(rest), Some(end)) = (message.strip_prefix(string), message.rfind("\", expected")) {
+        if end >= string.len() {
+            let value = &rest[..end - string.len()];
+            return format!("{string}{}{}", shortened(value, 32), &message[end..]);
+        }
+    }
+    let parts: Vec<&str> = message.split('`').collect();
+    let short = parts.iter().enumerate().map(|(k, part)| {
+        let inside = k % 2 == 1 && k + 1 < parts.len();
+        match inside {
+            true => shortened(part, 32),
+            false => part.to_string(),
+        }
+    });
+    short.collect::<Vec<_>>().join("`")
+}
+
 /// 1-based line and column (in characters) of a byte offset.
 pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let mut offset = offset.min(text.len());

@@ -279,6 +279,16 @@ mod tests {
         let bad = dir.join("bad.png");
         std::fs::write(&bad, b"not a png").unwrap();
         assert!(read_image(&bad).unwrap_err().contains("cannot read image"));
+        // A damaged chunk is named by its type, as the PNG format names it.
+        let mut png = std::fs::read(&png16).unwrap();
+        png[29] ^= 0xff; // a byte of IHDR's CRC
+        std::fs::write(&bad, &png).unwrap();
+        let e = read_image(&bad).unwrap_err();
+        assert!(
+            e.contains("CRC error") && e.contains("decoding IHDR chunk"),
+            "{e}"
+        );
+        assert!(!e.contains("ChunkType") && !e.contains("critical"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -47,6 +47,33 @@ fn bad_gltf_input_is_one_clear_error() {
     );
     // The place once, before the message: not again inside it.
     assert!(!e.to_string().contains(" at line "), "{e}");
+    // serde's Rust types said in JSON's words: a negative index, a negative offset, a name
+    // for a number.
+    for (node, words) in [
+        (
+            json!({ "mesh": -1 }),
+            "invalid type: integer `-1`, expected an index (a whole number, 0 or more)",
+        ),
+        (
+            json!({ "mesh": mesh, "scale": [1.0, "x", 1.0] }),
+            "invalid type: string \"x\", expected a number",
+        ),
+        (
+            json!({ "mesh": mesh, "children": { "a": 1 } }),
+            "invalid type: an object, expected an array",
+        ),
+    ] {
+        let mut g = Gltf::new();
+        g.mesh(&WEDGE, None, None, Some(&WEDGE_FACES), None, 4);
+        g.root(node);
+        let e = scene::load_file(&g.write_gltf(&dir, "typed"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with(words), "{e}");
+        for rust in ["u64", "u32", "f32", "child of root", "sequence", "map"] {
+            assert!(!e.contains(rust), "{e}");
+        }
+    }
     // An OBJ file imported, or a glTF file as a mesh's file, is named for what it is.
     std::fs::write(dir.join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let e = import_error(&dir, "m.obj");

@@ -92,10 +92,30 @@ pub(super) fn json_fault(e: &gltf::json::Error) -> String {
         Some(at) => text[..at].to_string(),
         None => text,
     };
-    match text.strip_prefix("trailing characters") {
+    let text = match text.strip_prefix("trailing characters") {
         Some(rest) => {
             format!("more than belongs here (an array too long, or text after the end){rest}")
         }
         None => text,
+    };
+    // serde's words for Rust's types, in JSON's.
+    let mut text = super::super::error::shortened_literals(&text);
+    for (rust, words) in [
+        (
+            "expected index into child of root",
+            "expected an index (a whole number, 0 or more)",
+        ),
+        ("expected u64", "expected a whole number, 0 or more"),
+        ("expected u32", "expected a whole number, 0 or more"),
+        ("expected usize", "expected a whole number, 0 or more"),
+        ("expected f32", "expected a number"),
+        ("expected f64", "expected a number"),
+        ("invalid type: sequence", "invalid type: an array"),
+        ("invalid type: map", "invalid type: an object"),
+        ("expected a sequence", "expected an array"),
+        ("expected a map", "expected an object"),
+    ] {
+        text = text.replace(rust, words);
     }
+    text
 }

@@ -261,34 +261,7 @@ fn plain_types(message: &str) -> String {
     ] {
         m = m.replace(rust, words);
     }
-    shortened_literals(&m)
-}
-
-/// serde echoes a value it refuses in full between backticks (1e300 as 301 digits): a long
-/// number is said in scientific notation, any other long literal cut in the middle. The column
-/// still points at the value itself.
-fn shortened_literals(message: &str) -> String {
-    // A string is echoed in double quotes: `invalid type: string "…", expected …`.
-    let string = "invalid type: string \"";
-    if let (Some(rest), Some(end)) = (message.strip_prefix(string), message.rfind("\", expected")) {
-        if end >= string.len() {
-            let value = &rest[..end - string.len()];
-            return format!(
-                "{string}{}{}",
-                crate::scene::shortened(value, 32),
-                &message[end..]
-            );
-        }
-    }
-    let parts: Vec<&str> = message.split('`').collect();
-    let short = parts.iter().enumerate().map(|(k, part)| {
-        let inside = k % 2 == 1 && k + 1 < parts.len();
-        match inside {
-            true => crate::scene::shortened(part, 32),
-            false => part.to_string(),
-        }
-    });
-    short.collect::<Vec<_>>().join("`")
+    super::error::shortened_literals(&m)
 }
 
 /// In a scene that does not parse, a table header of the wrong kind, which serde would report
