@@ -64,8 +64,8 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
             if *index as usize > counts[k] {
                 let kind = ["vertex", "texture coordinate", "normal"][k];
                 return Err(format!(
-                    "OBJ file {name}:{place}: face {kind} {text:?} is not one of the {} the file defines",
-                    counts[k]
+                    "OBJ file {name}:{place}: face {kind} {text:?} {}",
+                    not_one_of(counts[k], false)
                 ));
             }
         }
@@ -135,6 +135,21 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
 }
 
 /// The 1-based column, in characters, of byte `at` of `line`.
+/// Why a face's index names nothing: `n` defined in the file, or before the face (`before`, for
+/// a negative index, which counts back from it).
+fn not_one_of(n: usize, before: bool) -> String {
+    let which = match before {
+        true => "defined before it",
+        false => "the file defines",
+    };
+    match (n, before) {
+        (0, true) => "is not one: none is defined before it".into(),
+        (0, false) => "is not one: the file defines none".into(),
+        (1, _) => format!("is not the one {which}"),
+        (n, _) => format!("is not one of the {n} {which}"),
+    }
+}
+
 fn column(line: &[u8], at: usize) -> usize {
     String::from_utf8_lossy(&line[..at.min(line.len())])
         .chars()
@@ -359,8 +374,9 @@ impl Reader {
                 return Err((
                     place,
                     format!(
-                        "face {kind} {:?} is not one of the {count} defined before it",
-                        String::from_utf8_lossy(text)
+                        "face {kind} {:?} {}",
+                        String::from_utf8_lossy(text),
+                        not_one_of(count as usize, true)
                     ),
                 ));
             }
@@ -519,7 +535,7 @@ mod tests {
             ("1/5 2/5 3/5", "5: face texture coordinate \"5\""),
         ] {
             let e = fault(format!("{TRIANGLE}f {face}\n").as_bytes());
-            let want = format!("OBJ file m.obj:4:{at} is not one of the");
+            let want = format!("OBJ file m.obj:4:{at} is not one: the file defines none");
             assert!(e.starts_with(&want), "{e}");
         }
         // What is no index at all is named so.
@@ -676,10 +692,21 @@ mod tests {
             e,
             "OBJ file m.obj:1:7: face vertex \"9\" is not one of the 3 the file defines"
         );
+        // Of none and of one, said so.
+        let e = fault(b"f 1 2 3\n");
+        assert_eq!(
+            e,
+            "OBJ file m.obj:1:7: face vertex \"3\" is not one: the file defines none"
+        );
+        let e = fault(b"v 0 0 0\nf 1 1 2\n");
+        assert_eq!(
+            e,
+            "OBJ file m.obj:2:7: face vertex \"2\" is not the one the file defines"
+        );
         // Negative indices count back from the face, so none may reach ahead.
         let e = fault(format!("f -1 -2 -3\n{TRIANGLE}").as_bytes());
         assert!(
-            e.contains(":1:3: face vertex \"-1\" is not one of the 0 defined before it"),
+            e.contains(":1:3: face vertex \"-1\" is not one: none is defined before it"),
             "{e}"
         );
     }

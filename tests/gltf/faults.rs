@@ -365,7 +365,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 24] = [
+    let cases: [Case; 26] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -408,7 +408,21 @@ fn malformed_files_are_refused_without_a_panic() {
         (
             "position-index",
             |j| j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(99),
-            "POSITION is accessor 99, but there are",
+            "POSITION is accessor 99, but the file has only accessors 0 to",
+        ),
+        (
+            // The buffer's file is named, being the one that is short.
+            "short-buffer",
+            |j| j["buffers"] = json!([{ "uri": "short-buffer.bin", "byteLength": 1_000_000 }]),
+            "short-buffer.bin) has 104 bytes of the 1000000 it declares",
+        ),
+        (
+            "one-element",
+            |j| {
+                j["accessors"][0]["count"] = json!(1);
+                j["accessors"][0]["byteOffset"] = json!(1_000);
+            },
+            "accessor 0 (1 element of 12 bytes from byte 1000) ends beyond buffer view 0's",
         ),
         (
             "missing-buffer",

@@ -29,9 +29,13 @@ pub fn check_indices(root: &gltf::json::Root) -> Result<(), String> {
             {
                 if a.value() >= root.accessors.len() {
                     return Err(format!(
-                        "mesh {m}, primitive {p}: POSITION is accessor {}, but there are {}",
+                        "mesh {m}, primitive {p}: POSITION is accessor {}, but the file has {}",
                         a.value(),
-                        root.accessors.len()
+                        match root.accessors.len() {
+                            0 => "no accessors".to_string(),
+                            1 => "only accessor 0".to_string(),
+                            n => format!("only accessors 0 to {}", n - 1),
+                        }
                     ));
                 }
             }
@@ -83,8 +87,12 @@ pub fn check_extents(doc: &Document) -> Result<(), String> {
                     format!(", {stride} apart by the view's byteStride: {need} bytes")
                 }
             };
+            let elements = match count {
+                1 => "1 element".to_string(),
+                n => format!("{n} elements"),
+            };
             return Err(format!(
-                "{what} ({count} elements of {size} bytes from byte {offset}{spacing}) ends \
+                "{what} ({elements} of {size} bytes from byte {offset}{spacing}) ends \
                  beyond buffer view {}'s {} bytes",
                 view.index(),
                 view.length()
@@ -153,8 +161,13 @@ pub fn buffers(doc: &Document, base: &Path, blob: Option<Vec<u8>>) -> Result<Vec
             Source::Uri(uri) => uri_bytes(base, uri, label)?,
         };
         if bytes.data.len() < b.length() {
+            // The file that is short, where the buffer is one.
+            let file = bytes
+                .path
+                .as_ref()
+                .map_or(String::new(), |p| format!(" ({})", p.display()));
             return Err(format!(
-                "{} has {} bytes of the {} it declares",
+                "{}{file} has {} bytes of the {} it declares",
                 bytes.label,
                 bytes.data.len(),
                 b.length()
