@@ -1049,6 +1049,40 @@ fn a_missing_obj_file_names_the_file() {
     assert_eq!(e.line(), Some(19));
 }
 
+/// An OBJ mesh whose faces give no triangle names its file too: the fault is the file's.
+#[test]
+fn an_obj_of_no_usable_triangles_names_its_file() {
+    let dir = common::temp_dir("obj-degenerate");
+    std::fs::write(dir.join("flat.obj"), "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap();
+    std::fs::write(dir.join("bare.obj"), "v 0 0 0\n").unwrap();
+    let with = |file: &str| {
+        VALID.replacen(
+            "positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]",
+            &format!("file = \"{file}\""),
+            1,
+        )
+    };
+    let load = |text: &str| traco::scene::load_str(text, std::path::Path::new("test.toml"), &dir);
+    let e = load(&with("flat.obj")).unwrap_err().to_string();
+    assert!(
+        e.contains("mesh \"tri\" (from flat.obj) has no triangle of non-zero, finite area"),
+        "{e}"
+    );
+    let e = load(&with("bare.obj")).unwrap_err().to_string();
+    assert!(e.contains("bare.obj has no faces"), "{e}");
+    // The control: an inline mesh has no file to name.
+    let e = load(&VALID.replacen(
+        "[0.0, 1.0, 0.0]]\ntriangles",
+        "[2.0, 0.0, 0.0]]\ntriangles",
+        1,
+    ));
+    let e = e.unwrap_err().to_string();
+    assert!(
+        e.contains("mesh \"tri\" has no triangle of non-zero"),
+        "{e}"
+    );
+}
+
 #[test]
 fn a_missing_camera_is_an_error() {
     let text = VALID.replacen("[camera]", "[notcamera]", 1);

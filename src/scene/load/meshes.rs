@@ -51,7 +51,9 @@ impl Loader<'_> {
                 )
             }
         };
-        self.finish_mesh(name, positions, normals, uvs, triangles)
+        // An OBJ mesh's faults of its triangles are its file's: named in the messages.
+        let file = raw.file.as_ref().map(|f| f.get_ref().as_str());
+        self.finish_mesh(name, file, positions, normals, uvs, triangles)
     }
 
     /// `icosphere = N` or `torus = [ring, tube]`, with `smooth`, and no other source.
@@ -208,15 +210,17 @@ impl Loader<'_> {
     fn finish_mesh(
         &mut self,
         name: &Spanned<String>,
+        file: Option<&str>,
         positions: Vec<DVec3>,
         normals: Option<Vec<DVec3>>,
         uvs: Option<Vec<DVec2>>,
         triangles: Vec<[u32; 3]>,
     ) -> LoadResult<Mesh> {
+        let from = file.map_or(String::new(), |f| format!(" (from {f})"));
         if triangles.is_empty() {
             return self.err(
                 name.span(),
-                format!("mesh {:?} has no triangles", name.get_ref()),
+                format!("mesh {:?}{from} has no triangles", name.get_ref()),
             );
         }
         let (mut mesh, cleaned) = mesh::build(name.get_ref(), positions, normals, uvs, triangles);
@@ -226,7 +230,7 @@ impl Loader<'_> {
             return self.err(
                 name.span(),
                 format!(
-                    "mesh {:?} has no triangle of non-zero, finite area{}",
+                    "mesh {:?}{from} has no triangle of non-zero, finite area{}",
                     name.get_ref(),
                     if cleaned.underflowed > 0 {
                         format!(" f64 can intersect ({})", mesh::UNDERFLOW_HINT)
