@@ -245,6 +245,15 @@ fn bad_overrides_and_usage_exit_2() {
         e.contains("lit.txt:2:3: read as a TOML scene, which cannot begin with `{`: a glTF file is read as one when its name ends in .gltf or .glb"),
         "{e}"
     );
+    // A GLB under another name, told by its magic (it would fail as UTF-8).
+    let glb = common::repo().join("scenes/still-life.glb");
+    let renamed = dir.join("still-life.toml");
+    std::fs::copy(&glb, &renamed).unwrap();
+    let e = refused(&traco(&["check", renamed.to_str().unwrap()]));
+    assert!(
+        e.contains("still-life.toml: a binary glTF file (it begins with `glTF`), read as a TOML scene by its name"),
+        "{e}"
+    );
     let toml = write(&dir, "scene.txt", &small());
     let o = traco(&["check", toml.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));

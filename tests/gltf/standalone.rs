@@ -137,6 +137,29 @@ fn a_camera_with_a_field_of_view_beyond_its_range_is_named_for_it() {
     }
 }
 
+/// A point light of no light is kept, as the file has it, and warned of; one of some is not.
+#[test]
+fn a_point_light_of_intensity_zero_is_warned_of() {
+    let dir = temp_dir("gltf-dark-light");
+    let path = lit_file(&dir, true, true);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.matches("\"intensity\": 12.0").count(), 1, "{text}");
+    for intensity in ["12.0", "0.0"] {
+        let changed = text.replace(
+            "\"intensity\": 12.0",
+            &format!("\"intensity\": {intensity}"),
+        );
+        std::fs::write(&path, changed).unwrap();
+        let s = scene::load_file(&path).unwrap();
+        let warned = s
+            .warnings
+            .iter()
+            .any(|w| w.contains("a point light of colour × intensity 0: it lights nothing"));
+        assert_eq!(warned, intensity == "0.0", "{intensity}: {:?}", s.warnings);
+        assert_eq!(s.lights.len(), 1, "{intensity}");
+    }
+}
+
 #[test]
 fn exposure_scales_every_pixel_on_both_paths() {
     let dir = temp_dir("gltf-exposure");

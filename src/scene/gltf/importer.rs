@@ -399,6 +399,13 @@ impl<'a> Importer<'a> {
             ));
             return;
         }
+        // Kept, as the file has it (a light is there, so none is made from the camera).
+        if emission == DVec3::ZERO {
+            self.warn(format!(
+                "node {}: a point light of colour × intensity 0: it lights nothing",
+                node_name(node)
+            ));
+        }
         let position = to_world.transform_point3(DVec3::ZERO);
         if !position.is_finite() {
             self.warn(format!(

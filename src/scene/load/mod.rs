@@ -68,6 +68,13 @@ fn scene_text(path: &Path) -> Result<String, SceneError> {
     }
     let bytes = crate::files::read_file(path)
         .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
+    // A binary glTF under another name is told by its magic, before it fails as UTF-8.
+    if bytes.starts_with(b"glTF") {
+        return Err(SceneError::new(
+            path,
+            "a binary glTF file (it begins with `glTF`), read as a TOML scene by its name: a glTF file is read as one when its name ends in .gltf or .glb",
+        ));
+    }
     // A byte that is not UTF-8 (a Latin-1 "é" in a comment) is named by its line and column.
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
