@@ -553,6 +553,14 @@ fn malformed_files_are_refused_without_a_panic() {
         assert_eq!(e.lines().count(), 1, "{name}: {e}");
         assert!(e.contains(want), "{name}: {e}");
         assert!(!out.exists(), "{name}");
+        // A fault of a part of the JSON is placed at it; those found later, reading the nodes
+        // or decoding an image, name the part alone.
+        let placed = e.contains(&format!("{name}.gltf:"))
+            && e.split(".gltf:")
+                .nth(1)
+                .is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit()));
+        let later = ["cycle", "undecodable-image", "undecodable-data"].contains(&name);
+        assert_eq!(placed, !later, "{name}: {e}");
     }
 }
 

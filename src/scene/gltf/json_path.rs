@@ -96,6 +96,37 @@ fn steps(path: &str) -> Vec<Step> {
     steps
 }
 
+/// The place in `json` of what a message of traco's own checks names first ("accessor 3 …" is
+/// at `accessors[3]`, "mesh 0, primitive 1: …" at `meshes[0].primitives[1]`): the JSON is text,
+/// so its faults found after parsing have a line and column too.
+pub(super) fn place_named(json: Option<&[u8]>, message: &str) -> Option<(usize, usize)> {
+    const ARRAYS: [(&str, &str); 9] = [
+        ("buffer view ", "bufferViews"),
+        ("buffer ", "buffers"),
+        ("accessor ", "accessors"),
+        ("mesh ", "meshes"),
+        ("node ", "nodes"),
+        ("image ", "images"),
+        ("texture ", "textures"),
+        ("material ", "materials"),
+        ("camera ", "cameras"),
+    ];
+    let json = json?;
+    let (rest, array) = ARRAYS
+        .iter()
+        .find_map(|(word, array)| message.strip_prefix(word).map(|rest| (rest, array)))?;
+    fn index(text: &str) -> Option<(usize, &str)> {
+        let digits = text.bytes().take_while(u8::is_ascii_digit).count();
+        text[..digits].parse().ok().map(|i| (i, &text[digits..]))
+    }
+    let (i, rest) = index(rest)?;
+    let mut path = format!("{array}[{i}]");
+    if let Some((p, _)) = rest.strip_prefix(", primitive ").and_then(index) {
+        path += &format!(".primitives[{p}]");
+    }
+    locate(json, &path)
+}
+
 /// Line and column (from 1, in characters) of the deepest value of `path` that `json` holds: a field
 /// that is missing is placed at the object that lacks it. The JSON has parsed already.
 fn locate(json: &[u8], path: &str) -> Option<(usize, usize)> {

@@ -167,8 +167,22 @@ fn read(
         }
         e => ImportError::new(format!("{name}: cannot import: {e}")),
     })?;
-    // Prefixed by the file's name, which `load` strips where the error names the file already.
-    let cannot = |e: &dyn std::fmt::Display| ImportError::new(format!("{name}: {e}"));
+    // Prefixed by the file's name, which `load` strips where the error names the file already;
+    // placed in the JSON where it names a part of it.
+    let json = json_text(
+        if understated { bytes } else { &bytes[..within] },
+        declared.is_some(),
+    );
+    let cannot = |e: &dyn std::fmt::Display| {
+        let message = e.to_string();
+        match json_path::place_named(json, &message) {
+            Some(at) => ImportError {
+                message,
+                location: Some(at),
+            },
+            None => ImportError::new(format!("{name}: {message}")),
+        }
+    };
     bytes::check_indices(document.as_json()).map_err(|e| cannot(&e))?;
     // glTF 2.x files may be read by any 2.x reader, unless their minVersion asks for a later
     // minor version than 2.0, which traco reads; another major version may not be read.
@@ -207,16 +221,13 @@ fn read(
         });
     }
     let doc = gltf::Document::from_json(document.into_json()).map_err(|e| match e {
-        gltf::Error::Validation(faults) => {
-            let read = if understated { bytes } else { &bytes[..within] };
-            match json_path::validation_fault(json_text(read, declared.is_some()), &faults) {
-                (message, Some(location)) => ImportError {
-                    message,
-                    location: Some(location),
-                },
-                (message, None) => cannot(&message),
-            }
-        }
+        gltf::Error::Validation(faults) => match json_path::validation_fault(json, &faults) {
+            (message, Some(location)) => ImportError {
+                message,
+                location: Some(location),
+            },
+            (message, None) => cannot(&message),
+        },
         e => cannot(&e),
     })?;
     // The accessors of each primitive the scene rendered uses of the types its reader takes,
@@ -228,7 +239,10 @@ fn read(
         .filter(|n| shown[n.index()])
         .filter_map(|n| n.mesh().map(|m| m.index()))
         .collect();
-    primitive::check_types(&doc, &name, &meshes).map_err(ImportError::new)?;
+    primitive::check_types(&doc, &name, &meshes).map_err(|e| {
+        // Named after the file as `fault` words it: placed at its primitive.
+        cannot(&e.strip_prefix(&format!("{name}: ")).unwrap_or(&e))
+    })?;
     bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;
     bytes::check_sparse_indices(&doc, &buffers).map_err(|e| cannot(&e))?;
