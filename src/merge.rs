@@ -161,38 +161,40 @@ fn fields_that_differ(a: &str, b: &str) -> (String, String) {
 }
 
 /// The first provenance line of two pieces that differ, matched by key (`settings`, `renderer`)
-/// so that a line one piece lacks is named as missing, not set against the next line; each said
-/// short, as a damaged piece's line may be of any length.
+/// so that a line one piece lacks, or has more than once, is said so, not set against the next
+/// line; each said short, as a damaged piece's line may be of any length.
 fn first_difference(a: &[&str], b: &[&str]) -> (String, String) {
     let key = |line: &str| line.split_once(": ").map_or(line, |(k, _)| k).to_string();
-    let find = |lines: &[&str], k: &str| lines.iter().find(|l| key(l) == k).map(|l| l.to_string());
-    let missing = |k: &str| format!("(no {k} line)");
-    let short = |line: String| crate::scene::shortened(&line, 100);
-    for l in a {
-        match find(b, &key(l)) {
-            None => return (short(l.to_string()), missing(&key(l))),
-            Some(r) if r != *l => {
-                let (x, y) = fields_that_differ(l, &r);
-                return (short(x), short(y));
-            }
-            Some(_) => {}
-        }
-    }
-    if let Some(r) = b.iter().find(|r| find(a, &key(r)).is_none()) {
-        return (missing(&key(r)), short(r.to_string()));
-    }
-    // The same lines by key, but one piece has one twice.
-    let twice = |lines: &[&str]| {
+    let short = |line: &str| crate::scene::shortened(line, 100);
+    let of = |lines: &[&str], k: &str| -> Vec<String> {
         lines
             .iter()
-            .find(|l| lines.iter().filter(|m| m == l).count() > 1)
+            .filter(|l| key(l) == k)
             .map(|l| l.to_string())
+            .collect()
     };
-    match (twice(a), twice(b)) {
-        (Some(l), _) => (format!("{} twice", short(l)), "once".into()),
-        (None, Some(r)) => ("once".into(), format!("{} twice", short(r))),
-        (None, None) => (a.join(", "), b.join(", ")),
+    // A key's lines as one piece has them: one line, none, or how many.
+    let said = |lines: &[String], k: &str| match lines {
+        [] => format!("(no {} line)", short(k)),
+        [line] => short(line),
+        more => format!("({} {} lines)", more.len(), short(k)),
+    };
+    for k in a.iter().chain(b).map(|l| key(l)) {
+        let (x, y) = (of(a, &k), of(b, &k));
+        if x != y {
+            return match (&x[..], &y[..]) {
+                ([l], [r]) => {
+                    let (l, r) = fields_that_differ(l, r);
+                    (short(&l), short(&r))
+                }
+                _ => (said(&x, &k), said(&y, &k)),
+            };
+        }
     }
+    (
+        "its lines in one order".into(),
+        "the same lines in another".into(),
+    )
 }
 
 /// A settings field as the scene format writes it, not as Rust's `Debug` (which the provenance
@@ -416,13 +418,32 @@ mod tests {
             "settings: S { seed: 0 }",
             "renderer: cpu",
         ];
-        assert_eq!(said(&twice), ("once".into(), "scene: 5 twice".into()));
+        assert_eq!(said(&twice), ("scene: 5".into(), "(2 scene lines)".into()));
+        assert_eq!(
+            first_difference(&twice, &full),
+            ("(2 scene lines)".into(), "scene: 5".into())
+        );
+        let two = [
+            "traco: 1",
+            "scene: 5",
+            "scene: 6",
+            "settings: S { seed: 0 }",
+            "renderer: cpu",
+        ];
+        assert_eq!(said(&two), ("scene: 5".into(), "(2 scene lines)".into()));
+        let turned = [
+            "scene: 5",
+            "traco: 1",
+            "settings: S { seed: 0 }",
+            "renderer: cpu",
+        ];
+        assert_eq!(said(&turned).1, "the same lines in another");
         let long = format!("renderer: {}", "g".repeat(1000));
         let damaged = ["traco: 1", "scene: 5", "settings: S { seed: 0 }", &long];
         let (x, y) = said(&damaged);
         assert_eq!(x, "renderer: cpu");
         assert!(
-            y.starts_with("renderer: ggg") && y.contains('…') && y.chars().count() < 100,
+            y.starts_with("renderer: ggg") && y.ends_with("(910 more characters)"),
             "{y}"
         );
     }

@@ -495,7 +495,7 @@ fn a_value_of_the_wrong_type_is_named_without_rust_types() {
             "width = 32",
             &format!("width = \"{}\"", "x".repeat(5000)),
             2,
-            "invalid type: string \"xxxxxxxxxxxxxxxx…xxxxxxxx\", expected a whole number",
+            "invalid type: string \"xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx … (4968 more characters)\", expected a whole number",
         ),
         (
             "width = 32",

@@ -105,45 +105,82 @@ impl fmt::Display for Warning {
     }
 }
 
-/// `literal` as a message says it: as it is up to `longest` characters; beyond, a number in
-/// scientific notation and anything else cut in the middle (a refused value is echoed, and
+/// `literal` as a message says it: as it is up to `longest` characters, beyond that its first
+/// `longest` and the rest counted, as the log bounds a message (a refused value is echoed, and
 /// may be of any length).
 pub fn shortened(literal: &str, longest: usize) -> String {
-    let chars: Vec<char> = literal.chars().collect();
-    if chars.len() <= longest {
-        return literal.to_string();
-    }
-    match literal.parse::<f64>() {
-        Ok(v) => format!("{v:e}"),
-        Err(_) => {
-            let head: String = chars[..longest / 2].iter().collect();
-            let tail: String = chars[chars.len() - longest / 4..].iter().collect();
-            format!("{head}…{tail}")
-        }
+    let mut chars = literal.chars();
+    let head: String = chars.by_ref().take(longest).collect();
+    match chars.count() {
+        0 => head,
+        rest => format!("{head} … ({rest} more characters)"),
     }
 }
 
-/// serde echoes a value it refuses in full between backticks (1e300 as 301 digits): a long
-/// number is said in scientific notation, any other long literal cut in the middle. The column
-/// still points at the value itself.
+/// A number serde echoes (1e300 as 301 digits) in scientific notation where it is long.
+fn shortened_number(literal: &str, longest: usize) -> String {
+    match literal.parse::<f64>() {
+        Ok(v) if literal.chars().count() > longest => {
+            let exact = format!("{v:e}");
+            if exact.len() <= 16 {
+                return exact;
+            }
+            // Six significant digits, the mantissa's trailing zeros dropped.
+            let rounded = format!("{v:.5e}");
+            let (mantissa, exponent) = rounded.split_once('e').unwrap_or((&rounded, "0"));
+            let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{mantissa}e{exponent}")
+        }
+        _ => shortened(literal, longest),
+    }
+}
+
+/// serde echoes a value it refuses in full, a number between backticks and a string in quotes:
+/// a long number is said in scientific notation, anything else long cut. The column still
+/// points at the value itself.
 pub(super) fn shortened_literals(message: &str) -> String {
-    // A string is echoed in double quotes: `invalid type: string "…", expected …`.
+    const LONGEST: usize = 32;
     let string = "invalid type: string \"";
     if let (Some(rest), Some(end)) = (message.strip_prefix(string), message.rfind("\", expected")) {
         if end >= string.len() {
             let value = &rest[..end - string.len()];
-            return format!("{string}{}{}", shortened(value, 32), &message[end..]);
+            return format!("{string}{}{}", shortened(value, LONGEST), &message[end..]);
         }
     }
     let parts: Vec<&str> = message.split('`').collect();
     let short = parts.iter().enumerate().map(|(k, part)| {
         let inside = k % 2 == 1 && k + 1 < parts.len();
-        match inside {
-            true => shortened(part, 32),
-            false => part.to_string(),
+        let before = if k > 0 { parts[k - 1] } else { "" };
+        let number = before.ends_with("integer ") || before.ends_with("floating point ");
+        match (inside, number) {
+            (true, true) => shortened_number(part, LONGEST),
+            (true, false) => shortened(part, LONGEST),
+            (false, _) => part.to_string(),
         }
     });
     short.collect::<Vec<_>>().join("`")
+}
+
+/// serde's words for Rust's types in the format's: `map` is what the format calls a map, with
+/// its article ("a table" in TOML, "an object" in JSON).
+pub(super) fn in_format_words(message: &str, map: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, words) in [
+        ("expected u64", "expected a whole number, 0 or more"),
+        ("expected u32", "expected a whole number, 0 or more"),
+        ("expected usize", "expected a whole number, 0 or more"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        // serde's data model names arrays and maps sequences and maps.
+        ("invalid type: sequence", "invalid type: an array"),
+        ("expected a sequence", "expected an array"),
+    ] {
+        m = m.replace(rust, words);
+    }
+    m.replace("invalid type: map", &format!("invalid type: {map}"))
+        .replace("expected a map", &format!("expected {map}"))
 }
 
 /// 1-based line and column (in characters) of a byte offset.
@@ -173,11 +210,48 @@ mod tests {
 
     #[test]
     fn long_literals_are_said_short() {
-        assert_eq!(shortened("12345", 4), "1e4");
         assert_eq!(shortened("1234", 4), "1234");
-        assert_eq!(shortened(&"ab".repeat(10), 8), "abab…ab");
+        assert_eq!(
+            shortened(&"ab".repeat(10), 8),
+            "abababab … (12 more characters)"
+        );
         // A character is one, whatever its bytes.
-        assert_eq!(shortened(&"é".repeat(9), 8), "éééé…éé");
+        assert_eq!(
+            shortened(&"é".repeat(9), 8),
+            "éééééééé … (1 more characters)"
+        );
+        assert_eq!(shortened_number("12345", 4), "1.2345e4");
+        assert_eq!(
+            shortened_number(&format!("1{}.0", "0".repeat(300)), 32),
+            "1e300"
+        );
+        assert_eq!(
+            shortened_number(&std::f64::consts::PI.to_string(), 8),
+            "3.14159e0"
+        );
+        // Only what serde echoes as a number is said as one: digits in quotes are a string.
+        let m = format!(
+            "invalid type: string \"{}\", expected a number",
+            "1".repeat(40)
+        );
+        let said = format!(
+            "invalid type: string \"{} … (8 more characters)\", expected a number",
+            "1".repeat(32)
+        );
+        assert_eq!(shortened_literals(&m), said);
+        let m = format!(
+            "invalid type: floating point `{}`, expected a whole number",
+            "9".repeat(40)
+        );
+        assert_eq!(
+            shortened_literals(&m),
+            "invalid type: floating point `1e40`, expected a whole number"
+        );
+        let m = format!("unknown variant `{}`, expected `grid`", "7".repeat(40));
+        assert!(
+            shortened_literals(&m).contains("(8 more characters)"),
+            "{m}"
+        );
     }
 
     #[test]

@@ -83,8 +83,9 @@ pub(super) fn glb_fault(e: &gltf::binary::Error, len: usize) -> String {
     }
 }
 
-/// A JSON fault as the parser says it, but for "trailing characters", which it also says of an
-/// array longer than its type (a matrix of 17 numbers).
+/// A JSON fault as the parser says it, in JSON's words (not Rust's types) and its echo of a long
+/// value short, and for "trailing characters", which it also says of an array longer than its
+/// type (a matrix of 17 numbers), what that means.
 pub(super) fn json_fault(e: &gltf::json::Error) -> String {
     // The place is told as the message's line and column, before it: not again in it.
     let text = e.to_string();
@@ -98,24 +99,11 @@ pub(super) fn json_fault(e: &gltf::json::Error) -> String {
         }
         None => text,
     };
-    // serde's words for Rust's types, in JSON's.
-    let mut text = super::super::error::shortened_literals(&text);
-    for (rust, words) in [
-        (
-            "expected index into child of root",
-            "expected an index (a whole number, 0 or more)",
-        ),
-        ("expected u64", "expected a whole number, 0 or more"),
-        ("expected u32", "expected a whole number, 0 or more"),
-        ("expected usize", "expected a whole number, 0 or more"),
-        ("expected f32", "expected a number"),
-        ("expected f64", "expected a number"),
-        ("invalid type: sequence", "invalid type: an array"),
-        ("invalid type: map", "invalid type: an object"),
-        ("expected a sequence", "expected an array"),
-        ("expected a map", "expected an object"),
-    ] {
-        text = text.replace(rust, words);
-    }
-    text
+    let text = super::super::error::in_format_words(&text, "an object");
+    // In JSON an index is a whole number, 0 or more.
+    let text = text.replace(
+        "expected index into child of root",
+        "expected an index (a whole number, 0 or more)",
+    );
+    super::super::error::shortened_literals(&text)
 }

@@ -123,17 +123,19 @@ pub fn load_str(text: &str, file: &Path, base_dir: &Path) -> Result<Scene, Scene
             return SceneError::at(file, text, at..at, message);
         }
         let message = plain_types(e.message());
+        // Last, so that what the steps quote of the file is said short too.
+        let short = |m: &str| super::error::shortened_literals(m);
         match e.span() {
             Some(span) => {
                 let message = needs(text, span.start, &message).unwrap_or(message);
                 let message = dated(text, span.clone(), &message).unwrap_or(message);
                 let message = duplicated(text, span.clone(), &message).unwrap_or(message);
                 match unreadable(text, span.start, &message) {
-                    Some((at, message)) => SceneError::at(file, text, at..at, message),
-                    None => SceneError::at(file, text, span, message),
+                    Some((at, message)) => SceneError::at(file, text, at..at, short(&message)),
+                    None => SceneError::at(file, text, span, short(&message)),
                 }
             }
-            None => SceneError::new(file, message),
+            None => SceneError::new(file, short(&message)),
         }
     })?;
     Loader::new(file, text, base_dir).scene(raw)
@@ -241,7 +243,7 @@ fn dated(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<Stri
 /// ("invalid type: floating point `64.0`, expected i64"), and an integer beyond 64 bits by the
 /// 128-bit type it was read as.
 fn plain_types(message: &str) -> String {
-    let mut m = message.to_string();
+    let m = message;
     if let Some(at) = m
         .find(" as i128, expected ")
         .or(m.find(" as u128, expected "))
@@ -252,23 +254,7 @@ fn plain_types(message: &str) -> String {
             false => format!("integer `{number}` is beyond 64 bits, expected a whole number"),
         };
     }
-    for (rust, words) in [
-        ("expected i64", "expected a whole number"),
-        ("expected u64", "expected a whole number"),
-        ("expected u32", "expected a whole number"),
-        ("expected i32", "expected a whole number"),
-        ("expected usize", "expected a whole number"),
-        ("expected f64", "expected a number"),
-        ("expected f32", "expected a number"),
-        // serde's data model names TOML's arrays and tables sequences and maps.
-        ("invalid type: sequence", "invalid type: an array"),
-        ("invalid type: map", "invalid type: a table"),
-        ("expected a sequence", "expected an array"),
-        ("expected a map", "expected a table"),
-    ] {
-        m = m.replace(rust, words);
-    }
-    super::error::shortened_literals(&m)
+    super::error::in_format_words(m, "a table")
 }
 
 /// In a scene that does not parse, a table header of the wrong kind, which serde would report
