@@ -16,10 +16,14 @@ fn png_chunks_named(message: &str) -> String {
     let mut out = message.to_string();
     while let Some(at) = out.find("ChunkType { type: ") {
         let rest = &out[at + "ChunkType { type: ".len()..];
-        let (Some(comma), Some(end)) = (rest.find(','), rest.find('}')) else {
+        // The type's letters may be any bytes (a damaged chunk): the fields after it end it.
+        let Some(fields) = rest.find(", critical: ") else {
             break;
         };
-        let name = rest[..comma.min(end)].trim().to_string();
+        let Some(end) = rest[fields..].find('}').map(|e| fields + e) else {
+            break;
+        };
+        let name = rest[..fields].trim().to_string();
         out = format!("{}{name}{}", &out[..at], &rest[end + 1..]);
     }
     out

@@ -56,6 +56,8 @@ pub fn destination(path: &Path) -> Destination {
         }
         Ok(m) if m.is_dir() => Destination::File(path.into()),
         Ok(_) => Destination::Stream(path.into()),
+        // Links that loop in a folder of the path: nowhere to write.
+        Err(e) if e.raw_os_error() == Some(libc::ELOOP) => Destination::Nowhere,
         // Nothing there, or a link to nothing yet: the file the last link names.
         Err(_) => {
             let mut at = path.to_path_buf();

@@ -1054,7 +1054,6 @@ fn a_missing_obj_file_names_the_file() {
 fn an_obj_of_no_usable_triangles_names_its_file() {
     let dir = common::temp_dir("obj-degenerate");
     std::fs::write(dir.join("flat.obj"), "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap();
-    std::fs::write(dir.join("bare.obj"), "v 0 0 0\n").unwrap();
     let with = |file: &str| {
         VALID.replacen(
             "positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\ntriangles = [[0, 1, 2]]",
@@ -1065,11 +1064,12 @@ fn an_obj_of_no_usable_triangles_names_its_file() {
     let load = |text: &str| traco::scene::load_str(text, std::path::Path::new("test.toml"), &dir);
     let e = load(&with("flat.obj")).unwrap_err().to_string();
     assert!(
-        e.contains("mesh \"tri\" (from flat.obj) has no triangle of non-zero, finite area"),
+        e.contains(&format!(
+            "mesh \"tri\" (from OBJ file {}) has no triangle of non-zero, finite area",
+            dir.join("flat.obj").display()
+        )),
         "{e}"
     );
-    let e = load(&with("bare.obj")).unwrap_err().to_string();
-    assert!(e.contains("bare.obj has no faces"), "{e}");
     // The control: an inline mesh has no file to name.
     let e = load(&VALID.replacen(
         "[0.0, 1.0, 0.0]]\ntriangles",

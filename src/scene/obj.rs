@@ -134,7 +134,6 @@ pub fn read_obj(path: &Path, bytes: &[u8]) -> Result<(ObjData, Vec<String>), Str
     Ok((data, warnings))
 }
 
-/// The 1-based column, in characters, of byte `at` of `line`.
 /// Why a face's index names nothing: `n` defined in the file, or before the face (`before`, for
 /// a negative index, which counts back from it).
 fn not_one_of(n: usize, before: bool) -> String {
@@ -150,6 +149,7 @@ fn not_one_of(n: usize, before: bool) -> String {
     }
 }
 
+/// The 1-based column, in characters, of byte `at` of `line`.
 fn column(line: &[u8], at: usize) -> usize {
     String::from_utf8_lossy(&line[..at.min(line.len())])
         .chars()

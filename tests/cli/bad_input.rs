@@ -254,6 +254,13 @@ fn bad_overrides_and_usage_exit_2() {
         e.contains("still-life.toml: a binary glTF file (it begins with `glTF`), read as a TOML scene by its name"),
         "{e}"
     );
+    // The control: a TOML text that begins with the same four letters is read as TOML.
+    let text = write(&dir, "glTF.toml", &format!("glTF = 1\n{}", small()));
+    let e = refused(&traco(&["check", text.to_str().unwrap()]));
+    assert!(
+        e.contains("glTF.toml:1:1: unknown") && !e.contains("binary"),
+        "{e}"
+    );
     let toml = write(&dir, "scene.txt", &small());
     let o = traco(&["check", toml.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));

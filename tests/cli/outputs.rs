@@ -432,9 +432,15 @@ fn an_output_through_links_that_loop_is_refused_and_the_links_kept() {
     std::os::unix::fs::symlink("a.png", &a).unwrap();
     std::os::unix::fs::symlink("b2.png", &b).unwrap();
     std::os::unix::fs::symlink("b.png", dir.join("b2.png")).unwrap();
-    for link in [&a, &b] {
+    // And a folder of the path that loops.
+    let folder = dir.join("folder");
+    std::os::unix::fs::symlink("folder", &folder).unwrap();
+    let inside = folder.join("c.png");
+    for link in [&a, &b, &inside] {
         let err = refused(&render(&scene, link, &["--backend", "cpu"]));
         assert!(err.contains("symbolic links loop"), "{err}");
+    }
+    for link in [&a, &b, &folder] {
         assert!(std::fs::symlink_metadata(link).unwrap().is_symlink());
     }
     // The control: a link to no file yet is written where it leads.

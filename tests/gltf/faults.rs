@@ -47,8 +47,8 @@ fn bad_gltf_input_is_one_clear_error() {
     );
     // The place once, before the message: not again inside it.
     assert!(!e.to_string().contains(" at line "), "{e}");
-    // serde's Rust types said in JSON's words: a negative index, a negative offset, a name
-    // for a number.
+    // serde's Rust types said in JSON's words: a negative index, a name for a number, an
+    // object for an array (a negative offset: `malformed_files_are_refused_without_a_panic`).
     for (node, words) in [
         (
             json!({ "mesh": -1 }),
@@ -365,7 +365,7 @@ fn malformed_files_are_refused_without_a_panic() {
     };
     // A case's name, how it breaks the file, and what the error must say.
     type Case = (&'static str, fn(&mut Value), &'static str);
-    let cases: [Case; 26] = [
+    let cases: [Case; 29] = [
         (
             "cycle",
             |j| j["nodes"][0]["children"] = json!([0]),
@@ -380,6 +380,26 @@ fn malformed_files_are_refused_without_a_panic() {
             "uv-type",
             |j| j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(0),
             "TEXCOORD_0 is a VEC3 of FLOAT, not a VEC2",
+        ),
+        (
+            // A named mesh is named by its name, and still placed.
+            "named-uv-type",
+            |j| {
+                j["meshes"][0]["name"] = json!("wheel");
+                j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(0);
+            },
+            "mesh \"wheel\", primitive 0: TEXCOORD_0 is a VEC3 of FLOAT",
+        ),
+        (
+            // Of no accessor at all.
+            "no-accessors",
+            |j| j["accessors"] = json!([]),
+            "POSITION is accessor 0, but the file has no accessors",
+        ),
+        (
+            "negative-offset",
+            |j| j["accessors"][0]["byteOffset"] = json!(-4),
+            "invalid value: integer `-4`, expected a whole number, 0 or more",
         ),
         (
             "beyond",
@@ -754,6 +774,15 @@ fn what_traco_does_not_read_is_said() {
     assert_eq!(
         warnings(&mut g, "fourteen"),
         ["mesh 0, primitive 0: 14 vertices for a triangle list, not a multiple of 3: the last two are ignored"]
+    );
+    let mut g = Gltf::new();
+    let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0]).copied().collect();
+    let m = g.push("materials", crate::builder::matte());
+    let mesh = g.mesh(&WEDGE, None, None, Some(&faces), Some(m), 4);
+    g.root(json!({ "mesh": mesh }));
+    assert_eq!(
+        warnings(&mut g, "thirteen"),
+        ["mesh 0, primitive 0: 13 vertices for a triangle list, not a multiple of 3: the last one is ignored"]
     );
     // Nothing left to render: the error holds the warnings that say why.
     let mut g = wedge();

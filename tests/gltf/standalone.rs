@@ -154,7 +154,7 @@ fn a_point_light_of_intensity_zero_is_warned_of() {
         let warned = s
             .warnings
             .iter()
-            .any(|w| w.contains("a point light of colour × intensity 0: it lights nothing"));
+            .any(|w| w.contains("the point light's color × intensity is 0: it lights nothing"));
         assert_eq!(warned, intensity == "0.0", "{intensity}: {:?}", s.warnings);
         assert_eq!(s.lights.len(), 1, "{intensity}");
     }

@@ -402,7 +402,7 @@ impl<'a> Importer<'a> {
         // Kept, as the file has it (a light is there, so none is made from the camera).
         if emission == DVec3::ZERO {
             self.warn(format!(
-                "node {}: a point light of colour × intensity 0: it lights nothing",
+                "node {}: the point light's color × intensity is 0: it lights nothing",
                 node_name(node)
             ));
         }

@@ -100,16 +100,13 @@ fn steps(path: &str) -> Vec<Step> {
 /// at `accessors[3]`, "mesh 0, primitive 1: …" at `meshes[0].primitives[1]`): the JSON is text,
 /// so its faults found after parsing have a line and column too.
 pub(super) fn place_named(json: Option<&[u8]>, message: &str) -> Option<(usize, usize)> {
-    const ARRAYS: [(&str, &str); 9] = [
+    // What the messages of `bytes`' checks begin with.
+    const ARRAYS: [(&str, &str); 5] = [
         ("buffer view ", "bufferViews"),
         ("buffer ", "buffers"),
         ("accessor ", "accessors"),
         ("mesh ", "meshes"),
-        ("node ", "nodes"),
         ("image ", "images"),
-        ("texture ", "textures"),
-        ("material ", "materials"),
-        ("camera ", "cameras"),
     ];
     let json = json?;
     let (rest, array) = ARRAYS
@@ -125,6 +122,11 @@ pub(super) fn place_named(json: Option<&[u8]>, message: &str) -> Option<(usize, 
         path += &format!(".primitives[{p}]");
     }
     locate(json, &path)
+}
+
+/// The place in `json` of the value at `path` (`meshes[0].primitives[1]`).
+pub(super) fn place_of(json: Option<&[u8]>, path: &str) -> Option<(usize, usize)> {
+    locate(json?, path)
 }
 
 /// Line and column (from 1, in characters) of the deepest value of `path` that `json` holds: a field

@@ -239,9 +239,14 @@ fn read(
         .filter(|n| shown[n.index()])
         .filter_map(|n| n.mesh().map(|m| m.index()))
         .collect();
-    primitive::check_types(&doc, &name, &meshes).map_err(|e| {
-        // Named after the file as `fault` words it: placed at its primitive.
-        cannot(&e.strip_prefix(&format!("{name}: ")).unwrap_or(&e))
+    primitive::check_types(&doc, &meshes).map_err(|(message, at)| {
+        match json_path::place_of(json, &at) {
+            Some(at) => ImportError {
+                message,
+                location: Some(at),
+            },
+            None => cannot(&message),
+        }
     })?;
     bytes::check_extents(&doc).map_err(|e| cannot(&e))?;
     let buffers = bytes::buffers(&doc, base, blob).map_err(|e| cannot(&e))?;

@@ -197,15 +197,21 @@ fn fault(file: &str, mesh: &gltf::Mesh, p: &gltf::Primitive, what: &str) -> Stri
 }
 
 /// `check_accessors` for every primitive of triangles of the meshes the scene rendered uses
-/// (`used`; the types of others traco never reads): the first fault, named as `read` would.
+/// (`used`; the types of others traco never reads): the first fault, named as `read` would
+/// but for the file, and the JSON path of its primitive, where the caller places it.
 pub(super) fn check_types(
     doc: &gltf::Document,
-    file: &str,
     used: &std::collections::HashSet<usize>,
-) -> Result<(), String> {
+) -> Result<(), (String, String)> {
     for mesh in doc.meshes().filter(|m| used.contains(&m.index())) {
         for p in mesh.primitives().filter(is_triangles) {
-            check_accessors(&p).map_err(|what| fault(file, &mesh, &p, &what))?;
+            check_accessors(&p).map_err(|what| {
+                let said = format!("mesh {}, primitive {}: {what}", mesh_said(&mesh), p.index());
+                (
+                    said,
+                    format!("meshes[{}].primitives[{}]", mesh.index(), p.index()),
+                )
+            })?;
         }
     }
     Ok(())

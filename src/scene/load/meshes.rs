@@ -51,9 +51,9 @@ impl Loader<'_> {
                 )
             }
         };
-        // An OBJ mesh's faults of its triangles are its file's: named in the messages.
-        let file = raw.file.as_ref().map(|f| f.get_ref().as_str());
-        self.finish_mesh(name, file, positions, normals, uvs, triangles)
+        // An OBJ mesh's faults of its triangles are its file's: named as the OBJ reader names it.
+        let file = raw.file.as_ref().map(|f| self.base_dir.join(f.get_ref()));
+        self.finish_mesh(name, file.as_deref(), positions, normals, uvs, triangles)
     }
 
     /// `icosphere = N` or `torus = [ring, tube]`, with `smooth`, and no other source.
@@ -210,13 +210,15 @@ impl Loader<'_> {
     fn finish_mesh(
         &mut self,
         name: &Spanned<String>,
-        file: Option<&str>,
+        file: Option<&std::path::Path>,
         positions: Vec<DVec3>,
         normals: Option<Vec<DVec3>>,
         uvs: Option<Vec<DVec2>>,
         triangles: Vec<[u32; 3]>,
     ) -> LoadResult<Mesh> {
-        let from = file.map_or(String::new(), |f| format!(" (from {f})"));
+        let from = file.map_or(String::new(), |f| {
+            format!(" (from OBJ file {})", f.display())
+        });
         if triangles.is_empty() {
             return self.err(
                 name.span(),

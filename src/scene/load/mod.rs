@@ -43,8 +43,8 @@ pub fn settings_file(path: &Path) -> Option<RenderSettings> {
         .ok()
 }
 
-/// The text of the TOML scene at `path`: refused where it is a mesh, an image, not UTF-8 or
-/// glTF JSON under another name.
+/// The text of the TOML scene at `path`: refused where it is a mesh, an image, not UTF-8, or
+/// glTF (JSON or binary) under another name.
 fn scene_text(path: &Path) -> Result<String, SceneError> {
     // A mesh or an image given as the scene would be read as TOML and fail on its first line
     // with a TOML message; say what it is instead.
@@ -68,15 +68,15 @@ fn scene_text(path: &Path) -> Result<String, SceneError> {
     }
     let bytes = crate::files::read_file(path)
         .map_err(|e| SceneError::new(path, format!("cannot read scene: {e}")))?;
-    // A binary glTF under another name is told by its magic, before it fails as UTF-8.
-    if bytes.starts_with(b"glTF") {
-        return Err(SceneError::new(
-            path,
-            "a binary glTF file (it begins with `glTF`), read as a TOML scene by its name: a glTF file is read as one when its name ends in .gltf or .glb",
-        ));
-    }
-    // A byte that is not UTF-8 (a Latin-1 "é" in a comment) is named by its line and column.
+    // A byte that is not UTF-8 (a Latin-1 "é" in a comment) is named by its line and column;
+    // a binary glTF under another name, by its magic.
     let text = String::from_utf8(bytes).map_err(|e| {
+        if e.as_bytes().starts_with(b"glTF") {
+            return SceneError::new(
+                path,
+                "a binary glTF file (it begins with `glTF`), read as a TOML scene by its name: a glTF file is read as one when its name ends in .gltf or .glb",
+            );
+        }
         let at = e.utf8_error().valid_up_to();
         let before = std::str::from_utf8(&e.as_bytes()[..at]).expect("valid up to there");
         SceneError::at(path, before, at..at, "not UTF-8 text")
