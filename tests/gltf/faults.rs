@@ -766,24 +766,26 @@ fn what_traco_does_not_read_is_said() {
         scene::load_file(&path).unwrap().warnings,
         [format!("a GLB file of {} bytes whose header declares {length}, less than its chunks hold: they are read as they lie", bytes.len())]
     );
-    let mut g = Gltf::new();
-    let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0, 1]).copied().collect();
-    let m = g.push("materials", crate::builder::matte());
-    let mesh = g.mesh(&WEDGE, None, None, Some(&faces), Some(m), 4);
-    g.root(json!({ "mesh": mesh }));
-    assert_eq!(
-        warnings(&mut g, "fourteen"),
-        ["mesh 0, primitive 0: 14 vertices for a triangle list, not a multiple of 3: the last two are ignored"]
-    );
-    let mut g = Gltf::new();
-    let faces: Vec<u16> = WEDGE_FACES.iter().chain(&[0]).copied().collect();
-    let m = g.push("materials", crate::builder::matte());
-    let mesh = g.mesh(&WEDGE, None, None, Some(&faces), Some(m), 4);
-    g.root(json!({ "mesh": mesh }));
-    assert_eq!(
-        warnings(&mut g, "thirteen"),
-        ["mesh 0, primitive 0: 13 vertices for a triangle list, not a multiple of 3: the last one is ignored"]
-    );
+    for (extra, said) in [
+        (
+            &[0, 1][..],
+            "14 vertices for a triangle list, not a multiple of 3: the last two are ignored",
+        ),
+        (
+            &[0],
+            "13 vertices for a triangle list, not a multiple of 3: the last one is ignored",
+        ),
+    ] {
+        let mut g = Gltf::new();
+        let faces: Vec<u16> = WEDGE_FACES.iter().chain(extra).copied().collect();
+        let m = g.push("materials", crate::builder::matte());
+        let mesh = g.mesh(&WEDGE, None, None, Some(&faces), Some(m), 4);
+        g.root(json!({ "mesh": mesh }));
+        assert_eq!(
+            warnings(&mut g, "leftover"),
+            [format!("mesh 0, primitive 0: {said}")]
+        );
+    }
     // Nothing left to render: the error holds the warnings that say why.
     let mut g = wedge();
     g.json["nodes"][0]["translation"] = json!([1e39, 0.0, 0.0]);
