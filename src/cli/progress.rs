@@ -87,9 +87,10 @@ pub fn shown(message: &str) -> String {
             out.push(c);
         }
     }
-    let rest = chars.count();
-    if rest > 0 {
-        out += &format!(" … ({rest} more characters)");
+    match chars.count() {
+        0 => {}
+        1 => out += " … (1 more character)",
+        rest => out += &format!(" … ({rest} more characters)"),
     }
     out
 }

@@ -113,6 +113,7 @@ pub fn shortened(literal: &str, longest: usize) -> String {
     let head: String = chars.by_ref().take(longest).collect();
     match chars.count() {
         0 => head,
+        1 => format!("{head} … (1 more character)"),
         rest => format!("{head} … ({rest} more characters)"),
     }
 }
@@ -218,7 +219,7 @@ mod tests {
         // A character is one, whatever its bytes.
         assert_eq!(
             shortened(&"é".repeat(9), 8),
-            "éééééééé … (1 more characters)"
+            "éééééééé … (1 more character)"
         );
         assert_eq!(shortened_number("12345", 4), "1.2345e4");
         assert_eq!(
