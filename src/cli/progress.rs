@@ -75,10 +75,11 @@ const SHOWN_CHARS: usize = 2000;
 /// marks that reorder bidirectional text (a name could show its line's words in another order),
 /// and at most `SHOWN_CHARS` characters, the rest counted.
 pub fn shown(message: &str) -> String {
-    let mut out = String::new();
-    let mut chars = message.chars();
     let reorders = |c: char| matches!(c, '\u{61c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
-    for c in chars.by_ref().take(SHOWN_CHARS) {
+    // Bounded first, as every message the scene's loader words is: the count it adds has no
+    // character to escape.
+    let mut out = String::new();
+    for c in traco::scene::shortened(message, SHOWN_CHARS).chars() {
         if c.is_control() {
             out.extend(c.escape_default());
         } else if reorders(c) {
@@ -86,11 +87,6 @@ pub fn shown(message: &str) -> String {
         } else {
             out.push(c);
         }
-    }
-    match chars.count() {
-        0 => {}
-        1 => out += " … (1 more character)",
-        rest => out += &format!(" … ({rest} more characters)"),
     }
     out
 }

@@ -189,11 +189,12 @@ pub(super) fn read(
 
 /// A fault of primitive `p` of `mesh` in `file`, as messages name it.
 fn fault(file: &str, mesh: &gltf::Mesh, p: &gltf::Primitive, what: &str) -> String {
-    format!(
-        "{file}: mesh {}, primitive {}: {what}",
-        mesh_said(mesh),
-        p.index()
-    )
+    format!("{file}: {}", at_primitive(mesh, p, what))
+}
+
+/// A fault of primitive `p` of `mesh`, the file aside.
+fn at_primitive(mesh: &gltf::Mesh, p: &gltf::Primitive, what: &str) -> String {
+    format!("mesh {}, primitive {}: {what}", mesh_said(mesh), p.index())
 }
 
 /// `check_accessors` for every primitive of triangles of the meshes the scene rendered uses
@@ -206,11 +207,8 @@ pub(super) fn check_types(
     for mesh in doc.meshes().filter(|m| used.contains(&m.index())) {
         for p in mesh.primitives().filter(is_triangles) {
             check_accessors(&p).map_err(|what| {
-                let said = format!("mesh {}, primitive {}: {what}", mesh_said(&mesh), p.index());
-                (
-                    said,
-                    format!("meshes[{}].primitives[{}]", mesh.index(), p.index()),
-                )
+                let path = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
+                (at_primitive(&mesh, &p, &what), path)
             })?;
         }
     }
